@@ -1,0 +1,38 @@
+# `make reproduce` and `make test` each set up .venv when it is missing (quickly skipped when it is there),
+# install tlsph with its test extras, then run the main job / the test suite.
+SHELL := /bin/bash
+PYTHON ?= $(shell command -v python3.11 || command -v python3.12 || command -v python3.13 || command -v python3)
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.tlsph-installed
+PYTEST_ARGS ?=
+
+.PHONY: setup test test-all reproduce reproduce-quick bench clean
+
+setup: $(STAMP)
+
+$(STAMP): pyproject.toml
+	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "tlsph needs Python 3.11 or newer")'
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test]'
+	@touch $(STAMP)
+
+# The suite without the long physics runs (marked slow); `make test-all` runs everything.
+test: setup
+	$(PY) -m pytest -m "not slow" $(PYTEST_ARGS)
+
+test-all: setup
+	$(PY) -m pytest $(PYTEST_ARGS)
+
+reproduce: setup
+	$(VENV)/bin/tlsph reproduce
+
+reproduce-quick: setup
+	$(VENV)/bin/tlsph reproduce --quick
+
+bench: setup
+	$(VENV)/bin/tlsph bench
+
+clean:
+	rm -rf $(VENV) runs .pytest_cache

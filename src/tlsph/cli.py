@@ -1,0 +1,245 @@
+"""The ``tlsph`` command: ``cases``, ``show``, ``run``, ``reproduce``, ``bench``, ``sensitivity``.
+
+Bad input (a config key, a value, a file, a case, an output folder) prints one message naming the key, the value
+and what is allowed, and exits with status 2, never with a traceback. Commands that run no solver import no
+solver code (they answer in well under 2 s).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+EXIT_INPUT = 2
+EXIT_FAILED = 1
+
+
+def _err(msg: str) -> None:
+    print(f"tlsph: error: {msg}", file=sys.stderr)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="tlsph",
+        description="Total-Lagrangian SPH and explicit FE for strain-softening bars (units: mm, tonne, s, N, MPa, mJ).",
+    )
+    p.add_argument("--threads", type=int, default=None, help="numba threads (default: all cores)")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    c = sub.add_parser("cases", help="list the built-in cases")
+    c.add_argument("--markdown", action="store_true", help="print docs/cases.md")
+    c.add_argument("--group", default=None, help="only this group (fe, sph, exp1, exp2, exp3)")
+
+    for name, helptext in (("show", "print the resolved config of a case or TOML file"),
+                           ("run", "run a case or TOML file and write its result folder")):
+        s = sub.add_parser(name, help=helptext)
+        s.add_argument("spec", metavar="CASE|FILE.toml")
+        s.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                       help="override a config key, e.g. --set load.velocity=7e4 (repeatable)")
+        if name == "run":
+            s.add_argument("--out", default=None, help="output folder (default runs/<case>)")
+            s.add_argument("--quiet", action="store_true", help="no progress output")
+
+    r = sub.add_parser("reproduce", help="the paper's study: FE mesh study, SPH experiments 1-3, figures, report")
+    r.add_argument("--out", default="runs", help="output root (default runs/)")
+    r.add_argument("--quick", action="store_true", help="1D twins and the FE study only (under 2 minutes)")
+    r.add_argument("--jobs", type=int, default=1, help="runs in parallel (default 1)")
+
+    b = sub.add_parser("bench", help="the fixed benchmark suite (BENCHMARKS.md)")
+    b.add_argument("--quick", action="store_true", help="a reduced suite (under 3 minutes)")
+    b.add_argument("--json", default=None, metavar="FILE", help="also write the rows as JSON")
+    b.add_argument("--threads", dest="bench_threads", default=None, metavar="N[,M]",
+                   help="thread counts to run (default 1,2)")
+
+    s = sub.add_parser("sensitivity", help="the SPH sensitivity study (docs/sph-sensitivity.md)")
+    s.add_argument("--out", default="runs/sensitivity", help="run folder root")
+    s.add_argument("--doc", default="docs/sph-sensitivity.md", help="Markdown file to write")
+    s.add_argument("--quick", action="store_true", help="1D only")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    from tlsph.errors import InputError, InputErrors
+
+    args = _parser().parse_args(argv)
+    try:
+        if args.threads is not None:
+            if args.threads < 1:
+                raise InputError("--threads", args.threads, "must be a positive integer")
+            import numba
+
+            numba.set_num_threads(min(args.threads, numba.config.NUMBA_NUM_THREADS))
+        return _dispatch(args)
+    except InputErrors as e:
+        for one in e.errors:
+            _err(str(one))
+        return EXIT_INPUT
+    except InputError as e:
+        _err(str(e))
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        _err("interrupted")
+        return 130
+    except BrokenPipeError:
+        # output piped into a program that stopped reading (e.g. `| head`): not an error of ours
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+
+
+def _dispatch(args) -> int:
+    if args.command == "cases":
+        return _cmd_cases(args)
+    if args.command == "show":
+        return _cmd_show(args)
+    if args.command == "run":
+        return _cmd_run(args)
+    if args.command == "reproduce":
+        from tlsph.reproduce import main as rep
+
+        return rep(out=args.out, quick=args.quick, jobs=args.jobs)
+    if args.command == "bench":
+        from tlsph.bench import main as bench
+
+        return bench(quick=args.quick, json_path=args.json, threads=args.bench_threads)
+    if args.command == "sensitivity":
+        from tlsph.sensitivity import main as sens
+
+        return sens(out=args.out, doc=args.doc, quick=args.quick)
+    raise AssertionError(args.command)
+
+
+def _cmd_cases(args) -> int:
+    from tlsph import cases
+
+    if args.markdown:
+        sys.stdout.write(cases.markdown())
+        return 0
+    names = cases.names(args.group)
+    if not names:
+        from tlsph.errors import InputError
+
+        groups = sorted({c.group for c in cases.REGISTRY.values()})
+        raise InputError("--group", args.group, f"must be one of {', '.join(groups)}")
+    width = max(len(n) for n in names)
+    for n in names:
+        c = cases.REGISTRY[n]
+        alias = f"  (same run as {c.alias_of})" if c.alias_of else ""
+        print(f"{n:<{width}}  {c.description}{alias}")
+    return 0
+
+
+def _velocity_block(cfg, d) -> list[str]:
+    lines = d.velocity_lines(cfg)
+    return lines + [f"WARNING: {w}" for w in d.warnings]
+
+
+def _cmd_show(args) -> int:
+    from tlsph.config import derive, load_config
+
+    cfg = load_config(args.spec, args.overrides)
+    d = derive(cfg)
+    print(f"# case: {cfg.case or '-'}  ({cfg.description or 'no description'})")
+    print(f"# units: mm, tonne, s, N, MPa, mJ; output times in L/c_e; config hash {cfg.hash}")
+    print(cfg.to_toml().rstrip())
+    print()
+    print("# derived")
+    print(f"# L = {d.L:g} mm (half length), dp = {d.dp:.6g} mm" + (
+        f", h = {d.h:.6g} mm, lambda = h/dp = {d.lam:.6g}, driven layers = {d.n_driven_layers} "
+        f"({d.n_driven_layers * d.dp:.4g} mm = {d.n_driven_layers * d.dp / d.h:.3g} h each)"
+        if cfg.solver.method == "sph" else " (element length)"))
+    dt = cfg.solver.cfl * d.dp / d.c_e
+    print(f"# time step about cfl * dp / c_e = {dt:.4g} s; about {cfg.output.end_time * d.t_c / dt:.0f} steps")
+    g = cfg.geometry
+    if cfg.solver.method == "sph":
+        nfree = g.n_x * g.n_t ** (g.dimension - 1)
+        print(f"# free particles: {nfree}; driven: {2 * d.n_driven_layers * g.n_t ** (g.dimension - 1)}")
+    for line in _velocity_block(cfg, d):
+        print(f"# {line}")
+    return 0
+
+
+class _Progress:
+    """A rich progress bar on a terminal, plain lines every 10% otherwise."""
+
+    def __init__(self, end_c: float, label: str, quiet: bool):
+        self.end_c, self.quiet, self.label = end_c, quiet, label
+        self.tty = sys.stderr.isatty()
+        self.bar = None
+        self.next_mark = 0.1
+        if self.tty and not quiet:
+            from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+            self.bar = Progress(TextColumn("{task.description}"), BarColumn(),
+                                TextColumn("t = {task.completed:.3f} / {task.total:g} L/c_e"),
+                                TextColumn("step {task.fields[step]}"), TimeElapsedColumn(), transient=False)
+            self.task = self.bar.add_task(label, total=end_c, step=0)
+            self.bar.start()
+
+    def __call__(self, t_c: float, step: int) -> None:
+        if self.quiet:
+            return
+        if self.bar is not None:
+            self.bar.update(self.task, completed=min(t_c, self.end_c), step=step)
+        elif t_c >= self.next_mark * self.end_c - 1e-12:
+            print(f"{self.label}: t = {t_c:.3f} L/c_e, step {step}", file=sys.stderr, flush=True)
+            while self.next_mark * self.end_c <= t_c + 1e-12:
+                self.next_mark += 0.1
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.stop()
+
+
+def print_summary(summary: dict, out: Path | None = None) -> None:
+    keys = ["status", "case", "method", "n_free", "n_driven", "n_ghost", "n_pairs", "dp", "h", "lambda", "c_e", "v",
+            "report_time", "peak_damage", "width_1pct", "width_half", "width_full", "count_full", "crack_opening",
+            "centre_strain", "centre_stress", "dissipated_damage", "dissipated_numerical", "energy_error", "steps",
+            "wall_s", "error"]
+    rows = []
+    for k in keys:
+        v = summary.get(k)
+        if v is None and k in ("error", "h", "lambda"):
+            continue
+        rows.append((k, f"{v:.6g}" if isinstance(v, float) else str(v)))
+    if sys.stdout.isatty():
+        from rich.console import Console
+        from rich.table import Table
+
+        t = Table(title=f"summary{f' ({out})' if out else ''}", show_header=False)
+        for k, v in rows:
+            t.add_row(k, v)
+        Console().print(t)
+    else:
+        for k, v in rows:
+            print(f"{k:>22}: {v}")
+
+
+def _cmd_run(args) -> int:
+    from tlsph.config import derive, load_config
+    from tlsph.runner import check_memory, default_out, prepare_out, run
+
+    cfg = load_config(args.spec, args.overrides)
+    d = derive(cfg)
+    check_memory(cfg)
+    out = prepare_out(args.out or default_out(cfg))
+    if not args.quiet:
+        for line in _velocity_block(cfg, d):
+            print(line, file=sys.stderr)
+    prog = _Progress(cfg.output.end_time, cfg.case or "run", args.quiet)
+    try:
+        res = run(cfg, out=out, progress=prog)
+    finally:
+        prog.close()
+    print_summary(res.summary, out)
+    status = res.summary["status"]
+    if status != "complete":
+        _err(f"run {status}: {res.summary.get('error')}")
+        return EXIT_FAILED if status == "failed" else 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,159 @@
+"""Particle lattices and FE meshes of the bar.
+
+The free bar is [-L, L] along x. SPH: ``n_x`` particles at the cell centres x_i = -L + (i + 1/2) dp, dp = 2L/n_x
+(an odd ``n_x`` puts a particle at x = 0); in 2D/3D, ``n_t`` particles across a square section of side n_t dp,
+centred on the axis. Driven layers of ``n_layers`` particles (at least 2h thick) continue the lattice outside
+[-L, L], so the loaded ends sit at x = -L and x = +L as in the exact solution. FE: ``n_x`` two-node elements of
+length dx = 2L/n_x, nodes at -L + i dx.
+
+Symmetry planes on the long faces y = +-a and z = +-a (a = n_t dp / 2) are represented by images of the
+particles under the reflections across them: an image of index m != 0 along an axis maps y to y + m W (m even,
+translation by whole section widths W = 2a) or to -y + m W (m odd, a reflection). Only images closer than 2h to
+the section are kept. They are generated once, like the neighbour list.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+FREE, DRIVEN_LEFT, DRIVEN_RIGHT = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class Lattice:
+    """Reference positions X (n, 3) of the real particles and their role (FREE, DRIVEN_LEFT, DRIVEN_RIGHT)."""
+
+    X: np.ndarray
+    kind: np.ndarray
+    dp: float
+    dim: int
+    n_x: int
+    n_t: int
+    n_layers: int
+    half_width: float  # a = n_t dp / 2 (0 in 1D)
+
+    @property
+    def n(self) -> int:
+        return len(self.X)
+
+    @property
+    def n_free(self) -> int:
+        return int(np.sum(self.kind == FREE))
+
+    @property
+    def n_driven(self) -> int:
+        return int(np.sum(self.kind != FREE))
+
+    @property
+    def volume(self) -> float:
+        """Reference volume of a particle: dp^dim (per unit area in 1D, per unit depth in 2D) [mm^dim]."""
+        return self.dp**self.dim
+
+
+def bar_lattice(length: float, n_x: int, dim: int = 1, n_t: int = 1, n_layers: int = 0) -> Lattice:
+    """Cubic lattice of the bar with ``n_layers`` driven layers outside each end."""
+    L = length / 2
+    dp = length / n_x
+    i = np.arange(-n_layers, n_x + n_layers)
+    x = -L + (i + 0.5) * dp
+    kind_x = np.where(i < 0, DRIVEN_LEFT, np.where(i >= n_x, DRIVEN_RIGHT, FREE))
+    if dim == 1:
+        X = np.zeros((len(x), 3))
+        X[:, 0] = x
+        return Lattice(X, kind_x.astype(np.int8), dp, 1, n_x, 1, n_layers, 0.0)
+    a = n_t * dp / 2
+    t = -a + (np.arange(n_t) + 0.5) * dp
+    if dim == 2:
+        xx, yy = np.meshgrid(x, t, indexing="ij")
+        zz = np.zeros_like(xx)
+        kk = np.repeat(kind_x[:, None], n_t, axis=1)
+    else:
+        xx, yy, zz = np.meshgrid(x, t, t, indexing="ij")
+        kk = np.repeat(np.repeat(kind_x[:, None, None], n_t, axis=1), n_t, axis=2)
+    X = np.column_stack([xx.ravel(), yy.ravel(), zz.ravel()])
+    return Lattice(X, kk.ravel().astype(np.int8), dp, dim, n_x, n_t, n_layers, a)
+
+
+def axis_indices(lat: Lattice) -> np.ndarray:
+    """Indices of the free particles on the bar axis, x ascending (n_t odd: the centre row).
+
+    For even ``n_t`` no row lies on the axis; the row nearest to it (the lattice is symmetric) is used.
+    """
+    free = np.flatnonzero(lat.kind == FREE)
+    if lat.dim == 1:
+        idx = free
+    else:
+        lateral = np.abs(lat.X[free, 1]) + np.abs(lat.X[free, 2])
+        idx = free[np.isclose(lateral, lateral.min(), rtol=0, atol=1e-9 * lat.dp)]
+        # several rows are equally near the axis when n_t is even: take the one with the largest y and z
+        if len(idx) > lat.n_x:
+            key = lat.X[idx, 1] + 1e-3 * lat.X[idx, 2]
+            idx = idx[np.isclose(key, key.max(), rtol=0, atol=1e-12 * lat.dp)]
+    return idx[np.argsort(lat.X[idx, 0], kind="stable")]
+
+
+def symmetry_images(lat: Lattice, radius: float):
+    """Images of the particles across the symmetry planes that lie within ``radius`` of the section.
+
+    Returns (Xg (m, 3), source (m,), sign (m, 3)): positions, index of the particle each image copies, and the
+    diagonal of the reflection S (vectors map as v' = S v, tensors as P' = S P S).
+    """
+    if lat.dim == 1:
+        return np.zeros((0, 3)), np.zeros(0, np.int64), np.zeros((0, 3))
+    a = lat.half_width
+    W = 2 * a
+    mmax = int(np.ceil(radius / W)) + 1
+    lateral_axes = [1] if lat.dim == 2 else [1, 2]
+    # per lateral axis: list of (m, sign) with the image coordinate y' = sign * y + m W
+    per_axis = []
+    for _ in lateral_axes:
+        opts = [(0, 1.0)]
+        for m in range(-mmax, mmax + 1):
+            if m != 0:
+                opts.append((m, 1.0 if m % 2 == 0 else -1.0))
+        per_axis.append(opts)
+    Xs, srcs, signs = [], [], []
+    n = lat.n
+    idx = np.arange(n)
+    combos = [[o] for o in per_axis[0]] if len(per_axis) == 1 else [[o1, o2] for o1 in per_axis[0] for o2 in per_axis[1]]
+    for combo in combos:
+        if all(m == 0 for m, _ in combo):
+            continue
+        Xi = lat.X.copy()
+        sg = np.ones(3)
+        keep = np.ones(n, bool)
+        for ax, (m, s) in zip(lateral_axes, combo):
+            Xi[:, ax] = s * lat.X[:, ax] + m * W
+            sg[ax] = s
+            keep &= np.abs(Xi[:, ax]) < a + radius
+        if np.any(keep):
+            Xs.append(Xi[keep])
+            srcs.append(idx[keep])
+            signs.append(np.tile(sg, (int(keep.sum()), 1)))
+    if not Xs:
+        return np.zeros((0, 3)), np.zeros(0, np.int64), np.zeros((0, 3))
+    return np.concatenate(Xs), np.concatenate(srcs).astype(np.int64), np.concatenate(signs)
+
+
+@dataclass(frozen=True)
+class Mesh1D:
+    """Two-node elements on [-L, L]: node positions (n_x + 1,) and element length dx."""
+
+    nodes: np.ndarray
+    dx: float
+
+    @property
+    def n_elements(self) -> int:
+        return len(self.nodes) - 1
+
+    @property
+    def centres(self) -> np.ndarray:
+        return 0.5 * (self.nodes[1:] + self.nodes[:-1])
+
+
+def bar_mesh(length: float, n_x: int) -> Mesh1D:
+    L = length / 2
+    dx = length / n_x
+    return Mesh1D(-L + dx * np.arange(n_x + 1), dx)

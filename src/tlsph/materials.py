@@ -1,0 +1,247 @@
+"""Constitutive models: linear elasticity and isotropic damage with linear strain softening.
+
+Both are pure functions of the strain and the history (kappa, omega), vectorised over particles or elements
+and compiled with numba. The strain is the small-strain tensor eps = sym(F) - I; the stress sigma = C : eps is
+taken as the Cauchy stress and, to first order, the first Piola-Kirchhoff stress (in uniaxial strain they are
+exactly equal: J = F_xx and P_xx = J sigma_xx / F_xx).
+
+Damage-linear (Vignjevic et al. 2014, Section 4.1, eqs. 4-1 and 4-2):
+
+* driving strain eps* = the largest principal strain; kappa = max over time of eps*;
+* omega = eps_f (kappa - eps_i) / (kappa (eps_f - eps_i)) for kappa > eps_i (eq. 4-2), 0 below, capped at 1;
+  omega never decreases;
+* on the loading path (eps = kappa) in uniaxial strain this gives sigma = M eps_i (eps_f - eps) / (eps_f - eps_i),
+  softening linearly from the peak M eps_i at eps_i to zero at eps_f, with tangent E_t = -M eps_i/(eps_f - eps_i)
+  (eq. 4-1 written with the constrained modulus M, since the bar is in uniaxial strain);
+* unloading and reloading are secant (toward the origin): sigma = (1 - omega) C : eps;
+* by default damage acts in tension only: the factor (1 - omega) applies when tr eps > 0 (in uniaxial strain,
+  when eps > 0), so a closed crack carries compression. ``compression_damage`` gives the paper's literal law,
+  (1 - omega) everywhere.
+
+Units: MPa for moduli and stress, strain dimensionless, energy density in mJ/mm^3 (= MPa).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numba as nb
+import numpy as np
+
+ELASTIC = 0
+DAMAGE_LINEAR = 1
+MODELS = {"elastic": ELASTIC, "damage-linear": DAMAGE_LINEAR}
+
+
+class MaterialParams(NamedTuple):
+    """Flat parameters passed to the compiled kernels."""
+
+    model: int  # ELASTIC or DAMAGE_LINEAR
+    lam: float  # Lame's first parameter [MPa]
+    mu: float  # shear modulus [MPa]
+    eps_i: float
+    eps_f: float
+    compression_damage: bool
+
+    @property
+    def M(self) -> float:
+        return self.lam + 2 * self.mu
+
+
+def elastic_constants(young: float, poisson: float) -> tuple[float, float, float]:
+    """Lame's lambda, mu and the constrained (P-wave) modulus M = E(1-nu)/((1+nu)(1-2nu))."""
+    lam = young * poisson / ((1 + poisson) * (1 - 2 * poisson))
+    mu = young / (2 * (1 + poisson))
+    return lam, mu, lam + 2 * mu
+
+
+def params_from_config(material) -> MaterialParams:
+    lam, mu, _ = elastic_constants(material.young, material.poisson)
+    return MaterialParams(MODELS[material.model], lam, mu, material.eps_i, material.eps_f,
+                          bool(material.compression_damage))
+
+
+@nb.njit(cache=True, inline="always")
+def omega_of_kappa(kappa: float, eps_i: float, eps_f: float) -> float:
+    """Damage of eq. (4-2) for the history variable kappa, 0 below eps_i, capped at 1."""
+    if kappa <= eps_i:
+        return 0.0
+    if kappa >= eps_f:
+        return 1.0
+    return eps_f * (kappa - eps_i) / (kappa * (eps_f - eps_i))
+
+
+@nb.njit(cache=True, inline="always")
+def max_principal_sym3(a00, a11, a22, a01, a02, a12):
+    """Largest eigenvalue of a symmetric 3x3 matrix (closed form; exact max of the diagonal if it is diagonal)."""
+    p1 = a01 * a01 + a02 * a02 + a12 * a12
+    if p1 == 0.0:
+        return max(a00, max(a11, a22))
+    q = (a00 + a11 + a22) / 3.0
+    b00 = a00 - q
+    b11 = a11 - q
+    b22 = a22 - q
+    p2 = b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * p1
+    p = math.sqrt(p2 / 6.0)
+    inv = 1.0 / p
+    c00 = b00 * inv
+    c11 = b11 * inv
+    c22 = b22 * inv
+    c01 = a01 * inv
+    c02 = a02 * inv
+    c12 = a12 * inv
+    det = c00 * (c11 * c22 - c12 * c12) - c01 * (c01 * c22 - c12 * c02) + c02 * (c01 * c12 - c11 * c02)
+    r = 0.5 * det
+    if r <= -1.0:
+        phi = math.pi / 3.0
+    elif r >= 1.0:
+        phi = 0.0
+    else:
+        phi = math.acos(r) / 3.0
+    return q + 2.0 * p * math.cos(phi)
+
+
+@nb.njit(cache=True, parallel=True)
+def update_tensor(F, eps_prev, sig, kappa, omega, U, work, model, lam, mu, eps_i, eps_f, comp):
+    """Advance the material of every point from the deformation gradient ``F`` (n, 3, 3), in place.
+
+    Writes the stress ``sig`` (n, 3, 3), the stored energy density ``U`` = 1/2 (1 - omega_eff) eps : C : eps,
+    the history ``kappa``, ``omega`` and the strain ``eps_prev`` (the new strain, for the next call), and adds
+    to ``work`` the stress work density 1/2 (sig_old + sig_new) : (eps_new - eps_old) (trapezoidal rule: for an
+    elastic point it equals the change of U exactly, so work - U is the energy dissipated by damage).
+    """
+    n = F.shape[0]
+    for i in nb.prange(n):
+        e00 = F[i, 0, 0] - 1.0
+        e11 = F[i, 1, 1] - 1.0
+        e22 = F[i, 2, 2] - 1.0
+        e01 = 0.5 * (F[i, 0, 1] + F[i, 1, 0])
+        e02 = 0.5 * (F[i, 0, 2] + F[i, 2, 0])
+        e12 = 0.5 * (F[i, 1, 2] + F[i, 2, 1])
+        tr = e00 + e11 + e22
+        factor = 1.0
+        if model == DAMAGE_LINEAR:
+            es = max_principal_sym3(e00, e11, e22, e01, e02, e12)
+            k = kappa[i]
+            if es > k:
+                k = es
+                kappa[i] = k
+            w = omega_of_kappa(k, eps_i, eps_f)
+            if w < omega[i]:
+                w = omega[i]
+            omega[i] = w
+            if comp or tr > 0.0:
+                factor = 1.0 - w
+        s00 = factor * (lam * tr + 2.0 * mu * e00)
+        s11 = factor * (lam * tr + 2.0 * mu * e11)
+        s22 = factor * (lam * tr + 2.0 * mu * e22)
+        s01 = factor * 2.0 * mu * e01
+        s02 = factor * 2.0 * mu * e02
+        s12 = factor * 2.0 * mu * e12
+        # trapezoidal stress work with the previous strain and stress
+        d00 = e00 - eps_prev[i, 0, 0]
+        d11 = e11 - eps_prev[i, 1, 1]
+        d22 = e22 - eps_prev[i, 2, 2]
+        d01 = e01 - eps_prev[i, 0, 1]
+        d02 = e02 - eps_prev[i, 0, 2]
+        d12 = e12 - eps_prev[i, 1, 2]
+        work[i] += 0.5 * (
+            (sig[i, 0, 0] + s00) * d00 + (sig[i, 1, 1] + s11) * d11 + (sig[i, 2, 2] + s22) * d22
+            + 2.0 * ((sig[i, 0, 1] + s01) * d01 + (sig[i, 0, 2] + s02) * d02 + (sig[i, 1, 2] + s12) * d12)
+        )
+        U[i] = 0.5 * (s00 * e00 + s11 * e11 + s22 * e22 + 2.0 * (s01 * e01 + s02 * e02 + s12 * e12))
+        sig[i, 0, 0] = s00
+        sig[i, 1, 1] = s11
+        sig[i, 2, 2] = s22
+        sig[i, 0, 1] = s01
+        sig[i, 1, 0] = s01
+        sig[i, 0, 2] = s02
+        sig[i, 2, 0] = s02
+        sig[i, 1, 2] = s12
+        sig[i, 2, 1] = s12
+        eps_prev[i, 0, 0] = e00
+        eps_prev[i, 1, 1] = e11
+        eps_prev[i, 2, 2] = e22
+        eps_prev[i, 0, 1] = e01
+        eps_prev[i, 1, 0] = e01
+        eps_prev[i, 0, 2] = e02
+        eps_prev[i, 2, 0] = e02
+        eps_prev[i, 1, 2] = e12
+        eps_prev[i, 2, 1] = e12
+
+
+@nb.njit(cache=True, parallel=True)
+def update_uniaxial(eps, eps_prev, sig, kappa, omega, U, work, model, M, eps_i, eps_f, comp):
+    """Uniaxial-strain version of :func:`update_tensor` for the axial strain ``eps`` (n,) of 1D elements.
+
+    eps = diag(e, 0, 0): the largest principal strain is max(e, 0), tr eps = e, sigma_xx = (1 - omega_eff) M e.
+    """
+    n = eps.shape[0]
+    for i in nb.prange(n):
+        e = eps[i]
+        factor = 1.0
+        if model == DAMAGE_LINEAR:
+            es = max(e, 0.0)
+            k = kappa[i]
+            if es > k:
+                k = es
+                kappa[i] = k
+            w = omega_of_kappa(k, eps_i, eps_f)
+            if w < omega[i]:
+                w = omega[i]
+            omega[i] = w
+            if comp or e > 0.0:
+                factor = 1.0 - w
+        s = factor * M * e
+        work[i] += 0.5 * (sig[i] + s) * (e - eps_prev[i])
+        U[i] = 0.5 * s * e
+        sig[i] = s
+        eps_prev[i] = e
+
+
+# -- pure wrappers (tests, examples, plots) -------------------------------------------------------------------
+
+
+def uniaxial_path(eps_path, params: MaterialParams):
+    """Stress and damage along a strain history ``eps_path`` (one point), returned as arrays.
+
+    A pure function: it starts from the virgin state and returns (sigma, omega, kappa) after each step.
+    """
+    eps_path = np.asarray(eps_path, dtype=float)
+    one = lambda: np.zeros(1)  # noqa: E731
+    e, ep, s, k, w, u, wk = one(), one(), one(), one(), one(), one(), one()
+    out_s, out_w, out_k = (np.empty_like(eps_path) for _ in range(3))
+    for t, val in enumerate(eps_path):
+        e[0] = val
+        update_uniaxial(e, ep, s, k, w, u, wk, params.model, params.M, params.eps_i, params.eps_f,
+                        params.compression_damage)
+        out_s[t], out_w[t], out_k[t] = s[0], w[0], k[0]
+    return out_s, out_w, out_k
+
+
+def tensor_path(F_path, params: MaterialParams):
+    """Cauchy stress (T, 3, 3) and damage (T,) along a history of deformation gradients (T, 3, 3), one point."""
+    F_path = np.asarray(F_path, dtype=float)
+    eps_prev = np.zeros((1, 3, 3))
+    sig = np.zeros((1, 3, 3))
+    k, w, u, wk = np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1)
+    out_s = np.empty((len(F_path), 3, 3))
+    out_w = np.empty(len(F_path))
+    for t, F in enumerate(F_path):
+        update_tensor(F[None].copy(), eps_prev, sig, k, w, u, wk, params.model, params.lam, params.mu,
+                      params.eps_i, params.eps_f, params.compression_damage)
+        out_s[t] = sig[0]
+        out_w[t] = w[0]
+    return out_s, out_w
+
+
+def softening_curve(eps, M: float, eps_i: float, eps_f: float):
+    """Closed-form monotonic uniaxial-strain curve: M eps up to eps_i, linear to zero at eps_f, zero beyond."""
+    eps = np.asarray(eps, dtype=float)
+    return np.where(eps <= eps_i, M * eps, np.where(eps < eps_f, M * eps_i * (eps_f - eps) / (eps_f - eps_i), 0.0))
+
+
+def fracture_energy_density(M: float, eps_i: float, eps_f: float) -> float:
+    """Energy per unit volume dissipated from virgin to full damage, g_f = 1/2 M eps_i eps_f [mJ/mm^3]."""
+    return 0.5 * M * eps_i * eps_f

@@ -1,0 +1,91 @@
+"""Measures of a profile along the bar axis, one definition used by every solver, test and report.
+
+* **Damage widths.** ``width_1pct``, ``width_half`` and ``width_full`` are the lengths of the bar axis on which
+  omega exceeds 0.01, half its peak, and 0.99. omega is interpolated linearly between the axis points (particles
+  or element centres), and the length of the set where the interpolant exceeds the threshold is measured exactly;
+  nothing is extrapolated past the first and last point. ``count_*`` is the number of axis points above the
+  threshold ("the zone spans N particles/elements").
+* **Crack opening.** The displacement that the elastic strain does not explain, integrated over the free bar:
+  delta = sum_i w_i (eps_i - sigma_i / M) with w_i the length each axis point stands for (dp or dx). In uniaxial
+  tension sigma = (1 - omega) M eps, so delta = sum_i w_i omega_i eps_i: zero for an elastic bar, and the
+  displacement jump 4v(t - L/c_e) for the exact local solution, whose strain is a Dirac delta at x = 0.
+* **Relative L2 error** over the free bar: ||f - f_ref|| / ||f_ref|| on the axis points (uniform spacing).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+THRESH_1PCT = 0.01
+THRESH_FULL = 0.99
+
+
+def zone_length(x, omega, threshold: float) -> float:
+    """Length of {x : omega(x) > threshold}, omega linear between the points ``x`` (ascending)."""
+    x = np.asarray(x, dtype=float)
+    w = np.asarray(omega, dtype=float)
+    if x.size < 2:
+        return 0.0
+    a, b = w[:-1], w[1:]
+    dx = np.diff(x)
+    above_a, above_b = a > threshold, b > threshold
+    full = above_a & above_b
+    length = float(np.sum(dx[full]))
+    part = above_a ^ above_b
+    if np.any(part):
+        aa, bb, dd = a[part], b[part], dx[part]
+        # fraction of the segment where the interpolant is above the threshold
+        frac_from_a = (threshold - aa) / (bb - aa)  # crossing position from the left end, in [0, 1]
+        frac = np.where(above_a[part], frac_from_a, 1.0 - frac_from_a)
+        length += float(np.sum(frac * dd))
+    return length
+
+
+def widths(x, omega) -> dict[str, float]:
+    """The three damage widths and counts of a damage profile (see the module docstring)."""
+    w = np.asarray(omega, dtype=float)
+    peak = float(w.max()) if w.size else 0.0
+    half = 0.5 * peak
+    out = {
+        "peak_damage": peak,
+        "width_1pct": zone_length(x, w, THRESH_1PCT),
+        "width_half": zone_length(x, w, half) if peak > 0 else 0.0,
+        "width_full": zone_length(x, w, THRESH_FULL),
+        "count_1pct": int(np.sum(w > THRESH_1PCT)),
+        "count_half": int(np.sum(w > half)) if peak > 0 else 0,
+        "count_full": int(np.sum(w > THRESH_FULL)),
+    }
+    return out
+
+
+def crack_opening(eps, sigma, M: float, weight) -> float:
+    """Inelastic opening sum_i w_i (eps_i - sigma_i/M) [mm]; ``weight`` is dp, dx or an array of lengths."""
+    eps = np.asarray(eps, dtype=float)
+    sigma = np.asarray(sigma, dtype=float)
+    return float(np.sum(np.asarray(weight) * (eps - sigma / M)))
+
+
+def rel_l2(f, f_ref) -> float:
+    """Relative L2 error ||f - f_ref|| / ||f_ref|| on equally weighted points."""
+    f = np.asarray(f, dtype=float)
+    r = np.asarray(f_ref, dtype=float)
+    den = float(np.sqrt(np.sum(r**2)))
+    if den == 0.0:
+        raise ValueError("relative L2 error of a zero reference field")
+    return float(np.sqrt(np.sum((f - r) ** 2)) / den)
+
+
+def observed_order(spacings, errors) -> float:
+    """Least-squares slope of log(error) against log(spacing)."""
+    return float(np.polyfit(np.log(np.asarray(spacings)), np.log(np.asarray(errors)), 1)[0])
+
+
+def centre_value(x, f):
+    """Value at x = 0: the point there, or the mean of the two points that straddle it."""
+    x = np.asarray(x, dtype=float)
+    f = np.asarray(f, dtype=float)
+    k = int(np.argmin(np.abs(x)))
+    if abs(x[k]) <= 1e-9 * max(1.0, float(np.ptp(x))):
+        return float(f[k])
+    right = int(np.searchsorted(x, 0.0))
+    return float(0.5 * (f[right - 1] + f[right]))

@@ -1,0 +1,118 @@
+"""The Total-Lagrangian SPH model of the bar, as a :class:`tlsph.integrate.Model`.
+
+Per step (from u^{n+1}, v^{n+1/2}): deformation gradient (eq. 3-10, :func:`equations.deformation_gradient`),
+material update with its history per particle (:func:`tlsph.materials.update_tensor`), stress forces in the
+momentum-conserving adjoint form (:func:`equations.stress_forces`). The stress is the small-strain stress
+sigma = C : (sym F - I), used as the first Piola-Kirchhoff stress (exact for the axial component in uniaxial
+strain). Driven end layers move at -v and +v; lateral motion is restricted (uniaxial strain, as in the paper),
+and the long faces are symmetry planes represented by image particles.
+
+Time step: dt = cfl * dp / c_e (default cfl 0.5). The corrected-gradient operator with the kernel evaluated
+once is softer than the FE operator at the particle scale (its odd-even mode has no stiffness at all), so
+dp/c_e bounds the largest frequency of the stress operator with margin; ``stable_dt_estimate`` measures that
+bound by power iteration (a test asserts it).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tlsph import materials
+from tlsph.config import Config, derive
+from tlsph.geometry import DRIVEN_LEFT, DRIVEN_RIGHT, FREE, Lattice, axis_indices, bar_lattice
+from tlsph.sph import equations
+from tlsph.sph.neighbours import Neighbours, build
+
+
+class SPHModel:
+    """State and operators of one SPH run (see the module docstring)."""
+
+    def __init__(self, cfg: Config, lattice: Lattice | None = None, neighbours: Neighbours | None = None):
+        d = derive(cfg)
+        g, m, s = cfg.geometry, cfg.material, cfg.solver
+        self.cfg, self.derived = cfg, d
+        self.lat = lattice or bar_lattice(g.length, g.n_x, g.dimension, g.n_t, d.n_driven_layers)
+        self.nb = neighbours or build(self.lat, d.h, s.kernel)
+        n = self.n = self.lat.n
+        self.V = np.full(n, self.lat.volume)
+        self.mass = m.density * self.V
+        self.section = d.section
+        self.dp, self.h, self.c_e = d.dp, d.h, d.c_e
+        kind = self.lat.kind
+        self.free = np.zeros((n, 3))
+        self.free[kind == FREE, 0] = 1.0
+        self.v_dir = np.zeros((n, 3))
+        self.v_dir[kind == DRIVEN_LEFT, 0] = -cfg.load.velocity
+        self.v_dir[kind == DRIVEN_RIGHT, 0] = cfg.load.velocity
+        self.mp = materials.params_from_config(m)
+        self.F = np.zeros((n, 3, 3))
+        self.F[:] = np.eye(3)
+        self.eps = np.zeros((n, 3, 3))
+        self.sig = np.zeros((n, 3, 3))
+        self.kappa = np.zeros(n)
+        self.omega = np.zeros(n)
+        self.U = np.zeros(n)
+        self.work = np.zeros(n)
+        self.axis_idx = axis_indices(self.lat)
+
+    # -- Model protocol -------------------------------------------------------------------------------------------
+    def stable_dt(self) -> float:
+        return self.dp / self.c_e
+
+    def forces(self, u, v, x, t, dt, f_stress, f_visc, f_stab) -> None:
+        nb_, mp = self.nb, self.mp
+        equations.deformation_gradient(nb_.indptr, nb_.nbr, nb_.code, nb_.g, self.V, u, self.F)
+        materials.update_tensor(self.F, self.eps, self.sig, self.kappa, self.omega, self.U, self.work, mp.model,
+                                mp.lam, mp.mu, mp.eps_i, mp.eps_f, mp.compression_damage)
+        equations.stress_forces(nb_.indptr, nb_.nbr, nb_.code, nb_.g, nb_.gbs, self.V, self.sig, f_stress)
+        f_visc[:] = 0.0
+        f_stab[:] = 0.0
+
+    def stored_energy(self) -> float:
+        return float(self.V @ self.U)
+
+    def stress_work(self) -> float:
+        return float(self.V @ self.work)
+
+    def axis(self, u, v, x) -> dict[str, np.ndarray]:
+        i = self.axis_idx
+        return {
+            "x": self.lat.X[i, 0].copy(), "u": u[i, 0].copy(), "v": v[i, 0].copy(),
+            "eps": self.eps[i, 0, 0].copy(), "sigma": self.sig[i, 0, 0].copy(), "omega": self.omega[i].copy(),
+            "sigma_lat": self.sig[i, 1, 1].copy(),
+        }
+
+    def snapshot(self, u, v, x) -> dict[str, np.ndarray]:
+        """Every particle's fields (for the ParaView file)."""
+        return {
+            "X": self.lat.X.copy(), "u": u.copy(), "v": v.copy(), "eps": self.eps.copy(), "sigma": self.sig.copy(),
+            "omega": self.omega.copy(), "kappa": self.kappa.copy(), "U": self.U.copy(),
+            "dissipated": (self.work - self.U).copy(), "kind": self.lat.kind.copy(),
+        }
+
+    # -- info -----------------------------------------------------------------------------------------------------------
+    @property
+    def counts(self) -> dict[str, int]:
+        return {"n_free": self.lat.n_free, "n_driven": self.lat.n_driven, "n_ghost": self.nb.n_ghost,
+                "n_pairs": self.nb.n_pairs}
+
+    def stable_dt_estimate(self, iterations: int = 200, seed: int = 0) -> float:
+        """2 / omega_max of the linear elastic stress operator, by power iteration on M^-1 K (free DOFs)."""
+        rng = np.random.default_rng(seed)
+        u = rng.standard_normal((self.n, 3)) * self.free
+        f = np.zeros((self.n, 3))
+        z = np.zeros((self.n, 3))
+        saved = (self.kappa.copy(), self.omega.copy(), self.eps.copy(), self.sig.copy(), self.work.copy())
+        lam = 0.0
+        for _ in range(iterations):
+            u *= 1e-9 / np.linalg.norm(u)  # tiny, so that no point reaches the damage threshold
+            self.eps[:] = 0.0
+            self.sig[:] = 0.0
+            self.kappa[:] = 0.0
+            self.omega[:] = 0.0
+            self.forces(u, z, z, 0.0, 0.0, f, z.copy(), z.copy())
+            w = -(f / self.mass[:, None]) * self.free
+            lam = float(np.vdot(u, w) / np.vdot(u, u))
+            u = w
+        self.kappa, self.omega, self.eps, self.sig, self.work = saved
+        return 2.0 / np.sqrt(max(lam, 1e-300))

@@ -1,0 +1,108 @@
+"""SPH part 1: kernels, corrected gradients, sign convention, momentum, the elastic 1D bar."""
+
+import numpy as np
+import pytest
+
+from tlsph import measures as ms
+from tlsph.analytic import Bar
+from tlsph.config import load_config
+from tlsph.geometry import bar_lattice
+from tlsph.kernels import kernel
+from tlsph.runner import simulate
+from tlsph.sph import equations
+from tlsph.sph.neighbours import build
+from tlsph.sph.solver import SPHModel
+
+
+@pytest.mark.parametrize("kind", ["cubic", "wendland"])
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_kernel_normalised_and_derivative(kind, dim):
+    h = 1.3
+    r = np.linspace(0, 2 * h, 200001)
+    w, dw = kernel(r, h, dim, kind)
+    shell = {1: 2.0 * np.ones_like(r), 2: 2 * np.pi * r, 3: 4 * np.pi * r**2}[dim]
+    assert np.trapezoid(w * shell, r) == pytest.approx(1.0, abs=1e-8)
+    num = np.gradient(w, r)
+    assert np.allclose(dw[1:-1], num[1:-1], atol=1e-6 * np.abs(dw).max() + 1e-4 * np.abs(dw[1:-1]).max())
+    assert kernel(np.array([2 * h, 3 * h]), h, dim, kind)[0].tolist() == [0.0, 0.0]
+
+
+@pytest.mark.parametrize("lam", [1.3, 2.5])
+@pytest.mark.parametrize("kind", ["cubic", "wendland"])
+def test_patch_1d_linear_field_exact_everywhere(lam, kind):
+    lat = bar_lattice(200.0, 101, 1, 1, n_layers=4)
+    dp = lat.dp
+    nb = build(lat, lam * dp, kind)
+    a = 3.7e-3
+    u = np.zeros((lat.n, 3))
+    u[:, 0] = a * lat.X[:, 0] + 0.123  # a rigid shift must not matter
+    F = np.zeros((lat.n, 3, 3))
+    equations.deformation_gradient(nb.indptr, nb.nbr, nb.code, nb.g, np.full(lat.n, lat.volume), u, F)
+    expect = np.eye(3)
+    expect[0, 0] = 1 + a
+    assert np.abs(F - expect).max() < 1e-10  # ends included
+
+
+def test_sign_linear_stress_gives_its_divergence_interior():
+    cfg = load_config("sph-1d-101", {"material.model": "elastic"})
+    model = SPHModel(cfg)
+    X = model.lat.X[:, 0]
+    P = np.zeros((model.n, 3, 3))
+    P[:, 0, 0] = 10.0 + 2.5 * X  # d sigma/dx = 2.5 MPa/mm
+    f = np.zeros((model.n, 3))
+    nb = model.nb
+    equations.stress_forces(nb.indptr, nb.nbr, nb.code, nb.g, nb.gbs, model.V, P, f)
+    acc = f[:, 0] / model.mass
+    expect = 2.5 / cfg.material.density
+    # interior: the whole support and its neighbours' supports inside the lattice (correction matrices equal)
+    interior = np.abs(X) < X.max() - 4 * 2 * model.h
+    assert interior.sum() > 50
+    assert np.abs(acc[interior] / expect - 1).max() < 1e-10
+    # the discrete divergence itself is exact everywhere for a linear field
+    div = np.zeros((model.n, 3))
+    equations.divergence(nb.indptr, nb.nbr, nb.code, nb.g, model.V, P, div)
+    assert np.abs(div[:, 0] / 2.5 - 1).max() < 1e-10
+
+
+def test_momentum_change_equals_impulse_of_driven_layers():
+    cfg = load_config("sph-1d-101", {"material.model": "elastic", "output.end_time": 1.2,
+                                     "output.times": [0.6, 1.2], "output.report_time": 0.6})
+    import tlsph.runner as runner
+    from tlsph import integrate
+
+    model = SPHModel(cfg)
+    model.v_dir[model.lat.X[:, 0] < 0, 0] = 0.0  # pull the right end only, so the momentum is not zero
+    d = cfg.output
+    out = integrate.run(model, runner.derive(cfg).t_c, d.end_time, d.times, cfg.solver.cfl)
+    mom, imp = out.history["momentum"], out.history["impulse"]
+    assert abs(mom[-1]) > 1e-3 * np.abs(mom).max() > 0
+    assert np.abs(mom - imp).max() < 1e-12 * np.abs(imp).max()
+
+
+def test_elastic_bar_1d_201_error_and_energy():
+    cfg = load_config("sph-1d-201", {"material.model": "elastic"})
+    res, _ = simulate(cfg)
+    p = res.report
+    u_ex = Bar.from_config(cfg).fields(p["x"], p.time)[0]
+    err = ms.rel_l2(p["u"], u_ex)
+    assert err < 0.02
+    assert res.summary["energy_error"] < 0.01
+    assert res.summary["status"] == "complete"
+
+
+def test_elastic_bar_1d_error_falls_with_dp():
+    errs, dps = [], []
+    for n in (101, 201, 401):
+        cfg = load_config("sph-1d-201", {"material.model": "elastic", "geometry.n_x": n})
+        res, _ = simulate(cfg)
+        p = res.report
+        errs.append(ms.rel_l2(p["u"], Bar.from_config(cfg).fields(p["x"], p.time)[0]))
+        dps.append(200 / n)
+    assert errs[0] > errs[1] > errs[2]
+    assert ms.observed_order(dps, errs) > 0.8
+
+
+def test_time_step_within_measured_stability_bound():
+    cfg = load_config("sph-1d-201", {"material.model": "elastic"})
+    model = SPHModel(cfg)
+    assert model.stable_dt() <= model.stable_dt_estimate()
