@@ -94,30 +94,33 @@ def axis_indices(lat: Lattice) -> np.ndarray:
     return idx[np.argsort(lat.X[idx, 0], kind="stable")]
 
 
-def symmetry_images(lat: Lattice, radius: float):
+def symmetry_images(lat: Lattice, radius: float, planes: str = "all"):
     """Images of the particles across the symmetry planes that lie within ``radius`` of the section.
 
+    ``planes``: "all" (the long faces y = +-a, z = +-a; images under the whole group the two parallel mirrors of
+    each axis generate), "lower" (y = -a and z = -a only: a quarter model of a bar twice as wide), or "none".
     Returns (Xg (m, 3), source (m,), sign (m, 3)): positions, index of the particle each image copies, and the
     diagonal of the reflection S (vectors map as v' = S v, tensors as P' = S P S).
     """
-    if lat.dim == 1:
-        return np.zeros((0, 3)), np.zeros(0, np.int64), np.zeros((0, 3))
+    empty = np.zeros((0, 3)), np.zeros(0, np.int64), np.zeros((0, 3))
+    if lat.dim == 1 or planes == "none":
+        return empty
+    if planes not in ("all", "lower"):
+        raise ValueError(f"symmetry planes {planes!r}: must be 'all', 'lower' or 'none'")
     a = lat.half_width
     W = 2 * a
-    mmax = int(np.ceil(radius / W)) + 1
     lateral_axes = [1] if lat.dim == 2 else [1, 2]
-    # per lateral axis: list of (m, sign) with the image coordinate y' = sign * y + m W
-    per_axis = []
-    for _ in lateral_axes:
-        opts = [(0, 1.0)]
-        for m in range(-mmax, mmax + 1):
-            if m != 0:
-                opts.append((m, 1.0 if m % 2 == 0 else -1.0))
-        per_axis.append(opts)
+    # per lateral axis: the images (m, sign) with coordinate y' = sign * y + m W (m = 0: the particle itself)
+    if planes == "all":
+        mmax = int(np.ceil(radius / W)) + 1
+        opts = [(0, 1.0)] + [(m, 1.0 if m % 2 == 0 else -1.0) for m in range(-mmax, mmax + 1) if m != 0]
+    else:
+        opts = [(0, 1.0), (-1, -1.0)]  # the mirror about y = -a alone: y' = -y - W
+    combos = [[o] for o in opts] if len(lateral_axes) == 1 else [[o1, o2] for o1 in opts for o2 in opts]
     Xs, srcs, signs = [], [], []
     n = lat.n
     idx = np.arange(n)
-    combos = [[o] for o in per_axis[0]] if len(per_axis) == 1 else [[o1, o2] for o1 in per_axis[0] for o2 in per_axis[1]]
+    lo, hi = (-a - radius, a + radius) if planes == "all" else (-a - radius, a)
     for combo in combos:
         if all(m == 0 for m, _ in combo):
             continue
@@ -127,13 +130,13 @@ def symmetry_images(lat: Lattice, radius: float):
         for ax, (m, s) in zip(lateral_axes, combo):
             Xi[:, ax] = s * lat.X[:, ax] + m * W
             sg[ax] = s
-            keep &= np.abs(Xi[:, ax]) < a + radius
+            keep &= (Xi[:, ax] > lo) & (Xi[:, ax] < hi)
         if np.any(keep):
             Xs.append(Xi[keep])
             srcs.append(idx[keep])
             signs.append(np.tile(sg, (int(keep.sum()), 1)))
     if not Xs:
-        return np.zeros((0, 3)), np.zeros(0, np.int64), np.zeros((0, 3))
+        return empty
     return np.concatenate(Xs), np.concatenate(srcs).astype(np.int64), np.concatenate(signs)
 
 

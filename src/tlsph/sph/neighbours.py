@@ -107,11 +107,12 @@ def _corrected(indptr, nbr, code, gradw, AinvT, g, gbs):
                 gbs[k, a] = AinvT[j, a, 0] * m0 + AinvT[j, a, 1] * m1 + AinvT[j, a, 2] * m2
 
 
-def build(lat: Lattice, h: float, kernel: str = "cubic", volume: np.ndarray | None = None) -> Neighbours:
-    """Neighbour list, images and corrected gradients of a lattice for support radius 2h."""
+def build(lat: Lattice, h: float, kernel: str = "cubic", volume: np.ndarray | None = None,
+          planes: str = "all") -> Neighbours:
+    """Neighbour list, images across the symmetry ``planes`` and corrected gradients, support radius 2h."""
     n = lat.n
     radius = 2.0 * h
-    Xg, src, sign = symmetry_images(lat, radius)
+    Xg, src, sign = symmetry_images(lat, radius, planes)
     pts = np.concatenate([lat.X, Xg]) if len(Xg) else lat.X
     tree_all = cKDTree(pts)
     tree_real = cKDTree(lat.X)

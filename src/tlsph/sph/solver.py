@@ -54,19 +54,55 @@ class SPHModel:
         self.U = np.zeros(n)
         self.work = np.zeros(n)
         self.axis_idx = axis_indices(self.lat)
+        self.av_alpha, self.av_beta = s.av_alpha, s.av_beta
+        self.hourglass, self.xsph = s.hourglass, s.xsph
+        self.rho0, self.M = m.density, d.M
+        self.mu_max = np.zeros(n)
+        self._vx = np.zeros((n, 3))
+        # XSPH smooths the free particles' motion only: the driven ones move exactly at +-v
+        self._prescribed_mask_complement = self.free.copy()
+        self._dt_hourglass = np.inf
+        if self.hourglass > 0:
+            nb_ = self.nb
+            bound = equations.hourglass_stiffness_bound(nb_.indptr, nb_.dX, self.V, nb_.nbr, nb_.kernel, nb_.dim,
+                                                        nb_.h)
+            self._dt_hourglass = 2.0 / np.sqrt(2.0 * self.hourglass * self.M / self.rho0 * bound)
 
     # -- Model protocol -------------------------------------------------------------------------------------------
     def stable_dt(self) -> float:
-        return self.dp / self.c_e
+        """min(dp / (c_e + 0.6 (alpha c_e + beta max mu)), 2 / omega_hg).
+
+        The first is the acoustic step with Monaghan's viscous correction; the second bounds the hourglass
+        forces' largest frequency, omega_hg^2 <= 2 hg (M/rho0) max_i sum_j V_j W_ij/|X_ij|^2 (Gershgorin), which
+        governs only for strong hourglass control (hg above about 4 at lambda 1.3).
+        """
+        c = self.c_e
+        if self.av_alpha > 0 or self.av_beta > 0:
+            c += 0.6 * (self.av_alpha * self.c_e + self.av_beta * float(self.mu_max.max()))
+        return min(self.dp / c, self._dt_hourglass)
 
     def forces(self, u, v, x, t, dt, f_stress, f_visc, f_stab) -> None:
         nb_, mp = self.nb, self.mp
+        if self.xsph > 0:
+            equations.xsph_velocity(nb_.indptr, nb_.nbr, nb_.code, nb_.dX, self.V, v, self.omega, nb_.kernel,
+                                    nb_.dim, nb_.h, self.xsph, self._vx)
+            self._vx *= self._prescribed_mask_complement
+            self._vx += v * (1.0 - self._prescribed_mask_complement)
+            x += dt * self._vx
+        else:
+            x[:] = u
         equations.deformation_gradient(nb_.indptr, nb_.nbr, nb_.code, nb_.g, self.V, u, self.F)
         materials.update_tensor(self.F, self.eps, self.sig, self.kappa, self.omega, self.U, self.work, mp.model,
                                 mp.lam, mp.mu, mp.eps_i, mp.eps_f, mp.compression_damage)
-        equations.stress_forces(nb_.indptr, nb_.nbr, nb_.code, nb_.g, nb_.gbs, self.V, self.sig, f_stress)
-        f_visc[:] = 0.0
-        f_stab[:] = 0.0
+        if self.av_alpha > 0 or self.av_beta > 0 or self.hourglass > 0:
+            equations.pair_forces(nb_.indptr, nb_.nbr, nb_.code, nb_.g, nb_.gbs, nb_.dX, self.V, self.sig, self.F,
+                                  u, x, v, self.omega, nb_.kernel, nb_.dim, nb_.h, self.rho0, self.c_e,
+                                  self.av_alpha, self.av_beta, self.hourglass, self.M, f_stress, f_visc, f_stab,
+                                  self.mu_max)
+        else:
+            equations.stress_forces(nb_.indptr, nb_.nbr, nb_.code, nb_.g, nb_.gbs, self.V, self.sig, f_stress)
+            f_visc[:] = 0.0
+            f_stab[:] = 0.0
 
     def stored_energy(self) -> float:
         return float(self.V @ self.U)
@@ -77,7 +113,7 @@ class SPHModel:
     def axis(self, u, v, x) -> dict[str, np.ndarray]:
         i = self.axis_idx
         return {
-            "x": self.lat.X[i, 0].copy(), "u": u[i, 0].copy(), "v": v[i, 0].copy(),
+            "x": self.lat.X[i, 0].copy(), "u": (x if self.xsph > 0 else u)[i, 0].copy(), "v": v[i, 0].copy(),
             "eps": self.eps[i, 0, 0].copy(), "sigma": self.sig[i, 0, 0].copy(), "omega": self.omega[i].copy(),
             "sigma_lat": self.sig[i, 1, 1].copy(),
         }
@@ -97,7 +133,8 @@ class SPHModel:
                 "n_pairs": self.nb.n_pairs}
 
     def stable_dt_estimate(self, iterations: int = 200, seed: int = 0) -> float:
-        """2 / omega_max of the linear elastic stress operator, by power iteration on M^-1 K (free DOFs)."""
+        """2 / omega_max of the linear elastic operator (stress and hourglass forces), by power iteration on
+        M^-1 K over the free DOFs."""
         rng = np.random.default_rng(seed)
         u = rng.standard_normal((self.n, 3)) * self.free
         f = np.zeros((self.n, 3))
@@ -110,8 +147,9 @@ class SPHModel:
             self.sig[:] = 0.0
             self.kappa[:] = 0.0
             self.omega[:] = 0.0
-            self.forces(u, z, z, 0.0, 0.0, f, z.copy(), z.copy())
-            w = -(f / self.mass[:, None]) * self.free
+            fh = np.zeros_like(f)
+            self.forces(u, z, z.copy(), 0.0, 0.0, f, z.copy(), fh)
+            w = -((f + fh) / self.mass[:, None]) * self.free
             lam = float(np.vdot(u, w) / np.vdot(u, u))
             u = w
         self.kappa, self.omega, self.eps, self.sig, self.work = saved
