@@ -140,11 +140,41 @@ class Config(BaseModel):
         return hashlib.sha256(s.encode()).hexdigest()[:16]
 
 
+_SECTION_MODELS: dict[str, type[_Section]] = {
+    "geometry": Geometry, "material": Material, "load": Load, "solver": Solver, "output": Output,
+}
+
 # -- building and validating --------------------------------------------------------------------------------
 
 
 def _pretty_msg(msg: str) -> str:
     return msg.replace("Input should be", "must be").replace("Value error, ", "")
+
+
+_BOUND_ERRORS = ("greater_than", "greater_than_equal", "less_than", "less_than_equal")
+
+
+def _allowed_range(loc: list[str]) -> str | None:
+    """The full allowed interval of a bounded numeric key, e.g. ``0 < solver.cfl <= 1``."""
+    if len(loc) != 2 or loc[0] not in SECTIONS:
+        return None
+    model = _SECTION_MODELS[loc[0]]
+    f = model.model_fields.get(loc[1]) or next(
+        (fi for fi in model.model_fields.values() if fi.alias == loc[1]), None
+    )
+    if f is None:
+        return None
+    lo = hi = ""
+    for m in f.metadata:
+        for attr, text in (("gt", "{} < "), ("ge", "{} <= ")):
+            if getattr(m, attr, None) is not None:
+                lo = text.format(getattr(m, attr))
+        for attr, text in (("lt", " < {}"), ("le", " <= {}")):
+            if getattr(m, attr, None) is not None:
+                hi = text.format(getattr(m, attr))
+    if not (lo or hi):
+        return None
+    return f"{lo}{'.'.join(loc)}{hi}"
 
 
 def _errors_from_pydantic(err: ValidationError, data: dict) -> InputErrors:
@@ -156,9 +186,7 @@ def _errors_from_pydantic(err: ValidationError, data: dict) -> InputErrors:
         if e["type"] == "extra_forbidden":
             sec = loc[0] if len(loc) > 1 else None
             if sec in SECTIONS:
-                model = {"geometry": Geometry, "material": Material, "load": Load, "solver": Solver, "output": Output}[
-                    sec
-                ]
+                model = _SECTION_MODELS[sec]
                 allowed = ", ".join(f.alias or n for n, f in model.model_fields.items())
                 out.append(InputError(key, value, f"unknown key; [{sec}] accepts: {allowed}"))
             else:
@@ -166,7 +194,9 @@ def _errors_from_pydantic(err: ValidationError, data: dict) -> InputErrors:
             continue
         if isinstance(value, dict):
             value = "{...}"
-        out.append(InputError(key, value, _pretty_msg(e["msg"])))
+        msg = _pretty_msg(e["msg"])
+        rng = _allowed_range(loc) if e["type"] in _BOUND_ERRORS else None
+        out.append(InputError(key, value, f"{msg} (allowed: {rng})" if rng else msg))
     return InputErrors(out)
 
 
@@ -178,14 +208,14 @@ def _check_relations(cfg: Config) -> None:
         errs.append(InputError("material.eps_f", m.eps_f, f"must be greater than material.eps_i = {m.eps_i}"))
     if s.h is not None and s.lambda_ is not None:
         errs.append(InputError("solver.h", s.h, f"give solver.h or solver.lambda, not both (lambda = {s.lambda_})"))
-    if s.method == "sph":
+    if s.method == "sph" and (s.h is None) != (s.lambda_ is None):  # exactly one given: check h >= dp
         dp = g.length / g.n_x
-        if s.h is None and s.lambda_ is None:
-            errs.append(InputError("solver.h", None, "method 'sph' needs exactly one of solver.h [mm] or solver.lambda"))
-        elif s.h is not None and s.h < dp * (1 - 1e-12):
+        if s.h is not None and s.h < dp * (1 - 1e-12):
             errs.append(InputError("solver.h", s.h, f"must be >= dp = length/n_x = {dp:.6g} mm"))
         elif s.lambda_ is not None and s.lambda_ < 1 - 1e-12:
             errs.append(InputError("solver.lambda", s.lambda_, "must be >= 1 (h >= dp)"))
+    elif s.method == "sph" and s.h is None:
+        errs.append(InputError("solver.h", None, "method 'sph' needs exactly one of solver.h [mm] or solver.lambda"))
     if s.method == "fe" and g.dimension != 1:
         errs.append(InputError("geometry.dimension", g.dimension, "method 'fe' is the 1D uniaxial-strain bar: must be 1"))
     if not o.times:
@@ -196,8 +226,48 @@ def _check_relations(cfg: Config) -> None:
             break
     if not any(abs(t - o.report_time) < 1e-12 for t in o.times):
         errs.append(InputError("output.report_time", o.report_time, f"must be one of output.times = {o.times}"))
+    if not errs:
+        errs.extend(_check_scales(cfg))
     if errs:
         raise InputErrors(errs)
+
+
+def _positive_finite(*values: float) -> bool:
+    return all(math.isfinite(v) and v > 0 for v in values)
+
+
+def _check_scales(cfg: Config) -> list[InputError]:
+    """Finite inputs whose derived scales (modulus, wave speed, spacing, time step) overflow or vanish."""
+    g, m, s = cfg.geometry, cfg.material, cfg.solver
+    physical = "use values in a physical range (units mm, tonne, s, MPa)"
+    try:
+        M = m.young * (1 - m.poisson) / ((1 + m.poisson) * (1 - 2 * m.poisson))
+    except ArithmeticError:
+        M = math.inf
+    if not _positive_finite(M):
+        return [InputError("material.young", m.young, f"with material.poisson = {m.poisson:g} the P-wave modulus "
+                           f"M = E(1-nu)/((1+nu)(1-2nu)) must be finite and positive; {physical}")]
+    try:
+        c_e = math.sqrt(M / m.density)
+    except ArithmeticError:
+        c_e = math.inf
+    if not _positive_finite(c_e):
+        return [InputError("material.density", m.density, f"with M = {M:g} MPa the wave speed c_e = sqrt(M/rho) "
+                           f"must be finite and positive; {physical}")]
+    try:
+        dp = g.length / g.n_x
+        h = s.h if s.h is not None else (s.lambda_ or 1.0) * dp
+        section = (g.n_t * dp) ** (g.dimension - 1)
+        t_c = (g.length / 2) / c_e
+        dt = s.cfl * dp / c_e
+        ok = _positive_finite(dp, h, section, t_c, dt, cfg.output.end_time * t_c / dt)
+    except ArithmeticError:
+        ok = False
+    if not ok:
+        return [InputError("geometry.length", g.length, f"with geometry.n_x = {g.n_x} and c_e = {c_e:g} mm/s the "
+                           "particle spacing, cross-section, L/c_e and time step must be finite and positive; "
+                           f"{physical}")]
+    return []
 
 
 def make_config(data: dict | None = None) -> Config:

@@ -1,0 +1,19 @@
+"""docs/cases.md is generated from the case registry (`tlsph cases --markdown > docs/cases.md`): keep it in step."""
+
+from pathlib import Path
+
+from tlsph import cases
+
+DOC = Path(__file__).resolve().parents[1] / "docs" / "cases.md"
+
+
+def test_cases_md_matches_the_registry():
+    assert DOC.read_text(encoding="utf-8") == cases.markdown(), (
+        "docs/cases.md is out of date: regenerate it with `.venv/bin/tlsph cases --markdown > docs/cases.md`"
+    )
+
+
+def test_cases_md_lists_every_case():
+    text = DOC.read_text(encoding="utf-8")
+    for name in cases.REGISTRY:
+        assert f"| `{name}` |" in text, name
