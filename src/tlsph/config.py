@@ -38,6 +38,12 @@ class Geometry(_Section):
     driven_thickness: float = Field(
         2.0, gt=0, le=20, description="thickness of each driven end layer, in units of h (SPH); at least 2 by default"
     )
+    symmetry_planes: Literal["all", "lower", "none"] = Field(
+        "all", description="SPH 2D/3D: mirror planes on all long faces, on y=-a (and z=-a) only, or none"
+    )
+    lateral_motion: Literal["restricted", "free"] = Field(
+        "restricted", description="SPH 2D/3D: restrict lateral motion (uniaxial strain, the paper's) or not"
+    )
 
 
 class Material(_Section):

@@ -32,7 +32,7 @@ class SPHModel:
         g, m, s = cfg.geometry, cfg.material, cfg.solver
         self.cfg, self.derived = cfg, d
         self.lat = lattice or bar_lattice(g.length, g.n_x, g.dimension, g.n_t, d.n_driven_layers)
-        self.nb = neighbours or build(self.lat, d.h, s.kernel)
+        self.nb = neighbours or build(self.lat, d.h, s.kernel, planes=g.symmetry_planes)
         n = self.n = self.lat.n
         self.V = np.full(n, self.lat.volume)
         self.mass = m.density * self.V
@@ -41,6 +41,8 @@ class SPHModel:
         kind = self.lat.kind
         self.free = np.zeros((n, 3))
         self.free[kind == FREE, 0] = 1.0
+        if g.lateral_motion == "free":
+            self.free[:, 1:g.dimension] = 1.0  # the driven layers move laterally too: only their axial speed is set
         self.v_dir = np.zeros((n, 3))
         self.v_dir[kind == DRIVEN_LEFT, 0] = -cfg.load.velocity
         self.v_dir[kind == DRIVEN_RIGHT, 0] = cfg.load.velocity

@@ -1,0 +1,156 @@
+"""Explicit finite elements for the bar in uniaxial strain, as a :class:`tlsph.integrate.Model`.
+
+Mesh: ``geometry.n_x`` two-node linear elements on [-L, L], dx = 2L/n_x, nodes X_i = -L + i dx
+(:func:`tlsph.geometry.bar_mesh`). One integration point per element: the 1D equivalent of the laterally
+constrained one-point 8-node hexahedron of DYNA3D (the lateral DOFs are prescribed zero, so an element sees
+only its axial strain and the constrained modulus M). Everything is per unit cross-section (``section`` = 1),
+so energies are in mJ/mm^2.
+
+* Lumped mass: rho dx / 2 per node per element, so m_i = rho dx inside and rho dx / 2 at the two end nodes.
+* Kinematics: B = [-1/dx, 1/dx], engineering strain eps_e = (u_{e+1} - u_e) / dx.
+* Material: :func:`tlsph.materials.update_uniaxial` with its history per element (eps_prev, sig, kappa, omega,
+  U, work); the stored energy is dx sum_e U_e, the stress work dx sum_e work_e, the damage dissipation
+  (stress work - stored energy) follows in the integrator's ledger.
+* Internal nodal forces f = -dx B^T sigma: element e adds +sigma_e to node e and -sigma_e to node e+1, i.e.
+  f_i = sigma_i - sigma_{i-1} (sigma_{-1} = sigma_{n_x} = 0).
+* Bulk viscosity (DYNA3D / LS-DYNA, 1D): with the element strain rate of the current step
+  eps_dot = (eps^{n+1} - eps^n) / dt (= (v_{e+1} - v_e)^{n+1/2} / dx), the viscous stress
+
+      sigma_v = rho l (q1 l |eps_dot| eps_dot + q2 c eps_dot),   l = dx, c = c_e = sqrt(M / rho),
+
+  acts when eps_dot < 0 (compression) or, with ``solver.bulk_viscosity_in_tension``, for every eps_dot. It has
+  the sign of eps_dot, so it always dissipates. Its nodal forces (same assembly as the stress) go into
+  ``f_visc``: the integrator books their work as viscous dissipation, apart from the material's stress work.
+  q1 = ``solver.bulk_q1`` (quadratic, default 1.5), q2 = ``solver.bulk_q2`` (linear, default 0.06).
+* Stable step (the integrator multiplies by ``solver.cfl``): dt_crit = min_e l / (Q_e + sqrt(Q_e^2 + c^2)),
+  Q_e = q2 c + q1 l |eps_dot_e| where the viscosity acts on element e (latest strain rate), Q_e = 0 elsewhere.
+  Without viscosity this is dx / c, the exact stability limit 2 / omega_max of the lumped 1D mesh
+  (omega_max = 2 c / dx); at cfl = 1 the elastic scheme reproduces d'Alembert's solution at the nodes, but it
+  is only neutrally stable there: without bulk viscosity, the odd-even mode excited by the shortened steps
+  before output times grows linearly and spreads damage over the whole bar (see the CFL table of
+  :mod:`tlsph.fe.study`). With the viscosity on, Q > 0 keeps the step below dx / c where the bar compresses.
+* Boundary conditions: the node at x = -L moves at -v, the node at x = +L at +v (``v_dir``; the integrator
+  prescribes them); y and z are prescribed zero at every node.
+
+One step costs two compiled (numba, parallel) loops over the elements and nodes plus the material update; no
+Python loop runs over elements.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from tlsph import materials
+from tlsph.config import Config, derive
+from tlsph.geometry import bar_mesh
+
+
+@nb.njit(cache=True, parallel=True)
+def _strain_viscosity(u, eps_prev, eps, rate, sig_v, dx, dt, rho, c, q1, q2, visc, tension):
+    """Element strain, strain rate and bulk-viscosity stress; returns the critical step min_e l/(Q + sqrt(Q^2+c^2))."""
+    ne = eps.shape[0]
+    inv_dx = 1.0 / dx
+    dt_min = dx / c
+    for e in nb.prange(ne):
+        en = (u[e + 1, 0] - u[e, 0]) * inv_dx
+        r = (en - eps_prev[e]) / dt if dt > 0.0 else 0.0
+        eps[e] = en
+        rate[e] = r
+        s = 0.0
+        q = 0.0
+        if visc and (r < 0.0 or tension):
+            a = abs(r)
+            s = rho * dx * (q1 * dx * a * r + q2 * c * r)
+            q = q2 * c + q1 * dx * a
+        sig_v[e] = s
+        dte = dx / (q + math.sqrt(q * q + c * c))
+        dt_min = min(dt_min, dte)
+    return dt_min
+
+
+@nb.njit(cache=True, parallel=True)
+def _assemble(sig, sig_v, f_stress, f_visc, f_stab):
+    """f_i = s_i - s_{i-1} (axial; s_{-1} = s_{ne} = 0) for the material and the viscous stress; y, z and the
+    stabilisation force (none in FE) zero. One pass over the nodes (the step is memory bound at 1e6 elements)."""
+    nn = f_stress.shape[0]
+    ne = nn - 1
+    for i in nb.prange(nn):
+        a = sig[i] if i < ne else 0.0
+        b = sig[i - 1] if i > 0 else 0.0
+        av = sig_v[i] if i < ne else 0.0
+        bv = sig_v[i - 1] if i > 0 else 0.0
+        f_stress[i, 0] = a - b
+        f_stress[i, 1] = 0.0
+        f_stress[i, 2] = 0.0
+        f_visc[i, 0] = av - bv
+        f_visc[i, 1] = 0.0
+        f_visc[i, 2] = 0.0
+        f_stab[i, 0] = 0.0
+        f_stab[i, 1] = 0.0
+        f_stab[i, 2] = 0.0
+
+
+class FEModel:
+    """State and operators of one explicit FE run (see the module docstring)."""
+
+    def __init__(self, cfg: Config):
+        d = derive(cfg)
+        g, m, s = cfg.geometry, cfg.material, cfg.solver
+        self.cfg, self.derived = cfg, d
+        self.mesh = bar_mesh(g.length, g.n_x)
+        self.dx = self.mesh.dx
+        ne = self.ne = self.mesh.n_elements
+        n = self.n = ne + 1
+        self.rho = m.density
+        self.c_e = d.c_e
+        self.M = d.M
+        self.section = 1.0
+        self.mass = np.full(n, self.rho * self.dx)
+        self.mass[0] = self.mass[-1] = 0.5 * self.rho * self.dx
+        self.free = np.zeros((n, 3))
+        self.free[1:-1, 0] = 1.0
+        self.v_dir = np.zeros((n, 3))
+        self.v_dir[0, 0] = -cfg.load.velocity
+        self.v_dir[-1, 0] = cfg.load.velocity
+        self.mp = materials.params_from_config(m)
+        self.visc = bool(s.bulk_viscosity)
+        self.visc_tension = bool(s.bulk_viscosity_in_tension)
+        self.q1, self.q2 = float(s.bulk_q1), float(s.bulk_q2)
+        z = lambda: np.zeros(ne)  # noqa: E731
+        self.eps, self.eps_prev, self.sig, self.kappa, self.omega, self.U, self.work = (z() for _ in range(7))
+        self.rate, self.sig_v = z(), z()
+        self._dt_crit = self.dx / self.c_e
+        self.centres = self.mesh.centres
+
+    # -- Model protocol -------------------------------------------------------------------------------------------
+    def stable_dt(self) -> float:
+        """min_e l / (Q_e + sqrt(Q_e^2 + c^2)) from the latest strain rates (dx / c_e without viscosity)."""
+        return self._dt_crit
+
+    def forces(self, u, v, x, t, dt, f_stress, f_visc, f_stab) -> None:
+        mp = self.mp
+        self._dt_crit = _strain_viscosity(u, self.eps_prev, self.eps, self.rate, self.sig_v, self.dx, float(dt),
+                                          self.rho, self.c_e, self.q1, self.q2, self.visc, self.visc_tension)
+        materials.update_uniaxial(self.eps, self.eps_prev, self.sig, self.kappa, self.omega, self.U, self.work,
+                                  mp.model, mp.M, mp.eps_i, mp.eps_f, mp.compression_damage)
+        _assemble(self.sig, self.sig_v, f_stress, f_visc, f_stab)
+
+    def stored_energy(self) -> float:
+        return float(self.dx * np.sum(self.U))
+
+    def stress_work(self) -> float:
+        return float(self.dx * np.sum(self.work))
+
+    def axis(self, u, v, x) -> dict[str, np.ndarray]:
+        return {
+            "x": self.centres.copy(), "u": 0.5 * (u[1:, 0] + u[:-1, 0]), "v": 0.5 * (v[1:, 0] + v[:-1, 0]),
+            "eps": self.eps.copy(), "sigma": self.sig.copy(), "omega": self.omega.copy(),
+        }
+
+    # -- info -----------------------------------------------------------------------------------------------------------
+    @property
+    def counts(self) -> dict[str, int]:
+        return {"n_free": self.n - 2, "n_driven": 2, "n_ghost": 0, "n_pairs": 0}

@@ -1,0 +1,406 @@
+"""The FE mesh-sensitivity study (paper Section 4.3, Figs. 11-17) and the time-step and bulk-viscosity table.
+
+>>> from pathlib import Path
+>>> from tlsph.fe.study import mesh_study
+>>> numbers = mesh_study(Path("study-fe"), quick=True)
+
+Every run goes through :func:`run_cached` into its own folder ``out_dir/runs/<name>`` (result.h5, profile.csv,
+summary.json); a folder whose summary says ``complete`` with the config hash of the requested run is read back
+instead of run again. Figures (PNG) go to ``out_dir/figures``, the tables to ``out_dir/fe_study.md``.
+
+* Mesh study: the paper's meshes of 31, 101, 151 and 201 elements at 1e5 mm/s (cases ``fe-N``), compared with the
+  exact solution at t = 1.5 L/c_e: stress against strain of the central element (Fig. 11), damage (Fig. 12),
+  u, eps and sigma along the bar (Figs. 13-15), internal energy = elastic + dissipated by damage (Fig. 16), strain
+  along the bar as a colour strip per mesh (Fig. 17). The same meshes at the paper's 7e4 mm/s (``paper-fe-N``)
+  are tabulated: there the continuum does not soften (2v/c_e = 0.0203 < eps_i = 0.022), so any damage comes
+  from the overshoot behind the discrete wave fronts.
+* Elastic convergence: relative L2 error of u at 1.5 L/c_e on the element centres, and its observed order.
+* Time step and viscosity: for 1e5 and 7e4 mm/s, meshes 101/201/401/801 (quick: 101/201), CFL 0.5, 0.9, 1.0
+  and bulk viscosity off / on in compression (the default) / on in tension too: counts and widths of the
+  damaged zone (omega > 0.99 and > 0.01), the crack opening and the energies.
+
+Units: mm, tonne, s, N, MPa, mJ; energies per mm^2 of cross-section.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from tlsph import measures as ms
+from tlsph.analytic import Bar
+from tlsph.config import derive, load_config
+from tlsph.results import Result, load_result, read_summary
+
+PAPER_MESHES = (31, 101, 151, 201)
+TABLE_MESHES = (101, 201, 401, 801)
+QUICK_TABLE_MESHES = (101, 201)
+CFLS = (0.5, 0.9, 1.0)
+VISCOSITY = {  # name: solver overrides
+    "off": {"solver.bulk_viscosity": False},
+    "compression": {"solver.bulk_viscosity": True, "solver.bulk_viscosity_in_tension": False},
+    "tension": {"solver.bulk_viscosity": True, "solver.bulk_viscosity_in_tension": True},
+}
+VELOCITIES = {"fe": "1e5 mm/s", "paper-fe": "7e4 mm/s"}
+REGISTERED = (31, 101, 151, 201)
+
+
+SERIAL_BELOW = 100_000  # 1D runs with fewer points than this run on one numba thread
+
+
+@contextlib.contextmanager
+def threads_for(cfg):
+    """One numba thread for a small 1D run (restored afterwards), else leave the thread count alone.
+
+    A 1D run of a few hundred points takes ~10 microseconds of work per compiled kernel call; the parallel launch
+    costs more than that, and on a loaded machine (other processes on the cores) each launch can stall for
+    ~0.5 ms: a 800-element FE run took 2-6 s on two threads and 0.25 s on one.
+    """
+    import numba
+
+    old = numba.get_num_threads()
+    small = cfg.geometry.dimension == 1 and cfg.geometry.n_x < SERIAL_BELOW
+    if small:
+        numba.set_num_threads(1)
+    try:
+        yield
+    finally:
+        if small:
+            numba.set_num_threads(old)
+
+
+def run_cached(spec, overrides: dict | list | None, out: str | Path) -> Result:
+    """Run ``spec`` with ``overrides`` into the folder ``out``, or read it back if it already holds that run.
+
+    The folder is reused when its summary.json says ``status: complete`` and carries the ``config_hash`` of
+    ``load_config(spec, overrides)`` (the physics config: the case name does not enter), and its result.h5 reads.
+    Note that the hash covers the config, not the code: delete the folder after changing a solver.
+    Small 1D runs use one numba thread (:func:`threads_for`).
+    """
+    from tlsph import runner
+
+    cfg = load_config(spec, overrides)
+    out = Path(out)
+    s = read_summary(out)
+    if s is not None and s.get("status") == "complete" and s.get("config_hash") == cfg.hash:
+        try:
+            return load_result(out)
+        except (OSError, KeyError, ValueError):
+            pass
+    with threads_for(cfg):
+        return runner.run(spec, overrides, out=out)
+
+
+# -- run specifications -------------------------------------------------------------------------------------------
+
+
+def _spec(base: str, n: int, cfl: float | None = None, visc: str | None = None) -> tuple[str, str, dict]:
+    """(folder name, case spec, overrides) of the FE run of ``base`` ("fe" or "paper-fe") with n elements."""
+    default = (cfl is None or cfl == 0.9) and (visc is None or visc == "compression")
+    name = f"{base}-{n}" if default else f"{base}-{n}-cfl{cfl:g}-visc-{visc}"
+    spec = f"{base}-{n}" if n in REGISTERED else f"{base}-101"
+    ov: dict[str, Any] = {"geometry.n_x": n, "case": name}
+    if not default:
+        ov["solver.cfl"] = float(cfl)
+        ov.update(VISCOSITY[visc])
+        v = VELOCITIES[base]
+        ov["description"] = f"explicit FE, {n} two-node elements, {v}, CFL {cfl:g}, bulk viscosity {visc}"
+    elif n not in REGISTERED:
+        ov["description"] = f"explicit FE, {n} two-node elements, {VELOCITIES[base]}"
+    return name, spec, ov
+
+
+def _run(runs: Path, base: str, n: int, cfl=None, visc=None, extra: dict | None = None, suffix: str = "") -> Result:
+    name, spec, ov = _spec(base, n, cfl, visc)
+    if extra:
+        ov.update(extra)
+        name = name + suffix
+        ov["case"] = name
+    return run_cached(spec, ov, runs / name)
+
+
+def _label(res: Result) -> str:
+    d = derive(res.config)
+    return f"n = {res.config.geometry.n_x}, dx = {d.dp:.3g} mm"
+
+
+def _key_numbers(res: Result) -> dict[str, Any]:
+    """Softening measures of one run at its report time (see the module docstring)."""
+    cfg, s = res.config, res.summary
+    d = derive(cfg)
+    p = res.report
+    t = cfg.output.report_time * d.t_c
+    bar = Bar.from_config(cfg)
+    exact_open = bar.opening(t)
+    u_ex, _, _, _ = bar.fields(p["x"], t)
+    outside = np.abs(p["x"]) >= 5 * d.dp
+    out = {
+        "n": cfg.geometry.n_x, "dx": d.dp, "cfl": cfg.solver.cfl, "steps": s["steps"],
+        "peak_damage": s["peak_damage"], "count_full": s["count_full"], "count_1pct": s["count_1pct"],
+        "width_full": s["width_full"], "width_1pct": s["width_1pct"], "crack_opening": s["crack_opening"],
+        "crack_opening_exact": exact_open,
+        "crack_opening_error": (s["crack_opening"] - exact_open) / exact_open if exact_open > 0 else None,
+        "max_strain": float(np.max(p["eps"])),
+        "max_strain_over_eps_f": float(np.max(p["eps"])) / cfg.material.eps_f,
+        "u_l2_outside_5dx": ms.rel_l2(p["u"][outside], u_ex[outside]),
+        "dissipated_damage": s["dissipated_damage"], "dissipated_viscosity": s["dissipated_viscosity"],
+        "external_work": s["external_work"], "energy_error": s["energy_error"], "wall_s": s["wall_s"],
+    }
+    return out
+
+
+# -- figures --------------------------------------------------------------------------------------------------------
+
+
+def _exact_grid(cfg, t: float) -> np.ndarray:
+    bar = Bar.from_config(cfg)
+    L = bar.L
+    bp = bar.breakpoints(t)
+    eps = 1e-9 * L
+    x = np.concatenate([np.linspace(-L, L, 2001), bp - eps, bp + eps])
+    return np.unique(np.clip(x, -L, L))
+
+
+def _figures(results: list[Result], fig_dir: Path) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    paths: list[Path] = []
+    cfg0 = results[0].config
+    d0 = derive(cfg0)
+    t_rep = cfg0.output.report_time
+    t = t_rep * d0.t_c
+    bar = Bar.from_config(cfg0)
+    eps_i, eps_f = cfg0.material.eps_i, cfg0.material.eps_f
+    v_txt = f"v = {cfg0.load.velocity:.0e} mm/s"
+
+    def save(fig, name):
+        p = fig_dir / name
+        fig.savefig(p, dpi=130, bbox_inches="tight")
+        plt.close(fig)
+        paths.append(p)
+
+    # Fig. 11: stress-strain of the central element
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4.2))
+    e_law = np.linspace(0, eps_f, 200)
+    s_law = np.where(e_law <= eps_i, d0.M * e_law, d0.M * eps_i * (eps_f - e_law) / (eps_f - eps_i))
+    for ax, zoom in zip(axs, (False, True)):
+        for r in results:
+            h = r.history
+            ax.plot(h["centre_strain"], h["centre_stress"], lw=1.2, label=_label(r))
+        ax.plot(e_law, s_law, "k--", lw=1, label="material law (loading path)")
+        ax.set_xlabel("strain of the central element [-]")
+        ax.set_ylabel("stress of the central element [MPa]")
+        if zoom:
+            ax.set_xlim(0, 1.5 * eps_f)
+            ax.set_title("zoom, 0 <= eps <= 1.5 eps_f")
+        else:
+            ax.set_xscale("log")
+            ax.set_xlim(1e-3, None)
+            ax.set_title(f"central element, whole run (log strain axis; {v_txt})", fontsize=10)
+        ax.grid(alpha=0.3)
+    axs[0].legend(fontsize=8)
+    save(fig, "fig11_centre_stress_strain.png")
+
+    # Fig. 12: damage along the bar
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for r in results:
+        p = r.report
+        ax.step(p["x"], p["omega"], where="mid", lw=1.2, label=_label(r))  # one value per element
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("damage omega [-]")
+    ax.set_title(f"damage at t = {t_rep:g} L/c_e ({v_txt})")
+    ax.set_xlim(-20, 20)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    save(fig, "fig12_damage.png")
+
+    # Figs. 13-15: u, eps, sigma against the exact solution
+    xg = _exact_grid(cfg0, t)
+    u_ex, _, e_ex, s_ex = bar.fields(xg, t)
+    for key, ex, ylab, name, fig_no in (
+        ("u", u_ex, "u [mm]", "fig13_displacement.png", 13),
+        ("eps", e_ex, "eps [-]", "fig14_strain.png", 14),
+        ("sigma", s_ex, "sigma [MPa]", "fig15_stress.png", 15),
+    ):
+        fig, ax = plt.subplots(figsize=(8, 4.4))
+        ax.plot(xg, ex, "k-", lw=2, alpha=0.6, label="exact (Bazant & Belytschko, uniaxial strain)")
+        for r in results:
+            p = r.report
+            lab = _label(r)
+            if key == "eps":
+                lab += f" (max eps = {np.max(p['eps']):.3g})"
+            ax.plot(p["x"], p[key], "-", lw=1, marker=".", ms=3, label=lab)
+        if key == "eps":
+            ax.set_ylim(-0.005, 2.2 * eps_f)
+            ax.set_title(f"strain at t = {t_rep:g} L/c_e; the exact strain has a Dirac delta at x = 0 "
+                         f"(crack opening {bar.opening(t):.3g} mm), clipped", fontsize=9)
+        else:
+            ax.set_title(f"{key} at t = {t_rep:g} L/c_e ({v_txt})")
+        ax.set_xlabel("x [mm]")
+        ax.set_ylabel(ylab)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+        save(fig, name)
+
+    # Fig. 16: internal energy
+    fig, ax = plt.subplots(figsize=(7.5, 4.4))
+    tt = np.linspace(0, min(2.0, cfg0.output.end_time), 201)
+    ax.plot(tt, [bar.energies(x * d0.t_c)["elastic"] for x in tt], "k-", lw=2, alpha=0.6,
+            label="exact (elastic; no dissipation)")
+    for r in results:
+        h = r.history
+        line, = ax.plot(h["time_c"], h["elastic"] + h["dissipated_damage"], lw=1.3, label=_label(r))
+        ax.plot(h["time_c"], h["dissipated_damage"], ":", lw=1, color=line.get_color())
+    ax.set_xlabel("t / (L/c_e)")
+    ax.set_ylabel("internal energy [mJ/mm^2]")
+    ax.set_title("internal energy = elastic + dissipated by damage (dotted: dissipated)", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    save(fig, "fig16_internal_energy.png")
+
+    # Fig. 17: strain strips
+    from tlsph.geometry import bar_mesh
+
+    fig, axs = plt.subplots(1, 2, figsize=(12, 0.8 + 0.7 * len(results)), gridspec_kw={"width_ratios": [3, 2]})
+    mappable = None
+    for ax, xlim in zip(axs, ((-d0.L, d0.L), (-12.0, 12.0))):
+        for k, r in enumerate(results):
+            g = r.config.geometry
+            nodes = bar_mesh(g.length, g.n_x).nodes
+            mappable = ax.pcolormesh(nodes, [k, k + 0.8], r.report["eps"][None, :], cmap="viridis", vmin=0.0,
+                                     vmax=eps_f, shading="flat")
+        ax.set_yticks([k + 0.4 for k in range(len(results))])
+        ax.set_yticklabels([_label(r) for r in results] if ax is axs[0] else [], fontsize=8)
+        ax.set_xlim(*xlim)
+        ax.set_xlabel("x [mm]")
+    axs[0].set_title(f"strain at t = {t_rep:g} L/c_e (colour clipped at eps_f = {eps_f:g})", fontsize=9)
+    axs[1].set_title("zoom |x| < 12 mm", fontsize=9)
+    fig.colorbar(mappable, ax=axs, label="eps [-]", extend="max")
+    save(fig, "fig17_strain_strips.png")
+    return paths
+
+
+# -- the study --------------------------------------------------------------------------------------------------------
+
+
+def _fmt(x, spec=".4g") -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, (int, np.integer)):
+        return str(int(x))
+    return format(float(x), spec)
+
+
+def mesh_study(out_dir: Path, quick: bool = False) -> dict:
+    """Run the FE mesh study, write figures and tables under ``out_dir``; return the key numbers."""
+    t0 = time.perf_counter()
+    out_dir = Path(out_dir)
+    runs = out_dir / "runs"
+    runs.mkdir(parents=True, exist_ok=True)
+    numbers: dict[str, Any] = {"quick": quick}
+
+    # mesh study, both velocities (the paper meshes plus the table meshes at the default CFL and viscosity)
+    meshes = sorted(set(PAPER_MESHES) | set(QUICK_TABLE_MESHES if quick else TABLE_MESHES))
+    soft: dict[str, dict[int, dict]] = {}
+    paper_results: list[Result] = []
+    for base in VELOCITIES:
+        soft[base] = {}
+        for n in meshes:
+            r = _run(runs, base, n)
+            soft[base][n] = _key_numbers(r)
+            if base == "fe" and n in PAPER_MESHES:
+                paper_results.append(r)
+    numbers["softening_1e5"] = soft["fe"]
+    numbers["softening_7e4"] = soft["paper-fe"]
+    numbers["figures"] = [str(p) for p in _figures(paper_results, out_dir / "figures")]
+
+    # elastic convergence of u
+    el_meshes = QUICK_TABLE_MESHES if quick else TABLE_MESHES
+    el: dict[int, float] = {}
+    dxs = []
+    for n in el_meshes:
+        r = _run(runs, "fe", n, extra={"material.model": "elastic"}, suffix="-elastic")
+        d = derive(r.config)
+        p = r.report
+        u_ex, _, _, _ = Bar.from_config(r.config).fields(p["x"], r.config.output.report_time * d.t_c)
+        el[n] = ms.rel_l2(p["u"], u_ex)
+        dxs.append(d.dp)
+    numbers["elastic_u_l2"] = el
+    numbers["elastic_order"] = ms.observed_order(dxs, list(el.values()))
+
+    # time step and viscosity
+    rows = []
+    for base in VELOCITIES:
+        for n in el_meshes:
+            for cfl in CFLS:
+                for visc in VISCOSITY:
+                    r = _run(runs, base, n, cfl, visc)
+                    k = _key_numbers(r)
+                    k.update({"velocity": VELOCITIES[base], "viscosity": visc})
+                    rows.append(k)
+    numbers["cfl_viscosity"] = rows
+
+    md = _markdown(numbers, soft)
+    (out_dir / "fe_study.md").write_text(md)
+    numbers["table"] = str(out_dir / "fe_study.md")
+    numbers["wall_s"] = time.perf_counter() - t0
+    return numbers
+
+
+def _markdown(numbers: dict, soft: dict) -> str:
+    cfg = load_config("fe-101")
+    d = derive(cfg)
+    lines = [
+        "# FE mesh-sensitivity study",
+        "",
+        "Explicit central-difference FE, two-node elements with one integration point (uniaxial strain), lumped mass,",
+        "local damage-linear material (Table 4-1), ends pulled at +-v. Measures at t = 1.5 L/c_e "
+        f"(L/c_e = {d.t_c:.4g} s, c_e = {d.c_e:.6g} mm/s).",
+        "Energies in mJ/mm^2. `count_full`/`width_full`: elements with omega > 0.99 and the length where the",
+        "interpolated omega exceeds 0.99; `_1pct` likewise for 0.01. Crack opening: sum dx (eps - sigma/M), exact",
+        "4v(t - L/c_e) at 1e5 mm/s (0 at 7e4 mm/s, where the continuum does not soften: 2v/c_e = "
+        f"{2 * 7e4 / d.c_e:.4f} < eps_i = {cfg.material.eps_i}).",
+        "",
+    ]
+    head = ("| n | dx [mm] | steps | peak omega | count_full | width_full [mm] | count_1pct | width_1pct [mm] | "
+            "opening [mm] | exact [mm] | rel. error | max eps / eps_f | u L2 (abs x >= 5dx) | D_damage | "
+            "D_viscosity | W_ext | energy error | wall [s] |")
+    sep = "|" + "---|" * 18
+    for base, title in (("fe", "1e5 mm/s (cases fe-N)"), ("paper-fe", "7e4 mm/s (cases paper-fe-N)")):
+        lines += [f"## Softening bar at {title}, default CFL 0.9, bulk viscosity in compression", "", head, sep]
+        for n, k in soft[base].items():
+            lines.append(
+                f"| {n} | {_fmt(k['dx'])} | {k['steps']} | {_fmt(k['peak_damage'], '.3f')} | {k['count_full']} | "
+                f"{_fmt(k['width_full'])} | {k['count_1pct']} | {_fmt(k['width_1pct'])} | "
+                f"{_fmt(k['crack_opening'])} | {_fmt(k['crack_opening_exact'])} | "
+                f"{_fmt(k['crack_opening_error'], '+.2%') if k['crack_opening_error'] is not None else '-'} | "
+                f"{_fmt(k['max_strain_over_eps_f'], '.3g')} | {_fmt(k['u_l2_outside_5dx'], '.3e')} | "
+                f"{_fmt(k['dissipated_damage'])} | {_fmt(k['dissipated_viscosity'])} | {_fmt(k['external_work'])} | "
+                f"{_fmt(k['energy_error'], '.2e')} | {_fmt(k['wall_s'], '.3g')} |")
+        lines.append("")
+    lines += ["## Elastic bar: relative L2 error of u at 1.5 L/c_e (element centres)", "",
+              "| n | rel. L2 error of u |", "|---|---|"]
+    for n, e in numbers["elastic_u_l2"].items():
+        lines.append(f"| {n} | {e:.4e} |")
+    lines += ["", f"Observed order: {numbers['elastic_order']:.3f}", ""]
+    lines += ["## Time step and viscosity", "",
+              "| v | n | CFL | bulk viscosity | count_full | width_full [mm] | count_1pct | width_1pct [mm] | "
+              "opening [mm] | rel. error | max eps / eps_f | D_damage | D_viscosity | energy error |",
+              "|" + "---|" * 14]
+    for k in numbers["cfl_viscosity"]:
+        err = _fmt(k["crack_opening_error"], "+.2%") if k["crack_opening_error"] is not None else "-"
+        lines.append(
+            f"| {k['velocity']} | {k['n']} | {k['cfl']:g} | {k['viscosity']} | {k['count_full']} | "
+            f"{_fmt(k['width_full'])} | {k['count_1pct']} | {_fmt(k['width_1pct'])} | {_fmt(k['crack_opening'])} | "
+            f"{err} | {_fmt(k['max_strain_over_eps_f'], '.3g')} | {_fmt(k['dissipated_damage'])} | "
+            f"{_fmt(k['dissipated_viscosity'])} | {_fmt(k['energy_error'], '.2e')} |")
+    lines.append("")
+    return "\n".join(lines)

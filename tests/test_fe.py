@@ -1,0 +1,246 @@
+"""Explicit FE solver (issue 4): operators, the elastic and softening bar against the exact solution, energies.
+
+The runs are 1D and small (101-801 elements, <= 1000 steps); they run on one numba thread (the parallel launch
+costs more than the work at this size, see ``tlsph.fe.study.threads_for``).
+"""
+
+from __future__ import annotations
+
+import json
+
+import numba
+import numpy as np
+import pytest
+
+from tlsph import measures as ms
+from tlsph.analytic import Bar
+from tlsph.config import derive, load_config
+from tlsph.fe.solver import FEModel
+from tlsph.runner import simulate
+
+MESHES = (101, 201, 401, 801)
+
+
+@pytest.fixture(scope="module", autouse=True)
+def one_thread():
+    old = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(old)
+
+
+_cache: dict = {}
+
+
+def fe_run(n: int, base: str = "fe-101", **overrides):
+    key = (n, base, tuple(sorted(overrides.items())))
+    if key not in _cache:
+        cfg = load_config(base, {"geometry.n_x": n, **overrides})
+        res, model = simulate(cfg)
+        assert res.summary["status"] == "complete", res.summary["error"]
+        _cache[key] = (res, model)
+    return _cache[key]
+
+
+def exact_at_report(res):
+    cfg = res.config
+    d = derive(cfg)
+    p = res.report
+    return Bar.from_config(cfg), p, cfg.output.report_time * d.t_c, d
+
+
+# -- operators -------------------------------------------------------------------------------------------------------
+
+
+def test_mesh_mass_boundary_conditions():
+    cfg = load_config("fe-101")
+    m = FEModel(cfg)
+    d = derive(cfg)
+    assert m.n == 102 and m.section == 1.0
+    assert m.mass.sum() == pytest.approx(cfg.material.density * cfg.geometry.length, rel=1e-12)
+    assert m.mass[0] == pytest.approx(0.5 * m.mass[1])
+    assert np.all(m.free[1:-1, 0] == 1) and m.free[0, 0] == 0 and m.free[-1, 0] == 0
+    assert np.all(m.free[:, 1:] == 0)
+    assert m.v_dir[0, 0] == -cfg.load.velocity and m.v_dir[-1, 0] == cfg.load.velocity
+    assert np.all(m.v_dir[1:-1] == 0)
+    assert m.counts == {"n_free": 100, "n_driven": 2, "n_ghost": 0, "n_pairs": 0}
+    assert m.stable_dt() == pytest.approx(d.dp / d.c_e, rel=1e-12)
+    ax = m.axis(np.zeros((m.n, 3)), np.zeros((m.n, 3)), None)
+    assert set(ax) == {"x", "u", "v", "eps", "sigma", "omega"}
+    assert np.all(np.diff(ax["x"]) > 0) and len(ax["x"]) == 101 and ax["x"][50] == pytest.approx(0, abs=1e-12)
+
+
+def _forces(m, u, dt):
+    f = [np.zeros((m.n, 3)) for _ in range(3)]
+    m.forces(u, np.zeros((m.n, 3)), None, 0.0, dt, *f)
+    return f
+
+
+def test_uniform_strain_patch_and_momentum():
+    """A uniform strain loads no interior node; the end nodes carry -+sigma; the forces sum to zero."""
+    cfg = load_config("fe-101", {"material.model": "elastic"})
+    m = FEModel(cfg)
+    e0 = 1e-3
+    u = np.zeros((m.n, 3))
+    u[:, 0] = e0 * m.mesh.nodes
+    fs, fv, fh = _forces(m, u, 0.0)
+    M = derive(cfg).M
+    assert np.allclose(m.eps, e0, rtol=1e-12)
+    assert np.max(np.abs(fs[1:-1, 0])) < 1e-9 * M * e0
+    assert fs[0, 0] == pytest.approx(M * e0) and fs[-1, 0] == pytest.approx(-M * e0)
+    assert abs(fs[:, 0].sum()) < 1e-9 * M * e0
+    assert np.all(fv == 0) and np.all(fh == 0) and np.all(fs[:, 1:] == 0)
+    assert m.stored_energy() == pytest.approx(0.5 * M * e0**2 * cfg.geometry.length, rel=1e-12)
+
+
+def test_bulk_viscosity_formula_and_step():
+    """sigma_v = rho l (q1 l |r| r + q2 c r) in compression (or always with the tension flag); dt_crit from Q."""
+    for tension in (False, True):
+        cfg = load_config("fe-101", {"material.model": "elastic", "solver.bulk_viscosity_in_tension": tension})
+        m = FEModel(cfg)
+        d = derive(cfg)
+        rho, l, c, q1, q2 = cfg.material.density, d.dp, d.c_e, cfg.solver.bulk_q1, cfg.solver.bulk_q2
+        dt = 1e-8
+        u = np.zeros((m.n, 3))
+        u[:, 0] = 1e-4 * np.sin(np.linspace(0, 7, m.n))
+        fs, fv, _ = _forces(m, u, dt)
+        r = np.diff(u[:, 0]) / l / dt
+        active = (r < 0) | tension
+        sv = np.where(active, rho * l * (q1 * l * np.abs(r) * r + q2 * c * r), 0.0)
+        assert np.allclose(m.sig_v, sv, rtol=1e-12, atol=0)
+        assert np.allclose(fv[:, 0], np.concatenate([sv, [0]]) - np.concatenate([[0], sv]), rtol=1e-12, atol=1e-12)
+        assert np.all(m.sig_v * r >= 0)  # dissipative
+        Q = np.where(active, q2 * c + q1 * l * np.abs(r), 0.0)
+        assert m.stable_dt() == pytest.approx(np.min(l / (Q + np.sqrt(Q**2 + c**2))), rel=1e-12)
+        assert m.stable_dt() < l / c
+    cfg = load_config("fe-101", {"solver.bulk_viscosity": False})
+    m = FEModel(cfg)
+    fs, fv, _ = _forces(m, u, dt)
+    assert np.all(fv == 0) and m.stable_dt() == pytest.approx(derive(cfg).dp / derive(cfg).c_e)
+
+
+# -- elastic bar ---------------------------------------------------------------------------------------------------
+
+
+def test_elastic_convergence_of_u():
+    errs, dxs = [], []
+    for n in MESHES:
+        res, _ = fe_run(n, **{"material.model": "elastic"})
+        bar, p, t, d = exact_at_report(res)
+        u_ex = bar.fields(p["x"], t)[0]
+        errs.append(ms.rel_l2(p["u"], u_ex))
+        dxs.append(d.dp)
+        assert res.summary["energy_error"] < 0.01
+        assert res.summary["peak_damage"] == 0.0
+    rate = ms.observed_order(dxs, errs)
+    print("elastic rel. L2 error of u at 1.5 L/c_e:", dict(zip(MESHES, errs)), "observed order", rate)
+    assert errs[1] < 0.02  # 201 elements
+    assert all(a > b for a, b in zip(errs, errs[1:]))
+    # u has kinks at the step fronts: first order is what a discontinuous strain allows (measured 0.93)
+    assert rate > 0.7
+
+
+# -- softening bar at 1e5 mm/s ---------------------------------------------------------------------------------------
+
+
+def test_softening_localises_in_at_most_three_elements():
+    for n in MESHES:
+        res, _ = fe_run(n)
+        s = res.summary
+        dx = derive(res.config).dp
+        assert 1 <= s["count_full"] <= 3, (n, s["count_full"])
+        # count_full points above 0.99, interpolated between centres: the length is below (count + 1) dx
+        assert 0 < s["width_full"] <= (s["count_full"] + 1) * dx
+        assert s["width_full"] <= 4 * dx
+        assert s["energy_error"] < 0.01
+
+
+def test_crack_opening_converges_to_exact():
+    errs = []
+    for n in MESHES:
+        res, _ = fe_run(n)
+        bar, _, t, _ = exact_at_report(res)
+        exact = bar.opening(t)
+        assert exact == pytest.approx(4 * res.config.load.velocity * (t - bar.t_star))
+        errs.append((res.summary["crack_opening"] - exact) / exact)
+    print("crack opening relative error per mesh:", dict(zip(MESHES, errs)))
+    # measured -7.9%, -5.0%, -2.3%, -1.4%: the centre element needs a time ~ dx/c_e to fail, so the opening lags
+    assert all(abs(a) > abs(b) for a, b in zip(errs, errs[1:]))
+    assert abs(errs[-1]) < 0.02
+
+
+def test_strain_localises_far_beyond_eps_f():
+    for n in MESHES:
+        res, _ = fe_run(n)
+        assert np.max(res.report["eps"]) > 3 * res.config.material.eps_f
+
+
+def test_dissipated_energy_falls_with_dx():
+    D = [fe_run(n)[0].summary["dissipated_damage"] for n in MESHES]
+    print("dissipated by damage [mJ/mm^2]:", dict(zip(MESHES, D)))
+    assert all(x > 0 for x in D)
+    assert all(a > b for a, b in zip(D, D[1:]))
+    assert D[-1] < 0.5 * D[0]  # Bazant & Belytschko: -> 0 with dx (measured 148.6 -> 35.0)
+
+
+def test_u_converges_outside_the_centre():
+    errs, dxs = [], []
+    for n in MESHES:
+        res, _ = fe_run(n)
+        bar, p, t, d = exact_at_report(res)
+        out = np.abs(p["x"]) >= 5 * d.dp
+        errs.append(ms.rel_l2(p["u"][out], bar.fields(p["x"][out], t)[0]))
+        dxs.append(d.dp)
+    rate = ms.observed_order(dxs, errs)
+    print("softening rel. L2 error of u for |x| >= 5 dx:", dict(zip(MESHES, errs)), "order", rate)
+    assert all(a > b for a, b in zip(errs, errs[1:]))
+    assert errs[-1] < 0.01
+    assert rate > 0.5
+
+
+# -- energy bookkeeping of the bulk viscosity ----------------------------------------------------------------------
+
+
+def test_bulk_viscosity_energy_bookkeeping():
+    res, _ = fe_run(201, **{"solver.bulk_viscosity": False})
+    h = res.history
+    assert np.all(h["dissipated_viscosity"] == 0.0) and res.summary["dissipated_viscosity"] == 0.0
+    assert res.summary["energy_error"] < 0.01
+    for tension in (False, True):
+        res, _ = fe_run(201, **{"solver.bulk_viscosity": True, "solver.bulk_viscosity_in_tension": tension})
+        h = res.history
+        assert h["dissipated_viscosity"][-1] > 0
+        assert np.min(h["dissipated_viscosity"]) >= -1e-9 * np.max(h["external_work"])
+        assert res.summary["energy_error"] < 0.01
+        assert np.all(h["stabilisation_work"] == 0.0)
+
+
+def test_paper_velocity_damage_is_front_overshoot():
+    """At 7e4 mm/s the continuum stays elastic (2v/c_e < eps_i); the FE centre element still fails, from the
+    overshoot behind the discrete fronts, unless a bulk viscosity in tension damps that overshoot."""
+    res, _ = fe_run(201, "paper-fe-201")
+    d = derive(res.config)
+    assert not d.softens and d.two_v_over_c < res.config.material.eps_i
+    assert res.summary["peak_damage"] == 1.0  # the artefact (a characterisation, not a requirement)
+    res_t, _ = fe_run(201, "paper-fe-201", **{"solver.bulk_viscosity_in_tension": True})
+    assert res_t.summary["peak_damage"] == 0.0
+    assert np.max(res_t.report["eps"]) == pytest.approx(d.two_v_over_c, rel=0.02)
+
+
+# -- runner and the study helper --------------------------------------------------------------------------------------
+
+
+def test_runner_writes_fe_folder_and_run_cached_reuses_it(tmp_path):
+    from tlsph.fe.study import run_cached
+
+    out = tmp_path / "fe-31"
+    res = run_cached("fe-31", None, out)
+    for f in ("result.h5", "profile.csv", "summary.json"):
+        assert (out / f).is_file()
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "complete" and s["method"] == "fe" and s["config_hash"] == load_config("fe-31").hash
+    again = run_cached("fe-31", None, out)
+    assert again.summary == res.summary  # read back, not rerun (wall_s and commit would differ)
+    other = run_cached("fe-31", {"solver.cfl": 0.5}, out)  # another config: rerun into the same folder
+    assert other.summary["config_hash"] != s["config_hash"]
+    assert other.summary["steps"] > s["steps"]
