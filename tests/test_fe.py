@@ -1,7 +1,7 @@
 """Explicit FE solver (issue 4): operators, the elastic and softening bar against the exact solution, energies.
 
 The runs are 1D and small (101-801 elements, <= 1000 steps); they run on one numba thread (the parallel launch
-costs more than the work at this size, see ``tlsph.fe.study.threads_for``).
+costs more than the work at this size, see ``tlsph.runner.threads``).
 """
 
 from __future__ import annotations

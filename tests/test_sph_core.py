@@ -37,7 +37,7 @@ def test_patch_1d_linear_field_exact_everywhere(lam, kind):
     u = np.zeros((lat.n, 3))
     u[:, 0] = a * lat.X[:, 0] + 0.123  # a rigid shift must not matter
     F = np.zeros((lat.n, 3, 3))
-    equations.deformation_gradient(nb.indptr, nb.nbr, nb.code, nb.g, np.full(lat.n, lat.volume), u, F)
+    equations.deformation_gradient(nb.indptr, nb.isplit, nb.nbr, nb.code, nb.w, nb.b, nb.Ainv, u, F)
     expect = np.eye(3)
     expect[0, 0] = 1 + a
     assert np.abs(F - expect).max() < 1e-10  # ends included
@@ -51,7 +51,9 @@ def test_sign_linear_stress_gives_its_divergence_interior():
     P[:, 0, 0] = 10.0 + 2.5 * X  # d sigma/dx = 2.5 MPa/mm
     f = np.zeros((model.n, 3))
     nb = model.nb
-    equations.stress_forces(nb.indptr, nb.nbr, nb.code, nb.g, nb.gbs, model.V, P, f)
+    Q = np.zeros_like(P)
+    equations.corrected_stress(P, nb.Ainv, Q)
+    equations.stress_forces(nb.indptr, nb.isplit, nb.nbr, nb.code, nb.w, nb.b, model.V, Q, f)
     acc = f[:, 0] / model.mass
     expect = 2.5 / cfg.material.density
     # interior: the whole support and its neighbours' supports inside the lattice (correction matrices equal)
@@ -60,7 +62,7 @@ def test_sign_linear_stress_gives_its_divergence_interior():
     assert np.abs(acc[interior] / expect - 1).max() < 1e-10
     # the discrete divergence itself is exact everywhere for a linear field
     div = np.zeros((model.n, 3))
-    equations.divergence(nb.indptr, nb.nbr, nb.code, nb.g, model.V, P, div)
+    equations.divergence(nb.indptr, nb.nbr, nb.code, nb.w, nb.Ainv, P, div)
     assert np.abs(div[:, 0] / 2.5 - 1).max() < 1e-10
 
 

@@ -60,6 +60,12 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    import os
+
+    # numpy's BLAS must not start threads of its own: they fight numba's workers for the cores (a 3D step ran
+    # 2.7x slower). Set before numpy is imported; the user's own setting wins.
+    for var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
     from tlsph.errors import InputError, InputErrors
 
     args = _parser().parse_args(argv)

@@ -72,10 +72,16 @@ class Solver(_Section):
     lambda_: float | None = Field(None, alias="lambda", gt=0, description="h / dp (SPH)")
     kernel: Literal["cubic", "wendland"] = Field("cubic", description="SPH kernel, support radius 2h")
     regularisation: Literal["none"] = Field("none", description="explicit nonlocal regularisation (none yet)")
-    av_alpha: float = Field(0.0, ge=0, le=10, description="Monaghan artificial viscosity, linear term (SPH)")
-    av_beta: float = Field(0.0, ge=0, le=10, description="Monaghan artificial viscosity, quadratic term (SPH)")
-    hourglass: float = Field(0.0, ge=0, le=100, description="zero-energy-mode (hourglass) control coefficient (SPH)")
-    xsph: float = Field(0.0, ge=0, le=1, description="XSPH factor for the position update (SPH)")
+    # Stabilisation defaults (docs/sph-stabilisation.md): the least that keeps the particle-scale energy of the
+    # 3D elastic bar from growing over 10 L/c_e, at a numerical dissipation well below that of damage.
+    av_alpha: float = Field(0.1, ge=0, le=10,
+                            description="Monaghan artificial viscosity, linear term (SPH); 0.1 damps ringing, 0 = off")
+    av_beta: float = Field(0.0, ge=0, le=10,
+                           description="Monaghan artificial viscosity, quadratic term (SPH); for shocks, none here")
+    hourglass: float = Field(1.0, ge=0, le=100,
+                             description="zero-energy-mode (hourglass) control coefficient (SPH); 0 = off")
+    xsph: float = Field(0.0, ge=0, le=1,
+                        description="XSPH factor (SPH); moves positions only, F is from velocities; 0 = off")
     bulk_viscosity: bool = Field(True, description="DYNA3D-type bulk viscosity (FE)")
     bulk_q1: float = Field(1.5, ge=0, le=10, description="quadratic bulk viscosity coefficient (FE)")
     bulk_q2: float = Field(0.06, ge=0, le=10, description="linear bulk viscosity coefficient (FE)")

@@ -29,6 +29,7 @@ import time as _time
 from dataclasses import dataclass, field
 from typing import Callable, Protocol
 
+import tlsph._numba  # noqa: F401  (threading layer, before any kernel runs)
 import numba as nb
 import numpy as np
 
@@ -107,6 +108,15 @@ def _works(fs0, fs1, fv0, fv1, fh0, fh1, v, dt, free):
         wvis -= q
         wstab -= s
     return wext, wvis, wstab
+
+
+@nb.njit(cache=True, parallel=True)
+def dot(a, b):
+    """sum_i a_i b_i, compiled: numpy's dot goes through BLAS, whose own threads fight numba's for the cores."""
+    s = 0.0
+    for i in nb.prange(a.shape[0]):
+        s += a[i] * b[i]
+    return s
 
 
 @nb.njit(cache=True, parallel=True)

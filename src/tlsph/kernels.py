@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 
+import tlsph._numba  # noqa: F401  (threading layer, before any kernel runs)
 import numba as nb
 import numpy as np
 

@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import time
 from pathlib import Path
@@ -154,6 +155,69 @@ def make_summary(cfg: Config, model, out, profiles: list[Profile], setup_s: floa
     return s
 
 
+SERIAL_BELOW_PAIRS = 100_000  # per-step pair (or element) count below which one numba thread is faster
+
+
+def work_size(cfg: Config) -> int:
+    """Pair interactions (SPH) or elements (FE) per step, estimated from the config."""
+    from tlsph.sph.neighbours import estimate_pairs
+
+    g = cfg.geometry
+    if cfg.solver.method == "fe":
+        return g.n_x
+    d = derive(cfg)
+    n = (g.n_x + 2 * d.n_driven_layers) * g.n_t ** (g.dimension - 1)
+    return estimate_pairs(n, g.dimension, d.lam)
+
+
+@contextlib.contextmanager
+def threads(n: int | None, cfg: Config | None = None):
+    """Run with ``n`` numba threads, restored afterwards; ``n = None`` picks one thread for small problems.
+
+    A small run does ~10 microseconds of work per compiled kernel call; a parallel launch costs more than that
+    and, on a loaded machine, can stall for ~0.5 ms (an 800-element FE run: 2-6 s on two threads, 0.25 s on one).
+    """
+    import numba
+
+    old = numba.get_num_threads()
+    if n is None and cfg is not None and work_size(cfg) < SERIAL_BELOW_PAIRS:
+        n = 1
+    if n is not None:
+        numba.set_num_threads(max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
+    try:
+        yield
+    finally:
+        numba.set_num_threads(old)
+
+
+def is_complete(out: str | Path, cfg: Config) -> bool:
+    """True when ``out`` holds a complete result of ``cfg`` (same config hash) from this tlsph version."""
+    from tlsph import __version__
+    from tlsph.results import read_summary
+
+    s = read_summary(out)
+    return (s is not None and s.get("status") == "complete" and s.get("config_hash") == cfg.hash
+            and s.get("tlsph_version") == __version__ and (Path(out) / "result.h5").is_file())
+
+
+def run_cached(spec, overrides=None, out: str | Path | None = None, progress=None) -> Result:
+    """Like :func:`run`, but read the folder back instead when it already holds this run (:func:`is_complete`).
+
+    This is what makes an interrupted ``tlsph reproduce`` resume. The check covers the config and the tlsph
+    version, not uncommitted code changes: delete the folder after changing a solver.
+    """
+    from tlsph.results import load_result
+
+    cfg = load_config(spec, overrides)
+    out = Path(out or default_out(cfg))
+    if is_complete(out, cfg):
+        try:
+            return load_result(out)
+        except (OSError, KeyError, ValueError):
+            pass
+    return run(cfg, out=out, progress=progress)
+
+
 def default_out(cfg: Config) -> Path:
     return Path("runs") / (cfg.case or f"run-{cfg.hash}")
 
@@ -164,18 +228,21 @@ def run(
     out: str | Path | None = None,
     progress: Callable[[float, int], None] | None = None,
     write: bool = True,
+    n_threads: int | None = None,
 ) -> Result:
     """Load, validate, run and (by default) write a run; returns its :class:`Result`.
 
     The folder is ``out`` or ``runs/<case>``. Its summary.json is removed when the run starts and written last,
-    with ``status`` complete, interrupted or failed.
+    with ``status`` complete, interrupted or failed. ``n_threads``: numba threads (None: one for small problems,
+    see :func:`threads`, else all).
     """
     cfg = load_config(spec, overrides)
     check_memory(cfg)
     out_dir = prepare_out(out or default_out(cfg)) if write else None
     if out_dir is not None:
         clear_summary(out_dir)
-    res, _ = simulate(cfg, progress)
+    with threads(n_threads, cfg):
+        res, _ = simulate(cfg, progress)
     if out_dir is not None:
         if getattr(res, "snapshots", None) and cfg.output.vtk:
             from tlsph import vtk

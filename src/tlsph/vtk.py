@@ -100,7 +100,7 @@ def write_vtkhdf(path: Path, snapshots: list[tuple[float, dict]], cfg) -> None:
     t_c = _t_c(cfg)
     time_c = times / t_c if t_c else np.full(len(times), np.nan)
     ns = np.array([len(np.asarray(f["X"])) for _, f in snaps], dtype=np.int64)
-    S, N = len(snaps), int(ns.sum())
+    S = len(snaps)
     starts = np.concatenate([[0], np.cumsum(ns)[:-1]]).astype(np.int64)
 
     arrays: dict[str, list[np.ndarray]] = {name: [] for name in POINT_FIELDS}

@@ -24,7 +24,6 @@ Units: mm, tonne, s, N, MPa, mJ; energies per mm^2 of cross-section.
 
 from __future__ import annotations
 
-import contextlib
 import time
 from pathlib import Path
 from typing import Any
@@ -34,7 +33,7 @@ import numpy as np
 from tlsph import measures as ms
 from tlsph.analytic import Bar
 from tlsph.config import derive, load_config
-from tlsph.results import Result, load_result, read_summary
+from tlsph.results import Result
 
 PAPER_MESHES = (31, 101, 151, 201)
 TABLE_MESHES = (101, 201, 401, 801)
@@ -49,50 +48,11 @@ VELOCITIES = {"fe": "1e5 mm/s", "paper-fe": "7e4 mm/s"}
 REGISTERED = (31, 101, 151, 201)
 
 
-SERIAL_BELOW = 100_000  # 1D runs with fewer points than this run on one numba thread
-
-
-@contextlib.contextmanager
-def threads_for(cfg):
-    """One numba thread for a small 1D run (restored afterwards), else leave the thread count alone.
-
-    A 1D run of a few hundred points takes ~10 microseconds of work per compiled kernel call; the parallel launch
-    costs more than that, and on a loaded machine (other processes on the cores) each launch can stall for
-    ~0.5 ms: a 800-element FE run took 2-6 s on two threads and 0.25 s on one.
-    """
-    import numba
-
-    old = numba.get_num_threads()
-    small = cfg.geometry.dimension == 1 and cfg.geometry.n_x < SERIAL_BELOW
-    if small:
-        numba.set_num_threads(1)
-    try:
-        yield
-    finally:
-        if small:
-            numba.set_num_threads(old)
-
-
 def run_cached(spec, overrides: dict | list | None, out: str | Path) -> Result:
-    """Run ``spec`` with ``overrides`` into the folder ``out``, or read it back if it already holds that run.
-
-    The folder is reused when its summary.json says ``status: complete`` and carries the ``config_hash`` of
-    ``load_config(spec, overrides)`` (the physics config: the case name does not enter), and its result.h5 reads.
-    Note that the hash covers the config, not the code: delete the folder after changing a solver.
-    Small 1D runs use one numba thread (:func:`threads_for`).
-    """
+    """:func:`tlsph.runner.run_cached` (kept here for the study's callers)."""
     from tlsph import runner
 
-    cfg = load_config(spec, overrides)
-    out = Path(out)
-    s = read_summary(out)
-    if s is not None and s.get("status") == "complete" and s.get("config_hash") == cfg.hash:
-        try:
-            return load_result(out)
-        except (OSError, KeyError, ValueError):
-            pass
-    with threads_for(cfg):
-        return runner.run(spec, overrides, out=out)
+    return runner.run_cached(spec, overrides, out)
 
 
 # -- run specifications -------------------------------------------------------------------------------------------

@@ -7,6 +7,7 @@ Zero-energy (hourglass) modes live there: a growing odd-even pattern shows as gr
 
 from __future__ import annotations
 
+import tlsph._numba  # noqa: F401  (threading layer, before any kernel runs)
 import numba as nb
 import numpy as np
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tlsph import materials
+from tlsph import integrate, materials
 from tlsph.config import Config, derive
 from tlsph.geometry import DRIVEN_LEFT, DRIVEN_RIGHT, FREE, Lattice, axis_indices, bar_lattice
 from tlsph.sph import equations
@@ -64,10 +64,17 @@ class SPHModel:
         # XSPH smooths the free particles' motion only: the driven ones move exactly at +-v
         self._prescribed_mask_complement = self.free.copy()
         self._dt_hourglass = np.inf
+        self.Q = np.zeros((n, 3, 3))
+        nb_ = self.nb
+        self.kw = np.zeros(0)
+        self.dwr = np.zeros(0)
+        if self.hourglass > 0 or self.av_alpha > 0 or self.av_beta > 0:
+            self.kw = np.empty(nb_.n_pairs)
+            self.dwr = np.empty(nb_.n_pairs)
+            equations.stabilisation_weights(nb_.indptr, nb_.dX, nb_.nbr, self.V, nb_.kernel, nb_.dim, nb_.h,
+                                            self.kw, self.dwr)
         if self.hourglass > 0:
-            nb_ = self.nb
-            bound = equations.hourglass_stiffness_bound(nb_.indptr, nb_.dX, self.V, nb_.nbr, nb_.kernel, nb_.dim,
-                                                        nb_.h)
+            bound = equations.hourglass_stiffness_bound(nb_.indptr, self.kw)
             self._dt_hourglass = 2.0 / np.sqrt(2.0 * self.hourglass * self.M / self.rho0 * bound)
 
     # -- Model protocol -------------------------------------------------------------------------------------------
@@ -93,24 +100,24 @@ class SPHModel:
             x += dt * self._vx
         else:
             x[:] = u
-        equations.deformation_gradient(nb_.indptr, nb_.nbr, nb_.code, nb_.g, self.V, u, self.F)
+        equations.deformation_gradient(nb_.indptr, nb_.isplit, nb_.nbr, nb_.code, nb_.w, nb_.b, nb_.Ainv, u, self.F)
         materials.update_tensor(self.F, self.eps, self.sig, self.kappa, self.omega, self.U, self.work, mp.model,
                                 mp.lam, mp.mu, mp.eps_i, mp.eps_f, mp.compression_damage)
-        if self.av_alpha > 0 or self.av_beta > 0 or self.hourglass > 0:
-            equations.pair_forces(nb_.indptr, nb_.nbr, nb_.code, nb_.g, nb_.gbs, nb_.dX, self.V, self.sig, self.F,
-                                  u, x, v, self.omega, nb_.kernel, nb_.dim, nb_.h, self.rho0, self.c_e,
-                                  self.av_alpha, self.av_beta, self.hourglass, self.M, f_stress, f_visc, f_stab,
-                                  self.mu_max)
+        equations.corrected_stress(self.sig, nb_.Ainv, self.Q)
+        equations.stress_forces(nb_.indptr, nb_.isplit, nb_.nbr, nb_.code, nb_.w, nb_.b, self.V, self.Q, f_stress)
+        if self.kw.size:
+            equations.stabilisation_forces(nb_.indptr, nb_.nbr, nb_.code, nb_.dX, self.kw, self.dwr, self.V, self.F,
+                                           u, x, v, self.omega, nb_.h, self.rho0, self.c_e, self.av_alpha,
+                                           self.av_beta, self.hourglass, self.M, f_visc, f_stab, self.mu_max)
         else:
-            equations.stress_forces(nb_.indptr, nb_.nbr, nb_.code, nb_.g, nb_.gbs, self.V, self.sig, f_stress)
             f_visc[:] = 0.0
             f_stab[:] = 0.0
 
     def stored_energy(self) -> float:
-        return float(self.V @ self.U)
+        return integrate.dot(self.V, self.U)
 
     def stress_work(self) -> float:
-        return float(self.V @ self.work)
+        return integrate.dot(self.V, self.work)
 
     def axis(self, u, v, x) -> dict[str, np.ndarray]:
         i = self.axis_idx
