@@ -13,6 +13,15 @@ from tlsph.sph import equations
 from tlsph.sph.neighbours import build
 from tlsph.sph.solver import SPHModel
 
+OFF = {"solver.av_alpha": 0.0, "solver.av_beta": 0.0, "solver.hourglass": 0.0, "solver.xsph": 0.0}
+STABILISATION = {"off": OFF, "defaults": {}}
+
+
+def deformation_gradient(lat, nb, u):
+    F = np.zeros((lat.n, 3, 3))
+    equations.deformation_gradient(nb.indptr, nb.isplit, nb.nbr, nb.code, nb.w, nb.b, nb.Ainv, u, F)
+    return F
+
 
 @pytest.mark.parametrize("kind", ["cubic", "wendland"])
 @pytest.mark.parametrize("dim", [1, 2, 3])
@@ -31,13 +40,11 @@ def test_kernel_normalised_and_derivative(kind, dim):
 @pytest.mark.parametrize("kind", ["cubic", "wendland"])
 def test_patch_1d_linear_field_exact_everywhere(lam, kind):
     lat = bar_lattice(200.0, 101, 1, 1, n_layers=4)
-    dp = lat.dp
-    nb = build(lat, lam * dp, kind)
+    nb = build(lat, lam * lat.dp, kind)
     a = 3.7e-3
     u = np.zeros((lat.n, 3))
     u[:, 0] = a * lat.X[:, 0] + 0.123  # a rigid shift must not matter
-    F = np.zeros((lat.n, 3, 3))
-    equations.deformation_gradient(nb.indptr, nb.isplit, nb.nbr, nb.code, nb.w, nb.b, nb.Ainv, u, F)
+    F = deformation_gradient(lat, nb, u)
     expect = np.eye(3)
     expect[0, 0] = 1 + a
     assert np.abs(F - expect).max() < 1e-10  # ends included
@@ -55,8 +62,8 @@ def test_sign_linear_stress_gives_its_divergence_interior():
     equations.corrected_stress(P, nb.Ainv, Q)
     equations.stress_forces(nb.indptr, nb.isplit, nb.nbr, nb.code, nb.w, nb.b, model.V, Q, f)
     acc = f[:, 0] / model.mass
-    expect = 2.5 / cfg.material.density
-    # interior: the whole support and its neighbours' supports inside the lattice (correction matrices equal)
+    expect = 2.5 / cfg.material.density  # rho0 a = div P: the sign convention of grad and of the momentum equation
+    # interior: the particle's and its neighbours' supports inside the lattice (equal correction matrices)
     interior = np.abs(X) < X.max() - 4 * 2 * model.h
     assert interior.sum() > 50
     assert np.abs(acc[interior] / expect - 1).max() < 1e-10
@@ -66,45 +73,61 @@ def test_sign_linear_stress_gives_its_divergence_interior():
     assert np.abs(div[:, 0] / 2.5 - 1).max() < 1e-10
 
 
-def test_momentum_change_equals_impulse_of_driven_layers():
-    cfg = load_config("sph-1d-101", {"material.model": "elastic", "output.end_time": 1.2,
-                                     "output.times": [0.6, 1.2], "output.report_time": 0.6})
-    import tlsph.runner as runner
+@pytest.mark.parametrize("stab", STABILISATION)
+def test_momentum_change_equals_impulse_of_driven_layers(stab):
     from tlsph import integrate
+    from tlsph.config import derive
 
+    cfg = load_config("sph-1d-101", {"material.model": "elastic", "output.end_time": 1.2,
+                                     "output.times": [0.6, 1.2], "output.report_time": 0.6, **STABILISATION[stab]})
     model = SPHModel(cfg)
     model.v_dir[model.lat.X[:, 0] < 0, 0] = 0.0  # pull the right end only, so the momentum is not zero
     d = cfg.output
-    out = integrate.run(model, runner.derive(cfg).t_c, d.end_time, d.times, cfg.solver.cfl)
+    out = integrate.run(model, derive(cfg).t_c, d.end_time, d.times, cfg.solver.cfl)
     mom, imp = out.history["momentum"], out.history["impulse"]
     assert abs(mom[-1]) > 1e-3 * np.abs(mom).max() > 0
     assert np.abs(mom - imp).max() < 1e-12 * np.abs(imp).max()
 
 
-def test_elastic_bar_1d_201_error_and_energy():
-    cfg = load_config("sph-1d-201", {"material.model": "elastic"})
-    res, _ = simulate(cfg)
+def _elastic_error(case, overrides):
+    cfg = load_config(case, {"material.model": "elastic", **overrides})
+    res, model = simulate(cfg)
     p = res.report
-    u_ex = Bar.from_config(cfg).fields(p["x"], p.time)[0]
-    err = ms.rel_l2(p["u"], u_ex)
+    return ms.rel_l2(p["u"], Bar.from_config(cfg).fields(p["x"], p.time)[0]), res, model
+
+
+@pytest.mark.parametrize("stab", STABILISATION)
+def test_elastic_bar_1d_201_error_and_energy(stab):
+    err, res, _ = _elastic_error("sph-1d-201", STABILISATION[stab])
     assert err < 0.02
     assert res.summary["energy_error"] < 0.01
     assert res.summary["status"] == "complete"
 
 
-def test_elastic_bar_1d_error_falls_with_dp():
+@pytest.mark.parametrize("stab", STABILISATION)
+def test_elastic_bar_1d_error_falls_with_dp(stab):
     errs, dps = [], []
-    for n in (101, 201, 401):
-        cfg = load_config("sph-1d-201", {"material.model": "elastic", "geometry.n_x": n})
-        res, _ = simulate(cfg)
-        p = res.report
-        errs.append(ms.rel_l2(p["u"], Bar.from_config(cfg).fields(p["x"], p.time)[0]))
+    for n in (101, 201, 401, 801):
+        err, _, _ = _elastic_error("sph-1d-201", {"geometry.n_x": n, **STABILISATION[stab]})
+        errs.append(err)
         dps.append(200 / n)
-    assert errs[0] > errs[1] > errs[2]
-    assert ms.observed_order(dps, errs) > 0.8
+    assert all(a > b for a, b in zip(errs, errs[1:])), errs
+    order = ms.observed_order(dps, errs)
+    print(f"SPH 1D elastic, {stab}: L2(u) errors {errs}, observed order {order:.3f}")
+    # a step wave has a discontinuous strain: first order is the best any consistent scheme gets in L2 of u
+    assert 0.8 < order < 1.3
 
 
-def test_time_step_within_measured_stability_bound():
-    cfg = load_config("sph-1d-201", {"material.model": "elastic"})
+@pytest.mark.parametrize("stab", STABILISATION)
+def test_time_step_within_measured_stability_bound(stab):
+    cfg = load_config("sph-1d-201", {"material.model": "elastic", **STABILISATION[stab]})
     model = SPHModel(cfg)
     assert model.stable_dt() <= model.stable_dt_estimate()
+
+
+def test_stable_step_accounts_for_strong_hourglass_control():
+    cfg = load_config("sph-1d-201", {"material.model": "elastic", "solver.hourglass": 20.0})
+    model = SPHModel(cfg)
+    measured = model.stable_dt_estimate()
+    assert model.stable_dt() < model.dp / model.c_e  # the hourglass bound governs here
+    assert model.stable_dt() <= measured

@@ -1,0 +1,144 @@
+"""SPH part 3: artificial viscosity, hourglass control, XSPH, their energy ledger, damage that does not localise."""
+
+import numpy as np
+import pytest
+
+from tlsph.analytic import Bar
+from tlsph.config import derive, load_config
+from tlsph.geometry import FREE
+from tlsph.runner import simulate
+from tlsph.sph import equations
+from tlsph.sph.solver import SPHModel
+
+from test_sph_core import OFF
+
+
+def _stab_forces(model, u, v, x):
+    nb = model.nb
+    n = model.n
+    fv, fh = np.zeros((n, 3)), np.zeros((n, 3))
+    equations.deformation_gradient(nb.indptr, nb.isplit, nb.nbr, nb.code, nb.w, nb.b, nb.Ainv, u, model.F)
+    equations.stabilisation_forces(nb.indptr, nb.nbr, nb.code, nb.dX, model.kw, model.dwr, model.V, model.F, u, x, v,
+                                   model.omega, nb.h, model.rho0, model.c_e, model.av_alpha, model.av_beta,
+                                   model.hourglass, model.M, fv, fh, model.mu_max)
+    return fv, fh
+
+
+@pytest.mark.parametrize("case", ["sph-1d-101", "sph-3d-101"])
+def test_hourglass_force_vanishes_for_linear_fields(case):
+    model = SPHModel(load_config(case, {"solver.hourglass": 5.0}))
+    A = np.zeros((3, 3))
+    A[0, 0] = 3e-3
+    u = model.lat.X @ A.T + np.array([0.01, 0.0, 0.0])  # an axial shift: the mirror planes admit no lateral one
+    fv, fh = _stab_forces(model, u, np.zeros_like(u), u)
+    assert np.abs(fh).max() < 1e-9 * model.M * model.V[0] / model.dp
+
+
+def test_hourglass_resists_odd_even_mode_and_conserves_momentum():
+    model = SPHModel(load_config("sph-1d-101", {"solver.hourglass": 1.0, "solver.av_alpha": 0.0}))
+    u = np.zeros((model.n, 3))
+    u[:, 0] = 1e-4 * (-1.0) ** np.arange(model.n)  # the zero-energy mode of the corrected gradient
+    fv, fh = _stab_forces(model, u, np.zeros_like(u), u)
+    interior = np.abs(model.lat.X[:, 0]) < 80
+    # restoring: the force on each particle opposes its displacement
+    assert np.all(fh[interior, 0] * u[interior, 0] < 0)
+    assert abs(fh[:, 0].sum()) < 1e-10 * np.abs(fh[:, 0]).sum()
+
+
+def test_stabilisation_fades_with_damage():
+    model = SPHModel(load_config("sph-1d-101", {"solver.hourglass": 1.0, "solver.av_alpha": 1.0}))
+    rng = np.random.default_rng(3)
+    u = rng.standard_normal((model.n, 3)) * 1e-4 * np.array([1, 0, 0])
+    v = rng.standard_normal((model.n, 3)) * 1e3 * np.array([1, 0, 0])
+    X = model.lat.X[:, 0]
+    broken = np.abs(X) < 3 * model.dp  # a fully damaged zone
+    model.omega[broken] = 1.0
+    fv, fh = _stab_forces(model, u, v, u)
+    assert np.all(fv[broken] == 0) and np.all(fh[broken] == 0)
+    # a pair across the zone still interacts only if both ends are intact: compare with the zone's pairs removed
+    assert np.abs(fh[~broken]).max() > 0 and np.abs(fv[~broken]).max() > 0
+
+
+def test_artificial_viscosity_dissipates_only():
+    cfg = load_config("sph-1d-201", {"material.model": "elastic", "solver.av_alpha": 1.0, "solver.av_beta": 1.0,
+                                     "solver.hourglass": 0.0})
+    res, _ = simulate(cfg)
+    dv = res.history["dissipated_viscosity"]
+    assert dv[-1] > 0
+    assert np.all(np.diff(dv) >= -1e-9 * dv[-1])  # non-decreasing: it only takes energy out
+    assert res.summary["energy_error"] < 0.01
+    assert np.all(res.history["stabilisation_work"] == 0)
+
+
+def test_xsph_moves_positions_only():
+    base = {"solver.av_alpha": 0.0, "solver.hourglass": 1.0}
+    r0, m0 = simulate(load_config("sph-1d-201", {**base, "solver.xsph": 0.0}))
+    r1, m1 = simulate(load_config("sph-1d-201", {**base, "solver.xsph": 0.5}))
+    # F comes from the velocities (eq. 3-10): strain, stress and damage are unchanged by XSPH
+    assert np.array_equal(r0.report["sigma"], r1.report["sigma"])
+    assert np.array_equal(r0.report["omega"], r1.report["omega"])
+    # what it changes is the displayed displacement (positions)
+    assert not np.allclose(r0.report["u"], r1.report["u"])
+
+
+def test_defaults_energy_ledger_in_softening_run():
+    res, _ = simulate(load_config("sph-1d-201"))
+    h = res.history
+    assert res.summary["energy_error"] < 0.01
+    for k in ("dissipated_damage", "dissipated_viscosity", "stabilisation_work"):
+        assert h[k][-1] > 0, k
+    assert res.summary["dissipated_numerical"] == pytest.approx(
+        res.summary["dissipated_viscosity"] + res.summary["stabilisation_work"])
+
+
+SOFTENING_1D = ["sph-1d-101", "sph-1d-151", "sph-1d-201", "exp2-1d-lam1.25", "exp2-1d-lam2.25", "exp2-1d-lam3.25",
+                "exp3-1d-101", "exp3-1d-151", "exp3-1d-201"]
+
+
+@pytest.mark.parametrize("case", SOFTENING_1D)
+def test_sph_damage_does_not_localise_in_one_particle(case):
+    cfg = load_config(case)
+    res, _ = simulate(cfg)
+    s = res.summary
+    bar = Bar.from_config(cfg)
+    assert s["count_full"] >= 3, s["count_full"]
+    # a nonlocal zone dissipates energy, so the opening is below the local solution's 4v(t - L/c_e)
+    assert 0 < s["crack_opening"] < bar.opening(cfg.output.report_time * bar.t_star)
+    # numerical dissipation well below the damage dissipation (issue bar: 20 %)
+    assert s["dissipated_numerical"] < 0.2 * s["dissipated_damage"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["sph-3d-101", "sph-3d-151", "sph-3d-201"])
+def test_sph_3d_damage_does_not_localise(case):
+    res, _ = simulate(load_config(case, {"output.vtk": False}))
+    s = res.summary
+    assert s["count_full"] >= 3
+    assert s["dissipated_numerical"] < 0.2 * s["dissipated_damage"]
+    assert s["energy_error"] < 0.01
+
+
+@pytest.mark.slow
+def test_long_run_3d_elastic_no_hourglass_growth():
+    """201 x 11 x 11, defaults, to 10 L/c_e: the particle-scale energy stays below 1 % of the total."""
+    from tlsph import integrate
+    from tlsph.sph.diagnostics import particle_scale_energy
+
+    times = [float(t) for t in range(1, 11)]
+    cfg = load_config("sph-3d-201", {"material.model": "elastic", "output.end_time": 10.0, "output.times": times,
+                                     "output.report_time": 1.0, "output.vtk": False})
+    model = SPHModel(cfg)
+    ratios = []
+
+    def snap(u, v, x):
+        total = model.stored_energy() + 0.5 * float(np.sum(model.mass[:, None] * v * v * model.free))
+        ratios.append(particle_scale_energy(model, v) / total)
+        return {}
+
+    out = integrate.run(model, derive(cfg).t_c, 10.0, times, cfg.solver.cfl, snapshot=snap)
+    assert out.status == "complete"
+    print("particle-scale energy / total at t = 1..10 L/c_e:", ", ".join(f"{r:.2e}" for r in ratios))
+    assert max(ratios) < 0.01
+    assert ratios[-1] <= ratios[0]  # no growth
+    free = model.lat.kind == FREE
+    assert np.isfinite(model.sig[free]).all()
