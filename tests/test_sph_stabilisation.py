@@ -10,7 +10,6 @@ from tlsph.runner import simulate
 from tlsph.sph import equations
 from tlsph.sph.solver import SPHModel
 
-from test_sph_core import OFF
 
 
 def _stab_forces(model, u, v, x):

@@ -152,3 +152,155 @@ def exact_figures(out_dir: str | Path, cfg=None, t_over_tc: float = 1.5) -> list
     paths = [exact_profile_png(bar, f, t, out / f"exact_{f}.png") for f in FIELDS]
     paths.append(exact_energies_png(bar, out / "exact_energies.png"))
     return paths
+
+
+# -- runs: SPH experiments and any list of results --------------------------------------------------------------
+
+
+def run_label(res) -> str:
+    """'3D, dp = 0.995 mm, lambda = 1.3, h = 1.29 mm' (SPH) or 'FE, n = 101, dx = 1.98 mm'."""
+    from tlsph.config import derive
+
+    cfg = res.config
+    d = derive(cfg)
+    if cfg.solver.method == "fe":
+        return f"FE, n = {cfg.geometry.n_x}, dx = {d.dp:.3g} mm"
+    return f"{cfg.geometry.dimension}D, dp = {d.dp:.3g} mm, $\\lambda$ = {d.lam:.3g}, h = {d.h:.3g} mm"
+
+
+def _exact_bar(results):
+    from tlsph.analytic import Bar
+
+    return Bar.from_config(results[0].config)
+
+
+def centre_stress_strain_png(results, path, title: str = "") -> Path:
+    """Stress against strain of the centre point over the run, with the material's loading curve
+    (the paper's Figs. 11, 18, 25, 32)."""
+    from tlsph.config import derive
+
+    from tlsph.materials import softening_curve
+
+    cfg = results[0].config
+    d = derive(cfg)
+    m = cfg.material
+    fig = Figure(figsize=(11, 4.2), dpi=DPI, layout="constrained")
+    axs = fig.subplots(1, 2)
+    e_law = np.linspace(0, m.eps_f, 200)
+    for ax, zoom in zip(axs, (False, True)):
+        ax.grid(True, alpha=0.3)
+        for r in results:
+            ax.plot(r.history["centre_strain"], r.history["centre_stress"], lw=1.1, label=run_label(r))
+        ax.plot(e_law, softening_curve(e_law, d.M, m.eps_i, m.eps_f), "k--", lw=1, label="material law (loading)")
+        ax.set_xlabel("strain at the centre $\\varepsilon_x$ [-]")
+        ax.set_ylabel("stress at the centre $\\sigma_x$ [MPa]")
+        if zoom:
+            ax.set_xlim(0, 1.5 * m.eps_f)
+            ax.set_title("zoom, 0 <= eps <= 1.5 eps_f", fontsize=9)
+        else:
+            ax.set_title(title or "centre point, whole run", fontsize=9)
+    axs[0].legend(fontsize=7)
+    return _save(fig, path)
+
+
+def profile_png(results, field: str, path, title: str = "", exact: bool = True, xlim=None) -> Path:
+    """A field along the bar axis at the report time for each run, with the exact local solution
+    (u, eps, sigma: the paper's Figs. 13-15, 20-22, 27-29, 34-36; omega: Figs. 12, 19, 26, 33)."""
+    labels = {"u": "displacement u [mm]", "eps": "strain $\\varepsilon_x$ [-]", "sigma": "stress $\\sigma_x$ [MPa]",
+              "omega": "damage $\\omega$ [-]"}
+    fig, ax = _figure(8, 4.4)
+    t_c = results[0].config.output.report_time
+    if exact and field in FIELDS:
+        bar = _exact_bar(results)
+        t = t_c * bar.t_star
+        x = _profile_x(bar, t)
+        ax.plot(x, bar.fields(x, t)[FIELDS[field][0]], "k-", lw=2, alpha=0.5,
+                label="exact, local (Bazant & Belytschko, uniaxial strain)")
+    for r in results:
+        p = r.report
+        ax.plot(p["x"], p[field], "-", lw=1, marker=".", ms=2.5, label=run_label(r))
+    if field == "eps":
+        m = results[0].config.material
+        ax.set_ylim(-0.005, max(2.2 * m.eps_f, 0.01))
+        title = (title + "\n" if title else "") + "the exact local strain has a Dirac delta at x = 0 (clipped)"
+    if xlim is not None:
+        ax.set_xlim(*xlim)
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel(labels[field])
+    ax.set_title(title or f"{field} at t = {t_c:g} L/c$_e$", fontsize=9)
+    ax.legend(fontsize=7)
+    return _save(fig, path)
+
+
+def internal_energy_png(results, path, title: str = "") -> Path:
+    """Internal energy (elastic + dissipated by damage) against t/(L/c_e), dotted: dissipated by damage,
+    dashed: numerical dissipation (viscosity + stabilisation) (the paper's Figs. 16, 23, 30, 37)."""
+    fig, ax = _figure(8, 4.4)
+    bar = _exact_bar(results)
+    tt = np.linspace(0, 2.0, 201)
+    ax.plot(tt, [bar.energies(x * bar.t_star)["elastic"] for x in tt], "k-", lw=2, alpha=0.5,
+            label="exact, local: elastic = internal (no dissipation)")
+    for r in results:
+        h = r.history
+        line, = ax.plot(h["time_c"], h["elastic"] + h["dissipated_damage"], lw=1.2, label=run_label(r))
+        ax.plot(h["time_c"], h["dissipated_damage"], ":", lw=1, color=line.get_color())
+        ax.plot(h["time_c"], h["dissipated_viscosity"] + h["stabilisation_work"], "--", lw=0.8,
+                color=line.get_color())
+    ax.set_xlabel("t / (L/c$_e$)")
+    ax.set_ylabel("energy [mJ per mm$^2$ of cross-section]")
+    ax.set_title(title or "internal energy; dotted: dissipated by damage; dashed: numerical", fontsize=9)
+    ax.legend(fontsize=7)
+    return _save(fig, path)
+
+
+def damage_history_png(results, path, title: str = "") -> Path:
+    """Peak damage and width_half against t/(L/c_e), one curve per run."""
+    fig = Figure(figsize=(11, 4.0), dpi=DPI, layout="constrained")
+    axs = fig.subplots(1, 2)
+    for r in results:
+        h = r.history
+        axs[0].plot(h["time_c"], h["peak_damage"], lw=1.1, label=run_label(r))
+        axs[1].plot(h["time_c"], h["width_half"], lw=1.1, label=run_label(r))
+    for ax, lab in zip(axs, ("peak damage [-]", "width_half [mm]")):
+        ax.grid(True, alpha=0.3)
+        ax.set_xlabel("t / (L/c$_e$)")
+        ax.set_ylabel(lab)
+    axs[0].set_title(title or "peak damage", fontsize=9)
+    axs[1].set_title("length of the bar axis where omega > half its peak", fontsize=9)
+    axs[0].legend(fontsize=7)
+    return _save(fig, path)
+
+
+def particles_png(runs, path, time_c: float = 1.5, half_window: float = 15.0, title: str = "") -> Path:
+    """3D particles near the centre coloured by damage, one panel per run (the paper's Figs. 24, 31, 38).
+
+    ``runs``: list of (label, particles.vtkhdf path). Shown: the particles of the mid-plane z ~ 0 within
+    |x| < ``half_window`` mm, in their current positions, at the output time closest to ``time_c``.
+    """
+    from matplotlib import colormaps
+
+    from tlsph.vtk import read_vtkhdf
+
+    fig = Figure(figsize=(10, 1.2 + 1.5 * len(runs)), dpi=DPI, layout="constrained")
+    axs = np.atleast_1d(fig.subplots(len(runs), 1, sharex=True))
+    sc = None
+    for ax, (label, vpath) in zip(axs, runs):
+        snaps = read_vtkhdf(vpath)
+        k = int(np.argmin([abs(s[1].get("time_c", np.inf) - time_c) for s in snaps])) if snaps else 0
+        f = snaps[k][1]
+        X = f["X"]
+        pos = X + f["u"]
+        zs = np.unique(X[:, 2])
+        z0 = zs[np.argmin(np.abs(zs))]  # the lattice plane nearest the axis
+        sel = (np.abs(X[:, 2] - z0) < 1e-9 * max(1.0, float(np.ptp(X[:, 0])))) & (np.abs(X[:, 0]) < half_window)
+        sc = ax.scatter(pos[sel, 0], pos[sel, 1], c=f["omega"][sel], s=10, cmap=colormaps["inferno_r"], vmin=0,
+                        vmax=1, edgecolors="none")
+        ax.set_aspect("equal")
+        ax.set_ylabel("y [mm]")
+        ax.set_title(label, fontsize=8)
+    axs[-1].set_xlabel("x [mm] (current position)")
+    if sc is not None:
+        fig.colorbar(sc, ax=list(axs), label="damage $\\omega$ [-]", shrink=0.8)
+    if title:
+        fig.suptitle(title, fontsize=9)
+    return _save(fig, path)
