@@ -51,6 +51,9 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--json", default=None, metavar="FILE", help="also write the rows as JSON")
     b.add_argument("--threads", dest="bench_threads", default=None, metavar="N[,M]",
                    help="thread counts to run (default 1,2)")
+    b.add_argument("--markdown", default=None, metavar="FILE", help="also write the report (BENCHMARKS.md)")
+    b.add_argument("--from-json", dest="from_json", default=None, metavar="FILE",
+                   help="render the table (and --markdown) from a --json file instead of running the suite")
 
     s = sub.add_parser("sensitivity", help="the SPH sensitivity study (docs/sph-sensitivity.md)")
     s.add_argument("--out", default="runs/sensitivity", help="run folder root")
@@ -109,7 +112,8 @@ def _dispatch(args) -> int:
     if args.command == "bench":
         from tlsph.bench import main as bench
 
-        return bench(quick=args.quick, json_path=args.json, threads=args.bench_threads)
+        return bench(quick=args.quick, json_path=args.json, threads=args.bench_threads, markdown=args.markdown,
+                     from_json=args.from_json)
     if args.command == "sensitivity":
         from tlsph.sensitivity import main as sens
 
@@ -156,8 +160,14 @@ def _cmd_show(args) -> int:
         f", h = {d.h:.6g} mm, lambda = h/dp = {d.lam:.6g}, driven layers = {d.n_driven_layers} "
         f"({d.n_driven_layers * d.dp:.4g} mm = {d.n_driven_layers * d.dp / d.h:.3g} h each)"
         if cfg.solver.method == "sph" else " (element length)"))
-    dt = cfg.solver.cfl * d.dp / d.c_e
-    print(f"# time step about cfl * dp / c_e = {dt:.4g} s; about {cfg.output.end_time * d.t_c / dt:.0f} steps")
+    if cfg.solver.method == "sph":
+        dt = cfg.solver.cfl * d.h / d.c_e
+        print(f"# time step at most cfl * h / c_e = {dt:.4g} s (hourglass control and viscosity lower it a little); "
+              f"at least {cfg.output.end_time * d.t_c / dt:.0f} steps")
+    else:
+        dt = cfg.solver.cfl * d.dp / d.c_e
+        print(f"# time step at most cfl * dx / c_e = {dt:.4g} s (bulk viscosity lowers it in compression); "
+              f"at least {cfg.output.end_time * d.t_c / dt:.0f} steps")
     g = cfg.geometry
     if cfg.solver.method == "sph":
         nfree = g.n_x * g.n_t ** (g.dimension - 1)

@@ -21,7 +21,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from tlsph.errors import InputError, InputErrors
 
 SECTIONS = ("geometry", "material", "load", "solver", "output")
-DEFAULT_CFL = {"sph": 0.5, "fe": 0.9}
+DEFAULT_CFL = {"sph": 0.8, "fe": 0.9}
 
 
 class _Section(BaseModel):
@@ -67,12 +67,12 @@ class Load(_Section):
 
 class Solver(_Section):
     method: Literal["sph", "fe"] = Field("sph", description="Total-Lagrangian SPH or explicit FE")
-    cfl: float | None = Field(None, gt=0, le=1, description="fraction of the stable step (default sph 0.5, fe 0.9)")
+    cfl: float | None = Field(None, gt=0, le=1, description="fraction of the stable step (default sph 0.8, fe 0.9)")
     h: float | None = Field(None, gt=0, description="smoothing length [mm] (SPH; give h or lambda, not both)")
     lambda_: float | None = Field(None, alias="lambda", gt=0, description="h / dp (SPH)")
     kernel: Literal["cubic", "wendland"] = Field("cubic", description="SPH kernel, support radius 2h")
     regularisation: Literal["none"] = Field("none", description="explicit nonlocal regularisation (none yet)")
-    # Stabilisation defaults (docs/sph-stabilisation.md): the least that keeps the particle-scale energy of the
+    # Stabilisation defaults (docs/sph.md): the least that keeps the particle-scale energy of the
     # 3D elastic bar from growing over 10 L/c_e, at a numerical dissipation well below that of damage.
     av_alpha: float = Field(0.1, ge=0, le=10,
                             description="Monaghan artificial viscosity, linear term (SPH); 0.1 damps ringing, 0 = off")

@@ -7,10 +7,10 @@ sigma = C : (sym F - I), used as the first Piola-Kirchhoff stress (exact for the
 strain). Driven end layers move at -v and +v; lateral motion is restricted (uniaxial strain, as in the paper),
 and the long faces are symmetry planes represented by image particles.
 
-Time step: dt = cfl * dp / c_e (default cfl 0.5). The corrected-gradient operator with the kernel evaluated
-once is softer than the FE operator at the particle scale (its odd-even mode has no stiffness at all), so
-dp/c_e bounds the largest frequency of the stress operator with margin; ``stable_dt_estimate`` measures that
-bound by power iteration (a test asserts it).
+Time step: dt = cfl / sqrt((c_eff/h)^2 + (1/dt_hg)^2) (default cfl 0.8; see :meth:`SPHModel.stable_dt`). The
+corrected-gradient operator with the kernel evaluated once is softer than a mesh at the particle scale (its
+odd-even mode has no stiffness at all): its stability limit scales with h, not dp. ``stable_dt_estimate``
+measures the limit by power iteration (a test asserts the step is below it).
 """
 
 from __future__ import annotations
@@ -79,16 +79,19 @@ class SPHModel:
 
     # -- Model protocol -------------------------------------------------------------------------------------------
     def stable_dt(self) -> float:
-        """min(dp / (c_e + 0.6 (alpha c_e + beta max mu)), 2 / omega_hg).
+        """1 / sqrt((c_eff / h)^2 + (1 / dt_hg)^2), with c_eff = c_e + 0.6 (alpha c_e + beta max mu).
 
-        The first is the acoustic step with Monaghan's viscous correction; the second bounds the hourglass
-        forces' largest frequency, omega_hg^2 <= 2 hg (M/rho0) max_i sum_j V_j W_ij/|X_ij|^2 (Gershgorin), which
-        governs only for strong hourglass control (hg above about 4 at lambda 1.3).
+        h / c_eff is the acoustic step with Monaghan's viscous correction: the stress operator of corrected
+        reference-configuration SPH is stable up to 1.75-1.96 h/c_e (measured by power iteration in 1D and 3D,
+        lambda 1.25-3.25, lateral motion restricted or free). dt_hg = 2 / omega_hg bounds the hourglass forces,
+        omega_hg^2 <= 2 hg (M/rho0) max_i sum_j V_j W_ij/|X_ij|^2 (Gershgorin). Their frequencies add at most in
+        quadrature-like fashion (lambda_max(K1 + K2) <= lambda_max(K1) + lambda_max(K2)), so the combination is
+        stable at cfl = 1 with margin.
         """
         c = self.c_e
         if self.av_alpha > 0 or self.av_beta > 0:
             c += 0.6 * (self.av_alpha * self.c_e + self.av_beta * float(self.mu_max.max()))
-        return min(self.dp / c, self._dt_hourglass)
+        return 1.0 / np.sqrt((c / self.h) ** 2 + (1.0 / self._dt_hourglass) ** 2)
 
     def forces(self, u, v, x, t, dt, f_stress, f_visc, f_stab) -> None:
         nb_, mp = self.nb, self.mp
