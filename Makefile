@@ -7,7 +7,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.tlsph-installed
 PYTEST_ARGS ?=
 
-.PHONY: setup test test-all reproduce reproduce-quick bench clean
+.PHONY: setup test test-slow test-all reproduce reproduce-quick bench clean
 
 setup: $(STAMP)
 
@@ -21,6 +21,10 @@ $(STAMP): pyproject.toml
 # The suite without the long physics runs (marked slow); `make test-all` runs everything.
 test: setup
 	$(PY) -m pytest -m "not slow" $(PYTEST_ARGS)
+
+# The long physics runs alone (3D damage bars, the 10 L/c_e stability run): about 2 minutes.
+test-slow: setup
+	$(PY) -m pytest -m slow $(PYTEST_ARGS)
 
 test-all: setup
 	$(PY) -m pytest $(PYTEST_ARGS)

@@ -138,3 +138,15 @@ def test_lateral_motion_free_bar_contracts():
     assert model.nb.n_ghost == 0
     free = model.lat.kind == FREE
     assert np.abs(model.eps[free, 1, 1]).max() > 1e-4  # Poisson contraction under the incoming tension waves
+
+
+@pytest.mark.slow
+def test_3d_lambda_325_run_completes():
+    """The paper's largest run, 24321 particles at lambda 3.25 (about 3e7 neighbour pairs)."""
+    res, model = simulate(load_config("exp2-3d-lam3.25", {"output.vtk": False}))
+    s = res.summary
+    print(f"exp2-3d-lam3.25: {s['wall_s']:.0f} s, {s['steps']} steps, {s['n_pairs']} pairs")
+    assert s["status"] == "complete"
+    assert s["n_free"] == 24321
+    assert s["energy_error"] < 0.01
+    assert s["count_full"] >= 3

@@ -1029,6 +1029,29 @@ def _slope(x1, y1, x2, y2) -> float | None:
     return math.log(y2 / y1) / math.log(x2 / x1)
 
 
+def _summary(result: dict, ok: list[dict]) -> list[str]:
+    """A few lines with the headline figures of a result."""
+    out = []
+    for r in ok:
+        if r["case"] == LAMMPS_CASE and r["threads"] == 1:
+            out.append(f"* The paper's 3D bar (24321 free particles, lambda 1.3), one thread: "
+                       f"{r['step_s_median'] * 1e3:.1f} ms per step, {r['particle_steps_per_s']:.3g} particle-steps/s, "
+                       f"{r['ns_per_pair_step']:.1f} ns per pair-step"
+                       + (f", {r['x_floor']:.1f} x its hardware floor" if "x_floor" in r else "") + ".")
+    lam = result.get("lammps")
+    if isinstance(lam, dict) and lam.get("status") == "measured" and "1" in lam.get("tlsph", {}):
+        out.append(f"* LAMMPS smd/tlsph on the same bar, one MPI rank: {lam['particle_steps_per_s']:.3g} "
+                   f"particle-steps/s; tlsph at one thread is {lam['tlsph']['1']['ratio']:.2f} x as fast.")
+    elif isinstance(lam, dict):
+        out.append(f"* LAMMPS: not measured ({lam.get('reason', lam.get('status'))}).")
+    for p in result.get("profiles") or []:
+        if "error" not in p and p["case"] == PROFILE_CASE and p["threads"] == 1:
+            top = _three_largest(p)
+            out.append("* Largest costs of a step (3D bar, one thread): "
+                       + ", ".join(f"`{k}` {100 * v / p['step_s']:.0f} %" for k, v in top) + ".")
+    return (["## Summary", ""] + out + [""]) if out else []
+
+
 def render_markdown(result: dict) -> str:
     """BENCHMARKS.md from a result of :func:`run_suite` (or its JSON)."""
     meta, rows = result["meta"], [r for r in result["rows"]]
@@ -1063,6 +1086,7 @@ def render_markdown(result: dict) -> str:
                  "those rows, the 2-thread ones most, are slower than this machine can do. Rerun on a quiet "
                  "machine for final numbers.")
     L.append("")
+    L += _summary(result, ok)
     # -- the table
     L += ["## Results", "",
           "One row per case and thread count, each in a fresh process; every case is the elastic bar "
@@ -1073,6 +1097,18 @@ def render_markdown(result: dict) -> str:
           ""]
     head, body = table_rows(result)
     L += _md_table(head, body, right_from=2)
+    slower = []
+    for r in ok:
+        one = next((q for q in ok if q["case"] == r["case"] and q["threads"] == 1), None)
+        if r["threads"] > 1 and one and r["loop_s_median"] > one["loop_s_median"]:
+            slower.append(r)
+    if slower:
+        busy2 = sum(r.get("others_cores") or 0 for r in slower) / len(slower)
+        L += ["", f"{len(slower)} of the multi-thread rows are slower than one thread"
+              + (f" while other processes kept {busy2:.1f} cores busy: a parallel region ends when its last thread "
+                 "does, and a thread that shares its core with another process waits for the scheduler (the "
+                 "profile below shows every small parallel kernel taking several milliseconds then)"
+                 if busy2 > 0.3 else "") + "."]
     L += ["", "Definitions:", "",
           "* `setup_s`: building the model after compilation: lattice, neighbour list (k-d tree, images, sort), "
           "kernel gradients, correction matrices and inverses, stabilisation weights, state arrays.",
@@ -1117,7 +1153,10 @@ def render_markdown(result: dict) -> str:
                  if lam.get("others_cores") is not None else "")
               + f". LAMMPS's reference neighbours: {lam.get('avg_neighbours', '?')} per particle on average (max "
               f"{lam.get('max_neighbours', '?')}; tlsph: "
-              + (f"{nb3['pairs'] / nb3['particles']:.4g}" if nb3 else "?") + ").", ""]
+              + (f"{nb3['pairs'] / nb3['particles']:.4g}" if nb3 else "?") + "). LAMMPS was installed apart from "
+              "tlsph (`python -m venv /tmp/lmpvenv && /tmp/lmpvenv/bin/pip install 'lammps[mpi]'`) and found "
+              f"through `TLSPH_LAMMPS_PYTHON={lam.get('python', '?')}`; the same comparison on its own: "
+              "`python benchmarks/lammps/run_lammps.py`.", ""]
         body = [["LAMMPS smd/tlsph", "1 rank", _fmt(lam["loop_s"]), _fmt(lam["particle_steps_per_s"], "particle_steps_per_s"),
                  _fmt(lam.get("ns_per_pair_step")), "1.00"]]
         for t, v in sorted(lam.get("tlsph", {}).items()):

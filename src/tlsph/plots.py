@@ -174,9 +174,10 @@ def _exact_bar(results):
     return Bar.from_config(results[0].config)
 
 
-def centre_stress_strain_png(results, path, title: str = "") -> Path:
+def centre_stress_strain_png(results, path, title: str = "", log_strain: bool = False) -> Path:
     """Stress against strain of the centre point over the run, with the material's loading curve
-    (the paper's Figs. 11, 18, 25, 32)."""
+    (the paper's Figs. 11, 18, 25, 32); left the whole run (``log_strain`` for FE, whose central element strains
+    to many times eps_f), right a zoom on 0 <= eps <= 1.5 eps_f."""
     from tlsph.config import derive
 
     from tlsph.materials import softening_curve
@@ -198,14 +199,19 @@ def centre_stress_strain_png(results, path, title: str = "") -> Path:
             ax.set_xlim(0, 1.5 * m.eps_f)
             ax.set_title("zoom, 0 <= eps <= 1.5 eps_f", fontsize=9)
         else:
+            if log_strain:
+                ax.set_xscale("log")
+                ax.set_xlim(1e-3, None)
             ax.set_title(title or "centre point, whole run", fontsize=9)
     axs[0].legend(fontsize=7)
     return _save(fig, path)
 
 
-def profile_png(results, field: str, path, title: str = "", exact: bool = True, xlim=None) -> Path:
+def profile_png(results, field: str, path, title: str = "", exact: bool = True, xlim=None,
+                per_cell: bool = False) -> Path:
     """A field along the bar axis at the report time for each run, with the exact local solution
-    (u, eps, sigma: the paper's Figs. 13-15, 20-22, 27-29, 34-36; omega: Figs. 12, 19, 26, 33)."""
+    (u, eps, sigma: the paper's Figs. 13-15, 20-22, 27-29, 34-36; omega: Figs. 12, 19, 26, 33).
+    ``per_cell`` draws a value per element as a step (FE strain, stress, damage)."""
     labels = {"u": "displacement u [mm]", "eps": "strain $\\varepsilon_x$ [-]", "sigma": "stress $\\sigma_x$ [MPa]",
               "omega": "damage $\\omega$ [-]"}
     fig, ax = _figure(8, 4.4)
@@ -218,7 +224,11 @@ def profile_png(results, field: str, path, title: str = "", exact: bool = True, 
                 label="exact, local (Bazant & Belytschko, uniaxial strain)")
     for r in results:
         p = r.report
-        ax.plot(p["x"], p[field], "-", lw=1, marker=".", ms=2.5, label=run_label(r))
+        label = run_label(r) + (f" (max {p[field].max():.3g})" if field == "eps" else "")
+        if per_cell and field != "u":
+            ax.step(p["x"], p[field], where="mid", lw=1, label=label)
+        else:
+            ax.plot(p["x"], p[field], "-", lw=1, marker=".", ms=2.5, label=label)
     if field == "eps":
         m = results[0].config.material
         ax.set_ylim(-0.005, max(2.2 * m.eps_f, 0.01))

@@ -83,11 +83,6 @@ def _run(runs: Path, base: str, n: int, cfl=None, visc=None, extra: dict | None 
     return run_cached(spec, ov, runs / name)
 
 
-def _label(res: Result) -> str:
-    d = derive(res.config)
-    return f"n = {res.config.geometry.n_x}, dx = {d.dp:.3g} mm"
-
-
 def _key_numbers(res: Result) -> dict[str, Any]:
     """Softening measures of one run at its report time (see the module docstring)."""
     cfg, s = res.config, res.summary
@@ -116,115 +111,40 @@ def _key_numbers(res: Result) -> dict[str, Any]:
 # -- figures --------------------------------------------------------------------------------------------------------
 
 
-def _exact_grid(cfg, t: float) -> np.ndarray:
-    bar = Bar.from_config(cfg)
-    L = bar.L
-    bp = bar.breakpoints(t)
-    eps = 1e-9 * L
-    x = np.concatenate([np.linspace(-L, L, 2001), bp - eps, bp + eps])
-    return np.unique(np.clip(x, -L, L))
-
-
 def _figures(results: list[Result], fig_dir: Path) -> list[Path]:
+    """Figs. 11-16 through the shared plot functions (:mod:`tlsph.plots`), Fig. 17 (strain strips) here."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from tlsph import plots
+
     fig_dir.mkdir(parents=True, exist_ok=True)
-    paths: list[Path] = []
     cfg0 = results[0].config
     d0 = derive(cfg0)
     t_rep = cfg0.output.report_time
-    t = t_rep * d0.t_c
-    bar = Bar.from_config(cfg0)
-    eps_i, eps_f = cfg0.material.eps_i, cfg0.material.eps_f
-    v_txt = f"v = {cfg0.load.velocity:.0e} mm/s"
+    eps_f = cfg0.material.eps_f
+    head = f"FE, v = {cfg0.load.velocity:.0e} mm/s"
+    at = f"{head}, t = {t_rep:g} L/c_e"
+    paths = [
+        plots.centre_stress_strain_png(results, fig_dir / "fig11_centre_stress_strain.png",
+                                       f"central element, whole run (log strain axis; {head})", log_strain=True),
+        plots.profile_png(results, "omega", fig_dir / "fig12_damage.png", at, exact=False, xlim=(-20, 20),
+                          per_cell=True),
+        plots.profile_png(results, "u", fig_dir / "fig13_displacement.png", at),
+        plots.profile_png(results, "eps", fig_dir / "fig14_strain.png", at, per_cell=True),
+        plots.profile_png(results, "sigma", fig_dir / "fig15_stress.png", at, per_cell=True),
+        plots.internal_energy_png(results, fig_dir / "fig16_internal_energy.png",
+                                  "FE internal energy = elastic + dissipated by damage (dotted: dissipated by "
+                                  "damage; dashed: bulk viscosity)"),
+    ]
 
     def save(fig, name):
         p = fig_dir / name
         fig.savefig(p, dpi=130, bbox_inches="tight")
         plt.close(fig)
         paths.append(p)
-
-    # Fig. 11: stress-strain of the central element
-    fig, axs = plt.subplots(1, 2, figsize=(11, 4.2))
-    e_law = np.linspace(0, eps_f, 200)
-    s_law = np.where(e_law <= eps_i, d0.M * e_law, d0.M * eps_i * (eps_f - e_law) / (eps_f - eps_i))
-    for ax, zoom in zip(axs, (False, True)):
-        for r in results:
-            h = r.history
-            ax.plot(h["centre_strain"], h["centre_stress"], lw=1.2, label=_label(r))
-        ax.plot(e_law, s_law, "k--", lw=1, label="material law (loading path)")
-        ax.set_xlabel("strain of the central element [-]")
-        ax.set_ylabel("stress of the central element [MPa]")
-        if zoom:
-            ax.set_xlim(0, 1.5 * eps_f)
-            ax.set_title("zoom, 0 <= eps <= 1.5 eps_f")
-        else:
-            ax.set_xscale("log")
-            ax.set_xlim(1e-3, None)
-            ax.set_title(f"central element, whole run (log strain axis; {v_txt})", fontsize=10)
-        ax.grid(alpha=0.3)
-    axs[0].legend(fontsize=8)
-    save(fig, "fig11_centre_stress_strain.png")
-
-    # Fig. 12: damage along the bar
-    fig, ax = plt.subplots(figsize=(7, 4))
-    for r in results:
-        p = r.report
-        ax.step(p["x"], p["omega"], where="mid", lw=1.2, label=_label(r))  # one value per element
-    ax.set_xlabel("x [mm]")
-    ax.set_ylabel("damage omega [-]")
-    ax.set_title(f"damage at t = {t_rep:g} L/c_e ({v_txt})")
-    ax.set_xlim(-20, 20)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    save(fig, "fig12_damage.png")
-
-    # Figs. 13-15: u, eps, sigma against the exact solution
-    xg = _exact_grid(cfg0, t)
-    u_ex, _, e_ex, s_ex = bar.fields(xg, t)
-    for key, ex, ylab, name, fig_no in (
-        ("u", u_ex, "u [mm]", "fig13_displacement.png", 13),
-        ("eps", e_ex, "eps [-]", "fig14_strain.png", 14),
-        ("sigma", s_ex, "sigma [MPa]", "fig15_stress.png", 15),
-    ):
-        fig, ax = plt.subplots(figsize=(8, 4.4))
-        ax.plot(xg, ex, "k-", lw=2, alpha=0.6, label="exact (Bazant & Belytschko, uniaxial strain)")
-        for r in results:
-            p = r.report
-            lab = _label(r)
-            if key == "eps":
-                lab += f" (max eps = {np.max(p['eps']):.3g})"
-            ax.plot(p["x"], p[key], "-", lw=1, marker=".", ms=3, label=lab)
-        if key == "eps":
-            ax.set_ylim(-0.005, 2.2 * eps_f)
-            ax.set_title(f"strain at t = {t_rep:g} L/c_e; the exact strain has a Dirac delta at x = 0 "
-                         f"(crack opening {bar.opening(t):.3g} mm), clipped", fontsize=9)
-        else:
-            ax.set_title(f"{key} at t = {t_rep:g} L/c_e ({v_txt})")
-        ax.set_xlabel("x [mm]")
-        ax.set_ylabel(ylab)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
-        save(fig, name)
-
-    # Fig. 16: internal energy
-    fig, ax = plt.subplots(figsize=(7.5, 4.4))
-    tt = np.linspace(0, min(2.0, cfg0.output.end_time), 201)
-    ax.plot(tt, [bar.energies(x * d0.t_c)["elastic"] for x in tt], "k-", lw=2, alpha=0.6,
-            label="exact (elastic; no dissipation)")
-    for r in results:
-        h = r.history
-        line, = ax.plot(h["time_c"], h["elastic"] + h["dissipated_damage"], lw=1.3, label=_label(r))
-        ax.plot(h["time_c"], h["dissipated_damage"], ":", lw=1, color=line.get_color())
-    ax.set_xlabel("t / (L/c_e)")
-    ax.set_ylabel("internal energy [mJ/mm^2]")
-    ax.set_title("internal energy = elastic + dissipated by damage (dotted: dissipated)", fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    save(fig, "fig16_internal_energy.png")
 
     # Fig. 17: strain strips
     from tlsph.geometry import bar_mesh
@@ -238,7 +158,7 @@ def _figures(results: list[Result], fig_dir: Path) -> list[Path]:
             mappable = ax.pcolormesh(nodes, [k, k + 0.8], r.report["eps"][None, :], cmap="viridis", vmin=0.0,
                                      vmax=eps_f, shading="flat")
         ax.set_yticks([k + 0.4 for k in range(len(results))])
-        ax.set_yticklabels([_label(r) for r in results] if ax is axs[0] else [], fontsize=8)
+        ax.set_yticklabels([plots.run_label(r) for r in results] if ax is axs[0] else [], fontsize=8)
         ax.set_xlim(*xlim)
         ax.set_xlabel("x [mm]")
     axs[0].set_title(f"strain at t = {t_rep:g} L/c_e (colour clipped at eps_f = {eps_f:g})", fontsize=9)
