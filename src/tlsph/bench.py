@@ -1079,12 +1079,16 @@ def render_markdown(result: dict) -> str:
           + f"; numba threading layer: {next((r.get('threading_layer') for r in ok), '?')}",
           f"* load average (1, 5, 15 min) at the start {load0}, at the end {load1}"]
     busy = [r for r in ok if (r.get("others_cores") or 0) > 0.2]
-    if busy or (load0 and load0[0] > 0.5):
-        worst = max((r.get("others_cores") or 0 for r in ok), default=0)
+    worst = max((r.get("others_cores") or 0 for r in ok), default=0)
+    if worst > 0.5 or len(busy) > 0.25 * max(len(ok), 1):
         L.append(f"* **The machine was not quiet**: other processes kept up to {worst:.1f} of the {cores} cores busy "
                  f"during the timed loops (column `others`; {len(busy)} of {len(ok)} rows above 0.2 core), so "
                  "those rows, the 2-thread ones most, are slower than this machine can do. Rerun on a quiet "
                  "machine for final numbers.")
+    elif busy:
+        L.append(f"* The machine was mostly quiet: {len(busy)} of {len(ok)} rows ran while other processes kept more "
+                 f"than 0.2 core busy (up to {worst:.2f}; column `others`): "
+                 + ", ".join(f"{r['case']} at {r['threads']} thread(s)" for r in busy) + ".")
     L.append("")
     L += _summary(result, ok)
     # -- the table
@@ -1108,7 +1112,9 @@ def render_markdown(result: dict) -> str:
               + (f" while other processes kept {busy2:.1f} cores busy: a parallel region ends when its last thread "
                  "does, and a thread that shares its core with another process waits for the scheduler (the "
                  "profile below shows every small parallel kernel taking several milliseconds then)"
-                 if busy2 > 0.3 else "") + "."]
+                 if busy2 > 0.3 else ": " + ", ".join(r["case"] for r in slower) + ", where a step's parallel "
+                 "regions cost more to start and join than their work (`tlsph run` picks one thread for small "
+                 "problems, see `tlsph.runner.threads`)") + "."]
     L += ["", "Definitions:", "",
           "* `setup_s`: building the model after compilation: lattice, neighbour list (k-d tree, images, sort), "
           "kernel gradients, correction matrices and inverses, stabilisation weights, state arrays.",
@@ -1201,8 +1207,9 @@ def render_markdown(result: dict) -> str:
               "`stress_forces`, nbr + code + dX + kw + dwr 45 B by `stabilisation_forces`, about 100 flops; per "
               "particle about 2.2 kB and 250 flops over the material update, the corrected stress and the "
               "integrator; neighbours' data counted once, as if cached; approximate, +-30 %). The floor of a "
-              "step is max(bytes / copy bandwidth, flops / dgemm rate); `x floor` is the measured step over it.",
-              ""]
+              "step is max(bytes / copy bandwidth, flops / dgemm rate); `x floor` is the measured step over it. The "
+              "bandwidth is that of main memory: a kernel whose arrays stay in cache (the per-particle arrays of "
+              "the smaller bars) can run below its floor (`x floor` < 1).", ""]
         fb = []
         for r in ok:
             if "floor_s" not in r:

@@ -262,9 +262,10 @@ def _load(folder: Path):
         return None
 
 
-def gather(root: Path, quick: bool):
-    """Read the runs of a reproduction: FE (mesh -> Result) and SPH (case -> Result) per velocity."""
-    from tlsph.reproduce import EXPERIMENTS, VELOCITIES, canonical, experiment_cases
+def gather(root: Path, quick: bool, extra: bool = False):
+    """Read the runs of a reproduction: FE (mesh -> Result) and SPH (case -> Result) per velocity; ``extra`` adds
+    the 2D runs, which are not part of the paper's experiments (the run table shows them, no rule uses them)."""
+    from tlsph.reproduce import EXPERIMENTS, EXTRA_2D, VELOCITIES, canonical, experiment_cases
 
     fe: dict[str, dict[int, Any]] = {}
     sph: dict[str, dict[str, Any]] = {}
@@ -281,6 +282,10 @@ def gather(root: Path, quick: bool):
                     r = _load(root / "sph" / canonical(name))
                     if r is not None and r.summary.get("status") == "complete":
                         sph[vel][name] = r
+        for name in (EXTRA_2D if extra and not quick else []):
+            r = _load(root / "sph" / (prefix + name))
+            if r is not None and r.summary.get("status") == "complete":
+                sph[vel][prefix + name] = r
     return fe, sph
 
 
@@ -487,9 +492,13 @@ def build(root: Path, quick: bool = False, fe_numbers: dict | None = None, wall_
             if v.table:
                 doc.table(v.table)
     doc.h(2, "Every run")
+    doc.p("Widths in mm (omega > 0.01, > half its peak, > 0.99 along the bar axis), divided by h and by dp; crack "
+          "opening in mm; energies in mJ per mm^2 of cross-section; D_numerical = viscosity + stabilisation work. "
+          "The 2D runs are not part of the paper's experiments and enter no rule.")
+    _, with_2d = gather(root, quick, extra=True)
     for vel in VELOCITIES:
         doc.h(3, f"v = {vel} mm/s")
-        doc.table(run_rows(fe[vel], sph[vel]))
+        doc.table(run_rows(fe[vel], with_2d[vel]))
     doc.h(2, "Figures")
     ex = root / "exact"
     for name, cap in (("exact_u.png", "Exact solutions, u at 1.5 L/c_e (Fig. 3)"),

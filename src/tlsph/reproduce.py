@@ -48,6 +48,13 @@ def experiment_cases(exp: str, dim: int, velocity: str) -> list[str]:
     return [VELOCITIES[velocity] + n.format(d=dim) for n in EXPERIMENTS[exp][1]]
 
 
+EXTRA_2D = ["sph-2d-101", "sph-2d-151", "sph-2d-201"]  # not in the paper; every sph-* case is run (issue 7)
+
+
+def extra_cases(quick: bool) -> list[str]:
+    return [] if quick else [VELOCITIES[v] + n for v in VELOCITIES for n in EXTRA_2D]
+
+
 def sph_plan(quick: bool) -> list[str]:
     dims = (1,) if quick else (1, 3)
     names = []
@@ -55,7 +62,7 @@ def sph_plan(quick: bool) -> list[str]:
         for exp in EXPERIMENTS:
             for dim in dims:
                 names += [canonical(n) for n in experiment_cases(exp, dim, vel)]
-    return list(dict.fromkeys(names))
+    return list(dict.fromkeys(names + extra_cases(quick)))
 
 
 def _worker(case: str, folder: str, n_threads: int) -> tuple[str, str, float, bool]:
