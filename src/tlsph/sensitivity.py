@@ -26,7 +26,7 @@ VARIATIONS: dict[str, list[dict]] = {
     ],
     "hourglass": [{"solver.hourglass": v} for v in (0.0, 0.3, 1.0, 3.0, 10.0)],
     "xsph": [{"solver.xsph": v} for v in (0.0, 0.25, 0.5)],
-    "cfl": [{"solver.cfl": v} for v in (0.25, 0.5, 0.9)],
+    "cfl": [{"solver.cfl": v} for v in (0.4, 0.8, 1.0)],
     "driven-layer thickness [h]": [{"geometry.driven_thickness": v} for v in (1.0, 2.0, 3.0, 4.0)],
 }
 COLUMNS = ("peak_damage", "width_1pct", "width_half", "width_full", "count_full", "crack_opening",
@@ -62,6 +62,13 @@ def study(out: str | Path, cases=CASES, progress=print) -> list[dict]:
     return rows
 
 
+def _defaults_text() -> str:
+    c = load_config(CASES[0], BASE)
+    s = c.solver
+    return (f"av_alpha {s.av_alpha:g}, av_beta {s.av_beta:g}, hourglass {s.hourglass:g}, xsph {s.xsph:g}, "
+            f"cfl {s.cfl:g}, driven_thickness {c.geometry.driven_thickness:g} h")
+
+
 def markdown(rows: list[dict]) -> str:
     from tlsph import __version__
     from tlsph.results import git_commit
@@ -73,8 +80,8 @@ def markdown(rows: list[dict]) -> str:
         f"{datetime.date.today().isoformat()}, tlsph {__version__}, commit {git_commit() or 'unknown'}, "
         f"{platform.node() or 'machine'} ({platform.processor() or platform.machine()}), Python {sys.version.split()[0]}.",
         "",
-        "Each row changes one setting from the defaults (`tlsph show CASE` lists them: av_alpha 0.1, av_beta 0,",
-        "hourglass 1, xsph 0, cfl 0.5, driven_thickness 2 h); **bold** rows are the defaults. Both cases use",
+        "Each row changes one setting from the defaults (`tlsph show CASE` lists them: "
+        + _defaults_text() + "); **bold** rows are the defaults. Both cases use",
         "`solver.h = 2.5` mm and v = 1e5 mm/s; values at the report time 1.5 L/c_e. Widths in mm (lengths of the",
         "bar axis where omega > 0.01, > half its peak, > 0.99; see docs/results.md), `n_full` = particles with",
         "omega > 0.99, crack opening in mm (the local exact solution: 4v(t - L/c_e) = 2.906 mm), energies in mJ per",
