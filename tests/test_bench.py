@@ -58,7 +58,8 @@ def _tiny_model(spec="sph-3d-101", **ov):
 
 @pytest.mark.parametrize("spec", ["sph-3d-101", "fe-201"])
 def test_timed_kernels_match_model_forces(spec):
-    """The profile calls the kernels of model.forces one by one: the same forces and state as model.forces."""
+    """The profile times model.forces through its timer hook: the same forces and state, kernels named as in the
+    cost model."""
     _, m1 = _tiny_model(spec)
     _, m2 = _tiny_model(spec)
     rng = np.random.default_rng(3)

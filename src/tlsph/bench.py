@@ -512,65 +512,15 @@ def _case_child(job: dict) -> dict:
 
 
 def _forces_timed(model, u, v, x, t, dt, f_stress, f_visc, f_stab, rec: Callable[[str, float], None]) -> None:
-    """``model.forces`` kernel by kernel, each timed (the same calls as SPHModel.forces / FEModel.forces)."""
-    T = time.perf_counter
-    from tlsph import materials
+    """``model.forces`` with each kernel timed: ``rec(name, seconds)`` after each (the model's own timer hook)."""
+    last = [time.perf_counter()]
 
-    if hasattr(model, "nb"):
-        from tlsph.sph import equations
+    def tick(name: str) -> None:
+        now = time.perf_counter()
+        rec(name, now - last[0])
+        last[0] = now
 
-        nb_, mp = model.nb, model.mp
-        t0 = T()
-        if model.xsph > 0:
-            equations.xsph_velocity(nb_.indptr, nb_.nbr, nb_.code, nb_.dX, model.V, v, model.omega, nb_.kernel,
-                                    nb_.dim, nb_.h, model.xsph, model._vx)
-            model._vx *= model._prescribed_mask_complement
-            model._vx += v * (1.0 - model._prescribed_mask_complement)
-            x += dt * model._vx
-            name = "xsph_velocity"
-        else:
-            x[:] = u
-            name = "copy x"
-        t1 = T()
-        rec(name, t1 - t0)
-        equations.deformation_gradient(nb_.indptr, nb_.isplit, nb_.nbr, nb_.code, nb_.w, nb_.b, nb_.Ainv, u, model.F)
-        t2 = T()
-        rec("deformation_gradient", t2 - t1)
-        materials.update_tensor(model.F, model.eps, model.sig, model.kappa, model.omega, model.U, model.work,
-                                mp.model, mp.lam, mp.mu, mp.eps_i, mp.eps_f, mp.compression_damage)
-        t3 = T()
-        rec("update_tensor", t3 - t2)
-        equations.corrected_stress(model.sig, nb_.Ainv, model.Q)
-        t4 = T()
-        rec("corrected_stress", t4 - t3)
-        equations.stress_forces(nb_.indptr, nb_.isplit, nb_.nbr, nb_.code, nb_.w, nb_.b, model.V, model.Q, f_stress)
-        t5 = T()
-        rec("stress_forces", t5 - t4)
-        if model.kw.size:
-            equations.stabilisation_forces(nb_.indptr, nb_.nbr, nb_.code, nb_.dX, model.kw, model.dwr, model.V,
-                                           model.F, u, x, v, model.omega, nb_.h, model.rho0, model.c_e,
-                                           model.av_alpha, model.av_beta, model.hourglass, model.M, f_visc, f_stab,
-                                           model.mu_max)
-        else:
-            f_visc[:] = 0.0
-            f_stab[:] = 0.0
-        rec("stabilisation_forces", T() - t5)
-    else:
-        from tlsph.fe import solver as fe_solver
-
-        mp = model.mp
-        t0 = T()
-        model._dt_crit = fe_solver._strain_viscosity(u, model.eps_prev, model.eps, model.rate, model.sig_v, model.dx,
-                                                     float(dt), model.rho, model.c_e, model.q1, model.q2, model.visc,
-                                                     model.visc_tension)
-        t1 = T()
-        rec("_strain_viscosity", t1 - t0)
-        materials.update_uniaxial(model.eps, model.eps_prev, model.sig, model.kappa, model.omega, model.U, model.work,
-                                  mp.model, mp.M, mp.eps_i, mp.eps_f, mp.compression_damage)
-        t2 = T()
-        rec("update_uniaxial", t2 - t1)
-        fe_solver._assemble(model.sig, model.sig_v, f_stress, f_visc, f_stab)
-        rec("_assemble", T() - t2)
+    model.forces(u, v, x, t, dt, f_stress, f_visc, f_stab, timer=tick)
 
 
 def _profiled_steps(model, cfg, steps: int) -> dict[str, list[float]]:

@@ -131,13 +131,20 @@ class FEModel:
         """min_e l / (Q_e + sqrt(Q_e^2 + c^2)) from the latest strain rates (dx / c_e without viscosity)."""
         return self._dt_crit
 
-    def forces(self, u, v, x, t, dt, f_stress, f_visc, f_stab) -> None:
+    def forces(self, u, v, x, t, dt, f_stress, f_visc, f_stab, timer=None) -> None:
+        """One evaluation of the step; ``timer(name)``, if given, is called after each kernel (profiling)."""
         mp = self.mp
         self._dt_crit = _strain_viscosity(u, self.eps_prev, self.eps, self.rate, self.sig_v, self.dx, float(dt),
                                           self.rho, self.c_e, self.q1, self.q2, self.visc, self.visc_tension)
+        if timer:
+            timer("_strain_viscosity")
         materials.update_uniaxial(self.eps, self.eps_prev, self.sig, self.kappa, self.omega, self.U, self.work,
                                   mp.model, mp.M, mp.eps_i, mp.eps_f, mp.compression_damage)
+        if timer:
+            timer("update_uniaxial")
         _assemble(self.sig, self.sig_v, f_stress, f_visc, f_stab)
+        if timer:
+            timer("_assemble")
 
     def stored_energy(self) -> float:
         return float(self.dx * np.sum(self.U))

@@ -27,6 +27,14 @@ def _signs(c):
     return sy, sz
 
 
+@nb.njit(cache=True, inline="always", fastmath=FASTMATH)
+def _outer_add(G, d0, d1, d2, w0, w1, w2):
+    """G + d (x) w for a 3x3 accumulator held as a 9-tuple (row-major): registers, not memory."""
+    return (G[0] + d0 * w0, G[1] + d0 * w1, G[2] + d0 * w2,
+            G[3] + d1 * w0, G[4] + d1 * w1, G[5] + d1 * w2,
+            G[6] + d2 * w0, G[7] + d2 * w1, G[8] + d2 * w2)
+
+
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
 def deformation_gradient(indptr, isplit, nbr, code, w, b, Ainv, u, F):
     """F_i = I + sum_j V_j (S u_j - u_i) (x) g_ij = I + (sum_j S u_j (x) w_ij - u_i (x) b_i) A_i^{-1}.
@@ -35,66 +43,27 @@ def deformation_gradient(indptr, isplit, nbr, code, w, b, Ainv, u, F):
     2006), integrated exactly by the central-difference scheme: since u^{n+1} = u^n + dt v^{n+1/2}, summing the
     rate over the steps gives this displacement form, which accumulates no round-off drift. With
     g_ij = A_i^{-T} grad_i W_ij, (d (x) A^{-T} w) = (d (x) w) A^{-1}: the correction is applied once per particle.
+    Direct neighbours are summed apart from the images so that their loop carries no reflection.
     """
     n = indptr.shape[0] - 1
     for i in nb.prange(n):
-        g00 = 0.0
-        g01 = 0.0
-        g02 = 0.0
-        g10 = 0.0
-        g11 = 0.0
-        g12 = 0.0
-        g20 = 0.0
-        g21 = 0.0
-        g22 = 0.0
-        for k in range(indptr[i], isplit[i]):
-            j = nbr[k]
-            d0 = u[j, 0]
-            d1 = u[j, 1]
-            d2 = u[j, 2]
-            w0 = w[k, 0]
-            w1 = w[k, 1]
-            w2 = w[k, 2]
-            g00 += d0 * w0
-            g01 += d0 * w1
-            g02 += d0 * w2
-            g10 += d1 * w0
-            g11 += d1 * w1
-            g12 += d1 * w2
-            g20 += d2 * w0
-            g21 += d2 * w1
-            g22 += d2 * w2
-        for k in range(isplit[i], indptr[i + 1]):
-            j = nbr[k]
-            sy, sz = _signs(code[k])
-            d0 = u[j, 0]
-            d1 = sy * u[j, 1]
-            d2 = sz * u[j, 2]
-            w0 = w[k, 0]
-            w1 = w[k, 1]
-            w2 = w[k, 2]
-            g00 += d0 * w0
-            g01 += d0 * w1
-            g02 += d0 * w2
-            g10 += d1 * w0
-            g11 += d1 * w1
-            g12 += d1 * w2
-            g20 += d2 * w0
-            g21 += d2 * w1
-            g22 += d2 * w2
         u0 = u[i, 0]
         u1 = u[i, 1]
         u2 = u[i, 2]
-        b0 = b[i, 0]
-        b1 = b[i, 1]
-        b2 = b[i, 2]
-        G = ((g00 - u0 * b0, g01 - u0 * b1, g02 - u0 * b2),
-             (g10 - u1 * b0, g11 - u1 * b1, g12 - u1 * b2),
-             (g20 - u2 * b0, g21 - u2 * b1, g22 - u2 * b2))
+        # the -u_i (x) b_i term starts the sum
+        G = (-u0 * b[i, 0], -u0 * b[i, 1], -u0 * b[i, 2], -u1 * b[i, 0], -u1 * b[i, 1], -u1 * b[i, 2],
+             -u2 * b[i, 0], -u2 * b[i, 1], -u2 * b[i, 2])
+        for k in range(indptr[i], isplit[i]):
+            j = nbr[k]
+            G = _outer_add(G, u[j, 0], u[j, 1], u[j, 2], w[k, 0], w[k, 1], w[k, 2])
+        for k in range(isplit[i], indptr[i + 1]):
+            j = nbr[k]
+            sy, sz = _signs(code[k])
+            G = _outer_add(G, u[j, 0], sy * u[j, 1], sz * u[j, 2], w[k, 0], w[k, 1], w[k, 2])
         for a in range(3):
             for c in range(3):
-                F[i, a, c] = (1.0 if a == c else 0.0) + G[a][0] * Ainv[i, 0, c] + G[a][1] * Ainv[i, 1, c] \
-                    + G[a][2] * Ainv[i, 2, c]
+                F[i, a, c] = (1.0 if a == c else 0.0) + G[3 * a] * Ainv[i, 0, c] + G[3 * a + 1] * Ainv[i, 1, c] \
+                    + G[3 * a + 2] * Ainv[i, 2, c]
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
@@ -104,6 +73,14 @@ def corrected_stress(P, Ainv, Q):
         for a in range(3):
             for c in range(3):
                 Q[i, a, c] = P[i, a, 0] * Ainv[i, c, 0] + P[i, a, 1] * Ainv[i, c, 1] + P[i, a, 2] * Ainv[i, c, 2]
+
+
+@nb.njit(cache=True, inline="always", fastmath=FASTMATH)
+def _matvec(Q, j, w0, w1, w2):
+    """Q_j w as a 3-tuple."""
+    return (Q[j, 0, 0] * w0 + Q[j, 0, 1] * w1 + Q[j, 0, 2] * w2,
+            Q[j, 1, 0] * w0 + Q[j, 1, 1] * w1 + Q[j, 1, 2] * w2,
+            Q[j, 2, 0] * w0 + Q[j, 2, 1] * w1 + Q[j, 2, 2] * w2)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
@@ -118,33 +95,22 @@ def stress_forces(indptr, isplit, nbr, code, w, b, V, Q, f):
     """
     n = indptr.shape[0] - 1
     for i in nb.prange(n):
-        a0 = 0.0
-        a1 = 0.0
-        a2 = 0.0
+        a0, a1, a2 = _matvec(Q, i, b[i, 0], b[i, 1], b[i, 2])  # the Q_i b_i term
         for k in range(indptr[i], isplit[i]):
-            j = nbr[k]
-            w0 = w[k, 0]
-            w1 = w[k, 1]
-            w2 = w[k, 2]
-            a0 += Q[j, 0, 0] * w0 + Q[j, 0, 1] * w1 + Q[j, 0, 2] * w2
-            a1 += Q[j, 1, 0] * w0 + Q[j, 1, 1] * w1 + Q[j, 1, 2] * w2
-            a2 += Q[j, 2, 0] * w0 + Q[j, 2, 1] * w1 + Q[j, 2, 2] * w2
+            q0, q1, q2 = _matvec(Q, nbr[k], w[k, 0], w[k, 1], w[k, 2])
+            a0 += q0
+            a1 += q1
+            a2 += q2
         for k in range(isplit[i], indptr[i + 1]):
-            j = nbr[k]
             sy, sz = _signs(code[k])
-            w0 = w[k, 0]
-            w1 = sy * w[k, 1]
-            w2 = sz * w[k, 2]
-            a0 += Q[j, 0, 0] * w0 + Q[j, 0, 1] * w1 + Q[j, 0, 2] * w2
-            a1 += sy * (Q[j, 1, 0] * w0 + Q[j, 1, 1] * w1 + Q[j, 1, 2] * w2)
-            a2 += sz * (Q[j, 2, 0] * w0 + Q[j, 2, 1] * w1 + Q[j, 2, 2] * w2)
-        b0 = b[i, 0]
-        b1 = b[i, 1]
-        b2 = b[i, 2]
+            q0, q1, q2 = _matvec(Q, nbr[k], w[k, 0], sy * w[k, 1], sz * w[k, 2])
+            a0 += q0
+            a1 += sy * q1
+            a2 += sz * q2
         vi = V[i]
-        f[i, 0] = vi * (a0 + Q[i, 0, 0] * b0 + Q[i, 0, 1] * b1 + Q[i, 0, 2] * b2)
-        f[i, 1] = vi * (a1 + Q[i, 1, 0] * b0 + Q[i, 1, 1] * b1 + Q[i, 1, 2] * b2)
-        f[i, 2] = vi * (a2 + Q[i, 2, 0] * b0 + Q[i, 2, 1] * b1 + Q[i, 2, 2] * b2)
+        f[i, 0] = vi * a0
+        f[i, 1] = vi * a1
+        f[i, 2] = vi * a2
 
 
 @nb.njit(cache=True, parallel=True)

@@ -24,6 +24,10 @@ from tlsph.sph import equations
 from tlsph.sph.neighbours import Neighbours, build
 
 
+def _no_tick(name: str) -> None:
+    pass
+
+
 class SPHModel:
     """State and operators of one SPH run (see the module docstring)."""
 
@@ -93,7 +97,10 @@ class SPHModel:
             c += 0.6 * (self.av_alpha * self.c_e + self.av_beta * float(self.mu_max.max()))
         return 1.0 / np.sqrt((c / self.h) ** 2 + (1.0 / self._dt_hourglass) ** 2)
 
-    def forces(self, u, v, x, t, dt, f_stress, f_visc, f_stab) -> None:
+    def forces(self, u, v, x, t, dt, f_stress, f_visc, f_stab, timer=None) -> None:
+        """One evaluation of the step (see the module docstring). ``timer(name)``, if given, is called after each
+        kernel with its name (the benchmark's per-kernel profile)."""
+        tick = timer or _no_tick
         nb_, mp = self.nb, self.mp
         if self.xsph > 0:
             equations.xsph_velocity(nb_.indptr, nb_.nbr, nb_.code, nb_.dX, self.V, v, self.omega, nb_.kernel,
@@ -101,13 +108,19 @@ class SPHModel:
             self._vx *= self._prescribed_mask_complement
             self._vx += v * (1.0 - self._prescribed_mask_complement)
             x += dt * self._vx
+            tick("xsph_velocity")
         else:
             x[:] = u
+            tick("copy x")
         equations.deformation_gradient(nb_.indptr, nb_.isplit, nb_.nbr, nb_.code, nb_.w, nb_.b, nb_.Ainv, u, self.F)
+        tick("deformation_gradient")
         materials.update_tensor(self.F, self.eps, self.sig, self.kappa, self.omega, self.U, self.work, mp.model,
                                 mp.lam, mp.mu, mp.eps_i, mp.eps_f, mp.compression_damage)
+        tick("update_tensor")
         equations.corrected_stress(self.sig, nb_.Ainv, self.Q)
+        tick("corrected_stress")
         equations.stress_forces(nb_.indptr, nb_.isplit, nb_.nbr, nb_.code, nb_.w, nb_.b, self.V, self.Q, f_stress)
+        tick("stress_forces")
         if self.kw.size:
             equations.stabilisation_forces(nb_.indptr, nb_.nbr, nb_.code, nb_.dX, self.kw, self.dwr, self.V, self.F,
                                            u, x, v, self.omega, nb_.h, self.rho0, self.c_e, self.av_alpha,
@@ -115,6 +128,7 @@ class SPHModel:
         else:
             f_visc[:] = 0.0
             f_stab[:] = 0.0
+        tick("stabilisation_forces")
 
     def stored_energy(self) -> float:
         return integrate.dot(self.V, self.U)
