@@ -67,6 +67,7 @@ class Result:
     history: dict[str, np.ndarray]
     profiles: list[Profile] = field(default_factory=list)
     path: Path | None = None
+    snapshots: list = field(default_factory=list)  # (t, full fields) at the output times, in memory only
 
     def profile_at(self, time_c: float) -> Profile:
         for p in self.profiles:

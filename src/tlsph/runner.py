@@ -105,10 +105,7 @@ def simulate(cfg: Config, progress: Callable[[float, int], None] | None = None) 
                         history_measures(d.M, d.dp), progress, snap)
     profiles = [Profile(t, t / d.t_c, ax) for t, ax in out.profiles]
     summary = make_summary(cfg, model, out, profiles, setup_s)
-    res = Result(cfg, summary, out.history, profiles)
-    res.snapshots = out.snapshots  # type: ignore[attr-defined]
-    res.model_info = {"setup_s": setup_s}  # type: ignore[attr-defined]
-    return res, model
+    return Result(cfg, summary, out.history, profiles, snapshots=out.snapshots), model
 
 
 def make_summary(cfg: Config, model, out, profiles: list[Profile], setup_s: float) -> dict[str, Any]:
@@ -141,7 +138,7 @@ def make_summary(cfg: Config, model, out, profiles: list[Profile], setup_s: floa
         s["external_work"] = float(h["external_work"][k])
         s["dissipated_viscosity"] = float(h["dissipated_viscosity"][k])
         s["stabilisation_work"] = float(h["stabilisation_work"][k])
-        s.update({f"{c}": w[c] for c in ("count_1pct", "count_half", "count_full")})
+        s.update({c: w[c] for c in ("count_1pct", "count_half", "count_full")})
     if len(h.get("external_work", [])):
         wmax = float(np.max(np.abs(h["external_work"])))
         s["energy_error"] = float(np.max(np.abs(h["balance_error"])) / wmax) if wmax > 0 else 0.0
@@ -244,7 +241,7 @@ def run(
     with threads(n_threads, cfg):
         res, _ = simulate(cfg, progress)
     if out_dir is not None:
-        if getattr(res, "snapshots", None) and cfg.output.vtk:
+        if res.snapshots and cfg.output.vtk:
             from tlsph import vtk
 
             vtk.write_vtkhdf(out_dir / "particles.vtkhdf", res.snapshots, cfg)
