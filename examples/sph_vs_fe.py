@@ -11,7 +11,7 @@ runs/examples/sph_vs_fe.png.
 """
 
 import tlsph
-from tlsph.materials import fracture_energy_density
+from tlsph.damage import law_from_material
 
 # The same spacing dp = 200/201 mm for both: 201 particles (h = 1.3 dp) and 201 two-node elements.
 runs = {name: tlsph.run(case, write=False) for name, case in (("SPH", "sph-1d-201"), ("FE", "fe-201"))}
@@ -22,7 +22,7 @@ OPENING_EXACT = bar.opening(t)  # 4 v (t - L/c_e) [mm]
 H = runs["SPH"].summary["h"]  # smoothing length [mm]
 DP = runs["SPH"].summary["dp"]  # particle spacing = element length [mm]
 m = runs["SPH"].config.material
-G_F = fracture_energy_density(bar.M, m.eps_i, m.eps_f)  # 1/2 M eps_i eps_f: energy to break 1 mm^3 [mJ/mm^3]
+G_F = law_from_material(m).fracture_energy_density(bar.M)  # 1/2 M eps_i eps_f: energy to break 1 mm^3 [mJ/mm^3]
 
 # The measures of docs/results.md, taken on the axis profile at the report time.
 KEYS = ("width_full", "count_full", "width_half", "crack_opening", "dissipated_damage", "energy_error")

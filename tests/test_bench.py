@@ -1,5 +1,6 @@
-"""The benchmark harness (tlsph.bench): one tiny case in a fresh process, the per-kernel step against the model's
-own forces, the state reset, the Markdown renderer on a constructed result, and the LAMMPS script without LAMMPS."""
+"""The benchmark harness (tlsph.bench): one tiny case in a fresh process, the per-kernel profile of the real step
+(an observer), fresh states between repeats, the Markdown renderer on a constructed result, and the LAMMPS script
+without LAMMPS."""
 
 from __future__ import annotations
 
@@ -44,63 +45,50 @@ def test_run_case_tiny_row():
     json.dumps(row)  # serialisable
 
 
-def _tiny_model(spec="sph-3d-101", **ov):
+def _tiny_sim(spec="sph-3d-101", **ov):
     from tlsph.config import load_config
-    from tlsph.runner import build_model
+    from tlsph.runner import start
 
     over = {"material.model": "elastic", **ov}
     if spec.startswith("sph-3d"):
         over.setdefault("geometry.n_x", 9)
         over.setdefault("geometry.n_t", 3)
-    cfg = load_config(spec, over)
-    return cfg, build_model(cfg)
+    return start(load_config(spec, over))
 
 
 @pytest.mark.parametrize("spec", ["sph-3d-101", "fe-201"])
-def test_timed_kernels_match_model_forces(spec):
-    """The profile times model.forces through its timer hook: the same forces and state, kernels named as in the
-    cost model."""
-    _, m1 = _tiny_model(spec)
-    _, m2 = _tiny_model(spec)
-    rng = np.random.default_rng(3)
-    n = m1.n
-    u = 1e-3 * rng.standard_normal((n, 3)) * m1.free
-    v = 10.0 * rng.standard_normal((n, 3))
-    out1 = [np.zeros((n, 3)) for _ in range(3)]
-    out2 = [np.zeros((n, 3)) for _ in range(3)]
-    x1, x2 = np.zeros((n, 3)), np.zeros((n, 3))
-    m1.forces(u, v, x1, 1e-7, 1e-7, *out1)
-    seen = []
-    bench._forces_timed(m2, u, v, x2, 1e-7, 1e-7, *out2, lambda k, s: seen.append(k))
-    for a, b in zip(out1, out2):
-        np.testing.assert_array_equal(a, b)
-    np.testing.assert_array_equal(x1, x2)
-    assert set(seen) <= set(bench.kernel_costs(m2))
+def test_profiler_times_the_real_step_and_changes_nothing(spec):
+    """The profile is the run's own loop with the profiler as the integrator's timer hook: the same state as an
+    untimed run, every timed part named as in the cost model, and the parts add up to the step."""
+    s1, s2 = _tiny_sim(spec), _tiny_sim(spec)
+    bench._timed_loop(s1, 5)
+    prof = bench.StepProfiler()
+    loop_s, steps = bench._timed_loop(s2, 5, prof)
+    assert steps == 5 and loop_s > 0
+    for k in ("u", "v", "x", "f"):
+        np.testing.assert_array_equal(getattr(s1.state, k), getattr(s2.state, k))
+    for k, a in s1.state.material.items():
+        np.testing.assert_array_equal(a, s2.state.material[k])
+    done = prof.complete_steps()
+    assert len(done) == 5
+    names = {k for st in done for k in st}
+    costs = bench.kernel_costs(s2)
+    observers = {o.name for o in s2.observers} - {"history"}
+    assert names - observers == set(costs), (names, set(costs))
+    for st in done:
+        assert all(v >= 0 for v in st.values())
+    assert sum(sum(st.values()) for st in done) <= loop_s
 
 
-def test_profiled_steps_cover_the_cost_model():
-    cfg, m = _tiny_model()
-    times = bench._profiled_steps(m, cfg, 2)
-    totals, overheads = times.pop("(step)"), times.pop("(overhead)")
-    costs = bench.kernel_costs(m)
-    assert set(times) == set(costs)
-    assert all(len(v) == 2 and min(v) >= 0 for v in times.values())
-    for i in range(2):
-        assert 0 <= overheads[i] < totals[i]
-        assert sum(v[i] for v in times.values()) + overheads[i] == pytest.approx(totals[i])
-
-
-def test_state_reset_restores_initial_state():
-    cfg, m = _tiny_model()
-    reset = bench._StateReset(m)
-    F0, U0 = m.F.copy(), m.U.copy()
-    loop1, steps = bench._timed_loop(m, cfg, 5)
-    assert steps == 5 and loop1 > 0
-    assert not np.array_equal(m.F, F0)
-    reset()
-    np.testing.assert_array_equal(m.F, F0)
-    np.testing.assert_array_equal(m.U, U0)
-    assert not m.work.any() and not m.eps.any()
+def test_repeats_start_from_a_fresh_state():
+    sim = _tiny_sim()
+    bench._timed_loop(sim, 4)
+    first = sim.state.copy()
+    bench._fresh(sim)
+    assert sim.state.step == 0 and not sim.state.u.any()
+    bench._timed_loop(sim, 4)
+    np.testing.assert_array_equal(first.u, sim.state.u)
+    np.testing.assert_array_equal(first.material["work"], sim.state.material["work"])
 
 
 def _fake_result() -> dict:

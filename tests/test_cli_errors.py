@@ -163,6 +163,90 @@ def test_cfl_one_is_allowed():
     assert "cfl = 1" in r.stdout
 
 
+# -- keys of the other solver method ---------------------------------------------------------------------------------
+
+
+def test_sph_key_on_an_fe_case_is_refused(tmp_path):
+    out = tmp_path / "o"
+    assert_bad(cli("run", "fe-101", "--set", "solver.av_alpha=0.5", "--out", str(out)), "solver.av_alpha = 0.5",
+               "applies to solver.method = 'sph' only",
+               "with method 'fe', [solver] accepts: method, cfl, regularisation, bulk_viscosity, bulk_q1, bulk_q2, "
+               "bulk_viscosity_in_tension")
+    assert not out.exists()
+
+
+def test_fe_key_on_an_sph_case_is_refused(tmp_path):
+    out = tmp_path / "o"
+    assert_bad(cli("run", "sph-1d-101", "--set", "solver.bulk_q1=2", "--out", str(out)), "solver.bulk_q1 = 2",
+               "applies to solver.method = 'fe' only",
+               "with method 'sph', [solver] accepts: method, cfl, h, lambda, kernel, regularisation, av_alpha, "
+               "av_beta, hourglass, xsph")
+    assert not out.exists()
+
+
+def test_key_of_the_other_method_in_toml(tmp_path):
+    p = toml(tmp_path, '[solver]\nmethod = "fe"\nlambda = 1.3\nhourglass = 2.0\n')
+    assert_bad(cli("show", str(p)), "solver.lambda = 1.3", "solver.hourglass = 2.0",
+               "applies to solver.method = 'sph' only", lines=2)
+
+
+def test_unknown_solver_key_lists_the_keys_of_the_method():
+    assert_bad(cli("show", "fe-101", "--set", "solver.foo=1"), "solver.foo = 1",
+               "unknown key; with method 'fe', [solver] accepts: method, cfl, regularisation, bulk_viscosity")
+
+
+def _solver_keys(stdout: str) -> list[str]:
+    """The keys of the [solver] table that ``tlsph show`` prints."""
+    table = stdout.split("[solver]\n", 1)[1].split("\n\n", 1)[0]
+    return [line.split(" = ")[0] for line in table.splitlines()]
+
+
+def test_show_lists_only_the_keys_of_the_method():
+    fe = cli("show", "fe-101")
+    assert fe.returncode == 0, fe.stderr
+    assert _solver_keys(fe.stdout) == ["method", "cfl", "regularisation", "bulk_viscosity", "bulk_q1", "bulk_q2",
+                                       "bulk_viscosity_in_tension"]
+    for key in ("av_alpha", "hourglass", "lambda =", "kernel"):
+        assert key not in fe.stdout, key
+    assert "cfl = 0.9" in fe.stdout
+    assert "# nodes: 102; free: 100; driven (the two ends): 2" in fe.stdout
+    sph = cli("show", "sph-1d-201")
+    assert sph.returncode == 0, sph.stderr
+    assert _solver_keys(sph.stdout) == ["method", "cfl", "lambda", "kernel", "regularisation", "av_alpha", "av_beta",
+                                        "hourglass", "xsph"]
+    assert "bulk_q1" not in sph.stdout and "bulk_viscosity" not in sph.stdout
+    assert "lambda = 1.3" in sph.stdout and "cfl = 0.8" in sph.stdout
+    assert "# free particles: 201; driven: 6" in sph.stdout
+
+
+def test_show_sph_3d_particle_counts():
+    r = cli("show", "sph-3d-201")
+    assert r.returncode == 0, r.stderr
+    assert "# free particles: 24321; driven: 726" in r.stdout  # 201 x 11 x 11; 2 x 3 layers x 11 x 11
+
+
+def test_set_method_fe_on_an_sph_case():
+    r = cli("show", "sph-1d-201", "--set", "solver.method=fe")
+    assert r.returncode == 0, r.stderr
+    fe = cli("show", "fe-201")
+    assert _solver_keys(r.stdout) == _solver_keys(fe.stdout)  # the case's lambda is gone
+    assert 'method = "fe"' in r.stdout and "cfl = 0.9" in r.stdout
+    assert _hash("sph-1d-201", "--set", "solver.method=fe") == _hash("fe-201")  # the same run as the FE case
+
+
+def _hash(*args: str) -> str:
+    r = cli("show", *args)
+    assert r.returncode == 0, r.stderr
+    return r.stdout.split("config hash ", 1)[1].split()[0]
+
+
+def test_hash_ignores_output_keys():
+    base = _hash("sph-1d-201")
+    for ov in ("output.end_time=3", "output.times=[0.5, 1.5]", "output.vtk=true", "output.history_stride=5"):
+        assert _hash("sph-1d-201", "--set", ov) == base, ov
+    assert _hash("sph-1d-201", "--set", "load.velocity=7e4") != base
+
+
 # -- h and lambda ----------------------------------------------------------------------------------------------------
 
 

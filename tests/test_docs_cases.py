@@ -2,13 +2,13 @@
 
 from pathlib import Path
 
-from tlsph import cases
+from tlsph import casedoc, cases
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "cases.md"
 
 
 def test_cases_md_matches_the_registry():
-    assert DOC.read_text(encoding="utf-8") == cases.markdown(), (
+    assert DOC.read_text(encoding="utf-8") == casedoc.markdown(), (
         "docs/cases.md is out of date: regenerate it with `.venv/bin/tlsph cases --markdown > docs/cases.md`"
     )
 

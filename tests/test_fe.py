@@ -15,8 +15,7 @@ import pytest
 from tlsph import measures as ms
 from tlsph.analytic import Bar
 from tlsph.config import derive, load_config
-from tlsph.fe.solver import FEModel
-from tlsph.runner import simulate
+from tlsph.runner import model_for, simulate
 
 MESHES = (101, 201, 401, 801)
 
@@ -54,7 +53,8 @@ def exact_at_report(res):
 
 def test_mesh_mass_boundary_conditions():
     cfg = load_config("fe-101")
-    m = FEModel(cfg)
+    m = model_for(cfg)
+    ms0 = m.init_material()
     d = derive(cfg)
     assert m.n == 102 and m.section == 1.0
     assert m.mass.sum() == pytest.approx(cfg.material.density * cfg.geometry.length, rel=1e-12)
@@ -64,59 +64,62 @@ def test_mesh_mass_boundary_conditions():
     assert m.v_dir[0, 0] == -cfg.load.velocity and m.v_dir[-1, 0] == cfg.load.velocity
     assert np.all(m.v_dir[1:-1] == 0)
     assert m.counts == {"n_free": 100, "n_driven": 2, "n_ghost": 0, "n_pairs": 0}
-    assert m.stable_dt() == pytest.approx(d.dp / d.c_e, rel=1e-12)
-    ax = m.axis(np.zeros((m.n, 3)), np.zeros((m.n, 3)), None)
+    assert m.channels == ("stress", "viscosity")  # no stabilisation channel of zeros
+    assert m.stable_dt(ms0) == pytest.approx(d.dp / d.c_e, rel=1e-12)
+    ax = m.axis(ms0, np.zeros((m.n, 3)), np.zeros((m.n, 3)), None)
     assert set(ax) == {"x", "u", "v", "eps", "sigma", "omega"}
     assert np.all(np.diff(ax["x"]) > 0) and len(ax["x"]) == 101 and ax["x"][50] == pytest.approx(0, abs=1e-12)
 
 
 def _forces(m, u, dt):
-    f = [np.zeros((m.n, 3)) for _ in range(3)]
-    m.forces(u, np.zeros((m.n, 3)), None, 0.0, dt, *f)
-    return f
+    """(material state, stress force, viscous force) of one evaluation from the virgin state."""
+    ms = m.init_material()
+    f = np.zeros((len(m.channels), m.n, 3))
+    m.forces(ms, u, np.zeros((m.n, 3)), None, 0.0, dt, f)
+    return ms, f[0], f[1]
 
 
 def test_uniform_strain_patch_and_momentum():
     """A uniform strain loads no interior node; the end nodes carry -+sigma; the forces sum to zero."""
     cfg = load_config("fe-101", {"material.model": "elastic"})
-    m = FEModel(cfg)
+    m = model_for(cfg)
     e0 = 1e-3
     u = np.zeros((m.n, 3))
     u[:, 0] = e0 * m.mesh.nodes
-    fs, fv, fh = _forces(m, u, 0.0)
+    ms, fs, fv = _forces(m, u, 0.0)
     M = derive(cfg).M
-    assert np.allclose(m.eps, e0, rtol=1e-12)
+    assert np.allclose(ms["eps"], e0, rtol=1e-12)
     assert np.max(np.abs(fs[1:-1, 0])) < 1e-9 * M * e0
     assert fs[0, 0] == pytest.approx(M * e0) and fs[-1, 0] == pytest.approx(-M * e0)
     assert abs(fs[:, 0].sum()) < 1e-9 * M * e0
-    assert np.all(fv == 0) and np.all(fh == 0) and np.all(fs[:, 1:] == 0)
-    assert m.stored_energy() == pytest.approx(0.5 * M * e0**2 * cfg.geometry.length, rel=1e-12)
+    assert np.all(fv == 0) and np.all(fs[:, 1:] == 0)
+    assert m.stored_energy(ms) == pytest.approx(0.5 * M * e0**2 * cfg.geometry.length, rel=1e-12)
 
 
 def test_bulk_viscosity_formula_and_step():
     """sigma_v = rho l (q1 l |r| r + q2 c r) in compression (or always with the tension flag); dt_crit from Q."""
     for tension in (False, True):
         cfg = load_config("fe-101", {"material.model": "elastic", "solver.bulk_viscosity_in_tension": tension})
-        m = FEModel(cfg)
+        m = model_for(cfg)
         d = derive(cfg)
         rho, l, c, q1, q2 = cfg.material.density, d.dp, d.c_e, cfg.solver.bulk_q1, cfg.solver.bulk_q2
         dt = 1e-8
         u = np.zeros((m.n, 3))
         u[:, 0] = 1e-4 * np.sin(np.linspace(0, 7, m.n))
-        fs, fv, _ = _forces(m, u, dt)
+        ms, fs, fv = _forces(m, u, dt)
         r = np.diff(u[:, 0]) / l / dt
         active = (r < 0) | tension
         sv = np.where(active, rho * l * (q1 * l * np.abs(r) * r + q2 * c * r), 0.0)
-        assert np.allclose(m.sig_v, sv, rtol=1e-12, atol=0)
+        assert np.allclose(ms["sig_v"], sv, rtol=1e-12, atol=0)
         assert np.allclose(fv[:, 0], np.concatenate([sv, [0]]) - np.concatenate([[0], sv]), rtol=1e-12, atol=1e-12)
-        assert np.all(m.sig_v * r >= 0)  # dissipative
+        assert np.all(ms["sig_v"] * r >= 0)  # dissipative
         Q = np.where(active, q2 * c + q1 * l * np.abs(r), 0.0)
-        assert m.stable_dt() == pytest.approx(np.min(l / (Q + np.sqrt(Q**2 + c**2))), rel=1e-12)
-        assert m.stable_dt() < l / c
+        assert m.stable_dt(ms) == pytest.approx(np.min(l / (Q + np.sqrt(Q**2 + c**2))), rel=1e-12)
+        assert m.stable_dt(ms) < l / c
     cfg = load_config("fe-101", {"solver.bulk_viscosity": False})
-    m = FEModel(cfg)
-    fs, fv, _ = _forces(m, u, dt)
-    assert np.all(fv == 0) and m.stable_dt() == pytest.approx(derive(cfg).dp / derive(cfg).c_e)
+    m = model_for(cfg)
+    ms, fs, fv = _forces(m, u, dt)
+    assert np.all(fv == 0) and m.stable_dt(ms) == pytest.approx(derive(cfg).dp / derive(cfg).c_e)
 
 
 # -- elastic bar ---------------------------------------------------------------------------------------------------
@@ -231,7 +234,7 @@ def test_paper_velocity_damage_is_front_overshoot():
 
 
 def test_runner_writes_fe_folder_and_run_cached_reuses_it(tmp_path):
-    from tlsph.fe.study import run_cached
+    from tlsph.runner import run_cached
 
     out = tmp_path / "fe-31"
     res = run_cached("fe-31", None, out)

@@ -12,15 +12,23 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tlsph import materials as mat
+from tlsph import damage, materials as mat
 from tlsph.config import load_config
+from tlsph.elasticity import elastic_constants
 
 E, NU, EI, EF = 70800.0, 0.125, 0.022, 0.060
-LAM, MU, M = mat.elastic_constants(E, NU)
+LAM, MU, M = elastic_constants(E, NU)
+LAW = damage.LinearSoftening(EI, EF)
+RHO = 1.55e-9
 
 
-def params(comp=False, model=mat.DAMAGE_LINEAR):
-    return mat.MaterialParams(model, LAM, MU, EI, EF, comp)
+def params(comp=False, law=LAW):
+    return mat.MaterialParams(RHO, LAM, MU, M, law, comp)
+
+
+def update_uniaxial(e, st, comp=False):
+    """One uniaxial update of the point state ``st`` with the local driving strain."""
+    mat.update_uniaxial(e, mat.NO_DRIVE, st, M, LAW.params(comp))
 
 
 def omega_ref(kappa):
@@ -38,18 +46,19 @@ def test_constants():
     assert params().M == pytest.approx(M, rel=1e-15)
     p = mat.params_from_config(load_config("fe-101").material)
     assert p == params()
-    assert mat.fracture_energy_density(M, EI, EF) == pytest.approx(48.45867, rel=1e-6)
+    assert p.c_e == pytest.approx(6882526.834472942, rel=1e-15)
+    assert LAW.fracture_energy_density(M) == pytest.approx(48.45867, rel=1e-6)
 
 
 def test_closed_form_curve():
-    s = mat.softening_curve([0.0, 0.011, EI, 0.041, EF, 0.08], M, EI, EF)
+    s = LAW.softening_curve([0.0, 0.011, EI, 0.041, EF, 0.08], M)
     assert s[0] == 0 and s[1] == pytest.approx(M * 0.011)
     assert s[2] == pytest.approx(M * EI) and s[2] == pytest.approx(1615.2889, rel=1e-7)  # peak
     assert s[3] == pytest.approx(M * EI / 2, rel=1e-12)  # half way down the softening branch
     assert s[4] == 0 and s[5] == 0
     # the tangent of eq. (4-1), with M for E in uniaxial strain
     e = np.array([0.03, 0.031])
-    sl = np.diff(mat.softening_curve(e, M, EI, EF))[0] / 0.001
+    sl = np.diff(LAW.softening_curve(e, M))[0] / 0.001
     assert sl == pytest.approx(-M * EI / (EF - EI), rel=1e-9)
 
 
@@ -59,7 +68,7 @@ def test_monotonic_path_is_the_curve():
     sig, w, k = mat.uniaxial_path(eps, params())
     assert np.array_equal(k, eps)
     assert np.allclose(w, omega_ref(eps), rtol=0, atol=1e-15)
-    ref = mat.softening_curve(eps, M, EI, EF)
+    ref = LAW.softening_curve(eps, M)
     assert np.max(np.abs(sig - ref)) <= 1e-12 * M * EI
     soft = (eps > EI) & (eps < EF)
     assert np.allclose(sig[soft], M * EI * (EF - eps[soft]) / (EF - EI), rtol=1e-13, atol=1e-10)
@@ -72,12 +81,13 @@ def test_monotonic_path_is_the_curve():
 def test_dissipated_energy_to_full_damage_is_g_f():
     """Work of the stress along a monotonic path to eps_f, less the stored energy (0 there), is g_f."""
     eps_path = np.concatenate([np.linspace(0, EI, 11), np.linspace(EI, EF, 101)[1:]])
-    e, ep, s, k, w, u, wk = (np.zeros(1) for _ in range(7))
+    e, st = np.zeros(1), mat.point_state(1, tensor=False)
     for val in eps_path:
         e[0] = val
-        mat.update_uniaxial(e, ep, s, k, w, u, wk, mat.DAMAGE_LINEAR, M, EI, EF, False)
+        update_uniaxial(e, st)
+    u, w, wk = st.U, st.omega, st.work
     assert u[0] == pytest.approx(0.0, abs=1e-9) and w[0] == 1.0
-    assert wk[0] - u[0] == pytest.approx(mat.fracture_energy_density(M, EI, EF), rel=1e-12)
+    assert wk[0] - u[0] == pytest.approx(LAW.fracture_energy_density(M), rel=1e-12)
 
 
 def test_dissipated_energy_partial_damage():
@@ -85,11 +95,12 @@ def test_dissipated_energy_partial_damage():
     = 1/2 M eps_i kappa omega (docs/theory.md); the trapezoidal work is exact on these straight segments."""
     kap = 0.035
     eps_path = np.concatenate([np.linspace(0, EI, 5), np.linspace(EI, kap, 14)[1:], np.linspace(kap, 0, 8)[1:]])
-    e, ep, s, k, w, u, wk = (np.zeros(1) for _ in range(7))
+    e, st = np.zeros(1), mat.point_state(1, tensor=False)
     for val in eps_path:
         e[0] = val
-        mat.update_uniaxial(e, ep, s, k, w, u, wk, mat.DAMAGE_LINEAR, M, EI, EF, False)
-    g_f = mat.fracture_energy_density(M, EI, EF)
+        update_uniaxial(e, st)
+    s, w, u, wk = st.sig, st.omega, st.U, st.work
+    g_f = LAW.fracture_energy_density(M)
     assert u[0] == 0.0 and s[0] == 0.0
     assert wk[0] == pytest.approx(g_f * (kap - EI) / (EF - EI), rel=1e-12)
     assert wk[0] == pytest.approx(0.5 * M * EI * kap * w[0], rel=1e-12)
@@ -110,7 +121,7 @@ def test_secant_unloading_and_reloading():
     assert sig[j + 35] == 0.0 and path[j + 35] == 0.0  # back at the origin, no residual stress
     # beyond kappa the loading curve resumes
     tail = slice(len(path) - 10, None)
-    assert np.allclose(sig[tail], mat.softening_curve(path[tail], M, EI, EF), rtol=1e-12, atol=1e-9)
+    assert np.allclose(sig[tail], LAW.softening_curve(path[tail], M), rtol=1e-12, atol=1e-9)
 
 
 def test_irreversibility_and_elastic_model():
@@ -118,7 +129,7 @@ def test_irreversibility_and_elastic_model():
     _, w, k = mat.uniaxial_path(path, params())
     assert np.all(np.diff(w) >= 0) and np.all(np.diff(k) >= 0)
     assert k.tolist() == [0.0, 0.03, 0.03, 0.03, 0.04, 0.04, 0.05]
-    s, w, _ = mat.uniaxial_path(path, params(model=mat.ELASTIC))
+    s, w, _ = mat.uniaxial_path(path, params(law=damage.NoDamage()))
     assert np.all(w == 0) and np.allclose(s, M * np.asarray(path), rtol=1e-15)
 
 
@@ -232,7 +243,50 @@ def test_random_paths_stay_on_the_secant(path, comp):
     assert np.allclose(sig, fac * M * e, rtol=1e-14, atol=1e-12)
     # never above the envelope: |sigma| <= the loading curve at kappa in tension
     t = e > 0
-    assert np.all(sig[t] <= mat.softening_curve(e[t], M, EI, EF) + 1e-9)
+    assert np.all(sig[t] <= LAW.softening_curve(e[t], M) + 1e-9)
+
+
+# -- damage laws as objects, the explicit driving strain -------------------------------------------------------
+
+
+def test_law_omega_is_eq_4_2_through_the_compiled_function():
+    k = np.array([0.0, 0.01, EI, 0.03, 0.045, EF, 0.07])
+    assert np.allclose(LAW.omega(k), omega_ref(k), rtol=0, atol=1e-15)
+    assert np.array_equal(damage.NoDamage().omega(k), np.zeros_like(k))
+    # the softening curve of the object and the generic (1 - omega) M eps form agree
+    e = np.linspace(0, 0.07, 71)
+    assert np.allclose(LAW.softening_curve(e, M), damage.DamageLaw.softening_curve(LAW, e, M), rtol=1e-12,
+                       atol=1e-9)
+
+
+def test_law_validates_its_parameters():
+    from tlsph.errors import InputError
+
+    with pytest.raises(InputError, match="material.eps_f"):
+        damage.LinearSoftening(0.05, 0.04)
+    with pytest.raises(InputError, match="material.eps_i"):
+        damage.LinearSoftening(0.0, 0.04)
+    assert damage.law_from_material(load_config("fe-101", {"material.model": "elastic"}).material) == \
+        damage.NoDamage()
+
+
+def test_driving_strain_is_separate_from_the_stress_strain():
+    """A driving strain passed explicitly sets kappa and omega; the stress uses the point's own strain."""
+    e = np.array([0.01, 0.01, 0.01])
+    drive = np.array([0.0, 0.03, 0.05])
+    st = mat.point_state(3, tensor=False)
+    mat.update_uniaxial(e, drive, st, M, LAW.params())
+    assert np.array_equal(st.kappa, drive)
+    w = omega_ref(drive)
+    assert np.allclose(st.omega, w, rtol=0, atol=1e-15)
+    assert np.allclose(st.sig, (1 - w) * M * 0.01, rtol=1e-14)
+    # the tensor loop takes the same argument
+    F = np.tile(np.eye(3), (3, 1, 1))
+    F[:, 0, 0] += 0.01
+    st3 = mat.point_state(3, tensor=True)
+    mat.update_tensor(F, drive, st3, params().elastic, LAW.params())
+    assert np.allclose(st3.omega, w, rtol=0, atol=1e-15)
+    assert np.allclose(st3.sig[:, 0, 0], (1 - w) * M * 0.01, rtol=1e-12)
 
 
 # -- the velocity check of `tlsph show` ------------------------------------------------------------------------

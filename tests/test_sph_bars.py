@@ -78,13 +78,13 @@ def test_images_are_mirrors_and_counted():
 def bar3d(request):
     cfg = load_config("sph-3d-201", {"material.model": "elastic", "output.vtk": False,
                                      **STABILISATION[request.param]})
-    res, model = simulate(cfg)
-    return request.param, cfg, res, model
+    res, sim = simulate(cfg)
+    return request.param, cfg, res, sim
 
 
 def test_3d_elastic_bar_error_energy(bar3d):
-    stab, cfg, res, model = bar3d
-    assert model.counts["n_free"] == 24321
+    stab, cfg, res, sim = bar3d
+    assert sim.model.counts["n_free"] == 24321
     p = res.report
     err = ms.rel_l2(p["u"], Bar.from_config(cfg).fields(p["x"], p.time)[0])
     print(f"3D 201x11x11 elastic, {stab}: L2(u) = {err:.4f}, energy_error = {res.summary['energy_error']:.2e}")
@@ -93,7 +93,8 @@ def test_3d_elastic_bar_error_energy(bar3d):
 
 
 def test_3d_lateral_stress_is_nu_over_one_minus_nu_axial(bar3d):
-    _, cfg, res, model = bar3d
+    _, cfg, res, sim = bar3d
+    model, sig = sim.model, sim.state.material["sig"]
     p = res.report
     bar = Bar.from_config(cfg)
     fronts = bar.breakpoints(p.time, softening=False)
@@ -105,7 +106,7 @@ def test_3d_lateral_stress_is_nu_over_one_minus_nu_axial(bar3d):
     assert np.abs(p["sigma_lat"][mask] / p["sigma"][mask] / (nu / (1 - nu)) - 1).max() < 0.01
     # uniaxial strain: every particle of a cross-section moves alike (images on all four long faces)
     free = model.lat.kind == FREE
-    assert np.allclose(model.sig[free, 1, 1], model.sig[free, 2, 2], rtol=1e-9, atol=1e-9)
+    assert np.allclose(sig[free, 1, 1], sig[free, 2, 2], rtol=1e-9, atol=1e-9)
 
 
 def test_1d_and_3d_elastic_agree(bar3d):
@@ -120,8 +121,8 @@ def test_1d_and_3d_elastic_agree(bar3d):
 @pytest.mark.parametrize("stab", STABILISATION)
 def test_2d_elastic_bar(stab):
     cfg = load_config("sph-2d-201", {"material.model": "elastic", "output.vtk": False, **STABILISATION[stab]})
-    res, model = simulate(cfg)
-    assert model.counts["n_free"] == 201 * 11
+    res, sim = simulate(cfg)
+    assert sim.model.counts["n_free"] == 201 * 11
     p = res.report
     err = ms.rel_l2(p["u"], Bar.from_config(cfg).fields(p["x"], p.time)[0])
     assert err < 0.02
@@ -133,17 +134,17 @@ def test_lateral_motion_free_bar_contracts():
     cfg = load_config("sph-3d-101", {"material.model": "elastic", "geometry.symmetry_planes": "none",
                                      "geometry.lateral_motion": "free", "output.vtk": False, **OFF,
                                      "output.end_time": 1.0, "output.times": [0.5, 1.0], "output.report_time": 1.0})
-    res, model = simulate(cfg)
+    res, sim = simulate(cfg)
     assert res.summary["status"] == "complete"
-    assert model.nb.n_ghost == 0
-    free = model.lat.kind == FREE
-    assert np.abs(model.eps[free, 1, 1]).max() > 1e-4  # Poisson contraction under the incoming tension waves
+    assert sim.model.nb.n_ghost == 0
+    free = sim.model.lat.kind == FREE
+    assert np.abs(sim.state.material["eps"][free, 1, 1]).max() > 1e-4  # Poisson contraction under the incoming tension waves
 
 
 @pytest.mark.slow
 def test_3d_lambda_325_run_completes():
     """The paper's largest run, 24321 particles at lambda 3.25 (about 3e7 neighbour pairs)."""
-    res, model = simulate(load_config("exp2-3d-lam3.25", {"output.vtk": False}))
+    res, _ = simulate(load_config("exp2-3d-lam3.25", {"output.vtk": False}))
     s = res.summary
     print(f"exp2-3d-lam3.25: {s['wall_s']:.0f} s, {s['steps']} steps, {s['n_pairs']} pairs")
     assert s["status"] == "complete"

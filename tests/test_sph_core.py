@@ -8,10 +8,13 @@ from tlsph.analytic import Bar
 from tlsph.config import load_config
 from tlsph.geometry import bar_lattice
 from tlsph.kernels import kernel
-from tlsph.runner import simulate
+from tlsph import integrate
+from tlsph.build import build as build_problem
+from tlsph.integrate import Boundary, CentralDifference
+from tlsph.observers import History, history_measures
+from tlsph.runner import model_for, simulate
 from tlsph.sph import equations
 from tlsph.sph.neighbours import build
-from tlsph.sph.solver import SPHModel
 
 OFF = {"solver.av_alpha": 0.0, "solver.av_beta": 0.0, "solver.hourglass": 0.0, "solver.xsph": 0.0}
 STABILISATION = {"off": OFF, "defaults": {}}
@@ -19,7 +22,7 @@ STABILISATION = {"off": OFF, "defaults": {}}
 
 def deformation_gradient(lat, nb, u):
     F = np.zeros((lat.n, 3, 3))
-    equations.deformation_gradient(nb.indptr, nb.isplit, nb.nbr, nb.code, nb.w, nb.b, nb.Ainv, u, F)
+    equations.deformation_gradient(nb.pairs, u, F)
     return F
 
 
@@ -52,7 +55,7 @@ def test_patch_1d_linear_field_exact_everywhere(lam, kind):
 
 def test_sign_linear_stress_gives_its_divergence_interior():
     cfg = load_config("sph-1d-101", {"material.model": "elastic"})
-    model = SPHModel(cfg)
+    model = model_for(cfg)
     X = model.lat.X[:, 0]
     P = np.zeros((model.n, 3, 3))
     P[:, 0, 0] = 10.0 + 2.5 * X  # d sigma/dx = 2.5 MPa/mm
@@ -60,7 +63,7 @@ def test_sign_linear_stress_gives_its_divergence_interior():
     nb = model.nb
     Q = np.zeros_like(P)
     equations.corrected_stress(P, nb.Ainv, Q)
-    equations.stress_forces(nb.indptr, nb.isplit, nb.nbr, nb.code, nb.w, nb.b, model.V, Q, f)
+    equations.stress_forces(nb.pairs, model.V, Q, f)
     acc = f[:, 0] / model.mass
     expect = 2.5 / cfg.material.density  # rho0 a = div P: the sign convention of grad and of the momentum equation
     # interior: the particle's and its neighbours' supports inside the lattice (equal correction matrices)
@@ -75,16 +78,17 @@ def test_sign_linear_stress_gives_its_divergence_interior():
 
 @pytest.mark.parametrize("stab", STABILISATION)
 def test_momentum_change_equals_impulse_of_driven_layers(stab):
-    from tlsph import integrate
-    from tlsph.config import derive
-
     cfg = load_config("sph-1d-101", {"material.model": "elastic", "output.end_time": 1.2,
                                      "output.times": [0.6, 1.2], "output.report_time": 0.6, **STABILISATION[stab]})
-    model = SPHModel(cfg)
-    model.v_dir[model.lat.X[:, 0] < 0, 0] = 0.0  # pull the right end only, so the momentum is not zero
-    d = cfg.output
-    out = integrate.run(model, derive(cfg).t_c, d.end_time, d.times, cfg.solver.cfl)
-    mom, imp = out.history["momentum"], out.history["impulse"]
+    p = build_problem(cfg)
+    model = model_for(cfg)
+    v_dir = model.v_dir.copy()
+    v_dir[model.lat.X[:, 0] < 0, 0] = 0.0  # pull the right end only, so the momentum is not zero
+    integ = CentralDifference(model, Boundary(model.free, v_dir), p.solver.cfl)  # the boundary is injected
+    hist = History(model, model.section, p.t_c, 1, history_measures(p.derived.M, p.derived.dp))
+    info = integrate.run(integ, integ.init(), p.schedule, [hist])
+    assert info.status == "complete"
+    mom, imp = hist.history()["momentum"], hist.history()["impulse"]
     assert abs(mom[-1]) > 1e-3 * np.abs(mom).max() > 0
     assert np.abs(mom - imp).max() < 1e-12 * np.abs(imp).max()
 
@@ -121,13 +125,15 @@ def test_elastic_bar_1d_error_falls_with_dp(stab):
 @pytest.mark.parametrize("stab", STABILISATION)
 def test_time_step_within_measured_stability_bound(stab):
     cfg = load_config("sph-1d-201", {"material.model": "elastic", **STABILISATION[stab]})
-    model = SPHModel(cfg)
-    assert model.stable_dt() <= model.stable_dt_estimate()
+    model = model_for(cfg)
+    ms0 = model.init_material()
+    assert model.stable_dt(ms0) <= model.stable_dt_estimate()
 
 
 def test_stable_step_accounts_for_strong_hourglass_control():
     cfg = load_config("sph-1d-201", {"material.model": "elastic", "solver.hourglass": 20.0})
-    model = SPHModel(cfg)
+    model = model_for(cfg)
+    ms0 = model.init_material()
     measured = model.stable_dt_estimate()
-    assert model.stable_dt() < model.dp / model.c_e  # the hourglass bound governs here
-    assert model.stable_dt() <= measured
+    assert model.stable_dt(ms0) < model.dp / model.c_e  # the hourglass bound governs here
+    assert model.stable_dt(ms0) <= measured

@@ -6,35 +6,36 @@ import pytest
 from tlsph.analytic import Bar
 from tlsph.config import derive, load_config
 from tlsph.geometry import FREE
-from tlsph.runner import simulate
+from tlsph import integrate
+from tlsph.integrate import Event
+from tlsph.runner import model_for, simulate, start
 from tlsph.sph import equations
-from tlsph.sph.solver import SPHModel
 
 
-
-def _stab_forces(model, u, v, x):
-    nb = model.nb
+def _stab_forces(model, u, v, x, omega=None):
     n = model.n
+    ms = model.init_material()
+    if omega is not None:
+        ms["omega"][:] = omega
     fv, fh = np.zeros((n, 3)), np.zeros((n, 3))
-    equations.deformation_gradient(nb.indptr, nb.isplit, nb.nbr, nb.code, nb.w, nb.b, nb.Ainv, u, model.F)
-    equations.stabilisation_forces(nb.indptr, nb.nbr, nb.code, nb.dX, model.kw, model.dwr, model.V, model.F, u, x, v,
-                                   model.omega, nb.h, model.rho0, model.c_e, model.av_alpha, model.av_beta,
-                                   model.hourglass, model.M, fv, fh, model.mu_max)
+    equations.deformation_gradient(model.pairs, u, ms["F"])
+    equations.stabilisation_forces(model.pairs, model.kw, model.dwr, model.V, ms["F"], u, x, v, ms["omega"],
+                                   model.stab, fv, fh, ms["mu_max"])
     return fv, fh
 
 
 @pytest.mark.parametrize("case", ["sph-1d-101", "sph-3d-101"])
 def test_hourglass_force_vanishes_for_linear_fields(case):
-    model = SPHModel(load_config(case, {"solver.hourglass": 5.0}))
+    model = model_for(load_config(case, {"solver.hourglass": 5.0}))
     A = np.zeros((3, 3))
     A[0, 0] = 3e-3
     u = model.lat.X @ A.T + np.array([0.01, 0.0, 0.0])  # an axial shift: the mirror planes admit no lateral one
     fv, fh = _stab_forces(model, u, np.zeros_like(u), u)
-    assert np.abs(fh).max() < 1e-9 * model.M * model.V[0] / model.dp
+    assert np.abs(fh).max() < 1e-9 * model.material.M * model.V[0] / model.dp
 
 
 def test_hourglass_resists_odd_even_mode_and_conserves_momentum():
-    model = SPHModel(load_config("sph-1d-101", {"solver.hourglass": 1.0, "solver.av_alpha": 0.0}))
+    model = model_for(load_config("sph-1d-101", {"solver.hourglass": 1.0, "solver.av_alpha": 0.0}))
     u = np.zeros((model.n, 3))
     u[:, 0] = 1e-4 * (-1.0) ** np.arange(model.n)  # the zero-energy mode of the corrected gradient
     fv, fh = _stab_forces(model, u, np.zeros_like(u), u)
@@ -45,14 +46,13 @@ def test_hourglass_resists_odd_even_mode_and_conserves_momentum():
 
 
 def test_stabilisation_fades_with_damage():
-    model = SPHModel(load_config("sph-1d-101", {"solver.hourglass": 1.0, "solver.av_alpha": 1.0}))
+    model = model_for(load_config("sph-1d-101", {"solver.hourglass": 1.0, "solver.av_alpha": 1.0}))
     rng = np.random.default_rng(3)
     u = rng.standard_normal((model.n, 3)) * 1e-4 * np.array([1, 0, 0])
     v = rng.standard_normal((model.n, 3)) * 1e3 * np.array([1, 0, 0])
     X = model.lat.X[:, 0]
     broken = np.abs(X) < 3 * model.dp  # a fully damaged zone
-    model.omega[broken] = 1.0
-    fv, fh = _stab_forces(model, u, v, u)
+    fv, fh = _stab_forces(model, u, v, u, omega=np.where(broken, 1.0, 0.0))
     assert np.all(fv[broken] == 0) and np.all(fh[broken] == 0)
     # a pair across the zone still interacts only if both ends are intact: compare with the zone's pairs removed
     assert np.abs(fh[~broken]).max() > 0 and np.abs(fv[~broken]).max() > 0
@@ -120,24 +120,31 @@ def test_sph_3d_damage_does_not_localise(case):
 @pytest.mark.slow
 def test_long_run_3d_elastic_no_hourglass_growth():
     """201 x 11 x 11, defaults, to 10 L/c_e: the particle-scale energy stays below 1 % of the total."""
-    from tlsph import integrate
     from tlsph.sph.diagnostics import particle_scale_energy
 
     times = [float(t) for t in range(1, 11)]
     cfg = load_config("sph-3d-201", {"material.model": "elastic", "output.end_time": 10.0, "output.times": times,
                                      "output.report_time": 1.0, "output.vtk": False})
-    model = SPHModel(cfg)
+    sim = start(cfg)
+    model = sim.model
     ratios = []
 
-    def snap(u, v, x):
-        total = model.stored_energy() + 0.5 * float(np.sum(model.mass[:, None] * v * v * model.free))
-        ratios.append(particle_scale_energy(model, v) / total)
-        return {}
+    class Scale:
+        """Observer: the particle-scale energy against the total at each output time."""
 
-    out = integrate.run(model, derive(cfg).t_c, 10.0, times, cfg.solver.cfl, snapshot=snap)
+        name = "particle scale"
+
+        def observe(self, integ, state, ev: Event):
+            if ev.output is None:
+                return
+            v = 0.5 * (state.v + state.v_half)
+            total = model.stored_energy(state.material) + 0.5 * float(np.sum(model.mass[:, None] * v * v * model.free))
+            ratios.append(particle_scale_energy(model, v) / total)
+
+    out = integrate.run(sim.integ, sim.state, sim.problem.schedule, [Scale()])
     assert out.status == "complete"
     print("particle-scale energy / total at t = 1..10 L/c_e:", ", ".join(f"{r:.2e}" for r in ratios))
     assert max(ratios) < 0.01
     assert ratios[-1] <= ratios[0]  # no growth
     free = model.lat.kind == FREE
-    assert np.isfinite(model.sig[free]).all()
+    assert np.isfinite(sim.state.material["sig"][free]).all()

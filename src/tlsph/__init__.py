@@ -11,7 +11,7 @@ The package imports nothing heavy at start-up; the API is reached lazily:
     cfg = tlsph.load_config("fe-101")
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 _LAZY = {
     "run": ("tlsph.runner", "run"),

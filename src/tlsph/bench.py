@@ -14,10 +14,9 @@ thread count, so its peak memory and its thread count are its own; numpy's BLAS 
   sorting, images), the kernel gradients, the correction matrices and their inverses, the stabilisation weights,
   the state arrays (FE: the mesh and its arrays).
 * ``loop_s_*``: the time loop of :func:`tlsph.integrate.run`, the same call :func:`tlsph.runner.simulate` makes
-  (history recorded every step with the run's measures, no output times, no snapshots), for ``steps`` steps, timed
-  from the end of the initial force evaluation to the return, ``repeats`` times from the initial state (the model's
-  state is reset in place between repeats). The step is held at its initial stable value so that every repeat takes
-  exactly ``steps`` steps (the elastic bar's stable step does not change over these few steps).
+  with the run's observers (history recorded every step with the run's measures), without output times, stopped
+  after ``steps`` steps (``Schedule.max_steps``); timed from the initial state (``integ.init()``, which evaluates
+  the initial forces, is not timed) to the return, ``repeats`` times, each from a fresh initial state.
   ``particle_steps_per_s`` = particles x steps / median loop time, particles = free + driven (every integrated
   point; FE: nodes); ``ns_per_pair_step`` = median loop time / (steps x pairs), pairs = directed neighbour entries
   (images included).
@@ -40,9 +39,18 @@ import platform
 import subprocess
 import sys
 import time
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
+
+import numba
+import numpy as np
+
+from tlsph import _numba, integrate, runner
+from tlsph.config import load_config
+from tlsph.integrate import Schedule
+from tlsph.observers import History
 
 RESULT_MARK = "TLSPH_BENCH_RESULT "
 SCHEMA = 1
@@ -180,55 +188,14 @@ def _loadavg() -> list[float] | None:
 # ================================================================================================================
 
 
-def kernel_costs(model) -> dict[str, tuple[float, float]]:
-    """(bytes, flops) of each kernel of one step of ``model``, named as in the profile.
-
-    Bytes: the arrays a kernel streams, each read (and written) once per call; per-pair arrays of the neighbour list
-    (nbr int32 4 B, code int8 1 B, w 24 B, dX 24 B, kw 8 B, dwr 8 B) plus the per-particle arrays of the particle
-    itself. Data gathered from neighbours (u, Q, F, x, v, omega of particle j) is counted once, as if it stayed in
-    cache. Flops: additions and multiplications of the loop bodies (a fused multiply-add counts 2), per pair and
-    per particle; approximate (+-30 %), e.g. the artificial viscosity's approaching-pair branch is left out.
-    """
-    n = float(model.n)
-    if hasattr(model, "nb"):  # SPH
-        nb_ = model.nb
-        P = float(nb_.n_pairs)
-        Pi = float(nb_.n_image_pairs)
-        na = float(len(model.axis_idx))
-        av = model.av_alpha > 0 or model.av_beta > 0
-        hg = model.hourglass > 0
-        damage = model.cfg.material.model != "elastic"
-        c: dict[str, tuple[float, float]] = {}
-        c["copy x"] = (48 * n, 0.0)
-        # per pair: nbr, w (28 B; code on image entries only), 9 FMA; per particle: indptr, isplit, b, Ainv, u, F
-        c["deformation_gradient"] = (28 * P + Pi + 232 * n, 18 * P + 2 * Pi + 81 * n)
-        # F read, eps_prev and sig read and written, U written, work read and written (+ kappa, omega with damage)
-        c["update_tensor"] = ((464 + (32 if damage else 0)) * n, (70 + (130 if damage else 0)) * n)
-        c["corrected_stress"] = (216 * n, 45 * n)  # sig, Ainv read, Q written; 9 x (3 mul + 2 add)
-        c["stress_forces"] = (28 * P + Pi + 144 * n, 18 * P + 4 * Pi + 24 * n)
-        if model.kw.size:
-            bp = 4 + 1 + 24 + (8 if hg else 0) + (8 if av else 0)
-            fp = 1 + (20 if av else 0) + (46 if hg else 0)
-            c["stabilisation_forces"] = (bp * P + 224 * n, fp * P + 40 * n)
-        else:
-            c["stabilisation_forces"] = (48 * n, 0.0)
-        history = (120 * n + 600 * na, 6 * n + 50 * na)
-        dt_cost = (8 * n if av else 0.0, n if av else 0.0)
-    else:  # FE
-        ne = float(model.ne)
-        damage = model.cfg.material.model != "elastic"
-        c = {"_strain_viscosity": (56 * ne, 15 * ne),
-             "update_uniaxial": ((56 + (32 if damage else 0)) * ne, (10 + (10 if damage else 0)) * ne),
-             "_assemble": (88 * n, 4 * n)}
-        history = (120 * n + 300 * ne, 6 * n + 30 * ne)
-        dt_cost = (0.0, 0.0)
-    # the integrator's kernels (tlsph.integrate.run), per particle: (n, 3) float arrays are 24 B
-    c.update({
-        "force sum (numpy)": (144 * n, 6 * n), "_kick": (128 * n, 9 * n), "_reaction": (48 * n, 2 * n),
-        "_kinetic": (80 * n, 11 * n), "dot (energies)": (32 * n, 4 * n), "_momentum": (56 * n, 3 * n),
-        "history (axis, measures)": history, "_drift": (72 * n, 6 * n), "_works": (192 * n, 40 * n),
-        "stable_dt": dt_cost,
-    })
+def kernel_costs(sim) -> dict[str, tuple[float, float]]:
+    """(bytes, flops) of each timed part of one step of a :class:`tlsph.runner.Simulation`, named as in the
+    profile: the model's kernels (``model.costs()``), the integrator's (``integ.costs()``) and the history
+    observer's row (``History.costs``)."""
+    c = dict(sim.model.costs())
+    c.update(sim.integ.costs())
+    hist = next(o for o in sim.observers if isinstance(o, History))
+    c[hist.name] = hist.costs(sim.model.n, sim.model.n_axis)
     return c
 
 
@@ -309,179 +276,121 @@ def _tiny_overrides(method: str, dim: int) -> tuple[str, dict]:
     return f"sph-{dim}d-101", {**ELASTIC, "geometry.n_x": 11, "geometry.n_t": 3}
 
 
-def _import_solvers() -> None:
-    """Import every module a run uses (numba compiles, or loads from its cache, only at a kernel's first call)."""
-    import tlsph.fe.solver
-    import tlsph.integrate
-    import tlsph.runner
-    import tlsph.sph.solver  # noqa: F401
-
-
 def _warm_up(method: str, dim: int) -> float:
     """Build a tiny model of this method and dimension and integrate 3 steps: every kernel of a run is called.
-    Returns the wall time (modules imported beforehand: compilation or cache loading, and the tiny run)."""
-    from tlsph.config import load_config
-
-    _import_solvers()
+    Returns the wall time (modules are imported at the top of this one: compilation or cache loading, and the
+    tiny run)."""
     spec, ov = _tiny_overrides(method, dim)
     cfg = load_config(spec, ov)
     t0 = time.perf_counter()
-    model = _build(cfg)
-    _timed_loop(model, cfg, 3)
+    _timed_loop(runner.start(cfg), 3)
     return time.perf_counter() - t0
 
 
-def _build(cfg):
-    from tlsph.runner import build_model
+class StepProfiler:
+    """The benchmark's timer: installed as the integrator's timer hook (``integ.timer``), it is called after each
+    kernel of a step (the model's, the integrator's) and after each observer, with its name, and books the wall time
+    since the previous call to that name. A step starts at its ``stable_dt`` call; the interpreter between two calls
+    is counted with the call that ends the interval, so the parts of a step add up to the step."""
 
-    return build_model(cfg)
+    name = "profiler"
 
+    def __init__(self):
+        self.steps: list[dict[str, float]] = []
+        self._last = time.perf_counter()
 
-class _Probe:
-    """The model as :func:`tlsph.integrate.run` sees it, with the step held fixed and the end of the initial force
-    evaluation time-stamped (the loop time excludes it)."""
+    def start(self) -> None:
+        self._last = time.perf_counter()
 
-    def __init__(self, model, dt_fixed: float):
-        self._model = model
-        self._dt = dt_fixed
-        self.t_first: float | None = None
+    def __call__(self, name: str) -> None:
+        now = time.perf_counter()
+        if name == "stable_dt" or not self.steps:
+            self.steps.append({})
+        cur = self.steps[-1]
+        cur[name] = cur.get(name, 0.0) + (now - self._last)
+        self._last = now
 
-    def __getattr__(self, name):
-        return getattr(self._model, name)
-
-    def stable_dt(self) -> float:
-        self._model.stable_dt()
-        return self._dt
-
-    def forces(self, *args) -> None:
-        self._model.forces(*args)
-        if self.t_first is None:
-            self.t_first = time.perf_counter()
-
-
-def _timed_loop(model, cfg, steps: int) -> tuple[float, int]:
-    """Integrate ``steps`` steps from rest as :func:`tlsph.runner.simulate` does; (loop seconds, steps taken)."""
-    from tlsph import integrate
-    from tlsph.config import derive
-    from tlsph.runner import history_measures
-
-    d = derive(cfg)
-    dt_stable = model.stable_dt()
-    probe = _Probe(model, dt_stable)
-    # end at (steps - 1/4) dt: the integrator splits the last 1.75 dt into two equal steps, so exactly ``steps``
-    end_c = (steps - 0.25) * cfg.solver.cfl * dt_stable / d.t_c
-    out = integrate.run(probe, d.t_c, end_c, [], cfg.solver.cfl, cfg.load.ramp_time, cfg.output.history_stride,
-                        history_measures(d.M, d.dp))
-    t_end = time.perf_counter()
-    if out.status != "complete":
-        raise RuntimeError(f"benchmark run {out.status}: {out.error}")
-    return t_end - probe.t_first, out.steps
+    def complete_steps(self) -> list[dict[str, float]]:
+        """The steps taken in full (the run's last look, a kick without a step, is left out)."""
+        return [st for st in self.steps if "_works" in st]
 
 
-class _StateReset:
-    """Puts a model back into its initial state in place, without copying it: per-point arrays that start at zero
-    are zeroed, those that start as the identity (F) are reset to it, the others must not change (checked), and
-    scalar attributes are restored."""
-
-    def __init__(self, model):
-        import numpy as np
-
-        self.model = model
-        sizes = {model.n, getattr(model, "ne", -1)}
-        self.zero, self.eye, self.const, self.scalars = [], [], {}, {}
-        for k, v in vars(model).items():
-            if isinstance(v, np.ndarray) and v.ndim >= 1 and v.shape[0] in sizes and v.dtype.kind == "f":
-                if not v.any():
-                    self.zero.append(k)
-                elif v.ndim == 3 and v.shape[1:] == (3, 3) and np.array_equal(v, np.broadcast_to(np.eye(3), v.shape)):
-                    self.eye.append(k)
-                else:
-                    self.const[k] = float(np.sum(v))
-            elif isinstance(v, (float, int)) and not isinstance(v, bool):
-                self.scalars[k] = v
-
-    def __call__(self) -> None:
-        import numpy as np
-
-        m = self.model
-        for k in self.zero:
-            getattr(m, k).fill(0.0)
-        for k in self.eye:
-            a = getattr(m, k)
-            a.fill(0.0)
-            for i in range(3):
-                a[:, i, i] = 1.0
-        for k, s in self.const.items():
-            if float(np.sum(getattr(m, k))) != s:
-                raise RuntimeError(f"benchmark reset: array {k!r} changed during a run and is not restored")
-        for k, v in self.scalars.items():
-            setattr(m, k, v)
+def _bench_schedule(sim, steps: int) -> Schedule:
+    """The run's own schedule without output times or end, stopped after ``steps`` steps."""
+    return dataclasses.replace(sim.problem.schedule, end=math.inf, outputs=(), max_steps=steps)
 
 
-def _history_cost(model, cfg, calls: int = 10) -> float:
-    """Median time of the per-step history work of the loop (mid-step velocity, axis profile, its measures)."""
-    import numpy as np
+def _timed_loop(sim, steps: int, profiler: StepProfiler | None = None) -> tuple[float, int]:
+    """Integrate ``steps`` steps from the simulation's state as :func:`tlsph.runner.simulate` does (the run's
+    observers: history every step with its measures), optionally with ``profiler`` as the timer hook;
+    (loop seconds, steps taken)."""
+    sim.integ.timer = profiler
+    if profiler is not None:
+        profiler.start()
+    t0 = time.perf_counter()
+    info = integrate.run(sim.integ, sim.state, _bench_schedule(sim, steps), sim.observers)
+    loop_s = time.perf_counter() - t0
+    sim.integ.timer = None
+    if info.status != "complete":
+        raise RuntimeError(f"benchmark run {info.status}: {info.error}")
+    return loop_s, info.steps
 
-    from tlsph.config import derive
-    from tlsph.runner import history_measures
 
-    d = derive(cfg)
-    meas = history_measures(d.M, d.dp)
-    n = model.n
-    u, x, v0, v1 = (np.zeros((n, 3)) for _ in range(4))
+def _fresh(sim) -> None:
+    """A new initial state and fresh observers for the next repeat (the model is reused: it holds no state)."""
+    sim.state = sim.integ.init()
+    sim.observers = runner.observers_for(sim.problem, sim.model)
+
+
+def _history_cost(sim, calls: int = 10) -> float:
+    """Median time of one history row (energies, momentum, the axis profile and its measures) on the last state."""
+    hist = next(o for o in sim.observers if isinstance(o, History))
+    ev = integrate.Event(None, True)
     ts = []
     for _ in range(calls):
         t0 = time.perf_counter()
-        vm = 0.5 * (v0 + v1)
-        meas(model.axis(u, vm, x))
+        hist.observe(sim.integ, sim.state, ev)
         ts.append(time.perf_counter() - t0)
     return float(np.median(ts))
 
 
 def _case_child(job: dict) -> dict:
-    import numba
-    import numpy as np
-
     threads = int(job["threads"])
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
-    from tlsph import _numba
-    from tlsph.config import load_config
-    from tlsph.runner import check_memory
-
     cfg = load_config(job["spec"], job["overrides"])
     method, dim = cfg.solver.method, cfg.geometry.dimension
     jit_s = _warm_up(method, dim)
     hits, misses = _cache_stats()
     rss_base = _status_kb("VmRSS") or 0.0
     hwm_reset = _reset_hwm()
-    check_memory(cfg)
+    runner.check_memory(cfg)
     t0 = time.perf_counter()
-    model = _build(cfg)
+    sim = runner.start(cfg)
     setup_s = time.perf_counter() - t0
     rss_setup = _status_kb("VmRSS") or 0.0
-    reset = _StateReset(model)
+    model = sim.model
     loops, steps = [], int(job["steps"])
     busy0 = _cpu_busy()
     for r in range(int(job["repeats"])):
         if r:
-            reset()
-        loop_s, taken = _timed_loop(model, cfg, steps)
+            _fresh(sim)
+        loop_s, taken = _timed_loop(sim, steps)
         if taken != steps:
             raise RuntimeError(f"took {taken} steps, not {steps}")
         loops.append(loop_s)
     others = _others(busy0, _cpu_busy())
-    history_s = _history_cost(model, cfg)
+    history_s = _history_cost(sim)
     hwm = _status_kb("VmHWM") or 0.0
     counts = model.counts
     med = float(np.median(loops))
     if method == "sph":
         particles = counts["n_free"] + counts["n_driven"]
         pairs = counts["n_pairs"]
-        pair_bytes = model.nb.nbytes + model.kw.nbytes + model.dwr.nbytes
+        pair_bytes = model.pair_bytes
         image_pairs = model.nb.n_image_pairs
     else:
         particles, pairs, pair_bytes, image_pairs = model.n, 0, 0, 0
-    costs = kernel_costs(model)
+    costs = kernel_costs(sim)
     row = {
         "case": job["name"], "method": method, "dimension": dim, "particles": int(particles),
         "n_free": int(counts["n_free"]), "n_driven": int(counts["n_driven"]), "n_ghost": int(counts["n_ghost"]),
@@ -511,126 +420,36 @@ def _case_child(job: dict) -> dict:
 # -- the profile: one step split per kernel -----------------------------------------------------------------------
 
 
-def _forces_timed(model, u, v, x, t, dt, f_stress, f_visc, f_stab, rec: Callable[[str, float], None]) -> None:
-    """``model.forces`` with each kernel timed: ``rec(name, seconds)`` after each (the model's own timer hook)."""
-    last = [time.perf_counter()]
-
-    def tick(name: str) -> None:
-        now = time.perf_counter()
-        rec(name, now - last[0])
-        last[0] = now
-
-    model.forces(u, v, x, t, dt, f_stress, f_visc, f_stab, timer=tick)
-
-
-def _profiled_steps(model, cfg, steps: int) -> dict[str, list[float]]:
-    """The steps of :func:`tlsph.integrate.run` (constant step, no output times) with every kernel timed."""
-    import numpy as np
-
-    from tlsph import integrate as ig
-    from tlsph.config import derive
-    from tlsph.runner import history_measures
-
-    d = derive(cfg)
-    meas = history_measures(d.M, d.dp)
-    n = model.n
-    u, x, v_old, v_new = (np.zeros((n, 3)) for _ in range(4))
-    inv_m = 1.0 / model.mass
-    free = np.ascontiguousarray(model.free, dtype=float)
-    v_dir = np.ascontiguousarray(model.v_dir, dtype=float)
-    f0 = [np.zeros((n, 3)) for _ in range(3)]
-    f1 = [np.zeros((n, 3)) for _ in range(3)]
-    ftot = np.zeros((n, 3))
-    times: dict[str, list[float]] = {}
-
-    def rec(name: str, s: float) -> None:
-        times.setdefault(name, []).append(s)
-
-    cfl = cfg.solver.cfl
-    model.forces(u, v_old, x, 0.0, 0.0, f0[0], f0[1], f0[2])
-    dt_prev, t, impulse = 0.0, 0.0, 0.0
-    T = time.perf_counter
-    totals, overheads = [], []
-    for _ in range(steps):
-        mark = {k: len(v) for k, v in times.items()}
-        t0 = T()
-        dt = cfl * model.stable_dt()
-        t1 = T()
-        rec("stable_dt", t1 - t0)
-        np.add(f0[0], f0[1], out=ftot)
-        ftot += f0[2]
-        t2 = T()
-        rec("force sum (numpy)", t2 - t1)
-        ig._kick(v_new, v_old, ftot, inv_m, free, v_dir, 1.0, 0.5 * (dt_prev + dt))
-        t3 = T()
-        rec("_kick", t3 - t2)
-        impulse += 0.5 * (dt_prev + dt) * ig._reaction(ftot, free)
-        t4 = T()
-        rec("_reaction", t4 - t3)
-        ig._kinetic(v_old, v_new, model.mass, free)
-        t5 = T()
-        rec("_kinetic", t5 - t4)
-        U = model.stored_energy()
-        model.stress_work() - U
-        t6 = T()
-        rec("dot (energies)", t6 - t5)
-        ig._momentum(v_new, model.mass, free)
-        t7 = T()
-        rec("_momentum", t7 - t6)
-        v_mid = 0.5 * (v_old + v_new)
-        meas(model.axis(u, v_mid, x))
-        t8 = T()
-        rec("history (axis, measures)", t8 - t7)
-        ig._drift(u, v_new, dt)
-        t9 = T()
-        rec("_drift", t9 - t8)
-        _forces_timed(model, u, v_new, x, t + dt, dt, f1[0], f1[1], f1[2], rec)
-        t10 = T()
-        ig._works(f0[0], f1[0], f0[1], f1[1], f0[2], f1[2], v_new, dt, free)
-        rec("_works", T() - t10)
-        f0, f1 = f1, f0
-        v_old, v_new = v_new, v_old
-        dt_prev = dt
-        t += dt
-        total = T() - t0
-        totals.append(total)
-        overheads.append(total - sum(sum(v[mark.get(k, 0):]) for k, v in times.items()))
-    times["(step)"] = totals
-    times["(overhead)"] = overheads
-    return times
-
-
 def _profile_child(job: dict) -> dict:
-    import numba
-    import numpy as np
-
     threads = int(job["threads"])
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
-    from tlsph.config import load_config
-
     cfg = load_config(job["spec"], job["overrides"])
     _warm_up(cfg.solver.method, cfg.geometry.dimension)
-    model = _build(cfg)
-    reset = _StateReset(model)
+    sim = runner.start(cfg)
     steps = int(job["steps"])
-    loop_s, _ = _timed_loop(model, cfg, steps)  # the step as the integrator takes it
-    reset()
+    loop_s, _ = _timed_loop(sim, steps)  # the step as the integrator takes it, no timer
+    _fresh(sim)
     busy0 = _cpu_busy()
-    times = _profiled_steps(model, cfg, steps)
+    prof = StepProfiler()
+    _timed_loop(sim, steps, prof)
     others = _others(busy0, _cpu_busy())
-    reset()
-    loop2_s, _ = _timed_loop(model, cfg, steps)
-    totals, overheads = times.pop("(step)"), times.pop("(overhead)")
-    costs = kernel_costs(model)
+    _fresh(sim)
+    loop2_s, _ = _timed_loop(sim, steps)
+    done = prof.complete_steps()
+    names = sorted({k for st in done for k in st})
+    times = {k: [st.get(k, 0.0) for st in done] for k in names}
+    totals = [sum(st.values()) for st in done]
+    costs = kernel_costs(sim)
     kernels = {k: {"median_s": float(np.median(v)), "min_s": float(np.min(v)),
                    "bytes": costs.get(k, (None, None))[0], "flops": costs.get(k, (None, None))[1]}
                for k, v in times.items()}
+    model = sim.model
     return {"case": job["name"], "threads": threads, "steps": steps, "particles": int(model.n),
             "pairs": int(model.nb.n_pairs) if hasattr(model, "nb") else 0,
             "step_s": float(np.median(totals)), "step_s_min": float(np.min(totals)),
             "integrate_run_step_s": min(loop_s, loop2_s) / steps,
             "kernels_s": sum(k["median_s"] for k in kernels.values()),
-            "python_overhead_s": float(np.median(overheads)), "kernels": kernels, "others_cores": others}
+            "python_overhead_s": None, "kernels": kernels, "others_cores": others}
 
 
 # -- the hardware: copy bandwidth and dense matrix-product rate -------------------------------------------------------
@@ -1177,11 +996,12 @@ def render_markdown(result: dict) -> str:
     L += ["## Where a step's time goes", ""]
     profs = [p for p in result.get("profiles") or [] if "error" not in p]
     if profs:
-        L += ["The steps of `tlsph.integrate.run` replayed call by call with `perf_counter` around each kernel "
-              "(the same calls in the same order, `model.forces` split into its kernels), medians over the "
-              "profiled steps; Python overhead = the step's wall time minus its kernels (the interpreter between "
-              "the calls, argument checks and unboxing of the compiled functions, the loop's bookkeeping). The "
-              "step of `integrate.run` itself, uninstrumented, in the same process, is given for comparison.", ""]
+        L += ["The steps of `tlsph.integrate.run` itself, timed by an observer (`tlsph.bench.StepProfiler`, the "
+              "integrator's timer hook): it is called after each kernel of the model and of the integrator and after "
+              "each observer, and books the wall time since the previous call, so the interpreter between two calls "
+              "(argument checks and unboxing of the compiled functions, the loop's bookkeeping) is counted with the "
+              "call that follows it and the parts add up to the step; medians over the profiled steps. The step of "
+              "`integrate.run` without the timer, in the same process, is given for comparison.", ""]
         for p in profs:
             hwp = hw.get(str(p["threads"]), {})
             step = p["step_s"]
@@ -1194,8 +1014,9 @@ def render_markdown(result: dict) -> str:
                 pb.append([f"`{k}`", f"{v['median_s'] * 1e3:.3f}", f"{100 * v['median_s'] / step:.1f}",
                            f"{floor * 1e3:.3f}" if floor else "-",
                            f"{v['median_s'] / floor:.1f}" if floor else "-"])
-            pb.append(["Python overhead", f"{p['python_overhead_s'] * 1e3:.3f}",
-                       f"{100 * p['python_overhead_s'] / step:.1f}", "-", "-"])
+            if p.get("python_overhead_s") is not None:
+                pb.append(["Python overhead", f"{p['python_overhead_s'] * 1e3:.3f}",
+                           f"{100 * p['python_overhead_s'] / step:.1f}", "-", "-"])
             pb.append(["**step**", f"**{step * 1e3:.3f}**", "100", "", ""])
             oc = p.get("others_cores")
             L += [f"### {p['case']}, {p['threads']} thread(s): {p['particles']:,} particles, {p['pairs']:,} pairs, "
@@ -1310,10 +1131,7 @@ def main(quick: bool = False, json_path: str | None = None, threads: str | None 
 
 
 if __name__ == "__main__":
+    # the suite's child processes (``python -m tlsph.bench --child JOB``); the command itself is `tlsph bench`
     if len(sys.argv) > 2 and sys.argv[1] == "--child":
-        from tlsph.bench import _child_entry
-
         sys.exit(_child_entry(sys.argv[2:]))
-    from tlsph.cli import main as _cli
-
-    sys.exit(_cli(["bench", *sys.argv[1:]]))
+    sys.exit("usage: python -m tlsph.bench --child JOB (the benchmark command is `tlsph bench`)")

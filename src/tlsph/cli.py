@@ -125,7 +125,9 @@ def _cmd_cases(args) -> int:
     from tlsph import cases
 
     if args.markdown:
-        sys.stdout.write(cases.markdown())
+        from tlsph.casedoc import markdown
+
+        sys.stdout.write(markdown())
         return 0
     names = cases.names(args.group)
     if not names:
@@ -151,6 +153,7 @@ def _cmd_show(args) -> int:
 
     cfg = load_config(args.spec, args.overrides)
     d = derive(cfg)
+    sph = cfg.solver.method == "sph"
     print(f"# case: {cfg.case or '-'}  ({cfg.description or 'no description'})")
     print(f"# units: mm, tonne, s, N, MPa, mJ; output times in L/c_e; config hash {cfg.hash}")
     print(cfg.to_toml().rstrip())
@@ -159,19 +162,16 @@ def _cmd_show(args) -> int:
     print(f"# L = {d.L:g} mm (half length), dp = {d.dp:.6g} mm" + (
         f", h = {d.h:.6g} mm, lambda = h/dp = {d.lam:.6g}, driven layers = {d.n_driven_layers} "
         f"({d.n_driven_layers * d.dp:.4g} mm = {d.n_driven_layers * d.dp / d.h:.3g} h each)"
-        if cfg.solver.method == "sph" else " (element length)"))
-    if cfg.solver.method == "sph":
-        dt = cfg.solver.cfl * d.h / d.c_e
-        print(f"# time step at most cfl * h / c_e = {dt:.4g} s (hourglass control and viscosity lower it a little); "
-              f"at least {cfg.output.end_time * d.t_c / dt:.0f} steps")
+        if sph else " (element length)"))
+    steps = f"at least {cfg.output.end_time * d.t_c / d.dt_max:.0f} steps"
+    if sph:
+        print(f"# time step at most cfl * h / c_e = {d.dt_max:.4g} s (hourglass control and viscosity lower it a "
+              f"little); {steps}")
+        print(f"# free particles: {d.n_free}; driven: {d.n_driven}")
     else:
-        dt = cfg.solver.cfl * d.dp / d.c_e
-        print(f"# time step at most cfl * dx / c_e = {dt:.4g} s (bulk viscosity lowers it in compression); "
-              f"at least {cfg.output.end_time * d.t_c / dt:.0f} steps")
-    g = cfg.geometry
-    if cfg.solver.method == "sph":
-        nfree = g.n_x * g.n_t ** (g.dimension - 1)
-        print(f"# free particles: {nfree}; driven: {2 * d.n_driven_layers * g.n_t ** (g.dimension - 1)}")
+        print(f"# time step at most cfl * dx / c_e = {d.dt_max:.4g} s (bulk viscosity lowers it in compression); "
+              f"{steps}")
+        print(f"# nodes: {d.n_particles}; free: {d.n_free}; driven (the two ends): {d.n_driven}")
     for line in _velocity_block(cfg, d):
         print(f"# {line}")
     return 0

@@ -1,33 +1,39 @@
-"""Central-difference (leapfrog) time integration and the energy ledger, shared by the SPH and FE solvers.
+"""Central-difference (leapfrog) time integration and the energy ledger: a state value and a step that knows no
+physics (JAX-MD's ``init``/``step`` split), shared by the SPH and FE solvers.
 
-A solver supplies a :class:`Model`: nodal masses, which degrees of freedom are prescribed (the driven ends at
-+-v, the restricted lateral motion at 0), a stable time step, and a function that, from the displacements u^{n+1}
-and the half-step velocities v^{n+1/2}, updates its material state and writes the nodal forces split into stress,
-viscous and stabilisation parts. The integrator knows no physics (JAX-MD's split of ``init``/``apply``):
+A solver supplies a :class:`Model`: nodal masses, the names of its force channels (the first is the stress, whose
+work the material books itself; the others are dissipative or stabilising terms whose work is booked here), its
+material state (:meth:`Model.init_material`, a dict of arrays that lives in the :class:`State`), a stable time
+step, and ``forces``, which from the displacements u^{n+1} and the half-step velocities v^{n+1/2} updates the
+material state and writes the nodal forces of each channel. A :class:`Boundary` says which degrees of freedom are
+prescribed and at what velocity. Everything a step needs is in the :class:`State`; the model holds only fixed data
+and scratch arrays that every step overwrites before reading them.
 
     v^{n+1/2} = v^{n-1/2} + (dt^{n-1/2} + dt^{n+1/2})/2 * f^n / m      (free DOFs; prescribed DOFs: v = v_p(t))
     u^{n+1}   = u^n + dt^{n+1/2} v^{n+1/2}
 
-Energy ledger (per mm^2 of cross-section after division by ``model.section``):
+Energy ledger (in mJ; a runner divides by a section if it wants energies per area):
 
-* work of each force part over a step by the trapezoidal rule, 1/2 (f^n + f^{n+1}) . (u^{n+1} - u^n);
+* work of each channel over a step by the trapezoidal rule, 1/2 (f^n + f^{n+1}) . (u^{n+1} - u^n);
 * external work W = minus the work of all internal forces on the prescribed DOFs (the reactions that keep them
   moving at v_p); the driven particles' own kinetic energy is constant and is left out of both sides;
 * kinetic energy of the free DOFs K^n = 1/2 m v^{n-1/2} . v^{n+1/2} (the product form, for which the leapfrog
   scheme balances the trapezoidal work exactly at constant dt);
 * the model reports its stored elastic energy U and its stress work; dissipated-by-damage = stress work - U;
-* balance error = W - (K + U + D_damage + D_viscosity + W_stabilisation).
+* balance error = W - (K + U + D_damage + sum of the other channels' losses).
 
-Output times are hit exactly: when an output time is less than two steps ahead, the two steps before it are
-shortened to reach it in equal halves.
+One pass of :func:`run` per step: choose dt (:meth:`CentralDifference.stable_step`, shortened before output
+times), :meth:`~CentralDifference.kick`, let the observers look (they see u^n, v^{n-1/2}, v^{n+1/2}, f^n at t^n),
+then :meth:`~CentralDifference.advance`. Output times are hit exactly: when an output time is less than two
+steps ahead, the two steps before it are shortened to reach it in equal halves. Times are in seconds.
 """
 
 from __future__ import annotations
 
+import copy
 import math
-import time as _time
 from dataclasses import dataclass, field
-from typing import Callable, Protocol
+from typing import Any, Callable, Protocol
 
 import tlsph._numba  # noqa: F401  (threading layer, before any kernel runs)
 import numba as nb
@@ -35,23 +41,74 @@ import numpy as np
 
 from tlsph.errors import SimulationError
 
+Timer = Callable[[str], None]  # called after each kernel with its name (the benchmark's per-kernel profile)
+MAX_CHANNELS = 3  # stress plus at most two booked channels (the compiled work sum has one accumulator each)
+
+
+def _no_tick(name: str) -> None:
+    pass
+
 
 class Model(Protocol):
     n: int
     mass: np.ndarray  # (n,)
-    free: np.ndarray  # (n, 3) float: 1 where the DOF is free, 0 where prescribed
-    v_dir: np.ndarray  # (n, 3) prescribed velocity at full load (0 on restricted DOFs)
-    section: float  # cross-section area [mm^2] the energies are divided by
+    channels: tuple[str, ...]  # force channels; channels[0] is the stress
 
-    def stable_dt(self) -> float: ...
+    def init_material(self) -> dict[str, np.ndarray]: ...
 
-    def forces(self, u, v, x, t: float, dt: float, f_stress, f_visc, f_stab) -> None: ...
+    def stable_dt(self, material: dict) -> float: ...
 
-    def stored_energy(self) -> float: ...
+    def forces(self, material: dict, u, v, x, t: float, dt: float, f, timer: Timer | None = None) -> None: ...
 
-    def stress_work(self) -> float: ...
+    def stored_energy(self, material: dict) -> float: ...
 
-    def axis(self, u, v, x) -> dict[str, np.ndarray]: ...
+    def stress_work(self, material: dict) -> float: ...
+
+    def costs(self) -> dict[str, tuple[float, float]]: ...
+
+
+@dataclass(frozen=True)
+class Boundary:
+    """Prescribed velocities: ``free`` (n, 3) is 1 on free DOFs and 0 on prescribed ones, which move at
+    ``velocity`` (n, 3) times min(1, t / ramp_time) (a step when ``ramp_time`` is 0) [mm/s, s]."""
+
+    free: np.ndarray
+    velocity: np.ndarray
+    ramp_time: float = 0.0
+
+    def scale(self, t: float) -> float:
+        return 1.0 if self.ramp_time <= 0 else min(1.0, t / self.ramp_time)
+
+
+@dataclass
+class State:
+    """Everything a run needs to continue: a value (``copy.deepcopy`` gives an independent run).
+
+    u (n, 3) at t^n; v (n, 3) = v^{n-1/2}; x (n, 3) the model-defined positions (XSPH); f (channels, n, 3) at t^n;
+    t, dt_prev = dt^{n-1/2} [s]; step n; ``work`` [mJ]: external work and the loss of each booked channel (same
+    order as ``model.channels[1:]``); ``impulse`` (3,) of the prescribed DOFs on the free ones up to v^{n-1/2}
+    [N s]; ``material`` the model's arrays (strain, stress, history, ...). ``v_half``, ``f_next`` and ``kick_impulse``
+    are the kick's results inside a step (v^{n+1/2}, the next forces, the impulse of this kick), kept here so
+    that no array is allocated per step.
+    """
+
+    u: np.ndarray
+    v: np.ndarray
+    x: np.ndarray
+    f: np.ndarray
+    t: float
+    dt_prev: float
+    step: int
+    work: np.ndarray
+    impulse: np.ndarray
+    material: dict[str, np.ndarray]
+    v_half: np.ndarray
+    f_next: np.ndarray
+    kick_impulse: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    dt: float = 0.0  # dt^{n+1/2} of the current kick
+
+    def copy(self) -> "State":
+        return copy.deepcopy(self)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -86,28 +143,36 @@ def _kinetic(v_old, v_new, mass, free):
 
 
 @nb.njit(cache=True, parallel=True)
-def _works(fs0, fs1, fv0, fv1, fh0, fh1, v, dt, free):
-    """Trapezoidal work over one step: (external on prescribed DOFs, viscous, stabilisation) as positive losses."""
+def _works(f0, f1, v, dt, free):
+    """Trapezoidal work over one step: (external on prescribed DOFs, loss of channel 1, loss of channel 2).
+
+    f0, f1 are (channels, n, 3) at the start and end of the step; channel 0 is the stress (booked by the
+    material), channels 1 and 2 (where present) are booked here as positive losses."""
     n = v.shape[0]
+    nch = f0.shape[0]
     wext = 0.0
-    wvis = 0.0
-    wstab = 0.0
+    w1 = 0.0
+    w2 = 0.0
     for i in nb.prange(n):
         e = 0.0
         q = 0.0
         s = 0.0
         for a in range(3):
             du = dt * v[i, a]
-            fv = 0.5 * (fv0[i, a] + fv1[i, a])
-            fh = 0.5 * (fh0[i, a] + fh1[i, a])
-            ft = 0.5 * (fs0[i, a] + fs1[i, a]) + fv + fh
+            ft = 0.5 * (f0[0, i, a] + f1[0, i, a])
+            if nch > 1:
+                fv = 0.5 * (f0[1, i, a] + f1[1, i, a])
+                ft = ft + fv
+                q += fv * du
+            if nch > 2:
+                fh = 0.5 * (f0[2, i, a] + f1[2, i, a])
+                ft = ft + fh
+                s += fh * du
             e += (1.0 - free[i, a]) * ft * du
-            q += fv * du
-            s += fh * du
         wext -= e
-        wvis -= q
-        wstab -= s
-    return wext, wvis, wstab
+        w1 -= q
+        w2 -= s
+    return wext, w1, w2
 
 
 @nb.njit(cache=True, parallel=True)
@@ -121,93 +186,215 @@ def dot(a, b):
 
 @nb.njit(cache=True, parallel=True)
 def _momentum(v, mass, free):
-    """Axial momentum of the free DOFs."""
-    s = 0.0
+    """Momentum (3,) of the free DOFs."""
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
     for i in nb.prange(v.shape[0]):
-        s += free[i, 0] * mass[i] * v[i, 0]
-    return s
+        s0 += free[i, 0] * mass[i] * v[i, 0]
+        s1 += free[i, 1] * mass[i] * v[i, 1]
+        s2 += free[i, 2] * mass[i] * v[i, 2]
+    return s0, s1, s2
 
 
 @nb.njit(cache=True, parallel=True)
 def _reaction(f, free):
-    """Axial force that the prescribed DOFs exert on the rest: minus the internal force on them."""
-    s = 0.0
+    """Force (3,) that the prescribed DOFs exert on the rest: minus the internal force on them."""
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
     for i in nb.prange(f.shape[0]):
-        s -= (1.0 - free[i, 0]) * f[i, 0]
-    return s
+        s0 -= (1.0 - free[i, 0]) * f[i, 0]
+        s1 -= (1.0 - free[i, 1]) * f[i, 1]
+        s2 -= (1.0 - free[i, 2]) * f[i, 2]
+    return s0, s1, s2
+
+
+class CentralDifference:
+    """The explicit central-difference scheme for one model and its boundary (see the module docstring).
+
+    ``cfl`` is the fraction of the model's stable step taken. ``timer(name)``, if set, is called after each
+    kernel of a step (the model's kernels included): the benchmark's profile observer.
+    """
+
+    def __init__(self, model: Model, bc: Boundary, cfl: float):
+        if not 1 <= len(model.channels) <= MAX_CHANNELS:
+            raise ValueError(f"a model has 1 to {MAX_CHANNELS} force channels, not {len(model.channels)}")
+        self.model, self.bc, self.cfl = model, bc, float(cfl)
+        self.free = np.ascontiguousarray(bc.free, dtype=float)
+        self.v_dir = np.ascontiguousarray(bc.velocity, dtype=float)
+        self.inv_m = 1.0 / model.mass
+        self.nch = len(model.channels)
+        self._ftot = np.zeros((model.n, 3))
+        self.timer: Timer | None = None
+
+    @property
+    def booked(self) -> tuple[str, ...]:
+        """Names of the ledger entries of ``State.work``: the external work, then each booked channel."""
+        return ("external",) + tuple(self.model.channels[1:])
+
+    def init(self) -> State:
+        """The state at t = 0: at rest, undeformed, with the forces f^0 evaluated."""
+        n, nch = self.model.n, self.nch
+        z = lambda: np.zeros((n, 3))  # noqa: E731
+        st = State(u=z(), v=z(), x=z(), f=np.zeros((nch, n, 3)), t=0.0, dt_prev=0.0, step=0,
+                   work=np.zeros(nch), impulse=np.zeros(3), material=self.model.init_material(), v_half=z(),
+                   f_next=np.zeros((nch, n, 3)))
+        self.model.forces(st.material, st.u, st.v, st.x, 0.0, 0.0, st.f)
+        return st
+
+    def stable_step(self, state: State) -> float:
+        dt = self.cfl * self.model.stable_dt(state.material)
+        self._tick("stable_dt")
+        return dt
+
+    def _tick(self, name: str) -> None:
+        if self.timer is not None:
+            self.timer(name)
+
+    def kick(self, state: State, dt: float) -> None:
+        """v^{n+1/2} into ``state.v_half`` with dt^{n+1/2} = ``dt``; the impulse of the kick into
+        ``state.kick_impulse`` (added to ``state.impulse`` by :meth:`advance`). Repeatable: it reads only
+        v^{n-1/2}, f^n and t^n."""
+        f, ftot = state.f, self._ftot
+        if self.nch == 1:
+            ftot[:] = f[0]
+        else:
+            np.add(f[0], f[1], out=ftot)
+            for c in range(2, self.nch):
+                ftot += f[c]
+        self._tick("force sum (numpy)")
+        dtk = 0.5 * (state.dt_prev + dt)
+        _kick(state.v_half, state.v, ftot, self.inv_m, self.free, self.v_dir, self.bc.scale(state.t + 0.5 * dt),
+              dtk)
+        self._tick("_kick")
+        r = _reaction(ftot, self.free)
+        state.kick_impulse[0] = dtk * r[0]
+        state.kick_impulse[1] = dtk * r[1]
+        state.kick_impulse[2] = dtk * r[2]
+        state.dt = dt
+        self._tick("_reaction")
+
+    def advance(self, state: State, dt: float) -> State:
+        """From the kicked state at t^n to t^{n+1} = t^n + dt: drift, forces, work of the step."""
+        m = self.model
+        state.impulse += state.kick_impulse
+        _drift(state.u, state.v_half, dt)
+        self._tick("_drift")
+        m.forces(state.material, state.u, state.v_half, state.x, state.t + dt, dt, state.f_next, self.timer)
+        w = _works(state.f, state.f_next, state.v_half, dt, self.free)
+        for c in range(self.nch):
+            state.work[c] += w[c]
+        self._tick("_works")
+        state.f, state.f_next = state.f_next, state.f
+        state.v, state.v_half = state.v_half, state.v
+        state.dt_prev = dt
+        state.t += dt
+        state.step += 1
+        return state
+
+    def step(self, state: State, dt: float) -> State:
+        """One whole step of length ``dt`` (kick, then advance)."""
+        self.kick(state, dt)
+        return self.advance(state, dt)
+
+    # -- what observers read (after a kick) ----------------------------------------------------------------------
+    def energies(self, state: State) -> dict[str, float]:
+        """The ledger at t^n of a kicked state [mJ]: external_work, kinetic, elastic, dissipated_damage, the loss of
+        each booked channel (by name) and balance_error."""
+        m = self.model
+        K = _kinetic(state.v, state.v_half, m.mass, self.free)
+        U = m.stored_energy(state.material)
+        Dd = m.stress_work(state.material) - U
+        out = {"external_work": float(state.work[0]), "kinetic": K, "elastic": U, "dissipated_damage": Dd}
+        total = K + U + Dd
+        for c, name in enumerate(m.channels[1:], 1):
+            out[name] = float(state.work[c])
+            total = total + state.work[c]
+        out["balance_error"] = float(state.work[0] - total)
+        return out
+
+    def momentum(self, state: State) -> np.ndarray:
+        """Momentum (3,) of the free DOFs at v^{n+1/2} of a kicked state [N s]."""
+        return np.array(_momentum(state.v_half, self.model.mass, self.free))
+
+    def impulse(self, state: State) -> np.ndarray:
+        """Impulse (3,) of the prescribed DOFs on the free ones up to v^{n+1/2} of a kicked state [N s]."""
+        return state.impulse + state.kick_impulse
+
+    def costs(self) -> dict[str, tuple[float, float]]:
+        """(bytes, flops) of the integrator's own kernels per step ((n, 3) float arrays are 24 B per point)."""
+        n = float(self.model.n)
+        return {"force sum (numpy)": (144 * n, 6 * n), "_kick": (128 * n, 9 * n), "_reaction": (48 * n, 2 * n),
+                "_drift": (72 * n, 6 * n), "_works": (192 * n, 40 * n)}
+
+
+# -- the loop ---------------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """When to stop and where to stop exactly: ``end`` and ``outputs`` in s; ``tol`` [s] the time tolerance;
+    ``max_steps`` an optional step limit (the benchmark's). ``time_ref`` (value [s], name) only labels times in
+    error messages (e.g. (L/c_e, "L/c_e"))."""
+
+    end: float
+    outputs: tuple[float, ...] = ()
+    tol: float = 0.0
+    max_steps: int | None = None
+    time_ref: tuple[float, str] = (1.0, "s")
+
+    def label(self, t: float) -> str:
+        return f"{t / self.time_ref[0]:.4f} {self.time_ref[1]}"
+
+
+@dataclass(frozen=True)
+class Event:
+    """What the loop tells observers about a kicked state: ``output`` (index into ``Schedule.outputs``, or None)
+    and ``end`` (the last look of the run)."""
+
+    output: int | None
+    end: bool
+
+
+class Observer(Protocol):
+    """Looks at each kicked state; may raise :class:`SimulationError` to stop the run as failed. ``data()``
+    returns what it accumulated (picklable) and ``restore(data)`` puts it back, so a saved run can continue."""
+
+    name: str
+
+    def observe(self, integ: CentralDifference, state: State, event: Event) -> None: ...
+
+    def data(self) -> Any: ...
+
+    def restore(self, data: Any) -> None: ...
 
 
 @dataclass
-class RunOutput:
-    history: dict[str, np.ndarray]
-    profiles: list  # list of (t, axis dict)
-    snapshots: list  # list of (t, full-field dict) from ``snapshot``
+class RunInfo:
+    status: str  # complete, interrupted or failed
+    error: str | None
     steps: int
-    wall_s: float
-    status: str = "complete"
-    error: str | None = None
-    extra: dict = field(default_factory=dict)
 
 
-def run(
-    model: Model,
-    t_c: float,
-    end_time_c: float,
-    output_times_c: list[float],
-    cfl: float,
-    ramp_time_c: float = 0.0,
-    history_stride: int = 1,
-    measures: Callable[[dict], dict] | None = None,
-    progress: Callable[[float, int], None] | None = None,
-    snapshot: Callable[[np.ndarray, np.ndarray, np.ndarray], dict] | None = None,
-) -> RunOutput:
-    """Integrate ``model`` from rest to ``end_time_c`` (units of t_c = L/c_e); see the module docstring.
-
-    ``measures(axis)`` turns an axis profile into history scalars (centre strain, widths, ...); ``progress(t_c, n)``
-    is called every ~0.2 s of wall time; ``snapshot(u, v, x)`` returns full fields stored at each output time.
-    A KeyboardInterrupt returns what was recorded, with status ``interrupted``.
+def run(integ: CentralDifference, state: State, schedule: Schedule, observers: list | tuple = ()) -> RunInfo:
+    """Integrate ``state`` (in place) to ``schedule.end`` (see the module docstring); observers look at every
+    kicked state. A KeyboardInterrupt, or a :class:`SimulationError` raised by the step or an observer, ends the
+    loop with status ``interrupted`` or ``failed``; the state is then that of the last completed step.
     """
-    n = model.n
-    u = np.zeros((n, 3))
-    x = np.zeros((n, 3))  # model-defined positions (XSPH); models that do not use them leave them alone
-    v_old = np.zeros((n, 3))
-    v_new = np.zeros((n, 3))
-    inv_m = 1.0 / model.mass
-    free = np.ascontiguousarray(model.free, dtype=float)
-    v_dir = np.ascontiguousarray(model.v_dir, dtype=float)
-    f0 = [np.zeros((n, 3)) for _ in range(3)]  # stress, viscous, stabilisation at step n
-    f1 = [np.zeros((n, 3)) for _ in range(3)]  # at step n+1
-    ftot = np.zeros((n, 3))
-
-    t_end = end_time_c * t_c
-    outs = sorted({float(o) * t_c for o in output_times_c})
-    ramp = ramp_time_c * t_c
-
-    def scale_at(tm: float) -> float:
-        return 1.0 if ramp <= 0 else min(1.0, tm / ramp)
-
-    hist: dict[str, list] = {k: [] for k in (
-        "time", "time_c", "external_work", "kinetic", "elastic", "dissipated_damage", "dissipated_viscosity",
-        "stabilisation_work", "balance_error", "momentum", "impulse")}
-    profiles, snaps = [], []
-    W_ext = W_vis = W_stab = 0.0
-    impulse = 0.0  # of the prescribed DOFs on the free ones, up to v^{n+1/2} (axial)
-    t = 0.0
-    dt_prev = 0.0
-    step = 0
-    next_out = 0
-    t_wall = _time.perf_counter()
-    last_progress = t_wall
+    t_end, tol = schedule.end, schedule.tol
+    outs = sorted(set(float(o) for o in schedule.outputs))
+    next_out = sum(1 for o in outs if o < state.t - tol)
     status, error = "complete", None
-    model.forces(u, v_old, x, 0.0, 0.0, f0[0], f0[1], f0[2])
-    tol = 1e-9 * t_c
+    tick = integ.timer
     try:
         while True:
-            at_end = t >= t_end - tol
-            dt_crit = cfl * model.stable_dt()
+            at_end = state.t >= t_end - tol or (schedule.max_steps is not None and state.step >= schedule.max_steps)
+            dt_crit = integ.stable_step(state)
             if not (dt_crit > 0 and math.isfinite(dt_crit)):
-                raise SimulationError(f"non-finite stable time step {dt_crit!r} at t = {t / t_c:.4f} L/c_e")
+                raise SimulationError(f"non-finite stable time step {dt_crit!r} at t = {schedule.label(state.t)}")
             dt = dt_crit
+            t = state.t
             is_out = next_out < len(outs) and abs(t - outs[next_out]) <= tol
             k_next = next_out + 1 if is_out else next_out
             target = min(outs[k_next] if k_next < len(outs) else t_end, t_end)
@@ -217,59 +404,20 @@ def run(
                     dt = remaining
                 elif remaining < 2 * dt:
                     dt = 0.5 * remaining
-            dt_kick = dt if not at_end else (dt_prev if dt_prev > 0 else dt)
-            np.add(f0[0], f0[1], out=ftot)
-            ftot += f0[2]
-            _kick(v_new, v_old, ftot, inv_m, free, v_dir, scale_at(t + 0.5 * dt_kick),
-                  0.5 * (dt_prev + dt_kick))
-            impulse += 0.5 * (dt_prev + dt_kick) * _reaction(ftot, free)
-            if step % history_stride == 0 or is_out or at_end:
-                K = _kinetic(v_old, v_new, model.mass, free)
-                U = model.stored_energy()
-                Dd = model.stress_work() - U
-                bal = W_ext - (K + U + Dd + W_vis + W_stab)
-                if not math.isfinite(bal):
-                    raise SimulationError(f"energies became non-finite at step {step}, t = {t / t_c:.4f} L/c_e")
-                s = model.section
-                for k, val in (("time", t), ("time_c", t / t_c), ("external_work", W_ext / s),
-                               ("kinetic", K / s), ("elastic", U / s), ("dissipated_damage", Dd / s),
-                               ("dissipated_viscosity", W_vis / s), ("stabilisation_work", W_stab / s),
-                               ("balance_error", bal / s), ("momentum", _momentum(v_new, model.mass, free) / s),
-                               ("impulse", impulse / s)):
-                    hist[k].append(val)
-                v_mid = 0.5 * (v_old + v_new)
-                ax = model.axis(u, v_mid, x)
-                if measures is not None:
-                    for k, val in measures(ax).items():
-                        hist.setdefault(k, []).append(val)
-                if is_out:
-                    profiles.append((t, ax))
-                    if snapshot is not None:
-                        snaps.append((t, snapshot(u, v_mid, x)))
-                    next_out += 1
+            dt_kick = dt if not at_end else (state.dt_prev if state.dt_prev > 0 else dt)
+            integ.kick(state, dt_kick)
+            ev = Event(next_out if is_out else None, at_end)
+            for ob in observers:
+                ob.observe(integ, state, ev)
+                if tick is not None:
+                    tick(ob.name)
+            if is_out:
+                next_out += 1
             if at_end:
                 break
-            _drift(u, v_new, dt)
-            model.forces(u, v_new, x, t + dt, dt, f1[0], f1[1], f1[2])
-            we, wv, ws = _works(f0[0], f1[0], f0[1], f1[1], f0[2], f1[2], v_new, dt, free)
-            W_ext += we
-            W_vis += wv
-            W_stab += ws
-            f0, f1 = f1, f0
-            v_old, v_new = v_new, v_old
-            dt_prev = dt
-            t += dt
-            step += 1
-            if progress is not None:
-                now = _time.perf_counter()
-                if now - last_progress > 0.2:
-                    progress(t / t_c, step)
-                    last_progress = now
+            integ.advance(state, dt)
     except KeyboardInterrupt:
         status, error = "interrupted", "interrupted by the user (KeyboardInterrupt)"
     except SimulationError as e:
         status, error = "failed", str(e)
-    if progress is not None and status == "complete":
-        progress(t / t_c, step)
-    history = {k: np.asarray(v, dtype=float) for k, v in hist.items()}
-    return RunOutput(history, profiles, snaps, step, _time.perf_counter() - t_wall, status, error)
+    return RunInfo(status, error, state.step)

@@ -24,53 +24,76 @@ Units: MPa for moduli and stress, strain dimensionless, energy density in mJ/mm^
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import tlsph._numba  # noqa: F401  (threading layer, before any kernel runs)
 import numba as nb
 import numpy as np
 
-ELASTIC = 0
-DAMAGE_LINEAR = 1
-MODELS = {"elastic": ELASTIC, "damage-linear": DAMAGE_LINEAR}
+from tlsph import damage
+from tlsph.damage import DamageLaw, LawParams
+from tlsph.elasticity import elastic_constants, wave_speed
 
 
-class MaterialParams(NamedTuple):
-    """Flat parameters passed to the compiled kernels."""
+class Elastic(NamedTuple):
+    """Isotropic elastic constants passed to the tensor kernel [MPa]."""
 
-    model: int  # ELASTIC or DAMAGE_LINEAR
+    lam: float  # Lame's first parameter
+    mu: float  # shear modulus
+
+
+class PointState(NamedTuple):
+    """The material history of every point, grouped for the kernels: (n, 3, 3) tensors for the tensor loop,
+    (n,) for the uniaxial loop. ``eps`` is the strain of the last update, ``sig`` its stress, ``U`` the stored
+    energy density, ``work`` the accumulated stress work density [mJ/mm^3]."""
+
+    eps: np.ndarray
+    sig: np.ndarray
+    kappa: np.ndarray
+    omega: np.ndarray
+    U: np.ndarray
+    work: np.ndarray
+
+
+@dataclass(frozen=True)
+class MaterialParams:
+    """The material of a run as plain frozen parameters (built from the validated ``[material]`` section)."""
+
+    density: float  # rho [tonne/mm^3]
     lam: float  # Lame's first parameter [MPa]
     mu: float  # shear modulus [MPa]
-    eps_i: float
-    eps_f: float
+    M: float  # constrained (P-wave) modulus [MPa]
+    law: DamageLaw
     compression_damage: bool
 
     @property
-    def M(self) -> float:
-        return self.lam + 2 * self.mu
+    def c_e(self) -> float:
+        """P-wave speed sqrt(M / rho) [mm/s]."""
+        return wave_speed(self.M, self.density)
 
+    @property
+    def elastic(self) -> Elastic:
+        return Elastic(self.lam, self.mu)
 
-def elastic_constants(young: float, poisson: float) -> tuple[float, float, float]:
-    """Lame's lambda, mu and the constrained (P-wave) modulus M = E(1-nu)/((1+nu)(1-2nu))."""
-    lam = young * poisson / ((1 + poisson) * (1 - 2 * poisson))
-    mu = young / (2 * (1 + poisson))
-    return lam, mu, lam + 2 * mu
+    @property
+    def law_params(self) -> LawParams:
+        return self.law.params(self.compression_damage)
 
 
 def params_from_config(material) -> MaterialParams:
-    lam, mu, _ = elastic_constants(material.young, material.poisson)
-    return MaterialParams(MODELS[material.model], lam, mu, material.eps_i, material.eps_f,
+    lam, mu, M = elastic_constants(material.young, material.poisson)
+    return MaterialParams(material.density, lam, mu, M, damage.law_from_material(material),
                           bool(material.compression_damage))
 
 
-@nb.njit(cache=True, inline="always")
-def omega_of_kappa(kappa: float, eps_i: float, eps_f: float) -> float:
-    """Damage of eq. (4-2) for the history variable kappa, 0 below eps_i, capped at 1."""
-    if kappa <= eps_i:
-        return 0.0
-    if kappa >= eps_f:
-        return 1.0
-    return eps_f * (kappa - eps_i) / (kappa * (eps_f - eps_i))
+def point_state(n: int, tensor: bool) -> PointState:
+    """The virgin state of ``n`` points (zero strain, stress and history)."""
+    shape = (n, 3, 3) if tensor else (n,)
+    return PointState(np.zeros(shape), np.zeros(shape), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n))
+
+
+NO_DRIVE = np.zeros(0)  # the driving-strain argument that selects the local one
 
 
 @nb.njit(cache=True, inline="always")
@@ -104,15 +127,31 @@ def max_principal_sym3(a00, a11, a22, a01, a02, a12):
 
 
 @nb.njit(cache=True, parallel=True)
-def update_tensor(F, eps_prev, sig, kappa, omega, U, work, model, lam, mu, eps_i, eps_f, comp):
+def update_tensor(F, drive, st, el, law):
     """Advance the material of every point from the deformation gradient ``F`` (n, 3, 3), in place.
 
-    Writes the stress ``sig`` (n, 3, 3), the stored energy density ``U`` = 1/2 (1 - omega_eff) eps : C : eps,
-    the history ``kappa``, ``omega`` and the strain ``eps_prev`` (the new strain, for the next call), and adds
-    to ``work`` the stress work density 1/2 (sig_old + sig_new) : (eps_new - eps_old) (trapezoidal rule: for an
-    elastic point it equals the change of U exactly, so work - U is the energy dissipated by damage).
+    ``st`` is the :class:`PointState` of (n, 3, 3) tensors, ``el`` the :class:`Elastic` constants, ``law`` the
+    :class:`tlsph.damage.LawParams`. The strain is eps = sym(F) - I, the stress sigma = f C : eps with
+    f = (1 - omega) where damage acts (:func:`tlsph.damage.stress_factor`). ``drive`` (n,) is the strain that
+    drives the damage (:func:`tlsph.damage.point_update`); an empty array selects the local one, the largest
+    principal strain (Section 4.1). Writes the stress, the stored energy density U = 1/2 sigma : eps, the history
+    and the strain (for the next call), and adds to ``work`` the stress work density
+    1/2 (sig_old + sig_new) : (eps_new - eps_old) (trapezoidal rule: for an elastic point it equals the change of
+    U exactly, so work - U is the energy dissipated by damage).
     """
     n = F.shape[0]
+    # one attribute per statement, no tuple unpacking (not even ``a, b = st.a, st.b``): numba's parallel backend
+    # copies arrays unpacked from a tuple, and the writes to the copies are lost (numba 0.68)
+    eps_prev = st.eps
+    sig = st.sig
+    kappa = st.kappa
+    omega = st.omega
+    U = st.U
+    work = st.work
+    lam = el.lam
+    mu = el.mu
+    local = drive.shape[0] == 0
+    active = damage.is_active(law)
     for i in nb.prange(n):
         e00 = F[i, 0, 0] - 1.0
         e11 = F[i, 1, 1] - 1.0
@@ -122,18 +161,12 @@ def update_tensor(F, eps_prev, sig, kappa, omega, U, work, model, lam, mu, eps_i
         e12 = 0.5 * (F[i, 1, 2] + F[i, 2, 1])
         tr = e00 + e11 + e22
         factor = 1.0
-        if model == DAMAGE_LINEAR:
-            es = max_principal_sym3(e00, e11, e22, e01, e02, e12)
-            k = kappa[i]
-            if es > k:
-                k = es
-                kappa[i] = k
-            w = omega_of_kappa(k, eps_i, eps_f)
-            if w < omega[i]:
-                w = omega[i]
+        if active:
+            es = max_principal_sym3(e00, e11, e22, e01, e02, e12) if local else drive[i]
+            k, w = damage.point_update(law, kappa[i], omega[i], es)
+            kappa[i] = k
             omega[i] = w
-            if comp or tr > 0.0:
-                factor = 1.0 - w
+            factor = damage.stress_factor(law, w, tr > 0.0)
         s00 = factor * (lam * tr + 2.0 * mu * e00)
         s11 = factor * (lam * tr + 2.0 * mu * e11)
         s22 = factor * (lam * tr + 2.0 * mu * e22)
@@ -173,27 +206,30 @@ def update_tensor(F, eps_prev, sig, kappa, omega, U, work, model, lam, mu, eps_i
 
 
 @nb.njit(cache=True, parallel=True)
-def update_uniaxial(eps, eps_prev, sig, kappa, omega, U, work, model, M, eps_i, eps_f, comp):
-    """Uniaxial-strain version of :func:`update_tensor` for the axial strain ``eps`` (n,) of 1D elements.
+def update_uniaxial(eps, drive, st, M, law):
+    """Uniaxial-strain version of :func:`update_tensor` for the axial strain ``eps`` (n,) of 1D elements; ``st``
+    is the :class:`PointState` of (n,) arrays (its ``eps`` the strain of the previous call).
 
-    eps = diag(e, 0, 0): the largest principal strain is max(e, 0), tr eps = e, sigma_xx = (1 - omega_eff) M e.
+    eps = diag(e, 0, 0): the largest principal strain is max(e, 0), tr eps = e, sigma_xx = f M e.
     """
     n = eps.shape[0]
+    eps_prev = st.eps  # one name per statement (see update_tensor)
+    sig = st.sig
+    kappa = st.kappa
+    omega = st.omega
+    U = st.U
+    work = st.work
+    local = drive.shape[0] == 0
+    active = damage.is_active(law)
     for i in nb.prange(n):
         e = eps[i]
         factor = 1.0
-        if model == DAMAGE_LINEAR:
-            es = max(e, 0.0)
-            k = kappa[i]
-            if es > k:
-                k = es
-                kappa[i] = k
-            w = omega_of_kappa(k, eps_i, eps_f)
-            if w < omega[i]:
-                w = omega[i]
+        if active:
+            es = max(e, 0.0) if local else drive[i]
+            k, w = damage.point_update(law, kappa[i], omega[i], es)
+            kappa[i] = k
             omega[i] = w
-            if comp or e > 0.0:
-                factor = 1.0 - w
+            factor = damage.stress_factor(law, w, e > 0.0)
         s = factor * M * e
         work[i] += 0.5 * (sig[i] + s) * (e - eps_prev[i])
         U[i] = 0.5 * s * e
@@ -210,39 +246,24 @@ def uniaxial_path(eps_path, params: MaterialParams):
     A pure function: it starts from the virgin state and returns (sigma, omega, kappa) after each step.
     """
     eps_path = np.asarray(eps_path, dtype=float)
-    one = lambda: np.zeros(1)  # noqa: E731
-    e, ep, s, k, w, u, wk = one(), one(), one(), one(), one(), one(), one()
+    st = point_state(1, tensor=False)
+    e = np.zeros(1)
     out_s, out_w, out_k = (np.empty_like(eps_path) for _ in range(3))
     for t, val in enumerate(eps_path):
         e[0] = val
-        update_uniaxial(e, ep, s, k, w, u, wk, params.model, params.M, params.eps_i, params.eps_f,
-                        params.compression_damage)
-        out_s[t], out_w[t], out_k[t] = s[0], w[0], k[0]
+        update_uniaxial(e, NO_DRIVE, st, params.M, params.law_params)
+        out_s[t], out_w[t], out_k[t] = st.sig[0], st.omega[0], st.kappa[0]
     return out_s, out_w, out_k
 
 
 def tensor_path(F_path, params: MaterialParams):
     """Cauchy stress (T, 3, 3) and damage (T,) along a history of deformation gradients (T, 3, 3), one point."""
     F_path = np.asarray(F_path, dtype=float)
-    eps_prev = np.zeros((1, 3, 3))
-    sig = np.zeros((1, 3, 3))
-    k, w, u, wk = np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1)
+    st = point_state(1, tensor=True)
     out_s = np.empty((len(F_path), 3, 3))
     out_w = np.empty(len(F_path))
     for t, F in enumerate(F_path):
-        update_tensor(F[None].copy(), eps_prev, sig, k, w, u, wk, params.model, params.lam, params.mu,
-                      params.eps_i, params.eps_f, params.compression_damage)
-        out_s[t] = sig[0]
-        out_w[t] = w[0]
+        update_tensor(F[None].copy(), NO_DRIVE, st, params.elastic, params.law_params)
+        out_s[t] = st.sig[0]
+        out_w[t] = st.omega[0]
     return out_s, out_w
-
-
-def softening_curve(eps, M: float, eps_i: float, eps_f: float):
-    """Closed-form monotonic uniaxial-strain curve: M eps up to eps_i, linear to zero at eps_f, zero beyond."""
-    eps = np.asarray(eps, dtype=float)
-    return np.where(eps <= eps_i, M * eps, np.where(eps < eps_f, M * eps_i * (eps_f - eps) / (eps_f - eps_i), 0.0))
-
-
-def fracture_energy_density(M: float, eps_i: float, eps_f: float) -> float:
-    """Energy per unit volume dissipated from virgin to full damage, g_f = 1/2 M eps_i eps_f [mJ/mm^3]."""
-    return 0.5 * M * eps_i * eps_f

@@ -179,8 +179,7 @@ def centre_stress_strain_png(results, path, title: str = "", log_strain: bool = 
     (the paper's Figs. 11, 18, 25, 32); left the whole run (``log_strain`` for FE, whose central element strains
     to many times eps_f), right a zoom on 0 <= eps <= 1.5 eps_f."""
     from tlsph.config import derive
-
-    from tlsph.materials import softening_curve
+    from tlsph.damage import law_from_material
 
     cfg = results[0].config
     d = derive(cfg)
@@ -192,7 +191,7 @@ def centre_stress_strain_png(results, path, title: str = "", log_strain: bool = 
         ax.grid(True, alpha=0.3)
         for r in results:
             ax.plot(r.history["centre_strain"], r.history["centre_stress"], lw=1.1, label=run_label(r))
-        ax.plot(e_law, softening_curve(e_law, d.M, m.eps_i, m.eps_f), "k--", lw=1, label="material law (loading)")
+        ax.plot(e_law, law_from_material(m).softening_curve(e_law, d.M), "k--", lw=1, label="material law (loading)")
         ax.set_xlabel("strain at the centre $\\varepsilon_x$ [-]")
         ax.set_ylabel("stress at the centre $\\sigma_x$ [MPa]")
         if zoom:
@@ -313,4 +312,31 @@ def particles_png(runs, path, time_c: float = 1.5, half_window: float = 15.0, ti
         fig.colorbar(sc, ax=list(axs), label="damage $\\omega$ [-]", shrink=0.8)
     if title:
         fig.suptitle(title, fontsize=9)
+    return _save(fig, path)
+
+
+def strain_strips_png(results, path, title: str = "") -> Path:
+    """Strain along the bar at the report time as one colour strip per run, whole bar and |x| < 12 mm (the
+    paper's Fig. 17); colours clipped at eps_f. Cells are the FE elements (1D profiles of any run: the cells
+    between the midpoints of the profile points)."""
+    cfg0 = results[0].config
+    eps_f = cfg0.material.eps_f
+    t_rep = cfg0.output.report_time
+    L = cfg0.geometry.length / 2
+    fig = Figure(figsize=(12, 0.8 + 0.7 * len(results)), dpi=DPI, layout="constrained")
+    axs = fig.subplots(1, 2, gridspec_kw={"width_ratios": [3, 2]})
+    mappable = None
+    for ax, xlim in zip(axs, ((-L, L), (-12.0, 12.0))):
+        for k, r in enumerate(results):
+            x = np.asarray(r.report["x"])
+            edges = np.concatenate([[-L], 0.5 * (x[1:] + x[:-1]), [L]])
+            mappable = ax.pcolormesh(edges, [k, k + 0.8], np.asarray(r.report["eps"])[None, :], cmap="viridis",
+                                     vmin=0.0, vmax=eps_f, shading="flat")
+        ax.set_yticks([k + 0.4 for k in range(len(results))])
+        ax.set_yticklabels([run_label(r) for r in results] if ax is axs[0] else [], fontsize=8)
+        ax.set_xlim(*xlim)
+        ax.set_xlabel("x [mm]")
+    axs[0].set_title(title or f"strain at t = {t_rep:g} L/c_e (colour clipped at eps_f = {eps_f:g})", fontsize=9)
+    axs[1].set_title("zoom |x| < 12 mm", fontsize=9)
+    fig.colorbar(mappable, ax=list(axs), label="eps [-]", extend="max")
     return _save(fig, path)

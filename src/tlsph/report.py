@@ -265,7 +265,7 @@ def _load(folder: Path):
 def gather(root: Path, quick: bool, extra: bool = False):
     """Read the runs of a reproduction: FE (mesh -> Result) and SPH (case -> Result) per velocity; ``extra`` adds
     the 2D runs, which are not part of the paper's experiments (the run table shows them, no rule uses them)."""
-    from tlsph.reproduce import EXPERIMENTS, EXTRA_2D, VELOCITIES, canonical, experiment_cases
+    from tlsph.plan import EXPERIMENTS, EXTRA_2D, VELOCITIES, canonical, experiment_cases
 
     fe: dict[str, dict[int, Any]] = {}
     sph: dict[str, dict[str, Any]] = {}
@@ -291,7 +291,7 @@ def gather(root: Path, quick: bool, extra: bool = False):
 
 def verdicts_for(fe: dict[int, Any], sph: dict[str, Any], vel: str, dims) -> list[Verdict]:
     """All the rules for one velocity, from loaded results."""
-    from tlsph.reproduce import VELOCITIES, experiment_cases
+    from tlsph.plan import VELOCITIES, experiment_cases
 
     prefix = VELOCITIES[vel]
     S = {n: r.summary for n, r in sph.items()}
@@ -439,7 +439,7 @@ def _verdict_label(v: str) -> str:
 def build(root: Path, quick: bool = False, fe_numbers: dict | None = None, wall_s: float | None = None) -> Doc:
     from tlsph import __version__
     from tlsph.config import derive, load_config
-    from tlsph.reproduce import EXPERIMENTS, VELOCITIES
+    from tlsph.plan import EXPERIMENTS, VELOCITIES
     from tlsph.results import git_commit
 
     fe, sph = gather(root, quick)

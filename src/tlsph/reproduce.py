@@ -1,7 +1,7 @@
 """``tlsph reproduce``: the paper's study in one command, resumable.
 
 1. the exact solutions (Figs. 3-6) -> ``<out>/exact/``;
-2. the FE mesh study and the time-step/viscosity table (Figs. 11-17) -> ``<out>/fe/`` (:mod:`tlsph.fe.study`);
+2. the FE mesh study and the time-step/viscosity table (Figs. 11-17) -> ``<out>/fe/`` (:mod:`tlsph.mesh_study`);
 3. the SPH experiments 1-3 of Table 4-2, in 1D and 3D (``--quick``: 1D only), at 1e5 mm/s and at the paper's
    7e4 mm/s (``paper-`` cases) -> one folder per run in ``<out>/sph/``; their figures -> ``<out>/figures/``
    (Figs. 18-38, plus peak damage and width_half against time);
@@ -21,48 +21,10 @@ import time
 from pathlib import Path
 
 from tlsph import cases
-
-EXPERIMENTS = {
-    "exp1": ("Experiment 1: dp variable, lambda = 1.3", ["exp1-{d}d-101", "exp1-{d}d-151", "exp1-{d}d-201"]),
-    "exp2": ("Experiment 2: dp = 200/201 mm, lambda variable",
-             ["exp2-{d}d-lam1.25", "exp2-{d}d-lam2.25", "exp2-{d}d-lam3.25"]),
-    "exp3": ("Experiment 3: h = 2.5 mm, dp variable", ["exp3-{d}d-101", "exp3-{d}d-151", "exp3-{d}d-201"]),
-}
-VELOCITIES = {"1e5": "", "7e4": "paper-"}  # label: case-name prefix
-PAPER_FIGS = {  # experiment: (stress-strain, damage, u, eps, sigma, energy, particles)
-    "exp1": (18, 19, 20, 21, 22, 23, 24), "exp2": (25, 26, 27, 28, 29, 30, 31), "exp3": (32, 33, 34, 35, 36, 37, 38),
-}
-
+from tlsph.plan import EXPERIMENTS, PAPER_FIGS, VELOCITIES, canonical, experiment_cases, sph_plan
 
 def _log(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
-
-
-def canonical(name: str) -> str:
-    """The registry name a run is stored under (an alias such as exp1-1d-101 is the run sph-1d-101)."""
-    c = cases.get(name)
-    return c.alias_of or name
-
-
-def experiment_cases(exp: str, dim: int, velocity: str) -> list[str]:
-    return [VELOCITIES[velocity] + n.format(d=dim) for n in EXPERIMENTS[exp][1]]
-
-
-EXTRA_2D = ["sph-2d-101", "sph-2d-151", "sph-2d-201"]  # not in the paper; every sph-* case is run (issue 7)
-
-
-def extra_cases(quick: bool) -> list[str]:
-    return [] if quick else [VELOCITIES[v] + n for v in VELOCITIES for n in EXTRA_2D]
-
-
-def sph_plan(quick: bool) -> list[str]:
-    dims = (1,) if quick else (1, 3)
-    names = []
-    for vel in VELOCITIES:
-        for exp in EXPERIMENTS:
-            for dim in dims:
-                names += [canonical(n) for n in experiment_cases(exp, dim, vel)]
-    return list(dict.fromkeys(names + extra_cases(quick)))
 
 
 def _worker(case: str, folder: str, n_threads: int) -> tuple[str, str, float, bool]:
@@ -145,7 +107,7 @@ def experiment_figures(exp: str, dim: int, velocity: str, sph_root: Path, fig_ro
 def main(out: str | Path = "runs", quick: bool = False, jobs: int = 1) -> int:
     from tlsph import plots
     from tlsph.errors import InputError
-    from tlsph.fe.study import mesh_study
+    from tlsph.mesh_study import mesh_study
     from tlsph.runner import prepare_out
 
     if jobs < 1:

@@ -24,10 +24,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import h5py
+import numba
 import numpy as np
 
-SCHEMA_VERSION = 1
-STATUSES = ("complete", "interrupted", "failed")
+from tlsph import __version__
+from tlsph.config import make_config, migrate
+from tlsph.errors import InputError
+
+SCHEMA_VERSION = 2  # 2: tlsph 0.2 (solver keys of one method only; the hash leaves the output keys out)
 PROFILE_COLUMNS = ("x", "u", "eps", "sigma", "omega")
 HISTORY_KEYS = (
     "time", "time_c", "external_work", "kinetic", "elastic", "dissipated_damage", "dissipated_viscosity",
@@ -120,10 +125,6 @@ def git_commit() -> str | None:
 
 
 def versions() -> dict[str, str]:
-    import numba
-
-    from tlsph import __version__
-
     return {"tlsph_version": __version__, "numpy_version": np.__version__, "numba_version": numba.__version__}
 
 
@@ -155,9 +156,7 @@ def _jsonable(obj):
     return obj
 
 
-def write_h5(path: Path, result: Result, particles: list[dict] | None = None) -> None:
-    import h5py
-
+def write_h5(path: Path, result: Result) -> None:
     with atomic_path(path) as tmp:
         with h5py.File(tmp, "w") as f:
             f.attrs["schema_version"] = SCHEMA_VERSION
@@ -213,14 +212,14 @@ def read_summary(out_dir: Path) -> dict[str, Any] | None:
 
 def load_result(path: str | Path) -> Result:
     """Read a run folder (or its result.h5) back into a :class:`Result`."""
-    import h5py
-
-    from tlsph.config import make_config
-
     p = Path(path)
     h5 = p / "result.h5" if p.is_dir() else p
     with h5py.File(h5, "r") as f:
-        cfg = make_config(json.loads(f["config"].attrs["json"]))
+        version = int(f.attrs.get("schema_version", 1))
+        if version > SCHEMA_VERSION:
+            raise InputError("result", str(h5), f"was written with result schema {version}; this tlsph "
+                             f"({__version__}) reads schemas up to {SCHEMA_VERSION}: upgrade tlsph")
+        cfg = make_config(migrate(json.loads(f["config"].attrs["json"]), version))
         summary = json.loads(f["summary"].attrs["json"])
         history = {k: np.asarray(v) for k, v in f["history"].items()}
         profiles = []

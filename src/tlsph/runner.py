@@ -8,37 +8,81 @@
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
+import h5py
+import numba
 import numpy as np
 
-from tlsph import measures as ms
+from tlsph import __version__, integrate, measures as ms, vtk
+from tlsph.build import Problem, build
 from tlsph.config import Config, derive, load_config
 from tlsph.errors import InputError
-from tlsph.results import Profile, Result, SCHEMA_VERSION, clear_summary, git_commit, versions, write_result
+from tlsph.fe.solver import FEModel
+from tlsph.integrate import CentralDifference, State
+from tlsph.observers import History, Profiles, Progress, Snapshots, history_measures
+from tlsph.results import (Profile, Result, SCHEMA_VERSION, clear_summary, git_commit, load_result, read_summary,
+                           versions, write_result)
+from tlsph.sph.neighbours import BYTES_PER_PAIR, estimate_pairs
+from tlsph.sph.solver import SPHModel
 
 
-def build_model(cfg: Config):
-    if cfg.solver.method == "sph":
-        from tlsph.sph.solver import SPHModel
+def make_model(p: Problem):
+    """The solver model of a problem (SPH or FE), built from its plain parameters."""
+    if p.method == "sph":
+        return SPHModel(p.bar, p.material, p.solver, p.load.velocity)
+    return FEModel(p.bar, p.material, p.solver, p.load.velocity)
 
-        return SPHModel(cfg)
-    from tlsph.fe.solver import FEModel
 
-    return FEModel(cfg)
+def model_for(cfg: Config):
+    """The solver model of a config (tests, examples, diagnostics)."""
+    return make_model(build(cfg))
+
+
+@dataclass
+class Simulation:
+    """A run in memory: the problem, the model, the integrator, the state and the observers."""
+
+    problem: Problem
+    model: Any
+    integ: CentralDifference
+    state: State
+    observers: list
+
+
+def start(cfg: Config, progress: Callable[[float, int], None] | None = None) -> Simulation:
+    """Build the model, the integrator, the initial state and the bar's observers of a config."""
+    p = build(cfg)
+    model = make_model(p)
+    integ = CentralDifference(model, model.boundary(p.load.ramp_time), p.solver.cfl)
+    state = integ.init()
+    return Simulation(p, model, integ, state, observers_for(p, model, progress))
+
+
+def observers_for(p: Problem, model, progress: Callable[[float, int], None] | None = None) -> list:
+    """History (first: it stops a run whose energies are not finite), profiles, snapshots (2D/3D with VTK on),
+    progress (last)."""
+    d = p.derived
+    obs: list = [History(model, p.bar.section, d.t_c, p.output.history_stride, history_measures(d.M, d.dp)),
+                 Profiles(model)]
+    if p.output.vtk and hasattr(model, "snapshot"):
+        obs.append(Snapshots(model))
+    if progress is not None:
+        obs.append(Progress(progress, d.t_c))
+    return obs
 
 
 def check_memory(cfg: Config) -> None:
     """Refuse, with a clear message, a problem whose neighbour list would not fit in the available memory."""
-    from tlsph.sph.neighbours import BYTES_PER_PAIR, estimate_pairs
-
     d = derive(cfg)
     g = cfg.geometry
     if cfg.solver.method == "sph":
-        n = (g.n_x + 2 * d.n_driven_layers) * g.n_t ** (g.dimension - 1)
+        n = d.n_particles
         need = estimate_pairs(n, g.dimension, d.lam) * (BYTES_PER_PAIR + 48) + n * 600
     else:
         need = (g.n_x + 1) * 600
@@ -75,57 +119,47 @@ def prepare_out(out: str | Path) -> Path:
     return p
 
 
-def history_measures(M: float, weight: float) -> Callable[[dict], dict]:
-    def f(ax: dict) -> dict:
-        w = ms.widths(ax["x"], ax["omega"])
-        return {
-            "centre_strain": ms.centre_value(ax["x"], ax["eps"]),
-            "centre_stress": ms.centre_value(ax["x"], ax["sigma"]),
-            "peak_damage": w["peak_damage"],
-            "width_1pct": w["width_1pct"],
-            "width_half": w["width_half"],
-            "width_full": w["width_full"],
-            "crack_opening": ms.crack_opening(ax["eps"], ax["sigma"], M, weight),
-        }
-
-    return f
-
-
-def simulate(cfg: Config, progress: Callable[[float, int], None] | None = None) -> tuple[Result, Any]:
-    """Run a config in memory; returns the :class:`Result` (not written) and the model."""
-    from tlsph import integrate
-
-    d = derive(cfg)
+def simulate(cfg: Config, progress: Callable[[float, int], None] | None = None) -> tuple[Result, Simulation]:
+    """Run a config in memory; returns the :class:`Result` (not written) and the :class:`Simulation`."""
     t0 = time.perf_counter()
-    model = build_model(cfg)
+    sim = start(cfg, progress)
     setup_s = time.perf_counter() - t0
-    o = cfg.output
-    snap = model.snapshot if (o.vtk and hasattr(model, "snapshot")) else None
-    out = integrate.run(model, d.t_c, o.end_time, o.times, cfg.solver.cfl, cfg.load.ramp_time, o.history_stride,
-                        history_measures(d.M, d.dp), progress, snap)
-    profiles = [Profile(t, t / d.t_c, ax) for t, ax in out.profiles]
-    summary = make_summary(cfg, model, out, profiles, setup_s)
-    return Result(cfg, summary, out.history, profiles, snapshots=out.snapshots), model
+    t1 = time.perf_counter()
+    info = integrate.run(sim.integ, sim.state, sim.problem.schedule, sim.observers)
+    wall_s = time.perf_counter() - t1
+    return result_of(cfg, sim, info, setup_s, wall_s), sim
 
 
-def make_summary(cfg: Config, model, out, profiles: list[Profile], setup_s: float) -> dict[str, Any]:
+def result_of(cfg: Config, sim: Simulation, info: integrate.RunInfo, setup_s: float, wall_s: float) -> Result:
+    """The :class:`Result` of a simulation from its observers' data."""
+    t_c = sim.problem.t_c
+    hist = next(o for o in sim.observers if isinstance(o, History))
+    prof = next(o for o in sim.observers if isinstance(o, Profiles))
+    snaps = next((o.items for o in sim.observers if isinstance(o, Snapshots)), [])
+    profiles = [Profile(t, t / t_c, ax) for t, ax in prof.items]
+    history = hist.history()
+    summary = make_summary(cfg, sim.model, info, history, profiles, setup_s, wall_s)
+    return Result(cfg, summary, history, profiles, snapshots=list(snaps))
+
+
+def make_summary(cfg: Config, model, info: integrate.RunInfo, h: dict[str, np.ndarray], profiles: list[Profile],
+                 setup_s: float, wall_s: float) -> dict[str, Any]:
     d = derive(cfg)
-    s: dict[str, Any] = {"schema_version": SCHEMA_VERSION, "status": out.status}
+    sph = cfg.solver.method == "sph"
+    s: dict[str, Any] = {"schema_version": SCHEMA_VERSION, "status": info.status}
     s.update(versions())
     s["commit"] = git_commit()
     s["config_hash"] = cfg.hash
     s["method"] = cfg.solver.method
     s["case"] = cfg.case
     s.update(model.counts)
-    s.update({"dp": d.dp, "h": d.h if cfg.solver.method == "sph" else None,
-              "lambda": d.lam if cfg.solver.method == "sph" else None, "c_e": d.c_e, "v": d.v,
+    s.update({"dp": d.dp, "h": d.h if sph else None, "lambda": d.lam if sph else None, "c_e": d.c_e, "v": d.v,
               "report_time": cfg.output.report_time})
     rep = next((p for p in profiles if abs(p.time_c - cfg.output.report_time) < 1e-9), None)
     keys = ("peak_damage", "width_1pct", "width_half", "width_full", "crack_opening", "centre_strain",
             "centre_stress", "dissipated_damage", "dissipated_numerical")
     for k in keys:
         s[k] = None
-    h = out.history
     if rep is not None:
         w = ms.widths(rep["x"], rep["omega"])
         s.update({k: w[k] for k in ("peak_damage", "width_1pct", "width_half", "width_full")})
@@ -144,10 +178,10 @@ def make_summary(cfg: Config, model, out, profiles: list[Profile], setup_s: floa
         s["energy_error"] = float(np.max(np.abs(h["balance_error"])) / wmax) if wmax > 0 else 0.0
     else:
         s["energy_error"] = None
-    s["steps"] = out.steps
-    s["wall_s"] = round(out.wall_s + setup_s, 4)
+    s["steps"] = info.steps
+    s["wall_s"] = round(wall_s + setup_s, 4)
     s["setup_s"] = round(setup_s, 4)
-    s["error"] = out.error
+    s["error"] = info.error
     s["units"] = "mm, tonne, s, N, MPa, mJ; energies in mJ per mm^2 of cross-section"
     return s
 
@@ -157,14 +191,10 @@ SERIAL_BELOW_PAIRS = 100_000  # per-step pair (or element) count below which one
 
 def work_size(cfg: Config) -> int:
     """Pair interactions (SPH) or elements (FE) per step, estimated from the config."""
-    from tlsph.sph.neighbours import estimate_pairs
-
-    g = cfg.geometry
     if cfg.solver.method == "fe":
-        return g.n_x
+        return cfg.geometry.n_x
     d = derive(cfg)
-    n = (g.n_x + 2 * d.n_driven_layers) * g.n_t ** (g.dimension - 1)
-    return estimate_pairs(n, g.dimension, d.lam)
+    return estimate_pairs(d.n_particles, cfg.geometry.dimension, d.lam)
 
 
 @contextlib.contextmanager
@@ -174,8 +204,6 @@ def threads(n: int | None, cfg: Config | None = None):
     A small run does ~10 microseconds of work per compiled kernel call; a parallel launch costs more than that
     and, on a loaded machine, can stall for ~0.5 ms (an 800-element FE run: 2-6 s on two threads, 0.25 s on one).
     """
-    import numba
-
     old = numba.get_num_threads()
     if n is None and cfg is not None and work_size(cfg) < SERIAL_BELOW_PAIRS:
         n = 1
@@ -187,14 +215,22 @@ def threads(n: int | None, cfg: Config | None = None):
         numba.set_num_threads(old)
 
 
-def is_complete(out: str | Path, cfg: Config) -> bool:
-    """True when ``out`` holds a complete result of ``cfg`` (same config hash) from this tlsph version."""
-    from tlsph import __version__
-    from tlsph.results import read_summary
+def _stored_output(out: Path) -> dict | None:
+    """The ``[output]`` section of the config stored in ``out/result.h5`` (None if unreadable)."""
+    try:
+        with h5py.File(Path(out) / "result.h5", "r") as f:
+            return json.loads(f["config"].attrs["json"]).get("output")
+    except (OSError, KeyError, ValueError):
+        return None
 
+
+def is_complete(out: str | Path, cfg: Config) -> bool:
+    """True when ``out`` holds a complete result of ``cfg`` from this tlsph version: the same config hash (the
+    physics) and the same output settings (the hash leaves them out, but they decide what the folder holds)."""
     s = read_summary(out)
     return (s is not None and s.get("status") == "complete" and s.get("config_hash") == cfg.hash
-            and s.get("tlsph_version") == __version__ and (Path(out) / "result.h5").is_file())
+            and s.get("tlsph_version") == __version__ and (Path(out) / "result.h5").is_file()
+            and _stored_output(Path(out)) == cfg.as_dict()["output"])
 
 
 def run_cached(spec, overrides=None, out: str | Path | None = None, progress=None) -> Result:
@@ -203,8 +239,6 @@ def run_cached(spec, overrides=None, out: str | Path | None = None, progress=Non
     This is what makes an interrupted ``tlsph reproduce`` resume. The check covers the config and the tlsph
     version, not uncommitted code changes: delete the folder after changing a solver.
     """
-    from tlsph.results import load_result
-
     cfg = load_config(spec, overrides)
     out = Path(out or default_out(cfg))
     if is_complete(out, cfg):
@@ -242,8 +276,6 @@ def run(
         res, _ = simulate(cfg, progress)
     if out_dir is not None:
         if res.snapshots and cfg.output.vtk:
-            from tlsph import vtk
-
             vtk.write_vtkhdf(out_dir / "particles.vtkhdf", res.snapshots, cfg)
         write_result(out_dir, res)  # summary.json last: it marks the folder complete
     return res

@@ -11,6 +11,9 @@ so energies are in mJ/mm^2.
 * Material: :func:`tlsph.materials.update_uniaxial` with its history per element (eps_prev, sig, kappa, omega,
   U, work); the stored energy is dx sum_e U_e, the stress work dx sum_e work_e, the damage dissipation
   (stress work - stored energy) follows in the integrator's ledger.
+* Force channels: ``stress`` and ``viscosity`` (the bulk viscosity); the material state holds the element
+  strain, its previous value, the stress, kappa, omega, U, work, the strain rate, the viscous stress and the
+  critical step of the latest evaluation.
 * Internal nodal forces f = -dx B^T sigma: element e adds +sigma_e to node e and -sigma_e to node e+1, i.e.
   f_i = sigma_i - sigma_{i-1} (sigma_{-1} = sigma_{n_x} = 0).
 * Bulk viscosity (DYNA3D / LS-DYNA, 1D): with the element strain rate of the current step
@@ -28,7 +31,7 @@ so energies are in mJ/mm^2.
   (omega_max = 2 c / dx); at cfl = 1 the elastic scheme reproduces d'Alembert's solution at the nodes, but it
   is only neutrally stable there: without bulk viscosity, the odd-even mode excited by the shortened steps
   before output times grows linearly and spreads damage over the whole bar (see the CFL table of
-  :mod:`tlsph.fe.study`). With the viscosity on, Q > 0 keeps the step below dx / c where the bar compresses.
+  :mod:`tlsph.mesh_study`). With the viscosity on, Q > 0 keeps the step below dx / c where the bar compresses.
 * Boundary conditions: the node at x = -L moves at -v, the node at x = +L at +v (``v_dir``; the integrator
   prescribes them); y and z are prescribed zero at every node.
 
@@ -45,8 +48,10 @@ import numba as nb
 import numpy as np
 
 from tlsph import materials
-from tlsph.config import Config, derive
+from tlsph.build import BarParams, FEParams
 from tlsph.geometry import bar_mesh
+from tlsph.integrate import Boundary, Timer
+from tlsph.materials import MaterialParams, PointState
 
 
 @nb.njit(cache=True, parallel=True)
@@ -73,9 +78,9 @@ def _strain_viscosity(u, eps_prev, eps, rate, sig_v, dx, dt, rho, c, q1, q2, vis
 
 
 @nb.njit(cache=True, parallel=True)
-def _assemble(sig, sig_v, f_stress, f_visc, f_stab):
-    """f_i = s_i - s_{i-1} (axial; s_{-1} = s_{ne} = 0) for the material and the viscous stress; y, z and the
-    stabilisation force (none in FE) zero. One pass over the nodes (the step is memory bound at 1e6 elements)."""
+def _assemble(sig, sig_v, f_stress, f_visc):
+    """f_i = s_i - s_{i-1} (axial; s_{-1} = s_{ne} = 0) for the material and the viscous stress; y and z zero.
+    One pass over the nodes (the step is memory bound at 1e6 elements)."""
     nn = f_stress.shape[0]
     ne = nn - 1
     for i in nb.prange(nn):
@@ -89,76 +94,92 @@ def _assemble(sig, sig_v, f_stress, f_visc, f_stab):
         f_visc[i, 0] = av - bv
         f_visc[i, 1] = 0.0
         f_visc[i, 2] = 0.0
-        f_stab[i, 0] = 0.0
-        f_stab[i, 1] = 0.0
-        f_stab[i, 2] = 0.0
 
 
 class FEModel:
-    """State and operators of one explicit FE run (see the module docstring)."""
+    """Fixed data and operators of one explicit FE run (see the module docstring)."""
 
-    def __init__(self, cfg: Config):
-        d = derive(cfg)
-        g, m, s = cfg.geometry, cfg.material, cfg.solver
-        self.cfg, self.derived = cfg, d
-        self.mesh = bar_mesh(g.length, g.n_x)
+    channels = ("stress", "viscosity")
+
+    def __init__(self, bar: BarParams, material: MaterialParams, solver: FEParams, velocity: float):
+        self.bar, self.material, self.solver = bar, material, solver
+        self.mesh = bar_mesh(bar.length, bar.n_x)
         self.dx = self.mesh.dx
         ne = self.ne = self.mesh.n_elements
         n = self.n = ne + 1
-        self.rho = m.density
-        self.c_e = d.c_e
-        self.M = d.M
+        self.rho = material.density
+        self.M = material.M
+        self.c_e = material.c_e
         self.section = 1.0
         self.mass = np.full(n, self.rho * self.dx)
         self.mass[0] = self.mass[-1] = 0.5 * self.rho * self.dx
         self.free = np.zeros((n, 3))
         self.free[1:-1, 0] = 1.0
         self.v_dir = np.zeros((n, 3))
-        self.v_dir[0, 0] = -cfg.load.velocity
-        self.v_dir[-1, 0] = cfg.load.velocity
-        self.mp = materials.params_from_config(m)
-        self.visc = bool(s.bulk_viscosity)
-        self.visc_tension = bool(s.bulk_viscosity_in_tension)
-        self.q1, self.q2 = float(s.bulk_q1), float(s.bulk_q2)
-        z = lambda: np.zeros(ne)  # noqa: E731
-        self.eps, self.eps_prev, self.sig, self.kappa, self.omega, self.U, self.work = (z() for _ in range(7))
-        self.rate, self.sig_v = z(), z()
-        self._dt_crit = self.dx / self.c_e
+        self.v_dir[0, 0] = -velocity
+        self.v_dir[-1, 0] = velocity
+        self._law = material.law_params
         self.centres = self.mesh.centres
+        self.n_axis = ne
+
+    def boundary(self, ramp_time: float = 0.0) -> Boundary:
+        """The end nodes at -v and +v, y and z prescribed zero everywhere; ``ramp_time`` [s]."""
+        return Boundary(self.free, self.v_dir, ramp_time)
 
     # -- Model protocol -------------------------------------------------------------------------------------------
-    def stable_dt(self) -> float:
-        """min_e l / (Q_e + sqrt(Q_e^2 + c^2)) from the latest strain rates (dx / c_e without viscosity)."""
-        return self._dt_crit
+    def init_material(self) -> dict[str, np.ndarray]:
+        ne = self.ne
+        st = materials.point_state(ne, tensor=False)
+        return {"eps": np.zeros(ne), "eps_prev": st.eps, "sig": st.sig, "kappa": st.kappa, "omega": st.omega,
+                "U": st.U, "work": st.work, "rate": np.zeros(ne), "sig_v": np.zeros(ne),
+                "dt_crit": np.array([self.dx / self.c_e])}
 
-    def forces(self, u, v, x, t, dt, f_stress, f_visc, f_stab, timer=None) -> None:
-        """One evaluation of the step; ``timer(name)``, if given, is called after each kernel (profiling)."""
-        mp = self.mp
-        self._dt_crit = _strain_viscosity(u, self.eps_prev, self.eps, self.rate, self.sig_v, self.dx, float(dt),
-                                          self.rho, self.c_e, self.q1, self.q2, self.visc, self.visc_tension)
+    @staticmethod
+    def point_state(ms: dict) -> PointState:
+        return PointState(ms["eps_prev"], ms["sig"], ms["kappa"], ms["omega"], ms["U"], ms["work"])
+
+    def stable_dt(self, ms: dict) -> float:
+        """min_e l / (Q_e + sqrt(Q_e^2 + c^2)) from the latest strain rates (dx / c_e without viscosity)."""
+        return float(ms["dt_crit"][0])
+
+    def forces(self, ms: dict, u, v, x, t, dt, f, timer: Timer | None = None) -> None:
+        """One evaluation of the step: f[0] (stress) and f[1] (bulk viscosity); ``timer(name)``, if given, is called
+        after each kernel (profiling)."""
+        s = self.solver
+        ms["dt_crit"][0] = _strain_viscosity(u, ms["eps_prev"], ms["eps"], ms["rate"], ms["sig_v"], self.dx,
+                                             float(dt), self.rho, self.c_e, s.bulk_q1, s.bulk_q2, s.bulk_viscosity,
+                                             s.bulk_viscosity_in_tension)
         if timer:
             timer("_strain_viscosity")
-        materials.update_uniaxial(self.eps, self.eps_prev, self.sig, self.kappa, self.omega, self.U, self.work,
-                                  mp.model, mp.M, mp.eps_i, mp.eps_f, mp.compression_damage)
+        materials.update_uniaxial(ms["eps"], materials.NO_DRIVE, self.point_state(ms), self.M, self._law)
         if timer:
             timer("update_uniaxial")
-        _assemble(self.sig, self.sig_v, f_stress, f_visc, f_stab)
+        _assemble(ms["sig"], ms["sig_v"], f[0], f[1])
         if timer:
             timer("_assemble")
 
-    def stored_energy(self) -> float:
-        return float(self.dx * np.sum(self.U))
+    def stored_energy(self, ms: dict) -> float:
+        return float(self.dx * np.sum(ms["U"]))
 
-    def stress_work(self) -> float:
-        return float(self.dx * np.sum(self.work))
+    def stress_work(self, ms: dict) -> float:
+        return float(self.dx * np.sum(ms["work"]))
 
-    def axis(self, u, v, x) -> dict[str, np.ndarray]:
+    def axis(self, ms: dict, u, v, x) -> dict[str, np.ndarray]:
+        """Element fields at the element centres, x ascending (nodal u and v averaged)."""
         return {
             "x": self.centres.copy(), "u": 0.5 * (u[1:, 0] + u[:-1, 0]), "v": 0.5 * (v[1:, 0] + v[:-1, 0]),
-            "eps": self.eps.copy(), "sigma": self.sig.copy(), "omega": self.omega.copy(),
+            "eps": ms["eps"].copy(), "sigma": ms["sig"].copy(), "omega": ms["omega"].copy(),
         }
 
     # -- info -----------------------------------------------------------------------------------------------------------
     @property
     def counts(self) -> dict[str, int]:
         return {"n_free": self.n - 2, "n_driven": 2, "n_ghost": 0, "n_pairs": 0}
+
+    def costs(self) -> dict[str, tuple[float, float]]:
+        """(bytes, flops) of each kernel of one step, named as in the profile (approximate, +-30 %)."""
+        ne, n = float(self.ne), float(self.n)
+        damage = self.material.law.code != 0
+        return {"_strain_viscosity": (56 * ne, 15 * ne),
+                "update_uniaxial": ((56 + (32 if damage else 0)) * ne, (10 + (10 if damage else 0)) * ne),
+                "_assemble": (64 * n, 4 * n), "stable_dt": (0.0, 0.0)}

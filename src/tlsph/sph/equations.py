@@ -12,6 +12,8 @@ cost of a pair loop, at the price of round-off-level differences in summation or
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import tlsph._numba  # noqa: F401  (threading layer, before any kernel runs)
 import numba as nb
 import numpy as np
@@ -35,16 +37,38 @@ def _outer_add(G, d0, d1, d2, w0, w1, w2):
             G[6] + d2 * w0, G[7] + d2 * w1, G[8] + d2 * w2)
 
 
+class StabParams(NamedTuple):
+    """Parameters of :func:`stabilisation_forces` [mm, tonne/mm^3, mm/s, MPa]."""
+
+    h: float
+    rho0: float
+    c0: float
+    av_alpha: float
+    av_beta: float
+    hg: float
+    modulus: float
+
+
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def deformation_gradient(indptr, isplit, nbr, code, w, b, Ainv, u, F):
+def deformation_gradient(pairs, u, F):
     """F_i = I + sum_j V_j (S u_j - u_i) (x) g_ij = I + (sum_j S u_j (x) w_ij - u_i (x) b_i) A_i^{-1}.
 
     This is eq. (3-10) of the paper, dF_i/dt = sum_j V_j (v_j - v_i) (x) g_ij (Vignjevic, Reveles & Campbell
     2006), integrated exactly by the central-difference scheme: since u^{n+1} = u^n + dt v^{n+1/2}, summing the
     rate over the steps gives this displacement form, which accumulates no round-off drift. With
     g_ij = A_i^{-T} grad_i W_ij, (d (x) A^{-T} w) = (d (x) w) A^{-1}: the correction is applied once per particle.
-    Direct neighbours are summed apart from the images so that their loop carries no reflection.
+    Direct neighbours are summed apart from the images so that their loop carries no reflection. ``pairs`` is the
+    :class:`~tlsph.sph.neighbours.Pairs` tuple.
     """
+    # one attribute per statement, no tuple unpacking: numba's parallel backend copies arrays unpacked from a
+    # tuple (numba 0.68; writes to them would be lost, and the copies cost a pass over the pairs)
+    indptr = pairs.indptr
+    isplit = pairs.isplit
+    nbr = pairs.nbr
+    code = pairs.code
+    w = pairs.w
+    b = pairs.b
+    Ainv = pairs.Ainv
     n = indptr.shape[0] - 1
     for i in nb.prange(n):
         u0 = u[i, 0]
@@ -84,7 +108,7 @@ def _matvec(Q, j, w0, w1, w2):
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def stress_forces(indptr, isplit, nbr, code, w, b, V, Q, f):
+def stress_forces(pairs, V, Q, f):
     """f_i = sum_j V_i V_j (P_i g_ij - S P_j S g_j'i) = V_i (Q_i b_i + sum_j S Q_j S w_ij),  Q = P A^{-T}.
 
     Momentum of Table 3-1 in the form that conserves it with corrected gradients (g_ij != -g_ji, so the symmetric
@@ -93,6 +117,12 @@ def stress_forces(indptr, isplit, nbr, code, w, b, V, Q, f):
     terms cancel in sum_i f_i (linear momentum). It is the "correction inside P_i" form of LAMMPS smd/tlsph.
     The second form follows from g_ij = A_i^{-T} grad_i W_ij and g_j'i = S A_j^{-T} S grad_j' W_j'i.
     """
+    indptr = pairs.indptr  # one attribute per statement (see deformation_gradient)
+    isplit = pairs.isplit
+    nbr = pairs.nbr
+    code = pairs.code
+    w = pairs.w
+    b = pairs.b
     n = indptr.shape[0] - 1
     for i in nb.prange(n):
         a0, a1, a2 = _matvec(Q, i, b[i, 0], b[i, 1], b[i, 2])  # the Q_i b_i term
@@ -127,8 +157,7 @@ def stabilisation_weights(indptr, dX, nbr, V, kind, dim, h, kw, dwr):
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def stabilisation_forces(indptr, nbr, code, dX, kw, dwr, V, F, u, x, v, omega, h, rho0, c0,
-                         av_alpha, av_beta, hg, modulus, f_v, f_h, mu_max):
+def stabilisation_forces(pairs, kw, dwr, V, F, u, x, v, omega, sp, f_v, f_h, mu_max):
     """Monaghan artificial viscosity and hourglass control, faded by damage (one pass, gather form).
 
     * Artificial viscosity (Monaghan 1992; Randles & Libersky 1996), with the reference kernel gradient
@@ -141,8 +170,20 @@ def stabilisation_forces(indptr, nbr, code, dX, kw, dwr, V, F, u, x, v, omega, h
       (1 - w_i)(1 - w_j). e_ij vanishes for every linear field (the patch test is kept) and e_ji = -e_ij, so the
       pair forces cancel (momentum is kept).
     The factor (1 - w_i)(1 - w_j), w the damage, makes both fade with damage: nothing carries load across a fully
-    damaged zone. ``mu_max[i]`` receives the largest |mu_ij| of particle i (for the time step).
+    damaged zone. ``mu_max[i]`` receives the largest |mu_ij| of particle i (for the time step). ``sp`` is the
+    :class:`StabParams` tuple (h, rho0, c0 = c_e, alpha, beta, hg, modulus = M).
     """
+    indptr = pairs.indptr  # one attribute per statement (see deformation_gradient)
+    nbr = pairs.nbr
+    code = pairs.code
+    dX = pairs.dX
+    h = sp.h
+    rho0 = sp.rho0
+    c0 = sp.c0
+    av_alpha = sp.av_alpha
+    av_beta = sp.av_beta
+    hg = sp.hg
+    modulus = sp.modulus
     n = indptr.shape[0] - 1
     use_av = av_alpha > 0.0 or av_beta > 0.0
     use_hg = hg > 0.0

@@ -24,6 +24,7 @@ terms), and ``b_i = sum_j w_ij`` (zero in the interior of the lattice).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import tlsph._numba  # noqa: F401  (threading layer, before any kernel runs)
 import numba as nb
@@ -37,6 +38,19 @@ FASTMATH = {"contract", "reassoc", "nsz", "arcp"}  # no nnan/ninf: NaN and inf m
 BYTES_PER_PAIR = 4 + 1 + 3 * 8 + 3 * 8 + 2 * 8  # index, sign code, w, dX, two stabilisation weights
 
 
+class Pairs(NamedTuple):
+    """The neighbour list as the pair kernels take it (one typed tuple instead of eight positional arrays)."""
+
+    indptr: np.ndarray  # (n + 1,) int64
+    isplit: np.ndarray  # (n,) int64
+    nbr: np.ndarray  # (pairs,) int32
+    code: np.ndarray  # (pairs,) int8
+    w: np.ndarray  # (pairs, 3)
+    dX: np.ndarray  # (pairs, 3)
+    b: np.ndarray  # (n, 3)
+    Ainv: np.ndarray  # (n, 3, 3)
+
+
 @dataclass
 class Neighbours:
     indptr: np.ndarray  # (n + 1,) int64
@@ -46,12 +60,15 @@ class Neighbours:
     w: np.ndarray  # (pairs, 3): V_j grad_i W_ij
     dX: np.ndarray  # (pairs, 3): X_j' - X_i in the reference configuration
     b: np.ndarray  # (n, 3): sum_j w_ij
-    A: np.ndarray  # (n, 3, 3): correction matrices (unused dimensions set to identity)
-    Ainv: np.ndarray  # (n, 3, 3)
+    Ainv: np.ndarray  # (n, 3, 3): inverse correction matrices (unused dimensions: identity)
     h: float
     kernel: int
     dim: int
     n_ghost: int  # distinct images that are a neighbour of some particle
+
+    @property
+    def pairs(self) -> Pairs:
+        return Pairs(self.indptr, self.isplit, self.nbr, self.code, self.w, self.dX, self.b, self.Ainv)
 
     @property
     def n_pairs(self) -> int:
@@ -150,4 +167,5 @@ def build(lat: Lattice, h: float, kernel: str = "cubic", volume: np.ndarray | No
     b = np.empty((n, 3))
     _correction(indptr, dX, w, lat.dim, A, b)
     Ainv = np.ascontiguousarray(np.linalg.inv(A))
-    return Neighbours(indptr, isplit, nbr, code, w, dX, b, A, Ainv, float(h), kind, lat.dim, n_ghost)
+    del A
+    return Neighbours(indptr, isplit, nbr, code, w, dX, b, Ainv, float(h), kind, lat.dim, n_ghost)

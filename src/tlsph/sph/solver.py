@@ -2,10 +2,16 @@
 
 Per step (from u^{n+1}, v^{n+1/2}): deformation gradient (eq. 3-10, :func:`equations.deformation_gradient`),
 material update with its history per particle (:func:`tlsph.materials.update_tensor`), stress forces in the
-momentum-conserving adjoint form (:func:`equations.stress_forces`). The stress is the small-strain stress
-sigma = C : (sym F - I), used as the first Piola-Kirchhoff stress (exact for the axial component in uniaxial
-strain). Driven end layers move at -v and +v; lateral motion is restricted (uniaxial strain, as in the paper),
-and the long faces are symmetry planes represented by image particles.
+momentum-conserving adjoint form (:func:`equations.stress_forces`), then artificial viscosity and hourglass
+control (:func:`equations.stabilisation_forces`). The stress is the small-strain stress sigma = C : (sym F - I),
+used as the first Piola-Kirchhoff stress (exact for the axial component in uniaxial strain). Driven end layers
+move at -v and +v; lateral motion is restricted (uniaxial strain, as in the paper) unless
+``geometry.lateral_motion = "free"``, and the long faces are symmetry planes represented by image particles.
+
+Force channels: ``stress``, ``viscosity`` (artificial viscosity), ``stabilisation`` (hourglass control). The
+material state (:meth:`SPHModel.init_material`) holds F, the strain and stress, kappa, omega, the energy
+densities U and work, and mu_max (the viscosity's largest approach rate, which sets the step); the model itself
+holds only the lattice, the neighbour list and their fixed weights.
 
 Time step: dt = cfl / sqrt((c_eff/h)^2 + (1/dt_hg)^2) (default cfl 0.8; see :meth:`SPHModel.stable_dt`). The
 corrected-gradient operator with the kernel evaluated once is softer than a mesh at the particle scale (its
@@ -18,8 +24,10 @@ from __future__ import annotations
 import numpy as np
 
 from tlsph import integrate, materials
-from tlsph.config import Config, derive
+from tlsph.build import BarParams, SPHParams
 from tlsph.geometry import DRIVEN_LEFT, DRIVEN_RIGHT, FREE, Lattice, axis_indices, bar_lattice
+from tlsph.integrate import Boundary, Timer
+from tlsph.materials import MaterialParams, PointState
 from tlsph.sph import equations
 from tlsph.sph.neighbours import Neighbours, build
 
@@ -29,60 +37,70 @@ def _no_tick(name: str) -> None:
 
 
 class SPHModel:
-    """State and operators of one SPH run (see the module docstring)."""
+    """Fixed data and operators of one SPH run (see the module docstring)."""
 
-    def __init__(self, cfg: Config, lattice: Lattice | None = None, neighbours: Neighbours | None = None):
-        d = derive(cfg)
-        g, m, s = cfg.geometry, cfg.material, cfg.solver
-        self.cfg, self.derived = cfg, d
-        self.lat = lattice or bar_lattice(g.length, g.n_x, g.dimension, g.n_t, d.n_driven_layers)
-        self.nb = neighbours or build(self.lat, d.h, s.kernel, planes=g.symmetry_planes)
+    channels = ("stress", "viscosity", "stabilisation")
+
+    def __init__(self, bar: BarParams, material: MaterialParams, solver: SPHParams, velocity: float,
+                 lattice: Lattice | None = None, neighbours: Neighbours | None = None):
+        self.bar, self.material, self.solver = bar, material, solver
+        self.lat = lattice or bar_lattice(bar.length, bar.n_x, bar.dimension, bar.n_t, bar.n_driven_layers)
+        self.nb = neighbours or build(self.lat, solver.h, solver.kernel, planes=bar.symmetry_planes)
+        self.pairs = self.nb.pairs
         n = self.n = self.lat.n
         self.V = np.full(n, self.lat.volume)
-        self.mass = m.density * self.V
-        self.section = d.section
-        self.dp, self.h, self.c_e = d.dp, d.h, d.c_e
+        self.mass = material.density * self.V
+        self.section = bar.section
+        self.dp, self.h = bar.dp, solver.h
+        self.c_e = material.c_e
         kind = self.lat.kind
-        self.free = np.zeros((n, 3))
-        self.free[kind == FREE, 0] = 1.0
-        if g.lateral_motion == "free":
-            self.free[:, 1:g.dimension] = 1.0  # the driven layers move laterally too: only their axial speed is set
-        self.v_dir = np.zeros((n, 3))
-        self.v_dir[kind == DRIVEN_LEFT, 0] = -cfg.load.velocity
-        self.v_dir[kind == DRIVEN_RIGHT, 0] = cfg.load.velocity
-        self.mp = materials.params_from_config(m)
-        self.F = np.zeros((n, 3, 3))
-        self.F[:] = np.eye(3)
-        self.eps = np.zeros((n, 3, 3))
-        self.sig = np.zeros((n, 3, 3))
-        self.kappa = np.zeros(n)
-        self.omega = np.zeros(n)
-        self.U = np.zeros(n)
-        self.work = np.zeros(n)
+        free = np.zeros((n, 3))
+        free[kind == FREE, 0] = 1.0
+        if bar.lateral_motion == "free":
+            free[:, 1:bar.dimension] = 1.0  # the driven layers move laterally too: only their axial speed is set
+        v_dir = np.zeros((n, 3))
+        v_dir[kind == DRIVEN_LEFT, 0] = -velocity
+        v_dir[kind == DRIVEN_RIGHT, 0] = velocity
+        self.free, self.v_dir = free, v_dir
         self.axis_idx = axis_indices(self.lat)
-        self.av_alpha, self.av_beta = s.av_alpha, s.av_beta
-        self.hourglass, self.xsph = s.hourglass, s.xsph
-        self.rho0, self.M = m.density, d.M
-        self.mu_max = np.zeros(n)
+        self.n_axis = len(self.axis_idx)
+        self.stab = equations.StabParams(solver.h, material.density, self.c_e, solver.av_alpha, solver.av_beta,
+                                         solver.hourglass, material.M)
+        self._elastic, self._law = material.elastic, material.law_params
+        # scratch, overwritten by every step before it is read
         self._vx = np.zeros((n, 3))
-        # XSPH smooths the free particles' motion only: the driven ones move exactly at +-v
-        self._prescribed_mask_complement = self.free.copy()
+        self._Q = np.zeros((n, 3, 3))
         self._dt_hourglass = np.inf
-        self.Q = np.zeros((n, 3, 3))
         nb_ = self.nb
         self.kw = np.zeros(0)
         self.dwr = np.zeros(0)
-        if self.hourglass > 0 or self.av_alpha > 0 or self.av_beta > 0:
+        if solver.hourglass > 0 or solver.av_alpha > 0 or solver.av_beta > 0:
             self.kw = np.empty(nb_.n_pairs)
             self.dwr = np.empty(nb_.n_pairs)
             equations.stabilisation_weights(nb_.indptr, nb_.dX, nb_.nbr, self.V, nb_.kernel, nb_.dim, nb_.h,
                                             self.kw, self.dwr)
-        if self.hourglass > 0:
+        if solver.hourglass > 0:
             bound = equations.hourglass_stiffness_bound(nb_.indptr, self.kw)
-            self._dt_hourglass = 2.0 / np.sqrt(2.0 * self.hourglass * self.M / self.rho0 * bound)
+            self._dt_hourglass = 2.0 / np.sqrt(2.0 * solver.hourglass * material.M / material.density * bound)
+
+    def boundary(self, ramp_time: float = 0.0) -> Boundary:
+        """The driven layers at -v and +v (axially), restricted lateral DOFs at 0; ``ramp_time`` [s]."""
+        return Boundary(self.free, self.v_dir, ramp_time)
 
     # -- Model protocol -------------------------------------------------------------------------------------------
-    def stable_dt(self) -> float:
+    def init_material(self) -> dict[str, np.ndarray]:
+        n = self.n
+        F = np.zeros((n, 3, 3))
+        F[:] = np.eye(3)
+        st = materials.point_state(n, tensor=True)
+        return {"F": F, "eps": st.eps, "sig": st.sig, "kappa": st.kappa, "omega": st.omega, "U": st.U,
+                "work": st.work, "mu_max": np.zeros(n)}
+
+    @staticmethod
+    def point_state(ms: dict) -> PointState:
+        return PointState(ms["eps"], ms["sig"], ms["kappa"], ms["omega"], ms["U"], ms["work"])
+
+    def stable_dt(self, ms: dict) -> float:
         """1 / sqrt((c_eff / h)^2 + (1 / dt_hg)^2), with c_eff = c_e + 0.6 (alpha c_e + beta max mu).
 
         h / c_eff is the acoustic step with Monaghan's viscous correction: the stress operator of corrected
@@ -92,64 +110,69 @@ class SPHModel:
         quadrature-like fashion (lambda_max(K1 + K2) <= lambda_max(K1) + lambda_max(K2)), so the combination is
         stable at cfl = 1 with margin.
         """
+        s = self.solver
         c = self.c_e
-        if self.av_alpha > 0 or self.av_beta > 0:
-            c += 0.6 * (self.av_alpha * self.c_e + self.av_beta * float(self.mu_max.max()))
+        if s.av_alpha > 0 or s.av_beta > 0:
+            c += 0.6 * (s.av_alpha * self.c_e + s.av_beta * float(ms["mu_max"].max()))
         return 1.0 / np.sqrt((c / self.h) ** 2 + (1.0 / self._dt_hourglass) ** 2)
 
-    def forces(self, u, v, x, t, dt, f_stress, f_visc, f_stab, timer=None) -> None:
-        """One evaluation of the step (see the module docstring). ``timer(name)``, if given, is called after each
-        kernel with its name (the benchmark's per-kernel profile)."""
+    def forces(self, ms: dict, u, v, x, t, dt, f, timer: Timer | None = None) -> None:
+        """One evaluation of the step: ``ms`` (the material state) updated, f[0..2] (stress, viscosity,
+        stabilisation) written, and the positions ``x`` moved (XSPH) or set to u. ``timer(name)``, if given, is
+        called after each kernel with its name (the benchmark's per-kernel profile)."""
         tick = timer or _no_tick
-        nb_, mp = self.nb, self.mp
-        if self.xsph > 0:
-            equations.xsph_velocity(nb_.indptr, nb_.nbr, nb_.code, nb_.dX, self.V, v, self.omega, nb_.kernel,
-                                    nb_.dim, nb_.h, self.xsph, self._vx)
-            self._vx *= self._prescribed_mask_complement
-            self._vx += v * (1.0 - self._prescribed_mask_complement)
+        nb_, s = self.nb, self.solver
+        omega = ms["omega"]
+        if s.xsph > 0:
+            equations.xsph_velocity(nb_.indptr, nb_.nbr, nb_.code, nb_.dX, self.V, v, omega, nb_.kernel,
+                                    nb_.dim, nb_.h, s.xsph, self._vx)
+            # XSPH smooths the free particles' motion only: the driven ones move exactly at +-v
+            self._vx *= self.free
+            self._vx += v * (1.0 - self.free)
             x += dt * self._vx
             tick("xsph_velocity")
         else:
             x[:] = u
             tick("copy x")
-        equations.deformation_gradient(nb_.indptr, nb_.isplit, nb_.nbr, nb_.code, nb_.w, nb_.b, nb_.Ainv, u, self.F)
+        F = ms["F"]
+        equations.deformation_gradient(self.pairs, u, F)
         tick("deformation_gradient")
-        materials.update_tensor(self.F, self.eps, self.sig, self.kappa, self.omega, self.U, self.work, mp.model,
-                                mp.lam, mp.mu, mp.eps_i, mp.eps_f, mp.compression_damage)
+        materials.update_tensor(F, materials.NO_DRIVE, self.point_state(ms), self._elastic, self._law)
         tick("update_tensor")
-        equations.corrected_stress(self.sig, nb_.Ainv, self.Q)
+        equations.corrected_stress(ms["sig"], nb_.Ainv, self._Q)
         tick("corrected_stress")
-        equations.stress_forces(nb_.indptr, nb_.isplit, nb_.nbr, nb_.code, nb_.w, nb_.b, self.V, self.Q, f_stress)
+        equations.stress_forces(self.pairs, self.V, self._Q, f[0])
         tick("stress_forces")
         if self.kw.size:
-            equations.stabilisation_forces(nb_.indptr, nb_.nbr, nb_.code, nb_.dX, self.kw, self.dwr, self.V, self.F,
-                                           u, x, v, self.omega, nb_.h, self.rho0, self.c_e, self.av_alpha,
-                                           self.av_beta, self.hourglass, self.M, f_visc, f_stab, self.mu_max)
+            equations.stabilisation_forces(self.pairs, self.kw, self.dwr, self.V, F, u, x, v, omega, self.stab,
+                                           f[1], f[2], ms["mu_max"])
         else:
-            f_visc[:] = 0.0
-            f_stab[:] = 0.0
+            f[1][:] = 0.0
+            f[2][:] = 0.0
         tick("stabilisation_forces")
 
-    def stored_energy(self) -> float:
-        return integrate.dot(self.V, self.U)
+    def stored_energy(self, ms: dict) -> float:
+        return integrate.dot(self.V, ms["U"])
 
-    def stress_work(self) -> float:
-        return integrate.dot(self.V, self.work)
+    def stress_work(self, ms: dict) -> float:
+        return integrate.dot(self.V, ms["work"])
 
-    def axis(self, u, v, x) -> dict[str, np.ndarray]:
+    def axis(self, ms: dict, u, v, x) -> dict[str, np.ndarray]:
+        """Fields of the free particles on the bar axis, x ascending (the runner's profiles)."""
         i = self.axis_idx
+        sig = ms["sig"]
         return {
-            "x": self.lat.X[i, 0].copy(), "u": (x if self.xsph > 0 else u)[i, 0].copy(), "v": v[i, 0].copy(),
-            "eps": self.eps[i, 0, 0].copy(), "sigma": self.sig[i, 0, 0].copy(), "omega": self.omega[i].copy(),
-            "sigma_lat": self.sig[i, 1, 1].copy(),
+            "x": self.lat.X[i, 0].copy(), "u": (x if self.solver.xsph > 0 else u)[i, 0].copy(), "v": v[i, 0].copy(),
+            "eps": ms["eps"][i, 0, 0].copy(), "sigma": sig[i, 0, 0].copy(), "omega": ms["omega"][i].copy(),
+            "sigma_lat": sig[i, 1, 1].copy(),
         }
 
-    def snapshot(self, u, v, x) -> dict[str, np.ndarray]:
+    def snapshot(self, ms: dict, u, v, x) -> dict[str, np.ndarray]:
         """Every particle's fields (for the ParaView file)."""
         return {
-            "X": self.lat.X.copy(), "u": u.copy(), "v": v.copy(), "eps": self.eps.copy(), "sigma": self.sig.copy(),
-            "omega": self.omega.copy(), "kappa": self.kappa.copy(), "U": self.U.copy(),
-            "dissipated": (self.work - self.U).copy(), "kind": self.lat.kind.copy(),
+            "X": self.lat.X.copy(), "u": u.copy(), "v": v.copy(), "eps": ms["eps"].copy(), "sigma": ms["sig"].copy(),
+            "omega": ms["omega"].copy(), "kappa": ms["kappa"].copy(), "U": ms["U"].copy(),
+            "dissipated": (ms["work"] - ms["U"]).copy(), "kind": self.lat.kind.copy(),
         }
 
     # -- info -----------------------------------------------------------------------------------------------------------
@@ -158,25 +181,57 @@ class SPHModel:
         return {"n_free": self.lat.n_free, "n_driven": self.lat.n_driven, "n_ghost": self.nb.n_ghost,
                 "n_pairs": self.nb.n_pairs}
 
+    @property
+    def pair_bytes(self) -> int:
+        """Bytes of the per-pair arrays (neighbour list and stabilisation weights)."""
+        return self.nb.nbytes + self.kw.nbytes + self.dwr.nbytes
+
+    def costs(self) -> dict[str, tuple[float, float]]:
+        """(bytes, flops) of each kernel of one step, named as in the profile.
+
+        Bytes: the arrays a kernel streams, each read (and written) once per call; per-pair arrays of the neighbour
+        list (nbr int32 4 B, code int8 1 B, w 24 B, dX 24 B, kw 8 B, dwr 8 B) plus the per-particle arrays of the
+        particle itself. Data gathered from neighbours (u, Q, F, x, v, omega of particle j) is counted once, as if
+        it stayed in cache. Flops: additions and multiplications of the loop bodies (a fused multiply-add counts
+        2), per pair and per particle; approximate (+-30 %), e.g. the viscosity's approaching-pair branch is left
+        out.
+        """
+        n = float(self.n)
+        nb_, s = self.nb, self.solver
+        P = float(nb_.n_pairs)
+        Pi = float(nb_.n_image_pairs)
+        av = s.av_alpha > 0 or s.av_beta > 0
+        hg = s.hourglass > 0
+        damage = self.material.law.code != 0
+        c: dict[str, tuple[float, float]] = {}
+        c["copy x"] = (48 * n, 0.0)
+        # per pair: nbr, w (28 B; code on image entries only), 9 FMA; per particle: indptr, isplit, b, Ainv, u, F
+        c["deformation_gradient"] = (28 * P + Pi + 232 * n, 18 * P + 2 * Pi + 81 * n)
+        # F read, eps_prev and sig read and written, U written, work read and written (+ kappa, omega with damage)
+        c["update_tensor"] = ((464 + (32 if damage else 0)) * n, (70 + (130 if damage else 0)) * n)
+        c["corrected_stress"] = (216 * n, 45 * n)  # sig, Ainv read, Q written; 9 x (3 mul + 2 add)
+        c["stress_forces"] = (28 * P + Pi + 144 * n, 18 * P + 4 * Pi + 24 * n)
+        if self.kw.size:
+            bp = 4 + 1 + 24 + (8 if hg else 0) + (8 if av else 0)
+            fp = 1 + (20 if av else 0) + (46 if hg else 0)
+            c["stabilisation_forces"] = (bp * P + 224 * n, fp * P + 40 * n)
+        else:
+            c["stabilisation_forces"] = (48 * n, 0.0)
+        c["stable_dt"] = (8 * n if av else 0.0, n if av else 0.0)
+        return c
+
     def stable_dt_estimate(self, iterations: int = 200, seed: int = 0) -> float:
         """2 / omega_max of the linear elastic operator (stress and hourglass forces), by power iteration on
-        M^-1 K over the free DOFs."""
+        M^-1 K over the free DOFs. Works on material states of its own: the model is left as it was."""
         rng = np.random.default_rng(seed)
         u = rng.standard_normal((self.n, 3)) * self.free
-        f = np.zeros((self.n, 3))
         z = np.zeros((self.n, 3))
-        saved = (self.kappa.copy(), self.omega.copy(), self.eps.copy(), self.sig.copy(), self.work.copy())
+        f = np.zeros((3, self.n, 3))
         lam = 0.0
         for _ in range(iterations):
             u *= 1e-9 / np.linalg.norm(u)  # tiny, so that no point reaches the damage threshold
-            self.eps[:] = 0.0
-            self.sig[:] = 0.0
-            self.kappa[:] = 0.0
-            self.omega[:] = 0.0
-            fh = np.zeros_like(f)
-            self.forces(u, z, z.copy(), 0.0, 0.0, f, z.copy(), fh)
-            w = -((f + fh) / self.mass[:, None]) * self.free
+            self.forces(self.init_material(), u, z, z.copy(), 0.0, 0.0, f)
+            w = -((f[0] + f[2]) / self.mass[:, None]) * self.free
             lam = float(np.vdot(u, w) / np.vdot(u, u))
             u = w
-        self.kappa, self.omega, self.eps, self.sig, self.work = saved
         return 2.0 / np.sqrt(max(lam, 1e-300))

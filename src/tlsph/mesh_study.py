@@ -1,7 +1,7 @@
 """The FE mesh-sensitivity study (paper Section 4.3, Figs. 11-17) and the time-step and bulk-viscosity table.
 
 >>> from pathlib import Path
->>> from tlsph.fe.study import mesh_study
+>>> from tlsph.mesh_study import mesh_study
 >>> numbers = mesh_study(Path("study-fe"), quick=True)
 
 Every run goes through :func:`run_cached` into its own folder ``out_dir/runs/<name>`` (result.h5, profile.csv,
@@ -30,10 +30,11 @@ from typing import Any
 
 import numpy as np
 
-from tlsph import measures as ms
+from tlsph import measures as ms, plots
 from tlsph.analytic import Bar
 from tlsph.config import derive, load_config
-from tlsph.results import Result
+from tlsph.results import Result, write_text_atomic
+from tlsph.runner import run_cached
 
 PAPER_MESHES = (31, 101, 151, 201)
 TABLE_MESHES = (101, 201, 401, 801)
@@ -46,13 +47,6 @@ VISCOSITY = {  # name: solver overrides
 }
 VELOCITIES = {"fe": "1e5 mm/s", "paper-fe": "7e4 mm/s"}
 REGISTERED = (31, 101, 151, 201)
-
-
-def run_cached(spec, overrides: dict | list | None, out: str | Path) -> Result:
-    """:func:`tlsph.runner.run_cached` (kept here for the study's callers)."""
-    from tlsph import runner
-
-    return runner.run_cached(spec, overrides, out)
 
 
 # -- run specifications -------------------------------------------------------------------------------------------
@@ -112,22 +106,13 @@ def _key_numbers(res: Result) -> dict[str, Any]:
 
 
 def _figures(results: list[Result], fig_dir: Path) -> list[Path]:
-    """Figs. 11-16 through the shared plot functions (:mod:`tlsph.plots`), Fig. 17 (strain strips) here."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from tlsph import plots
-
+    """Figs. 11-17 through the shared plot functions (:mod:`tlsph.plots`)."""
     fig_dir.mkdir(parents=True, exist_ok=True)
     cfg0 = results[0].config
-    d0 = derive(cfg0)
     t_rep = cfg0.output.report_time
-    eps_f = cfg0.material.eps_f
     head = f"FE, v = {cfg0.load.velocity:.0e} mm/s"
     at = f"{head}, t = {t_rep:g} L/c_e"
-    paths = [
+    return [
         plots.centre_stress_strain_png(results, fig_dir / "fig11_centre_stress_strain.png",
                                        f"central element, whole run (log strain axis; {head})", log_strain=True),
         plots.profile_png(results, "omega", fig_dir / "fig12_damage.png", at, exact=False, xlim=(-20, 20),
@@ -138,34 +123,8 @@ def _figures(results: list[Result], fig_dir: Path) -> list[Path]:
         plots.internal_energy_png(results, fig_dir / "fig16_internal_energy.png",
                                   "FE internal energy = elastic + dissipated by damage (dotted: dissipated by "
                                   "damage; dashed: bulk viscosity)"),
+        plots.strain_strips_png(results, fig_dir / "fig17_strain_strips.png"),
     ]
-
-    def save(fig, name):
-        p = fig_dir / name
-        fig.savefig(p, dpi=130, bbox_inches="tight")
-        plt.close(fig)
-        paths.append(p)
-
-    # Fig. 17: strain strips
-    from tlsph.geometry import bar_mesh
-
-    fig, axs = plt.subplots(1, 2, figsize=(12, 0.8 + 0.7 * len(results)), gridspec_kw={"width_ratios": [3, 2]})
-    mappable = None
-    for ax, xlim in zip(axs, ((-d0.L, d0.L), (-12.0, 12.0))):
-        for k, r in enumerate(results):
-            g = r.config.geometry
-            nodes = bar_mesh(g.length, g.n_x).nodes
-            mappable = ax.pcolormesh(nodes, [k, k + 0.8], r.report["eps"][None, :], cmap="viridis", vmin=0.0,
-                                     vmax=eps_f, shading="flat")
-        ax.set_yticks([k + 0.4 for k in range(len(results))])
-        ax.set_yticklabels([plots.run_label(r) for r in results] if ax is axs[0] else [], fontsize=8)
-        ax.set_xlim(*xlim)
-        ax.set_xlabel("x [mm]")
-    axs[0].set_title(f"strain at t = {t_rep:g} L/c_e (colour clipped at eps_f = {eps_f:g})", fontsize=9)
-    axs[1].set_title("zoom |x| < 12 mm", fontsize=9)
-    fig.colorbar(mappable, ax=axs, label="eps [-]", extend="max")
-    save(fig, "fig17_strain_strips.png")
-    return paths
 
 
 # -- the study --------------------------------------------------------------------------------------------------------
@@ -229,7 +188,7 @@ def mesh_study(out_dir: Path, quick: bool = False) -> dict:
     numbers["cfl_viscosity"] = rows
 
     md = _markdown(numbers, soft)
-    (out_dir / "fe_study.md").write_text(md)
+    write_text_atomic(out_dir / "fe_study.md", md)
     numbers["table"] = str(out_dir / "fe_study.md")
     numbers["wall_s"] = time.perf_counter() - t0
     return numbers

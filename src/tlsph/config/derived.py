@@ -1,0 +1,86 @@
+"""Quantities that follow from a config: the one place they are computed (all in mm, tonne, s, N, MPa, mJ)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from tlsph.config.schema import Config, SPHSolver
+from tlsph.elasticity import elastic_constants, wave_speed
+
+
+@dataclass(frozen=True)
+class Derived:
+    """Quantities that follow from a config (all in mm, tonne, s, N, MPa, mJ)."""
+
+    L: float  # half length [mm]
+    dp: float  # particle spacing or element length [mm]
+    h: float  # smoothing length [mm] (SPH), dx for FE
+    lam: float  # h / dp (1 for FE)
+    M: float  # constrained (P-wave) modulus [MPa]
+    c_e: float  # P-wave speed sqrt(M/rho) [mm/s]
+    t_c: float  # L / c_e [s]
+    dt_max: float  # cfl h / c_e (SPH), cfl dx / c_e (FE): the step before stabilisation or bulk viscosity lower it [s]
+    v: float
+    v_over_c: float
+    two_v_over_c: float
+    softens: bool  # eps_i < 2v/c_e and v/c_e < eps_i: the continuum softens at the centre only
+    n_driven_layers: int  # SPH: driven layers at each end, at least driven_thickness * h thick (FE: 0)
+    n_free: int  # SPH: free particles n_x n_t^(dim-1); FE: free nodes n_x - 1
+    n_driven: int  # SPH: particles of both driven ends; FE: the 2 end nodes
+    n_particles: int  # n_free + n_driven: SPH particles or FE nodes (n_x + 1)
+    section: float  # cross-section area [mm^2] (1 in 1D: energies per mm^2)
+    warnings: list[str] = field(default_factory=list)
+
+    def velocity_lines(self, cfg: Config) -> list[str]:
+        m = cfg.material
+        return [
+            f"c_e = sqrt(M/rho) = {self.c_e:.6g} mm/s (M = E(1-nu)/((1+nu)(1-2nu)) = {self.M:.6g} MPa); "
+            f"L/c_e = {self.t_c:.6g} s",
+            f"v = {self.v:.6g} mm/s: v/c_e = {self.v_over_c:.5f}, 2v/c_e = {self.two_v_over_c:.5f} "
+            f"against eps_i = {m.eps_i:g}, eps_f = {m.eps_f:g}",
+        ]
+
+
+def _warnings(cfg: Config, voc: float, c_e: float, softens: bool) -> list[str]:
+    m = cfg.material
+    if m.model != "damage-linear" or softens:
+        return []
+    if 2 * voc <= m.eps_i:
+        return [
+            f"the continuum cannot soften: 2v/c_e = {2 * voc:.5f} <= eps_i = {m.eps_i:g} "
+            f"(needs eps_i c_e/2 = {m.eps_i * c_e / 2:.4g} < v < eps_i c_e = {m.eps_i * c_e:.4g} mm/s); "
+            "any damage in a discrete run comes from the wave-front overshoot"
+        ]
+    return [
+        f"v/c_e = {voc:.5f} >= eps_i = {m.eps_i:g}: the incoming waves damage the bar before they meet; "
+        "the exact solution of the softening bar does not apply"
+    ]
+
+
+def derive(cfg: Config) -> Derived:
+    g, m, s = cfg.geometry, cfg.material, cfg.solver
+    L = g.length / 2
+    dp = g.length / g.n_x
+    M = elastic_constants(m.young, m.poisson)[2]
+    c_e = wave_speed(M, m.density)
+    if isinstance(s, SPHSolver):
+        h = s.h if s.h is not None else s.lambda_ * dp
+        lam = h / dp
+        n_layers = max(1, math.ceil(g.driven_thickness * h / dp - 1e-9))
+        across = g.n_t ** (g.dimension - 1)
+        n_free, n_driven = g.n_x * across, 2 * n_layers * across
+        section = (g.n_t * dp) ** (g.dimension - 1)
+    else:
+        h, lam, n_layers = dp, 1.0, 0
+        n_free, n_driven = g.n_x - 1, 2
+        section = 1.0
+    v = cfg.load.velocity
+    voc = v / c_e
+    softens = voc < m.eps_i < 2 * voc
+    return Derived(
+        L=L, dp=dp, h=h, lam=lam, M=M, c_e=c_e, t_c=L / c_e, dt_max=s.cfl * h / c_e, v=v,
+        v_over_c=voc, two_v_over_c=2 * voc, softens=softens, n_driven_layers=n_layers,
+        n_free=n_free, n_driven=n_driven, n_particles=n_free + n_driven, section=section,
+        warnings=_warnings(cfg, voc, c_e, softens),
+    )

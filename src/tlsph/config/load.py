@@ -1,0 +1,165 @@
+"""Building a :class:`~tlsph.config.schema.Config`: from a case name, a TOML file or plain data, with ``--set``
+overrides, and from the config data stored by an older tlsph (:func:`migrate`)."""
+
+from __future__ import annotations
+
+import copy
+import operator
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from pydantic import ValidationError
+
+from tlsph import cases
+from tlsph.config.messages import check_relations, errors_from_pydantic
+from tlsph.config.schema import DEFAULT_METHOD, SECTIONS, SOLVERS, Config, accepted_keys
+from tlsph.errors import InputError, InputErrors
+
+
+def make_config(data: dict | None = None) -> Config:
+    """Validate nested plain data (as read from TOML) into a :class:`Config`; raise :class:`InputErrors`."""
+    data = data or {}
+    if not isinstance(data, dict):
+        raise InputErrors([InputError("config", data, "must be a table of sections")])
+    try:
+        cfg = Config.model_validate(data)
+    except ValidationError as err:
+        raise errors_from_pydantic(err) from None
+    check_relations(cfg)
+    return cfg
+
+
+def parse_value(text: str) -> Any:
+    """A ``--set`` value: a TOML literal (``7e4``, ``true``, ``[0.5, 1.5]``, ``"x"``) or else a bare string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def _method_of(solver: Any) -> Any:
+    return solver.get("method", DEFAULT_METHOD) if isinstance(solver, dict) else None
+
+
+def apply_overrides(data: dict, overrides: list[str] | dict[str, Any] | None) -> dict:
+    """Apply ``key=value`` overrides (``section.key``) to nested config data, returning a new dict.
+
+    Overrides replace what the base data says about the same thing. ``solver.h`` and ``solver.lambda`` are two
+    ways to give the smoothing length: setting one drops the other from the base. ``solver.method`` picks the
+    keys ``[solver]`` accepts: changing it drops from the base the solver keys the new method does not accept
+    (an SPH case's ``lambda`` when ``solver.method=fe``). Keys given in the overrides themselves are never
+    dropped: a key of the other method given there is refused by :func:`make_config`.
+    """
+    out = copy.deepcopy(data)
+    if not overrides:
+        return out
+    items = list(overrides.items()) if isinstance(overrides, dict) else [_split_override(o) for o in overrides]
+    given: dict[str, set] = {}
+    for key, _ in items:
+        if "." in key:
+            sec_name, k = key.split(".", 1)
+            given.setdefault(sec_name, set()).add(k)
+    base_method = _method_of(out.get("solver", {}))
+    for key, value in items:
+        parts = key.split(".")
+        if len(parts) == 1 and parts[0] in ("case", "description"):
+            out[parts[0]] = value
+            continue
+        if len(parts) != 2 or parts[0] not in SECTIONS:
+            raise InputError(key, value, f"override keys are section.key with a section of {', '.join(SECTIONS)}")
+        sec = out.setdefault(parts[0], {})
+        if not isinstance(sec, dict):
+            raise InputError(parts[0], sec, "must be a table")
+        if isinstance(value, str) and not isinstance(overrides, dict):
+            value = parse_value(value)
+        sec[parts[1]] = value
+        # h and lambda are two ways to say one thing: overriding one replaces the other from the base config
+        if parts[0] == "solver" and parts[1] in ("h", "lambda"):
+            other = "lambda" if parts[1] == "h" else "h"
+            if other not in given["solver"]:
+                sec.pop(other, None)
+    solver = out.get("solver")
+    new_method = _method_of(solver)
+    if "method" in given.get("solver", ()) and new_method != base_method and new_method in SOLVERS:
+        keep = set(accepted_keys(SOLVERS[new_method])) | given["solver"]
+        for k in [k for k in solver if k not in keep]:
+            del solver[k]
+    return out
+
+
+def _split_override(text: str) -> tuple[str, str]:
+    if "=" not in text:
+        raise InputError("--set", text, "must be key=value, e.g. --set load.velocity=7e4")
+    k, v = text.split("=", 1)
+    return k.strip(), v.strip()
+
+
+def read_toml(path: str | Path) -> dict:
+    p = Path(path)
+    try:
+        raw = p.read_bytes()
+    except OSError as e:
+        raise InputError("config file", str(p), f"cannot be read ({e.strerror or e})") from None
+    try:
+        return tomllib.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
+        raise InputError("config file", str(p), f"is not valid TOML ({e})") from None
+
+
+def _without_none(data: dict) -> dict:
+    out = {k: v for k, v in data.items() if v is not None}
+    for sec in SECTIONS:
+        if isinstance(out.get(sec), dict):
+            out[sec] = {k: v for k, v in out[sec].items() if v is not None}
+    return out
+
+
+def load_config(spec: str | Path | dict | Config, overrides: list[str] | dict | None = None) -> Config:
+    """A config from a case name, a TOML file, a dict or a Config, with overrides applied.
+
+    >>> cfg = load_config("sph-1d-201", {"load.velocity": 7e4})
+    """
+    if isinstance(spec, Config):
+        data = _without_none(spec.as_dict())
+    elif isinstance(spec, dict):
+        data = spec
+    else:
+        s = str(spec)
+        if s.endswith(".toml") or Path(s).is_file():
+            data = read_toml(s)
+            data.setdefault("case", Path(s).stem)
+        else:
+            data = cases.case_data(s)
+    data = apply_overrides(data, overrides)
+    return make_config(data)
+
+
+def migrate(data: dict, schema_version: int) -> dict:
+    """Config data as stored by an older tlsph (``result.h5``), as data this version validates (a new dict).
+
+    * ``schema_version`` 1 (tlsph 0.1): one ``[solver]`` held the keys of both methods, those of the other
+      method at their defaults, ``h`` or ``lambda`` as None, ``cfl`` resolved. None values and the solver keys
+      the stored method does not accept are dropped; every value that applied is kept, so the run is the same
+      (its hash is the 0.2 hash of that run, not the one stored).
+    * 2 and later (tlsph 0.2): unchanged.
+
+    Applying it to data that is already current changes nothing. ``schema_version`` may be a numpy integer (an
+    HDF5 attribute).
+    """
+    try:  # an int, or numpy's, as h5py reads an attribute
+        version = None if isinstance(schema_version, bool) else operator.index(schema_version)
+    except TypeError:
+        version = None
+    if version is None or version < 1:
+        raise InputError("schema_version", schema_version, "must be a positive integer (1: tlsph 0.1)")
+    out = copy.deepcopy(data)
+    if version >= 2 or not isinstance(out, dict):
+        return out
+    out = _without_none(out)
+    solver = out.get("solver")
+    method = _method_of(solver)
+    if method in SOLVERS:
+        accepted = set(accepted_keys(SOLVERS[method]))
+        out["solver"] = {k: v for k, v in solver.items() if k in accepted}
+    return out

@@ -1,0 +1,192 @@
+"""What a user reads when a config is wrong: pydantic's errors as :class:`~tlsph.errors.InputError`, and the
+checks between keys that a single field cannot express.
+
+Every message names the key as written in TOML (``solver.lambda``, ``output.times.1``), the value, and what is
+allowed: the full interval of a bounded number, the keys a section accepts, the method a solver key belongs to.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from pydantic import BaseModel, ValidationError
+from pydantic.fields import FieldInfo
+
+from tlsph.config.schema import (
+    DEFAULT_METHOD, SECTION_MODELS, SECTIONS, SOLVERS, Config, SPHSolver, accepted_keys,
+)
+from tlsph.elasticity import elastic_constants, wave_speed
+from tlsph.errors import InputError, InputErrors
+
+_BOUND_ERRORS = ("greater_than", "greater_than_equal", "less_than", "less_than_equal")
+
+
+def pretty_msg(msg: str) -> str:
+    return msg.replace("Input should be", "must be").replace("Value error, ", "")
+
+
+def _model_of(loc: list[str]) -> tuple[type[BaseModel] | None, list[str]]:
+    """The section model a pydantic ``loc`` points into and the loc with the union tag removed.
+
+    Errors inside ``[solver]`` carry the method as a tag, ``('solver', 'fe', 'av_alpha')``; the user wrote
+    ``solver.av_alpha``.
+    """
+    if loc and loc[0] == "solver" and len(loc) > 1 and loc[1] in SOLVERS:
+        return SOLVERS[loc[1]], [loc[0], *loc[2:]]
+    if loc and loc[0] in SECTION_MODELS:
+        return SECTION_MODELS[loc[0]], loc
+    return None, loc
+
+
+def _field(model: type[BaseModel], key: str) -> FieldInfo | None:
+    return model.model_fields.get(key) or next((f for f in model.model_fields.values() if f.alias == key), None)
+
+
+def allowed_range(model: type[BaseModel] | None, loc: list[str]) -> str | None:
+    """The full allowed interval of a bounded numeric key, e.g. ``0 < solver.cfl <= 1``."""
+    if model is None or len(loc) != 2:
+        return None
+    f = _field(model, loc[1])
+    if f is None:
+        return None
+    lo = hi = ""
+    for m in f.metadata:
+        for attr, text in (("gt", "{} < "), ("ge", "{} <= ")):
+            if getattr(m, attr, None) is not None:
+                lo = text.format(getattr(m, attr))
+        for attr, text in (("lt", " < {}"), ("le", " <= {}")):
+            if getattr(m, attr, None) is not None:
+                hi = text.format(getattr(m, attr))
+    if not (lo or hi):
+        return None
+    return f"{lo}{'.'.join(loc)}{hi}"
+
+
+def _methods_text() -> str:
+    names = [repr(m) for m in SOLVERS]
+    return " or ".join(names) if len(names) < 3 else ", ".join(names[:-1]) + " or " + names[-1]
+
+
+def _extra_key(model: type[BaseModel] | None, loc: list[str], value: Any) -> InputError:
+    key = ".".join(loc)
+    sec = loc[0] if len(loc) > 1 else None
+    if sec == "solver" and model is not None:
+        method = model.model_fields["method"].default
+        allowed = ", ".join(accepted_keys(model))
+        owners = [m for m, cls in SOLVERS.items() if m != method and _field(cls, loc[1]) is not None]
+        if owners:
+            which = " or ".join(f"solver.method = {m!r}" for m in owners)
+            return InputError(key, value, f"applies to {which} only; with method {method!r}, [solver] accepts: "
+                                          f"{allowed}")
+        return InputError(key, value, f"unknown key; with method {method!r}, [solver] accepts: {allowed}")
+    if sec in SECTION_MODELS:
+        allowed = ", ".join(accepted_keys(SECTION_MODELS[sec]))
+        return InputError(key, value, f"unknown key; [{sec}] accepts: {allowed}")
+    return InputError(key, value, f"unknown key; a config has the sections {', '.join(SECTIONS)}")
+
+
+def errors_from_pydantic(err: ValidationError) -> InputErrors:
+    """One :class:`InputError` per pydantic error, keys as written in TOML."""
+    out: list[InputError] = []
+    for e in err.errors():
+        raw = [str(p) for p in e["loc"] if not str(p).startswith("function-")]
+        model, loc = _model_of(raw)
+        value = e.get("input")
+        if e["type"] == "extra_forbidden":
+            out.append(_extra_key(model, loc, value))
+            continue
+        if e["type"] in ("union_tag_invalid", "union_tag_not_found") and loc == ["solver"]:
+            method = value.get("method", DEFAULT_METHOD) if isinstance(value, dict) else value
+            out.append(InputError("solver.method", method, f"must be {_methods_text()}"))
+            continue
+        if isinstance(value, dict):
+            value = "{...}"
+        key = ".".join(loc) if loc else "config"
+        msg = pretty_msg(e["msg"])
+        rng = allowed_range(model, loc) if e["type"] in _BOUND_ERRORS else None
+        out.append(InputError(key, value, f"{msg} (allowed: {rng})" if rng else msg))
+    return InputErrors(out)
+
+
+# -- checks between keys ----------------------------------------------------------------------------------------------
+
+
+def check_relations(cfg: Config) -> None:
+    """Checks between keys that a single field cannot express; raise :class:`InputErrors`."""
+    errs: list[InputError] = []
+    m, s, g, o = cfg.material, cfg.solver, cfg.geometry, cfg.output
+    if m.eps_f <= m.eps_i:
+        errs.append(InputError("material.eps_f", m.eps_f, f"must be greater than material.eps_i = {m.eps_i}"))
+    if isinstance(s, SPHSolver):
+        if s.h is not None and s.lambda_ is not None:
+            errs.append(InputError("solver.h", s.h, f"give solver.h or solver.lambda, not both (lambda = {s.lambda_})"))
+        elif s.h is None and s.lambda_ is None:
+            errs.append(InputError("solver.h", None,
+                                   "method 'sph' needs exactly one of solver.h [mm] or solver.lambda"))
+        else:  # exactly one given: check h >= dp
+            dp = g.length / g.n_x
+            if s.h is not None and s.h < dp * (1 - 1e-12):
+                errs.append(InputError("solver.h", s.h, f"must be >= dp = length/n_x = {dp:.6g} mm"))
+            elif s.lambda_ is not None and s.lambda_ < 1 - 1e-12:
+                errs.append(InputError("solver.lambda", s.lambda_, "must be >= 1 (h >= dp)"))
+    elif g.dimension != 1:
+        errs.append(InputError("geometry.dimension", g.dimension,
+                               "method 'fe' is the 1D uniaxial-strain bar: must be 1"))
+    if not o.times:
+        errs.append(InputError("output.times", o.times, "must list at least one time"))
+    for t in o.times:
+        if not (math.isfinite(t) and 0 <= t <= o.end_time):
+            errs.append(InputError("output.times", o.times, f"each time must lie in [0, end_time = {o.end_time}]"))
+            break
+    if not any(abs(t - o.report_time) < 1e-12 for t in o.times):
+        errs.append(InputError("output.report_time", o.report_time, f"must be one of output.times = {o.times}"))
+    if not errs:
+        errs.extend(check_scales(cfg))
+    if errs:
+        raise InputErrors(errs)
+
+
+def _positive_finite(*values: float) -> bool:
+    return all(math.isfinite(v) and v > 0 for v in values)
+
+
+def check_scales(cfg: Config) -> list[InputError]:
+    """Finite inputs whose derived scales (modulus, wave speed, spacing, time step) overflow or vanish.
+
+    Plain float arithmetic may overflow to ``inf`` or underflow to 0 without an exception, or raise an
+    :class:`ArithmeticError` (a division by an underflowed 0): both count as out of range here.
+    """
+    g, m, s = cfg.geometry, cfg.material, cfg.solver
+    physical = "use values in a physical range (units mm, tonne, s, MPa)"
+    try:
+        M = elastic_constants(m.young, m.poisson)[2]
+    except ArithmeticError:
+        M = math.inf
+    if not _positive_finite(M):
+        return [InputError("material.young", m.young, f"with material.poisson = {m.poisson:g} the P-wave modulus "
+                           f"M = E(1-nu)/((1+nu)(1-2nu)) must be finite and positive; {physical}")]
+    try:
+        c_e = wave_speed(M, m.density)
+    except ArithmeticError:
+        c_e = math.inf
+    if not _positive_finite(c_e):
+        return [InputError("material.density", m.density, f"with M = {M:g} MPa the wave speed c_e = sqrt(M/rho) "
+                           f"must be finite and positive; {physical}")]
+    try:
+        dp = g.length / g.n_x
+        if isinstance(s, SPHSolver):
+            h = s.h if s.h is not None else s.lambda_ * dp
+        else:
+            h = dp
+        section = (g.n_t * dp) ** (g.dimension - 1)
+        t_c = (g.length / 2) / c_e
+        dt = s.cfl * dp / c_e
+        ok = _positive_finite(dp, h, section, t_c, dt, cfg.output.end_time * t_c / dt)
+    except ArithmeticError:
+        ok = False
+    if not ok:
+        return [InputError("geometry.length", g.length, f"with geometry.n_x = {g.n_x} and c_e = {c_e:g} mm/s the "
+                           "particle spacing, cross-section, L/c_e and time step must be finite and positive; "
+                           f"{physical}")]
+    return []

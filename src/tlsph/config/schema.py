@@ -1,0 +1,186 @@
+"""The config schema: one pydantic model per TOML section, and the :class:`Config` that holds them.
+
+``[solver]`` is a union told apart by ``method``: :class:`SPHSolver` (``method = "sph"``, also when ``method`` is
+left out) or :class:`FESolver` (``method = "fe"``). Each accepts only its own keys, so a key of the other method
+is refused instead of being silently ignored, and ``tlsph show`` lists only the keys that apply.
+
+Hashes changed with tlsph 0.2.0: the hash covers only what changes results (geometry, material, load and the
+keys of the solver that runs), no longer the output section (times, strides, VTK) nor the keys of the other
+method, so a config hashed by tlsph 0.1 has another hash under 0.2.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from typing import Annotated, Any, Literal, Union
+
+import tomli_w
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
+
+SECTIONS = ("geometry", "material", "load", "solver", "output")
+METHODS = ("sph", "fe")
+DEFAULT_METHOD = "sph"  # a [solver] table without ``method`` is SPH
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, populate_by_name=True)
+
+
+class Geometry(_Section):
+    """The bar: 2L = ``length`` along x, a square section of ``n_t`` particles across (2D/3D)."""
+
+    dimension: Literal[1, 2, 3] = Field(1, description="1, 2 or 3 spatial dimensions (FE is 1D)")
+    n_x: int = Field(201, ge=3, le=50_000_000, description="particles or elements along the free bar [-L, L]")
+    n_t: int = Field(1, ge=1, le=1000, description="particles through the thickness (2D/3D); 1 in 1D")
+    length: float = Field(200.0, gt=0, description="length 2L of the free bar [mm]")
+    driven_thickness: float = Field(
+        2.0, gt=0, le=20, description="thickness of each driven end layer, in units of h (SPH); at least 2 by default"
+    )
+    symmetry_planes: Literal["all", "lower", "none"] = Field(
+        "all", description="SPH 2D/3D: mirror planes on all long faces, on y=-a (and z=-a) only, or none"
+    )
+    lateral_motion: Literal["restricted", "free"] = Field(
+        "restricted", description="SPH 2D/3D: restrict lateral motion (uniaxial strain, the paper's) or not"
+    )
+
+
+class Material(_Section):
+    """Table 4-1 of the paper (Vignjevic et al. 2014)."""
+
+    model: Literal["elastic", "damage-linear"] = Field("damage-linear", description="constitutive model")
+    density: float = Field(1.55e-9, gt=0, description="rho [tonne/mm^3]")
+    young: float = Field(70800.0, gt=0, description="Young's modulus E [MPa]")
+    poisson: float = Field(0.125, gt=-1, lt=0.5, description="Poisson's ratio nu")
+    eps_i: float = Field(0.022, gt=0, description="damage initiation strain (peak stress) [-]")
+    eps_f: float = Field(0.060, gt=0, description="critical failure strain (zero stress) [-]")
+    compression_damage: bool = Field(
+        False, description="true: the paper's literal law, (1 - omega) also in compression; false: tension only"
+    )
+
+
+class Load(_Section):
+    velocity: float = Field(1.0e5, gt=0, description="speed v at which each end is pulled outward [mm/s]")
+    ramp_time: float = Field(0.0, ge=0, le=1, description="linear ramp of the end velocity, in L/c_e (0: a step)")
+
+
+class Output(_Section):
+    times: list[float] = Field([0.5, 1.0, 1.5, 2.0], description="profile output times [L/c_e]")
+    report_time: float = Field(1.5, ge=0, description="time of profile.csv and the summary [L/c_e]")
+    end_time: float = Field(2.0, gt=0, le=1000, description="end of the run [L/c_e]")
+    history_stride: int = Field(1, ge=1, description="record the history every this many steps")
+    vtk: bool | None = Field(None, description="write particles.vtkhdf for ParaView (default: on in 2D/3D)")
+
+
+class SPHSolver(_Section):
+    """``[solver]`` with ``method = "sph"``: Total-Lagrangian SPH."""
+
+    method: Literal["sph"] = Field("sph", description="Total-Lagrangian SPH or explicit FE")
+    cfl: float = Field(0.8, gt=0, le=1, description="fraction of the stable step (default sph 0.8, fe 0.9)")
+    h: float | None = Field(None, gt=0, description="smoothing length [mm] (SPH; give h or lambda, not both)")
+    lambda_: float | None = Field(None, alias="lambda", gt=0, description="h / dp (SPH)")
+    kernel: Literal["cubic", "wendland"] = Field("cubic", description="SPH kernel, support radius 2h")
+    regularisation: Literal["none"] = Field("none", description="explicit nonlocal regularisation (none yet)")
+    # Stabilisation defaults (docs/sph.md): the least that keeps the particle-scale energy of the
+    # 3D elastic bar from growing over 10 L/c_e, at a numerical dissipation well below that of damage.
+    av_alpha: float = Field(0.1, ge=0, le=10,
+                            description="Monaghan artificial viscosity, linear term (SPH); 0.1 damps ringing, 0 = off")
+    av_beta: float = Field(0.0, ge=0, le=10,
+                           description="Monaghan artificial viscosity, quadratic term (SPH); for shocks, none here")
+    hourglass: float = Field(1.0, ge=0, le=100,
+                             description="zero-energy-mode (hourglass) control coefficient (SPH); 0 = off")
+    xsph: float = Field(0.0, ge=0, le=1,
+                        description="XSPH factor (SPH); moves positions only, F is from velocities; 0 = off")
+
+
+class FESolver(_Section):
+    """``[solver]`` with ``method = "fe"``: explicit FE with two-node elements (1D)."""
+
+    method: Literal["fe"] = Field("fe", description="Total-Lagrangian SPH or explicit FE")
+    cfl: float = Field(0.9, gt=0, le=1, description="fraction of the stable step (default sph 0.8, fe 0.9)")
+    regularisation: Literal["none"] = Field("none", description="explicit nonlocal regularisation (none yet)")
+    bulk_viscosity: bool = Field(True, description="DYNA3D-type bulk viscosity (FE)")
+    bulk_q1: float = Field(1.5, ge=0, le=10, description="quadratic bulk viscosity coefficient (FE)")
+    bulk_q2: float = Field(0.06, ge=0, le=10, description="linear bulk viscosity coefficient (FE)")
+    bulk_viscosity_in_tension: bool = Field(False, description="apply bulk viscosity in tension too (FE)")
+
+
+SOLVERS: dict[str, type[_Section]] = {"sph": SPHSolver, "fe": FESolver}
+DEFAULT_CFL: dict[str, float] = {m: cls.model_fields["cfl"].default for m, cls in SOLVERS.items()}
+
+
+def solver_method(value: Any) -> Any:
+    """The discriminator of ``[solver]``: its ``method`` (``"sph"`` when absent), of a table or a solver model.
+
+    A value that is not a table is sent to :class:`SPHSolver`, whose error (``must be a valid dictionary``) is
+    the one to report; a method that is not a string is returned as is and refused as an unknown tag.
+    """
+    if isinstance(value, dict):
+        m = value.get("method", DEFAULT_METHOD)
+        return m if isinstance(m, str) else repr(m)
+    return getattr(value, "method", DEFAULT_METHOD)
+
+
+Solver = Annotated[
+    Union[Annotated[SPHSolver, Tag("sph")], Annotated[FESolver, Tag("fe")]],
+    Discriminator(solver_method),
+]
+
+
+def accepted_keys(model: type[BaseModel]) -> list[str]:
+    """The keys a section accepts, as written in TOML (``lambda``, not ``lambda_``)."""
+    return [f.alias or n for n, f in model.model_fields.items()]
+
+
+class Config(BaseModel):
+    """A complete, validated run description. Build with :func:`load_config` or :func:`make_config`."""
+
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+
+    case: str | None = None
+    description: str = ""
+    geometry: Geometry = Field(default_factory=Geometry)
+    material: Material = Field(default_factory=Material)
+    load: Load = Field(default_factory=Load)
+    solver: Solver = Field(default_factory=SPHSolver)
+    output: Output = Field(default_factory=Output)
+
+    @model_validator(mode="after")
+    def _resolve(self) -> "Config":
+        # Defaults that depend on other keys are filled in here, so the stored config is complete.
+        if self.geometry.dimension == 1 or self.solver.method == "fe":
+            self.geometry.n_t = 1
+        if self.output.vtk is None:
+            self.output.vtk = self.geometry.dimension > 1
+        return self
+
+    # -- serialisation -----------------------------------------------------------------------------------
+    def as_dict(self) -> dict[str, Any]:
+        """The resolved config as nested plain data, keys as written in TOML (``lambda``, not ``lambda_``)."""
+        return self.model_dump(by_alias=True)
+
+    def physics_dict(self) -> dict[str, Any]:
+        """What changes results: :meth:`as_dict` without ``case``, ``description`` and the ``output`` section."""
+        d = self.as_dict()
+        for k in ("case", "description", "output"):
+            d.pop(k, None)
+        return d
+
+    def to_toml(self) -> str:
+        d = self.as_dict()
+        for sec in SECTIONS:
+            d[sec] = {k: v for k, v in d[sec].items() if v is not None}
+        d = {k: v for k, v in d.items() if v is not None and v != ""}
+        return tomli_w.dumps(d)
+
+    @property
+    def hash(self) -> str:
+        """SHA-256 (first 16 hex digits) of :meth:`physics_dict`: case name, description and output do not enter."""
+        s = json.dumps(self.physics_dict(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(s.encode()).hexdigest()[:16]
+
+
+SECTION_MODELS: dict[str, type[_Section]] = {
+    "geometry": Geometry, "material": Material, "load": Load, "output": Output,
+}
+"""The models of the sections with one model; ``solver`` has one per method (:data:`SOLVERS`)."""

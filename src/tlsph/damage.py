@@ -1,0 +1,180 @@
+"""Damage laws as objects: the history variable kappa, the damage omega(kappa), its softening curve and energy.
+
+A law is a small frozen object with validated parameters (:class:`LinearSoftening`, eq. 4-2 of Vignjevic et al.
+2014, is the first; :class:`NoDamage` is the elastic material). The compiled kernels do not see the object: they
+take its :class:`LawParams` tuple and call one compiled point update, :func:`point_update`, shared by the tensor
+and the uniaxial material loops. The only branch on the kind of law sits in :func:`omega_of`, here; adding a law
+touches this module (a class, a code, a branch of :func:`omega_of`) and its tests.
+
+The point update is driven by an explicit *driving strain* (the equivalent strain of the law), separate from the
+strain that sets the stress: the local model passes the largest principal strain of the point itself, a nonlocal
+model the weighted average of its neighbours' (Pijaudier-Cabot & Bazant 1987).
+
+    kappa^{n+1} = max(kappa^n, e_drive),     omega^{n+1} = max(omega^n, omega(kappa^{n+1}))
+
+Units: strains dimensionless, moduli in MPa, energy densities in mJ/mm^3 (= MPa).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar, NamedTuple
+
+import tlsph._numba  # noqa: F401  (threading layer, before any kernel runs)
+import numba as nb
+import numpy as np
+
+from tlsph.errors import InputError
+
+# law codes of the compiled kernels (LawParams.code)
+NONE = 0
+LINEAR_SOFTENING = 1
+
+
+class LawParams(NamedTuple):
+    """What the compiled kernels know of a law: its code, two parameters, and where (1 - omega) acts."""
+
+    code: int  # NONE or LINEAR_SOFTENING
+    p0: float  # LinearSoftening: eps_i
+    p1: float  # LinearSoftening: eps_f
+    compression: bool  # True: (1 - omega) in compression too (the paper's literal law); False: tension only
+
+
+@nb.njit(cache=True, inline="always")
+def is_active(law) -> bool:
+    """Whether the law has a history at all (the elastic material has none: kappa and omega stay 0)."""
+    return law.code != NONE
+
+
+@nb.njit(cache=True, inline="always")
+def omega_of(law, kappa: float) -> float:
+    """omega(kappa) of the law. Linear softening, eq. (4-2): eps_f (kappa - eps_i) / (kappa (eps_f - eps_i)) for
+    eps_i < kappa < eps_f, 0 below eps_i, 1 from eps_f on."""
+    if law.code == LINEAR_SOFTENING:
+        eps_i = law.p0
+        eps_f = law.p1
+        if kappa <= eps_i:
+            return 0.0
+        if kappa >= eps_f:
+            return 1.0
+        return eps_f * (kappa - eps_i) / (kappa * (eps_f - eps_i))
+    return 0.0
+
+
+@nb.njit(cache=True, inline="always")
+def point_update(law, kappa: float, omega: float, drive: float):
+    """(kappa, omega) after one step driven by the equivalent strain ``drive``; both never decrease."""
+    if not is_active(law):
+        return kappa, omega
+    k = kappa
+    if drive > k:
+        k = drive
+    w = omega_of(law, k)
+    if w < omega:
+        w = omega
+    return k, w
+
+
+@nb.njit(cache=True, inline="always")
+def stress_factor(law, omega: float, opening: bool) -> float:
+    """The factor (1 - omega) on the stress where damage acts: always with compression damage, else only where
+    the strain opens the crack (tr eps > 0, in uniaxial strain eps > 0)."""
+    if law.compression or opening:
+        return 1.0 - omega
+    return 1.0
+
+
+@nb.njit(cache=True)
+def _omega_array(law, kappa, out):
+    for i in range(kappa.shape[0]):
+        out[i] = omega_of(law, kappa[i])
+
+
+class DamageLaw:
+    """Base of the damage laws: ``name`` (the config's ``material.model``), :meth:`params` for the kernels."""
+
+    name: ClassVar[str]
+    code: ClassVar[int]
+
+    @classmethod
+    def from_material(cls, material) -> "DamageLaw":
+        """The law with the parameters of a validated ``[material]`` section."""
+        return cls()
+
+    def params(self, compression: bool = False) -> LawParams:
+        raise NotImplementedError
+
+    def omega(self, kappa) -> np.ndarray:
+        """omega(kappa), vectorised, through the same compiled function the solvers use."""
+        k = np.atleast_1d(np.asarray(kappa, dtype=float))
+        out = np.empty_like(k)
+        _omega_array(self.params(), k, out)
+        return out
+
+    def softening_curve(self, eps, M: float) -> np.ndarray:
+        """Uniaxial-strain stress on the monotonic loading path (eps = kappa) [MPa]."""
+        e = np.asarray(eps, dtype=float)
+        return (1.0 - self.omega(np.maximum(e, 0.0)).reshape(e.shape)) * M * e
+
+    def fracture_energy_density(self, M: float) -> float:
+        """Energy per unit volume dissipated from virgin to full damage [mJ/mm^3]."""
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class NoDamage(DamageLaw):
+    """The elastic material: no history, omega = 0."""
+
+    name: ClassVar[str] = "elastic"
+    code: ClassVar[int] = NONE
+
+    def params(self, compression: bool = False) -> LawParams:
+        return LawParams(NONE, 0.0, 0.0, bool(compression))
+
+    def fracture_energy_density(self, M: float) -> float:
+        return float("inf")
+
+
+@dataclass(frozen=True)
+class LinearSoftening(DamageLaw):
+    """Linear strain softening (Vignjevic et al. 2014, eqs. 4-1, 4-2): stress M eps up to ``eps_i``, then linear
+    to zero at ``eps_f``; secant unloading; g_f = 1/2 M eps_i eps_f."""
+
+    eps_i: float
+    eps_f: float
+    name: ClassVar[str] = "damage-linear"
+    code: ClassVar[int] = LINEAR_SOFTENING
+
+    def __post_init__(self):
+        if not (self.eps_i > 0):
+            raise InputError("material.eps_i", self.eps_i, "must be > 0")
+        if not (self.eps_f > self.eps_i):
+            raise InputError("material.eps_f", self.eps_f, f"must be greater than material.eps_i = {self.eps_i}")
+
+    @classmethod
+    def from_material(cls, material) -> "LinearSoftening":
+        return cls(material.eps_i, material.eps_f)
+
+    def params(self, compression: bool = False) -> LawParams:
+        return LawParams(LINEAR_SOFTENING, float(self.eps_i), float(self.eps_f), bool(compression))
+
+    def softening_curve(self, eps, M: float) -> np.ndarray:
+        """Closed form: M eps up to eps_i, M eps_i (eps_f - eps)/(eps_f - eps_i) to eps_f, zero beyond."""
+        eps = np.asarray(eps, dtype=float)
+        ei, ef = self.eps_i, self.eps_f
+        return np.where(eps <= ei, M * eps, np.where(eps < ef, M * ei * (ef - eps) / (ef - ei), 0.0))
+
+    def fracture_energy_density(self, M: float) -> float:
+        return 0.5 * M * self.eps_i * self.eps_f
+
+
+LAWS: dict[str, type[DamageLaw]] = {"elastic": NoDamage, "damage-linear": LinearSoftening}
+
+
+def law_from_material(material) -> DamageLaw:
+    """The law of a validated ``[material]`` section (``material.model`` names it)."""
+    try:
+        cls = LAWS[material.model]
+    except KeyError:
+        raise InputError("material.model", material.model, f"must be one of {', '.join(LAWS)}") from None
+    return cls.from_material(material)

@@ -1,0 +1,157 @@
+"""Observers of a bar run: the history, the axis profiles, the particle snapshots and the progress callback.
+
+They are what knows the bar (the integrator does not): times in units of L/c_e, energies per mm^2 of
+cross-section, the axial components of momentum and impulse, the axis profile and its measures
+(:mod:`tlsph.measures`). Each looks at a kicked state (u^n, v^{n-1/2}, v^{n+1/2} at t^n; see
+:func:`tlsph.integrate.run`), and ``data()``/``restore()`` carry what it accumulated, so that a saved state with its
+observers' data continues a run exactly.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import time
+from typing import Any, Callable
+
+import numpy as np
+
+from tlsph import measures as ms
+from tlsph.errors import SimulationError
+from tlsph.integrate import CentralDifference, Event, State
+
+HISTORY_ENERGIES = (  # history key: ledger entry of CentralDifference.energies (absent channels book 0)
+    ("external_work", "external_work"), ("kinetic", "kinetic"), ("elastic", "elastic"),
+    ("dissipated_damage", "dissipated_damage"), ("dissipated_viscosity", "viscosity"),
+    ("stabilisation_work", "stabilisation"), ("balance_error", "balance_error"),
+)
+
+
+def mid_velocity(state: State) -> np.ndarray:
+    """v^n = (v^{n-1/2} + v^{n+1/2}) / 2 of a kicked state."""
+    return 0.5 * (state.v + state.v_half)
+
+
+def history_measures(M: float, weight: float) -> Callable[[dict], dict]:
+    """The history scalars of an axis profile: centre strain and stress, damage widths, crack opening."""
+
+    def f(ax: dict) -> dict:
+        w = ms.widths(ax["x"], ax["omega"])
+        return {
+            "centre_strain": ms.centre_value(ax["x"], ax["eps"]),
+            "centre_stress": ms.centre_value(ax["x"], ax["sigma"]),
+            "peak_damage": w["peak_damage"],
+            "width_1pct": w["width_1pct"],
+            "width_half": w["width_half"],
+            "width_full": w["width_full"],
+            "crack_opening": ms.crack_opening(ax["eps"], ax["sigma"], M, weight),
+        }
+
+    return f
+
+
+class History:
+    """One row every ``stride`` steps (and at output times and the end): time [s], time_c [L/c_e], the energy
+    ledger per mm^2 of ``section`` [mJ/mm^2], axial momentum and impulse per mm^2, and the measures of the axis
+    profile. A non-finite energy balance stops the run as failed."""
+
+    name = "history"
+
+    def __init__(self, model, section: float, t_c: float, stride: int, measures: Callable[[dict], dict]):
+        self.model, self.section, self.t_c, self.stride, self.measures = model, section, t_c, stride, measures
+        keys = ("time", "time_c") + tuple(k for k, _ in HISTORY_ENERGIES) + ("momentum", "impulse")
+        self.rows: dict[str, list] = {k: [] for k in keys}
+
+    def observe(self, integ: CentralDifference, state: State, ev: Event) -> None:
+        if not (state.step % self.stride == 0 or ev.output is not None or ev.end):
+            return
+        e = integ.energies(state)
+        if not math.isfinite(e["balance_error"]):
+            raise SimulationError(f"energies became non-finite at step {state.step}, "
+                                  f"t = {state.t / self.t_c:.4f} L/c_e")
+        s, t, rows = self.section, state.t, self.rows
+        rows["time"].append(t)
+        rows["time_c"].append(t / self.t_c)
+        for key, entry in HISTORY_ENERGIES:
+            rows[key].append(e.get(entry, 0.0) / s)
+        rows["momentum"].append(float(integ.momentum(state)[0]) / s)
+        rows["impulse"].append(float(integ.impulse(state)[0]) / s)
+        ax = self.model.axis(state.material, state.u, mid_velocity(state), state.x)
+        for k, val in self.measures(ax).items():
+            rows.setdefault(k, []).append(val)
+
+    def history(self) -> dict[str, np.ndarray]:
+        return {k: np.asarray(v, dtype=float) for k, v in self.rows.items()}
+
+    def data(self) -> Any:
+        return copy.deepcopy(self.rows)
+
+    def restore(self, data: Any) -> None:
+        self.rows = copy.deepcopy(data)
+
+    def costs(self, n: int, n_axis: int) -> tuple[float, float]:
+        """(bytes, flops) of one recorded row: kinetic energy, momentum, the energy sums, the mid-step velocity,
+        the axis profile and its measures."""
+        return 80 * n + 56 * n + 32 * n + 72 * n + 600 * n_axis, 11 * n + 3 * n + 4 * n + 3 * n + 50 * n_axis
+
+
+class Profiles:
+    """The axis profile at each output time: a list of (t [s], fields)."""
+
+    name = "profiles"
+
+    def __init__(self, model):
+        self.model = model
+        self.items: list[tuple[float, dict]] = []
+
+    def observe(self, integ: CentralDifference, state: State, ev: Event) -> None:
+        if ev.output is not None:
+            self.items.append((state.t, self.model.axis(state.material, state.u, mid_velocity(state), state.x)))
+
+    def data(self) -> Any:
+        return copy.deepcopy(self.items)
+
+    def restore(self, data: Any) -> None:
+        self.items = copy.deepcopy(data)
+
+
+class Snapshots:
+    """Every particle's fields at each output time (``model.snapshot``), for the ParaView file."""
+
+    name = "snapshots"
+
+    def __init__(self, model):
+        self.model = model
+        self.items: list[tuple[float, dict]] = []
+
+    def observe(self, integ: CentralDifference, state: State, ev: Event) -> None:
+        if ev.output is not None:
+            self.items.append((state.t, self.model.snapshot(state.material, state.u, mid_velocity(state), state.x)))
+
+    def data(self) -> Any:
+        return copy.deepcopy(self.items)
+
+    def restore(self, data: Any) -> None:
+        self.items = copy.deepcopy(data)
+
+
+class Progress:
+    """Calls ``callback(t / t_c, step)`` about every ``every`` seconds of wall time, and at the end."""
+
+    name = "progress"
+
+    def __init__(self, callback: Callable[[float, int], None], t_c: float, every: float = 0.2):
+        self.callback, self.t_c, self.every = callback, t_c, every
+        self._last = time.perf_counter()
+
+    def observe(self, integ: CentralDifference, state: State, ev: Event) -> None:
+        now = time.perf_counter()
+        if ev.end or now - self._last > self.every:
+            self.callback(state.t / self.t_c, state.step)
+            self._last = now
+
+    def data(self) -> Any:
+        return None
+
+    def restore(self, data: Any) -> None:
+        pass
