@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from tlsph.analytic import Bar
-from tlsph.config import derive, load_config
+from tlsph.config import load_config
 from tlsph.geometry import FREE
 from tlsph import integrate
 from tlsph.integrate import Event

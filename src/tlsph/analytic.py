@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tlsph.config import derive
+
 
 @dataclass(frozen=True)
 class Bar:
@@ -55,8 +57,6 @@ class Bar:
 
     @classmethod
     def from_config(cls, cfg) -> "Bar":
-        from tlsph.config import derive
-
         d = derive(cfg)
         eps_i = cfg.material.eps_i if cfg.material.model == "damage-linear" else None
         return cls(L=d.L, rho=cfg.material.density, M=d.M, v=cfg.load.velocity, eps_i=eps_i)

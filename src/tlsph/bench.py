@@ -32,25 +32,34 @@ the measured copy bandwidth and dense matrix-product (OpenBLAS dgemm) rate of th
 
 from __future__ import annotations
 
+import dataclasses
+import importlib.metadata as md
+import importlib.util
 import json
 import math
 import os
 import platform
 import subprocess
 import sys
+import tempfile
 import time
-import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
 import numba
 import numpy as np
+from rich.console import Console
+from rich.table import Table
 
-from tlsph import _numba, integrate, runner
+from tlsph import _numba, integrate, kernels, materials, runner
 from tlsph.config import load_config
+from tlsph.errors import InputError
+from tlsph.fe import solver as fe_solver
 from tlsph.integrate import Schedule
 from tlsph.observers import History
+from tlsph.results import git_commit
+from tlsph.sph import equations, neighbours
 
 RESULT_MARK = "TLSPH_BENCH_RESULT "
 SCHEMA = 1
@@ -161,14 +170,10 @@ def machine_info() -> dict[str, Any]:
         info["nominal_gflops_per_core"] = round(info["cpu_mhz"] / 1000 * per_cycle, 1)
         info["nominal_flops_per_cycle"] = per_cycle
     try:
-        import importlib.metadata as md
-
         info["versions"] = {p: md.version(p) for p in ("tlsph", "numpy", "scipy", "numba")}
     except Exception:  # noqa: BLE001  (an uninstalled package: versions are informative only)
         info["versions"] = {}
     try:
-        from tlsph.results import git_commit
-
         info["commit"] = git_commit()
     except Exception:  # noqa: BLE001
         info["commit"] = None
@@ -252,11 +257,7 @@ def _others(start: tuple[float, float, float], end: tuple[float, float, float]) 
 
 def _cache_stats() -> tuple[int, int]:
     """numba on-disk cache hits and misses (compilations) of tlsph's kernels in this process."""
-    import numba
 
-    from tlsph import integrate, kernels, materials
-    from tlsph.fe import solver as fe_solver
-    from tlsph.sph import equations, neighbours
 
     hits = misses = 0
     for mod in (integrate, kernels, materials, fe_solver, equations, neighbours):
@@ -456,9 +457,6 @@ def _profile_child(job: dict) -> dict:
 
 
 def _hardware_child(job: dict) -> dict:
-    import numba
-    import numpy as np
-
     threads = int(job["threads"])
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
 
@@ -579,8 +577,6 @@ def run_hardware(threads: int, mbytes: int = 400) -> dict:
 
 
 def run_jit_cold(method: str, dimension: int) -> dict:
-    import tempfile
-
     with tempfile.TemporaryDirectory(prefix="tlsph-numba-cold-") as tmp:
         out = _spawn({"mode": "jit_cold", "method": method, "dimension": dimension}, 1,
                      env_extra={"NUMBA_CACHE_DIR": tmp})
@@ -590,7 +586,6 @@ def run_jit_cold(method: str, dimension: int) -> dict:
 
 def _lammps_module():
     """benchmarks/lammps/run_lammps.py of the source tree, or None (an installed package has no benchmarks/)."""
-    import importlib.util
 
     path = Path(__file__).resolve().parents[2] / "benchmarks" / "lammps" / "run_lammps.py"
     if not path.is_file():
@@ -622,8 +617,6 @@ def _floors(rows: list[dict], hardware: dict) -> None:
 
 
 def parse_threads(text: str | None) -> list[int]:
-    from tlsph.errors import InputError
-
     if text is None:
         return [1, 2]
     try:
@@ -748,9 +741,6 @@ def print_table(result: dict, file=None) -> None:
     file = file or sys.stdout
     head, body = table_rows(result)
     if file.isatty():
-        from rich.console import Console
-        from rich.table import Table
-
         t = Table(title="tlsph bench" + (" (quick)" if result["meta"].get("quick") else ""))
         for i, h in enumerate(head):
             t.add_column(h, justify="left" if i < 2 else "right")
@@ -1105,7 +1095,6 @@ def _write_atomic(path: str | Path, text: str) -> None:
 def main(quick: bool = False, json_path: str | None = None, threads: str | None = None,
          markdown: str | None = None, from_json: str | None = None) -> int:
     """``tlsph bench``: run the suite (or read ``from_json``), print the table, write JSON and/or Markdown."""
-    from tlsph.errors import InputError
 
     if from_json is not None:
         try:

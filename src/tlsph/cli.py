@@ -8,8 +8,11 @@ solver code (they answer in well under 2 s).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
+
+from tlsph.errors import InputError, InputErrors
 
 EXIT_INPUT = 2
 EXIT_FAILED = 1
@@ -63,13 +66,10 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    import os
-
     # numpy's BLAS must not start threads of its own: they fight numba's workers for the cores (a 3D step ran
     # 2.7x slower). Set before numpy is imported; the user's own setting wins.
     for var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")
-    from tlsph.errors import InputError, InputErrors
 
     args = _parser().parse_args(argv)
     try:
@@ -92,8 +92,6 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         # output piped into a program that stopped reading (e.g. `| head`): not an error of ours
-        import os
-
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
 
@@ -131,8 +129,6 @@ def _cmd_cases(args) -> int:
         return 0
     names = cases.names(args.group)
     if not names:
-        from tlsph.errors import InputError
-
         groups = sorted({c.group for c in cases.REGISTRY.values()})
         raise InputError("--group", args.group, f"must be one of {', '.join(groups)}")
     width = max(len(n) for n in names)

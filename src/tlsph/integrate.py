@@ -359,7 +359,9 @@ class Event:
 
 class Observer(Protocol):
     """Looks at each kicked state; may raise :class:`SimulationError` to stop the run as failed. ``data()``
-    returns what it accumulated (picklable) and ``restore(data)`` puts it back, so a saved run can continue."""
+    returns what it accumulated (picklable) and ``restore(data)`` puts it back, so a saved run can continue.
+    An observer may also have ``after_step(integ, state)``, called after each completed step with the state
+    between steps (the state a run continues from: where a checkpoint is taken)."""
 
     name: str
 
@@ -387,6 +389,7 @@ def run(integ: CentralDifference, state: State, schedule: Schedule, observers: l
     next_out = sum(1 for o in outs if o < state.t - tol)
     status, error = "complete", None
     tick = integ.timer
+    after = [ob for ob in observers if hasattr(ob, "after_step")]
     try:
         while True:
             at_end = state.t >= t_end - tol or (schedule.max_steps is not None and state.step >= schedule.max_steps)
@@ -416,6 +419,8 @@ def run(integ: CentralDifference, state: State, schedule: Schedule, observers: l
             if at_end:
                 break
             integ.advance(state, dt)
+            for ob in after:
+                ob.after_step(integ, state)
     except KeyboardInterrupt:
         status, error = "interrupted", "interrupted by the user (KeyboardInterrupt)"
     except SimulationError as e:

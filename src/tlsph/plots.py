@@ -20,7 +20,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib import colormaps
 from matplotlib.figure import Figure
+
+from tlsph.analytic import Bar
+from tlsph.config import derive, load_config
+from tlsph.damage import law_from_material
+from tlsph.vtk import read_vtkhdf
 
 DPI = 150
 SOLUTIONS = {False: ("(a) elastic", "C0", "-"), True: ("(b) local softening", "C3", "--")}
@@ -55,9 +61,6 @@ def _save(fig: Figure, path: str | Path) -> Path:
 
 
 def _bar(cfg):
-    from tlsph.analytic import Bar
-    from tlsph.config import load_config
-
     return Bar.from_config(load_config("fe-101") if cfg is None else cfg)
 
 
@@ -159,7 +162,6 @@ def exact_figures(out_dir: str | Path, cfg=None, t_over_tc: float = 1.5) -> list
 
 def run_label(res) -> str:
     """'3D, dp = 0.995 mm, lambda = 1.3, h = 1.29 mm' (SPH) or 'FE, n = 101, dx = 1.98 mm'."""
-    from tlsph.config import derive
 
     cfg = res.config
     d = derive(cfg)
@@ -169,8 +171,6 @@ def run_label(res) -> str:
 
 
 def _exact_bar(results):
-    from tlsph.analytic import Bar
-
     return Bar.from_config(results[0].config)
 
 
@@ -178,8 +178,6 @@ def centre_stress_strain_png(results, path, title: str = "", log_strain: bool = 
     """Stress against strain of the centre point over the run, with the material's loading curve
     (the paper's Figs. 11, 18, 25, 32); left the whole run (``log_strain`` for FE, whose central element strains
     to many times eps_f), right a zoom on 0 <= eps <= 1.5 eps_f."""
-    from tlsph.config import derive
-    from tlsph.damage import law_from_material
 
     cfg = results[0].config
     d = derive(cfg)
@@ -286,9 +284,7 @@ def particles_png(runs, path, time_c: float = 1.5, half_window: float = 15.0, ti
     ``runs``: list of (label, particles.vtkhdf path). Shown: the particles of the mid-plane z ~ 0 within
     |x| < ``half_window`` mm, in their current positions, at the output time closest to ``time_c``.
     """
-    from matplotlib import colormaps
 
-    from tlsph.vtk import read_vtkhdf
 
     fig = Figure(figsize=(10, 1.2 + 1.5 * len(runs)), dpi=DPI, layout="constrained")
     axs = np.atleast_1d(fig.subplots(len(runs), 1, sharex=True))

@@ -15,12 +15,19 @@ import base64
 import datetime
 import html as _html
 import math
+import os
 import platform
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from tlsph import __version__
+from tlsph.config import derive, load_config
+from tlsph.plan import EXPERIMENTS, EXTRA_2D, VELOCITIES, canonical, experiment_cases
+from tlsph.results import git_commit, load_result, write_text_atomic
 
 HOLDS, PARTLY, FAILS, NOT_JUDGED = "holds", "partly", "does not hold", "not judged"
 FE_MESHES = (31, 101, 151, 201, 401, 801)
@@ -254,8 +261,6 @@ def judge_dissipation(fe: dict[int, dict], exp3: dict[str, list[dict]]) -> Verdi
 
 
 def _load(folder: Path):
-    from tlsph.results import load_result
-
     try:
         return load_result(folder)
     except (OSError, KeyError, ValueError):
@@ -265,7 +270,6 @@ def _load(folder: Path):
 def gather(root: Path, quick: bool, extra: bool = False):
     """Read the runs of a reproduction: FE (mesh -> Result) and SPH (case -> Result) per velocity; ``extra`` adds
     the 2D runs, which are not part of the paper's experiments (the run table shows them, no rule uses them)."""
-    from tlsph.plan import EXPERIMENTS, EXTRA_2D, VELOCITIES, canonical, experiment_cases
 
     fe: dict[str, dict[int, Any]] = {}
     sph: dict[str, dict[str, Any]] = {}
@@ -291,7 +295,6 @@ def gather(root: Path, quick: bool, extra: bool = False):
 
 def verdicts_for(fe: dict[int, Any], sph: dict[str, Any], vel: str, dims) -> list[Verdict]:
     """All the rules for one velocity, from loaded results."""
-    from tlsph.plan import VELOCITIES, experiment_cases
 
     prefix = VELOCITIES[vel]
     S = {n: r.summary for n, r in sph.items()}
@@ -398,14 +401,11 @@ class Doc:
 
 
 def _relpath(p: Path, start: Path) -> str:
-    import os
-
     return os.path.relpath(p, start)
 
 
 def _inline(text: str) -> str:
     """Markdown-lite for HTML: escape, then **bold** and `code`."""
-    import re
 
     t = _html.escape(text)
     t = re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", t)
@@ -437,11 +437,6 @@ def _verdict_label(v: str) -> str:
 
 
 def build(root: Path, quick: bool = False, fe_numbers: dict | None = None, wall_s: float | None = None) -> Doc:
-    from tlsph import __version__
-    from tlsph.config import derive, load_config
-    from tlsph.plan import EXPERIMENTS, VELOCITIES
-    from tlsph.results import git_commit
-
     fe, sph = gather(root, quick)
     dims = (1,) if quick else (1, 3)
     doc = Doc(root)
@@ -521,7 +516,6 @@ def build(root: Path, quick: bool = False, fe_numbers: dict | None = None, wall_
 def write(root: str | Path, quick: bool = False, fe_numbers: dict | None = None,
           wall_s: float | None = None) -> tuple[Path, Path]:
     """Write ``<root>/report/report.md`` and ``report.html``; returns their paths."""
-    from tlsph.results import write_text_atomic
 
     root = Path(root)
     out = root / "report"

@@ -15,12 +15,19 @@ threads.
 
 from __future__ import annotations
 
+import multiprocessing as mp
 import os
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
-from tlsph import cases
+from tlsph import plots, report
+from tlsph.config import load_config
+from tlsph.errors import InputError
+from tlsph.mesh_study import mesh_study
+from tlsph.results import load_result
+from tlsph.runner import is_complete, prepare_out, run_cached, threads, work_size
 from tlsph.plan import EXPERIMENTS, PAPER_FIGS, VELOCITIES, canonical, experiment_cases, sph_plan
 
 def _log(msg: str) -> None:
@@ -30,8 +37,6 @@ def _log(msg: str) -> None:
 def _worker(case: str, folder: str, n_threads: int) -> tuple[str, str, float, bool]:
     """Run (or reuse) one case in a worker process; returns (case, status, wall s, reused)."""
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    from tlsph.config import load_config
-    from tlsph.runner import is_complete, run_cached, threads
 
     cfg = load_config(case)
     reused = is_complete(folder, cfg)
@@ -43,8 +48,6 @@ def _worker(case: str, folder: str, n_threads: int) -> tuple[str, str, float, bo
 
 def run_sph(names: list[str], root: Path, jobs: int = 1) -> dict[str, str]:
     """Run every case into ``root/<case>`` (largest first), reusing complete folders; returns case -> status."""
-    from tlsph.config import load_config
-    from tlsph.runner import work_size
 
     order = sorted(names, key=lambda n: -work_size(load_config(n)))
     ncores = os.cpu_count() or 1
@@ -61,8 +64,6 @@ def run_sph(names: list[str], root: Path, jobs: int = 1) -> dict[str, str]:
             statuses[case] = status
             line(k, case, status, wall, reused)
         return statuses
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
 
     per = max(1, ncores // jobs)
     with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
@@ -76,8 +77,6 @@ def run_sph(names: list[str], root: Path, jobs: int = 1) -> dict[str, str]:
 
 def experiment_figures(exp: str, dim: int, velocity: str, sph_root: Path, fig_root: Path) -> list[Path]:
     """The figures of one experiment (one dimension, one velocity) from its stored runs."""
-    from tlsph import plots
-    from tlsph.results import load_result
 
     names = [canonical(n) for n in experiment_cases(exp, dim, velocity)]
     results = [load_result(sph_root / n) for n in names]
@@ -105,11 +104,6 @@ def experiment_figures(exp: str, dim: int, velocity: str, sph_root: Path, fig_ro
 
 
 def main(out: str | Path = "runs", quick: bool = False, jobs: int = 1) -> int:
-    from tlsph import plots
-    from tlsph.errors import InputError
-    from tlsph.mesh_study import mesh_study
-    from tlsph.runner import prepare_out
-
     if jobs < 1:
         raise InputError("--jobs", jobs, "must be a positive integer")
     t0 = time.perf_counter()
@@ -131,7 +125,6 @@ def main(out: str | Path = "runs", quick: bool = False, jobs: int = 1) -> int:
                     continue
                 fig_paths += experiment_figures(exp, dim, vel, root / "sph", root / "figures")
     _log(f"SPH experiments: {len(statuses)} runs, {len(fig_paths)} figures in {root / 'figures'}")
-    from tlsph import report
 
     md, html = report.write(root, quick=quick, fe_numbers=fe, wall_s=time.perf_counter() - t0)
     _log(f"report: {md} and {html}")

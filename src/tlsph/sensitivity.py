@@ -14,7 +14,10 @@ import sys
 import time
 from pathlib import Path
 
+from tlsph import __version__
 from tlsph.config import load_config
+from tlsph.results import git_commit, write_text_atomic
+from tlsph.runner import run_cached
 
 CASES = ("sph-1d-201", "sph-3d-151")
 BASE = {"solver.h": 2.5, "output.vtk": False}
@@ -43,7 +46,6 @@ def _folder(case: str, ov: dict) -> str:
 
 def study(out: str | Path, cases=CASES, progress=print) -> list[dict]:
     """Run (or reuse) every variation; returns one row per (case, variation) with the summary values."""
-    from tlsph.runner import run_cached
 
     rows = []
     for case in cases:
@@ -70,9 +72,6 @@ def _defaults_text() -> str:
 
 
 def markdown(rows: list[dict]) -> str:
-    from tlsph import __version__
-    from tlsph.results import git_commit
-
     lines = [
         "# SPH sensitivity to the numerical terms",
         "",
@@ -110,8 +109,6 @@ def markdown(rows: list[dict]) -> str:
 
 
 def main(out: str = "runs/sensitivity", doc: str = "docs/sph-sensitivity.md", quick: bool = False) -> int:
-    from tlsph.results import write_text_atomic
-
     cases = CASES[:1] if quick else CASES
     rows = study(out, cases, progress=lambda s: print(s, file=sys.stderr, flush=True))
     text = markdown(rows)

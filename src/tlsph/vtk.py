@@ -39,6 +39,7 @@ from typing import Any
 import h5py
 import numpy as np
 
+from tlsph.config import derive
 from tlsph.results import atomic_path
 
 VERSION = (2, 2)  # VTKHDF 2.0: temporal PolyData; 2.2: data outside /VTKHDF officially ignored
@@ -65,7 +66,6 @@ _COMPRESS: dict[str, Any] = {"compression": "gzip", "compression_opts": 4, "shuf
 def _t_c(cfg) -> float | None:
     if cfg is None:
         return None
-    from tlsph.config import derive
 
     return float(derive(cfg).t_c)
 
