@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 
 import h5py
 import numpy as np
@@ -15,6 +16,7 @@ from hypothesis import strategies as st
 from tlsph import measures as ms
 from tlsph import results, runner
 from tlsph.config import derive, load_config
+from tlsph.errors import InputError
 from tlsph.results import HISTORY_KEYS, PROFILE_COLUMNS, SUMMARY_KEYS, Profile, Result
 
 # -- a real run, shared by the tests of this module (about a second) -------------------------------------------------
@@ -300,6 +302,55 @@ def test_run_removes_a_stale_summary_before_starting(tmp_path, monkeypatch):
         runner.run("sph-1d-101", out=tmp_path)
     assert seen == {"summary_during_run": False}
     assert not (tmp_path / "summary.json").exists()
+
+
+# -- versions: a 0.1 folder is read, a newer schema refused, reuse checks the outputs ------------------------------
+
+V1_SOLVER = {  # the [solver] table as tlsph 0.1 stored it: every key of both methods, unused ones null
+    "method": "sph", "cfl": 0.8, "h": None, "lambda": 1.3, "kernel": "cubic", "regularisation": "none",
+    "av_alpha": 0.1, "av_beta": 0.0, "hourglass": 1.0, "xsph": 0.0, "bulk_viscosity": True, "bulk_q1": 1.5,
+    "bulk_q2": 0.06, "bulk_viscosity_in_tension": False,
+}
+
+
+def _as_v1(folder):
+    """Rewrite a result.h5 as tlsph 0.1 wrote it (schema 1, the 0.1 [solver] table)."""
+    with h5py.File(folder / "result.h5", "r+") as f:
+        f.attrs["schema_version"] = 1
+        data = json.loads(f["config"].attrs["json"])
+        data["solver"] = {**V1_SOLVER, "cfl": data["solver"]["cfl"]}
+        f["config"].attrs["json"] = json.dumps(data)
+
+
+def test_a_0_1_folder_is_read(tmp_path, elastic_run):
+    res, out = elastic_run
+    shutil.copytree(out, tmp_path / "v1")
+    _as_v1(tmp_path / "v1")
+    old = results.load_result(tmp_path / "v1")
+    assert old.config == res.config and old.config.hash == res.config.hash
+    np.testing.assert_array_equal(old.history["external_work"], res.history["external_work"])
+
+
+def test_a_newer_schema_is_refused(tmp_path, elastic_run):
+    _, out = elastic_run
+    shutil.copytree(out, tmp_path / "new")
+    with h5py.File(tmp_path / "new" / "result.h5", "r+") as f:
+        f.attrs["schema_version"] = results.SCHEMA_VERSION + 1
+    with pytest.raises(InputError, match="schema"):
+        results.load_result(tmp_path / "new")
+
+
+def test_reuse_needs_the_same_outputs(tmp_path):
+    """The hash leaves the [output] keys out; a folder is reused only for the outputs it holds."""
+    out = tmp_path / "fe-31"
+    first = runner.run_cached("fe-31", None, out)
+    assert runner.is_complete(out, load_config("fe-31"))
+    other = load_config("fe-31", {"output.times": [0.5, 1.0, 1.5], "output.end_time": 1.5})
+    assert other.hash == first.config.hash
+    assert not runner.is_complete(out, other)
+    again = runner.run_cached(other, None, out)
+    assert [p.time_c for p in again.profiles] == pytest.approx([0.5, 1.0, 1.5], rel=1e-12)
+    assert again.summary["steps"] < first.summary["steps"]
 
 
 # -- damage widths on profiles whose answer is known -----------------------------------------------------------------

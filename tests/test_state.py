@@ -4,6 +4,8 @@ with a freshly built model ends bit for bit where an uninterrupted run ends; the
 from __future__ import annotations
 
 import dataclasses
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -175,3 +177,13 @@ def test_integrator_knows_no_bar():
     assert np.ptp(total) < 1e-2 * total[0]
     assert abs(rows[-1][2]) < 0.02 * 1.0 / omega  # back near the start after one period
     assert set(e[0]) == {"external_work", "kinetic", "elastic", "dissipated_damage", "balance_error"}
+
+
+def test_architecture_doc_example_runs():
+    """The code block of docs/architecture.md runs as printed."""
+    text = (Path(__file__).resolve().parents[1] / "docs" / "architecture.md").read_text()
+    code = re.search(r"```python\n(.*?)```", text, re.S).group(1)
+    ns: dict = {}
+    exec(compile(code, "docs/architecture.md", "exec"), ns)
+    assert ns["info"].status == "complete"
+    assert ns["state"].t == pytest.approx(ns["p"].schedule.end, rel=1e-12)

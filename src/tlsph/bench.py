@@ -382,15 +382,10 @@ def _case_child(job: dict) -> dict:
     others = _others(busy0, _cpu_busy())
     history_s = _history_cost(sim)
     hwm = _status_kb("VmHWM") or 0.0
-    counts = model.counts
+    counts, info = model.counts, model.info
     med = float(np.median(loops))
-    if method == "sph":
-        particles = counts["n_free"] + counts["n_driven"]
-        pairs = counts["n_pairs"]
-        pair_bytes = model.pair_bytes
-        image_pairs = model.nb.n_image_pairs
-    else:
-        particles, pairs, pair_bytes, image_pairs = model.n, 0, 0, 0
+    particles = counts["n_free"] + counts["n_driven"] if method == "sph" else model.n
+    pairs, pair_bytes, image_pairs = counts["n_pairs"], info["pair_bytes"], info["image_pairs"]
     costs = kernel_costs(sim)
     row = {
         "case": job["name"], "method": method, "dimension": dim, "particles": int(particles),
@@ -405,8 +400,7 @@ def _case_child(job: dict) -> dict:
         "spec": job["spec"], "overrides": job["overrides"], "note": job.get("note", ""),
         "repeats": len(loops), "loop_s_all": loops, "step_s_median": med / steps,
         "ns_per_particle_step": med / (steps * particles) * 1e9,
-        "elements": int(getattr(model, "ne", 0)) or None, "image_pairs": int(image_pairs),
-        "lambda": float(model.h / model.dp) if method == "sph" else None,
+        "elements": info["elements"], "image_pairs": int(image_pairs), "lambda": info["lambda"],
         "history_s_per_step": history_s,
         "jit_cache_hits": hits, "jit_cache_misses": misses,
         "rss_base_mb": rss_base / 1024, "rss_after_setup_mb": (rss_setup - rss_base) / 1024,
@@ -446,7 +440,7 @@ def _profile_child(job: dict) -> dict:
                for k, v in times.items()}
     model = sim.model
     return {"case": job["name"], "threads": threads, "steps": steps, "particles": int(model.n),
-            "pairs": int(model.nb.n_pairs) if hasattr(model, "nb") else 0,
+            "pairs": int(model.counts["n_pairs"]),
             "step_s": float(np.median(totals)), "step_s_min": float(np.min(totals)),
             "integrate_run_step_s": min(loop_s, loop2_s) / steps,
             "kernels_s": sum(k["median_s"] for k in kernels.values()),

@@ -85,7 +85,7 @@ def check_memory(cfg: Config) -> None:
         n = d.n_particles
         need = estimate_pairs(n, g.dimension, d.lam) * (BYTES_PER_PAIR + 48) + n * 600
     else:
-        need = (g.n_x + 1) * 600
+        need = d.n_particles * 600
     avail = _available_memory()
     if avail is not None and need > 0.8 * avail:
         raise InputError(

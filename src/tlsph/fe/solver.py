@@ -176,6 +176,11 @@ class FEModel:
     def counts(self) -> dict[str, int]:
         return {"n_free": self.n - 2, "n_driven": 2, "n_ghost": 0, "n_pairs": 0}
 
+    @property
+    def info(self) -> dict[str, float | int | None]:
+        """What the benchmark reports of the model (see :attr:`tlsph.sph.solver.SPHModel.info`)."""
+        return {"pair_bytes": 0, "image_pairs": 0, "lambda": None, "elements": self.ne}
+
     def costs(self) -> dict[str, tuple[float, float]]:
         """(bytes, flops) of each kernel of one step, named as in the profile (approximate, +-30 %)."""
         ne, n = float(self.ne), float(self.n)

@@ -182,9 +182,11 @@ class SPHModel:
                 "n_pairs": self.nb.n_pairs}
 
     @property
-    def pair_bytes(self) -> int:
-        """Bytes of the per-pair arrays (neighbour list and stabilisation weights)."""
-        return self.nb.nbytes + self.kw.nbytes + self.dwr.nbytes
+    def info(self) -> dict[str, float | int | None]:
+        """What the benchmark reports of the model: bytes of the per-pair arrays (neighbour list and stabilisation
+        weights), image pair entries, h / dp, elements (None)."""
+        return {"pair_bytes": self.nb.nbytes + self.kw.nbytes + self.dwr.nbytes,
+                "image_pairs": self.nb.n_image_pairs, "lambda": self.h / self.dp, "elements": None}
 
     def costs(self) -> dict[str, tuple[float, float]]:
         """(bytes, flops) of each kernel of one step, named as in the profile.

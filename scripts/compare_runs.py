@@ -1,0 +1,82 @@
+"""Compare two trees of run folders (e.g. `runs/` of `make reproduce` before and after a refactor), bit for bit.
+
+    python scripts/compare_runs.py OLD_RUNS NEW_RUNS
+
+For every folder holding a summary.json under OLD_RUNS (sph/<case>, fe/runs/<name>, ...), the folder of the same
+relative path under NEW_RUNS must exist and hold: a profile.csv with the same bytes; a summary.json whose numbers
+are equal (the provenance and timing keys, which a refactor changes by design, are listed and skipped); a result.h5
+whose history and profile arrays are equal element for element. Prints one line per folder and a total; exits 1
+on any difference. A refactor or an optimisation that changes no result passes this.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+SKIP = {"wall_s", "setup_s", "commit", "tlsph_version", "schema_version", "config_hash", "numpy_version",
+        "numba_version"}
+
+
+def _arrays(h5: Path) -> dict[str, np.ndarray]:
+    out = {}
+    with h5py.File(h5, "r") as f:
+        for k, v in f["history"].items():
+            out[f"history/{k}"] = np.asarray(v)
+        for g in f["profiles"]:
+            for k, v in f["profiles"][g].items():
+                out[f"profiles/{g}/{k}"] = np.asarray(v)
+            out[f"profiles/{g}/@time"] = np.asarray(f["profiles"][g].attrs["time"])
+    return out
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    return a.shape == b.shape and bool(np.all((a == b) | (np.isnan(a) & np.isnan(b))))
+
+
+def compare(old: Path, new: Path) -> list[str]:
+    problems = []
+    if not new.is_dir():
+        return ["missing"]
+    so = json.loads((old / "summary.json").read_text())
+    sn = json.loads((new / "summary.json").read_text())
+    for k in sorted(set(so) | set(sn)):
+        if k in SKIP:
+            continue
+        if so.get(k) != sn.get(k):
+            problems.append(f"summary {k}: {so.get(k)!r} -> {sn.get(k)!r}")
+    po, pn = old / "profile.csv", new / "profile.csv"
+    if po.is_file() != pn.is_file() or (po.is_file() and po.read_bytes() != pn.read_bytes()):
+        problems.append("profile.csv differs")
+    ao, an = _arrays(old / "result.h5"), _arrays(new / "result.h5")
+    for k in sorted(set(ao) | set(an)):
+        if k not in ao or k not in an:
+            problems.append(f"result.h5 {k}: only in {'old' if k in ao else 'new'}")
+        elif not _same(ao[k], an[k]):
+            problems.append(f"result.h5 {k} differs")
+    return problems
+
+
+def main(argv: list[str]) -> int:
+    old_root, new_root = Path(argv[0]), Path(argv[1])
+    folders = sorted(p.parent for p in old_root.rglob("summary.json"))
+    bad = 0
+    for f in folders:
+        rel = f.relative_to(old_root)
+        problems = compare(f, new_root / rel)
+        n_arrays = len(_arrays(f / "result.h5")) if (f / "result.h5").is_file() else 0
+        print(f"{'ok  ' if not problems else 'DIFF'} {rel} ({n_arrays} arrays)")
+        for p in problems[:10]:
+            print(f"       {p}")
+        bad += bool(problems)
+    print(f"{len(folders) - bad} of {len(folders)} run folders identical (summaries without {sorted(SKIP)}, "
+          "profile.csv bytes, every history and profile array of result.h5)")
+    return 1 if bad or not folders else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
