@@ -21,7 +21,7 @@ import numpy as np
 
 from tlsph import __version__, integrate, measures as ms, vtk
 from tlsph.build import Problem, build
-from tlsph.config import Config, derive, load_config
+from tlsph.config import Config, Derived, derive, load_config
 from tlsph.errors import InputError
 from tlsph.fe.solver import FEModel
 from tlsph.integrate import CentralDifference, State
@@ -77,9 +77,9 @@ def observers_for(p: Problem, model, progress: Callable[[float, int], None] | No
     return obs
 
 
-def check_memory(cfg: Config) -> None:
+def check_memory(cfg: Config, d: Derived | None = None) -> None:
     """Refuse, with a clear message, a problem whose neighbour list would not fit in the available memory."""
-    d = derive(cfg)
+    d = d or derive(cfg)
     g = cfg.geometry
     if cfg.solver.method == "sph":
         n = d.n_particles
@@ -138,13 +138,12 @@ def result_of(cfg: Config, sim: Simulation, info: integrate.RunInfo, setup_s: fl
     snaps = next((o.items for o in sim.observers if isinstance(o, Snapshots)), [])
     profiles = [Profile(t, t / t_c, ax) for t, ax in prof.items]
     history = hist.history()
-    summary = make_summary(cfg, sim.model, info, history, profiles, setup_s, wall_s)
+    summary = make_summary(cfg, sim.problem.derived, sim.model, info, history, profiles, setup_s, wall_s)
     return Result(cfg, summary, history, profiles, snapshots=list(snaps))
 
 
-def make_summary(cfg: Config, model, info: integrate.RunInfo, h: dict[str, np.ndarray], profiles: list[Profile],
-                 setup_s: float, wall_s: float) -> dict[str, Any]:
-    d = derive(cfg)
+def make_summary(cfg: Config, d: Derived, model, info: integrate.RunInfo, h: dict[str, np.ndarray],
+                 profiles: list[Profile], setup_s: float, wall_s: float) -> dict[str, Any]:
     sph = cfg.solver.method == "sph"
     s: dict[str, Any] = {"schema_version": SCHEMA_VERSION, "status": info.status}
     s.update(versions())
@@ -189,23 +188,23 @@ def make_summary(cfg: Config, model, info: integrate.RunInfo, h: dict[str, np.nd
 SERIAL_BELOW_PAIRS = 100_000  # per-step pair (or element) count below which one numba thread is faster
 
 
-def work_size(cfg: Config) -> int:
+def work_size(cfg: Config, d: Derived | None = None) -> int:
     """Pair interactions (SPH) or elements (FE) per step, estimated from the config."""
     if cfg.solver.method == "fe":
         return cfg.geometry.n_x
-    d = derive(cfg)
+    d = d or derive(cfg)
     return estimate_pairs(d.n_particles, cfg.geometry.dimension, d.lam)
 
 
 @contextlib.contextmanager
-def threads(n: int | None, cfg: Config | None = None):
+def threads(n: int | None, cfg: Config | None = None, d: Derived | None = None):
     """Run with ``n`` numba threads, restored afterwards; ``n = None`` picks one thread for small problems.
 
     A small run does ~10 microseconds of work per compiled kernel call; a parallel launch costs more than that
     and, on a loaded machine, can stall for ~0.5 ms (an 800-element FE run: 2-6 s on two threads, 0.25 s on one).
     """
     old = numba.get_num_threads()
-    if n is None and cfg is not None and work_size(cfg) < SERIAL_BELOW_PAIRS:
+    if n is None and cfg is not None and work_size(cfg, d) < SERIAL_BELOW_PAIRS:
         n = 1
     if n is not None:
         numba.set_num_threads(max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
@@ -268,11 +267,12 @@ def run(
     see :func:`threads`, else all).
     """
     cfg = load_config(spec, overrides)
-    check_memory(cfg)
+    d = derive(cfg)
+    check_memory(cfg, d)
     out_dir = prepare_out(out or default_out(cfg)) if write else None
     if out_dir is not None:
         clear_summary(out_dir)
-    with threads(n_threads, cfg):
+    with threads(n_threads, cfg, d):
         res, _ = simulate(cfg, progress)
     if out_dir is not None:
         if res.snapshots and cfg.output.vtk:

@@ -42,6 +42,7 @@ Python loop runs over elements.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import tlsph._numba  # noqa: F401  (threading layer, before any kernel runs)
 import numba as nb
@@ -54,9 +55,43 @@ from tlsph.integrate import Boundary, Timer
 from tlsph.materials import MaterialParams, PointState
 
 
+class BulkViscosity(NamedTuple):
+    """Parameters of :func:`_strain_viscosity` [mm, tonne/mm^3, mm/s]."""
+
+    dx: float
+    rho: float
+    c: float
+    q1: float
+    q2: float
+    on: bool
+    tension: bool
+
+
+class ElementRates(NamedTuple):
+    """Per-element arrays :func:`_strain_viscosity` reads and writes (n_elements,)."""
+
+    eps_prev: np.ndarray  # strain of the previous step (read)
+    eps: np.ndarray  # strain (written)
+    rate: np.ndarray  # strain rate (written)
+    sig_v: np.ndarray  # bulk-viscosity stress (written)
+
+
 @nb.njit(cache=True, parallel=True)
-def _strain_viscosity(u, eps_prev, eps, rate, sig_v, dx, dt, rho, c, q1, q2, visc, tension):
-    """Element strain, strain rate and bulk-viscosity stress; returns the critical step min_e l/(Q + sqrt(Q^2+c^2))."""
+def _strain_viscosity(u, er, bv, dt):
+    """Element strain, strain rate and bulk-viscosity stress; returns the critical step min_e l/(Q + sqrt(Q^2+c^2)).
+
+    ``er`` is the :class:`ElementRates` tuple, ``bv`` the :class:`BulkViscosity` parameters."""
+    eps_prev = er.eps_prev  # one attribute per statement (numba's parallel backend copies unpacked tuples)
+    eps = er.eps
+    rate = er.rate
+    sig_v = er.sig_v
+    dx = bv.dx
+    rho = bv.rho
+    c = bv.c
+    q1 = bv.q1
+    q2 = bv.q2
+    visc = bv.on
+    tension = bv.tension
     ne = eps.shape[0]
     inv_dx = 1.0 / dx
     dt_min = dx / c
@@ -119,6 +154,8 @@ class FEModel:
         self.v_dir[0, 0] = -velocity
         self.v_dir[-1, 0] = velocity
         self._law = material.law_params
+        self._bv = BulkViscosity(self.dx, self.rho, self.c_e, solver.bulk_q1, solver.bulk_q2, solver.bulk_viscosity,
+                                 solver.bulk_viscosity_in_tension)
         self.centres = self.mesh.centres
         self.n_axis = ne
 
@@ -145,10 +182,8 @@ class FEModel:
     def forces(self, ms: dict, u, v, x, t, dt, f, timer: Timer | None = None) -> None:
         """One evaluation of the step: f[0] (stress) and f[1] (bulk viscosity); ``timer(name)``, if given, is called
         after each kernel (profiling)."""
-        s = self.solver
-        ms["dt_crit"][0] = _strain_viscosity(u, ms["eps_prev"], ms["eps"], ms["rate"], ms["sig_v"], self.dx,
-                                             float(dt), self.rho, self.c_e, s.bulk_q1, s.bulk_q2, s.bulk_viscosity,
-                                             s.bulk_viscosity_in_tension)
+        er = ElementRates(ms["eps_prev"], ms["eps"], ms["rate"], ms["sig_v"])
+        ms["dt_crit"][0] = _strain_viscosity(u, er, self._bv, float(dt))
         if timer:
             timer("_strain_viscosity")
         materials.update_uniaxial(ms["eps"], materials.NO_DRIVE, self.point_state(ms), self.M, self._law)

@@ -37,6 +37,14 @@ def _outer_add(G, d0, d1, d2, w0, w1, w2):
             G[6] + d2 * w0, G[7] + d2 * w1, G[8] + d2 * w2)
 
 
+class KernelParams(NamedTuple):
+    """The kernel of a neighbour list: its code (:data:`tlsph.kernels.KERNELS`), dimension and h [mm]."""
+
+    kind: int
+    dim: int
+    h: float
+
+
 class StabParams(NamedTuple):
     """Parameters of :func:`stabilisation_forces` [mm, tonne/mm^3, mm/s, MPa]."""
 
@@ -144,8 +152,14 @@ def stress_forces(pairs, V, Q, f):
 
 
 @nb.njit(cache=True, parallel=True)
-def stabilisation_weights(indptr, dX, nbr, V, kind, dim, h, kw, dwr):
+def stabilisation_weights(pairs, V, kp, kw, dwr):
     """Per-entry weights of the stabilisation terms: kw = V_j W_ij / |X_ij|^2 and dwr = V_j (dW/dr)(r) / r."""
+    indptr = pairs.indptr  # one attribute per statement (see deformation_gradient)
+    nbr = pairs.nbr
+    dX = pairs.dX
+    kind = kp.kind
+    dim = kp.dim
+    h = kp.h
     n = indptr.shape[0] - 1
     for i in nb.prange(n):
         for k in range(indptr[i], indptr[i + 1]):
@@ -279,13 +293,20 @@ def divergence(indptr, nbr, code, w, Ainv, P, out):
 
 
 @nb.njit(cache=True, parallel=True)
-def xsph_velocity(indptr, nbr, code, dX, V, v, omega, kind, dim, h, eps, out):
+def xsph_velocity(pairs, V, v, omega, kp, eps, out):
     """XSPH velocity (Monaghan 1989): v_i + eps sum_j V_j (S v_j - v_i) W_ij (1 - w_i)(1 - w_j).
 
     In this Total-Lagrangian scheme it moves the particle positions only; F still comes from eq. (3-10) with
     the particle velocities, so XSPH changes the displayed displacement and the pair separations that the
-    artificial viscosity sees, not the strain.
+    artificial viscosity sees, not the strain. ``kp`` is the :class:`KernelParams` tuple.
     """
+    indptr = pairs.indptr  # one attribute per statement (see deformation_gradient)
+    nbr = pairs.nbr
+    code = pairs.code
+    dX = pairs.dX
+    kind = kp.kind
+    dim = kp.dim
+    h = kp.h
     n = indptr.shape[0] - 1
     for i in nb.prange(n):
         a0 = 0.0

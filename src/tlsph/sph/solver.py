@@ -47,6 +47,7 @@ class SPHModel:
         self.lat = lattice or bar_lattice(bar.length, bar.n_x, bar.dimension, bar.n_t, bar.n_driven_layers)
         self.nb = neighbours or build(self.lat, solver.h, solver.kernel, planes=bar.symmetry_planes)
         self.pairs = self.nb.pairs
+        self.kernel = equations.KernelParams(self.nb.kernel, self.nb.dim, self.nb.h)
         n = self.n = self.lat.n
         self.V = np.full(n, self.lat.volume)
         self.mass = material.density * self.V
@@ -77,8 +78,7 @@ class SPHModel:
         if solver.hourglass > 0 or solver.av_alpha > 0 or solver.av_beta > 0:
             self.kw = np.empty(nb_.n_pairs)
             self.dwr = np.empty(nb_.n_pairs)
-            equations.stabilisation_weights(nb_.indptr, nb_.dX, nb_.nbr, self.V, nb_.kernel, nb_.dim, nb_.h,
-                                            self.kw, self.dwr)
+            equations.stabilisation_weights(self.pairs, self.V, self.kernel, self.kw, self.dwr)
         if solver.hourglass > 0:
             bound = equations.hourglass_stiffness_bound(nb_.indptr, self.kw)
             self._dt_hourglass = 2.0 / np.sqrt(2.0 * solver.hourglass * material.M / material.density * bound)
@@ -124,8 +124,7 @@ class SPHModel:
         nb_, s = self.nb, self.solver
         omega = ms["omega"]
         if s.xsph > 0:
-            equations.xsph_velocity(nb_.indptr, nb_.nbr, nb_.code, nb_.dX, self.V, v, omega, nb_.kernel,
-                                    nb_.dim, nb_.h, s.xsph, self._vx)
+            equations.xsph_velocity(self.pairs, self.V, v, omega, self.kernel, s.xsph, self._vx)
             # XSPH smooths the free particles' motion only: the driven ones move exactly at +-v
             self._vx *= self.free
             self._vx += v * (1.0 - self.free)
