@@ -46,6 +46,7 @@ class SPHParams:
 @dataclass(frozen=True)
 class FEParams:
     cfl: float
+    regularisation: str  # none or nonlocal (the length is the material's)
     bulk_viscosity: bool
     bulk_q1: float
     bulk_q2: float
@@ -93,7 +94,7 @@ def build(cfg: Config) -> Problem:
     if s.method == "sph":
         solver: SPHParams | FEParams = SPHParams(d.h, s.kernel, s.cfl, s.av_alpha, s.av_beta, s.hourglass, s.xsph)
     else:
-        solver = FEParams(s.cfl, bool(s.bulk_viscosity), float(s.bulk_q1), float(s.bulk_q2),
+        solver = FEParams(s.cfl, s.regularisation, bool(s.bulk_viscosity), float(s.bulk_q1), float(s.bulk_q2),
                           bool(s.bulk_viscosity_in_tension))
     t_c = d.t_c
     schedule = Schedule(end=o.end_time * t_c, outputs=tuple(float(t) * t_c for t in o.times), tol=TIME_TOL * t_c,

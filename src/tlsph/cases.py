@@ -23,6 +23,15 @@ EXP2_LAMBDAS = (1.25, 2.25, 3.25)
 EXP3_H = 2.5  # mm; Table 4-2 prints "h = 25 mm", a typo for 2.5 mm (the text and Fig. 38 say 2.5 mm)
 
 
+NONLOCAL_MESHES = (201, 401, 801, 1601)
+NONLOCAL_LENGTHS = (1.0, 2.5, 5.0)  # mm
+
+
+def nonlocal_case(n: int, ell: float) -> str:
+    """The name of the nonlocal FE case with ``n`` elements and length ``ell`` mm, e.g. nl-fe-801-l2.5."""
+    return f"nl-fe-{n}-l{ell:g}"
+
+
 @dataclass(frozen=True)
 class Case:
     name: str
@@ -48,6 +57,11 @@ def _build() -> dict[str, Case]:
     for n in (31, 101, 151, 201):
         add(f"fe-{n}", "fe", f"explicit FE, {n} two-node elements (Figs. 11-17)",
             {"geometry": {"dimension": 1, "n_x": n}, "solver": {"method": "fe"}})
+    for n in NONLOCAL_MESHES:
+        for ell in NONLOCAL_LENGTHS:
+            add(nonlocal_case(n, ell), "nl-fe", f"explicit FE, {n} elements, nonlocal damage (gauss, l = {ell:g} mm)",
+                {"geometry": {"dimension": 1, "n_x": n}, "solver": {"method": "fe", "regularisation": "nonlocal"},
+                 "material": {"nonlocal_length": ell}})
     for dim in (1, 2, 3):
         for n in (101, 151, 201):
             sec = f" x {THICKNESS[n]}" * (dim - 1)

@@ -32,7 +32,7 @@ def _parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser("cases", help="list the built-in cases")
     c.add_argument("--markdown", action="store_true", help="print docs/cases.md")
-    c.add_argument("--group", default=None, help="only this group (fe, sph, exp1, exp2, exp3)")
+    c.add_argument("--group", default=None, help="only this group (fe, nl-fe, sph, exp1, exp2, exp3)")
 
     for name, helptext in (("show", "print the resolved config of a case or TOML file"),
                            ("run", "run a case or TOML file and write its result folder")):
@@ -168,6 +168,12 @@ def _cmd_show(args) -> int:
         print(f"# time step at most cfl * dx / c_e = {d.dt_max:.4g} s (bulk viscosity lowers it in compression); "
               f"{steps}")
         print(f"# nodes: {d.n_particles}; free: {d.n_free}; driven (the two ends): {d.n_driven}")
+        if d.nonlocal_length is not None:
+            m = cfg.material
+            extent = (f"kept for r <= {m.nonlocal_truncation:g} l" if m.nonlocal_weight == "gauss"
+                      else "R = sqrt(7) l")
+            print(f"# nonlocal damage: l = {d.nonlocal_length:g} mm = {d.l_over_dx:.4g} dx, weight "
+                  f"{m.nonlocal_weight} ({extent})")
     for line in _velocity_block(cfg, d):
         print(f"# {line}")
     return 0

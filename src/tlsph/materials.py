@@ -34,6 +34,7 @@ import numpy as np
 from tlsph import damage
 from tlsph.damage import DamageLaw, LawParams
 from tlsph.elasticity import elastic_constants, wave_speed
+from tlsph.regularisation import NonlocalParams
 
 
 class Elastic(NamedTuple):
@@ -66,6 +67,7 @@ class MaterialParams:
     M: float  # constrained (P-wave) modulus [MPa]
     law: DamageLaw
     compression_damage: bool
+    nonlocal_: NonlocalParams | None = None  # the characteristic length of nonlocal damage, when given
 
     @property
     def c_e(self) -> float:
@@ -83,8 +85,10 @@ class MaterialParams:
 
 def params_from_config(material) -> MaterialParams:
     lam, mu, M = elastic_constants(material.young, material.poisson)
+    nl = (NonlocalParams(material.nonlocal_length, material.nonlocal_weight, material.nonlocal_truncation)
+          if material.nonlocal_length is not None else None)
     return MaterialParams(material.density, lam, mu, M, damage.law_from_material(material),
-                          bool(material.compression_damage))
+                          bool(material.compression_damage), nl)
 
 
 def point_state(n: int, tensor: bool) -> PointState:

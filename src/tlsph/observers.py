@@ -76,6 +76,9 @@ class History:
             rows[key].append(e.get(entry, 0.0) / s)
         rows["momentum"].append(float(integ.momentum(state)[0]) / s)
         rows["impulse"].append(float(integ.impulse(state)[0]) / s)
+        if hasattr(self.model, "extra_energies"):
+            for k, val in self.model.extra_energies(state.material).items():
+                rows.setdefault(k, []).append(val / s)
         ax = self.model.axis(state.material, state.u, mid_velocity(state), state.x)
         for k, val in self.measures(ax).items():
             rows.setdefault(k, []).append(val)

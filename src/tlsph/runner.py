@@ -153,7 +153,7 @@ def make_summary(cfg: Config, d: Derived, model, info: integrate.RunInfo, h: dic
     s["case"] = cfg.case
     s.update(model.counts)
     s.update({"dp": d.dp, "h": d.h if sph else None, "lambda": d.lam if sph else None, "c_e": d.c_e, "v": d.v,
-              "report_time": cfg.output.report_time})
+              "report_time": cfg.output.report_time, "nonlocal_length": d.nonlocal_length})
     rep = next((p for p in profiles if abs(p.time_c - cfg.output.report_time) < 1e-9), None)
     keys = ("peak_damage", "width_1pct", "width_half", "width_full", "crack_opening", "centre_strain",
             "centre_stress", "dissipated_damage", "dissipated_numerical")
@@ -171,6 +171,8 @@ def make_summary(cfg: Config, d: Derived, model, info: integrate.RunInfo, h: dic
         s["external_work"] = float(h["external_work"][k])
         s["dissipated_viscosity"] = float(h["dissipated_viscosity"][k])
         s["stabilisation_work"] = float(h["stabilisation_work"][k])
+        if "dissipated_damage_Y" in h:
+            s["dissipated_damage_Y"] = float(h["dissipated_damage_Y"][k])
         s.update({c: w[c] for c in ("count_1pct", "count_half", "count_full")})
     if len(h.get("external_work", [])):
         wmax = float(np.max(np.abs(h["external_work"])))

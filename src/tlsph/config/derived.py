@@ -30,7 +30,13 @@ class Derived:
     n_driven: int  # SPH: particles of both driven ends; FE: the 2 end nodes
     n_particles: int  # n_free + n_driven: SPH particles or FE nodes (n_x + 1)
     section: float  # cross-section area [mm^2] (1 in 1D: energies per mm^2)
+    nonlocal_length: float | None = None  # l [mm] when the run uses nonlocal damage, else None
     warnings: list[str] = field(default_factory=list)
+
+    @property
+    def l_over_dx(self) -> float | None:
+        """l / dx of a nonlocal run (the resolution of the weight by the mesh), else None."""
+        return None if self.nonlocal_length is None else self.nonlocal_length / self.dp
 
     def velocity_lines(self, cfg: Config) -> list[str]:
         m = cfg.material
@@ -78,9 +84,14 @@ def derive(cfg: Config) -> Derived:
     v = cfg.load.velocity
     voc = v / c_e
     softens = voc < m.eps_i < 2 * voc
+    ell = m.nonlocal_length if s.regularisation == "nonlocal" else None
+    warnings = _warnings(cfg, voc, c_e, softens)
+    if ell is not None and ell < 2 * dp:
+        warnings.append(f"nonlocal length l = {ell:g} mm is {ell / dp:.3g} dx: the weight is not resolved by the mesh "
+                        f"(needs l >= 2 dx = {2 * dp:.4g} mm; use more elements)")
     return Derived(
         L=L, dp=dp, h=h, lam=lam, M=M, c_e=c_e, t_c=L / c_e, dt_max=s.cfl * h / c_e, v=v,
         v_over_c=voc, two_v_over_c=2 * voc, softens=softens, n_driven_layers=n_layers,
-        n_free=n_free, n_driven=n_driven, n_particles=n_free + n_driven, section=section,
-        warnings=_warnings(cfg, voc, c_e, softens),
+        n_free=n_free, n_driven=n_driven, n_particles=n_free + n_driven, section=section, nonlocal_length=ell,
+        warnings=warnings,
     )

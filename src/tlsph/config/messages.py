@@ -133,6 +133,18 @@ def check_relations(cfg: Config) -> None:
     elif g.dimension != 1:
         errs.append(InputError("geometry.dimension", g.dimension,
                                "method 'fe' is the 1D uniaxial-strain bar: must be 1"))
+    if s.regularisation == "nonlocal":
+        if isinstance(s, SPHSolver):
+            errs.append(InputError("solver.regularisation", s.regularisation,
+                                   "'nonlocal' is implemented for method 'fe' only (SPH regularises through its "
+                                   "kernel: set solver.h); allowed with method 'sph': 'none'"))
+        elif m.nonlocal_length is None:
+            errs.append(InputError("material.nonlocal_length", None,
+                                   "solver.regularisation = 'nonlocal' needs the characteristic length l [mm] "
+                                   "(a number > 0, e.g. 2.5)"))
+        elif m.nonlocal_length >= g.length:
+            errs.append(InputError("material.nonlocal_length", m.nonlocal_length,
+                                   f"must be shorter than the bar (geometry.length = {g.length:g} mm)"))
     if not o.times:
         errs.append(InputError("output.times", o.times, "must list at least one time"))
     for t in o.times:

@@ -57,6 +57,14 @@ class Material(_Section):
     compression_damage: bool = Field(
         False, description="true: the paper's literal law, (1 - omega) also in compression; false: tension only"
     )
+    nonlocal_length: float | None = Field(
+        None, gt=0, description="characteristic length l of nonlocal damage [mm]: the standard deviation of the "
+        "weight (used with solver.regularisation = 'nonlocal')")
+    nonlocal_weight: Literal["gauss", "bell"] = Field(
+        "gauss", description="nonlocal weight: gauss exp(-r^2/2l^2) (eq. 3-2), or bell (1 - r^2/R^2)^2, R = sqrt(7) l "
+        "(the same variance)")
+    nonlocal_truncation: float = Field(
+        3.0, gt=0, le=10, description="the gauss weight is kept for r <= this many l (cut-off inclusive)")
 
 
 class Load(_Section):
@@ -80,7 +88,8 @@ class SPHSolver(_Section):
     h: float | None = Field(None, gt=0, description="smoothing length [mm] (SPH; give h or lambda, not both)")
     lambda_: float | None = Field(None, alias="lambda", gt=0, description="h / dp (SPH)")
     kernel: Literal["cubic", "wendland"] = Field("cubic", description="SPH kernel, support radius 2h")
-    regularisation: Literal["none"] = Field("none", description="explicit nonlocal regularisation (none yet)")
+    regularisation: Literal["none", "nonlocal"] = Field(
+        "none", description="explicit regularisation: none (SPH regularises through its kernel; 'nonlocal' is FE only)")
     # Stabilisation defaults (docs/sph.md): the least that keeps the particle-scale energy of the
     # 3D elastic bar from growing over 10 L/c_e, at a numerical dissipation well below that of damage.
     av_alpha: float = Field(0.1, ge=0, le=10,
@@ -98,7 +107,9 @@ class FESolver(_Section):
 
     method: Literal["fe"] = Field("fe", description="Total-Lagrangian SPH or explicit FE")
     cfl: float = Field(0.9, gt=0, le=1, description="fraction of the stable step (default sph 0.8, fe 0.9)")
-    regularisation: Literal["none"] = Field("none", description="explicit nonlocal regularisation (none yet)")
+    regularisation: Literal["none", "nonlocal"] = Field(
+        "none", description="none: local damage; nonlocal: damage driven by the nonlocal equivalent strain "
+        "(Pijaudier-Cabot & Bazant 1987) of length material.nonlocal_length")
     bulk_viscosity: bool = Field(True, description="DYNA3D-type bulk viscosity (FE)")
     bulk_q1: float = Field(1.5, ge=0, le=10, description="quadratic bulk viscosity coefficient (FE)")
     bulk_q2: float = Field(0.06, ge=0, le=10, description="linear bulk viscosity coefficient (FE)")

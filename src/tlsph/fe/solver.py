@@ -48,7 +48,7 @@ import tlsph._numba  # noqa: F401  (threading layer, before any kernel runs)
 import numba as nb
 import numpy as np
 
-from tlsph import materials
+from tlsph import materials, regularisation
 from tlsph.build import BarParams, FEParams
 from tlsph.geometry import bar_mesh
 from tlsph.integrate import Boundary, Timer
@@ -154,6 +154,10 @@ class FEModel:
         self.v_dir[0, 0] = -velocity
         self.v_dir[-1, 0] = velocity
         self._law = material.law_params
+        # nonlocal damage: the normalised weights over the element centres, built once (O(n l / dx) entries)
+        self.nonlocal_ = material.nonlocal_ if solver.regularisation == "nonlocal" else None
+        self.weights = (regularisation.weights(self.mesh.centres, np.full(ne, self.dx), self.nonlocal_)
+                        if self.nonlocal_ is not None else None)
         self._bv = BulkViscosity(self.dx, self.rho, self.c_e, solver.bulk_q1, solver.bulk_q2, solver.bulk_viscosity,
                                  solver.bulk_viscosity_in_tension)
         self.centres = self.mesh.centres
@@ -167,9 +171,14 @@ class FEModel:
     def init_material(self) -> dict[str, np.ndarray]:
         ne = self.ne
         st = materials.point_state(ne, tensor=False)
-        return {"eps": np.zeros(ne), "eps_prev": st.eps, "sig": st.sig, "kappa": st.kappa, "omega": st.omega,
-                "U": st.U, "work": st.work, "rate": np.zeros(ne), "sig_v": np.zeros(ne),
-                "dt_crit": np.array([self.dx / self.c_e])}
+        ms = {"eps": np.zeros(ne), "eps_prev": st.eps, "sig": st.sig, "kappa": st.kappa, "omega": st.omega,
+              "U": st.U, "work": st.work, "rate": np.zeros(ne), "sig_v": np.zeros(ne),
+              "dt_crit": np.array([self.dx / self.c_e]),
+              # the Y d(omega) check of the damage dissipation: Y and omega of the last step, the integral
+              "Y": np.zeros(ne), "omega_prev": np.zeros(ne), "dissipated_Y": np.zeros(ne)}
+        if self.weights is not None:
+            ms["ebar"] = np.zeros(ne)  # the nonlocal equivalent strain that drives the damage
+        return ms
 
     @staticmethod
     def point_state(ms: dict) -> PointState:
@@ -186,9 +195,19 @@ class FEModel:
         ms["dt_crit"][0] = _strain_viscosity(u, er, self._bv, float(dt))
         if timer:
             timer("_strain_viscosity")
-        materials.update_uniaxial(ms["eps"], materials.NO_DRIVE, self.point_state(ms), self.M, self._law)
+        drive = materials.NO_DRIVE
+        if self.weights is not None:
+            regularisation.nonlocal_strain(self.weights, ms["eps"], ms["ebar"])
+            drive = ms["ebar"]
+            if timer:
+                timer("nonlocal_strain")
+        materials.update_uniaxial(ms["eps"], drive, self.point_state(ms), self.M, self._law)
         if timer:
             timer("update_uniaxial")
+        regularisation.release_rate_work(ms["eps"], ms["omega"], ms["Y"], ms["omega_prev"], ms["dissipated_Y"],
+                                         self.M, self._law.compression)
+        if timer:
+            timer("release_rate_work")
         _assemble(ms["sig"], ms["sig_v"], f[0], f[1])
         if timer:
             timer("_assemble")
@@ -198,6 +217,11 @@ class FEModel:
 
     def stress_work(self, ms: dict) -> float:
         return float(self.dx * np.sum(ms["work"]))
+
+    def extra_energies(self, ms: dict) -> dict[str, float]:
+        """Energies recorded beside the ledger [mJ]: the damage dissipation as the integral of Y d(omega), a check
+        of the ledger's stress work minus stored energy (they agree to the time discretisation)."""
+        return {"dissipated_damage_Y": float(self.dx * np.sum(ms["dissipated_Y"]))}
 
     def axis(self, ms: dict, u, v, x) -> dict[str, np.ndarray]:
         """Element fields at the element centres, x ascending (nodal u and v averaged)."""
@@ -214,12 +238,17 @@ class FEModel:
     @property
     def info(self) -> dict[str, float | int | None]:
         """What the benchmark reports of the model (see :attr:`tlsph.sph.solver.SPHModel.info`)."""
-        return {"pair_bytes": 0, "image_pairs": 0, "lambda": None, "elements": self.ne}
+        return {"pair_bytes": 0, "image_pairs": 0, "lambda": None, "elements": self.ne,
+                "nonlocal_entries": 0 if self.weights is None else len(self.weights.data)}
 
     def costs(self) -> dict[str, tuple[float, float]]:
         """(bytes, flops) of each kernel of one step, named as in the profile (approximate, +-30 %)."""
         ne, n = float(self.ne), float(self.n)
         damage = self.material.law.code != 0
-        return {"_strain_viscosity": (56 * ne, 15 * ne),
-                "update_uniaxial": ((56 + (32 if damage else 0)) * ne, (10 + (10 if damage else 0)) * ne),
-                "_assemble": (64 * n, 4 * n), "stable_dt": (0.0, 0.0)}
+        c = {"_strain_viscosity": (56 * ne, 15 * ne),
+             "update_uniaxial": ((56 + (32 if damage else 0)) * ne, (10 + (10 if damage else 0)) * ne),
+             "release_rate_work": (48 * ne, 8 * ne), "_assemble": (64 * n, 4 * n), "stable_dt": (0.0, 0.0)}
+        if self.weights is not None:  # per entry: index 8 B, weight 8 B, the gathered strain (cached); 3 flops
+            nnz = float(len(self.weights.data))
+            c["nonlocal_strain"] = (16 * nnz + 16 * ne, 3 * nnz)
+        return c
