@@ -42,6 +42,9 @@ def compare(old: Path, new: Path) -> list[str]:
     problems = []
     if not new.is_dir():
         return ["missing"]
+    for f in ("summary.json", "result.h5"):
+        if not (new / f).is_file():
+            return [f"{f} missing"]
     so = json.loads((old / "summary.json").read_text())
     sn = json.loads((new / "summary.json").read_text())
     for k in sorted(set(so) | set(sn)):

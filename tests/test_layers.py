@@ -44,12 +44,19 @@ def _imports(name: str, path: Path):
         if isinstance(node, ast.Import):
             targets = [a.name for a in node.names]
         elif isinstance(node, ast.ImportFrom):
-            if node.level:  # relative imports are not used in tlsph
-                targets = ["<relative>"]
-            else:
-                base = node.module or ""
-                # `from tlsph import x` imports the submodule tlsph.x when there is one
-                targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in MODULES else base for a in node.names]
+            if node.level:  # relative imports: tlsph uses absolute ones only, so the checker can read them
+                yield f"<relative import of {'.' * node.level}{node.module or ''}>", node.lineno, id(node) in top
+                continue
+            base = node.module or ""
+            # `from tlsph import x` imports the submodule tlsph.x when there is one
+            targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in MODULES else base for a in node.names]
+        elif (isinstance(node, ast.Call) and getattr(node.func, "attr", getattr(node.func, "id", "")) == "import_module"
+              and node.args and isinstance(node.args[0], ast.Constant) and isinstance(node.args[0].value, str)):
+            targets = [node.args[0].value]  # importlib.import_module("tlsph.x"): an import inside a function
+            for t in targets:
+                if t == "tlsph" or t.startswith("tlsph."):
+                    yield t, node.lineno, False
+            continue
         else:
             continue
         for t in targets:
@@ -84,9 +91,6 @@ def test_imports_follow_the_layers(name):
 
 def test_no_import_cycles():
     graph = {n: {t for t, _, _ in _imports(n, p) if t in MODULES and t != n} for n, p in MODULES.items()}
-    # a package's __init__ is imported with each of its submodules: that edge is not a cycle of the code's own
-    for n in graph:
-        graph[n] = {t for t in graph[n] if not n.startswith(t + ".")}
     state: dict[str, int] = {}
     stack: list[str] = []
 
@@ -107,9 +111,13 @@ def test_no_import_cycles():
 
 
 def test_the_checker_sees_a_violation(tmp_path):
-    """The checker itself: a function-level import and an upward import are both reported."""
+    """The checker itself: a function-level import, an upward import, a relative import and a literal
+    import_module are all reported."""
     f = tmp_path / "m.py"
-    f.write_text("from tlsph import runner\n\n\ndef g():\n    from tlsph.cli import main\n")
+    f.write_text("from tlsph import runner\nfrom ..results import load_result\nimport importlib\n\n\ndef g():\n"
+                 "    from tlsph.cli import main\n    importlib.import_module('tlsph.report')\n")
     found = list(_imports("tlsph.measures", f))
-    assert ("tlsph.runner", 1, True) in found and ("tlsph.cli", 5, False) in found
+    assert ("tlsph.runner", 1, True) in found and ("tlsph.cli", 7, False) in found
+    assert ("tlsph.report", 8, False) in found
+    assert any(t.startswith("<relative import") for t, _, _ in found)
     assert LAYERS["tlsph.runner"] > LAYERS["tlsph.measures"]

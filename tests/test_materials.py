@@ -13,6 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tlsph import damage, materials as mat
+from tlsph.build import material_params
 from tlsph.config import load_config
 from tlsph.elasticity import elastic_constants
 
@@ -44,7 +45,7 @@ def test_constants():
     assert LAM == pytest.approx(70800 * 0.125 / (1.125 * 0.75), rel=1e-14)
     assert MU == pytest.approx(70800 / 2.25, rel=1e-14)
     assert params().M == pytest.approx(M, rel=1e-15)
-    p = mat.params_from_config(load_config("fe-101").material)
+    p = material_params(load_config("fe-101").material)
     assert p == params()
     assert p.c_e == pytest.approx(6882526.834472942, rel=1e-15)
     assert LAW.fracture_energy_density(M) == pytest.approx(48.45867, rel=1e-6)

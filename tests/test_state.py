@@ -4,7 +4,9 @@ with a freshly built model ends bit for bit where an uninterrupted run ends; the
 from __future__ import annotations
 
 import dataclasses
+import os
 import re
+import signal
 from pathlib import Path
 
 import numpy as np
@@ -187,3 +189,45 @@ def test_architecture_doc_example_runs():
     exec(compile(code, "docs/architecture.md", "exec"), ns)
     assert ns["info"].status == "complete"
     assert ns["state"].t == pytest.approx(ns["p"].schedule.end, rel=1e-12)
+
+
+class _CtrlC:
+    """Sends this process a SIGINT (a Ctrl-C) while the observers look at step ``at``."""
+
+    name = "ctrl-c"
+
+    def __init__(self, at: int):
+        self.at = at
+
+    def observe(self, integ, state, ev):
+        if state.step == self.at:
+            os.kill(os.getpid(), signal.SIGINT)
+
+
+def test_ctrl_c_stops_at_a_step_boundary_and_the_run_continues_exactly():
+    cfg = load_config("sph-1d-101")
+    whole = start(cfg)
+    integrate.run(whole.integ, whole.state, whole.problem.schedule, whole.observers)
+    sim = start(cfg)
+    info = integrate.run(sim.integ, sim.state, sim.problem.schedule, sim.observers + [_CtrlC(30)])
+    assert info.status == "interrupted" and info.consistent
+    assert sim.state.step == 31  # the step in progress was completed, then the loop stopped
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler is restored
+    info = integrate.run(sim.integ, sim.state, sim.problem.schedule, sim.observers)
+    assert info.status == "complete"
+    _assert_same_state(whole.state, sim.state)
+    for k, v in whole.observers[0].history().items():
+        np.testing.assert_array_equal(v, sim.observers[0].history()[k], err_msg=k)
+
+
+def test_extending_a_finished_run_does_not_look_twice():
+    cfg = load_config("fe-101", {"output.end_time": 1.0, "output.times": [0.5, 1.0], "output.report_time": 1.0})
+    sim = start(cfg)
+    integrate.run(sim.integ, sim.state, sim.problem.schedule, sim.observers)
+    rows = len(sim.observers[0].history()["time"])
+    longer = dataclasses.replace(sim.problem.schedule, end=1.5 * sim.problem.t_c,
+                                 outputs=sim.problem.schedule.outputs + (1.5 * sim.problem.t_c,))
+    integrate.run(sim.integ, sim.state, longer, sim.observers)
+    t = sim.observers[0].history()["time"]
+    assert len(t) > rows and np.all(np.diff(t) > 0)  # no row repeated
+    assert [round(p[0] / sim.problem.t_c, 9) for p in sim.observers[1].items] == [0.5, 1.0, 1.5]

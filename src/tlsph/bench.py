@@ -52,7 +52,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from tlsph import _numba, integrate, kernels, materials, runner
+from tlsph import __version__, _numba, integrate, kernels, materials, runner
 from tlsph.config import load_config
 from tlsph.errors import InputError
 from tlsph.fe import solver as fe_solver
@@ -170,7 +170,7 @@ def machine_info() -> dict[str, Any]:
         info["nominal_gflops_per_core"] = round(info["cpu_mhz"] / 1000 * per_cycle, 1)
         info["nominal_flops_per_cycle"] = per_cycle
     try:
-        info["versions"] = {p: md.version(p) for p in ("tlsph", "numpy", "scipy", "numba")}
+        info["versions"] = {"tlsph": __version__, **{p: md.version(p) for p in ("numpy", "scipy", "numba")}}
     except Exception:  # noqa: BLE001  (an uninstalled package: versions are informative only)
         info["versions"] = {}
     try:

@@ -10,61 +10,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from tlsph import damage
 from tlsph.config import Config, Derived, derive
+from tlsph.elasticity import elastic_constants
 from tlsph.integrate import Schedule
-from tlsph.materials import MaterialParams, params_from_config
+from tlsph.materials import MaterialParams
+from tlsph.params import BarParams, FEParams, LoadParams, OutputParams, SPHParams
+from tlsph.regularisation import NonlocalParams
 
 TIME_TOL = 1e-9  # output times are hit to this fraction of L/c_e
-
-
-@dataclass(frozen=True)
-class BarParams:
-    """The bar: 2L = ``length`` along x, ``n_x`` particles (elements) along it, ``n_t`` across [mm]."""
-
-    length: float
-    n_x: int
-    n_t: int
-    dimension: int
-    dp: float  # particle spacing or element length
-    section: float  # cross-section area the energies are divided by [mm^2] (1 in 1D)
-    n_driven_layers: int  # SPH: driven particle layers at each end
-    symmetry_planes: str
-    lateral_motion: str
-
-
-@dataclass(frozen=True)
-class SPHParams:
-    h: float  # smoothing length [mm]
-    kernel: str
-    cfl: float
-    av_alpha: float
-    av_beta: float
-    hourglass: float
-    xsph: float
-
-
-@dataclass(frozen=True)
-class FEParams:
-    cfl: float
-    regularisation: str  # none or nonlocal (the length is the material's)
-    bulk_viscosity: bool
-    bulk_q1: float
-    bulk_q2: float
-    bulk_viscosity_in_tension: bool
-
-
-@dataclass(frozen=True)
-class LoadParams:
-    velocity: float  # each end pulled outward at this speed [mm/s]
-    ramp_time: float  # linear ramp of the end velocity [s] (0: a step)
-
-
-@dataclass(frozen=True)
-class OutputParams:
-    times_c: tuple[float, ...]  # profile output times [L/c_e]
-    report_time_c: float  # [L/c_e]
-    history_stride: int
-    vtk: bool
 
 
 @dataclass(frozen=True)
@@ -86,6 +40,16 @@ class Problem:
         return self.derived.t_c
 
 
+def material_params(material) -> MaterialParams:
+    """The material of a validated ``[material]`` section: elastic constants, the damage law object, the nonlocal
+    length when given."""
+    lam, mu, M = elastic_constants(material.young, material.poisson)
+    nl = (NonlocalParams(material.nonlocal_length, material.nonlocal_weight, material.nonlocal_truncation)
+          if material.nonlocal_length is not None else None)
+    return MaterialParams(material.density, lam, mu, M, damage.law_from_material(material),
+                          bool(material.compression_damage), nl)
+
+
 def build(cfg: Config) -> Problem:
     d = derive(cfg)
     g, s, o = cfg.geometry, cfg.solver, cfg.output
@@ -102,4 +66,4 @@ def build(cfg: Config) -> Problem:
     output = OutputParams(tuple(float(t) for t in o.times), float(o.report_time), int(o.history_stride),
                           bool(o.vtk))
     load = LoadParams(cfg.load.velocity, cfg.load.ramp_time * t_c)
-    return Problem(s.method, bar, params_from_config(cfg.material), solver, load, schedule, output, d)
+    return Problem(s.method, bar, material_params(cfg.material), solver, load, schedule, output, d)

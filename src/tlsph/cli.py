@@ -1,4 +1,4 @@
-"""The ``tlsph`` command: ``cases``, ``show``, ``run``, ``reproduce``, ``bench``, ``sensitivity``.
+"""The ``tlsph`` command: ``cases``, ``show``, ``run``, ``reproduce``, ``calibrate``, ``bench``, ``sensitivity``.
 
 Bad input (a config key, a value, a file, a case, an output folder) prints one message naming the key, the value
 and what is allowed, and exits with status 2, never with a traceback. Commands that run no solver import no
@@ -58,6 +58,26 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--from-json", dest="from_json", default=None, metavar="FILE",
                    help="render the table (and --markdown) from a --json file instead of running the suite")
 
+    k = sub.add_parser("calibrate", help="the nonlocal length l at which SPH regularises like nonlocal damage, "
+                       "and the h that gives a material length (docs/nonlocal.md)")
+    k.add_argument("spec", nargs="?", metavar="RUN_DIR|CASE", help="an SPH run folder or case to calibrate")
+    k.add_argument("--criterion", default=None, help="energy (default: the stable one) or width_half")
+    k.add_argument("--mesh", type=int, default=None, help="elements of the nonlocal FE reference (default 801)")
+    k.add_argument("--material-length", dest="material_length", type=float, default=None, metavar="L",
+                   help="recommend SPH settings for a material of characteristic length L [mm]")
+    k.add_argument("--dp", type=float, default=None, help="with --material-length: the particle spacing [mm]")
+    k.add_argument("--lambda", dest="lam", type=float, default=None, help="with --material-length: h/dp")
+    k.add_argument("--dimension", type=int, default=1, help="with --material-length: 1 or 3 (default 1)")
+    k.add_argument("--mapping", default=None, metavar="FILE",
+                   help="the mapping to use (default: the one shipped with tlsph, from `tlsph calibrate --fit`)")
+    k.add_argument("--no-verify", dest="verify", action="store_false",
+                   help="with --material-length: do not run the SPH bar to check the answer")
+    k.add_argument("--fit", action="store_true", help="calibrate every experiment run at 1e5 mm/s (1D and 3D) "
+                   "and fit the mapping l = a h + b dp + c")
+    k.add_argument("--quick", action="store_true", help="with --fit: 1D only")
+    k.add_argument("--out", default="runs", help="run folder root (default runs/)")
+    k.add_argument("--json", default=None, metavar="FILE", help="also write the result as JSON")
+
     s = sub.add_parser("sensitivity", help="the SPH sensitivity study (docs/sph-sensitivity.md)")
     s.add_argument("--out", default="runs/sensitivity", help="run folder root")
     s.add_argument("--doc", default="docs/sph-sensitivity.md", help="Markdown file to write")
@@ -112,6 +132,10 @@ def _dispatch(args) -> int:
 
         return bench(quick=args.quick, json_path=args.json, threads=args.bench_threads, markdown=args.markdown,
                      from_json=args.from_json)
+    if args.command == "calibrate":
+        from tlsph.calibrate_cli import main as cal
+
+        return cal(args)
     if args.command == "sensitivity":
         from tlsph.sensitivity import main as sens
 

@@ -32,6 +32,8 @@ from __future__ import annotations
 
 import copy
 import math
+import signal
+import threading
 from dataclasses import dataclass, field
 from typing import Any, Callable, Protocol
 
@@ -106,6 +108,7 @@ class State:
     f_next: np.ndarray
     kick_impulse: np.ndarray = field(default_factory=lambda: np.zeros(3))
     dt: float = 0.0  # dt^{n+1/2} of the current kick
+    observed: int = -1  # the step the observers last looked at (a continued run does not look twice)
 
     def copy(self) -> "State":
         return copy.deepcopy(self)
@@ -377,52 +380,96 @@ class RunInfo:
     status: str  # complete, interrupted or failed
     error: str | None
     steps: int
+    consistent: bool = True  # False only after a second Ctrl-C, which may stop the run inside a step
+
+
+class _Interrupts:
+    """SIGINT (Ctrl-C) sets a flag that the loop reads between steps, so an interrupted run stops at a step
+    boundary with a state it can continue from; a second Ctrl-C interrupts at once. Installed only in the main
+    thread (Python delivers signals there), restored afterwards."""
+
+    def __init__(self):
+        self.flag = False
+        self.hard = False
+        self._prev = None
+
+    def _handler(self, signum, frame):
+        if self.flag:
+            self.hard = True
+            raise KeyboardInterrupt
+        self.flag = True
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            try:
+                self._prev = signal.signal(signal.SIGINT, self._handler)
+            except ValueError:  # not the main interpreter
+                self._prev = None
+        return self
+
+    def __exit__(self, *exc):
+        if self._prev is not None:
+            signal.signal(signal.SIGINT, self._prev)
+        return False
 
 
 def run(integ: CentralDifference, state: State, schedule: Schedule, observers: list | tuple = ()) -> RunInfo:
     """Integrate ``state`` (in place) to ``schedule.end`` (see the module docstring); observers look at every
-    kicked state. A KeyboardInterrupt, or a :class:`SimulationError` raised by the step or an observer, ends the
-    loop with status ``interrupted`` or ``failed``; the state is then that of the last completed step.
+    kicked state, once (a state they already looked at, the end of a finished run that is continued, is not shown
+    again). Ctrl-C stops the loop at the next step boundary with status ``interrupted`` (a second Ctrl-C at once,
+    possibly inside a step: ``RunInfo.consistent`` is then False); a :class:`SimulationError` raised by the step or
+    an observer ends it with status ``failed``. Otherwise the state is that of the last completed step.
     """
-    t_end, tol = schedule.end, schedule.tol
     outs = sorted(set(float(o) for o in schedule.outputs))
-    next_out = sum(1 for o in outs if o < state.t - tol)
+    next_out = sum(1 for o in outs if o < state.t - schedule.tol)
     status, error = "complete", None
     tick = integ.timer
     after = [ob for ob in observers if hasattr(ob, "after_step")]
+    interrupts = _Interrupts()
     try:
-        while True:
-            at_end = state.t >= t_end - tol or (schedule.max_steps is not None and state.step >= schedule.max_steps)
-            dt_crit = integ.stable_step(state)
-            if not (dt_crit > 0 and math.isfinite(dt_crit)):
-                raise SimulationError(f"non-finite stable time step {dt_crit!r} at t = {schedule.label(state.t)}")
-            dt = dt_crit
-            t = state.t
-            is_out = next_out < len(outs) and abs(t - outs[next_out]) <= tol
-            k_next = next_out + 1 if is_out else next_out
-            target = min(outs[k_next] if k_next < len(outs) else t_end, t_end)
-            remaining = target - t
-            if remaining > tol:
-                if remaining <= dt:
-                    dt = remaining
-                elif remaining < 2 * dt:
-                    dt = 0.5 * remaining
-            dt_kick = dt if not at_end else (state.dt_prev if state.dt_prev > 0 else dt)
-            integ.kick(state, dt_kick)
+        with interrupts:
+            _loop(integ, state, schedule, observers, after, outs, next_out, tick, interrupts)
+    except KeyboardInterrupt:
+        status, error = "interrupted", "interrupted by the user (KeyboardInterrupt)"
+    except SimulationError as e:
+        status, error = "failed", str(e)
+    return RunInfo(status, error, state.step, not interrupts.hard)
+
+
+def _loop(integ, state, schedule, observers, after, outs, next_out, tick, interrupts) -> None:
+    """The steps of :func:`run` until the end of the schedule (raises KeyboardInterrupt or SimulationError)."""
+    t_end, tol = schedule.end, schedule.tol
+    while True:
+        if interrupts.flag:
+            raise KeyboardInterrupt
+        at_end = state.t >= t_end - tol or (schedule.max_steps is not None and state.step >= schedule.max_steps)
+        dt_crit = integ.stable_step(state)
+        if not (dt_crit > 0 and math.isfinite(dt_crit)):
+            raise SimulationError(f"non-finite stable time step {dt_crit!r} at t = {schedule.label(state.t)}")
+        dt = dt_crit
+        t = state.t
+        is_out = next_out < len(outs) and abs(t - outs[next_out]) <= tol
+        k_next = next_out + 1 if is_out else next_out
+        target = min(outs[k_next] if k_next < len(outs) else t_end, t_end)
+        remaining = target - t
+        if remaining > tol:
+            if remaining <= dt:
+                dt = remaining
+            elif remaining < 2 * dt:
+                dt = 0.5 * remaining
+        dt_kick = dt if not at_end else (state.dt_prev if state.dt_prev > 0 else dt)
+        integ.kick(state, dt_kick)
+        if state.observed != state.step:
             ev = Event(next_out if is_out else None, at_end)
             for ob in observers:
                 ob.observe(integ, state, ev)
                 if tick is not None:
                     tick(ob.name)
-            if is_out:
-                next_out += 1
-            if at_end:
-                break
-            integ.advance(state, dt)
-            for ob in after:
-                ob.after_step(integ, state)
-    except KeyboardInterrupt:
-        status, error = "interrupted", "interrupted by the user (KeyboardInterrupt)"
-    except SimulationError as e:
-        status, error = "failed", str(e)
-    return RunInfo(status, error, state.step)
+            state.observed = state.step
+        if is_out:
+            next_out += 1
+        if at_end:
+            break
+        integ.advance(state, dt)
+        for ob in after:
+            ob.after_step(integ, state)

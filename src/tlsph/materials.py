@@ -33,7 +33,7 @@ import numpy as np
 
 from tlsph import damage
 from tlsph.damage import DamageLaw, LawParams
-from tlsph.elasticity import elastic_constants, wave_speed
+from tlsph.elasticity import wave_speed
 from tlsph.regularisation import NonlocalParams
 
 
@@ -81,14 +81,6 @@ class MaterialParams:
     @property
     def law_params(self) -> LawParams:
         return self.law.params(self.compression_damage)
-
-
-def params_from_config(material) -> MaterialParams:
-    lam, mu, M = elastic_constants(material.young, material.poisson)
-    nl = (NonlocalParams(material.nonlocal_length, material.nonlocal_weight, material.nonlocal_truncation)
-          if material.nonlocal_length is not None else None)
-    return MaterialParams(material.density, lam, mu, M, damage.law_from_material(material),
-                          bool(material.compression_damage), nl)
 
 
 def point_state(n: int, tensor: bool) -> PointState:

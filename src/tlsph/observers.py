@@ -69,19 +69,19 @@ class History:
         if not math.isfinite(e["balance_error"]):
             raise SimulationError(f"energies became non-finite at step {state.step}, "
                                   f"t = {state.t / self.t_c:.4f} L/c_e")
-        s, t, rows = self.section, state.t, self.rows
-        rows["time"].append(t)
-        rows["time_c"].append(t / self.t_c)
+        s, t = self.section, state.t
+        row = {"time": t, "time_c": t / self.t_c}
         for key, entry in HISTORY_ENERGIES:
-            rows[key].append(e.get(entry, 0.0) / s)
-        rows["momentum"].append(float(integ.momentum(state)[0]) / s)
-        rows["impulse"].append(float(integ.impulse(state)[0]) / s)
+            row[key] = e.get(entry, 0.0) / s
+        row["momentum"] = float(integ.momentum(state)[0]) / s
+        row["impulse"] = float(integ.impulse(state)[0]) / s
         if hasattr(self.model, "extra_energies"):
             for k, val in self.model.extra_energies(state.material).items():
-                rows.setdefault(k, []).append(val / s)
+                row[k] = val / s
         ax = self.model.axis(state.material, state.u, mid_velocity(state), state.x)
-        for k, val in self.measures(ax).items():
-            rows.setdefault(k, []).append(val)
+        row.update(self.measures(ax))
+        for k, val in row.items():  # the whole row at once: every series keeps the same length
+            self.rows.setdefault(k, []).append(val)
 
     def history(self) -> dict[str, np.ndarray]:
         return {k: np.asarray(v, dtype=float) for k, v in self.rows.items()}

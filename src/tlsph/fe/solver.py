@@ -49,7 +49,7 @@ import numba as nb
 import numpy as np
 
 from tlsph import materials, regularisation
-from tlsph.build import BarParams, FEParams
+from tlsph.params import BarParams, FEParams
 from tlsph.geometry import bar_mesh
 from tlsph.integrate import Boundary, Timer
 from tlsph.materials import MaterialParams, PointState

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from tlsph import integrate, materials
-from tlsph.build import BarParams, SPHParams
+from tlsph.params import BarParams, SPHParams
 from tlsph.geometry import DRIVEN_LEFT, DRIVEN_RIGHT, FREE, Lattice, axis_indices, bar_lattice
 from tlsph.integrate import Boundary, Timer
 from tlsph.materials import MaterialParams, PointState
