@@ -86,7 +86,8 @@ def _case(name, spec, extra=None, steps=30, repeats=3, note=""):
 
 
 # Full suite: the paper's 3D bars (Table 4-2) at lambda 1.3 and the finest at lambda 3.25 (experiment 2), the 1D bar
-# at 201, 1e5 and 1e6 particles and the FE bar at 201 and 1e6 elements (a fixed 50 steps), all elastic.
+# at 201, 1e5 and 1e6 particles, the FE bar at 201 and 1e6 elements (a fixed 50 steps) and the nonlocal FE bar at
+# 801 elements (its weights are applied in every step, elastic or not), all elastic.
 FULL_SUITE = (
     _case("sph-3d-101", "sph-3d-101", steps=30, repeats=5, note="101 x 5 x 5, lambda 1.3"),
     _case("sph-3d-151", "sph-3d-151", steps=30, repeats=5, note="151 x 9 x 9, lambda 1.3"),
@@ -98,6 +99,8 @@ FULL_SUITE = (
     _case("sph-1d-1e6", "sph-1d-201", {"geometry.n_x": 1_000_000}, steps=50, repeats=3, note="1e6 particles"),
     _case("fe-201", "fe-201", steps=50, repeats=5, note="201 elements"),
     _case("fe-1e6", "fe-201", {"geometry.n_x": 1_000_000}, steps=50, repeats=3, note="1e6 elements"),
+    _case("nl-fe-801-l2.5", "nl-fe-801-l2.5", steps=50, repeats=5,
+          note="801 elements, nonlocal damage l = 2.5 mm (61 weights per element)"),
 )
 # Quick suite (under 3 minutes): the smallest and the largest lambda-1.3 3D bar, 1D at 201 and 1e5, FE at 201 and
 # 1e6 (20 steps there), fewer steps and 3 repeats.
@@ -108,6 +111,8 @@ QUICK_SUITE = (
     _case("sph-1d-1e5", "sph-1d-201", {"geometry.n_x": 100_000}, steps=50, repeats=3, note="1e5 particles"),
     _case("fe-201", "fe-201", steps=50, repeats=3, note="201 elements"),
     _case("fe-1e6", "fe-201", {"geometry.n_x": 1_000_000}, steps=20, repeats=3, note="1e6 elements"),
+    _case("nl-fe-801-l2.5", "nl-fe-801-l2.5", steps=50, repeats=3,
+          note="801 elements, nonlocal damage l = 2.5 mm (61 weights per element)"),
 )
 PROFILE_CASE = "sph-3d-201"  # the case whose step is split per kernel (at every thread count)
 PROFILE_STEPS = {True: 10, False: 20}  # quick, full

@@ -355,10 +355,13 @@ def verify(rec: Recommendation, mapping: dict[str, Any], root: str | Path = "run
             (d_sph - d_fe) / d_fe, "sph_wall_s": float(sph.summary.get("wall_s") or 0.0), "sph_case": base}
 
 
-def load_run(spec: str) -> Result:
-    """A run folder (with summary.json), or a case run (or reused) into ``runs/<case>``."""
+def load_run(spec: str, root: str | Path = "runs") -> Result:
+    """A run folder (with summary.json), or an SPH case run (or reused) into ``root/sph/<case>``, where
+    ``tlsph reproduce`` keeps its runs."""
     p = Path(spec)
     if (p / "summary.json").is_file():
         return load_result(p)
     cfg = load_config(spec)
-    return run_cached(cfg, None, Path("runs") / (cfg.case or f"run-{cfg.hash}"))
+    if cfg.solver.method != "sph":
+        raise InputError("run", spec, "must be an SPH run or case (calibrate measures SPH against nonlocal FE)")
+    return run_cached(cfg, None, Path(root) / "sph" / (cfg.case or f"run-{cfg.hash}"))

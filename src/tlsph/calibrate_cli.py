@@ -66,7 +66,7 @@ def print_calibration(c: cb.Calibration) -> None:
 
 
 def _one(args) -> int:
-    res = cb.load_run(args.spec)
+    res = cb.load_run(args.spec, args.out)
     c = cb.calibrate(res, args.criterion or cb.DEFAULT_CRITERION, args.mesh or cb.DEFAULT_MESH,
                      Path(args.out) / "calibrate")
     print_calibration(c)
