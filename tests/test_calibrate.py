@@ -122,7 +122,6 @@ def test_material_length_round_trip_1d(length, root):
     assert abs(v["relative_difference"]) <= 0.10
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("length", [1.8, 2.2, 2.5])
 def test_material_length_round_trip_3d(length, tmp_path):
     m = cb.read_mapping()
