@@ -1,12 +1,13 @@
 """Compare two trees of run folders (e.g. `runs/` of `make reproduce` before and after a refactor), bit for bit.
 
-    python scripts/compare_runs.py OLD_RUNS NEW_RUNS
+    python scripts/compare_runs.py OLD_RUNS NEW_RUNS [--allow-new]
 
 For every folder holding a summary.json under OLD_RUNS (sph/<case>, fe/runs/<name>, ...), the folder of the same
 relative path under NEW_RUNS must exist and hold: a profile.csv with the same bytes; a summary.json whose numbers
 are equal (the provenance and timing keys, which a refactor changes by design, are listed and skipped); a result.h5
 whose history and profile arrays are equal element for element. Prints one line per folder and a total; exits 1
-on any difference. A refactor or an optimisation that changes no result passes this.
+on any difference. A refactor or an optimisation that changes no result passes this. With ``--allow-new``, summary
+keys and history series that exist only in NEW (a feature that adds a measure) are listed but do not fail.
 """
 
 from __future__ import annotations
@@ -38,17 +39,21 @@ def _same(a: np.ndarray, b: np.ndarray) -> bool:
     return a.shape == b.shape and bool(np.all((a == b) | (np.isnan(a) & np.isnan(b))))
 
 
-def compare(old: Path, new: Path) -> list[str]:
-    problems = []
+def compare(old: Path, new: Path, allow_new: bool = False) -> tuple[list[str], list[str]]:
+    """(differences, additions) between two run folders."""
+    problems, added = [], []
     if not new.is_dir():
-        return ["missing"]
+        return ["missing"], added
     for f in ("summary.json", "result.h5"):
         if not (new / f).is_file():
-            return [f"{f} missing"]
+            return [f"{f} missing"], added
     so = json.loads((old / "summary.json").read_text())
     sn = json.loads((new / "summary.json").read_text())
     for k in sorted(set(so) | set(sn)):
         if k in SKIP:
+            continue
+        if allow_new and k not in so:
+            added.append(f"summary {k}")
             continue
         if so.get(k) != sn.get(k):
             problems.append(f"summary {k}: {so.get(k)!r} -> {sn.get(k)!r}")
@@ -57,25 +62,33 @@ def compare(old: Path, new: Path) -> list[str]:
         problems.append("profile.csv differs")
     ao, an = _arrays(old / "result.h5"), _arrays(new / "result.h5")
     for k in sorted(set(ao) | set(an)):
-        if k not in ao or k not in an:
+        if allow_new and k not in ao:
+            added.append(f"result.h5 {k}")
+        elif k not in ao or k not in an:
             problems.append(f"result.h5 {k}: only in {'old' if k in ao else 'new'}")
         elif not _same(ao[k], an[k]):
             problems.append(f"result.h5 {k} differs")
-    return problems
+    return problems, added
 
 
 def main(argv: list[str]) -> int:
+    allow_new = "--allow-new" in argv
+    argv = [a for a in argv if a != "--allow-new"]
     old_root, new_root = Path(argv[0]), Path(argv[1])
     folders = sorted(p.parent for p in old_root.rglob("summary.json"))
     bad = 0
+    additions: set[str] = set()
     for f in folders:
         rel = f.relative_to(old_root)
-        problems = compare(f, new_root / rel)
+        problems, added = compare(f, new_root / rel, allow_new)
+        additions.update(added)
         n_arrays = len(_arrays(f / "result.h5")) if (f / "result.h5").is_file() else 0
         print(f"{'ok  ' if not problems else 'DIFF'} {rel} ({n_arrays} arrays)")
         for p in problems[:10]:
             print(f"       {p}")
         bad += bool(problems)
+    if additions:
+        print("only in the new runs (allowed): " + ", ".join(sorted(additions)))
     print(f"{len(folders) - bad} of {len(folders)} run folders identical (summaries without {sorted(SKIP)}, "
           "profile.csv bytes, every history and profile array of result.h5)")
     return 1 if bad or not folders else 0
