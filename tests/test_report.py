@@ -107,3 +107,100 @@ def test_rendering_markdown_and_html(tmp_path):
     md, html = doc.markdown(tmp_path), doc.html("T")
     assert "| x | y |" in md and "![cap](f.png)" in md
     assert "<b>bold</b>" in html and "&lt;tag&gt;" in html and "data:image/png;base64," in html
+
+
+# -- SPH against the nonlocal solution ------------------------------------------------------------------------
+
+
+def nl_row(case="r", d_nl=None, d_ex=None, ell=2.0, dim=1):
+    """A row of the SPH-against-nonlocal rule: distances per field (eps, omega given; u, sigma 1 and 2)."""
+    d_nl = {"u": 1.0, "sigma": 1.0, **(d_nl or {})}
+    d_ex = {"u": 2.0, "sigma": 2.0, **(d_ex or {})}
+    return {"case": case, "dimension": dim, "l": ell, "d_nonlocal": d_nl, "d_exact": d_ex}
+
+
+def test_sph_closer_to_nonlocal_rule():
+    closer = [nl_row("a", {"eps": 1.0, "omega": 0.1}, {"eps": 3.0, "omega": 0.5}),
+              nl_row("b", {"eps": 2.0, "omega": 0.2}, {"eps": 4.0, "omega": 0.4}, dim=3)]
+    v = rp.judge_sph_closer_to_nonlocal(closer)
+    assert v.verdict == rp.HOLDS
+    assert "median" in v.rule and "d_nl < d_ex" in v.rule
+    eps_line = next(n for n in v.numbers if n.startswith("eps"))
+    assert "median factor d_ex / d_nl = 2.5" in eps_line  # median of 3 and 2
+    assert len(v.table) == 3
+    # one run closer to the exact local solution in damage: partly
+    mixed = closer + [nl_row("c", {"eps": 1.0, "omega": 0.6}, {"eps": 3.0, "omega": 0.5})]
+    assert rp.judge_sph_closer_to_nonlocal(mixed).verdict == rp.PARTLY
+    # u and sigma are not judged: far from the nonlocal solution there changes nothing
+    far_u = [nl_row("a", {"eps": 1.0, "omega": 0.1, "u": 9.0}, {"eps": 3.0, "omega": 0.5})]
+    assert rp.judge_sph_closer_to_nonlocal(far_u).verdict == rp.HOLDS
+    # equal distances are not closer; closer to the exact one everywhere: does not hold
+    local = [nl_row("a", {"eps": 3.0, "omega": 0.5}, {"eps": 3.0, "omega": 0.5}),
+             nl_row("b", {"eps": 5.0, "omega": 0.5}, {"eps": 3.0, "omega": 0.4})]
+    assert rp.judge_sph_closer_to_nonlocal(local).verdict == rp.FAILS
+
+
+def test_sph_closer_to_nonlocal_not_judged():
+    assert rp.judge_sph_closer_to_nonlocal([]).verdict == rp.NOT_JUDGED
+    uncalibrated = nl_row("u", {"eps": None, "omega": None}, {"eps": 1.0, "omega": 1.0}, ell=None)
+    v = rp.judge_sph_closer_to_nonlocal([uncalibrated])
+    assert v.verdict == rp.NOT_JUDGED and any("left out: u" in n for n in v.numbers)
+    # an uncalibrated run beside calibrated ones is left out, not counted against the claim
+    ok = nl_row("a", {"eps": 1.0, "omega": 0.1}, {"eps": 3.0, "omega": 0.5})
+    assert rp.judge_sph_closer_to_nonlocal([ok, uncalibrated]).verdict == rp.HOLDS
+
+
+def test_closeness_ratio_edges():
+    assert rp.closeness_ratio(1.0, 4.0) == 0.25
+    assert rp.closeness_ratio(0.0, 0.0) == 1.0  # both exact: not closer
+    assert rp.closeness_ratio(0.5, 0.0) == float("inf")  # the exact local one matched exactly
+    # SPH without damage is the exact local solution in omega: not closer to the nonlocal one
+    v = rp.judge_sph_closer_to_nonlocal([nl_row("a", {"eps": 1.0, "omega": 0.3}, {"eps": 3.0, "omega": 0.0})])
+    assert v.verdict == rp.PARTLY
+
+
+class _Cal:
+    """What nonlocal_row reads of a tlsph.calibrate.Calibration."""
+
+    def __init__(self):
+        self.case, self.dimension, self.dp, self.h, self.length = "sph-x", 1, 1.0, 1.3, 2.0
+        self.l = {"energy": {"1.35": 2.0, "1.5": 2.0, "2": 2.0}, "width_half": {"1.35": 1.2, "1.5": 1.0, "2": 0.8}}
+
+    def drift(self, crit):
+        ls = self.l[crit]
+        return (ls["2"] - ls["1.35"]) / ls["1.5"]
+
+
+def test_nonlocal_row_from_arrays():
+    x = np.linspace(-10, 10, 21)
+    omega = np.clip(1 - np.abs(x) / 4, 0, 1)
+    sph = {"x": x, "u": 0.1 * x, "eps": 0.01 + 0.1 * omega, "sigma": 100 * (1 - omega), "omega": omega}
+    xf = np.linspace(-10, 10, 81)  # a finer FE profile of the same fields
+    of = np.clip(1 - np.abs(xf) / 4, 0, 1)
+    fe = {"x": xf, "u": 0.1 * xf, "eps": 0.01 + 0.1 * of, "sigma": 100 * (1 - of), "omega": of}
+    exact = {"u": 0.1 * x, "eps": np.full_like(x, 0.01), "sigma": np.full_like(x, 100.0), "omega": np.zeros_like(x)}
+    r = rp.nonlocal_row(_Cal(), sph, fe, exact)
+    for f in rp.NL_FIELDS:
+        assert r["d_nonlocal"][f] == pytest.approx(0.0, abs=1e-12)  # the FE profile interpolates to the same fields
+    assert r["rel_exact"]["omega"] is None  # the exact damage is zero: no relative difference
+    assert r["d_exact"]["omega"] == pytest.approx(float(np.sqrt(np.mean(omega**2))))
+    assert r["rel_exact"]["u"] == 0.0 and r["rel_exact"]["eps"] > 0
+    assert r["drift"]["width_half"] == pytest.approx(-0.4) and r["l_width"] == 1.0
+    assert rp.judge_sph_closer_to_nonlocal([r]).verdict == rp.HOLDS
+    assert rp.nonlocal_row(_Cal(), sph, None, exact)["d_nonlocal"]["eps"] is None
+    assert len(rp.nonlocal_table([r])) == 2
+
+
+def test_stable_criterion_and_mapping_rows():
+    best, stats = rp.stable_criterion({"energy": [0.001, -0.002, 0.1], "width_half": [-0.2, -0.25, None]})
+    assert best == "energy" and stats["width_half"]["n"] == 2
+    assert stats["energy"]["median_abs"] == pytest.approx(0.002)
+    assert rp.stable_criterion({"energy": [None]}) == (None, {})
+    fit = {"n_runs": 9, "l_over_h_mean": 1.05, "l_over_h_cv": 0.12, "l_over_h_by_criterion": {"width_half": [0.8, 0.9]},
+           "fit": {"a": 0.62, "b": 0.31, "c": 0.46, "residual_std": 0.017}, "l_range": [1.5, 2.8],
+           "h_range": [1.2, 3.2], "dp_range": [1.0, 2.0]}
+    rows = rp.mapping_rows({"fits": {"1": fit, "3": fit}})
+    assert len(rows) == 3 and rows[1][0] == "1D" and rows[1][3] == "12.0 %" and rows[1][4] == "0.85"
+    obj = rp.objectivity_rows({2.5: {201: {"dissipated_damage": 99.0, "width_half": 10.0},
+                                     401: {"dissipated_damage": 101.0, "width_half": 10.0}}}, {101: 50.0, 201: 25.0})
+    assert obj[1][3] == "2.00 %" and obj[1][5] == "0.00 %" and obj[2][0] == "local"

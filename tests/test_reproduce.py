@@ -77,10 +77,30 @@ def test_quick_reproduction_outputs(quick_reproduction):
     assert "data:image/png;base64," in html
     table = md.split("## Claims and verdicts")[1].split("##")[0]
     rows = [line for line in table.splitlines() if line.startswith("| ") and "verdict" not in line]
-    assert len(rows) == 8
+    assert len(rows) == 9
     for line in rows:
         assert rp.NOT_JUDGED not in line
-        assert sum(line.count(v) for v in ("**holds**", "**partly**", "**does not hold**")) == 2, line
+        n = 1 if line.startswith("| " + rp.NL_CLAIM) else 2  # the nonlocal claim: at 1e5 mm/s only
+        assert sum(line.count(v) for v in ("**holds**", "**partly**", "**does not hold**")) == n, line
+
+
+def test_quick_reproduction_nonlocal(quick_reproduction):
+    """The calibration of the 1D runs, the mapping and the nonlocal figures are written; the report's nonlocal
+    table has one row per calibrated run."""
+    out, _, _, _ = quick_reproduction
+    mapping = json.loads((out / "report" / "mapping.json").read_text())
+    assert set(mapping["fits"]) == {"1"} and mapping["fits"]["1"]["n_runs"] == 9
+    d = out / "figures" / "nonlocal"
+    names = {"nonlocal_objectivity.png", "dissipation_elements.png", "mapping.png"} | {
+        f"sph_nonlocal_{e}-1d.png" for e in ("exp1", "exp2", "exp3")}
+    for name in names:
+        assert (d / name).stat().st_size > 10_000, name
+    md = (out / "report" / "report.md").read_text()
+    section = md.split("## SPH against the nonlocal solution")[1].split("\n## ")[0]
+    assert "tlsph's reading" in section and "801 elements" in section
+    table = section.split("### Each SPH run")[1].split("###")[0]
+    rows = [line for line in table.splitlines() if line.startswith("| ") and not line.startswith("| run")]
+    assert len(rows) == 9
 
 
 def test_verdicts_follow_from_the_quick_runs(quick_reproduction):

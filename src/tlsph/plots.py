@@ -12,6 +12,17 @@ Exact solution (Section 2.3 of the paper, ``docs/theory.md``):
   window [0, 2] for both solutions (Figure 6);
 * :func:`exact_figures`: all four for a config (default: ``fe-101``, the Table 4-1 material at 1e5 mm/s).
 
+Nonlocal solution and SPH against it (issue 14; the data are plain numbers, dicts and Results, so this module
+needs no :mod:`tlsph.calibrate`):
+
+* :func:`nonlocal_objectivity_png`: dissipated damage energy and width_half at the report time against the
+  characteristic length l, one curve per mesh (objectivity at a glance);
+* :func:`dissipation_elements_png`: dissipated damage energy against the number of elements, local FE and
+  nonlocal FE side by side;
+* :func:`mapping_png`: the calibrated l against h, 1D and 3D markers, with the fitted l = a h + b dp + c;
+* :func:`sph_nonlocal_png`: SPH strain and damage profiles beside the nonlocal FE profile at each run's
+  calibrated l and the exact local solution.
+
 Units: mm, tonne, s, N, MPa, mJ; energies per mm^2 of cross-section.
 """
 
@@ -335,4 +346,144 @@ def strain_strips_png(results, path, title: str = "") -> Path:
     axs[0].set_title(title or f"strain at t = {t_rep:g} L/c_e (colour clipped at eps_f = {eps_f:g})", fontsize=9)
     axs[1].set_title("zoom |x| < 12 mm", fontsize=9)
     fig.colorbar(mappable, ax=list(axs), label="eps [-]", extend="max")
+    return _save(fig, path)
+
+
+# -- nonlocal solution and SPH against it -------------------------------------------------------------------------
+
+
+def nonlocal_objectivity_png(series: dict[int, dict[str, list[float]]], path, time_c: float = 1.5,
+                             title: str = "") -> Path:
+    """Dissipated damage energy (left) and width_half (right) at ``time_c`` L/c_e against l, one curve per mesh.
+
+    ``series``: elements -> {"l": lengths [mm], "dissipated_damage": [mJ/mm^2], "width_half": [mm]}."""
+    fig = Figure(figsize=(11, 4.2), dpi=DPI, layout="constrained")
+    axs = fig.subplots(1, 2, sharex=True)
+    styles = ("-", "--", ":", "-.")
+    lo, hi = np.inf, 0.0
+    for k, (n, s) in enumerate(sorted(series.items())):
+        ell = np.asarray(s["l"], dtype=float)
+        lo, hi = min(lo, float(ell.min())), max(hi, float(ell.max()))
+        order = np.argsort(ell)
+        for ax, key in zip(axs, ("dissipated_damage", "width_half")):
+            ax.plot(ell[order], np.asarray(s[key], dtype=float)[order], ls=styles[k % len(styles)], marker="o",
+                    ms=3, lw=1.3, label=f"{n} elements (dx = {200.0 / n:.3g} mm)")
+    for ax, lab in zip(axs, ("dissipated by damage [mJ/mm$^2$]", "width_half [mm]")):
+        ax.grid(True, alpha=0.3)
+        ax.set_xscale("log")
+        ticks = [t for t in (0.25, 0.5, 1, 2, 4, 8, 16, 32) if lo / 1.01 <= t <= hi * 1.01]
+        ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
+        ax.set_xticks([], minor=True)
+        ax.set_xlabel("characteristic length l [mm] (gauss weight, l its standard deviation)")
+        ax.set_ylabel(lab)
+    axs[0].set_title(title or f"nonlocal FE at t = {time_c:g} L/c$_e$: curves on top of each other = objective",
+                     fontsize=9)
+    axs[1].set_title("length of the bar axis where omega > half its peak", fontsize=9)
+    axs[0].legend(fontsize=8)
+    return _save(fig, path)
+
+
+def dissipation_elements_png(local: dict[int, float], nonlocal_fe: dict[float, dict[int, float]], path,
+                             time_c: float = 1.5) -> Path:
+    """Dissipated damage energy at ``time_c`` against the number of elements: local FE (left; ``local``:
+    elements -> energy) and nonlocal FE (right; ``nonlocal_fe``: l [mm] -> {elements -> energy}), same axes."""
+    fig = Figure(figsize=(11, 4.2), dpi=DPI, layout="constrained")
+    axs = fig.subplots(1, 2, sharey=True, sharex=True)
+    if local:
+        n = sorted(local)
+        axs[0].plot(n, [local[k] for k in n], "ko-", lw=1.3, ms=4, label="local FE")
+    for k, (ell, runs) in enumerate(sorted(nonlocal_fe.items())):
+        n = sorted(runs)
+        axs[1].plot(n, [runs[j] for j in n], marker="os^v"[k % 4], color=f"C{k}", lw=1.3, ms=4,
+                    label=f"nonlocal FE, l = {ell:g} mm")
+    for ax, t in zip(axs, ("local FE: the damage localises in one element, its energy falls with dx",
+                           "nonlocal FE (gauss): the energy is set by l, not by the mesh")):
+        ax.grid(True, alpha=0.3)
+        ax.set_xscale("log")
+        ax.set_xlabel("number of elements")
+        ax.set_title(t, fontsize=9)
+        ax.legend(fontsize=8)
+        ax.set_ylim(bottom=0)
+    axs[0].set_ylabel(f"dissipated by damage at t = {time_c:g} L/c$_e$ [mJ/mm$^2$]")
+    return _save(fig, path)
+
+
+def mapping_png(fits: dict, path, title: str = "") -> Path:
+    """The calibrated l against h, one marker per run (circles 1D, squares 3D), with the least-squares fit
+    l = a h + b dp + c drawn as one line per particle spacing dp of the runs.
+
+    ``fits``: dimension -> {"h": [...], "dp": [...], "l": [...], "fit": {"a", "b", "c", "residual_std"}} (the
+    dicts of a mapping document)."""
+    fig, ax = _figure(8, 5)
+    markers = {1: "o", 2: "^", 3: "s"}
+    hmax = 0.0
+    for k, (dim, f) in enumerate(sorted(fits.items(), key=lambda kv: int(kv[0]))):
+        dim = int(dim)
+        h, dp, ell = (np.asarray(f[key], dtype=float) for key in ("h", "dp", "l"))
+        a, b, c, s = (f["fit"][key] for key in ("a", "b", "c", "residual_std"))
+        colour = f"C{k}"
+        ax.scatter(h, ell, marker=markers.get(dim, "D"), s=36, color=colour, zorder=3,
+                   label=f"{dim}D runs; fit l = {a:.3f} h {b:+.3f} dp {c:+.3f} mm (residual std {s:.2g} mm)")
+        hmax = max(hmax, float(h.max()))
+        hh = np.linspace(0.9 * h.min(), 1.1 * h.max(), 20)
+        for j, d in enumerate(np.unique(np.round(dp, 9))):
+            ax.plot(hh, a * hh + b * d + c, color=colour, lw=1, ls=("-", "--", ":", "-.")[j % 4], alpha=0.8,
+                    label=f"{dim}D fit at dp = {d:.3g} mm")
+    if hmax > 0:
+        hh = np.array([0.0, 1.1 * hmax])
+        ax.plot(hh, hh, color="0.6", lw=0.8, ls=":", label="l = h")
+    ax.set_xlim(left=0)
+    ax.set_ylim(bottom=0)
+    ax.set_xlabel("SPH smoothing length h [mm]")
+    ax.set_ylabel("calibrated characteristic length l [mm]")
+    ax.set_title(title or "the mapping: l of the nonlocal FE bar that dissipates as the SPH run, against h",
+                 fontsize=9)
+    ax.legend(fontsize=7)
+    return _save(fig, path)
+
+
+def sph_nonlocal_png(runs, path, title: str = "", time_c: float | None = None, omega_xlim=(-25.0, 25.0)) -> Path:
+    """SPH strain (left, whole bar) and damage (right, near the centre) at ``time_c`` L/c_e (default: the
+    report time), each run beside the nonlocal FE profile at its calibrated l (dashed, same colour) and the
+    exact local solution (black).
+
+    ``runs``: list of (SPH Result, nonlocal FE Result, l [mm]); the FE result may be None (no calibration)."""
+    if not runs:
+        raise ValueError("sph_nonlocal_png needs at least one run")
+    cfg0 = runs[0][0].config
+    t_c = cfg0.output.report_time if time_c is None else time_c
+    fig = Figure(figsize=(12, 4.6), dpi=DPI, layout="constrained")
+    axs = fig.subplots(1, 2)
+    bar = Bar.from_config(cfg0)
+    t = t_c * bar.t_star
+    x = _profile_x(bar, t)
+    axs[0].plot(x, bar.fields(x, t)[2], "k-", lw=2, alpha=0.45, label="exact, local (Dirac delta at x = 0 not drawn)")
+    axs[1].plot([0, 0], [0, 1], "k-", lw=2, alpha=0.45, label="exact, local: omega = 1 at x = 0 only (zero width)")
+    eps_top = 0.0
+    for k, (sph, fe, ell) in enumerate(runs):
+        colour = f"C{k % 10}"
+        p = sph.profile_at(t_c)
+        axs[0].plot(p["x"], p["eps"], "-", color=colour, lw=1, marker=".", ms=2.5, label="SPH " + run_label(sph))
+        axs[1].plot(p["x"], p["omega"], "-", color=colour, lw=1, marker=".", ms=2.5, label="SPH " + run_label(sph))
+        eps_top = max(eps_top, float(np.max(p["eps"])))
+        if fe is not None:
+            q = fe.profile_at(t_c)
+            lab = f"nonlocal FE, l = {ell:.3g} mm ({len(q['x'])} elements)"
+            axs[0].plot(q["x"], q["eps"], "--", color=colour, lw=1.2, label=lab)
+            axs[1].plot(q["x"], q["omega"], "--", color=colour, lw=1.2, label=lab)
+            eps_top = max(eps_top, float(np.max(q["eps"])))
+    m = cfg0.material
+    axs[0].set_ylim(-0.005, max(1.1 * eps_top, 2.2 * (m.eps_f or 0.0), 0.01))
+    axs[0].set_xlim(-bar.L, bar.L)
+    axs[1].set_xlim(*omega_xlim)
+    axs[1].set_ylim(-0.02, 1.05)
+    for ax, lab in zip(axs, ("strain $\\varepsilon_x$ [-]", "damage $\\omega$ [-]")):
+        ax.grid(True, alpha=0.3)
+        ax.set_xlabel("x [mm]")
+        ax.set_ylabel(lab)
+        ax.legend(fontsize=6)
+    axs[0].set_title(f"strain at t = {t_c:g} L/c$_e$, whole bar", fontsize=9)
+    axs[1].set_title(f"damage at t = {t_c:g} L/c$_e$, near the centre", fontsize=9)
+    if title:
+        fig.suptitle(title, fontsize=9)
     return _save(fig, path)

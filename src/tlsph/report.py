@@ -6,6 +6,13 @@ constructed inputs. Unless stated, a rule is applied at 1e5 mm/s at t = 1.5 L/c_
 the paper's 7e4 mm/s, where the continuum does not soften and damage is driven by the overshoot behind the
 discrete wave fronts.
 
+SPH against the nonlocal solution (issue 14): the paper's "nonlocal solution" is read, by tlsph, as a converged
+nonlocal integral FE run (gauss weight, 801 elements). Every experiment run at 1e5 mm/s calibrated by
+:mod:`tlsph.calibrate` is compared, field by field at 1.5 L/c_e, with the nonlocal FE profile at its calibrated l
+and with the exact local solution (:func:`nonlocal_row`), and :func:`judge_sph_closer_to_nonlocal` judges the
+claim that SPH is closer to the former; the section also gives the mesh objectivity of the nonlocal FE, the
+mapping l = a h + b dp + c and which calibration criterion is stable (:func:`stable_criterion`).
+
 Verdicts: ``holds``, ``partly``, ``does not hold`` (and ``not judged`` when the runs it needs are missing).
 """
 
@@ -25,6 +32,9 @@ from typing import Any
 import numpy as np
 
 from tlsph import __version__
+from tlsph import calibrate as cb
+from tlsph import measures as ms
+from tlsph.analytic import Bar
 from tlsph.config import derive, load_config
 from tlsph.plan import EXPERIMENTS, EXTRA_2D, VELOCITIES, canonical, experiment_cases
 from tlsph.results import git_commit, load_result, write_text_atomic
@@ -257,6 +267,156 @@ def judge_dissipation(fe: dict[int, dict], exp3: dict[str, list[dict]]) -> Verdi
                    "the two", _grade(parts), notes, rows)
 
 
+# -- SPH against the nonlocal solution (issue 14) ----------------------------------------------------------------
+
+NL_FIELDS = ("u", "eps", "sigma", "omega")
+NL_JUDGED = ("eps", "omega")  # the fields in which a local and a nonlocal solution differ in kind
+NL_CLAIM = "SPH behaves as a nonlocal integral regularisation: its profiles are closer to the nonlocal solution " \
+           "than to the exact local one"
+
+
+def _rms(a) -> float:
+    a = np.asarray(a, dtype=float)
+    return float(np.sqrt(np.mean(a**2))) if a.size else float("nan")
+
+
+def nonlocal_row(cal, sph_profile, fe_profile, exact: dict[str, np.ndarray]) -> dict[str, Any]:
+    """One row of the SPH-against-nonlocal table, from arrays only: the SPH axis profile (``x`` and the fields of
+    :data:`NL_FIELDS`), the nonlocal FE profile at the calibrated l (element centres, interpolated onto the SPH x
+    by np.interp; None when the run is not calibrated) and the exact local fields at the SPH x (``omega`` zero:
+    the exact local damage is 1 at x = 0 only, a zone of zero width).
+
+    ``d_nonlocal`` / ``d_exact``: RMS distance of the SPH field from each reference on the SPH points (the L2
+    distance on equally weighted points over sqrt(n)); ``rel_*``: :func:`tlsph.measures.rel_l2` against each
+    reference (None where the reference is zero, the exact damage)."""
+    x = np.asarray(sph_profile["x"], dtype=float)
+    row: dict[str, Any] = {
+        "case": cal.case, "dimension": cal.dimension, "dp": cal.dp, "h": cal.h, "l": cal.length,
+        "l_width": cal.l.get("width_half", {}).get("1.5"),
+        "drift": {"energy": cal.drift("energy"), "width_half": cal.drift("width_half")},
+        "rel_nonlocal": {}, "rel_exact": {}, "d_nonlocal": {}, "d_exact": {},
+    }
+    for f in NL_FIELDS:
+        s = np.asarray(sph_profile[f], dtype=float)
+        ex = np.asarray(exact[f], dtype=float)
+        row["d_exact"][f] = _rms(s - ex)
+        row["rel_exact"][f] = ms.rel_l2(s, ex) if np.any(ex != 0) else None
+        if fe_profile is None:
+            row["d_nonlocal"][f] = row["rel_nonlocal"][f] = None
+            continue
+        nl = np.interp(x, np.asarray(fe_profile["x"], dtype=float), np.asarray(fe_profile[f], dtype=float))
+        row["d_nonlocal"][f] = _rms(s - nl)
+        row["rel_nonlocal"][f] = ms.rel_l2(s, nl) if np.any(nl != 0) else None
+    return row
+
+
+def closeness_ratio(d_nonlocal: float, d_exact: float) -> float:
+    """d_nonlocal / d_exact (< 1: closer to the nonlocal solution); inf when only the exact one is matched
+    exactly, 1 when both are."""
+    if d_exact > 0:
+        return d_nonlocal / d_exact
+    return 1.0 if d_nonlocal == 0 else float("inf")
+
+
+def judge_sph_closer_to_nonlocal(rows: list[dict]) -> Verdict:
+    """SPH is closer to the calibrated nonlocal solution than to the exact local one: for every calibrated run,
+    in strain and in damage, the RMS distance from the nonlocal FE profile is below that from the exact local
+    profile. ``rows``: :func:`nonlocal_row` dicts (at least ``case``, ``dimension``, ``l``, ``d_nonlocal``,
+    ``d_exact``)."""
+    rule = ("for each SPH run at 1e5 mm/s calibrated by the energy criterion and each of the fields strain and "
+            "damage (where the local and the nonlocal solution differ in kind: a Dirac delta and a zero-width "
+            "crack against a finite zone), the RMS distance on the SPH axis points at 1.5 L/c_e of the SPH "
+            "profile from the nonlocal FE profile at the run's calibrated l, d_nl, is compared with its distance "
+            "from the exact local solution, d_ex (the same points, weights and units for both references, so "
+            "neither reference's norm weights the comparison). Holds if d_nl < d_ex for every run in both "
+            "fields; partly if for some (run, field) pairs; does not hold if for none; not judged without a "
+            "calibrated run. The factor is the median over the runs of d_ex / d_nl, per field; displacement and "
+            "stress are reported, not judged")
+    head = ["run", "dim", "l [mm]"] + [f"{f}: d_nl / d_ex" for f in NL_FIELDS] + ["closer (eps, omega)"]
+    table = [head]
+    passed: list[bool] = []
+    factors: dict[str, list[float]] = {f: [] for f in NL_FIELDS}
+    skipped = []
+    for r in rows:
+        if r.get("l") is None or any(r["d_nonlocal"].get(f) is None for f in NL_JUDGED):
+            skipped.append(str(r.get("case")))
+            continue
+        ratios = {f: closeness_ratio(r["d_nonlocal"][f], r["d_exact"][f]) for f in NL_FIELDS
+                  if r["d_nonlocal"].get(f) is not None}
+        ok = [ratios[f] < 1.0 for f in NL_JUDGED]
+        passed += ok
+        for f, q in ratios.items():
+            factors[f].append(1.0 / q if q > 0 else float("inf"))
+        table.append([str(r["case"]), str(r["dimension"]), _fmt(r["l"])]
+                     + [_fmt(ratios.get(f)) for f in NL_FIELDS]
+                     + [", ".join("yes" if o else "no" for o in ok)])
+    numbers = []
+    for f in NL_FIELDS:
+        v = np.asarray(factors[f], dtype=float)
+        if v.size:
+            numbers.append(f"{f}{' (judged)' if f in NL_JUDGED else ' (for information)'}: SPH is closer to the "
+                           f"nonlocal solution than to the exact local one by a median factor d_ex / d_nl = "
+                           f"{float(np.median(v)):.3g} (range {float(v.min()):.3g} to {float(v.max()):.3g}, "
+                           f"{int(np.sum(v > 1))} of {v.size} runs closer)")
+    if skipped:
+        numbers.append("not calibrated, left out: " + ", ".join(skipped))
+    return Verdict(NL_CLAIM, "Section 3.1 (eqs. 3-1, 3-2); conclusion", rule, _grade(passed), numbers,
+                   table if len(table) > 1 else None)
+
+
+def stable_criterion(drifts: dict[str, list[float | None]]) -> tuple[str | None, dict[str, dict[str, float]]]:
+    """The calibration criterion whose l moves least over 1.35 .. 2 L/c_e: the smallest median |drift|.
+    ``drifts``: criterion -> drift of each run ((l(2) - l(1.35)) / l(1.5)); returns (criterion, statistics)."""
+    stats = {}
+    for crit, values in drifts.items():
+        v = np.asarray([x for x in values if x is not None], dtype=float)
+        if v.size:
+            stats[crit] = {"median_abs": float(np.median(np.abs(v))), "min": float(v.min()), "max": float(v.max()),
+                           "n": int(v.size)}
+    best = min(stats, key=lambda c: stats[c]["median_abs"]) if stats else None
+    return best, stats
+
+
+def mapping_rows(mapping: dict[str, Any]) -> list[list[str]]:
+    """The mapping document's fits as a table: per dimension l/h (mean, CV) and l = a h + b dp + c."""
+    rows = [["dimension", "runs", "l/h mean (energy)", "CV of l/h", "l/h mean (width_half)", "a", "b", "c [mm]",
+             "residual std [mm]", "fitted on l [mm]", "h [mm]", "dp [mm]"]]
+    for dim, f in sorted(mapping.get("fits", {}).items()):
+        fit = f["fit"]
+        wh = [x for x in f.get("l_over_h_by_criterion", {}).get("width_half", []) if x is not None]
+        rows.append([f"{dim}D", str(f["n_runs"]), _fmt(f["l_over_h_mean"]), f"{100 * f['l_over_h_cv']:.1f} %",
+                     _fmt(float(np.mean(wh)) if wh else None), _fmt(fit["a"], ".4g"), _fmt(fit["b"], ".4g"),
+                     _fmt(fit["c"], ".4g"), _fmt(fit["residual_std"]),
+                     f"{_fmt(f['l_range'][0])} to {_fmt(f['l_range'][1])}",
+                     f"{_fmt(f['h_range'][0])} to {_fmt(f['h_range'][1])}",
+                     f"{_fmt(f['dp_range'][0])} to {_fmt(f['dp_range'][1])}"])
+    return rows
+
+
+def objectivity_rows(study: dict[int | float, dict[int, dict]], local: dict[int, float] | None = None
+                     ) -> list[list[str]]:
+    """Mesh objectivity: per l the dissipated damage energy and width_half on each mesh and their spread
+    (max - min) / mean; ``study``: l -> {elements -> {"dissipated_damage", "width_half"}}; ``local``: the local
+    FE energy per mesh, for comparison."""
+    rows = [["model", "meshes", "dissipated_damage [mJ/mm^2]", "spread", "width_half [mm]", "spread"]]
+
+    def spread(v):
+        v = np.asarray(v, dtype=float)
+        return f"{100 * (v.max() - v.min()) / v.mean():.2f} %" if v.size > 1 and v.mean() > 0 else "-"
+
+    for ell, runs in sorted(study.items()):
+        n = sorted(runs)
+        d = [runs[k]["dissipated_damage"] for k in n]
+        w = [runs[k]["width_half"] for k in n]
+        rows.append([f"nonlocal, l = {ell:g} mm", ", ".join(map(str, n)), ", ".join(_fmt(x, ".4g") for x in d),
+                     spread(d), ", ".join(_fmt(x, ".4g") for x in w), spread(w)])
+    if local:
+        n = sorted(local)
+        d = [local[k] for k in n]
+        rows.append(["local", ", ".join(map(str, n)), ", ".join(_fmt(x, ".4g") for x in d), spread(d), "-", "-"])
+    return rows
+
+
 # -- gathering the runs ------------------------------------------------------------------------------------------
 
 
@@ -436,8 +596,146 @@ def _verdict_label(v: str) -> str:
     return f"**{v}**"
 
 
-def build(root: Path, quick: bool = False, fe_numbers: dict | None = None, wall_s: float | None = None) -> Doc:
+# -- SPH against the nonlocal solution: reading the runs, the section -------------------------------------------
+
+CALIBRATE_DIR = "calibrate"  # <out>/calibrate: the nonlocal FE runs of the calibrations (tlsph calibrate --fit)
+NONLOCAL_FIG_DIR = Path("figures") / "nonlocal"
+NONLOCAL_FIGS = {"objectivity": "nonlocal_objectivity.png", "elements": "dissipation_elements.png",
+                 "mapping": "mapping.png"}
+
+
+def sph_nonlocal_fig(exp: str, dim: int) -> str:
+    return f"sph_nonlocal_{exp}-{dim}d.png"
+
+
+def nonlocal_runs(root: Path, calibrations) -> dict[str, tuple[Any, Any, float | None]]:
+    """case -> (SPH Result from ``root/sph/<case>``, nonlocal FE Result at the calibrated l from the calibration
+    runs in ``root/calibrate`` (run there if missing), l); runs without a calibrated l get (SPH, None, None)."""
+    out = {}
+    for cal in calibrations:
+        sph = _load(root / "sph" / cal.case)
+        if sph is None:
+            continue
+        fe = None
+        if cal.length is not None:
+            fe = cb.Reference(sph.config, cal.mesh, root / CALIBRATE_DIR).result(cal.length)
+        out[cal.case] = (sph, fe, cal.length)
+    return out
+
+
+def nonlocal_rows(calibrations, runs: dict[str, tuple[Any, Any, float | None]]) -> list[dict]:
+    """:func:`nonlocal_row` of each calibration whose SPH run was read, at the calibration's report time."""
+    rows = []
+    t_c = cb.REPORT_TIME
+    for cal in calibrations:
+        if cal.case not in runs:
+            continue
+        sph, fe, _ = runs[cal.case]
+        p = sph.profile_at(t_c)
+        bar = Bar.from_config(sph.config)
+        u, _, eps, sig = bar.fields(np.asarray(p["x"]), t_c * bar.t_star)
+        exact = {"u": u, "eps": eps, "sigma": sig, "omega": np.zeros_like(u)}
+        rows.append(nonlocal_row(cal, p, None if fe is None else fe.profile_at(t_c), exact))
+    return rows
+
+
+def _pct(x) -> str:
+    return "-" if x is None else f"{100 * x:+.1f} %"
+
+
+def _pair(a, b) -> str:
+    return f"{_fmt(a)} / {_fmt(b)}"
+
+
+def nonlocal_table(rows: list[dict]) -> list[list[str]]:
+    head = ["run", "dim", "dp [mm]", "h [mm]", "l energy [mm]", "l/h", "l width_half [mm]", "drift energy",
+            "drift width_half"] + [f"rel L2 {f}: vs nonlocal / vs exact" for f in NL_FIELDS]
+    out = [head]
+    for r in rows:
+        out.append([str(r["case"]), str(r["dimension"]), _fmt(r["dp"]), _fmt(r["h"]), _fmt(r["l"], ".4g"),
+                    _fmt(r["l"] / r["h"] if r["l"] is not None else None), _fmt(r["l_width"], ".4g"),
+                    _pct(r["drift"]["energy"]), _pct(r["drift"]["width_half"])]
+                   + [_pair(r["rel_nonlocal"][f], r["rel_exact"][f]) for f in NL_FIELDS])
+    return out
+
+
+def nonlocal_section(doc: Doc, root: Path, rows: list[dict], verdict: Verdict, calibrations, mapping,
+                     study: dict | None, dims) -> None:
+    """The section "SPH against the nonlocal solution": the reading, objectivity, the table, the verdict, the
+    mapping, the figures."""
+    figs = root / NONLOCAL_FIG_DIR
+    doc.h(2, "SPH against the nonlocal solution")
+    doc.p("The paper's thesis (Section 3.1, eqs. 3-1 and 3-2) is that SPH acts as a nonlocal integral "
+          "regularisation, and it compares its SPH runs with a \"nonlocal solution\" it never defines: its Figs. "
+          "3-6 label the local solutions \"local and nonlocal\". **Reading the paper's nonlocal solution as a "
+          "converged nonlocal integral FE run is tlsph's reading, not the paper's**: explicit FE with damage "
+          "driven by the nonlocal equivalent strain (Pijaudier-Cabot & Bazant 1987), the Gaussian weight of eq. "
+          "3-2 with l its standard deviation (gauss weight), 801 elements (docs/nonlocal.md). Each SPH run of "
+          "experiments 1-3 at 1e5 mm/s is calibrated against it (`tlsph calibrate`): l (energy) is the "
+          f"characteristic length at which the nonlocal FE bar dissipates the same damage energy at "
+          f"{cb.REPORT_TIME:g} L/c_e as the SPH run, l (width_half) the one at which it has the same width_half; "
+          "the drift is (l(2) - l(1.35)) / l(1.5), l calibrated at 1.35, 1.5 and 2 L/c_e.")
+    if study:
+        doc.h(3, "The nonlocal solution is mesh-objective; the local one is not")
+        doc.p("Spread = (max - min) / mean over the meshes, at 1.5 L/c_e (the `nl-fe-<n>-l<l>` cases; local FE: the "
+              "mesh study runs, and the same meshes).")
+        doc.table(objectivity_rows(study.get("meshes", {}), study.get("local")))
+        doc.fig(figs / NONLOCAL_FIGS["objectivity"], "Nonlocal FE: dissipated damage energy and width_half at 1.5 "
+                "L/c_e against l on 201, 401 and 801 elements")
+        doc.fig(figs / NONLOCAL_FIGS["elements"], "Dissipated damage energy at 1.5 L/c_e against the number of "
+                "elements: local FE and nonlocal FE (l = 2.5 and 5 mm) side by side")
+    doc.h(3, "Each SPH run against the nonlocal solution at its calibrated l and the exact local solution")
+    if rows:
+        doc.p("Relative L2 differences (tlsph.measures.rel_l2, on the SPH axis points) at 1.5 L/c_e of the SPH "
+              "profile against the nonlocal FE profile at the run's calibrated l (element-centre fields "
+              "interpolated onto the SPH x) and against the exact local solution (which has no damage field: its "
+              "damage is 1 at x = 0 only, so omega has no relative difference against it, \"-\"; the rule below "
+              "uses distances, which it has).")
+        doc.table(nonlocal_table(rows))
+    else:
+        doc.p("No calibrated SPH runs (the calibration did not run or failed): nothing to compare.")
+    doc.h(3, f"{verdict.claim}: {_verdict_label(verdict.verdict)}")
+    doc.p(f"Source: {verdict.source}. Rule: {verdict.rule}.")
+    if verdict.numbers:
+        doc.ul(verdict.numbers)
+    if verdict.table:
+        doc.table(verdict.table)
+    for exp in EXPERIMENTS:
+        for dim in dims:
+            doc.fig(figs / sph_nonlocal_fig(exp, dim), f"{EXPERIMENTS[exp][0]}, {dim}D, 1e5 mm/s: SPH strain and "
+                    "damage at 1.5 L/c_e, the nonlocal FE profile at each run's calibrated l (dashed) and the exact "
+                    "local solution")
+    doc.h(3, "The mapping between h and l")
+    if mapping and mapping.get("fits"):
+        doc.p(f"Least-squares fit l = a h + b dp + c over the calibrated runs ({mapping.get('reference')}, "
+              f"criterion {mapping.get('criterion')}), 1D and 3D apart; the same mapping is written to "
+              "`report/mapping.json` (read by `tlsph calibrate --material-length L --mapping FILE`). It holds for "
+              "the SPH settings it assumes: " + ", ".join(f"{k} = {mapping['assumes'][k]}" for k in cb.SPH_SETTINGS
+                                                          if k in mapping.get("assumes", {}))
+              + f", v = {mapping.get('assumes', {}).get('velocity', float('nan')):g} mm/s, and only for l in the "
+              "fitted range.")
+        doc.table(mapping_rows(mapping))
+    else:
+        doc.p("No mapping (fewer than four calibrated runs in a dimension, or the calibration did not run).")
+    drifts = {crit: [c.drift(crit) for c in calibrations] for crit in cb.CRITERIA}
+    best, stats = stable_criterion(drifts)
+    if best is not None:
+        doc.p(f"**The stable criterion is {best}** (the smallest median |drift| of l over 1.35 .. 2 L/c_e; "
+              + ("it is the default of `tlsph calibrate`" if best == cb.DEFAULT_CRITERION else
+                 f"the default of `tlsph calibrate` is {cb.DEFAULT_CRITERION}") + "): "
+              + "; ".join(f"{c}: median |drift| {100 * s['median_abs']:.1f} %, from {100 * s['min']:+.1f} % to "
+                          f"{100 * s['max']:+.1f} % over {s['n']} runs" for c, s in stats.items()) + ".")
+    doc.fig(figs / NONLOCAL_FIGS["mapping"], "The mapping: calibrated l against h, 1D and 3D, with the fit")
+
+
+def build(root: Path, quick: bool = False, fe_numbers: dict | None = None, wall_s: float | None = None,
+          calibrations=None, mapping: dict | None = None, nonlocal_study: dict | None = None) -> Doc:
+    """The report of the reproduction in ``root``. ``calibrations`` (:class:`tlsph.calibrate.Calibration` of the
+    experiment runs at 1e5 mm/s), ``mapping`` (the mapping document) and ``nonlocal_study`` (the objectivity
+    numbers: ``meshes`` l -> {elements -> {dissipated_damage, width_half}}, ``local`` elements -> energy) feed
+    the section "SPH against the nonlocal solution"; without them its claim is not judged."""
     fe, sph = gather(root, quick)
+    calibrations = list(calibrations or [])
     dims = (1,) if quick else (1, 3)
     doc = Doc(root)
     doc.h(1, "Reproduction of Vignjevic et al. (2014), SPH as nonlocal regularisation")
@@ -467,13 +765,19 @@ def build(root: Path, quick: bool = False, fe_numbers: dict | None = None, wall_
               + ("The continuum softens at the centre." if dd.softens else
                  "**The continuum cannot soften: 2v/c_e < eps_i. Any damage in a discrete run comes from the "
                  "overshoot behind a discrete step front.**"))
-    doc.p("The paper compares its SPH results with a \"nonlocal solution\" (Figs. 3-6 and Sections 4.3.2) that it "
-          "never defines; this report compares with the exact local solution only and says where SPH differs.")
+    doc.p("The paper compares its SPH results with a \"nonlocal solution\" (Figs. 3-6 and Section 4.3.2) that it "
+          "never defines; this report compares them with the exact local solution and, in the section \"SPH "
+          "against the nonlocal solution\", with a converged nonlocal integral FE run, which is tlsph's reading "
+          "of that nonlocal solution.")
 
     summary_rows = [["claim", "source", "verdict at 1e5 mm/s", "verdict at 7e4 mm/s (overshoot-driven)"]]
     per_vel = {vel: verdicts_for(fe[vel], sph[vel], vel, dims) for vel in VELOCITIES}
     for a, b in zip(per_vel["1e5"], per_vel["7e4"]):
         summary_rows.append([a.claim, a.source, _verdict_label(a.verdict), _verdict_label(b.verdict)])
+    nl_rows = nonlocal_rows(calibrations, nonlocal_runs(root, calibrations))
+    nl_verdict = judge_sph_closer_to_nonlocal(nl_rows)
+    summary_rows.append([nl_verdict.claim, nl_verdict.source, _verdict_label(nl_verdict.verdict),
+                         "not applied (the calibration is at 1e5 mm/s, where the continuum softens)"])
     doc.h(2, "Claims and verdicts")
     doc.table(summary_rows)
     for vel in VELOCITIES:
@@ -486,6 +790,7 @@ def build(root: Path, quick: bool = False, fe_numbers: dict | None = None, wall_
                 doc.ul(v.numbers)
             if v.table:
                 doc.table(v.table)
+    nonlocal_section(doc, root, nl_rows, nl_verdict, calibrations, mapping, nonlocal_study, dims)
     doc.h(2, "Every run")
     doc.p("Widths in mm (omega > 0.01, > half its peak, > 0.99 along the bar axis), divided by h and by dp; crack "
           "opening in mm; energies in mJ per mm^2 of cross-section; D_numerical = viscosity + stabilisation work. "
@@ -514,13 +819,14 @@ def build(root: Path, quick: bool = False, fe_numbers: dict | None = None, wall_
 
 
 def write(root: str | Path, quick: bool = False, fe_numbers: dict | None = None,
-          wall_s: float | None = None) -> tuple[Path, Path]:
-    """Write ``<root>/report/report.md`` and ``report.html``; returns their paths."""
+          wall_s: float | None = None, calibrations=None, mapping: dict | None = None,
+          nonlocal_study: dict | None = None) -> tuple[Path, Path]:
+    """Write ``<root>/report/report.md`` and ``report.html``; returns their paths (the arguments: :func:`build`)."""
 
     root = Path(root)
     out = root / "report"
     out.mkdir(parents=True, exist_ok=True)
-    doc = build(root, quick, fe_numbers, wall_s)
+    doc = build(root, quick, fe_numbers, wall_s, calibrations, mapping, nonlocal_study)
     md, html = out / "report.md", out / "report.html"
     write_text_atomic(md, doc.markdown(out))
     write_text_atomic(html, doc.html("tlsph reproduction report"))

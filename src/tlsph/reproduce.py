@@ -5,12 +5,19 @@
 3. the SPH experiments 1-3 of Table 4-2, in 1D and 3D (``--quick``: 1D only), at 1e5 mm/s and at the paper's
    7e4 mm/s (``paper-`` cases) -> one folder per run in ``<out>/sph/``; their figures -> ``<out>/figures/``
    (Figs. 18-38, plus peak damage and width_half against time);
-4. the report that judges each claim of the paper -> ``<out>/report/report.md`` and ``report.html``.
+4. the nonlocal solution (issue 14): every experiment run at 1e5 mm/s (1D, and 3D unless ``--quick``) is
+   calibrated against the nonlocal FE bar (:func:`tlsph.calibrate_cli.fit`; FE runs in ``<out>/calibrate/``), the
+   mapping l = a h + b dp + c -> ``<out>/report/mapping.json``; the nonlocal FE objectivity runs (201 and 401
+   elements over the calibration grid up to 8 mm, the ``nl-fe-*`` cases at l = 2.5 and 5 mm, local FE up to 1601
+   elements) -> ``<out>/nonlocal/``; their figures and SPH against the nonlocal solution ->
+   ``<out>/figures/nonlocal/``;
+5. the report that judges each claim of the paper -> ``<out>/report/report.md`` and ``report.html``.
 
 A run whose folder holds a complete result of the same config hash and tlsph version is read back, not run again
 (:func:`tlsph.runner.run_cached`), so an interrupted reproduction resumes where it stopped. ``--jobs N`` runs N
 solvers at once in processes started by "spawn" (the OpenMP runtime is not fork-safe), each with cores/N numba
-threads.
+threads. BLAS is kept to one thread in every process (``OPENBLAS_NUM_THREADS``, ``MKL_NUM_THREADS``, set before
+the pool starts: a worker imports numpy before it could set them).
 """
 
 from __future__ import annotations
@@ -22,13 +29,21 @@ import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
-from tlsph import plots, report
+from tlsph import calibrate as cb
+from tlsph import calibrate_cli, plots, report
+from tlsph.cases import NONLOCAL_MESHES, nonlocal_case
 from tlsph.config import load_config
 from tlsph.errors import InputError
 from tlsph.mesh_study import mesh_study
-from tlsph.results import load_result
-from tlsph.runner import is_complete, prepare_out, run_cached, threads, work_size
 from tlsph.plan import EXPERIMENTS, PAPER_FIGS, VELOCITIES, canonical, experiment_cases, sph_plan
+from tlsph.results import Result, load_result
+from tlsph.runner import is_complete, prepare_out, run_cached, threads, work_size
+
+OBJECTIVITY_MESHES = (201, 401, 801)  # nonlocal FE over the calibration grid (801: the calibration's own runs)
+OBJECTIVITY_L_MAX = 8.0  # mm
+MESH_STUDY_LENGTHS = (2.5, 5.0)  # mm: the nl-fe-<n>-l<l> cases on NONLOCAL_MESHES
+LOCAL_MESHES = (31, 101, 151, 201, 401, 801, 1601)
+
 
 def _log(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
@@ -36,8 +51,6 @@ def _log(msg: str) -> None:
 
 def _worker(case: str, folder: str, n_threads: int) -> tuple[str, str, float, bool]:
     """Run (or reuse) one case in a worker process; returns (case, status, wall s, reused)."""
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-
     cfg = load_config(case)
     reused = is_complete(folder, cfg)
     t0 = time.perf_counter()
@@ -103,9 +116,78 @@ def experiment_figures(exp: str, dim: int, velocity: str, sph_root: Path, fig_ro
     return out
 
 
+def _local_fe(root: Path, n: int) -> Result:
+    """The local FE bar of n elements at 1e5 mm/s: the mesh study's run when it has one, else run into
+    ``root/nonlocal``."""
+    r = _complete(root / "fe" / "runs" / f"fe-{n}")
+    if r is not None:
+        return r
+    cfg = load_config("fe-101", {"geometry.n_x": n, "case": f"fe-{n}"})
+    return run_cached(cfg, None, root / "nonlocal" / f"{cfg.case}-{cfg.hash}")
+
+
+def _complete(folder: Path) -> Result | None:
+    try:
+        r = load_result(folder)
+    except (OSError, KeyError, ValueError):
+        return None
+    return r if r.summary.get("status") == "complete" else None
+
+
+def nonlocal_study(root: Path, sph_cfg=None) -> dict:
+    """The nonlocal FE runs behind the objectivity figures and table (see the module docstring); returns
+    ``objectivity`` (elements -> {l, dissipated_damage, width_half} at 1.5 L/c_e), ``meshes`` (l -> elements ->
+    {dissipated_damage, width_half}) and ``local`` (elements -> dissipated_damage)."""
+    sph_cfg = sph_cfg or load_config("sph-1d-201")
+    t = cb.REPORT_TIME
+    objectivity = {}
+    for n in OBJECTIVITY_MESHES:
+        ref = cb.Reference(sph_cfg, n, root / (report.CALIBRATE_DIR if n == cb.DEFAULT_MESH else "nonlocal"))
+        ells = [ell for ell in cb.GRID if ell <= OBJECTIVITY_L_MAX * (1 + 1e-9)]
+        objectivity[n] = {"l": ells, "dissipated_damage": [ref.value(ell, "energy", t) for ell in ells],
+                          "width_half": [ref.value(ell, "width_half", t) for ell in ells]}
+    meshes: dict[float, dict[int, dict[str, float]]] = {}
+    for ell in MESH_STUDY_LENGTHS:
+        meshes[ell] = {}
+        for n in NONLOCAL_MESHES:
+            cfg = load_config(nonlocal_case(n, ell))
+            r = run_cached(cfg, None, root / "nonlocal" / f"{cfg.case}-{cfg.hash}")
+            if r.summary["status"] == "complete":
+                meshes[ell][n] = {k: cb.at_time(r, k, t) for k in ("dissipated_damage", "width_half")}
+    local = {}
+    for n in LOCAL_MESHES:
+        r = _local_fe(root, n)
+        if r.summary["status"] == "complete":
+            local[n] = cb.at_time(r, "dissipated_damage", t)
+    return {"objectivity": objectivity, "meshes": meshes, "local": local}
+
+
+def nonlocal_figures(root: Path, study: dict, mapping: dict | None, cals: list, dims) -> list[Path]:
+    """The figures of the nonlocal solution and of SPH against it, in ``root/figures/nonlocal``."""
+    d = root / report.NONLOCAL_FIG_DIR
+    out = [plots.nonlocal_objectivity_png(study["objectivity"], d / report.NONLOCAL_FIGS["objectivity"]),
+           plots.dissipation_elements_png(study["local"], {ell: {n: v["dissipated_damage"] for n, v in runs.items()}
+                                                           for ell, runs in study["meshes"].items()},
+                                          d / report.NONLOCAL_FIGS["elements"])]
+    if mapping and mapping.get("fits"):
+        out.append(plots.mapping_png(mapping["fits"], d / report.NONLOCAL_FIGS["mapping"]))
+    runs = report.nonlocal_runs(root, cals)
+    for exp in EXPERIMENTS:
+        for dim in dims:
+            names = [canonical(n) for n in experiment_cases(exp, dim, "1e5")]
+            triples = [runs[n] for n in names if n in runs]
+            if triples:
+                out.append(plots.sph_nonlocal_png(triples, d / report.sph_nonlocal_fig(exp, dim),
+                                                  f"{EXPERIMENTS[exp][0]}, {dim}D, v = 1e5 mm/s: SPH (solid), "
+                                                  "nonlocal FE at the calibrated l (dashed)"))
+    return out
+
+
 def main(out: str | Path = "runs", quick: bool = False, jobs: int = 1) -> int:
     if jobs < 1:
         raise InputError("--jobs", jobs, "must be a positive integer")
+    for var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):  # inherited by the spawned workers
+        os.environ.setdefault(var, "1")
     t0 = time.perf_counter()
     root = prepare_out(out)
     _log(f"tlsph reproduce{' --quick' if quick else ''}: output in {root}/ (units mm, tonne, s, N, MPa, mJ)")
@@ -126,7 +208,29 @@ def main(out: str | Path = "runs", quick: bool = False, jobs: int = 1) -> int:
                 fig_paths += experiment_figures(exp, dim, vel, root / "sph", root / "figures")
     _log(f"SPH experiments: {len(statuses)} runs, {len(fig_paths)} figures in {root / 'figures'}")
 
-    md, html = report.write(root, quick=quick, fe_numbers=fe, wall_s=time.perf_counter() - t0)
+    dims = (1,) if quick else (1, 3)
+    t1 = time.perf_counter()
+    mapping, cals = None, []
+    needed = [canonical(n) for exp in EXPERIMENTS for dim in dims for n in experiment_cases(exp, dim, "1e5")]
+    if any(n in bad for n in needed):
+        _log("calibration left out: an experiment run at 1e5 mm/s is not complete")
+    else:
+        try:
+            mapping, cals = calibrate_cli.fit(root, quick)
+            _log(f"calibration: {len(cals)} runs, mapping {cb.write_mapping(root / 'report' / 'mapping.json', mapping)}"
+                 f" ({time.perf_counter() - t1:.0f} s)")
+        except (ValueError, RuntimeError, InputError) as e:
+            _log(f"calibration failed ({e}); the nonlocal claim is not judged")
+    t1 = time.perf_counter()
+    # the calibration's material and load (every experiment run shares them), so its 801-element runs are reused
+    sph_cfg = load_result(root / "sph" / cals[0].case).config if cals else None
+    study = nonlocal_study(root, sph_cfg)
+    nl_figs = nonlocal_figures(root, study, mapping, cals, dims)
+    _log(f"nonlocal solution: {len(nl_figs)} figures in {root / report.NONLOCAL_FIG_DIR} "
+         f"({time.perf_counter() - t1:.0f} s)")
+
+    md, html = report.write(root, quick=quick, fe_numbers=fe, wall_s=time.perf_counter() - t0, calibrations=cals,
+                            mapping=mapping, nonlocal_study=study)
     _log(f"report: {md} and {html}")
     _log(f"done in {time.perf_counter() - t0:.0f} s")
     return 0 if not bad else 1
