@@ -7,7 +7,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.tlsph-installed
 PYTEST_ARGS ?=
 
-.PHONY: setup test test-slow test-all reproduce reproduce-quick bench clean
+.PHONY: setup test test-slow test-all reproduce reproduce-quick bench mutate clean
 
 setup: $(STAMP)
 
@@ -37,6 +37,13 @@ reproduce-quick: setup
 
 bench: setup
 	$(VENV)/bin/tlsph bench
+
+# Mutation testing with cosmic-ray (not in CI: hours for every module). MUTATE_MODULES picks files, e.g.
+# make mutate MUTATE_MODULES=src/tlsph/measures.py; reports in runs/mutate/.
+MUTATE_MODULES ?=
+mutate: setup
+	$(PY) -m pip install --quiet -e '.[test,mutate]'
+	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(PY) scripts/mutate.py $(MUTATE_MODULES)
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache
