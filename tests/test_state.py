@@ -204,7 +204,15 @@ class _CtrlC:
             os.kill(os.getpid(), signal.SIGINT)
 
 
-def test_ctrl_c_stops_at_a_step_boundary_and_the_run_continues_exactly():
+@pytest.fixture
+def default_sigint():
+    """Python's own SIGINT handler for the test (a background job may have SIGINT ignored), restored after."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
+def test_ctrl_c_stops_at_a_step_boundary_and_the_run_continues_exactly(default_sigint):
     cfg = load_config("sph-1d-101")
     whole = start(cfg)
     integrate.run(whole.integ, whole.state, whole.problem.schedule, whole.observers)
@@ -231,3 +239,15 @@ def test_extending_a_finished_run_does_not_look_twice():
     t = sim.observers[0].history()["time"]
     assert len(t) > rows and np.all(np.diff(t) > 0)  # no row repeated
     assert [round(p[0] / sim.problem.t_c, 9) for p in sim.observers[1].items] == [0.5, 1.0, 1.5]
+
+
+def test_an_ignored_sigint_stays_ignored():
+    """A background job that ignores SIGINT keeps ignoring it during a run (and the handler is left as it was)."""
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        sim = start(load_config("fe-101", {"output.end_time": 0.5, "output.times": [0.5], "output.report_time": 0.5}))
+        info = integrate.run(sim.integ, sim.state, sim.problem.schedule, sim.observers + [_CtrlC(5)])
+        assert info.status == "complete"
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, old)

@@ -386,7 +386,8 @@ class RunInfo:
 class _Interrupts:
     """SIGINT (Ctrl-C) sets a flag that the loop reads between steps, so an interrupted run stops at a step
     boundary with a state it can continue from; a second Ctrl-C interrupts at once. Installed only in the main
-    thread (Python delivers signals there), restored afterwards."""
+    thread (Python delivers signals there) and only where SIGINT is not ignored (a background job keeps ignoring
+    it), restored afterwards."""
 
     def __init__(self):
         self.flag = False
@@ -400,7 +401,8 @@ class _Interrupts:
         self.flag = True
 
     def __enter__(self):
-        if threading.current_thread() is threading.main_thread():
+        if threading.current_thread() is threading.main_thread() and \
+                signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
             try:
                 self._prev = signal.signal(signal.SIGINT, self._handler)
             except ValueError:  # not the main interpreter
