@@ -98,18 +98,21 @@ class History:
         return 80 * n + 56 * n + 32 * n + 72 * n + 600 * n_axis, 11 * n + 3 * n + 4 * n + 3 * n + 50 * n_axis
 
 
-class Profiles:
-    """The axis profile at each output time: a list of (t [s], fields)."""
+class _AtOutputs:
+    """Records ``self.fields(material, u, v^n, x)`` at each output time: a list of (t [s], fields)."""
 
-    name = "profiles"
+    name = "outputs"
 
     def __init__(self, model):
         self.model = model
         self.items: list[tuple[float, dict]] = []
 
+    def fields(self, ms: dict, u, v, x) -> dict:
+        raise NotImplementedError
+
     def observe(self, integ: CentralDifference, state: State, ev: Event) -> None:
         if ev.output is not None:
-            self.items.append((state.t, self.model.axis(state.material, state.u, mid_velocity(state), state.x)))
+            self.items.append((state.t, self.fields(state.material, state.u, mid_velocity(state), state.x)))
 
     def data(self) -> Any:
         return copy.deepcopy(self.items)
@@ -118,24 +121,22 @@ class Profiles:
         self.items = copy.deepcopy(data)
 
 
-class Snapshots:
+class Profiles(_AtOutputs):
+    """The axis profile at each output time (``model.axis``)."""
+
+    name = "profiles"
+
+    def fields(self, ms: dict, u, v, x) -> dict:
+        return self.model.axis(ms, u, v, x)
+
+
+class Snapshots(_AtOutputs):
     """Every particle's fields at each output time (``model.snapshot``), for the ParaView file."""
 
     name = "snapshots"
 
-    def __init__(self, model):
-        self.model = model
-        self.items: list[tuple[float, dict]] = []
-
-    def observe(self, integ: CentralDifference, state: State, ev: Event) -> None:
-        if ev.output is not None:
-            self.items.append((state.t, self.model.snapshot(state.material, state.u, mid_velocity(state), state.x)))
-
-    def data(self) -> Any:
-        return copy.deepcopy(self.items)
-
-    def restore(self, data: Any) -> None:
-        self.items = copy.deepcopy(data)
+    def fields(self, ms: dict, u, v, x) -> dict:
+        return self.model.snapshot(ms, u, v, x)
 
 
 class Progress:
