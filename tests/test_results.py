@@ -509,3 +509,10 @@ def test_centre_value():
     assert ms.centre_value(x, [1.0, 5.0, 3.0]) == 5.0
     x = np.array([-1.5, -0.5, 0.5, 1.5])
     assert ms.centre_value(x, [1.0, 2.0, 4.0, 8.0]) == 3.0
+
+
+def test_relative_spread():
+    """(max - min) / mean, the one definition the report and docs/nonlocal.md use; inf for a non-positive mean."""
+    assert ms.relative_spread([9.0, 10.0, 11.0]) == pytest.approx(0.2, rel=1e-15)
+    assert ms.relative_spread([5.0]) == 0.0
+    assert ms.relative_spread([0.0, 0.0]) == math.inf and ms.relative_spread([-1.0, 0.5]) == math.inf

@@ -47,10 +47,6 @@ Timer = Callable[[str], None]  # called after each kernel with its name (the ben
 MAX_CHANNELS = 3  # stress plus at most two booked channels (the compiled work sum has one accumulator each)
 
 
-def _no_tick(name: str) -> None:
-    pass
-
-
 class Model(Protocol):
     n: int
     mass: np.ndarray  # (n,)

@@ -10,6 +10,8 @@
   tension sigma = (1 - omega) M eps, so delta = sum_i w_i omega_i eps_i: zero for an elastic bar, and the
   displacement jump 4v(t - L/c_e) for the exact local solution, whose strain is a Dirac delta at x = 0.
 * **Relative L2 error** over the free bar: ||f - f_ref|| / ||f_ref|| on the axis points (uniform spacing).
+* **Relative spread** of a measure over runs (meshes, spacings): (max - min) / mean, infinite when the mean is not
+  positive.
 """
 
 from __future__ import annotations
@@ -89,3 +91,9 @@ def centre_value(x, f):
         return float(f[k])
     right = int(np.searchsorted(x, 0.0))
     return float(0.5 * (f[right - 1] + f[right]))
+
+
+def relative_spread(values) -> float:
+    """(max - min) / mean of ``values`` (a measure over meshes or spacings); inf when the mean is not positive."""
+    v = np.asarray(values, dtype=float)
+    return float((v.max() - v.min()) / v.mean()) if v.mean() > 0 else float("inf")

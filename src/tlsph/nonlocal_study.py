@@ -18,6 +18,7 @@ import numpy as np
 from tlsph.calibrate import read_mapping
 from tlsph.config import derive, load_config
 from tlsph.damage import law_from_material
+from tlsph.measures import relative_spread
 from tlsph.runner import simulate
 
 OBJECTIVITY = ((5.0, (201, 401, 801, 1601)), (2.5, (401, 801, 1601)))
@@ -32,11 +33,6 @@ def _summary(n: int, ell: float | None) -> dict:
         ov.update({"solver.regularisation": "nonlocal", "material.nonlocal_length": ell})
     res, _ = simulate(load_config("fe-101", ov))
     return res.summary
-
-
-def spread(values) -> float:
-    v = np.asarray(values, dtype=float)
-    return float(np.ptp(v) / v.mean())
 
 
 def objectivity() -> list[dict]:
@@ -69,8 +65,8 @@ def markdown() -> str:
         for k, n in enumerate(r["meshes"]):
             L.append(f"| {r['l']:g} | {n} | {r['D'][k]:.4g} | {r['W'][k]:.4g} | {r['D_local'][k]:.4g} | "
                      f"{r['W_local'][k]:.4g} |")
-        L.append(f"| {r['l']:g} | **spread** | **{100 * spread(r['D']):.2f} %** | **{100 * spread(r['W']):.2f} %** "
-                 f"| {100 * spread(r['D_local']):.0f} % | {100 * spread(r['W_local']):.0f} % |")
+        L.append(f"| {r['l']:g} | **spread** | **{100 * relative_spread(r['D']):.2f} %** | **{100 * relative_spread(r['W']):.2f} %** "
+                 f"| {100 * relative_spread(r['D_local']):.0f} % | {100 * relative_spread(r['W_local']):.0f} % |")
     s = dissipation_vs_length()
     L += ["", f"### Dissipated energy against l ({SLOPE_MESH} elements, 1.5 L/c_e)", "",
           "| l [mm] | " + " | ".join(f"{x:g}" for x in s["l"]) + " |",

@@ -37,7 +37,7 @@ from tlsph import measures as ms
 from tlsph.analytic import Bar
 from tlsph.config import derive, load_config
 from tlsph.plan import EXPERIMENTS, EXTRA_2D, VELOCITIES, canonical, experiment_cases
-from tlsph.results import git_commit, load_result, write_text_atomic
+from tlsph.results import git_commit, load_complete, write_text_atomic
 
 HOLDS, PARTLY, FAILS, NOT_JUDGED = "holds", "partly", "does not hold", "not judged"
 FE_MESHES = (31, 101, 151, 201, 401, 801)
@@ -253,7 +253,7 @@ def judge_dissipation(fe: dict[int, dict], exp3: dict[str, list[dict]]) -> Verdi
     notes = [f"FE: dissipated_damage {'falls' if fe_falls else 'does not fall'} strictly as dx falls"]
     for dim, runs in exp3.items():
         v = np.array([s["dissipated_damage"] for s in runs])
-        rel = float((v.max() - v.min()) / v.mean()) if v.mean() > 0 else float("inf")
+        rel = ms.relative_spread(v)
         sph_ok.append(rel <= 0.15)
         notes.append(f"SPH experiment 3 ({dim}): relative spread of dissipated_damage {rel:.1%} "
                      f"({'<=' if rel <= 0.15 else '>'} 15%)")
@@ -401,8 +401,8 @@ def objectivity_rows(study: dict[int | float, dict[int, dict]], local: dict[int,
     rows = [["model", "meshes", "dissipated_damage [mJ/mm^2]", "spread", "width_half [mm]", "spread"]]
 
     def spread(v):
-        v = np.asarray(v, dtype=float)
-        return f"{100 * (v.max() - v.min()) / v.mean():.2f} %" if v.size > 1 and v.mean() > 0 else "-"
+        s = ms.relative_spread(v)
+        return f"{100 * s:.2f} %" if len(v) > 1 and math.isfinite(s) else "-"
 
     for ell, runs in sorted(study.items()):
         n = sorted(runs)
@@ -420,11 +420,6 @@ def objectivity_rows(study: dict[int | float, dict[int, dict]], local: dict[int,
 # -- gathering the runs ------------------------------------------------------------------------------------------
 
 
-def _load(folder: Path):
-    try:
-        return load_result(folder)
-    except (OSError, KeyError, ValueError):
-        return None
 
 
 def gather(root: Path, quick: bool, extra: bool = False):
@@ -436,19 +431,19 @@ def gather(root: Path, quick: bool, extra: bool = False):
     for vel, prefix in VELOCITIES.items():
         fe[vel] = {}
         for n in FE_MESHES:
-            r = _load(root / "fe" / "runs" / f"{prefix}fe-{n}")
-            if r is not None and r.summary.get("status") == "complete":
+            r = load_complete(root / "fe" / "runs" / f"{prefix}fe-{n}")
+            if r is not None:
                 fe[vel][n] = r
         sph[vel] = {}
         for exp in EXPERIMENTS:
             for dim in ((1,) if quick else (1, 3)):
                 for name in experiment_cases(exp, dim, vel):
-                    r = _load(root / "sph" / canonical(name))
-                    if r is not None and r.summary.get("status") == "complete":
+                    r = load_complete(root / "sph" / canonical(name))
+                    if r is not None:
                         sph[vel][name] = r
         for name in (EXTRA_2D if extra and not quick else []):
-            r = _load(root / "sph" / (prefix + name))
-            if r is not None and r.summary.get("status") == "complete":
+            r = load_complete(root / "sph" / (prefix + name))
+            if r is not None:
                 sph[vel][prefix + name] = r
     return fe, sph
 
@@ -613,7 +608,7 @@ def nonlocal_runs(root: Path, calibrations) -> dict[str, tuple[Any, Any, float |
     runs in ``root/calibrate`` (run there if missing), l); runs without a calibrated l get (SPH, None, None)."""
     out = {}
     for cal in calibrations:
-        sph = _load(root / "sph" / cal.case)
+        sph = load_complete(root / "sph" / cal.case)
         if sph is None:
             continue
         fe = None
@@ -729,11 +724,13 @@ def nonlocal_section(doc: Doc, root: Path, rows: list[dict], verdict: Verdict, c
 
 
 def build(root: Path, quick: bool = False, fe_numbers: dict | None = None, wall_s: float | None = None,
-          calibrations=None, mapping: dict | None = None, nonlocal_study: dict | None = None) -> Doc:
+          calibrations=None, mapping: dict | None = None, nonlocal_study: dict | None = None,
+          nl_runs: dict | None = None) -> Doc:
     """The report of the reproduction in ``root``. ``calibrations`` (:class:`tlsph.calibrate.Calibration` of the
     experiment runs at 1e5 mm/s), ``mapping`` (the mapping document) and ``nonlocal_study`` (the objectivity
     numbers: ``meshes`` l -> {elements -> {dissipated_damage, width_half}}, ``local`` elements -> energy) feed
-    the section "SPH against the nonlocal solution"; without them its claim is not judged."""
+    the section "SPH against the nonlocal solution"; without them its claim is not judged. ``nl_runs``: the
+    :func:`nonlocal_runs` of the calibrations when the caller has read them already."""
     fe, sph = gather(root, quick)
     calibrations = list(calibrations or [])
     dims = (1,) if quick else (1, 3)
@@ -774,7 +771,7 @@ def build(root: Path, quick: bool = False, fe_numbers: dict | None = None, wall_
     per_vel = {vel: verdicts_for(fe[vel], sph[vel], vel, dims) for vel in VELOCITIES}
     for a, b in zip(per_vel["1e5"], per_vel["7e4"]):
         summary_rows.append([a.claim, a.source, _verdict_label(a.verdict), _verdict_label(b.verdict)])
-    nl_rows = nonlocal_rows(calibrations, nonlocal_runs(root, calibrations))
+    nl_rows = nonlocal_rows(calibrations, nl_runs if nl_runs is not None else nonlocal_runs(root, calibrations))
     nl_verdict = judge_sph_closer_to_nonlocal(nl_rows)
     summary_rows.append([nl_verdict.claim, nl_verdict.source, _verdict_label(nl_verdict.verdict),
                          "not applied (the calibration is at 1e5 mm/s, where the continuum softens)"])
@@ -820,13 +817,13 @@ def build(root: Path, quick: bool = False, fe_numbers: dict | None = None, wall_
 
 def write(root: str | Path, quick: bool = False, fe_numbers: dict | None = None,
           wall_s: float | None = None, calibrations=None, mapping: dict | None = None,
-          nonlocal_study: dict | None = None) -> tuple[Path, Path]:
+          nonlocal_study: dict | None = None, nl_runs: dict | None = None) -> tuple[Path, Path]:
     """Write ``<root>/report/report.md`` and ``report.html``; returns their paths (the arguments: :func:`build`)."""
 
     root = Path(root)
     out = root / "report"
     out.mkdir(parents=True, exist_ok=True)
-    doc = build(root, quick, fe_numbers, wall_s, calibrations, mapping, nonlocal_study)
+    doc = build(root, quick, fe_numbers, wall_s, calibrations, mapping, nonlocal_study, nl_runs)
     md, html = out / "report.md", out / "report.html"
     write_text_atomic(md, doc.markdown(out))
     write_text_atomic(html, doc.html("tlsph reproduction report"))

@@ -36,7 +36,7 @@ from tlsph.config import load_config
 from tlsph.errors import InputError
 from tlsph.mesh_study import mesh_study
 from tlsph.plan import EXPERIMENTS, PAPER_FIGS, VELOCITIES, canonical, experiment_cases, sph_plan
-from tlsph.results import Result, load_result
+from tlsph.results import Result, load_complete, load_result
 from tlsph.runner import is_complete, prepare_out, run_cached, threads, work_size
 
 OBJECTIVITY_MESHES = (201, 401, 801)  # nonlocal FE over the calibration grid (801: the calibration's own runs)
@@ -119,19 +119,11 @@ def experiment_figures(exp: str, dim: int, velocity: str, sph_root: Path, fig_ro
 def _local_fe(root: Path, n: int) -> Result:
     """The local FE bar of n elements at 1e5 mm/s: the mesh study's run when it has one, else run into
     ``root/nonlocal``."""
-    r = _complete(root / "fe" / "runs" / f"fe-{n}")
+    r = load_complete(root / "fe" / "runs" / f"fe-{n}")
     if r is not None:
         return r
     cfg = load_config("fe-101", {"geometry.n_x": n, "case": f"fe-{n}"})
     return run_cached(cfg, None, root / "nonlocal" / f"{cfg.case}-{cfg.hash}")
-
-
-def _complete(folder: Path) -> Result | None:
-    try:
-        r = load_result(folder)
-    except (OSError, KeyError, ValueError):
-        return None
-    return r if r.summary.get("status") == "complete" else None
 
 
 def nonlocal_study(root: Path, sph_cfg=None) -> dict:
@@ -162,8 +154,9 @@ def nonlocal_study(root: Path, sph_cfg=None) -> dict:
     return {"objectivity": objectivity, "meshes": meshes, "local": local}
 
 
-def nonlocal_figures(root: Path, study: dict, mapping: dict | None, cals: list, dims) -> list[Path]:
-    """The figures of the nonlocal solution and of SPH against it, in ``root/figures/nonlocal``."""
+def nonlocal_figures(root: Path, study: dict, mapping: dict | None, runs: dict, dims) -> list[Path]:
+    """The figures of the nonlocal solution and of SPH against it (``runs``: :func:`tlsph.report.nonlocal_runs`),
+    in ``root/figures/nonlocal``."""
     d = root / report.NONLOCAL_FIG_DIR
     out = [plots.nonlocal_objectivity_png(study["objectivity"], d / report.NONLOCAL_FIGS["objectivity"]),
            plots.dissipation_elements_png(study["local"], {ell: {n: v["dissipated_damage"] for n, v in runs.items()}
@@ -171,7 +164,6 @@ def nonlocal_figures(root: Path, study: dict, mapping: dict | None, cals: list, 
                                           d / report.NONLOCAL_FIGS["elements"])]
     if mapping and mapping.get("fits"):
         out.append(plots.mapping_png(mapping["fits"], d / report.NONLOCAL_FIGS["mapping"]))
-    runs = report.nonlocal_runs(root, cals)
     for exp in EXPERIMENTS:
         for dim in dims:
             names = [canonical(n) for n in experiment_cases(exp, dim, "1e5")]
@@ -225,12 +217,13 @@ def main(out: str | Path = "runs", quick: bool = False, jobs: int = 1) -> int:
     # the calibration's material and load (every experiment run shares them), so its 801-element runs are reused
     sph_cfg = load_result(root / "sph" / cals[0].case).config if cals else None
     study = nonlocal_study(root, sph_cfg)
-    nl_figs = nonlocal_figures(root, study, mapping, cals, dims)
+    nl_runs = report.nonlocal_runs(root, cals)  # read once, for the figures and the report
+    nl_figs = nonlocal_figures(root, study, mapping, nl_runs, dims)
     _log(f"nonlocal solution: {len(nl_figs)} figures in {root / report.NONLOCAL_FIG_DIR} "
          f"({time.perf_counter() - t1:.0f} s)")
 
     md, html = report.write(root, quick=quick, fe_numbers=fe, wall_s=time.perf_counter() - t0, calibrations=cals,
-                            mapping=mapping, nonlocal_study=study)
+                            mapping=mapping, nonlocal_study=study, nl_runs=nl_runs)
     _log(f"report: {md} and {html}")
     _log(f"done in {time.perf_counter() - t0:.0f} s")
     return 0 if not bad else 1

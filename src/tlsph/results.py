@@ -230,6 +230,15 @@ def load_result(path: str | Path) -> Result:
     return Result(cfg, summary, history, profiles, h5.parent)
 
 
+def load_complete(path: str | Path) -> Result | None:
+    """The result in ``path`` if it is readable and its status is ``complete``, else None."""
+    try:
+        r = load_result(path)
+    except (OSError, KeyError, ValueError):
+        return None
+    return r if r.summary.get("status") == "complete" else None
+
+
 def read_profile_csv(path: str | Path) -> dict[str, np.ndarray]:
     data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
     return {c: data[:, i] for i, c in enumerate(PROFILE_COLUMNS)}
