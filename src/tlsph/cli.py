@@ -12,7 +12,7 @@ import os
 import sys
 from pathlib import Path
 
-from tlsph.errors import InputError, InputErrors
+from tlsph.errors import InputError, InputErrors, WriteError
 
 EXIT_INPUT = 2
 EXIT_FAILED = 1
@@ -107,6 +107,9 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as e:
         _err(str(e))
         return EXIT_INPUT
+    except WriteError as e:
+        _err(str(e))
+        return EXIT_FAILED
     except KeyboardInterrupt:
         _err("interrupted")
         return 130

@@ -28,3 +28,8 @@ class InputErrors(ValueError):
 
 class SimulationError(RuntimeError):
     """A run became non-finite or otherwise unphysical; the result is marked ``failed``."""
+
+
+class WriteError(RuntimeError):
+    """A result could not be written (a full disk, a lost mount): one line naming the file and the reason; the
+    command exits with status 1 and leaves no temporary file and no result that looks complete."""

@@ -193,10 +193,22 @@ def write_result(out_dir: Path, result: Result) -> None:
     result.path = out_dir
 
 
+RESULT_FILES = ("summary.json", "manifest.json", "result.h5", "profile.csv", "particles.vtkhdf")
+"""The files a run writes into its folder (summary.json first: removing it first makes the folder incomplete)."""
+
+
 def clear_summary(out_dir: Path) -> None:
     """Remove a previous summary before a run starts, so stale files never pass for a complete result."""
     with contextlib.suppress(FileNotFoundError):
         (Path(out_dir) / "summary.json").unlink()
+
+
+def clear_results(out_dir: Path) -> None:
+    """Remove every result file of a previous run (:data:`RESULT_FILES`, summary first), so that a folder holds
+    one run: a stale result.h5 never survives beside the next run's files."""
+    for name in RESULT_FILES:
+        with contextlib.suppress(FileNotFoundError):
+            (Path(out_dir) / name).unlink()
 
 
 # -- reading -----------------------------------------------------------------------------------------------------------

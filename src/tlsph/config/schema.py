@@ -19,6 +19,7 @@ import tomli_w
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
 
 SECTIONS = ("geometry", "material", "load", "solver", "output")
+NOT_HASHED = (("solver", "energy_tolerance"),)  # keys outside [output] that decide only whether a run is stopped
 METHODS = ("sph", "fe")
 DEFAULT_METHOD = "sph"  # a [solver] table without ``method`` is SPH
 
@@ -100,6 +101,10 @@ class SPHSolver(_Section):
                              description="zero-energy-mode (hourglass) control coefficient (SPH); 0 = off")
     xsph: float = Field(0.0, ge=0, le=1,
                         description="XSPH factor (SPH); moves positions only, F is from velocities; 0 = off")
+    energy_tolerance: float = Field(
+        0.05, gt=0, le=10, description="stop the run as failed when |energy balance error| exceeds this fraction of "
+        "max(external work so far, a floor); not part of the config hash (it changes no result of a run it lets "
+        "finish)")
 
 
 class FESolver(_Section):
@@ -114,6 +119,10 @@ class FESolver(_Section):
     bulk_q1: float = Field(1.5, ge=0, le=10, description="quadratic bulk viscosity coefficient (FE)")
     bulk_q2: float = Field(0.06, ge=0, le=10, description="linear bulk viscosity coefficient (FE)")
     bulk_viscosity_in_tension: bool = Field(False, description="apply bulk viscosity in tension too (FE)")
+    energy_tolerance: float = Field(
+        0.05, gt=0, le=10, description="stop the run as failed when |energy balance error| exceeds this fraction of "
+        "max(external work so far, a floor); not part of the config hash (it changes no result of a run it lets "
+        "finish)")
 
 
 SOLVERS: dict[str, type[_Section]] = {"sph": SPHSolver, "fe": FESolver}
@@ -171,10 +180,13 @@ class Config(BaseModel):
         return self.model_dump(by_alias=True)
 
     def physics_dict(self) -> dict[str, Any]:
-        """What changes results: :meth:`as_dict` without ``case``, ``description`` and the ``output`` section."""
+        """What changes results: :meth:`as_dict` without ``case``, ``description``, the ``output`` section and
+        ``solver.energy_tolerance`` (:data:`NOT_HASHED`)."""
         d = self.as_dict()
         for k in ("case", "description", "output"):
             d.pop(k, None)
+        for sec, k in NOT_HASHED:
+            d[sec].pop(k, None)
         return d
 
     def to_toml(self) -> str:
