@@ -60,7 +60,7 @@ def test_unknown_solver_key_lists_the_keys_of_its_method():
     (err,) = errors_of("fe-101", {"solver.foo": 1})
     assert err.key == "solver.foo"
     assert err.allowed == ("unknown key; with method 'fe', [solver] accepts: method, cfl, regularisation, "
-                           "bulk_viscosity, bulk_q1, bulk_q2, bulk_viscosity_in_tension")
+                           "bulk_viscosity, bulk_q1, bulk_q2, bulk_viscosity_in_tension, energy_tolerance")
 
 
 @pytest.mark.parametrize("method", ["mpm", 1, None])

@@ -31,6 +31,8 @@ def _check(args) -> None:
         raise InputError("--mesh", args.mesh, "must be an element count in [101, 20001]")
     if args.dimension not in (1, 3):
         raise InputError("--dimension", args.dimension, "must be 1 or 3")
+    if not str(args.out).strip():  # Path("") is the current folder: runs and calibrate/ would land there
+        raise InputError("--out", args.out, "must name a folder (an empty path would write into the current folder)")
     modes = [bool(args.spec), args.material_length is not None, bool(args.fit)]
     if sum(modes) != 1:
         raise InputError("calibrate", args.spec or "", "give exactly one of RUN_DIR|CASE, --material-length L or --fit")

@@ -17,7 +17,7 @@ from pathlib import Path
 from tlsph import __version__
 from tlsph.config import load_config
 from tlsph.results import git_commit, write_text_atomic
-from tlsph.runner import run_cached
+from tlsph.runner import prepare_out, run_cached
 
 CASES = ("sph-1d-201", "sph-3d-151")
 BASE = {"solver.h": 2.5, "output.vtk": False}
@@ -110,6 +110,7 @@ def markdown(rows: list[dict]) -> str:
 
 def main(out: str = "runs/sensitivity", doc: str = "docs/sph-sensitivity.md", quick: bool = False) -> int:
     cases = CASES[:1] if quick else CASES
+    prepare_out(out)  # refuses an empty --out, checks it is writable
     rows = study(out, cases, progress=lambda s: print(s, file=sys.stderr, flush=True))
     text = markdown(rows)
     Path(doc).parent.mkdir(parents=True, exist_ok=True)

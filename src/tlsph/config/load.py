@@ -81,7 +81,8 @@ def apply_overrides(data: dict, overrides: list[str] | dict[str, Any] | None) ->
                 sec.pop(other, None)
     solver = out.get("solver")
     new_method = _method_of(solver)
-    if "method" in given.get("solver", ()) and new_method != base_method and new_method in SOLVERS:
+    if ("method" in given.get("solver", ()) and new_method != base_method and isinstance(new_method, str)
+            and new_method in SOLVERS):  # a method that is not a string (a list, a table) is refused by make_config
         keep = set(accepted_keys(SOLVERS[new_method])) | given["solver"]
         for k in [k for k in solver if k not in keep]:
             del solver[k]

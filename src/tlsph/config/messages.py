@@ -126,10 +126,19 @@ def check_relations(cfg: Config) -> None:
                                    "method 'sph' needs exactly one of solver.h [mm] or solver.lambda"))
         else:  # exactly one given: check h >= dp
             dp = g.length / g.n_x
+            quarter = g.length / 4  # the kernel support 2h must fit in half the bar
             if s.h is not None and s.h < dp * (1 - 1e-12):
                 errs.append(InputError("solver.h", s.h, f"must be >= dp = length/n_x = {dp:.6g} mm"))
             elif s.lambda_ is not None and s.lambda_ < 1 - 1e-12:
                 errs.append(InputError("solver.lambda", s.lambda_, "must be >= 1 (h >= dp)"))
+            elif s.h is not None and s.h > quarter * (1 + 1e-12):
+                errs.append(InputError("solver.h", s.h, f"must be <= geometry.length/4 = {quarter:.6g} mm (the "
+                                       f"kernel support 2h must fit in half the bar; allowed: {dp:.6g} <= "
+                                       f"solver.h <= {quarter:.6g})"))
+            elif s.lambda_ is not None and s.lambda_ * dp > quarter * (1 + 1e-12):
+                errs.append(InputError("solver.lambda", s.lambda_, f"gives h = lambda dp = {s.lambda_ * dp:.6g} mm "
+                                       f"> geometry.length/4 = {quarter:.6g} mm (the kernel support 2h must fit in "
+                                       f"half the bar; allowed: 1 <= solver.lambda <= geometry.n_x/4 = {g.n_x / 4:g})"))
     elif g.dimension != 1:
         errs.append(InputError("geometry.dimension", g.dimension,
                                "method 'fe' is the 1D uniaxial-strain bar: must be 1"))
@@ -159,12 +168,19 @@ def check_relations(cfg: Config) -> None:
         raise InputErrors(errs)
 
 
+LENGTH_RANGE = (1e-3, 1e6)
+"""Allowed geometry.length [mm]: every shipped case (200 mm) lies well inside; outside, spacings and volumes
+(dp^3) overflow or underflow in the solvers."""
+
+
 def _positive_finite(*values: float) -> bool:
     return all(math.isfinite(v) and v > 0 for v in values)
 
 
 def check_scales(cfg: Config) -> list[InputError]:
-    """Finite inputs whose derived scales (modulus, wave speed, spacing, time step) overflow or vanish.
+    """Finite inputs whose derived scales (modulus, wave speed, spacing, time step) overflow or vanish, a bar
+    length outside :data:`LENGTH_RANGE`, and an end velocity at or above the wave speed c_e (no wave could carry
+    the pull into the bar: the continuum solution does not exist).
 
     Plain float arithmetic may overflow to ``inf`` or underflow to 0 without an exception, or raise an
     :class:`ArithmeticError` (a division by an underflowed 0): both count as out of range here.
@@ -185,6 +201,7 @@ def check_scales(cfg: Config) -> list[InputError]:
     if not _positive_finite(c_e):
         return [InputError("material.density", m.density, f"with M = {M:g} MPa the wave speed c_e = sqrt(M/rho) "
                            f"must be finite and positive; {physical}")]
+    lo, hi = LENGTH_RANGE
     try:
         dp = g.length / g.n_x
         if isinstance(s, SPHSolver):
@@ -193,12 +210,30 @@ def check_scales(cfg: Config) -> list[InputError]:
             h = dp
         section = (g.n_t * dp) ** (g.dimension - 1)
         t_c = (g.length / 2) / c_e
-        dt = s.cfl * dp / c_e
-        ok = _positive_finite(dp, h, section, t_c, dt, cfg.output.end_time * t_c / dt)
+        ok = _positive_finite(dp, h, section, t_c)
     except ArithmeticError:
         ok = False
-    if not ok:
-        return [InputError("geometry.length", g.length, f"with geometry.n_x = {g.n_x} and c_e = {c_e:g} mm/s the "
-                           "particle spacing, cross-section, L/c_e and time step must be finite and positive; "
+    if not (ok and lo <= g.length <= hi):
+        return [InputError("geometry.length", g.length, f"must be in [{lo:g}, {hi:g}] mm (allowed: {lo:g} <= "
+                           f"geometry.length <= {hi:g}), and with geometry.n_x = {g.n_x} and c_e = {c_e:g} mm/s the "
+                           "particle spacing, cross-section and L/c_e must be finite and positive; "
                            f"{physical}")]
+    try:
+        dt = s.cfl * dp / c_e
+        ok = _positive_finite(dt, cfg.output.end_time * t_c / dt)
+    except ArithmeticError:
+        dt, ok = 0.0, False
+    if not ok:
+        return [InputError("solver.cfl", s.cfl, f"gives a time step cfl dp/c_e = {dt:g} s (dp = {dp:g} mm, c_e = "
+                           f"{c_e:g} mm/s) and a step count to output.end_time = {cfg.output.end_time:g} L/c_e that "
+                           f"must be finite and positive; {physical}")]
+    v = cfg.load.velocity
+    if not v < c_e:
+        return [InputError("load.velocity", v, f"must be below the elastic wave speed c_e = sqrt(M/rho) = "
+                           f"{c_e:.6g} mm/s of material.young = {m.young:g}, material.poisson = {m.poisson:g}, "
+                           f"material.density = {m.density:g} (M = E(1-nu)/((1+nu)(1-2nu)) = {M:.6g} MPa); allowed: "
+                           f"0 < load.velocity < {c_e:.6g}")]
+    if not v / c_e > 0:
+        return [InputError("load.velocity", v, f"is so small against the wave speed c_e = {c_e:.6g} mm/s that the "
+                           f"strain v/c_e underflows to 0; {physical}")]
     return []

@@ -13,15 +13,21 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 from typing import Annotated, Any, Literal, Union
 
 import tomli_w
-from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, field_validator, model_validator
 
 SECTIONS = ("geometry", "material", "load", "solver", "output")
 NOT_HASHED = (("solver", "energy_tolerance"),)  # keys outside [output] that decide only whether a run is stopped
 METHODS = ("sph", "fe")
 DEFAULT_METHOD = "sph"  # a [solver] table without ``method`` is SPH
+CASE_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*", re.ASCII)
+CASE_MAX_LEN = 128
+CASE_RULE = (f"must be an identifier of at most {CASE_MAX_LEN} characters: a letter or digit first, then letters, "
+             "digits, '.', '_' or '-' (it names the run folder runs/<case>; a TOML file without a case line is "
+             "named after its file)")
 
 
 class _Section(BaseModel):
@@ -79,6 +85,10 @@ class Output(_Section):
     end_time: float = Field(2.0, gt=0, le=1000, description="end of the run [L/c_e]")
     history_stride: int = Field(1, ge=1, description="record the history every this many steps")
     vtk: bool | None = Field(None, description="write particles.vtkhdf for ParaView (default: on in 2D/3D)")
+    checkpoint_steps: int = Field(0, ge=0, description="write checkpoint.h5 (the state and the observers' data, "
+                                  "for --resume) every this many steps; 0 = off")
+    checkpoint_seconds: float = Field(60.0, ge=0, description="write checkpoint.h5 every this many seconds of wall "
+                                      "time [s]; 0 = off (the default 60 leaves runs under a minute without one)")
 
 
 class SPHSolver(_Section):
@@ -164,6 +174,14 @@ class Config(BaseModel):
     load: Load = Field(default_factory=Load)
     solver: Solver = Field(default_factory=SPHSolver)
     output: Output = Field(default_factory=Output)
+
+    @field_validator("case")
+    @classmethod
+    def _case_is_identifier(cls, v: str | None) -> str | None:
+        # the case names the run folder runs/<case>: no separators, no leading dot, nothing that leaves runs/
+        if v is not None and not (len(v) <= CASE_MAX_LEN and CASE_PATTERN.fullmatch(v)):
+            raise ValueError(CASE_RULE)
+        return v
 
     @model_validator(mode="after")
     def _resolve(self) -> "Config":
