@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from tlsph import measures as ms
 from tlsph import results, runner
 from tlsph.config import derive, load_config
-from tlsph.errors import InputError
+from tlsph.errors import InputError, WriteError
 from tlsph.results import HISTORY_KEYS, PROFILE_COLUMNS, SUMMARY_KEYS, Profile, Result
 
 # -- a real run, shared by the tests of this module (about a second) -------------------------------------------------
@@ -38,7 +38,8 @@ def damage_run(tmp_path_factory):
 
 def test_run_folder_holds_exactly_the_result_files(elastic_run):
     _, out = elastic_run
-    assert sorted(p.name for p in out.iterdir()) == ["profile.csv", "result.h5", "summary.json"]  # no temp files
+    names = sorted(p.name for p in out.iterdir() if p.name != ".lock")  # (.lock: the folder lock of the run)
+    assert names == ["manifest.json", "profile.csv", "result.h5", "summary.json"]  # no temp files
 
 
 def test_summary_json_keys_and_status_first(elastic_run):
@@ -257,7 +258,7 @@ def test_profile_csv_write_failing_midway(tmp_path, monkeypatch):
         raise OSError("disk full")
 
     monkeypatch.setattr(np, "savetxt", boom)
-    with pytest.raises(OSError):
+    with pytest.raises(WriteError, match="profile.csv: disk full"):
         results.write_profile_csv(tmp_path / "profile.csv", _hand_result().profiles[0])
     assert _names(tmp_path) == []
 
@@ -273,7 +274,7 @@ def test_h5_write_failing_midway(tmp_path, monkeypatch):
         return real(self, *a, **k)
 
     monkeypatch.setattr(h5py.Group, "create_dataset", flaky)
-    with pytest.raises(OSError):
+    with pytest.raises(WriteError, match="result.h5: disk full"):
         results.write_result(tmp_path, _hand_result())
     assert calls["n"] > 3  # it failed half way through the file
     assert _names(tmp_path) == []  # no result.h5, no temp file, and no summary.json
@@ -293,7 +294,7 @@ def test_run_removes_a_stale_summary_before_starting(tmp_path, monkeypatch):
     (tmp_path / "summary.json").write_text('{"status": "complete"}\n')
     seen = {}
 
-    def crash(cfg, progress=None):
+    def crash(cfg, *args, **kwargs):
         seen["summary_during_run"] = (tmp_path / "summary.json").exists()
         raise RuntimeError("solver crashed")
 

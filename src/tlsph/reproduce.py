@@ -22,8 +22,10 @@ the pool starts: a worker imports numpy before it could set them).
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing as mp
 import os
+import signal
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -37,7 +39,7 @@ from tlsph.errors import InputError
 from tlsph.mesh_study import mesh_study
 from tlsph.plan import EXPERIMENTS, PAPER_FIGS, VELOCITIES, canonical, experiment_cases, sph_plan
 from tlsph.results import Result, load_complete, load_result
-from tlsph.runner import is_complete, prepare_out, run_cached, threads, work_size
+from tlsph.runner import prepare_out, run_cached, threads, work_size
 
 OBJECTIVITY_MESHES = (201, 401, 801)  # nonlocal FE over the calibration grid (801: the calibration's own runs)
 OBJECTIVITY_L_MAX = 8.0  # mm
@@ -50,13 +52,13 @@ def _log(msg: str) -> None:
 
 
 def _worker(case: str, folder: str, n_threads: int) -> tuple[str, str, float, bool]:
-    """Run (or reuse) one case in a worker process; returns (case, status, wall s, reused)."""
+    """Run (or reuse) one case in a worker process; returns (case, status, wall s, reused: whether
+    :func:`run_cached` read the folder back rather than ran it)."""
     cfg = load_config(case)
-    reused = is_complete(folder, cfg)
     t0 = time.perf_counter()
     with threads(n_threads, cfg):
-        res = run_cached(case, None, folder)
-    return case, res.summary["status"], time.perf_counter() - t0, reused
+        res = run_cached(cfg, None, folder)
+    return case, res.summary["status"], time.perf_counter() - t0, res.reused
 
 
 def run_sph(names: list[str], root: Path, jobs: int = 1) -> dict[str, str]:
@@ -79,12 +81,22 @@ def run_sph(names: list[str], root: Path, jobs: int = 1) -> dict[str, str]:
         return statuses
 
     per = max(1, ncores // jobs)
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
+    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"))
+    try:
         futs = [pool.submit(_worker, n, str(root / n), per) for n in order]
         for k, f in enumerate(as_completed(futs), 1):
             case, status, wall, reused = f.result()
             statuses[case] = status
             line(k, case, status, wall, reused)
+    except KeyboardInterrupt:
+        # Ctrl-C on a terminal reaches the workers too; SIGTERM or a Ctrl-C sent to this process alone does not:
+        # pass it on, so each running solver writes its interrupted result and checkpoint and stops
+        for pid in list(getattr(pool, "_processes", None) or {}):
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                os.kill(pid, signal.SIGTERM)
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
     return statuses
 
 

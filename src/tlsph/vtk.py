@@ -27,8 +27,9 @@ Layout (``n_k`` particles at step ``k``, ``N = sum n_k``, ``S`` steps)::
                                  by VTK, read by :func:`read_vtkhdf`)
 
 Tensors (strain, Cauchy stress) are 9 components, row-major (xx, xy, xz, yx, ...), as VTK expects. Units: mm, tonne,
-s, N, MPa, mJ (energy densities in mJ/mm^3 = MPa). The file is written under a temporary name and renamed when
-complete (:func:`tlsph.results.atomic_path`).
+s, N, MPa, mJ (energy densities in mJ/mm^3 = MPa). The file is built in memory and written under a temporary name,
+renamed when complete (:func:`tlsph.results.h5_file`); a failed write (a full disk) raises
+:class:`tlsph.errors.WriteError` and leaves no temporary file.
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ import h5py
 import numpy as np
 
 from tlsph.config import derive
-from tlsph.results import atomic_path
+from tlsph.results import h5_file, write_errors
 
 VERSION = (2, 2)  # VTKHDF 2.0: temporal PolyData; 2.2: data outside /VTKHDF officially ignored
 UNITS = "mm, tonne, s, N, MPa, mJ"
@@ -113,8 +114,9 @@ def write_vtkhdf(path: Path, snapshots: list[tuple[float, dict]], cfg) -> None:
     static = {name for name in STATIC_CANDIDATES
               if all(a.shape == arrays[name][0].shape and np.array_equal(a, arrays[name][0]) for a in arrays[name])}
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(path) as tmp, h5py.File(tmp, "w") as h5:
+    with write_errors(path.parent, "cannot create the folder"):
+        path.parent.mkdir(parents=True, exist_ok=True)
+    with h5_file(path) as h5:
         root = h5.create_group("VTKHDF")
         root.attrs["Version"] = np.array(VERSION, dtype=np.int64)
         root.attrs.create("Type", np.bytes_("PolyData"))  # fixed-length ASCII, as VTK writes it
