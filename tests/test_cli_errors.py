@@ -205,7 +205,7 @@ def test_show_lists_only_the_keys_of_the_method():
     fe = cli("show", "fe-101")
     assert fe.returncode == 0, fe.stderr
     assert _solver_keys(fe.stdout) == ["method", "cfl", "regularisation", "bulk_viscosity", "bulk_q1", "bulk_q2",
-                                       "bulk_viscosity_in_tension"]
+                                       "bulk_viscosity_in_tension", "energy_tolerance"]
     for key in ("av_alpha", "hourglass", "lambda =", "kernel"):
         assert key not in fe.stdout, key
     assert "cfl = 0.9" in fe.stdout
@@ -213,7 +213,7 @@ def test_show_lists_only_the_keys_of_the_method():
     sph = cli("show", "sph-1d-201")
     assert sph.returncode == 0, sph.stderr
     assert _solver_keys(sph.stdout) == ["method", "cfl", "lambda", "kernel", "regularisation", "av_alpha", "av_beta",
-                                        "hourglass", "xsph"]
+                                        "hourglass", "xsph", "energy_tolerance"]
     assert "bulk_q1" not in sph.stdout and "bulk_viscosity" not in sph.stdout
     assert "lambda = 1.3" in sph.stdout and "cfl = 0.8" in sph.stdout
     assert "# free particles: 201; driven: 6" in sph.stdout

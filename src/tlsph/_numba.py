@@ -26,3 +26,22 @@ def _choose_layer() -> str:
 
 
 THREADING_LAYER = _choose_layer()
+
+
+_requested: int | None = None  # the numba thread count the user asked for (``--threads``), None: nobody asked
+
+
+def request_threads(n: int | None) -> None:
+    """Ask for ``n`` numba threads (capped at NUMBA_NUM_THREADS) and apply it now; ``None`` forgets the request.
+
+    An explicit request wins over the automatic one-thread choice for small problems
+    (:func:`tlsph.runner.threads`)."""
+    global _requested
+    _requested = None if n is None else max(1, min(int(n), numba.config.NUMBA_NUM_THREADS))
+    if _requested is not None:
+        numba.set_num_threads(_requested)
+
+
+def requested_threads() -> int | None:
+    """The numba thread count asked for with :func:`request_threads` (None if nobody asked)."""
+    return _requested

@@ -64,6 +64,7 @@ def build(cfg: Config) -> Problem:
     schedule = Schedule(end=o.end_time * t_c, outputs=tuple(float(t) * t_c for t in o.times), tol=TIME_TOL * t_c,
                         time_ref=(t_c, "L/c_e"))
     output = OutputParams(tuple(float(t) for t in o.times), float(o.report_time), int(o.history_stride),
-                          bool(o.vtk))
+                          bool(o.vtk), float(s.energy_tolerance), int(o.checkpoint_steps),
+                          float(o.checkpoint_seconds))
     load = LoadParams(cfg.load.velocity, cfg.load.ramp_time * t_c)
     return Problem(s.method, bar, material_params(cfg.material), solver, load, schedule, output, d)

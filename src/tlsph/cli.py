@@ -9,13 +9,22 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 from pathlib import Path
 
-from tlsph.errors import InputError, InputErrors, WriteError
+from tlsph.errors import InputError, InputErrors, Interrupted, WriteError
 
 EXIT_INPUT = 2
 EXIT_FAILED = 1
+EXIT_CODES = """exit status:
+  0    done (every run complete)
+  1    a run failed (non-finite values, energy balance error above solver.energy_tolerance), a result could not
+       be written (a full disk), or a study left runs incomplete
+  2    bad input: a config key or value, a file, a case, an option, an output folder in use by another run,
+       a checkpoint that --resume cannot continue
+  130  interrupted by Ctrl-C (SIGINT): the interrupted result and a checkpoint are written
+  143  stopped by SIGTERM: as Ctrl-C"""
 
 
 def _err(msg: str) -> None:
@@ -26,6 +35,7 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="tlsph",
         description="Total-Lagrangian SPH and explicit FE for strain-softening bars (units: mm, tonne, s, N, MPa, mJ).",
+        epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--threads", type=int, default=None, help="numba threads (default: all cores)")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -43,6 +53,9 @@ def _parser() -> argparse.ArgumentParser:
         if name == "run":
             s.add_argument("--out", default=None, help="output folder (default runs/<case>)")
             s.add_argument("--quiet", action="store_true", help="no progress output")
+            s.add_argument("--resume", action="store_true",
+                           help="continue the folder's checkpoint.h5 (same physics and code; [output] keys may "
+                           "change, e.g. --set output.end_time=3 extends a finished run)")
 
     r = sub.add_parser("reproduce", help="the paper's study: FE mesh study, SPH experiments 1-3, figures, report")
     r.add_argument("--out", default="runs", help="output root (default runs/)")
@@ -92,13 +105,14 @@ def main(argv: list[str] | None = None) -> int:
         os.environ.setdefault(var, "1")
 
     args = _parser().parse_args(argv)
+    prev_term = _terminate_as_interrupt()
     try:
         if args.threads is not None:
             if args.threads < 1:
                 raise InputError("--threads", args.threads, "must be a positive integer")
-            import numba
+            from tlsph._numba import request_threads
 
-            numba.set_num_threads(min(args.threads, numba.config.NUMBA_NUM_THREADS))
+            request_threads(args.threads)  # wins over the one-thread choice for small runs (runner.threads)
         return _dispatch(args)
     except InputErrors as e:
         for one in e.errors:
@@ -110,13 +124,34 @@ def main(argv: list[str] | None = None) -> int:
     except WriteError as e:
         _err(str(e))
         return EXIT_FAILED
-    except KeyboardInterrupt:
-        _err("interrupted")
-        return 130
+    except KeyboardInterrupt as e:
+        signum = getattr(e, "signum", signal.SIGINT)
+        what = getattr(e, "message", "") or "stopped"
+        _err(f"interrupted by {signal.Signals(signum).name}: {what}; finished runs are kept, and running the "
+             "command again continues (`tlsph run ... --resume` for a single run)")
+        return 128 + signum
     except BrokenPipeError:
         # output piped into a program that stopped reading (e.g. `| head`): not an error of ours
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    finally:
+        if prev_term is not None:
+            signal.signal(signal.SIGTERM, prev_term)
+
+
+def _raise_interrupted(signum, frame):
+    raise Interrupted(signum)
+
+
+def _terminate_as_interrupt():
+    """SIGTERM raises :class:`Interrupted`, as Ctrl-C raises KeyboardInterrupt (a run's own loop catches both
+    between steps); returns the previous handler, or None where none could be set (not the main thread)."""
+    try:
+        if signal.getsignal(signal.SIGTERM) is signal.SIG_IGN:
+            return None
+        return signal.signal(signal.SIGTERM, _raise_interrupted)
+    except ValueError:
+        return None
 
 
 def _dispatch(args) -> int:
@@ -269,21 +304,28 @@ def _cmd_run(args) -> int:
     cfg = load_config(args.spec, args.overrides)
     d = derive(cfg)
     check_memory(cfg)
-    out = prepare_out(args.out or default_out(cfg))
+    out = prepare_out(default_out(cfg) if args.out is None else args.out)
     if not args.quiet:
         for line in _velocity_block(cfg, d):
             print(line, file=sys.stderr)
     prog = _Progress(cfg.output.end_time, cfg.case or "run", args.quiet)
+    interrupted = None
     try:
-        res = run(cfg, out=out, progress=prog)
+        res = run(cfg, out=out, progress=prog, n_threads=args.threads, resume=args.resume)
+    except Interrupted as e:
+        if e.result is None:
+            raise
+        res, interrupted = e.result, e
     finally:
         prog.close()
     print_summary(res.summary, out)
     status = res.summary["status"]
     if status != "complete":
-        _err(f"run {status}: {res.summary.get('error')}")
-        return EXIT_FAILED if status == "failed" else 130
-    return 0
+        _err(f"run {status}: {res.summary.get('error')}" + (
+            f"; `tlsph run ... --resume --out {out}` continues it" if status == "interrupted" else ""))
+    if interrupted is not None:
+        return 128 + interrupted.signum
+    return EXIT_FAILED if status == "failed" else 0
 
 
 if __name__ == "__main__":

@@ -33,3 +33,14 @@ class SimulationError(RuntimeError):
 class WriteError(RuntimeError):
     """A result could not be written (a full disk, a lost mount): one line naming the file and the reason; the
     command exits with status 1 and leaves no temporary file and no result that looks complete."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """A run or a study stopped by Ctrl-C (SIGINT) or SIGTERM after writing what it had: the command exits with
+    128 + the signal number (130, 143). ``result`` is the interrupted run's result when there is one."""
+
+    def __init__(self, signum: int, message: str = ""):
+        super().__init__(signum, message)
+        self.signum = int(signum)
+        self.message = message
+        self.result = None

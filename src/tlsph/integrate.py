@@ -129,16 +129,39 @@ def _drift(u, v, dt):
             u[i, a] += dt * v[i, a]
 
 
+SUM_BLOCK = 1024  # items per block of the compiled sums (partial sums per block, then summed serially in order)
+
+# The sums below: fixed blocks, summed in order: the same bits on any number of threads (a prange reduction
+# splits the items by thread count). Each block loops over slices from 0, so that the indices are known
+# non-negative (no wraparound checks: as fast as the prange reduction); the partials are np.empty, since np.zeros
+# would be a parallel region of its own.
+
+
 @nb.njit(cache=True, parallel=True)
 def _kinetic(v_old, v_new, mass, free):
+    """Kinetic energy 1/2 sum_i m_i free_i v_old_i . v_new_i (product form). Fixed blocks, summed in order: the
+    same bits on any number of threads."""
     n = v_old.shape[0]
-    s = 0.0
-    for i in nb.prange(n):
-        k = 0.0
-        for a in range(3):
-            k += free[i, a] * v_old[i, a] * v_new[i, a]
-        s += 0.5 * mass[i] * k
-    return s
+    nblk = (n + SUM_BLOCK - 1) // SUM_BLOCK
+    part = np.empty(nblk)  # every block writes its entry
+    for blk in nb.prange(nblk):
+        lo = blk * SUM_BLOCK
+        hi = min(n, lo + SUM_BLOCK)
+        vo = v_old[lo:hi]
+        vn = v_new[lo:hi]
+        m = mass[lo:hi]
+        fr = free[lo:hi]
+        s = 0.0
+        for i in range(hi - lo):
+            k = 0.0
+            for a in range(3):
+                k += fr[i, a] * vo[i, a] * vn[i, a]
+            s += 0.5 * m[i] * k
+        part[blk] = s
+    total = 0.0
+    for blk in range(nblk):
+        total += part[blk]
+    return total
 
 
 @nb.njit(cache=True, parallel=True)
@@ -146,67 +169,142 @@ def _works(f0, f1, v, dt, free):
     """Trapezoidal work over one step: (external on prescribed DOFs, loss of channel 1, loss of channel 2).
 
     f0, f1 are (channels, n, 3) at the start and end of the step; channel 0 is the stress (booked by the
-    material), channels 1 and 2 (where present) are booked here as positive losses."""
+    material), channels 1 and 2 (where present) are booked here as positive losses. Fixed blocks, summed in
+    order: the same bits on any number of threads."""
     n = v.shape[0]
     nch = f0.shape[0]
-    wext = 0.0
-    w1 = 0.0
-    w2 = 0.0
-    for i in nb.prange(n):
-        e = 0.0
-        q = 0.0
-        s = 0.0
-        for a in range(3):
-            du = dt * v[i, a]
-            ft = 0.5 * (f0[0, i, a] + f1[0, i, a])
-            if nch > 1:
-                fv = 0.5 * (f0[1, i, a] + f1[1, i, a])
-                ft = ft + fv
-                q += fv * du
-            if nch > 2:
-                fh = 0.5 * (f0[2, i, a] + f1[2, i, a])
-                ft = ft + fh
-                s += fh * du
-            e += (1.0 - free[i, a]) * ft * du
-        wext -= e
-        w1 -= q
-        w2 -= s
-    return wext, w1, w2
+    nblk = (n + SUM_BLOCK - 1) // SUM_BLOCK
+    part = np.empty((nblk, 3))  # every block writes its entry
+    for blk in nb.prange(nblk):
+        lo = blk * SUM_BLOCK
+        hi = min(n, lo + SUM_BLOCK)
+        p0 = f0[0, lo:hi]  # one channel per slice (C-contiguous); a missing channel reads the last one, unused
+        q0 = f1[0, lo:hi]
+        p1 = f0[min(1, nch - 1), lo:hi]
+        q1 = f1[min(1, nch - 1), lo:hi]
+        p2 = f0[min(2, nch - 1), lo:hi]
+        q2 = f1[min(2, nch - 1), lo:hi]
+        vb = v[lo:hi]
+        fr = free[lo:hi]
+        wext = 0.0
+        w1 = 0.0
+        w2 = 0.0
+        for i in range(hi - lo):
+            e = 0.0
+            q = 0.0
+            s = 0.0
+            for a in range(3):
+                du = dt * vb[i, a]
+                ft = 0.5 * (p0[i, a] + q0[i, a])
+                if nch > 1:
+                    fv = 0.5 * (p1[i, a] + q1[i, a])
+                    ft = ft + fv
+                    q += fv * du
+                if nch > 2:
+                    fh = 0.5 * (p2[i, a] + q2[i, a])
+                    ft = ft + fh
+                    s += fh * du
+                e += (1.0 - fr[i, a]) * ft * du
+            wext -= e
+            w1 -= q
+            w2 -= s
+        part[blk, 0] = wext
+        part[blk, 1] = w1
+        part[blk, 2] = w2
+    t0 = 0.0
+    t1 = 0.0
+    t2 = 0.0
+    for blk in range(nblk):
+        t0 += part[blk, 0]
+        t1 += part[blk, 1]
+        t2 += part[blk, 2]
+    return t0, t1, t2
 
 
 @nb.njit(cache=True, parallel=True)
 def dot(a, b):
-    """sum_i a_i b_i, compiled: numpy's dot goes through BLAS, whose own threads fight numba's for the cores."""
-    s = 0.0
-    for i in nb.prange(a.shape[0]):
-        s += a[i] * b[i]
-    return s
+    """sum_i a_i b_i, compiled: numpy's dot goes through BLAS, whose own threads fight numba's for the cores.
+    Fixed blocks, summed in order: the same bits on any number of threads."""
+    n = a.shape[0]
+    nblk = (n + SUM_BLOCK - 1) // SUM_BLOCK
+    part = np.empty(nblk)  # every block writes its entry
+    for blk in nb.prange(nblk):
+        lo = blk * SUM_BLOCK
+        hi = min(n, lo + SUM_BLOCK)
+        ab = a[lo:hi]
+        bb = b[lo:hi]
+        s = 0.0
+        for i in range(hi - lo):
+            s += ab[i] * bb[i]
+        part[blk] = s
+    total = 0.0
+    for blk in range(nblk):
+        total += part[blk]
+    return total
 
 
 @nb.njit(cache=True, parallel=True)
 def _momentum(v, mass, free):
-    """Momentum (3,) of the free DOFs."""
-    s0 = 0.0
-    s1 = 0.0
-    s2 = 0.0
-    for i in nb.prange(v.shape[0]):
-        s0 += free[i, 0] * mass[i] * v[i, 0]
-        s1 += free[i, 1] * mass[i] * v[i, 1]
-        s2 += free[i, 2] * mass[i] * v[i, 2]
-    return s0, s1, s2
+    """Momentum (3,) of the free DOFs; fixed blocks, summed in order: the same bits on any number of threads."""
+    n = v.shape[0]
+    nblk = (n + SUM_BLOCK - 1) // SUM_BLOCK
+    part = np.empty((nblk, 3))  # every block writes its entry
+    for blk in nb.prange(nblk):
+        lo = blk * SUM_BLOCK
+        hi = min(n, lo + SUM_BLOCK)
+        vb = v[lo:hi]
+        m = mass[lo:hi]
+        fr = free[lo:hi]
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        for i in range(hi - lo):
+            s0 += fr[i, 0] * m[i] * vb[i, 0]
+            s1 += fr[i, 1] * m[i] * vb[i, 1]
+            s2 += fr[i, 2] * m[i] * vb[i, 2]
+        part[blk, 0] = s0
+        part[blk, 1] = s1
+        part[blk, 2] = s2
+    t0 = 0.0
+    t1 = 0.0
+    t2 = 0.0
+    for blk in range(nblk):
+        t0 += part[blk, 0]
+        t1 += part[blk, 1]
+        t2 += part[blk, 2]
+    return t0, t1, t2
 
 
 @nb.njit(cache=True, parallel=True)
 def _reaction(f, free):
-    """Force (3,) that the prescribed DOFs exert on the rest: minus the internal force on them."""
-    s0 = 0.0
-    s1 = 0.0
-    s2 = 0.0
-    for i in nb.prange(f.shape[0]):
-        s0 -= (1.0 - free[i, 0]) * f[i, 0]
-        s1 -= (1.0 - free[i, 1]) * f[i, 1]
-        s2 -= (1.0 - free[i, 2]) * f[i, 2]
-    return s0, s1, s2
+    """Force (3,) that the prescribed DOFs exert on the rest: minus the internal force on them. Fixed blocks,
+    summed in order: the same bits on any number of threads."""
+    n = f.shape[0]
+    nblk = (n + SUM_BLOCK - 1) // SUM_BLOCK
+    part = np.empty((nblk, 3))  # every block writes its entry
+    for blk in nb.prange(nblk):
+        lo = blk * SUM_BLOCK
+        hi = min(n, lo + SUM_BLOCK)
+        fb = f[lo:hi]
+        fr = free[lo:hi]
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        for i in range(hi - lo):
+            s0 -= (1.0 - fr[i, 0]) * fb[i, 0]
+            s1 -= (1.0 - fr[i, 1]) * fb[i, 1]
+            s2 -= (1.0 - fr[i, 2]) * fb[i, 2]
+        part[blk, 0] = s0
+        part[blk, 1] = s1
+        part[blk, 2] = s2
+    t0 = 0.0
+    t1 = 0.0
+    t2 = 0.0
+    for blk in range(nblk):
+        t0 += part[blk, 0]
+        t1 += part[blk, 1]
+        t2 += part[blk, 2]
+    return t0, t1, t2
 
 
 class CentralDifference:
@@ -377,46 +475,68 @@ class RunInfo:
     error: str | None
     steps: int
     consistent: bool = True  # False only after a second Ctrl-C, which may stop the run inside a step
+    signum: int | None = None  # the signal that interrupted the run (SIGINT or SIGTERM)
+
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 class _Interrupts:
-    """SIGINT (Ctrl-C) sets a flag that the loop reads between steps, so an interrupted run stops at a step
-    boundary with a state it can continue from; a second Ctrl-C interrupts at once. Installed only in the main
-    thread (Python delivers signals there) and only where SIGINT is not ignored (a background job keeps ignoring
-    it), restored afterwards."""
+    """SIGINT (Ctrl-C) and SIGTERM set a flag that the loop reads between steps, so an interrupted run stops at a
+    step boundary with a state it can continue from; a second signal interrupts at once (``hard``). Installed
+    only in the main thread (Python delivers signals there) and only for signals that are not ignored (a
+    background job keeps ignoring SIGINT), restored afterwards. With ``defer`` a second signal does not
+    interrupt either: the block (the final write of a result) runs to its end, and :attr:`signum` says what came.
+    """
 
-    def __init__(self):
+    def __init__(self, defer: bool = False):
         self.flag = False
         self.hard = False
-        self._prev = None
+        self.defer = defer
+        self.signum: int | None = None
+        self._prev: dict[int, Any] = {}
 
     def _handler(self, signum, frame):
         if self.flag:
+            if self.defer:
+                return
             self.hard = True
             raise KeyboardInterrupt
         self.flag = True
+        self.signum = signum
 
     def __enter__(self):
-        if threading.current_thread() is threading.main_thread() and \
-                signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+        if threading.current_thread() is not threading.main_thread():
+            return self
+        for sig in STOP_SIGNALS:
+            if signal.getsignal(sig) is signal.SIG_IGN:
+                continue
             try:
-                self._prev = signal.signal(signal.SIGINT, self._handler)
+                self._prev[sig] = signal.signal(sig, self._handler)
             except ValueError:  # not the main interpreter
-                self._prev = None
+                pass
         return self
 
     def __exit__(self, *exc):
-        if self._prev is not None:
-            signal.signal(signal.SIGINT, self._prev)
+        for sig, prev in self._prev.items():
+            signal.signal(sig, prev)
+        self._prev.clear()
         return False
+
+
+def deferred_signals() -> _Interrupts:
+    """A block that SIGINT and SIGTERM do not interrupt (``with deferred_signals() as d: ...``; afterwards
+    ``d.signum`` is the first signal that came, or None): the final write of a result."""
+    return _Interrupts(defer=True)
 
 
 def run(integ: CentralDifference, state: State, schedule: Schedule, observers: list | tuple = ()) -> RunInfo:
     """Integrate ``state`` (in place) to ``schedule.end`` (see the module docstring); observers look at every
     kicked state, once (a state they already looked at, the end of a finished run that is continued, is not shown
-    again). Ctrl-C stops the loop at the next step boundary with status ``interrupted`` (a second Ctrl-C at once,
-    possibly inside a step: ``RunInfo.consistent`` is then False); a :class:`SimulationError` raised by the step or
-    an observer ends it with status ``failed``. Otherwise the state is that of the last completed step.
+    again). Ctrl-C or SIGTERM stops the loop at the next step boundary with status ``interrupted`` (a second
+    signal at once, possibly inside a step: ``RunInfo.consistent`` is then False); a :class:`SimulationError`
+    raised by the step or an observer ends it with status ``failed``. Otherwise the state is that of the last
+    completed step.
     """
     outs = sorted(set(float(o) for o in schedule.outputs))
     next_out = sum(1 for o in outs if o < state.t - schedule.tol)
@@ -428,7 +548,11 @@ def run(integ: CentralDifference, state: State, schedule: Schedule, observers: l
         with interrupts:
             _loop(integ, state, schedule, observers, after, outs, next_out, tick, interrupts)
     except KeyboardInterrupt:
-        status, error = "interrupted", "interrupted by the user (KeyboardInterrupt)"
+        signum = interrupts.signum or signal.SIGINT
+        status = "interrupted"
+        error = f"interrupted by {signal.Signals(signum).name}" + (
+            " (Ctrl-C)" if signum == signal.SIGINT else "")
+        return RunInfo(status, error, state.step, not interrupts.hard, signum)
     except SimulationError as e:
         status, error = "failed", str(e)
     return RunInfo(status, error, state.step, not interrupts.hard)

@@ -41,7 +41,9 @@ TABLE_MESHES = (101, 201, 401, 801)
 QUICK_TABLE_MESHES = (101, 201)
 CFLS = (0.5, 0.9, 1.0)
 VISCOSITY = {  # name: solver overrides
-    "off": {"solver.bulk_viscosity": False},
+    # without viscosity the odd-even mode grows (what the table shows): the energy error reaches 9 % at CFL 1,
+    # above the 5 % default at which a run is stopped as a blow-up
+    "off": {"solver.bulk_viscosity": False, "solver.energy_tolerance": 0.25},
     "compression": {"solver.bulk_viscosity": True, "solver.bulk_viscosity_in_tension": False},
     "tension": {"solver.bulk_viscosity": True, "solver.bulk_viscosity_in_tension": True},
 }

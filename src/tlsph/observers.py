@@ -53,22 +53,28 @@ def history_measures(M: float, weight: float) -> Callable[[dict], dict]:
 class History:
     """One row every ``stride`` steps (and at output times and the end): time [s], time_c [L/c_e], the energy
     ledger per mm^2 of ``section`` [mJ/mm^2], axial momentum and impulse per mm^2, and the measures of the axis
-    profile. A non-finite energy balance stops the run as failed."""
+    profile.
+
+    It is also the run's guard against blow-ups, at every row it records: the run stops as failed when an energy
+    becomes non-finite, or when |balance error| exceeds ``tolerance`` times the larger of the largest external
+    work recorded so far and ``floor`` [mJ] (so the first steps, where the work is near zero, do not trip it).
+    The message names the step, the time, the quantity and the point with the largest velocity."""
 
     name = "history"
 
-    def __init__(self, model, section: float, t_c: float, stride: int, measures: Callable[[dict], dict]):
+    def __init__(self, model, section: float, t_c: float, stride: int, measures: Callable[[dict], dict],
+                 tolerance: float = math.inf, floor: float = 0.0):
         self.model, self.section, self.t_c, self.stride, self.measures = model, section, t_c, stride, measures
+        self.tolerance, self.floor = tolerance, floor
         keys = ("time", "time_c") + tuple(k for k, _ in HISTORY_ENERGIES) + ("momentum", "impulse")
         self.rows: dict[str, list] = {k: [] for k in keys}
+        self._wmax = 0.0  # the largest |external work| recorded so far [mJ]
 
     def observe(self, integ: CentralDifference, state: State, ev: Event) -> None:
         if not (state.step % self.stride == 0 or ev.output is not None or ev.end):
             return
         e = integ.energies(state)
-        if not math.isfinite(e["balance_error"]):
-            raise SimulationError(f"energies became non-finite at step {state.step}, "
-                                  f"t = {state.t / self.t_c:.4f} L/c_e")
+        self._guard(state, e)
         s, t = self.section, state.t
         row = {"time": t, "time_c": t / self.t_c}
         for key, entry in HISTORY_ENERGIES:
@@ -83,6 +89,36 @@ class History:
         for k, val in row.items():  # the whole row at once: every series keeps the same length
             self.rows.setdefault(k, []).append(val)
 
+    def _guard(self, state: State, e: dict) -> None:
+        bad = [k for k, val in e.items() if not math.isfinite(val)]
+        where = f"at step {state.step}, t = {state.t / self.t_c:.4f} L/c_e"
+        if bad:
+            raise SimulationError(f"{', '.join(bad)} became non-finite {where}; {self._fastest(state)}")
+        self._wmax = max(self._wmax, abs(e["external_work"]))
+        ref = max(self._wmax, self.floor)
+        ratio = abs(e["balance_error"]) / ref if ref > 0 else 0.0
+        if ratio > self.tolerance:
+            raise SimulationError(
+                f"energy balance error {e['balance_error']:.4g} mJ is {ratio:.3g} ({100 * ratio:.3g} %) of "
+                f"max(external work, floor) = {ref:.4g} mJ, above solver.energy_tolerance = {self.tolerance:g}, "
+                f"{where}; {self._fastest(state)}")
+
+    def _fastest(self, state: State) -> str:
+        """The point with the largest velocity |v^{n+1/2}| and where it sits (the likely seat of a blow-up)."""
+        speed = np.sqrt(np.sum(state.v_half ** 2, axis=1))
+        if not np.isfinite(speed).all():
+            i = int(np.argmax(~np.isfinite(speed)))
+            what = "a non-finite velocity"
+        else:
+            i = int(np.argmax(speed))
+            what = f"the largest velocity |v| = {speed[i]:.4g} mm/s"
+        X = getattr(getattr(self.model, "lat", None), "X", None)
+        if X is None:
+            X = getattr(getattr(self.model, "mesh", None), "nodes", None)
+        pos = "" if X is None else " (X = " + ", ".join(f"{c:.4g}" for c in np.atleast_1d(X[i])) + " mm)"
+        kind = "particle" if hasattr(self.model, "lat") else "node"
+        return f"{what} at {kind} {i}{pos}"
+
     def history(self) -> dict[str, np.ndarray]:
         return {k: np.asarray(v, dtype=float) for k, v in self.rows.items()}
 
@@ -91,6 +127,7 @@ class History:
 
     def restore(self, data: Any) -> None:
         self.rows = copy.deepcopy(data)
+        self._wmax = self.section * max((abs(w) for w in self.rows.get("external_work", [])), default=0.0)
 
     def costs(self, n: int, n_axis: int) -> tuple[float, float]:
         """(bytes, flops) of one recorded row: kinetic energy, momentum, the energy sums, the mid-step velocity,

@@ -53,7 +53,12 @@ class LoadParams:
 
 @dataclass(frozen=True)
 class OutputParams:
+    """What a run records and how it is watched (none of it changes the physics)."""
+
     times_c: tuple[float, ...]  # profile output times [L/c_e]
     report_time_c: float  # [L/c_e]
     history_stride: int
     vtk: bool
+    energy_tolerance: float = 0.05  # solver.energy_tolerance: the largest energy balance error a run may reach
+    checkpoint_steps: int = 0  # a checkpoint every this many steps (0: off)
+    checkpoint_seconds: float = 0.0  # a checkpoint every this many seconds of wall time (0: off)

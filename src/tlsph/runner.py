@@ -8,8 +8,10 @@
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import json
 import os
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,15 +21,15 @@ import h5py
 import numba
 import numpy as np
 
-from tlsph import __version__, integrate, measures as ms, vtk
+from tlsph import __version__, _numba, checkpoint, integrate, measures as ms, vtk
 from tlsph.build import Problem, build
 from tlsph.config import Config, Derived, derive, load_config
-from tlsph.errors import InputError
+from tlsph.errors import InputError, Interrupted
 from tlsph.fe.solver import FEModel
 from tlsph.integrate import CentralDifference, State
 from tlsph.observers import History, Profiles, Progress, Snapshots, history_measures
-from tlsph.results import (Profile, Result, SCHEMA_VERSION, clear_summary, git_commit, load_result, read_summary,
-                           versions, write_result)
+from tlsph.results import (RESULT_FILES, SUMMARY_KEYS, Profile, Result, SCHEMA_VERSION, check_manifest, clear_results,
+                           git_commit, load_result, read_summary, versions, write_result)
 from tlsph.sph.neighbours import BYTES_PER_PAIR, estimate_pairs
 from tlsph.sph.solver import SPHModel
 
@@ -46,29 +48,41 @@ def model_for(cfg: Config):
 
 @dataclass
 class Simulation:
-    """A run in memory: the problem, the model, the integrator, the state and the observers."""
+    """A run in memory: the problem, the model, the integrator, the state and the observers; ``info`` once run,
+    ``wall_before`` the wall time of earlier sessions of a resumed run [s]."""
 
     problem: Problem
     model: Any
     integ: CentralDifference
     state: State
     observers: list
+    info: integrate.RunInfo | None = None
+    wall_before: float = 0.0
 
 
-def start(cfg: Config, progress: Callable[[float, int], None] | None = None) -> Simulation:
-    """Build the model, the integrator, the initial state and the bar's observers of a config."""
+def start(cfg: Config, progress: Callable[[float, int], None] | None = None,
+          resume_from: checkpoint.Checkpoint | None = None) -> Simulation:
+    """Build the model, the integrator, the initial state (or the state of ``resume_from``, with the observers'
+    data it holds) and the bar's observers of a config."""
     p = build(cfg)
     model = make_model(p)
     integ = CentralDifference(model, model.boundary(p.load.ramp_time), p.solver.cfl)
-    state = integ.init()
-    return Simulation(p, model, integ, state, observers_for(p, model, progress))
+    obs = observers_for(p, model, progress)
+    if resume_from is None:
+        return Simulation(p, model, integ, integ.init(), obs)
+    checkpoint.restore(resume_from, obs)
+    return Simulation(p, model, integ, resume_from.state, obs, wall_before=float(resume_from.meta.get("wall_s", 0)))
 
 
 def observers_for(p: Problem, model, progress: Callable[[float, int], None] | None = None) -> list:
-    """History (first: it stops a run whose energies are not finite), profiles, snapshots (2D/3D with VTK on),
-    progress (last)."""
+    """History (first: it stops a run that blows up), profiles, snapshots (2D/3D with VTK on), progress (last).
+
+    The history's energy floor is the kinetic energy of the whole bar at the end speed, 1/2 M v^2 [mJ]: the
+    scale below which a balance error is not judged against the external work (the first steps)."""
     d = p.derived
-    obs: list = [History(model, p.bar.section, d.t_c, p.output.history_stride, history_measures(d.M, d.dp)),
+    floor = 0.5 * float(np.sum(model.mass)) * p.load.velocity ** 2
+    obs: list = [History(model, p.bar.section, d.t_c, p.output.history_stride, history_measures(d.M, d.dp),
+                         p.output.energy_tolerance, floor),
                  Profiles(model)]
     if p.output.vtk and hasattr(model, "snapshot"):
         obs.append(Snapshots(model))
@@ -78,7 +92,8 @@ def observers_for(p: Problem, model, progress: Callable[[float, int], None] | No
 
 
 def check_memory(cfg: Config, d: Derived | None = None) -> None:
-    """Refuse, with a clear message, a problem whose neighbour list would not fit in the available memory."""
+    """Refuse, with a clear message, a problem that would not fit in the available memory: the free memory
+    (``MemAvailable``) or, when the process has one (``ulimit -v``), what is left below its address-space limit."""
     d = d or derive(cfg)
     g = cfg.geometry
     if cfg.solver.method == "sph":
@@ -90,24 +105,52 @@ def check_memory(cfg: Config, d: Derived | None = None) -> None:
     if avail is not None and need > 0.8 * avail:
         raise InputError(
             "geometry.n_x", g.n_x,
-            f"the problem needs about {need / 2**30:.1f} GiB but {avail / 2**30:.1f} GiB are available; "
-            "use fewer particles (geometry.n_x, geometry.n_t) or a smaller solver.lambda / solver.h",
+            f"the problem needs about {need / 2**30:.1f} GiB but {avail / 2**30:.1f} GiB are available (the free "
+            "memory, or what the address-space limit `ulimit -v` leaves when that is less); use fewer particles "
+            "(geometry.n_x, geometry.n_t) or a smaller solver.lambda / solver.h",
         )
 
 
 def _available_memory() -> int | None:
+    """Bytes a run may still allocate: MemAvailable or, when the process has an address-space limit (``ulimit
+    -v``, the soft RLIMIT_AS) and that leaves less, the limit minus the address space in use (``VmSize``).
+    None when neither is known."""
+    free = None
     try:
         with open("/proc/meminfo") as f:
             for line in f:
                 if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
+                    free = int(line.split()[1]) * 1024
+                    break
+    except (OSError, ValueError, IndexError):
         pass
-    return None
+    try:
+        import resource
+
+        soft = resource.getrlimit(resource.RLIMIT_AS)[0]
+    except (ImportError, OSError, ValueError):
+        return free
+    if soft == resource.RLIM_INFINITY or soft < 0:
+        return free
+    used = 0
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmSize:"):
+                    used = int(line.split()[1]) * 1024
+                    break
+    except (OSError, ValueError, IndexError):
+        pass
+    left = max(0, soft - used)
+    return left if free is None else min(free, left)
 
 
 def prepare_out(out: str | Path) -> Path:
-    """Create the output folder and check that it is writable."""
+    """Create the output folder and check that it is writable; refuse an empty path (it would be the current
+    folder)."""
+    if out is None or not str(out).strip():
+        raise InputError("--out", "" if out is None else str(out),
+                         "must name a folder (an empty path would write into the current folder)")
     p = Path(out)
     try:
         p.mkdir(parents=True, exist_ok=True)
@@ -119,15 +162,33 @@ def prepare_out(out: str | Path) -> Path:
     return p
 
 
-def simulate(cfg: Config, progress: Callable[[float, int], None] | None = None) -> tuple[Result, Simulation]:
-    """Run a config in memory; returns the :class:`Result` (not written) and the :class:`Simulation`."""
+def simulate(cfg: Config, progress: Callable[[float, int], None] | None = None,
+             checkpoint_path: str | Path | None = None,
+             resume_from: checkpoint.Checkpoint | None = None) -> tuple[Result, Simulation]:
+    """Run a config in memory; returns the :class:`Result` (not written) and the :class:`Simulation`.
+
+    With ``checkpoint_path``, checkpoints are written there (:mod:`tlsph.checkpoint`): as ``output.checkpoint_*``
+    ask, when the run is interrupted, and at the end of a run that wrote one (or was resumed). ``resume_from``
+    continues a checkpoint."""
     t0 = time.perf_counter()
-    sim = start(cfg, progress)
+    sim = start(cfg, progress, resume_from)
     setup_s = time.perf_counter() - t0
+    observers = sim.observers
+    ck = None
+    if checkpoint_path is not None:
+        o = sim.problem.output
+        ck = checkpoint.Checkpointer(checkpoint_path, cfg, sim.observers, o.checkpoint_steps, o.checkpoint_seconds,
+                                     sim.wall_before)
+        observers = sim.observers + [ck]
     t1 = time.perf_counter()
-    info = integrate.run(sim.integ, sim.state, sim.problem.schedule, sim.observers)
+    info = sim.info = integrate.run(sim.integ, sim.state, sim.problem.schedule, observers)
+    if ck is not None:
+        if info.status == "interrupted" and info.consistent:
+            ck.save(sim.state)  # between two steps: the run continues from here
+        elif info.status == "complete" and (ck.written or resume_from is not None):
+            ck.save(sim.state)  # the end state: a finished run can be extended
     wall_s = time.perf_counter() - t1
-    return result_of(cfg, sim, info, setup_s, wall_s), sim
+    return result_of(cfg, sim, info, setup_s, wall_s + sim.wall_before), sim
 
 
 def result_of(cfg: Config, sim: Simulation, info: integrate.RunInfo, setup_s: float, wall_s: float) -> Result:
@@ -200,19 +261,28 @@ def work_size(cfg: Config, d: Derived | None = None) -> int:
 
 @contextlib.contextmanager
 def threads(n: int | None, cfg: Config | None = None, d: Derived | None = None):
-    """Run with ``n`` numba threads, restored afterwards; ``n = None`` picks one thread for small problems.
+    """Run with ``n`` numba threads, restored afterwards; ``n = None`` keeps an explicit request, else picks one
+    thread for small problems.
 
-    A small run does ~10 microseconds of work per compiled kernel call; a parallel launch costs more than that
-    and, on a loaded machine, can stall for ~0.5 ms (an 800-element FE run: 2-6 s on two threads, 0.25 s on one).
+    An explicit count wins: ``--threads`` (:func:`tlsph._numba.request_threads`) or an enclosing ``threads(n)``
+    (it is the request while it lasts), so an inner ``threads(None)`` keeps it. Only when nobody asked does a
+    small run get one thread: it does ~10 microseconds of work per compiled kernel call; a parallel launch costs
+    more than that and, on a loaded machine, can stall for ~0.5 ms (an 800-element FE run: 2-6 s on two threads,
+    0.25 s on one).
     """
     old = numba.get_num_threads()
-    if n is None and cfg is not None and work_size(cfg, d) < SERIAL_BELOW_PAIRS:
-        n = 1
+    asked = _numba.requested_threads()
     if n is not None:
-        numba.set_num_threads(max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
+        _numba.request_threads(n)  # the request while this context lasts (applies it)
+    elif asked is not None:
+        numba.set_num_threads(asked)
+    elif cfg is not None and work_size(cfg, d) < SERIAL_BELOW_PAIRS:
+        numba.set_num_threads(1)
     try:
         yield
     finally:
+        if n is not None:
+            _numba.request_threads(asked)
         numba.set_num_threads(old)
 
 
@@ -225,33 +295,137 @@ def _stored_output(out: Path) -> dict | None:
         return None
 
 
-def is_complete(out: str | Path, cfg: Config) -> bool:
-    """True when ``out`` holds a complete result of ``cfg`` from this tlsph version: the same config hash (the
-    physics) and the same output settings (the hash leaves them out, but they decide what the folder holds)."""
+def reuse_problem(out: str | Path, cfg: Config) -> str | None:
+    """None when ``out`` holds a complete result of ``cfg`` that can be reused, else what is wrong, in a few words.
+
+    Checked, cheapest first: summary.json says ``complete`` and has every key of :data:`SUMMARY_KEYS`; this tlsph
+    version; the same config hash (the physics); manifest.json lists result.h5 and every result file there, with
+    its size and SHA-256, and the summary's (:func:`tlsph.results.check_manifest`; a folder without one, from an
+    older tlsph, is not reused); the same output settings (the hash leaves them out, but they decide what the
+    folder holds)."""
+    out = Path(out)
     s = read_summary(out)
-    return (s is not None and s.get("status") == "complete" and s.get("config_hash") == cfg.hash
-            and s.get("tlsph_version") == __version__ and (Path(out) / "result.h5").is_file()
-            and _stored_output(Path(out)) == cfg.as_dict()["output"])
+    if s is None:
+        return "summary.json is unreadable" if (out / "summary.json").exists() else "no summary.json"
+    if s.get("status") != "complete":
+        return f"summary.json says status {s.get('status')!r}, not 'complete'"
+    missing = [k for k in SUMMARY_KEYS if k not in s]
+    if missing:
+        return f"summary.json lacks {', '.join(missing)}"
+    if s.get("tlsph_version") != __version__:
+        return f"written by tlsph {s.get('tlsph_version')}, not {__version__}"
+    if s.get("config_hash") != cfg.hash:
+        return f"holds config {s.get('config_hash')}, not {cfg.hash}"
+    problem = check_manifest(out)
+    if problem is not None:
+        return problem
+    if _recorded(_stored_output(out)) != _recorded(cfg.as_dict()["output"]):
+        return "its [output] settings differ from the config's"
+    return None
+
+
+def _recorded(output: dict | None) -> dict | None:
+    """The ``[output]`` keys that decide what a folder holds (the checkpoint intervals do not)."""
+    return None if output is None else {k: v for k, v in output.items() if not k.startswith("checkpoint_")}
+
+
+def is_complete(out: str | Path, cfg: Config) -> bool:
+    """True when ``out`` holds a complete, intact result of ``cfg`` from this tlsph version
+    (:func:`reuse_problem` finds nothing wrong)."""
+    return reuse_problem(out, cfg) is None
 
 
 def run_cached(spec, overrides=None, out: str | Path | None = None, progress=None) -> Result:
-    """Like :func:`run`, but read the folder back instead when it already holds this run (:func:`is_complete`).
+    """Like :func:`run`, but read the folder back instead when it already holds this run (:func:`reuse_problem`);
+    the Result says which (``reused``).
 
-    This is what makes an interrupted ``tlsph reproduce`` resume. The check covers the config and the tlsph
-    version, not uncommitted code changes: delete the folder after changing a solver.
+    This is what makes an interrupted ``tlsph reproduce`` resume: a folder that holds result files but cannot be
+    reused is run again, with one line on stderr naming the folder and what did not match, continuing its
+    checkpoint when it has one of the same physics and code (``resume="auto"``). The check covers the
+    config, the tlsph version and the files' checksums, not uncommitted code changes: delete the folder after
+    changing a solver.
     """
     cfg = load_config(spec, overrides)
     out = Path(out or default_out(cfg))
-    if is_complete(out, cfg):
+    problem = reuse_problem(out, cfg)
+    if problem is None:
         try:
-            return load_result(out)
-        except (OSError, KeyError, ValueError):
-            pass
-    return run(cfg, out=out, progress=progress)
+            res = load_result(out)
+            res.reused = True
+            return res
+        except (OSError, KeyError, ValueError) as e:
+            problem = f"result.h5 cannot be read ({' '.join(str(e).split())})"
+    if any((out / name).exists() for name in RESULT_FILES):
+        print(f"{out}: {problem}; running again", file=sys.stderr, flush=True)
+    return run(cfg, out=out, progress=progress, resume="auto")
 
 
 def default_out(cfg: Config) -> Path:
     return Path("runs") / (cfg.case or f"run-{cfg.hash}")
+
+
+def _log(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+@contextlib.contextmanager
+def folder_lock(out: Path):
+    """Hold the advisory lock of a run folder (``.lock``, flock) while a run writes it; a second run into the
+    same folder is refused with the pid of the one that holds it. The kernel drops the lock when the process
+    ends, however it ends."""
+    path = Path(out) / ".lock"
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as e:
+        raise InputError("--out", str(out), f"cannot create its lock file ({e.strerror or e})") from None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "unknown"
+            raise InputError("--out", str(out), f"is in use by another tlsph run (pid {holder}); wait for it to "
+                             "finish or choose another folder") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
+def _to_continue(out: Path, cfg: Config, resume: bool | str) -> checkpoint.Checkpoint | None:
+    """The checkpoint of ``out`` that a run of ``cfg`` continues, or None to start at t = 0.
+
+    ``resume=True`` (``tlsph run --resume``) refuses, naming why, a folder without a usable checkpoint;
+    ``"auto"`` (reuse in studies) continues a usable one and otherwise starts from t = 0, saying why."""
+    if not resume:
+        return None
+    path = Path(out) / checkpoint.NAME
+    strict = resume is True
+    if not path.is_file():
+        if strict:
+            raise InputError("--resume", str(out), f"holds no {checkpoint.NAME} to continue (one is written when a "
+                             "run is interrupted, every output.checkpoint_seconds or output.checkpoint_steps, and "
+                             "at the end of a run that wrote one); run without --resume to start at t = 0")
+        return None
+    try:
+        ck = checkpoint.load(path)
+    except (OSError, KeyError, ValueError, TypeError) as e:
+        why = f"{path} is unreadable ({e})"
+        if strict:
+            raise InputError("--resume", str(out), why) from None
+        _log(f"{out}: {why}; running from t = 0")
+        return None
+    why = checkpoint.mismatch(ck, cfg)
+    t_end = cfg.output.end_time * derive(cfg).t_c
+    if why is None and ck.state.t > t_end * (1 + 1e-9):
+        why = (f"it is at t = {ck.state.t / derive(cfg).t_c:.4g} L/c_e, after output.end_time = "
+               f"{cfg.output.end_time:g}")
+    if why is not None:
+        if strict:
+            raise InputError("--resume", str(out), f"cannot continue {path}: {why}")
+        _log(f"{out}: not continuing {checkpoint.NAME}: {why}; running from t = 0")
+        return None
+    return ck
 
 
 def run(
@@ -261,23 +435,48 @@ def run(
     progress: Callable[[float, int], None] | None = None,
     write: bool = True,
     n_threads: int | None = None,
+    resume: bool | str = False,
 ) -> Result:
     """Load, validate, run and (by default) write a run; returns its :class:`Result`.
 
-    The folder is ``out`` or ``runs/<case>``. Its summary.json is removed when the run starts and written last,
-    with ``status`` complete, interrupted or failed. ``n_threads``: numba threads (None: one for small problems,
-    see :func:`threads`, else all).
+    The folder is ``out`` or ``runs/<case>``; it holds one run: the run locks it (:func:`folder_lock`) and first
+    removes every result file of an earlier run (summary.json first), writes its own when it ends, summary.json
+    last, with ``status`` complete, interrupted or failed, and keeps its checkpoint (:mod:`tlsph.checkpoint`).
+    ``resume``: True continues the folder's checkpoint (refusing one of other physics or code), ``"auto"``
+    continues it when it can. ``n_threads``: numba threads (None: see :func:`threads`).
+
+    A run stopped by Ctrl-C or SIGTERM writes its interrupted result and checkpoint, then raises
+    :class:`~tlsph.errors.Interrupted` (its ``result`` attribute holds the Result), so a study stops too.
     """
     cfg = load_config(spec, overrides)
     d = derive(cfg)
     check_memory(cfg, d)
-    out_dir = prepare_out(out or default_out(cfg)) if write else None
-    if out_dir is not None:
-        clear_summary(out_dir)
-    with threads(n_threads, cfg, d):
-        res, _ = simulate(cfg, progress)
-    if out_dir is not None:
-        if res.snapshots and cfg.output.vtk:
-            vtk.write_vtkhdf(out_dir / "particles.vtkhdf", res.snapshots, cfg)
-        write_result(out_dir, res)  # summary.json last: it marks the folder complete
+    if not write:
+        with threads(n_threads, cfg, d):
+            res, _ = simulate(cfg, progress)
+        return res
+    out_dir = prepare_out(out or default_out(cfg))
+    with folder_lock(out_dir):
+        ck = _to_continue(out_dir, cfg, resume)
+        clear_results(out_dir)
+        for tmp in out_dir.glob(f".{checkpoint.NAME}.tmp-*"):  # a checkpoint being written when SIGKILL came
+            with contextlib.suppress(FileNotFoundError):
+                tmp.unlink()
+        if ck is None:
+            with contextlib.suppress(FileNotFoundError):
+                (out_dir / checkpoint.NAME).unlink()
+        else:
+            _log(f"{out_dir}: continuing from step {ck.state.step}, t = {ck.state.t / d.t_c:.4f} L/c_e")
+        with threads(n_threads, cfg, d):
+            res, sim = simulate(cfg, progress, out_dir / checkpoint.NAME, ck)
+        with integrate.deferred_signals() as late:  # a second Ctrl-C must not lose the result being written
+            if res.snapshots and cfg.output.vtk:
+                vtk.write_vtkhdf(out_dir / "particles.vtkhdf", res.snapshots, cfg)
+            write_result(out_dir, res)  # summary.json last: it marks the folder complete
+    signum = sim.info.signum if sim.info.status == "interrupted" else late.signum
+    if signum is not None:
+        e = Interrupted(signum, f"{out_dir}: {res.summary['status']} at step {res.summary['steps']}"
+                        + (f", t = {sim.state.t / d.t_c:.4f} L/c_e" if res.summary["status"] != "complete" else ""))
+        e.result = res
+        raise e
     return res
