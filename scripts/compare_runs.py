@@ -39,6 +39,16 @@ def _same(a: np.ndarray, b: np.ndarray) -> bool:
     return a.shape == b.shape and bool(np.all((a == b) | (np.isnan(a) & np.isnan(b))))
 
 
+def _by(a: np.ndarray, b: np.ndarray) -> str:
+    """How much two float arrays of one shape differ: max |a - b| relative to max |a| (a round-off change shows
+    as ~1e-15)."""
+    if a.shape != b.shape or a.dtype.kind != "f":
+        return ""
+    scale = float(np.nanmax(np.abs(a))) if a.size else 0.0
+    d = float(np.nanmax(np.abs(a - b))) if a.size else 0.0
+    return f" by {d:.3g} (max |old| {scale:.3g}, relative {d / scale:.2g})" if scale > 0 else f" by {d:.3g}"
+
+
 def compare(old: Path, new: Path, allow_new: bool = False) -> tuple[list[str], list[str]]:
     """(differences, additions) between two run folders."""
     problems, added = [], []
@@ -56,7 +66,10 @@ def compare(old: Path, new: Path, allow_new: bool = False) -> tuple[list[str], l
             added.append(f"summary {k}")
             continue
         if so.get(k) != sn.get(k):
-            problems.append(f"summary {k}: {so.get(k)!r} -> {sn.get(k)!r}")
+            a, b = so.get(k), sn.get(k)
+            rel = (f" (relative {abs(a - b) / max(abs(a), abs(b)):.2g})"
+                   if isinstance(a, float) and isinstance(b, float) and max(abs(a), abs(b)) > 0 else "")
+            problems.append(f"summary {k}: {a!r} -> {b!r}{rel}")
     po, pn = old / "profile.csv", new / "profile.csv"
     if po.is_file() != pn.is_file() or (po.is_file() and po.read_bytes() != pn.read_bytes()):
         problems.append("profile.csv differs")
@@ -67,7 +80,7 @@ def compare(old: Path, new: Path, allow_new: bool = False) -> tuple[list[str], l
         elif k not in ao or k not in an:
             problems.append(f"result.h5 {k}: only in {'old' if k in ao else 'new'}")
         elif not _same(ao[k], an[k]):
-            problems.append(f"result.h5 {k} differs")
+            problems.append(f"result.h5 {k} differs{_by(ao[k], an[k])}")
     return problems, added
 
 
