@@ -7,9 +7,9 @@ default, converged: see docs/nonlocal.md).
 
 * :func:`calibrate`: for one SPH run, the l at which the nonlocal FE bar dissipates the same damage energy at the
   report time (criterion ``energy``, the default) or has the same ``width_half`` (criterion ``width_half``). Both
-  measures grow with l, so the root is bracketed on a fixed grid of lengths (:data:`GRID`, 0.5 to 16 mm, shared by
-  every calibration, each FE run cached in its own folder) and refined by regula falsi (Illinois) on real runs to a
-  relative tolerance of 1e-3. The other criterion, and both criteria at 1.35 and 2 L/c_e (the drift), are read
+  measures grow with l, so the root is bracketed on a fixed grid of lengths (:data:`tlsph.paper.GRID`, 0.5 to 16
+  mm, shared by every calibration, each FE run cached in its own folder) and refined by regula falsi (Illinois) on
+  real runs to a relative tolerance of 1e-3. The other criterion, and both criteria at 1.35 and 2 L/c_e (the drift), are read
   off the grid by interpolation, linear in log l.
 * :func:`fit_mapping`: over the calibrated experiment runs, 1D and 3D apart, l/h (mean and coefficient of
   variation) and the least-squares fit l = a h + b dp + c with its residuals and the standard error of a
@@ -34,16 +34,16 @@ import numpy as np
 from tlsph import __version__
 from tlsph.config import Config, derive, load_config
 from tlsph.errors import InputError
-from tlsph.plan import EXPERIMENTS, canonical, experiment_cases
+from tlsph.paper import (  # the calibration's place in the study: its grid of l, reference mesh, times, folders
+    CALIBRATE_DIR, DEFAULT_MESH, GRID, REPORT_TIME, RUNS, SPACINGS, THICKNESS, TIMES, cached_run_dir, nonlocal_case,
+    sph_case, sph_run_dir,
+)
 from tlsph.results import Result, git_commit, load_result, write_text_atomic
 from tlsph.runner import run_cached
 
 CRITERIA = {"energy": "dissipated_damage", "width_half": "width_half"}  # criterion: history key
 DEFAULT_CRITERION = "energy"  # the stable one (docs/nonlocal.md: the drift of each)
-TIMES = (1.35, 1.5, 2.0)  # L/c_e: the report time and the two ends of the drift window
-REPORT_TIME = 1.5
-DEFAULT_MESH = 801
-GRID = tuple(float(x) for x in 0.5 * 2.0 ** (np.arange(21) / 4.0))  # 0.5 .. 16 mm, ratio 2^(1/4)
+DEFAULT_ROOT = f"{RUNS}/{CALIBRATE_DIR}"  # runs/calibrate
 TOL = 1e-3
 SPH_SETTINGS = ("kernel", "av_alpha", "av_beta", "hourglass", "xsph", "cfl")  # what a mapping assumes
 
@@ -57,7 +57,7 @@ def nonlocal_config(sph: Config, ell: float, mesh: int = DEFAULT_MESH) -> Config
     m = {k: v for k, v in sph.material.model_dump().items() if v is not None}
     m.update({"nonlocal_length": float(ell), "nonlocal_weight": "gauss"})
     data = {
-        "case": f"nl-fe-{mesh}-l{ell:.6g}",
+        "case": nonlocal_case(mesh, ell),
         "description": f"nonlocal FE reference, {mesh} elements, l = {ell:.6g} mm",
         "geometry": {"dimension": 1, "n_x": int(mesh), "length": sph.geometry.length},
         "material": m,
@@ -71,7 +71,7 @@ def nonlocal_config(sph: Config, ell: float, mesh: int = DEFAULT_MESH) -> Config
 class Reference:
     """The nonlocal FE runs of one material and load, cached in memory and in ``root/<case>-<hash>``."""
 
-    def __init__(self, sph: Config, mesh: int = DEFAULT_MESH, root: str | Path = "runs/calibrate"):
+    def __init__(self, sph: Config, mesh: int = DEFAULT_MESH, root: str | Path = DEFAULT_ROOT):
         self.sph, self.mesh, self.root = sph, int(mesh), Path(root)
         self.runs: dict[float, Result] = {}
 
@@ -79,7 +79,7 @@ class Reference:
         ell = float(f"{ell:.6g}")
         if ell not in self.runs:
             cfg = nonlocal_config(self.sph, ell, self.mesh)
-            res = run_cached(cfg, None, self.root / f"{cfg.case}-{cfg.hash}")
+            res = run_cached(cfg, None, self.root / cached_run_dir(cfg.case, cfg.hash))
             if res.summary["status"] != "complete":
                 raise RuntimeError(f"nonlocal FE run at l = {ell} mm {res.summary['status']}: {res.summary['error']}")
             self.runs[ell] = res
@@ -121,7 +121,7 @@ class Calibration:
     def drift(self, criterion: str) -> float | None:
         """(l(2.0) - l(1.35)) / l(1.5): how far the calibrated length moves over the window."""
         ls = self.l[criterion]
-        a, b, c = ls[_tkey(1.35)], ls[_tkey(REPORT_TIME)], ls[_tkey(2.0)]
+        a, b, c = ls[_tkey(TIMES[0])], ls[_tkey(REPORT_TIME)], ls[_tkey(TIMES[-1])]
         return None if None in (a, b, c) else (c - a) / b
 
     def as_dict(self) -> dict[str, Any]:
@@ -174,7 +174,7 @@ def _refine(ref: Reference, criterion: str, time_c: float, target: float, k: int
 
 
 def calibrate(sph: Result, criterion: str = DEFAULT_CRITERION, mesh: int = DEFAULT_MESH,
-              root: str | Path = "runs/calibrate", ref: Reference | None = None) -> Calibration:
+              root: str | Path = DEFAULT_ROOT, ref: Reference | None = None) -> Calibration:
     """The l at which the nonlocal FE bar matches the SPH run ``sph`` (see the module docstring)."""
     if criterion not in CRITERIA:
         raise InputError("--criterion", criterion, f"must be one of {', '.join(CRITERIA)}")
@@ -202,15 +202,6 @@ def calibrate(sph: Result, criterion: str = DEFAULT_CRITERION, mesh: int = DEFAU
 
 
 # -- the mapping ---------------------------------------------------------------------------------------------------
-
-
-def experiment_runs(dimension: int) -> list[str]:
-    """The distinct SPH runs of experiments 1-3 at 1e5 mm/s in one dimension (the registry names they are stored
-    under)."""
-    names = []
-    for exp in EXPERIMENTS:
-        names += [canonical(n) for n in experiment_cases(exp, dimension, "1e5")]
-    return list(dict.fromkeys(names))
 
 
 def fit_mapping(cals: list[Calibration], criterion: str = DEFAULT_CRITERION) -> dict[str, Any]:
@@ -332,17 +323,18 @@ def recommend(mapping: dict[str, Any], material_length: float, dimension: int = 
 
 def sph_overrides(rec: Recommendation, mapping: dict[str, Any]) -> tuple[str, dict[str, Any]]:
     """The case and overrides of the recommended SPH bar (the settings the mapping assumes)."""
-    base = "sph-1d-201" if rec.dimension == 1 else "sph-3d-201"
+    n = max(SPACINGS)  # the paper's finest bar, 201 x 11 x 11
+    base = sph_case(1 if rec.dimension == 1 else 3, n)
     a = mapping["assumes"]
     ov: dict[str, Any] = {"geometry.n_x": rec.n_x, "solver.h": rec.h, "load.velocity": a["velocity"],
                           "output.vtk": False, "case": f"recommended-{rec.dimension}d-L{rec.material_length:g}",
                           **{f"solver.{k}": a[k] for k in SPH_SETTINGS}}
     if rec.dimension == 3:
-        ov["geometry.n_t"] = max(3, round(11 * rec.n_x / 201) | 1)  # the paper's 11 across 201, kept odd
+        ov["geometry.n_t"] = max(3, round(THICKNESS[n] * rec.n_x / n) | 1)  # the paper's 11 across 201, kept odd
     return base, ov
 
 
-def verify(rec: Recommendation, mapping: dict[str, Any], root: str | Path = "runs/calibrate",
+def verify(rec: Recommendation, mapping: dict[str, Any], root: str | Path = DEFAULT_ROOT,
            mesh: int = DEFAULT_MESH) -> dict[str, float]:
     """Run the recommended SPH bar and the nonlocal FE bar at the material length; their damage dissipations at
     the report time and the relative difference."""
@@ -355,7 +347,7 @@ def verify(rec: Recommendation, mapping: dict[str, Any], root: str | Path = "run
             (d_sph - d_fe) / d_fe, "sph_wall_s": float(sph.summary.get("wall_s") or 0.0), "sph_case": base}
 
 
-def load_run(spec: str, root: str | Path = "runs") -> Result:
+def load_run(spec: str, root: str | Path = RUNS) -> Result:
     """A run folder (with summary.json), or an SPH case run (or reused) into ``root/sph/<case>``, where
     ``tlsph reproduce`` keeps its runs."""
     p = Path(spec)
@@ -364,4 +356,4 @@ def load_run(spec: str, root: str | Path = "runs") -> Result:
     cfg = load_config(spec)
     if cfg.solver.method != "sph":
         raise InputError("run", spec, "must be an SPH run or case (calibrate measures SPH against nonlocal FE)")
-    return run_cached(cfg, None, Path(root) / "sph" / (cfg.case or f"run-{cfg.hash}"))
+    return run_cached(cfg, None, Path(root) / sph_run_dir(cfg.case or f"run-{cfg.hash}"))

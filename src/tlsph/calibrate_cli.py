@@ -16,6 +16,9 @@ from pathlib import Path
 
 from tlsph import calibrate as cb
 from tlsph.errors import InputError
+from tlsph.paper import (
+    CALIBRATE_DIR, EXPERIMENT_DIMS, MAPPING_JSON, TIMES, experiment_dims, experiment_runs, sph_run_dir,
+)
 from tlsph.results import write_text_atomic
 from tlsph.runner import run_cached
 
@@ -29,8 +32,8 @@ def _check(args) -> None:
         raise InputError("--criterion", args.criterion, f"must be one of {', '.join(cb.CRITERIA)}")
     if args.mesh is not None and not 101 <= args.mesh <= 20001:
         raise InputError("--mesh", args.mesh, "must be an element count in [101, 20001]")
-    if args.dimension not in (1, 3):
-        raise InputError("--dimension", args.dimension, "must be 1 or 3")
+    if args.dimension not in EXPERIMENT_DIMS:  # the dimensions a mapping is fitted in
+        raise InputError("--dimension", args.dimension, f"must be {' or '.join(map(str, EXPERIMENT_DIMS))}")
     if not str(args.out).strip():  # Path("") is the current folder: runs and calibrate/ would land there
         raise InputError("--out", args.out, "must name a folder (an empty path would write into the current folder)")
     modes = [bool(args.spec), args.material_length is not None, bool(args.fit)]
@@ -60,7 +63,7 @@ def print_calibration(c: cb.Calibration) -> None:
     for crit in cb.CRITERIA:
         ls = c.l[crit]
         d = c.drift(crit)
-        print(f"  {crit:>10}: {_l(ls['1.35'])}, {_l(ls['1.5'])}, {_l(ls['2'])}; "
+        print(f"  {crit:>10}: {', '.join(_l(ls[cb._tkey(t)]) for t in TIMES)}; "
               f"drift {'-' if d is None else f'{100 * d:+.1f} %'}")
     units = {"energy": "mJ/mm^2", "width_half": "mm"}
     print("  SPH values matched at 1.5 L/c_e: " + ", ".join(
@@ -70,7 +73,7 @@ def print_calibration(c: cb.Calibration) -> None:
 def _one(args) -> int:
     res = cb.load_run(args.spec, args.out)
     c = cb.calibrate(res, args.criterion or cb.DEFAULT_CRITERION, args.mesh or cb.DEFAULT_MESH,
-                     Path(args.out) / "calibrate")
+                     Path(args.out) / CALIBRATE_DIR)
     print_calibration(c)
     if args.json:
         write_text_atomic(Path(args.json), json.dumps(c.as_dict(), indent=1) + "\n")
@@ -84,12 +87,12 @@ def fit(out: Path, quick: bool = False, mesh: int = cb.DEFAULT_MESH) -> tuple[di
     fits = {}
     ref = None
     first_cfg = None
-    for dim in ((1,) if quick else (1, 3)):
+    for dim in experiment_dims(quick):
         dim_cals = []
-        for name in cb.experiment_runs(dim):
-            res = run_cached(name, None, out / "sph" / name)
+        for name in experiment_runs(dim):
+            res = run_cached(name, None, out / sph_run_dir(name))
             first_cfg = first_cfg or res.config
-            ref = ref or cb.Reference(res.config, mesh, out / "calibrate")
+            ref = ref or cb.Reference(res.config, mesh, out / CALIBRATE_DIR)
             c = cb.calibrate(res, cb.DEFAULT_CRITERION, mesh, ref=ref)
             _log(f"{name}: l = {_l(c.length)} (l/h = {c.length / c.h:.3f})" if c.length else f"{name}: not matched")
             dim_cals.append(c)
@@ -110,7 +113,7 @@ def print_mapping(doc: dict) -> None:
 def _fit(args) -> int:
     out = Path(args.out)
     doc, cals = fit(out, args.quick, args.mesh or cb.DEFAULT_MESH)
-    path = cb.write_mapping(Path(args.json) if args.json else out / "calibrate" / "mapping.json", doc)
+    path = cb.write_mapping(Path(args.json) if args.json else out / CALIBRATE_DIR / MAPPING_JSON, doc)
     print_mapping(doc)
     print(f"written to {path}")
     return 0
@@ -127,7 +130,7 @@ def _material(args) -> int:
           f"the Table 4-1 material and a {a['length']:g} mm bar ({mapping['reference']}, "
           f"tlsph {mapping['tlsph_version']}, {mapping['date']}); other settings: fit anew with `tlsph calibrate --fit`")
     if args.verify:
-        v = cb.verify(rec, mapping, Path(args.out) / "calibrate", args.mesh or cb.DEFAULT_MESH)
+        v = cb.verify(rec, mapping, Path(args.out) / CALIBRATE_DIR, args.mesh or cb.DEFAULT_MESH)
         print(f"  check: the SPH bar dissipates {v['sph_dissipated_damage']:.4g} mJ/mm^2 at 1.5 L/c_e, the nonlocal "
               f"FE bar at l = L {v['nonlocal_dissipated_damage']:.4g} mJ/mm^2 ({100 * v['relative_difference']:+.1f} %)")
         if args.json:

@@ -6,7 +6,8 @@ comes from the overshoot behind a discrete step front. At 1e5 mm/s, 2v/c_e = 0.0
 while v/c_e = 0.0145 < eps_i, the window in which the exact solution of the softening bar applies.
 
 A case is plain config data (validated where it is used, by :mod:`tlsph.config`); this module imports no other
-part of tlsph but its errors. ``docs/cases.md`` is generated from the registry by :mod:`tlsph.casedoc`.
+part of tlsph but its errors and the plan of the study (:mod:`tlsph.paper`: meshes, spacings, lambdas, h, the
+velocities), which it turns into cases. ``docs/cases.md`` is generated from the registry by :mod:`tlsph.casedoc`.
 """
 
 from __future__ import annotations
@@ -15,21 +16,10 @@ import difflib
 from dataclasses import dataclass, field
 
 from tlsph.errors import InputError
-
-DEFAULT_VELOCITY = 1.0e5
-PAPER_VELOCITY = 7.0e4
-THICKNESS = {101: 5, 151: 9, 201: 11}  # Table 4-2: particles through the thickness
-EXP2_LAMBDAS = (1.25, 2.25, 3.25)
-EXP3_H = 2.5  # mm; Table 4-2 prints "h = 25 mm", a typo for 2.5 mm (the text and Fig. 38 say 2.5 mm)
-
-
-NONLOCAL_MESHES = (201, 401, 801, 1601)
-NONLOCAL_LENGTHS = (1.0, 2.5, 5.0)  # mm
-
-
-def nonlocal_case(n: int, ell: float) -> str:
-    """The name of the nonlocal FE case with ``n`` elements and length ``ell`` mm, e.g. nl-fe-801-l2.5."""
-    return f"nl-fe-{n}-l{ell:g}"
+from tlsph.paper import (
+    DEFAULT_VELOCITY, EXPERIMENT_DIMS, EXPERIMENT_RUNS, LAMBDA, NONLOCAL_LENGTHS, NONLOCAL_MESHES, PAPER,
+    PAPER_MESHES, PAPER_PREFIX, PAPER_VELOCITY, SPACINGS, SPH_DIMS, THICKNESS, fe_case, nonlocal_case, sph_case,
+)
 
 
 @dataclass(frozen=True)
@@ -54,34 +44,30 @@ def _build() -> dict[str, Case]:
     def add(name, group, desc, data, alias_of=None):
         reg[name] = Case(name, group, desc, data, alias_of)
 
-    for n in (31, 101, 151, 201):
-        add(f"fe-{n}", "fe", f"explicit FE, {n} two-node elements (Figs. 11-17)",
+    for n in PAPER_MESHES:
+        add(fe_case(n), "fe", f"explicit FE, {n} two-node elements (Figs. 11-17)",
             {"geometry": {"dimension": 1, "n_x": n}, "solver": {"method": "fe"}})
     for n in NONLOCAL_MESHES:
         for ell in NONLOCAL_LENGTHS:
             add(nonlocal_case(n, ell), "nl-fe", f"explicit FE, {n} elements, nonlocal damage (gauss, l = {ell:g} mm)",
                 {"geometry": {"dimension": 1, "n_x": n}, "solver": {"method": "fe", "regularisation": "nonlocal"},
                  "material": {"nonlocal_length": ell}})
-    for dim in (1, 2, 3):
-        for n in (101, 151, 201):
+    for dim in SPH_DIMS:
+        for n in SPACINGS:
             sec = f" x {THICKNESS[n]}" * (dim - 1)
-            add(f"sph-{dim}d-{n}", "sph", f"TLSPH {dim}D, {n}{sec} particles, lambda 1.3", _sph(dim, n, **{"lambda": 1.3}))
-    for dim in (1, 3):
-        for n in (101, 151, 201):
-            add(f"exp1-{dim}d-{n}", "exp1", f"experiment 1 (dp = 200/{n} mm, lambda 1.3), {dim}D",
-                _sph(dim, n, **{"lambda": 1.3}), alias_of=f"sph-{dim}d-{n}")
-        for lam in EXP2_LAMBDAS:
-            add(f"exp2-{dim}d-lam{lam}", "exp2", f"experiment 2 (dp = 200/201 mm, lambda {lam}), {dim}D",
-                _sph(dim, 201, **{"lambda": lam}))
-        for n in (101, 151, 201):
-            add(f"exp3-{dim}d-{n}", "exp3", f"experiment 3 (h = {EXP3_H} mm, dp = 200/{n} mm), {dim}D",
-                _sph(dim, n, h=EXP3_H))
+            add(sph_case(dim, n), "sph", f"TLSPH {dim}D, {n}{sec} particles, lambda {LAMBDA:g}",
+                _sph(dim, n, **{"lambda": LAMBDA}))
+    for dim in EXPERIMENT_DIMS:
+        for exp, runs in EXPERIMENT_RUNS.items():
+            for template, n, solver, desc, alias in runs:
+                add(template.format(d=dim), exp, f"{desc}, {dim}D", _sph(dim, n, **solver),
+                    alias_of=sph_case(dim, n) if alias else None)
     for name, c in list(reg.items()):
         data = {k: dict(v) for k, v in c.data.items()}
         data["load"] = {"velocity": PAPER_VELOCITY}
-        reg["paper-" + name] = Case(
-            "paper-" + name, c.group, c.description + ", at the paper's 7e4 mm/s", data,
-            ("paper-" + c.alias_of) if c.alias_of else None,
+        reg[PAPER_PREFIX + name] = Case(
+            PAPER_PREFIX + name, c.group, c.description + f", at the paper's {PAPER} mm/s", data,
+            (PAPER_PREFIX + c.alias_of) if c.alias_of else None,
         )
     for c in reg.values():
         c.data.setdefault("load", {"velocity": DEFAULT_VELOCITY})
@@ -114,7 +100,7 @@ def names(group: str | None = None, paper: bool | None = None) -> list[str]:
     for n, c in REGISTRY.items():
         if group is not None and c.group != group:
             continue
-        if paper is not None and n.startswith("paper-") != paper:
+        if paper is not None and n.startswith(PAPER_PREFIX) != paper:
             continue
         out.append(n)
     return out

@@ -32,23 +32,18 @@ import numpy as np
 
 from tlsph import measures as ms, plots
 from tlsph.analytic import Bar
-from tlsph.config import derive, load_config
+from tlsph.config import DEFAULT_CFL, derive, load_config
+from tlsph.paper import (
+    CFLS, DEFAULT, DEFAULT_VISCOSITY, FE_BASES, FE_FIGURES, FE_RUNS, FE_TABLE, FE_TEMPLATE_MESH,
+    PAPER_MESHES, PAPER_VELOCITY, VISCOSITY, fe_base, fe_case, fe_fig_files, mesh_study_meshes, table_meshes,
+)
 from tlsph.results import Result, write_text_atomic
 from tlsph.runner import run_cached
 
-PAPER_MESHES = (31, 101, 151, 201)
-TABLE_MESHES = (101, 201, 401, 801)
-QUICK_TABLE_MESHES = (101, 201)
-CFLS = (0.5, 0.9, 1.0)
-VISCOSITY = {  # name: solver overrides
-    # without viscosity the odd-even mode grows (what the table shows): the energy error reaches 9 % at CFL 1,
-    # above the 5 % default at which a run is stopped as a blow-up
-    "off": {"solver.bulk_viscosity": False, "solver.energy_tolerance": 0.25},
-    "compression": {"solver.bulk_viscosity": True, "solver.bulk_viscosity_in_tension": False},
-    "tension": {"solver.bulk_viscosity": True, "solver.bulk_viscosity_in_tension": True},
-}
-VELOCITIES = {"fe": "1e5 mm/s", "paper-fe": "7e4 mm/s"}
-REGISTERED = (31, 101, 151, 201)
+
+def _velocity(base: str) -> str:
+    """'1e5 mm/s' for the base "fe", '7e4 mm/s' for "paper-fe"."""
+    return f"{FE_BASES[base]} mm/s"
 
 
 # -- run specifications -------------------------------------------------------------------------------------------
@@ -56,17 +51,17 @@ REGISTERED = (31, 101, 151, 201)
 
 def _spec(base: str, n: int, cfl: float | None = None, visc: str | None = None) -> tuple[str, str, dict]:
     """(folder name, case spec, overrides) of the FE run of ``base`` ("fe" or "paper-fe") with n elements."""
-    default = (cfl is None or cfl == 0.9) and (visc is None or visc == "compression")
+    default = (cfl is None or cfl == DEFAULT_CFL["fe"]) and (visc is None or visc == DEFAULT_VISCOSITY)
     name = f"{base}-{n}" if default else f"{base}-{n}-cfl{cfl:g}-visc-{visc}"
-    spec = f"{base}-{n}" if n in REGISTERED else f"{base}-101"
+    spec = f"{base}-{n}" if n in PAPER_MESHES else f"{base}-{FE_TEMPLATE_MESH}"  # the fe-N cases: PAPER_MESHES
     ov: dict[str, Any] = {"geometry.n_x": n, "case": name}
     if not default:
         ov["solver.cfl"] = float(cfl)
         ov.update(VISCOSITY[visc])
-        v = VELOCITIES[base]
+        v = _velocity(base)
         ov["description"] = f"explicit FE, {n} two-node elements, {v}, CFL {cfl:g}, bulk viscosity {visc}"
-    elif n not in REGISTERED:
-        ov["description"] = f"explicit FE, {n} two-node elements, {VELOCITIES[base]}"
+    elif n not in PAPER_MESHES:
+        ov["description"] = f"explicit FE, {n} two-node elements, {_velocity(base)}"
     return name, spec, ov
 
 
@@ -110,22 +105,23 @@ def _key_numbers(res: Result) -> dict[str, Any]:
 def _figures(results: list[Result], fig_dir: Path) -> list[Path]:
     """Figs. 11-17 through the shared plot functions (:mod:`tlsph.plots`)."""
     fig_dir.mkdir(parents=True, exist_ok=True)
+    f = fe_fig_files()
     cfg0 = results[0].config
     t_rep = cfg0.output.report_time
     head = f"FE, v = {cfg0.load.velocity:.0e} mm/s"
     at = f"{head}, t = {t_rep:g} L/c_e"
     return [
-        plots.centre_stress_strain_png(results, fig_dir / "fig11_centre_stress_strain.png",
+        plots.centre_stress_strain_png(results, fig_dir / f["centre_stress_strain"],
                                        f"central element, whole run (log strain axis; {head})", log_strain=True),
-        plots.profile_png(results, "omega", fig_dir / "fig12_damage.png", at, exact=False, xlim=(-20, 20),
+        plots.profile_png(results, "omega", fig_dir / f["damage"], at, exact=False, xlim=(-20, 20),
                           per_cell=True),
-        plots.profile_png(results, "u", fig_dir / "fig13_displacement.png", at),
-        plots.profile_png(results, "eps", fig_dir / "fig14_strain.png", at, per_cell=True),
-        plots.profile_png(results, "sigma", fig_dir / "fig15_stress.png", at, per_cell=True),
-        plots.internal_energy_png(results, fig_dir / "fig16_internal_energy.png",
+        plots.profile_png(results, "u", fig_dir / f["displacement"], at),
+        plots.profile_png(results, "eps", fig_dir / f["strain"], at, per_cell=True),
+        plots.profile_png(results, "sigma", fig_dir / f["stress"], at, per_cell=True),
+        plots.internal_energy_png(results, fig_dir / f["internal_energy"],
                                   "FE internal energy = elastic + dissipated by damage (dotted: dissipated by "
                                   "damage; dashed: bulk viscosity)"),
-        plots.strain_strips_png(results, fig_dir / "fig17_strain_strips.png"),
+        plots.strain_strips_png(results, fig_dir / f["strain_strips"]),
     ]
 
 
@@ -144,31 +140,32 @@ def mesh_study(out_dir: Path, quick: bool = False) -> dict:
     """Run the FE mesh study, write figures and tables under ``out_dir``; return the key numbers."""
     t0 = time.perf_counter()
     out_dir = Path(out_dir)
-    runs = out_dir / "runs"
+    runs = out_dir / FE_RUNS
     runs.mkdir(parents=True, exist_ok=True)
     numbers: dict[str, Any] = {"quick": quick}
+    default_base = fe_base(DEFAULT)  # "fe"
 
     # mesh study, both velocities (the paper meshes plus the table meshes at the default CFL and viscosity)
-    meshes = sorted(set(PAPER_MESHES) | set(QUICK_TABLE_MESHES if quick else TABLE_MESHES))
+    meshes = mesh_study_meshes(quick)
     soft: dict[str, dict[int, dict]] = {}
     paper_results: list[Result] = []
-    for base in VELOCITIES:
+    for base in FE_BASES:
         soft[base] = {}
         for n in meshes:
             r = _run(runs, base, n)
             soft[base][n] = _key_numbers(r)
-            if base == "fe" and n in PAPER_MESHES:
+            if base == default_base and n in PAPER_MESHES:
                 paper_results.append(r)
-    numbers["softening_1e5"] = soft["fe"]
-    numbers["softening_7e4"] = soft["paper-fe"]
-    numbers["figures"] = [str(p) for p in _figures(paper_results, out_dir / "figures")]
+    for base, label in FE_BASES.items():
+        numbers[f"softening_{label}"] = soft[base]
+    numbers["figures"] = [str(p) for p in _figures(paper_results, out_dir / FE_FIGURES)]
 
     # elastic convergence of u
-    el_meshes = QUICK_TABLE_MESHES if quick else TABLE_MESHES
+    el_meshes = table_meshes(quick)
     el: dict[int, float] = {}
     dxs = []
     for n in el_meshes:
-        r = _run(runs, "fe", n, extra={"material.model": "elastic"}, suffix="-elastic")
+        r = _run(runs, default_base, n, extra={"material.model": "elastic"}, suffix="-elastic")
         d = derive(r.config)
         p = r.report
         u_ex, _, _, _ = Bar.from_config(r.config).fields(p["x"], r.config.output.report_time * d.t_c)
@@ -179,25 +176,25 @@ def mesh_study(out_dir: Path, quick: bool = False) -> dict:
 
     # time step and viscosity
     rows = []
-    for base in VELOCITIES:
+    for base in FE_BASES:
         for n in el_meshes:
             for cfl in CFLS:
                 for visc in VISCOSITY:
                     r = _run(runs, base, n, cfl, visc)
                     k = _key_numbers(r)
-                    k.update({"velocity": VELOCITIES[base], "viscosity": visc})
+                    k.update({"velocity": _velocity(base), "viscosity": visc})
                     rows.append(k)
     numbers["cfl_viscosity"] = rows
 
     md = _markdown(numbers, soft)
-    write_text_atomic(out_dir / "fe_study.md", md)
-    numbers["table"] = str(out_dir / "fe_study.md")
+    write_text_atomic(out_dir / FE_TABLE, md)
+    numbers["table"] = str(out_dir / FE_TABLE)
     numbers["wall_s"] = time.perf_counter() - t0
     return numbers
 
 
 def _markdown(numbers: dict, soft: dict) -> str:
-    cfg = load_config("fe-101")
+    cfg = load_config(fe_case(FE_TEMPLATE_MESH))
     d = derive(cfg)
     lines = [
         "# FE mesh-sensitivity study",
@@ -208,15 +205,16 @@ def _markdown(numbers: dict, soft: dict) -> str:
         "Energies in mJ/mm^2. `count_full`/`width_full`: elements with omega > 0.99 and the length where the",
         "interpolated omega exceeds 0.99; `_1pct` likewise for 0.01. Crack opening: sum dx (eps - sigma/M), exact",
         "4v(t - L/c_e) at 1e5 mm/s (0 at 7e4 mm/s, where the continuum does not soften: 2v/c_e = "
-        f"{2 * 7e4 / d.c_e:.4f} < eps_i = {cfg.material.eps_i}).",
+        f"{2 * PAPER_VELOCITY / d.c_e:.4f} < eps_i = {cfg.material.eps_i}).",
         "",
     ]
     head = ("| n | dx [mm] | steps | peak omega | count_full | width_full [mm] | count_1pct | width_1pct [mm] | "
             "opening [mm] | exact [mm] | rel. error | max eps / eps_f | u L2 (abs x >= 5dx) | D_damage | "
             "D_viscosity | W_ext | energy error | wall [s] |")
     sep = "|" + "---|" * 18
-    for base, title in (("fe", "1e5 mm/s (cases fe-N)"), ("paper-fe", "7e4 mm/s (cases paper-fe-N)")):
-        lines += [f"## Softening bar at {title}, default CFL 0.9, bulk viscosity in compression", "", head, sep]
+    for base, title in ((b, f"{_velocity(b)} (cases {b}-N)") for b in FE_BASES):
+        lines += [f"## Softening bar at {title}, default CFL {DEFAULT_CFL['fe']:g}, bulk viscosity in "
+                  f"{DEFAULT_VISCOSITY}", "", head, sep]
         for n, k in soft[base].items():
             lines.append(
                 f"| {n} | {_fmt(k['dx'])} | {k['steps']} | {_fmt(k['peak_damage'], '.3f')} | {k['count_full']} | "

@@ -6,7 +6,8 @@ shipped mapping. :func:`markdown` writes the generated part of the document; a t
 * Dissipation against l: l = 1 .. 6 mm on 801 elements, and the least-squares slope dD/dl as a multiple of the
   fracture energy density g = M eps_i eps_f / 2.
 
-Runs in memory (no folders), about 10 s. Units: mm; energies in mJ/mm^2; times in L/c_e.
+Runs in memory (no folders), about 10 s; the meshes and lengths are those of :mod:`tlsph.paper` (section 5).
+Units: mm; energies in mJ/mm^2; times in L/c_e.
 """
 
 from __future__ import annotations
@@ -19,11 +20,10 @@ from tlsph.calibrate import read_mapping
 from tlsph.config import derive, load_config
 from tlsph.damage import law_from_material
 from tlsph.measures import relative_spread
+from tlsph.paper import DOC_LENGTHS as LENGTHS, DOC_OBJECTIVITY as OBJECTIVITY, DOC_SLOPE_MESH as SLOPE_MESH
+from tlsph.paper import FE_TEMPLATE_MESH, fe_case
 from tlsph.runner import simulate
 
-OBJECTIVITY = ((5.0, (201, 401, 801, 1601)), (2.5, (401, 801, 1601)))
-LENGTHS = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
-SLOPE_MESH = 801
 BEGIN, END = "<!-- generated: tlsph.nonlocal_study.markdown() -->", "<!-- /generated -->"
 
 
@@ -31,7 +31,7 @@ def _summary(n: int, ell: float | None) -> dict:
     ov = {"geometry.n_x": n, "output.vtk": False}
     if ell is not None:
         ov.update({"solver.regularisation": "nonlocal", "material.nonlocal_length": ell})
-    res, _ = simulate(load_config("fe-101", ov))
+    res, _ = simulate(load_config(fe_case(FE_TEMPLATE_MESH), ov))
     return res.summary
 
 
@@ -47,7 +47,7 @@ def objectivity() -> list[dict]:
 
 
 def dissipation_vs_length() -> dict:
-    cfg = load_config("fe-101")
+    cfg = load_config(fe_case(FE_TEMPLATE_MESH))
     d = derive(cfg)
     g = law_from_material(cfg.material).fracture_energy_density(d.M)
     D = [_summary(SLOPE_MESH, ell)["dissipated_damage"] for ell in LENGTHS]

@@ -33,18 +33,16 @@ from pathlib import Path
 
 from tlsph import calibrate as cb
 from tlsph import calibrate_cli, plots, report
-from tlsph.cases import NONLOCAL_MESHES, nonlocal_case
+from tlsph import paper as pp
 from tlsph.config import load_config
 from tlsph.errors import InputError
 from tlsph.mesh_study import mesh_study
-from tlsph.plan import EXPERIMENTS, PAPER_FIGS, VELOCITIES, canonical, experiment_cases, sph_plan
+from tlsph.paper import (
+    DEFAULT, EXPERIMENTS, LOCAL_MESHES, MESH_STUDY_LENGTHS, NONLOCAL_MESHES, OBJECTIVITY_L_MAX, OBJECTIVITY_MESHES,
+    PAPER, VELOCITIES, canonical, experiment_cases, experiment_dims, nonlocal_case, sph_plan,
+)
 from tlsph.results import Result, load_complete, load_result
 from tlsph.runner import prepare_out, run_cached, threads, work_size
-
-OBJECTIVITY_MESHES = (201, 401, 801)  # nonlocal FE over the calibration grid (801: the calibration's own runs)
-OBJECTIVITY_L_MAX = 8.0  # mm
-MESH_STUDY_LENGTHS = (2.5, 5.0)  # mm: the nl-fe-<n>-l<l> cases on NONLOCAL_MESHES
-LOCAL_MESHES = (31, 101, 151, 201, 401, 801, 1601)
 
 
 def _log(msg: str) -> None:
@@ -105,25 +103,24 @@ def experiment_figures(exp: str, dim: int, velocity: str, sph_root: Path, fig_ro
 
     names = [canonical(n) for n in experiment_cases(exp, dim, velocity)]
     results = [load_result(sph_root / n) for n in names]
-    f = PAPER_FIGS[exp]
-    tag = f"{exp}-{dim}d-v{velocity}"
-    d = fig_root / tag
+    f = pp.experiment_fig_files(exp)
+    d = fig_root / pp.experiment_fig_dir(exp, dim, velocity)
     head = f"{EXPERIMENTS[exp][0]}, {dim}D, v = {velocity} mm/s"
-    if velocity == "7e4":
+    if velocity == PAPER:
         head += " (continuum does not soften: damage from wave-front overshoot)"
     out = [
-        plots.centre_stress_strain_png(results, d / f"fig{f[0]}_centre_stress_strain.png", head),
-        plots.profile_png(results, "omega", d / f"fig{f[1]}_damage.png", head + ", t = 1.5 L/c_e", exact=False,
+        plots.centre_stress_strain_png(results, d / f["centre_stress_strain"], head),
+        plots.profile_png(results, "omega", d / f["damage"], head + ", t = 1.5 L/c_e", exact=False,
                           xlim=(-25, 25)),
-        plots.profile_png(results, "u", d / f"fig{f[2]}_displacement.png", head + ", t = 1.5 L/c_e"),
-        plots.profile_png(results, "eps", d / f"fig{f[3]}_strain.png", head + ", t = 1.5 L/c_e"),
-        plots.profile_png(results, "sigma", d / f"fig{f[4]}_stress.png", head + ", t = 1.5 L/c_e"),
-        plots.internal_energy_png(results, d / f"fig{f[5]}_internal_energy.png", head),
-        plots.damage_history_png(results, d / "damage_history.png", head),
+        plots.profile_png(results, "u", d / f["displacement"], head + ", t = 1.5 L/c_e"),
+        plots.profile_png(results, "eps", d / f["strain"], head + ", t = 1.5 L/c_e"),
+        plots.profile_png(results, "sigma", d / f["stress"], head + ", t = 1.5 L/c_e"),
+        plots.internal_energy_png(results, d / f["internal_energy"], head),
+        plots.damage_history_png(results, d / pp.DAMAGE_HISTORY_FIG, head),
     ]
     vtk = [(plots.run_label(r), sph_root / n / "particles.vtkhdf") for r, n in zip(results, names)]
     if dim == 3 and all(p.is_file() for _, p in vtk):
-        out.append(plots.particles_png(vtk, d / f"fig{f[6]}_particles_damage.png", 1.5, 15.0,
+        out.append(plots.particles_png(vtk, d / f["particles_damage"], 1.5, 15.0,
                                        head + ": particles of the mid-plane near the centre, t = 1.5 L/c_e"))
     return out
 
@@ -131,11 +128,11 @@ def experiment_figures(exp: str, dim: int, velocity: str, sph_root: Path, fig_ro
 def _local_fe(root: Path, n: int) -> Result:
     """The local FE bar of n elements at 1e5 mm/s: the mesh study's run when it has one, else run into
     ``root/nonlocal``."""
-    r = load_complete(root / "fe" / "runs" / f"fe-{n}")
+    r = load_complete(root / pp.fe_run_dir(pp.fe_case(n)))
     if r is not None:
         return r
-    cfg = load_config("fe-101", {"geometry.n_x": n, "case": f"fe-{n}"})
-    return run_cached(cfg, None, root / "nonlocal" / f"{cfg.case}-{cfg.hash}")
+    cfg = load_config(pp.fe_case(pp.FE_TEMPLATE_MESH), {"geometry.n_x": n, "case": pp.fe_case(n)})
+    return run_cached(cfg, None, root / pp.NONLOCAL_DIR / pp.cached_run_dir(cfg.case, cfg.hash))
 
 
 def nonlocal_study(root: Path, sph_cfg=None) -> dict:
@@ -143,11 +140,11 @@ def nonlocal_study(root: Path, sph_cfg=None) -> dict:
     ``objectivity`` (elements -> {l, dissipated_damage, width_half} at 1.5 L/c_e), ``meshes`` (l -> elements ->
     {dissipated_damage, width_half}) and ``local`` (elements -> dissipated_damage)."""
     sph_cfg = sph_cfg or load_config("sph-1d-201")
-    t = cb.REPORT_TIME
+    t = pp.REPORT_TIME
     objectivity = {}
     for n in OBJECTIVITY_MESHES:
-        ref = cb.Reference(sph_cfg, n, root / (report.CALIBRATE_DIR if n == cb.DEFAULT_MESH else "nonlocal"))
-        ells = [ell for ell in cb.GRID if ell <= OBJECTIVITY_L_MAX * (1 + 1e-9)]
+        ref = cb.Reference(sph_cfg, n, root / (pp.CALIBRATE_DIR if n == pp.DEFAULT_MESH else pp.NONLOCAL_DIR))
+        ells = [ell for ell in pp.GRID if ell <= OBJECTIVITY_L_MAX * (1 + 1e-9)]
         objectivity[n] = {"l": ells, "dissipated_damage": [ref.value(ell, "energy", t) for ell in ells],
                           "width_half": [ref.value(ell, "width_half", t) for ell in ells]}
     meshes: dict[float, dict[int, dict[str, float]]] = {}
@@ -155,7 +152,7 @@ def nonlocal_study(root: Path, sph_cfg=None) -> dict:
         meshes[ell] = {}
         for n in NONLOCAL_MESHES:
             cfg = load_config(nonlocal_case(n, ell))
-            r = run_cached(cfg, None, root / "nonlocal" / f"{cfg.case}-{cfg.hash}")
+            r = run_cached(cfg, None, root / pp.NONLOCAL_DIR / pp.cached_run_dir(cfg.case, cfg.hash))
             if r.summary["status"] == "complete":
                 meshes[ell][n] = {k: cb.at_time(r, k, t) for k in ("dissipated_damage", "width_half")}
     local = {}
@@ -169,25 +166,25 @@ def nonlocal_study(root: Path, sph_cfg=None) -> dict:
 def nonlocal_figures(root: Path, study: dict, mapping: dict | None, runs: dict, dims) -> list[Path]:
     """The figures of the nonlocal solution and of SPH against it (``runs``: :func:`tlsph.report.nonlocal_runs`),
     in ``root/figures/nonlocal``."""
-    d = root / report.NONLOCAL_FIG_DIR
-    out = [plots.nonlocal_objectivity_png(study["objectivity"], d / report.NONLOCAL_FIGS["objectivity"]),
+    d = root / pp.NONLOCAL_FIG_DIR
+    out = [plots.nonlocal_objectivity_png(study["objectivity"], d / pp.NONLOCAL_FIGS["objectivity"]),
            plots.dissipation_elements_png(study["local"], {ell: {n: v["dissipated_damage"] for n, v in runs.items()}
                                                            for ell, runs in study["meshes"].items()},
-                                          d / report.NONLOCAL_FIGS["elements"])]
+                                          d / pp.NONLOCAL_FIGS["elements"])]
     if mapping and mapping.get("fits"):
-        out.append(plots.mapping_png(mapping["fits"], d / report.NONLOCAL_FIGS["mapping"]))
+        out.append(plots.mapping_png(mapping["fits"], d / pp.NONLOCAL_FIGS["mapping"]))
     for exp in EXPERIMENTS:
         for dim in dims:
-            names = [canonical(n) for n in experiment_cases(exp, dim, "1e5")]
+            names = [canonical(n) for n in experiment_cases(exp, dim, DEFAULT)]
             triples = [runs[n] for n in names if n in runs]
             if triples:
-                out.append(plots.sph_nonlocal_png(triples, d / report.sph_nonlocal_fig(exp, dim),
+                out.append(plots.sph_nonlocal_png(triples, d / pp.sph_nonlocal_fig(exp, dim),
                                                   f"{EXPERIMENTS[exp][0]}, {dim}D, v = 1e5 mm/s: SPH (solid), "
                                                   "nonlocal FE at the calibrated l (dashed)"))
     return out
 
 
-def main(out: str | Path = "runs", quick: bool = False, jobs: int = 1) -> int:
+def main(out: str | Path = pp.RUNS, quick: bool = False, jobs: int = 1) -> int:
     if jobs < 1:
         raise InputError("--jobs", jobs, "must be a positive integer")
     for var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):  # inherited by the spawned workers
@@ -195,43 +192,43 @@ def main(out: str | Path = "runs", quick: bool = False, jobs: int = 1) -> int:
     t0 = time.perf_counter()
     root = prepare_out(out)
     _log(f"tlsph reproduce{' --quick' if quick else ''}: output in {root}/ (units mm, tonne, s, N, MPa, mJ)")
-    figs = plots.exact_figures(root / "exact")
-    _log(f"exact solutions: {len(figs)} figures in {root / 'exact'}")
-    fe = mesh_study(root / "fe", quick=quick)
+    figs = plots.exact_figures(root / pp.EXACT_DIR)
+    _log(f"exact solutions: {len(figs)} figures in {root / pp.EXACT_DIR}")
+    fe = mesh_study(root / pp.FE_DIR, quick=quick)
     _log(f"FE mesh study: {len(fe['figures'])} figures, table {fe['table']} ({fe['wall_s']:.0f} s)")
-    statuses = run_sph(sph_plan(quick), root / "sph", jobs)
+    statuses = run_sph(sph_plan(quick), root / pp.SPH_DIR, jobs)
     bad = {k: v for k, v in statuses.items() if v != "complete"}
     if bad:
         _log(f"runs not complete: {bad}; their figures and verdicts are left out")
     fig_paths = []
     for vel in VELOCITIES:
         for exp in EXPERIMENTS:
-            for dim in ((1,) if quick else (1, 3)):
+            for dim in experiment_dims(quick):
                 if any(canonical(n) in bad for n in experiment_cases(exp, dim, vel)):
                     continue
-                fig_paths += experiment_figures(exp, dim, vel, root / "sph", root / "figures")
-    _log(f"SPH experiments: {len(statuses)} runs, {len(fig_paths)} figures in {root / 'figures'}")
+                fig_paths += experiment_figures(exp, dim, vel, root / pp.SPH_DIR, root / pp.FIGURES_DIR)
+    _log(f"SPH experiments: {len(statuses)} runs, {len(fig_paths)} figures in {root / pp.FIGURES_DIR}")
 
-    dims = (1,) if quick else (1, 3)
+    dims = experiment_dims(quick)
     t1 = time.perf_counter()
     mapping, cals = None, []
-    needed = [canonical(n) for exp in EXPERIMENTS for dim in dims for n in experiment_cases(exp, dim, "1e5")]
+    needed = [n for dim in dims for n in pp.experiment_runs(dim, DEFAULT)]
     if any(n in bad for n in needed):
         _log("calibration left out: an experiment run at 1e5 mm/s is not complete")
     else:
         try:
             mapping, cals = calibrate_cli.fit(root, quick)
-            _log(f"calibration: {len(cals)} runs, mapping {cb.write_mapping(root / 'report' / 'mapping.json', mapping)}"
-                 f" ({time.perf_counter() - t1:.0f} s)")
+            path = cb.write_mapping(root / pp.REPORT_DIR / pp.MAPPING_JSON, mapping)
+            _log(f"calibration: {len(cals)} runs, mapping {path} ({time.perf_counter() - t1:.0f} s)")
         except (ValueError, RuntimeError, InputError) as e:
             _log(f"calibration failed ({e}); the nonlocal claim is not judged")
     t1 = time.perf_counter()
     # the calibration's material and load (every experiment run shares them), so its 801-element runs are reused
-    sph_cfg = load_result(root / "sph" / cals[0].case).config if cals else None
+    sph_cfg = load_result(root / pp.sph_run_dir(cals[0].case)).config if cals else None
     study = nonlocal_study(root, sph_cfg)
     nl_runs = report.nonlocal_runs(root, cals)  # read once, for the figures and the report
     nl_figs = nonlocal_figures(root, study, mapping, nl_runs, dims)
-    _log(f"nonlocal solution: {len(nl_figs)} figures in {root / report.NONLOCAL_FIG_DIR} "
+    _log(f"nonlocal solution: {len(nl_figs)} figures in {root / pp.NONLOCAL_FIG_DIR} "
          f"({time.perf_counter() - t1:.0f} s)")
 
     md, html = report.write(root, quick=quick, fe_numbers=fe, wall_s=time.perf_counter() - t0, calibrations=cals,

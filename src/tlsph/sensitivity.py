@@ -4,6 +4,7 @@ For ``sph-1d-201`` and ``sph-3d-151``, both with ``solver.h = 2.5`` mm, at 1e5 m
 viscosity, the hourglass control, XSPH, the CFL number and the driven-layer thickness is varied one at a time
 from the defaults; the table gives the damage measures and the split of the dissipation into damage and numerical
 parts. Written to ``docs/sph-sensitivity.md``; the runs go to ``runs/sensitivity/`` and are reused when present.
+The cases, the base settings and the variations are part of the plan of the study (:mod:`tlsph.paper`).
 """
 
 from __future__ import annotations
@@ -16,22 +17,11 @@ from pathlib import Path
 
 from tlsph import __version__
 from tlsph.config import load_config
+from tlsph.paper import SENSITIVITY_BASE as BASE, SENSITIVITY_CASES as CASES, SENSITIVITY_DOC, SENSITIVITY_OUT
+from tlsph.paper import SENSITIVITY_VARIATIONS as VARIATIONS
 from tlsph.results import git_commit, write_text_atomic
 from tlsph.runner import prepare_out, run_cached
 
-CASES = ("sph-1d-201", "sph-3d-151")
-BASE = {"solver.h": 2.5, "output.vtk": False}
-VARIATIONS: dict[str, list[dict]] = {
-    "artificial viscosity (alpha, beta)": [
-        {"solver.av_alpha": 0.0, "solver.av_beta": 0.0}, {"solver.av_alpha": 0.1, "solver.av_beta": 0.0},
-        {"solver.av_alpha": 0.5, "solver.av_beta": 0.0}, {"solver.av_alpha": 1.0, "solver.av_beta": 0.0},
-        {"solver.av_alpha": 1.0, "solver.av_beta": 1.0},
-    ],
-    "hourglass": [{"solver.hourglass": v} for v in (0.0, 0.3, 1.0, 3.0, 10.0)],
-    "xsph": [{"solver.xsph": v} for v in (0.0, 0.25, 0.5)],
-    "cfl": [{"solver.cfl": v} for v in (0.4, 0.8, 1.0)],
-    "driven-layer thickness [h]": [{"geometry.driven_thickness": v} for v in (1.0, 2.0, 3.0, 4.0)],
-}
 COLUMNS = ("peak_damage", "width_1pct", "width_half", "width_full", "count_full", "crack_opening",
            "dissipated_damage", "dissipated_numerical")
 
@@ -81,14 +71,15 @@ def markdown(rows: list[dict]) -> str:
         "",
         "Each row changes one setting from the defaults (`tlsph show CASE` lists them: "
         + _defaults_text() + "); **bold** rows are the defaults. Both cases use",
-        "`solver.h = 2.5` mm and v = 1e5 mm/s; values at the report time 1.5 L/c_e. Widths in mm (lengths of the",
+        f"`solver.h = {BASE['solver.h']:g}` mm and v = 1e5 mm/s; values at the report time 1.5 L/c_e. Widths in mm "
+        "(lengths of the",
         "bar axis where omega > 0.01, > half its peak, > 0.99; see docs/results.md), `n_full` = particles with",
         "omega > 0.99, crack opening in mm (the local exact solution: 4v(t - L/c_e) = 2.906 mm), energies in mJ per",
         "mm^2 of cross-section; `num/dmg` = dissipated_numerical / dissipated_damage.",
         "",
     ]
     for case in dict.fromkeys(r["case"] for r in rows):
-        lines += [f"## {case} (h = 2.5 mm)", "",
+        lines += [f"## {case} (h = {BASE['solver.h']:g} mm)", "",
                   "| term | setting | peak | w_1% | w_half | w_full | n_full | opening | D_damage | D_numerical |"
                   " num/dmg | energy error |",
                   "|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -108,7 +99,7 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def main(out: str = "runs/sensitivity", doc: str = "docs/sph-sensitivity.md", quick: bool = False) -> int:
+def main(out: str = SENSITIVITY_OUT, doc: str = SENSITIVITY_DOC, quick: bool = False) -> int:
     cases = CASES[:1] if quick else CASES
     prepare_out(out)  # refuses an empty --out, checks it is writable
     rows = study(out, cases, progress=lambda s: print(s, file=sys.stderr, flush=True))
