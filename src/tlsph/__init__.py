@@ -9,6 +9,8 @@ The package imports nothing heavy at start-up; the API is reached lazily:
     import tlsph
     res = tlsph.run("sph-1d-201", {"material.model": "elastic"}, out="runs/demo")
     cfg = tlsph.load_config("fe-101")
+    sw = tlsph.run_sweep("examples/sweep-h-dp.toml", workers=2)   # a sweep (docs/studies.md)
+    df = tlsph.load_catalogue(sw.out)                             # its catalogue, a pandas DataFrame
 """
 
 __version__ = "0.2.0"
@@ -21,6 +23,12 @@ _LAZY = {
     "derive": ("tlsph.config", "derive"),
     "load_result": ("tlsph.results", "load_result"),
     "Bar": ("tlsph.analytic", "Bar"),
+    "RunSpec": ("tlsph.study", "RunSpec"),
+    "run_specs": ("tlsph.study", "run_specs"),
+    "Manifest": ("tlsph.study", "Manifest"),
+    "load_sweep": ("tlsph.sweep", "load_sweep"),
+    "run_sweep": ("tlsph.sweep", "run_sweep"),
+    "load_catalogue": ("tlsph.sweep", "load_catalogue"),
 }
 
 

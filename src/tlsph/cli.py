@@ -95,6 +95,28 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default="runs/sensitivity", help="run folder root")
     s.add_argument("--doc", default="docs/sph-sensitivity.md", help="Markdown file to write")
     s.add_argument("--quick", action="store_true", help="1D only")
+
+    w = sub.add_parser("sweep", help="run a sweep file: a base config over varied keys, on a Dask cluster or "
+                       "here, with a catalogue of every run (docs/studies.md)")
+    w.add_argument("file", metavar="SWEEP.toml")
+    w.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="a running Dask scheduler, e.g. tcp://10.0.0.5:8786 (default: a LocalCluster here)")
+    w.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="LocalCluster worker processes (default: the cores; 1: in this process, no Dask)")
+    w.add_argument("--threads-per-worker", dest="threads_per_worker", type=int, default=None, metavar="N",
+                   help="numba threads of each run (default 1 on a cluster; --threads, else automatic, in this "
+                   "process)")
+    w.add_argument("--out", default=None, help="sweep folder (default runs/sweeps/<name or file stem>)")
+    w.add_argument("--quiet", action="store_true", help="no progress output")
+
+    g = sub.add_parser("catalogue", help="print (or write as CSV) the catalogue of a sweep folder")
+    g.add_argument("dir", metavar="DIR", help="a sweep folder (or its catalogue.parquet)")
+    g.add_argument("--where", default=None, metavar="EXPR",
+                   help="a pandas query, e.g. \"status == 'complete' and solver.h > 2\"")
+    g.add_argument("--csv", nargs="?", const="-", default=None, metavar="FILE",
+                   help="every column as CSV, to stdout or to FILE")
+    g.add_argument("--columns", default=None, metavar="A,B,...",
+                   help="the columns of the table (default: the varied keys, status, the figure keys, wall_s)")
     return p
 
 
@@ -178,6 +200,10 @@ def _dispatch(args) -> int:
         from tlsph.sensitivity import main as sens
 
         return sens(out=args.out, doc=args.doc, quick=args.quick)
+    if args.command == "sweep":
+        return _cmd_sweep(args)
+    if args.command == "catalogue":
+        return _cmd_catalogue(args)
     raise AssertionError(args.command)
 
 
@@ -326,6 +352,63 @@ def _cmd_run(args) -> int:
     if interrupted is not None:
         return 128 + interrupted.signum
     return EXIT_FAILED if status == "failed" else 0
+
+
+def _cmd_sweep(args) -> int:
+    from tlsph.sweep import load_sweep, run_sweep
+
+    for key, v in (("--workers", args.workers), ("--threads-per-worker", args.threads_per_worker)):
+        if v is not None and v < 1:
+            raise InputError(key, v, "must be a positive integer")
+    sw = load_sweep(args.file)
+    tpw = args.threads_per_worker if args.threads_per_worker is not None else args.threads
+    res = run_sweep(sw, out=args.out, scheduler=args.scheduler, workers=args.workers, threads_per_worker=tpw,
+                    progress=not args.quiet)
+    c = res.manifest.counts()
+    bad = [e for e in res.manifest if e.status != "complete"]
+    print(f"sweep {sw.name}: {len(res.manifest)} runs, {c['complete']} complete ({c['reused']} reused)"
+          + "".join(f", {c[k]} {k}" for k in ("failed", "interrupted", "invalid", "cancelled") if c.get(k)))
+    print(f"catalogue: {res.catalogue}")
+    for f in res.figures:
+        print(f"figure: {f}")
+    for e in bad:
+        _err(f"run {e.label} {e.status}: {e.error}")
+    return 0 if not bad else EXIT_FAILED
+
+
+def _cmd_catalogue(args) -> int:
+    from tlsph.sweep import DEFAULT_TABLE_KEYS, catalogue_meta, load_catalogue, query
+
+    df = load_catalogue(args.dir)
+    if args.where is not None:
+        df = query(df, args.where)
+    if args.csv is not None:
+        if args.csv == "-":
+            df.to_csv(sys.stdout, index=False)
+        else:
+            try:
+                df.to_csv(args.csv, index=False)
+            except OSError as e:
+                raise InputError("--csv", args.csv, f"cannot be written ({e.strerror or e})") from None
+            print(f"{len(df)} rows written to {args.csv}", file=sys.stderr)
+        return 0
+    if args.columns:
+        cols = [c.strip() for c in args.columns.split(",") if c.strip()]
+        unknown = [c for c in cols if c not in df.columns]
+        if unknown:
+            raise InputError("--columns", unknown[0], f"is not a column; the catalogue has {', '.join(df.columns)}")
+    else:
+        meta = catalogue_meta(args.dir)
+        keys = list(meta.get("figures") or DEFAULT_TABLE_KEYS)
+        cols = list(meta.get("params", [])) + ["run", "status"] + keys + ["wall_s"]
+        if "error" in df.columns and df["error"].notna().any():
+            cols.append("error")
+        cols = [c for c in dict.fromkeys(cols) if c in df.columns]
+    if df.empty:
+        print("(no runs match)" if args.where else "(no runs)")
+        return 0
+    print(df[cols].to_string(index=False, float_format=lambda v: f"{v:.6g}"))
+    return 0
 
 
 if __name__ == "__main__":
