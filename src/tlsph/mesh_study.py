@@ -4,9 +4,9 @@
 >>> from tlsph.mesh_study import mesh_study
 >>> numbers = mesh_study(Path("study-fe"), quick=True)
 
-Every run goes through :func:`run_cached` into its own folder ``out_dir/runs/<name>`` (result.h5, profile.csv,
-summary.json); a folder whose summary says ``complete`` with the config hash of the requested run is read back
-instead of run again. Figures (PNG) go to ``out_dir/figures``, the tables to ``out_dir/fe_study.md``.
+Every run goes through the study driver (:func:`tlsph.study.run_specs`) into its own folder ``out_dir/runs/<name>``
+(result.h5, profile.csv, summary.json); a folder that holds a complete, verified result of the requested run is
+read back instead of run again. Figures (PNG) go to ``out_dir/figures``, the tables to ``out_dir/fe_study.md``.
 
 * Mesh study: the paper's meshes of 31, 101, 151 and 201 elements at 1e5 mm/s (cases ``fe-N``), compared with the
   exact solution at t = 1.5 L/c_e: stress against strain of the central element (Fig. 11), damage (Fig. 12),
@@ -37,8 +37,8 @@ from tlsph.paper import (
     CFLS, DEFAULT, DEFAULT_VISCOSITY, FE_BASES, FE_FIGURES, FE_RUNS, FE_TABLE, FE_TEMPLATE_MESH,
     PAPER_MESHES, PAPER_VELOCITY, VISCOSITY, fe_base, fe_case, fe_fig_files, mesh_study_meshes, table_meshes,
 )
-from tlsph.results import Result, write_text_atomic
-from tlsph.runner import run_cached
+from tlsph.results import Result, load_result, write_text_atomic
+from tlsph.study import RunSpec, run_specs
 
 
 def _velocity(base: str) -> str:
@@ -65,13 +65,30 @@ def _spec(base: str, n: int, cfl: float | None = None, visc: str | None = None) 
     return name, spec, ov
 
 
-def _run(runs: Path, base: str, n: int, cfl=None, visc=None, extra: dict | None = None, suffix: str = "") -> Result:
+def _named(base: str, n: int, cfl=None, visc=None, extra: dict | None = None,
+           suffix: str = "") -> tuple[str, str, dict]:
+    """:func:`_spec` with ``extra`` overrides, the folder name then ending in ``suffix``."""
     name, spec, ov = _spec(base, n, cfl, visc)
     if extra:
         ov.update(extra)
         name = name + suffix
         ov["case"] = name
-    return run_cached(spec, ov, runs / name)
+    return name, spec, ov
+
+
+ELASTIC = ({"material.model": "elastic"}, "-elastic")  # the elastic convergence runs: overrides, folder suffix
+
+
+def study_runs(quick: bool = False) -> list[tuple[str, str, dict]]:
+    """(folder name, case spec, overrides) of every run of the study, in the order :func:`mesh_study` reads
+    them: the mesh study at both velocities, the elastic convergence, the time-step and viscosity table (whose
+    default-CFL, default-viscosity runs are the mesh study's own folders)."""
+    default_base = fe_base(DEFAULT)
+    out = [_named(base, n) for base in FE_BASES for n in mesh_study_meshes(quick)]
+    out += [_named(default_base, n, extra=ELASTIC[0], suffix=ELASTIC[1]) for n in table_meshes(quick)]
+    out += [_named(base, n, cfl, visc) for base in FE_BASES for n in table_meshes(quick) for cfl in CFLS
+            for visc in VISCOSITY]
+    return out
 
 
 def _key_numbers(res: Result) -> dict[str, Any]:
@@ -136,14 +153,23 @@ def _fmt(x, spec=".4g") -> str:
     return format(float(x), spec)
 
 
-def mesh_study(out_dir: Path, quick: bool = False) -> dict:
-    """Run the FE mesh study, write figures and tables under ``out_dir``; return the key numbers."""
+def mesh_study(out_dir: Path, quick: bool = False, jobs: int = 1, progress=True) -> dict:
+    """Run the FE mesh study through the study driver (:func:`tlsph.study.run_specs`: in this process, or with
+    ``jobs`` > 1 on a Dask LocalCluster), write figures and tables under ``out_dir``; return the key numbers
+    (``manifest``: the driver's manifest of the runs)."""
     t0 = time.perf_counter()
     out_dir = Path(out_dir)
     runs = out_dir / FE_RUNS
     runs.mkdir(parents=True, exist_ok=True)
     numbers: dict[str, Any] = {"quick": quick}
     default_base = fe_base(DEFAULT)  # "fe"
+    specs = [RunSpec(spec, ov, runs / name, label=name) for name, spec, ov in study_runs(quick)]
+    manifest = run_specs(specs, workers=jobs, serial=jobs <= 1, progress=progress, name="FE mesh study")
+    loaded = {Path(f).name: load_result(f) for f in dict.fromkeys(e.folder for e in manifest)}
+    numbers["manifest"] = manifest
+
+    def _run(base, n, cfl=None, visc=None, extra=None, suffix=""):
+        return loaded[_named(base, n, cfl, visc, extra, suffix)[0]]
 
     # mesh study, both velocities (the paper meshes plus the table meshes at the default CFL and viscosity)
     meshes = mesh_study_meshes(quick)
@@ -152,7 +178,7 @@ def mesh_study(out_dir: Path, quick: bool = False) -> dict:
     for base in FE_BASES:
         soft[base] = {}
         for n in meshes:
-            r = _run(runs, base, n)
+            r = _run(base, n)
             soft[base][n] = _key_numbers(r)
             if base == default_base and n in PAPER_MESHES:
                 paper_results.append(r)
@@ -165,7 +191,7 @@ def mesh_study(out_dir: Path, quick: bool = False) -> dict:
     el: dict[int, float] = {}
     dxs = []
     for n in el_meshes:
-        r = _run(runs, default_base, n, extra={"material.model": "elastic"}, suffix="-elastic")
+        r = _run(default_base, n, extra=ELASTIC[0], suffix=ELASTIC[1])
         d = derive(r.config)
         p = r.report
         u_ex, _, _, _ = Bar.from_config(r.config).fields(p["x"], r.config.output.report_time * d.t_c)
@@ -180,7 +206,7 @@ def mesh_study(out_dir: Path, quick: bool = False) -> dict:
         for n in el_meshes:
             for cfl in CFLS:
                 for visc in VISCOSITY:
-                    r = _run(runs, base, n, cfl, visc)
+                    r = _run(base, n, cfl, visc)
                     k = _key_numbers(r)
                     k.update({"velocity": _velocity(base), "viscosity": visc})
                     rows.append(k)

@@ -210,6 +210,7 @@ NONLOCAL_DIR = "nonlocal"  # the other nonlocal and local FE runs of the objecti
 NONLOCAL_FIG_DIR = f"{FIGURES_DIR}/nonlocal"  # objectivity, dissipation against elements, mapping, SPH vs nonlocal
 REPORT_DIR = "report"  # report.md, report.html, mapping.json
 REPORT_MD, REPORT_HTML, MAPPING_JSON = "report.md", "report.html", "mapping.json"
+STUDY_MANIFEST = "study-manifest.json"  # the study driver's manifest of the FE and SPH runs: what the report reads
 SENSITIVITY_OUT = f"{RUNS}/sensitivity"
 SENSITIVITY_DOC = "docs/sph-sensitivity.md"
 

@@ -42,6 +42,7 @@ from tlsph.paper import (
     REPORT_FE_MESHES, VELOCITIES, canonical, experiment_cases, experiment_dims, sph_nonlocal_fig,
 )
 from tlsph.results import git_commit, load_complete, write_text_atomic
+from tlsph.study import Manifest
 
 HOLDS, PARTLY, FAILS, NOT_JUDGED = "holds", "partly", "does not hold", "not judged"
 
@@ -424,27 +425,40 @@ def objectivity_rows(study: dict[int | float, dict[int, dict]], local: dict[int,
 
 
 
-def gather(root: Path, quick: bool, extra: bool = False):
+def run_folders(root: Path) -> dict[str, Path]:
+    """Run label -> folder of the FE and SPH runs of a reproduction, from the study driver's manifest
+    (``<root>/study-manifest.json``, written by :func:`tlsph.reproduce.main`); relative folders are as the
+    reproduction named them."""
+    return {e.label: Path(e.folder) for e in Manifest.read(Path(root) / pp.STUDY_MANIFEST)}
+
+
+def gather(root: Path, quick: bool, extra: bool = False, folders: dict[str, Path] | None = None):
     """Read the runs of a reproduction: FE (mesh -> Result) and SPH (case -> Result) per velocity; ``extra`` adds
-    the 2D runs, which are not part of the paper's experiments (the run table shows them, no rule uses them)."""
+    the 2D runs, which are not part of the paper's experiments (the run table shows them, no rule uses them).
+    ``folders``: label -> folder (default: :func:`run_folders`); a run the manifest lacks is left out."""
+
+    folders = run_folders(root) if folders is None else folders
+
+    def load(label: str):
+        return load_complete(folders[label]) if label in folders else None
 
     fe: dict[str, dict[int, Any]] = {}
     sph: dict[str, dict[str, Any]] = {}
     for vel, prefix in VELOCITIES.items():
         fe[vel] = {}
         for n in REPORT_FE_MESHES:
-            r = load_complete(root / pp.fe_run_dir(f"{pp.fe_base(vel)}-{n}"))
+            r = load(f"{pp.fe_base(vel)}-{n}")
             if r is not None:
                 fe[vel][n] = r
         sph[vel] = {}
         for exp in EXPERIMENTS:
             for dim in experiment_dims(quick):
                 for name in experiment_cases(exp, dim, vel):
-                    r = load_complete(root / pp.sph_run_dir(canonical(name)))
+                    r = load(canonical(name))
                     if r is not None:
                         sph[vel][name] = r
         for name in (EXTRA_2D if extra and not quick else []):
-            r = load_complete(root / pp.sph_run_dir(prefix + name))
+            r = load(prefix + name)
             if r is not None:
                 sph[vel][prefix + name] = r
     return fe, sph
@@ -596,11 +610,13 @@ def _verdict_label(v: str) -> str:
 # -- SPH against the nonlocal solution: reading the runs, the section -------------------------------------------
 
 def nonlocal_runs(root: Path, calibrations) -> dict[str, tuple[Any, Any, float | None]]:
-    """case -> (SPH Result from ``root/sph/<case>``, nonlocal FE Result at the calibrated l from the calibration
-    runs in ``root/calibrate`` (run there if missing), l); runs without a calibrated l get (SPH, None, None)."""
+    """case -> (SPH Result from its folder in the study manifest, nonlocal FE Result at the calibrated l from the
+    calibration runs in ``root/calibrate`` (run there if missing), l); runs without a calibrated l get (SPH, None,
+    None)."""
+    folders = run_folders(root)
     out = {}
     for cal in calibrations:
-        sph = load_complete(root / pp.sph_run_dir(cal.case))
+        sph = load_complete(folders[cal.case]) if cal.case in folders else None
         if sph is None:
             continue
         fe = None

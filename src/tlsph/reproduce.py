@@ -13,22 +13,20 @@
    ``<out>/figures/nonlocal/``;
 5. the report that judges each claim of the paper -> ``<out>/report/report.md`` and ``report.html``.
 
-A run whose folder holds a complete result of the same config hash and tlsph version is read back, not run again
-(:func:`tlsph.runner.run_cached`), so an interrupted reproduction resumes where it stopped. ``--jobs N`` runs N
-solvers at once in processes started by "spawn" (the OpenMP runtime is not fork-safe), each with cores/N numba
-threads. BLAS is kept to one thread in every process (``OPENBLAS_NUM_THREADS``, ``MKL_NUM_THREADS``, set before
-the pool starts: a worker imports numpy before it could set them).
+The FE mesh study and the SPH experiments go through the study driver (:func:`tlsph.study.run_specs`), whose
+manifest of both (``<out>/study-manifest.json``) is what the report reads. A run whose folder holds a complete,
+verified result of the same config hash and tlsph version is read back, not run again, and an interrupted run
+continues from its checkpoint, so an interrupted reproduction resumes where it stopped. ``--jobs N`` runs N
+solvers at once on a Dask LocalCluster (worker processes started by "spawn": the OpenMP runtime is not
+fork-safe), each with cores/N numba threads. BLAS is kept to one thread in every process
+(``OPENBLAS_NUM_THREADS``, ``MKL_NUM_THREADS``, set before the workers start: they import numpy first).
 """
 
 from __future__ import annotations
 
-import contextlib
-import multiprocessing as mp
 import os
-import signal
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from tlsph import calibrate as cb
@@ -42,60 +40,24 @@ from tlsph.paper import (
     PAPER, VELOCITIES, canonical, experiment_cases, experiment_dims, nonlocal_case, sph_plan,
 )
 from tlsph.results import Result, load_complete, load_result
-from tlsph.runner import prepare_out, run_cached, threads, work_size
+from tlsph.runner import prepare_out, run_cached, work_size
+from tlsph.study import Manifest, RunSpec, run_specs
 
 
 def _log(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-def _worker(case: str, folder: str, n_threads: int) -> tuple[str, str, float, bool]:
-    """Run (or reuse) one case in a worker process; returns (case, status, wall s, reused: whether
-    :func:`run_cached` read the folder back rather than ran it)."""
-    cfg = load_config(case)
-    t0 = time.perf_counter()
-    with threads(n_threads, cfg):
-        res = run_cached(cfg, None, folder)
-    return case, res.summary["status"], time.perf_counter() - t0, res.reused
-
-
-def run_sph(names: list[str], root: Path, jobs: int = 1) -> dict[str, str]:
-    """Run every case into ``root/<case>`` (largest first), reusing complete folders; returns case -> status."""
+def run_sph(names: list[str], root: Path, jobs: int = 1) -> Manifest:
+    """Run every case into ``root/<case>`` (largest first) through the study driver, reusing verified folders:
+    in this process with ``jobs`` = 1, else on a Dask LocalCluster of ``jobs`` workers with cores/jobs numba
+    threads each. Returns the driver's manifest (its labels are the case names)."""
 
     order = sorted(names, key=lambda n: -work_size(load_config(n)))
-    ncores = os.cpu_count() or 1
-    statuses: dict[str, str] = {}
-    t_all = time.perf_counter()
-
-    def line(k, case, status, wall, reused):
-        what = "reused" if reused else f"{status} in {wall:.1f} s"
-        _log(f"[{k}/{len(order)}] {case}: {what} (elapsed {time.perf_counter() - t_all:.0f} s)")
-
-    if jobs <= 1:
-        for k, n in enumerate(order, 1):
-            case, status, wall, reused = _worker(n, str(root / n), None)  # type: ignore[arg-type]
-            statuses[case] = status
-            line(k, case, status, wall, reused)
-        return statuses
-
-    per = max(1, ncores // jobs)
-    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"))
-    try:
-        futs = [pool.submit(_worker, n, str(root / n), per) for n in order]
-        for k, f in enumerate(as_completed(futs), 1):
-            case, status, wall, reused = f.result()
-            statuses[case] = status
-            line(k, case, status, wall, reused)
-    except KeyboardInterrupt:
-        # Ctrl-C on a terminal reaches the workers too; SIGTERM or a Ctrl-C sent to this process alone does not:
-        # pass it on, so each running solver writes its interrupted result and checkpoint and stops
-        for pid in list(getattr(pool, "_processes", None) or {}):
-            with contextlib.suppress(ProcessLookupError, PermissionError):
-                os.kill(pid, signal.SIGTERM)
-        pool.shutdown(wait=True, cancel_futures=True)
-        raise
-    pool.shutdown(wait=True)
-    return statuses
+    specs = [RunSpec(n, None, root / n, label=n) for n in order]
+    per = max(1, (os.cpu_count() or 1) // jobs)
+    return run_specs(specs, workers=jobs, serial=jobs <= 1, threads_per_worker=None if jobs <= 1 else per,
+                     name="SPH experiments")
 
 
 def experiment_figures(exp: str, dim: int, velocity: str, sph_root: Path, fig_root: Path) -> list[Path]:
@@ -194,9 +156,11 @@ def main(out: str | Path = pp.RUNS, quick: bool = False, jobs: int = 1) -> int:
     _log(f"tlsph reproduce{' --quick' if quick else ''}: output in {root}/ (units mm, tonne, s, N, MPa, mJ)")
     figs = plots.exact_figures(root / pp.EXACT_DIR)
     _log(f"exact solutions: {len(figs)} figures in {root / pp.EXACT_DIR}")
-    fe = mesh_study(root / pp.FE_DIR, quick=quick)
+    fe = mesh_study(root / pp.FE_DIR, quick=quick, jobs=jobs)
     _log(f"FE mesh study: {len(fe['figures'])} figures, table {fe['table']} ({fe['wall_s']:.0f} s)")
-    statuses = run_sph(sph_plan(quick), root / pp.SPH_DIR, jobs)
+    sph = run_sph(sph_plan(quick), root / pp.SPH_DIR, jobs)
+    Manifest(fe["manifest"] + sph).write(root / pp.STUDY_MANIFEST)  # what the report reads
+    statuses = {e.label: e.status for e in sph}
     bad = {k: v for k, v in statuses.items() if v != "complete"}
     if bad:
         _log(f"runs not complete: {bad}; their figures and verdicts are left out")

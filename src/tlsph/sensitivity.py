@@ -12,7 +12,6 @@ from __future__ import annotations
 import datetime
 import platform
 import sys
-import time
 from pathlib import Path
 
 from tlsph import __version__
@@ -20,7 +19,8 @@ from tlsph.config import load_config
 from tlsph.paper import SENSITIVITY_BASE as BASE, SENSITIVITY_CASES as CASES, SENSITIVITY_DOC, SENSITIVITY_OUT
 from tlsph.paper import SENSITIVITY_VARIATIONS as VARIATIONS
 from tlsph.results import git_commit, write_text_atomic
-from tlsph.runner import prepare_out, run_cached
+from tlsph.runner import prepare_out
+from tlsph.study import RunSpec, run_specs
 
 COLUMNS = ("peak_damage", "width_1pct", "width_half", "width_full", "count_full", "crack_opening",
            "dissipated_damage", "dissipated_numerical")
@@ -34,23 +34,26 @@ def _folder(case: str, ov: dict) -> str:
     return case + "".join(f"_{k.split('.')[1]}{v:g}" for k, v in ov.items())
 
 
-def study(out: str | Path, cases=CASES, progress=print) -> list[dict]:
-    """Run (or reuse) every variation; returns one row per (case, variation) with the summary values."""
+def study(out: str | Path, cases=CASES, progress=True, workers: int = 1) -> list[dict]:
+    """Run (or reuse) every variation through the study driver (:func:`tlsph.study.run_specs`; ``workers`` > 1
+    runs them on a Dask LocalCluster); returns one row per (case, variation) with the summary values."""
 
-    rows = []
+    plan = []
     for case in cases:
         base = load_config(case, BASE).hash
         for group, variants in VARIATIONS.items():
             for ov in variants:
-                cfg = load_config(case, {**BASE, **ov})
-                t0 = time.perf_counter()
-                res = run_cached(case, {**BASE, **ov}, Path(out) / _folder(case, ov))
-                s = res.summary
-                rows.append({"case": case, "group": group, "variation": _label(ov), "default": cfg.hash == base,
-                             "hash": cfg.hash, **{c: s.get(c) for c in COLUMNS}, "energy_error": s.get("energy_error"),
-                             "status": s.get("status")})
-                progress(f"{case:12s} {group:36s} {_label(ov):28s} {s.get('status')} "
-                         f"({time.perf_counter() - t0:.1f} s)")
+                plan.append((case, group, ov, base))
+    specs = [RunSpec(case, {**BASE, **ov}, Path(out) / _folder(case, ov), label=_folder(case, ov),
+                     params={"case": case, "group": group, "variation": _label(ov)})
+             for case, group, ov, _ in plan]
+    manifest = run_specs(specs, workers=workers, serial=workers <= 1, progress=progress, name="sensitivity")
+    rows = []
+    for (case, group, ov, base), entry in zip(plan, manifest):
+        s = entry.load().summary
+        rows.append({"case": case, "group": group, "variation": _label(ov), "default": entry.config_hash == base,
+                     "hash": entry.config_hash, **{c: s.get(c) for c in COLUMNS}, "energy_error": s.get("energy_error"),
+                     "status": s.get("status")})
     return rows
 
 
@@ -102,7 +105,7 @@ def markdown(rows: list[dict]) -> str:
 def main(out: str = SENSITIVITY_OUT, doc: str = SENSITIVITY_DOC, quick: bool = False) -> int:
     cases = CASES[:1] if quick else CASES
     prepare_out(out)  # refuses an empty --out, checks it is writable
-    rows = study(out, cases, progress=lambda s: print(s, file=sys.stderr, flush=True))
+    rows = study(out, cases)
     text = markdown(rows)
     Path(doc).parent.mkdir(parents=True, exist_ok=True)
     write_text_atomic(Path(doc), text)
