@@ -151,6 +151,7 @@ def _second_ctrl_c(d: Path) -> Outcome:
 
     orig = runner.observers_for
     runner.write_result, runner.observers_for = twice, lambda p, m, prog=None: orig(p, m, prog) + [Press()]
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)  # as on a terminal, even under nohup
     try:
         with contextlib.redirect_stderr(io.StringIO()):
             runner.run("sph-1d-201", out=d / "x")
@@ -159,6 +160,7 @@ def _second_ctrl_c(d: Path) -> Outcome:
         code = 128 + e.signum
     finally:
         runner.write_result, runner.observers_for = real, orig
+        signal.signal(signal.SIGINT, old)
     s = json.loads((d / "x" / "summary.json").read_text())
     return Outcome(code, f"the signals wait for the write: summary.json says {s['status']}, result.h5 and the "
                    f"checkpoint are there: {(d / 'x' / 'result.h5').is_file() and (d / 'x' / 'checkpoint.h5').is_file()}")

@@ -190,7 +190,16 @@ class _SignalAt:
         pass
 
 
-def test_second_ctrl_c_during_the_final_write_loses_nothing(tmp_path, monkeypatch):
+@pytest.fixture
+def ctrl_c():
+    """Ctrl-C raises KeyboardInterrupt in this process, as on a terminal, even where the test runner's shell
+    ignores SIGINT (nohup, a background job: the run would then rightly keep ignoring it)."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
+def test_second_ctrl_c_during_the_final_write_loses_nothing(tmp_path, monkeypatch, ctrl_c):
     out = tmp_path / "x"
     real_write = runner.write_result
     orig_obs = runner.observers_for
@@ -211,7 +220,7 @@ def test_second_ctrl_c_during_the_final_write_loses_nothing(tmp_path, monkeypatc
     assert not list(out.glob(".*.tmp-*"))
 
 
-def test_deferred_signals_hold_back_a_signal_until_the_block_ends():
+def test_deferred_signals_hold_back_a_signal_until_the_block_ends(ctrl_c):
     with integrate.deferred_signals() as late:
         os.kill(os.getpid(), signal.SIGTERM)
         os.kill(os.getpid(), signal.SIGINT)
@@ -284,7 +293,7 @@ def test_ctrl_c_in_reproduce_exits_130_with_one_line(tmp_path):
     assert se.strip().splitlines()[-1].startswith("tlsph: error: interrupted by SIGINT")
 
 
-def test_reuse_continues_an_interrupted_run_from_its_checkpoint(tmp_path, monkeypatch, capsys):
+def test_reuse_continues_an_interrupted_run_from_its_checkpoint(tmp_path, monkeypatch, capsys, ctrl_c):
     out = tmp_path / "x"
     orig_obs = runner.observers_for
     monkeypatch.setattr(runner, "observers_for", lambda p, m, prog=None: orig_obs(p, m, prog) + [_SignalAt(80)])
@@ -298,3 +307,64 @@ def test_reuse_continues_an_interrupted_run_from_its_checkpoint(tmp_path, monkey
     ref = runner.run("sph-1d-201", out=tmp_path / "ref")
     assert_same_run(tmp_path / "ref", out)
     assert ref.summary["steps"] == res.summary["steps"]
+
+
+# -- what a review of the first version found ------------------------------------------------------------------
+
+
+def test_reuse_does_not_continue_a_finished_runs_checkpoint_under_other_outputs(tmp_path, capsys):
+    out = tmp_path / "x"
+    runner.run("sph-1d-201", {"output.checkpoint_steps": 100}, out=out)  # ends with a final checkpoint
+    new = {"output.checkpoint_steps": 100, "output.report_time": 1.25, "output.times": [0.5, 1.0, 1.25, 1.5, 2.0]}
+    capsys.readouterr()
+    res = runner.run_cached("sph-1d-201", new, out)
+    err = capsys.readouterr().err
+    assert "not continuing checkpoint.h5" in err and "continuing from step" not in err
+    assert res.summary["status"] == "complete" and res.summary["width_half"] is not None
+    assert [round(p.time_c, 9) for p in res.profiles] == [0.5, 1.0, 1.25, 1.5, 2.0]
+
+
+def test_resume_refuses_output_times_before_the_checkpoint_that_were_not_recorded(tmp_path):
+    out = _finished(tmp_path)
+    r = cli("run", "sph-1d-201", "--quiet", "--out", str(out), "--resume", "--set",
+            "output.times=[0.25, 0.5, 1.0, 1.5, 2.0]")
+    assert r.returncode == 2 and "0.25 L/c_e" in r.stderr and "were not recorded" in r.stderr, r.stderr
+
+
+def test_reuse_judges_the_energy_tolerance_it_does_not_hash(tmp_path, capsys):
+    out = tmp_path / "x"
+    first = runner.run_cached("fe-101", None, out)
+    err = first.summary["energy_error"]
+    again = runner.run_cached("fe-101", {"solver.energy_tolerance": err / 2}, out)
+    assert not again.reused and "exceeds solver.energy_tolerance" in capsys.readouterr().err
+    assert again.summary["status"] == "failed"
+
+
+def test_a_file_system_without_flock_is_a_clear_error(tmp_path, monkeypatch):
+    import errno
+    import fcntl
+
+    def no_locks(fd, op):
+        raise OSError(errno.ENOLCK, "No locks available")
+
+    monkeypatch.setattr(fcntl, "flock", no_locks)
+    with pytest.raises(InputError, match="cannot be locked .No locks available.: a file system without flock"):
+        runner.run("sph-1d-201", out=tmp_path / "x")
+
+
+def test_a_signal_during_the_last_look_is_not_lost(tmp_path, monkeypatch, ctrl_c):
+    orig_obs = runner.observers_for
+    monkeypatch.setattr(runner, "observers_for", lambda p, m, prog=None: orig_obs(p, m, prog) + [_SignalAt(240)])
+    with pytest.raises(Interrupted) as e:
+        runner.run("sph-1d-201", out=tmp_path / "x")
+    assert e.value.result.summary["status"] == "complete" and e.value.result.summary["steps"] == 240
+    assert json.loads((tmp_path / "x" / "summary.json").read_text())["status"] == "complete"
+
+
+def test_a_study_whose_runs_left_no_result_says_so(tmp_path):
+    from tlsph.errors import StudyError
+    from tlsph.study import Entry, Manifest
+
+    m = Manifest([Entry(str(tmp_path / "gone"), "gone", "fe-101", None, {}, None, "0", "failed", "KilledWorker")])
+    with pytest.raises(StudyError, match=r"FE mesh study: 1 run\(s\) left no result: gone \(failed: KilledWorker\)"):
+        m.require_results("FE mesh study")

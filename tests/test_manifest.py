@@ -192,27 +192,29 @@ def test_a_fresh_folder_runs_silently(tmp_path, capsys):
 # -- tlsph reproduce logs "reused" only for runs that were reused ------------------------------------------------------
 
 
-def test_reproduce_worker_reports_what_run_cached_did(tmp_path, capsys):
-    folder = str(tmp_path / "fe-31")
-    assert reproduce._worker("fe-31", folder, 1)[3] is False  # ran
-    case, status, _, reused = reproduce._worker("fe-31", folder, 1)
-    assert (case, status, reused) == ("fe-31", "complete", True)
+def test_run_sph_reports_what_run_cached_did(tmp_path, capsys):
+    (first,) = reproduce.run_sph(["fe-31"], tmp_path)
+    assert (first.status, first.reused) == ("complete", False)  # ran
+    (again,) = reproduce.run_sph(["fe-31"], tmp_path)
+    assert (again.label, again.status, again.reused) == ("fe-31", "complete", True)
     p = tmp_path / "fe-31" / "result.h5"
     data = bytearray(p.read_bytes())
     data[-100] ^= 0xFF
     p.write_bytes(bytes(data))
     capsys.readouterr()
-    assert reproduce._worker("fe-31", folder, 1)[3] is False  # corrupt: ran again, not "reused"
+    (corrupt,) = reproduce.run_sph(["fe-31"], tmp_path)
+    assert corrupt.reused is False and corrupt.status == "complete"  # ran again, not "reused"
     assert "result.h5 checksum differs" in capsys.readouterr().err
 
 
 def test_run_sph_logs_reused_only_for_reused_runs(tmp_path, capsys):
     reproduce.run_sph(["fe-31"], tmp_path)
     first = capsys.readouterr().err
-    assert "fe-31: complete in" in first and "fe-31: reused" not in first
+    assert "fe-31: complete in" in first and "0 reused" in first
     reproduce.run_sph(["fe-31"], tmp_path)
-    assert "fe-31: reused" in capsys.readouterr().err
+    again = capsys.readouterr().err
+    assert "1 reused" in again and "fe-31: complete in" not in again
     (tmp_path / "fe-31" / "manifest.json").unlink()
     reproduce.run_sph(["fe-31"], tmp_path)
     err = capsys.readouterr().err
-    assert "no manifest.json" in err and "fe-31: complete in" in err and "fe-31: reused" not in err
+    assert "no manifest.json" in err and "fe-31: complete in" in err and "0 reused" in err

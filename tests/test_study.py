@@ -108,7 +108,7 @@ def test_a_worker_killed_mid_run_is_retried_and_loses_nothing(long_sweep, serial
     assert len(cat) == 6 and cat["run"].is_unique and set(cat["status"]) == {"complete"}
     assert_same_runs(cat, serial_catalogue)  # the same numbers as a serial run
     # the manifest on disk says the same
-    m = Manifest.read(res.out / "manifest.json")
+    m = Manifest.read(res.out / "study-manifest.json")
     assert [e.label for e in m] == [e.label for e in res.manifest]
     assert wall < 60
 
@@ -159,7 +159,10 @@ def test_sweep_on_a_running_scheduler_equals_the_local_run(long_sweep, serial_ca
 def test_ctrl_c_stops_a_cluster_sweep_with_one_line(long_sweep, tmp_path):
     out = tmp_path / "stopped"
     # a session of its own, so that the SIGINT reaches the whole group, workers included, as Ctrl-C on a terminal
-    p = subprocess.Popen([sys.executable, "-m", "tlsph.cli", "sweep", str(long_sweep), "--workers", "2",
+    # the driver's process takes Ctrl-C even when the test runner's shell ignores SIGINT (nohup, a background job)
+    launch = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+              "from tlsph.cli import main; sys.exit(main(sys.argv[1:]))")
+    p = subprocess.Popen([sys.executable, "-c", launch, "sweep", str(long_sweep), "--workers", "2",
                           "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV,
                          start_new_session=True)
     try:
@@ -177,7 +180,7 @@ def test_ctrl_c_stops_a_cluster_sweep_with_one_line(long_sweep, tmp_path):
     assert "Traceback" not in stderr, stderr  # the workers ignore SIGINT: the driver stops them
     err = [ln for ln in stderr.splitlines() if ln.startswith("tlsph: error:")]
     assert len(err) == 1 and "interrupted by SIGINT" in err[0], stderr
-    m = Manifest.read(out / "manifest.json")
+    m = Manifest.read(out / "study-manifest.json")
     assert {e.status for e in m} <= {"complete", "cancelled", "failed"} and "cancelled" in {e.status for e in m}
 
 

@@ -150,7 +150,7 @@ def test_a_failed_run_is_recorded_and_a_resumed_sweep_reruns_only_what_is_missin
     (out / "runs" / "h3-energy_tolerance0.05" / "summary.json").unlink()
     rc, stdout, err = cli(capsys, "sweep", f, "--out", out, "--workers", "1")
     assert rc == 1
-    m = {e.label: e for e in Manifest.read(out / "manifest.json")}
+    m = {e.label: e for e in Manifest.read(out / "study-manifest.json")}
     assert m["h2-energy_tolerance0.05"].reused and m["h2-energy_tolerance0.05"].status == "complete"
     assert not m["h2.5-energy_tolerance1e-09"].reused and m["h2.5-energy_tolerance1e-09"].status == "failed"
     assert not m["h3-energy_tolerance0.05"].reused and m["h3-energy_tolerance0.05"].status == "complete"
@@ -200,3 +200,10 @@ def test_lazy_api_names():
     assert callable(tlsph.run_specs) and tlsph.RunSpec.__name__ == "RunSpec"
     with pytest.raises(InputError):
         load_catalogue("/nonexistent/folder")
+
+
+def test_a_range_of_small_numbers_keeps_its_significant_digits():
+    from tlsph.sweep import _range
+
+    vals = _range("material.density", {"start": 1.5e-9, "stop": 1.6e-9, "num": 9})
+    assert vals[1] == pytest.approx(1.5125e-9, rel=1e-12) and vals[3] == pytest.approx(1.5375e-9, rel=1e-12)

@@ -31,6 +31,7 @@ import h5py
 import numpy as np
 
 from tlsph import __version__
+from tlsph.config import derive
 from tlsph.integrate import State
 from tlsph.results import git_commit, h5_file
 
@@ -108,12 +109,14 @@ class Checkpoint:
     observers: dict[str, Any]
 
 
-def save(path: Path, cfg, state: State, observers, wall_s: float) -> None:
-    """Write the checkpoint of ``state`` (between two steps) and the observers' data, atomically."""
+def save(path: Path, cfg, state: State, observers, wall_s: float, final: bool = False) -> None:
+    """Write the checkpoint of ``state`` (between two steps) and the observers' data, atomically; ``final``
+    marks the end state of a finished run (which only an explicit ``--resume`` extends)."""
     with h5_file(Path(path)) as f:  # built in memory, written by Python: a full disk is a WriteError
         meta = {"format": FORMAT, "config_hash": cfg.hash, "tlsph_version": __version__,
                 "commit": git_commit() or "", "source_hash": source_hash(), "step": int(state.step),
-                "time": float(state.t), "wall_s": float(wall_s), "output": json.dumps(cfg.as_dict()["output"])}
+                "time": float(state.t), "wall_s": float(wall_s), "output": json.dumps(cfg.as_dict()["output"]),
+                "final": bool(final)}
         f.attrs.update(meta)
         g = f.create_group("state")
         for fl in fields(State):
@@ -155,6 +158,16 @@ def mismatch(ck: Checkpoint, cfg) -> str | None:
     return None
 
 
+def missing_outputs(ck: Checkpoint, cfg) -> list[float]:
+    """The output times [L/c_e] of ``cfg`` (its times and report time) that lie before the checkpoint but were
+    not recorded in it: a run continued from it could never produce them."""
+    t_c = derive(cfg).t_c
+    recorded = [t / t_c for t, _ in ck.observers.get("profiles", [])]
+    wanted = sorted(set(float(t) for t in cfg.output.times) | {float(cfg.output.report_time)})
+    t_ck = ck.state.t / t_c
+    return [t for t in wanted if t < t_ck - 1e-9 and not any(abs(t - r) < 1e-9 for r in recorded)]
+
+
 def restore(ck: Checkpoint, observers) -> None:
     """Give each observer back the data it had when the checkpoint was written."""
     for ob in observers:
@@ -186,9 +199,9 @@ class Checkpointer:
         if due:
             self.save(state)
 
-    def save(self, state: State) -> None:
+    def save(self, state: State, final: bool = False) -> None:
         now = time.perf_counter()
-        save(self.path, self.cfg, state, self.observers, self.wall_before + now - self.t0)
+        save(self.path, self.cfg, state, self.observers, self.wall_before + now - self.t0, final)
         self._last = now
         self.written += 1
 

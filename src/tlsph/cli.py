@@ -13,7 +13,7 @@ import signal
 import sys
 from pathlib import Path
 
-from tlsph.errors import InputError, InputErrors, Interrupted, WriteError
+from tlsph.errors import InputError, InputErrors, Interrupted, StudyError, WriteError
 
 EXIT_INPUT = 2
 EXIT_FAILED = 1
@@ -143,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as e:
         _err(str(e))
         return EXIT_INPUT
-    except WriteError as e:
+    except (WriteError, StudyError) as e:
         _err(str(e))
         return EXIT_FAILED
     except KeyboardInterrupt as e:
@@ -361,7 +361,8 @@ def _cmd_sweep(args) -> int:
         if v is not None and v < 1:
             raise InputError(key, v, "must be a positive integer")
     sw = load_sweep(args.file)
-    tpw = args.threads_per_worker if args.threads_per_worker is not None else args.threads
+    serial = args.scheduler is None and args.workers == 1  # in this process: --threads applies
+    tpw = args.threads_per_worker if args.threads_per_worker is not None else (args.threads if serial else None)
     res = run_sweep(sw, out=args.out, scheduler=args.scheduler, workers=args.workers, threads_per_worker=tpw,
                     progress=not args.quiet)
     c = res.manifest.counts()

@@ -44,3 +44,8 @@ class Interrupted(KeyboardInterrupt):
         self.signum = int(signum)
         self.message = message
         self.result = None
+
+
+class StudyError(RuntimeError):
+    """A study cannot go on: runs it needs ended without a result (their errors are in the message and in the
+    study's manifest); the command exits with status 1."""

@@ -475,7 +475,7 @@ class RunInfo:
     error: str | None
     steps: int
     consistent: bool = True  # False only after a second Ctrl-C, which may stop the run inside a step
-    signum: int | None = None  # the signal that interrupted the run (SIGINT or SIGTERM)
+    signum: int | None = None  # the signal that interrupted the run, or came during its last look (SIGINT, SIGTERM)
 
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -555,7 +555,8 @@ def run(integ: CentralDifference, state: State, schedule: Schedule, observers: l
         return RunInfo(status, error, state.step, not interrupts.hard, signum)
     except SimulationError as e:
         status, error = "failed", str(e)
-    return RunInfo(status, error, state.step, not interrupts.hard)
+    # a signal that came during the last look (the loop ends without another check) is still reported
+    return RunInfo(status, error, state.step, not interrupts.hard, interrupts.signum)
 
 
 def _loop(integ, state, schedule, observers, after, outs, next_out, tick, interrupts) -> None:

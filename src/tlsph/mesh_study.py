@@ -165,6 +165,7 @@ def mesh_study(out_dir: Path, quick: bool = False, jobs: int = 1, progress=True)
     default_base = fe_base(DEFAULT)  # "fe"
     specs = [RunSpec(spec, ov, runs / name, label=name) for name, spec, ov in study_runs(quick)]
     manifest = run_specs(specs, workers=jobs, serial=jobs <= 1, progress=progress, name="FE mesh study")
+    manifest.require_results("FE mesh study")
     loaded = {Path(f).name: load_result(f) for f in dict.fromkeys(e.folder for e in manifest)}
     numbers["manifest"] = manifest
 

@@ -160,8 +160,12 @@ def main(out: str | Path = pp.RUNS, quick: bool = False, jobs: int = 1) -> int:
     _log(f"FE mesh study: {len(fe['figures'])} figures, table {fe['table']} ({fe['wall_s']:.0f} s)")
     sph = run_sph(sph_plan(quick), root / pp.SPH_DIR, jobs)
     Manifest(fe["manifest"] + sph).write(root / pp.STUDY_MANIFEST)  # what the report reads
+    sph.require_results("SPH experiments")
     statuses = {e.label: e.status for e in sph}
     bad = {k: v for k, v in statuses.items() if v != "complete"}
+    fe_bad = {e.label: e.status for e in fe["manifest"] if e.status != "complete"}
+    if fe_bad:
+        _log(f"FE runs not complete: {fe_bad}")
     if bad:
         _log(f"runs not complete: {bad}; their figures and verdicts are left out")
     fig_paths = []
@@ -199,4 +203,4 @@ def main(out: str | Path = pp.RUNS, quick: bool = False, jobs: int = 1) -> int:
                             mapping=mapping, nonlocal_study=study, nl_runs=nl_runs)
     _log(f"report: {md} and {html}")
     _log(f"done in {time.perf_counter() - t0:.0f} s")
-    return 0 if not bad else 1
+    return 0 if not (bad or fe_bad) else 1

@@ -373,12 +373,6 @@ def check_manifest(out_dir: Path) -> str | None:
     return None
 
 
-def clear_summary(out_dir: Path) -> None:
-    """Remove a previous summary before a run starts, so stale files never pass for a complete result."""
-    with contextlib.suppress(FileNotFoundError):
-        (Path(out_dir) / "summary.json").unlink()
-
-
 def clear_results(out_dir: Path) -> None:
     """Remove every result file of a previous run (:data:`RESULT_FILES`, summary first), so that a folder holds
     one run: a stale result.h5 never survives beside the next run's files."""

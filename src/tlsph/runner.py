@@ -24,7 +24,7 @@ import numpy as np
 from tlsph import __version__, _numba, checkpoint, integrate, measures as ms, vtk
 from tlsph.build import Problem, build
 from tlsph.config import Config, Derived, derive, load_config
-from tlsph.errors import InputError, Interrupted
+from tlsph.errors import InputError, Interrupted, WriteError
 from tlsph.fe.solver import FEModel
 from tlsph.integrate import CentralDifference, State
 from tlsph.observers import History, Profiles, Progress, Snapshots, history_measures
@@ -58,6 +58,7 @@ class Simulation:
     observers: list
     info: integrate.RunInfo | None = None
     wall_before: float = 0.0
+    late_signum: int | None = None  # a signal that came after the loop, while its result was made
 
 
 def start(cfg: Config, progress: Callable[[float, int], None] | None = None,
@@ -182,13 +183,16 @@ def simulate(cfg: Config, progress: Callable[[float, int], None] | None = None,
         observers = sim.observers + [ck]
     t1 = time.perf_counter()
     info = sim.info = integrate.run(sim.integ, sim.state, sim.problem.schedule, observers)
-    if ck is not None:
-        if info.status == "interrupted" and info.consistent:
-            ck.save(sim.state)  # between two steps: the run continues from here
-        elif info.status == "complete" and (ck.written or resume_from is not None):
-            ck.save(sim.state)  # the end state: a finished run can be extended
-    wall_s = time.perf_counter() - t1
-    return result_of(cfg, sim, info, setup_s, wall_s + sim.wall_before), sim
+    with integrate.deferred_signals() as late:  # a second Ctrl-C must not lose the checkpoint or the result
+        if ck is not None:
+            if info.status == "interrupted" and info.consistent:
+                ck.save(sim.state)  # between two steps: the run continues from here
+            elif info.status == "complete" and (ck.written or resume_from is not None):
+                ck.save(sim.state, final=True)  # the end state: a finished run can be extended (--resume)
+        wall_s = time.perf_counter() - t1
+        res = result_of(cfg, sim, info, setup_s, wall_s + sim.wall_before)
+    sim.late_signum = late.signum
+    return res, sim
 
 
 def result_of(cfg: Config, sim: Simulation, info: integrate.RunInfo, setup_s: float, wall_s: float) -> Result:
@@ -316,6 +320,9 @@ def reuse_problem(out: str | Path, cfg: Config) -> str | None:
         return f"written by tlsph {s.get('tlsph_version')}, not {__version__}"
     if s.get("config_hash") != cfg.hash:
         return f"holds config {s.get('config_hash')}, not {cfg.hash}"
+    err, tol = s.get("energy_error"), cfg.solver.energy_tolerance  # the tolerance is not hashed: judge it here
+    if isinstance(err, (int, float)) and err > tol:
+        return f"its energy error {err:.3g} exceeds solver.energy_tolerance = {tol:g}"
     problem = check_manifest(out)
     if problem is not None:
         return problem
@@ -385,8 +392,14 @@ def folder_lock(out: Path):
             holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "unknown"
             raise InputError("--out", str(out), f"is in use by another tlsph run (pid {holder}); wait for it to "
                              "finish or choose another folder") from None
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        except OSError as e:  # a file system without flock (some NFS, CIFS or Lustre mounts)
+            raise InputError("--out", str(out), f"cannot be locked ({e.strerror or e}): a file system without "
+                             "flock; choose a folder on a local disk") from None
+        try:
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        except OSError as e:
+            raise WriteError(f"cannot write {path}: {e.strerror or e}") from None
         yield
     finally:
         os.close(fd)  # releases the lock
@@ -420,6 +433,16 @@ def _to_continue(out: Path, cfg: Config, resume: bool | str) -> checkpoint.Check
     if why is None and ck.state.t > t_end * (1 + 1e-9):
         why = (f"it is at t = {ck.state.t / derive(cfg).t_c:.4g} L/c_e, after output.end_time = "
                f"{cfg.output.end_time:g}")
+    missing = checkpoint.missing_outputs(ck, cfg) if why is None else []
+    if missing:
+        why = (f"output times {', '.join(f'{t:g}' for t in missing)} L/c_e (output.times, output.report_time) lie "
+               f"before it (t = {ck.state.t / derive(cfg).t_c:.4g} L/c_e) and were not recorded")
+    if why is None and not strict:
+        stored = json.loads(ck.meta.get("output", "null") or "null")
+        if ck.meta.get("final"):
+            why = "it is the end of a finished run (only `tlsph run --resume` extends one)"
+        elif _recorded(stored) != _recorded(cfg.as_dict()["output"]):
+            why = "it was written with other [output] settings"
     if why is not None:
         if strict:
             raise InputError("--resume", str(out), f"cannot continue {path}: {why}")
@@ -453,7 +476,12 @@ def run(
     check_memory(cfg, d)
     if not write:
         with threads(n_threads, cfg, d):
-            res, _ = simulate(cfg, progress)
+            res, sim = simulate(cfg, progress)
+        signum = sim.info.signum or sim.late_signum
+        if signum is not None:
+            e = Interrupted(signum, f"{res.summary['status']} at step {res.summary['steps']}")
+            e.result = res
+            raise e
         return res
     out_dir = prepare_out(out or default_out(cfg))
     with folder_lock(out_dir):
@@ -473,7 +501,7 @@ def run(
             if res.snapshots and cfg.output.vtk:
                 vtk.write_vtkhdf(out_dir / "particles.vtkhdf", res.snapshots, cfg)
             write_result(out_dir, res)  # summary.json last: it marks the folder complete
-    signum = sim.info.signum if sim.info.status == "interrupted" else late.signum
+    signum = sim.info.signum or sim.late_signum or late.signum
     if signum is not None:
         e = Interrupted(signum, f"{out_dir}: {res.summary['status']} at step {res.summary['steps']}"
                         + (f", t = {sim.state.t / d.t_c:.4f} L/c_e" if res.summary["status"] != "complete" else ""))

@@ -48,6 +48,7 @@ def study(out: str | Path, cases=CASES, progress=True, workers: int = 1) -> list
                      params={"case": case, "group": group, "variation": _label(ov)})
              for case, group, ov, _ in plan]
     manifest = run_specs(specs, workers=workers, serial=workers <= 1, progress=progress, name="sensitivity")
+    manifest.require_results("sensitivity")
     rows = []
     for (case, group, ov, base), entry in zip(plan, manifest):
         s = entry.load().summary

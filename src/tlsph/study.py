@@ -29,7 +29,8 @@ Every study (a sweep file, and the studies of the paper that call it) goes throu
   the others go on. A worker that dies mid-run (killed, out of memory) is not a failure of the run: the scheduler
   runs the task again on another worker, up to ``distributed.scheduler.allowed-failures`` deaths (set to
   :data:`ALLOWED_FAILURES` for the LocalCluster; a remote scheduler's own setting applies, Dask's default is also
-  3); the dead worker's folder lock went with its process, and the new attempt starts the folder afresh. Runs
+  3); the dead worker's folder lock went with its process, and the new attempt continues the run's last checkpoint
+  when it wrote one (every 60 s of wall time by default), else starts the folder afresh. Runs
   already finished are never touched. A run that kills every worker it meets is recorded ``failed`` (KilledWorker);
 * **Ctrl-C / SIGTERM**: pending runs are cancelled, the cluster is closed, the manifest (if asked for) is written
   with the unfinished runs ``cancelled``, and :class:`~tlsph.errors.Interrupted` is raised (the CLI exits 130 or
@@ -60,7 +61,7 @@ from typing import Any, Callable, Iterable
 
 from tlsph import __version__
 from tlsph.config import Config, load_config
-from tlsph.errors import InputError, InputErrors, Interrupted
+from tlsph.errors import InputError, InputErrors, Interrupted, StudyError
 from tlsph.results import Result, load_result, write_text_atomic
 from tlsph.runner import reuse_problem, run_cached, threads, work_size
 
@@ -121,6 +122,15 @@ class Entry:
 
 class Manifest(list):
     """The entries of a study, in the order of its specs (one per spec, duplicates included)."""
+
+    def require_results(self, what: str = "the study") -> None:
+        """Raise :class:`~tlsph.errors.StudyError` naming every run that left no result to read (killed too
+        often, a folder in use, a write that failed...), with its error."""
+        lost = [e for e in self if not (Path(e.folder) / "result.h5").is_file()]
+        if lost:
+            raise StudyError(f"{what}: {len(lost)} run(s) left no result: " + "; ".join(
+                f"{e.label} ({e.status}: {e.error or 'no error recorded'})" for e in lost[:5])
+                + (" ..." if len(lost) > 5 else ""))
 
     @property
     def complete(self) -> bool:

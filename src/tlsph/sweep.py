@@ -18,7 +18,7 @@ A sweep file is TOML::
     keys = ["width_half", "dissipated_damage"]
 
 The sweep folder holds ``runs/<slug>`` (one folder per point; the slug, from the varied values, e.g.
-``h2.5-n_x101``, is also the run's ``case``), ``sweep.json`` (the sweep as resolved), ``manifest.json`` (the
+``h2.5-n_x101``, is also the run's ``case``), ``sweep.json`` (the sweep as resolved), ``study-manifest.json`` (the
 study's manifest), ``catalogue.parquet`` (one row per point: the varied parameters, one column per dotted key,
 ``run``, ``status``, ``error``, every scalar of the run's summary.json, ``reused``, ``folder``) and
 ``figures/<key>-vs-<param>.png``. Running the same sweep again runs only what is missing or failed.
@@ -204,7 +204,7 @@ def _range(key: str, r: dict) -> list:
         if n > MAX_POINTS:
             raise InputError(f"{where}.step", step, f"gives {n} values, more than {MAX_POINTS}")
         vals = [start + i * step for i in range(n)]
-    vals = [round(v, 12) if isinstance(v, float) else v for v in vals]
+    vals = [float(f"{v:.12g}") if isinstance(v, float) else v for v in vals]
     if ints and all(float(v).is_integer() for v in vals):
         vals = [int(v) for v in vals]
     return vals
@@ -404,7 +404,7 @@ def run_sweep(sweep: Sweep | str | Path, out: str | Path | None = None, schedule
     prepare_out(root)
     write_text_atomic(root / "sweep.json", json.dumps(sw.as_dict(), indent=1) + "\n")
     manifest = run_specs(specs, scheduler=scheduler, workers=workers, threads_per_worker=threads_per_worker,
-                         progress=progress, serial=serial, manifest=root / "manifest.json", name=f"sweep {sw.name}",
+                         progress=progress, serial=serial, manifest=root / "study-manifest.json", name=f"sweep {sw.name}",
                          dashboard=dashboard)
     cat = write_catalogue(root, sw, manifest)
     figs = figures(root, sw) if sw.figures else []
