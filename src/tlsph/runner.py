@@ -11,6 +11,7 @@ import contextlib
 import fcntl
 import json
 import os
+import resource
 import sys
 import time
 from dataclasses import dataclass
@@ -112,37 +113,30 @@ def check_memory(cfg: Config, d: Derived | None = None) -> None:
         )
 
 
+def _proc_bytes(path: str, field: str) -> int | None:
+    """A ``Field:  N kB`` line of a /proc file, in bytes (None when it cannot be read)."""
+    try:
+        with open(path) as f:
+            for line in f:
+                if line.startswith(field + ":"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
 def _available_memory() -> int | None:
     """Bytes a run may still allocate: MemAvailable or, when the process has an address-space limit (``ulimit
     -v``, the soft RLIMIT_AS) and that leaves less, the limit minus the address space in use (``VmSize``).
     None when neither is known."""
-    free = None
+    free = _proc_bytes("/proc/meminfo", "MemAvailable")
     try:
-        with open("/proc/meminfo") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    free = int(line.split()[1]) * 1024
-                    break
-    except (OSError, ValueError, IndexError):
-        pass
-    try:
-        import resource
-
         soft = resource.getrlimit(resource.RLIMIT_AS)[0]
-    except (ImportError, OSError, ValueError):
+    except (OSError, ValueError):
         return free
     if soft == resource.RLIM_INFINITY or soft < 0:
         return free
-    used = 0
-    try:
-        with open("/proc/self/status") as f:
-            for line in f:
-                if line.startswith("VmSize:"):
-                    used = int(line.split()[1]) * 1024
-                    break
-    except (OSError, ValueError, IndexError):
-        pass
-    left = max(0, soft - used)
+    left = max(0, soft - (_proc_bytes("/proc/self/status", "VmSize") or 0))
     return left if free is None else min(free, left)
 
 
@@ -429,14 +423,13 @@ def _to_continue(out: Path, cfg: Config, resume: bool | str) -> checkpoint.Check
         _log(f"{out}: {why}; running from t = 0")
         return None
     why = checkpoint.mismatch(ck, cfg)
-    t_end = cfg.output.end_time * derive(cfg).t_c
-    if why is None and ck.state.t > t_end * (1 + 1e-9):
-        why = (f"it is at t = {ck.state.t / derive(cfg).t_c:.4g} L/c_e, after output.end_time = "
-               f"{cfg.output.end_time:g}")
+    t_c = derive(cfg).t_c
+    if why is None and ck.state.t > cfg.output.end_time * t_c * (1 + 1e-9):
+        why = f"it is at t = {ck.state.t / t_c:.4g} L/c_e, after output.end_time = {cfg.output.end_time:g}"
     missing = checkpoint.missing_outputs(ck, cfg) if why is None else []
     if missing:
         why = (f"output times {', '.join(f'{t:g}' for t in missing)} L/c_e (output.times, output.report_time) lie "
-               f"before it (t = {ck.state.t / derive(cfg).t_c:.4g} L/c_e) and were not recorded")
+               f"before it (t = {ck.state.t / t_c:.4g} L/c_e) and were not recorded")
     if why is None and not strict:
         stored = json.loads(ck.meta.get("output", "null") or "null")
         if ck.meta.get("final"):

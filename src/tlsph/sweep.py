@@ -35,13 +35,12 @@ import itertools
 import json
 import math
 import os
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
 from tlsph import __version__, cases
-from tlsph.config import load_config
+from tlsph.config import load_config, read_toml
 from tlsph.config.schema import CASE_MAX_LEN, CASE_PATTERN, SECTIONS
 from tlsph.errors import InputError, InputErrors
 from tlsph.results import read_summary, write_text_atomic
@@ -325,15 +324,7 @@ def parse_sweep(data: Any, here: str | Path = ".", default_name: str = "sweep", 
 def load_sweep(path: str | Path) -> Sweep:
     """Read and check a sweep file (:func:`parse_sweep`); relative paths in it start from its folder."""
     p = Path(path)
-    try:
-        raw = p.read_bytes()
-    except OSError as e:
-        raise InputError("sweep file", str(p), f"cannot be read ({e.strerror or e})") from None
-    try:
-        data = tomllib.loads(raw.decode("utf-8"))
-    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
-        raise InputError("sweep file", str(p), f"is not valid TOML ({e})") from None
-    return parse_sweep(data, p.parent, p.stem, str(p.resolve()))
+    return parse_sweep(read_toml(p, "sweep file"), p.parent, p.stem, str(p.resolve()))
 
 
 def _where(key: str, sweep: Sweep) -> str:
@@ -404,8 +395,8 @@ def run_sweep(sweep: Sweep | str | Path, out: str | Path | None = None, schedule
     prepare_out(root)
     write_text_atomic(root / "sweep.json", json.dumps(sw.as_dict(), indent=1) + "\n")
     manifest = run_specs(specs, scheduler=scheduler, workers=workers, threads_per_worker=threads_per_worker,
-                         progress=progress, serial=serial, manifest=root / "study-manifest.json", name=f"sweep {sw.name}",
-                         dashboard=dashboard)
+                         progress=progress, serial=serial, manifest=root / "study-manifest.json",
+                         name=f"sweep {sw.name}", dashboard=dashboard)
     cat = write_catalogue(root, sw, manifest)
     figs = figures(root, sw) if sw.figures else []
     return SweepResult(sw, root, manifest, cat, figs)

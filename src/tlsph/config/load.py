@@ -96,16 +96,17 @@ def _split_override(text: str) -> tuple[str, str]:
     return k.strip(), v.strip()
 
 
-def read_toml(path: str | Path) -> dict:
+def read_toml(path: str | Path, what: str = "config file") -> dict:
+    """The tables of a TOML file; an unreadable or invalid file is an :class:`InputError` naming ``what``."""
     p = Path(path)
     try:
         raw = p.read_bytes()
     except OSError as e:
-        raise InputError("config file", str(p), f"cannot be read ({e.strerror or e})") from None
+        raise InputError(what, str(p), f"cannot be read ({e.strerror or e})") from None
     try:
         return tomllib.loads(raw.decode("utf-8"))
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
-        raise InputError("config file", str(p), f"is not valid TOML ({e})") from None
+        raise InputError(what, str(p), f"is not valid TOML ({e})") from None
 
 
 def _without_none(data: dict) -> dict:
