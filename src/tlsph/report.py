@@ -662,6 +662,16 @@ def nonlocal_table(rows: list[dict]) -> list[list[str]]:
     return out
 
 
+def evidence(doc: Doc, v: Verdict) -> None:
+    """A verdict's heading, source and rule, its numbers and its table."""
+    doc.h(3, f"{v.claim}: {_verdict_label(v.verdict)}")
+    doc.p(f"Source: {v.source}. Rule: {v.rule}.")
+    if v.numbers:
+        doc.ul(v.numbers)
+    if v.table:
+        doc.table(v.table)
+
+
 def nonlocal_section(doc: Doc, root: Path, rows: list[dict], verdict: Verdict, calibrations, mapping,
                      study: dict | None, dims) -> None:
     """The section "SPH against the nonlocal solution": the reading, objectivity, the table, the verdict, the
@@ -697,12 +707,7 @@ def nonlocal_section(doc: Doc, root: Path, rows: list[dict], verdict: Verdict, c
         doc.table(nonlocal_table(rows))
     else:
         doc.p("No calibrated SPH runs (the calibration did not run or failed): nothing to compare.")
-    doc.h(3, f"{verdict.claim}: {_verdict_label(verdict.verdict)}")
-    doc.p(f"Source: {verdict.source}. Rule: {verdict.rule}.")
-    if verdict.numbers:
-        doc.ul(verdict.numbers)
-    if verdict.table:
-        doc.table(verdict.table)
+    evidence(doc, verdict)
     for exp in EXPERIMENTS:
         for dim in dims:
             doc.fig(figs / sph_nonlocal_fig(exp, dim), f"{EXPERIMENTS[exp][0]}, {dim}D, 1e5 mm/s: SPH strain and "
@@ -789,12 +794,7 @@ def build(root: Path, quick: bool = False, fe_numbers: dict | None = None, wall_
         doc.h(2, f"Evidence at v = {vel} mm/s" + (" (the continuum does not soften: overshoot-driven)"
                                                  if vel == PAPER else ""))
         for v in per_vel[vel]:
-            doc.h(3, f"{v.claim}: {_verdict_label(v.verdict)}")
-            doc.p(f"Source: {v.source}. Rule: {v.rule}.")
-            if v.numbers:
-                doc.ul(v.numbers)
-            if v.table:
-                doc.table(v.table)
+            evidence(doc, v)
     nonlocal_section(doc, root, nl_rows, nl_verdict, calibrations, mapping, nonlocal_study, dims)
     doc.h(2, "Every run")
     doc.p("Widths in mm (omega > 0.01, > half its peak, > 0.99 along the bar axis), divided by h and by dp; crack "
