@@ -1,6 +1,6 @@
-"""The benchmark harness (tlsph.bench): one tiny case in a fresh process, the per-kernel profile of the real step
-(an observer), fresh states between repeats, the Markdown renderer on a constructed result, and the LAMMPS script
-without LAMMPS."""
+"""The benchmark harness (tlsph.bench): one tiny case and one tiny whole run in a fresh process, the per-kernel
+profile of the real step (an observer), fresh states between repeats, the Markdown renderer on a constructed result
+(its text follows the measured counts), and the LAMMPS script without LAMMPS."""
 
 from __future__ import annotations
 
@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from tlsph import bench
+from tlsph.bench import costs, lammps, render, suite, timing
 
 TINY = bench.BenchCase("tiny-3d", "sph-3d-101", {"material.model": "elastic", "geometry.n_x": 15, "geometry.n_t": 3},
                        steps=4, repeats=3)
@@ -39,8 +40,10 @@ def test_run_case_tiny_row():
     _check_row(row)
     assert row["threads"] == 1 and row["steps"] == 4 and row["repeats"] == 3 and len(row["loop_s_all"]) == 3
     assert row["method"] == "sph" and row["dimension"] == 3
-    # the neighbour list holds 69 B per pair entry plus the row pointers
-    assert 69 <= row["bytes_per_pair"] < 75
+    # the neighbour list holds 7 B per pair entry (neighbour, sign code, geometry row) plus the row pointers
+    # and the geometry table (one row per lattice offset)
+    assert 7 <= row["bytes_per_pair"] < 20
+    assert row["pair_arrays"] == {"nbr": 4, "code": 1, "geo": 2}
     assert row["particle_steps_per_s"] == pytest.approx(row["particles"] * row["steps"] / row["loop_s_median"])
     json.dumps(row)  # serialisable
 
@@ -61,9 +64,9 @@ def test_profiler_times_the_real_step_and_changes_nothing(spec):
     """The profile is the run's own loop with the profiler as the integrator's timer hook: the same state as an
     untimed run, every timed part named as in the cost model, and the parts add up to the step."""
     s1, s2 = _tiny_sim(spec), _tiny_sim(spec)
-    bench._timed_loop(s1, 5)
+    timing.timed_loop(s1, 5)
     prof = bench.StepProfiler()
-    loop_s, steps = bench._timed_loop(s2, 5, prof)
+    loop_s, steps = timing.timed_loop(s2, 5, prof)
     assert steps == 5 and loop_s > 0
     for k in ("u", "v", "x", "f"):
         np.testing.assert_array_equal(getattr(s1.state, k), getattr(s2.state, k))
@@ -72,9 +75,9 @@ def test_profiler_times_the_real_step_and_changes_nothing(spec):
     done = prof.complete_steps()
     assert len(done) == 5
     names = {k for st in done for k in st}
-    costs = bench.kernel_costs(s2)
+    stated = costs.step_costs(s2)
     observers = {o.name for o in s2.observers} - {"history"}
-    assert names - observers == set(costs), (names, set(costs))
+    assert names - observers == set(stated), (names, set(stated))
     for st in done:
         assert all(v >= 0 for v in st.values())
     assert sum(sum(st.values()) for st in done) <= loop_s
@@ -82,11 +85,11 @@ def test_profiler_times_the_real_step_and_changes_nothing(spec):
 
 def test_repeats_start_from_a_fresh_state():
     sim = _tiny_sim()
-    bench._timed_loop(sim, 4)
+    timing.timed_loop(sim, 4)
     first = sim.state.copy()
-    bench._fresh(sim)
+    timing.fresh(sim)
     assert sim.state.step == 0 and not sim.state.u.any()
-    bench._timed_loop(sim, 4)
+    timing.timed_loop(sim, 4)
     np.testing.assert_array_equal(first.u, sim.state.u)
     np.testing.assert_array_equal(first.material["work"], sim.state.material["work"])
 
@@ -115,7 +118,7 @@ def _fake_result() -> dict:
     rows.append({"case": "sph-1d-1e6", "threads": 1, "steps": 50, "error": "timed out after 1200 s"})
     hardware = {"1": {"copy_gb_s": 10.0, "read_gb_s": 12.0, "dgemm_gflops": 60.0, "array_mb": 400, "dgemm_n": 2048},
                 "2": {"copy_gb_s": 15.0, "read_gb_s": 20.0, "dgemm_gflops": 110.0, "array_mb": 400, "dgemm_n": 2048}}
-    bench._floors(rows, hardware)
+    costs.add_floors(rows, hardware)
     kernels = {"stress_forces": {"median_s": 0.02, "min_s": 0.019, "bytes": 6e7, "flops": 4e7},
                "stabilisation_forces": {"median_s": 0.03, "min_s": 0.028, "bytes": 1e8, "flops": 1.5e8},
                "_kick": {"median_s": 0.001, "min_s": 0.001, "bytes": 3e6, "flops": 2e5}}
@@ -182,3 +185,105 @@ def test_lammps_script_without_lammps_exits_0():
                        capture_output=True, text=True, env=env, timeout=60)
     assert p.returncode == 0
     assert p.stdout.startswith("LAMMPS not installed:")
+
+
+def test_whole_run_tiny():
+    """The whole run of a case to its own end time (the time-to-solution job), in a fresh process."""
+    run = suite.RunCase("tiny-3d", "sph-3d-101", {"material.model": "elastic", "geometry.n_x": 15,
+                                                  "geometry.n_t": 3}, repeats=2)
+    assert run.command == "tlsph run sph-3d-101 --set material.model=elastic --set geometry.n_x=15 --set geometry.n_t=3"
+    r = bench.run_solution(run, 1)
+    assert "error" not in r, r.get("error")
+    assert r["steps"] > 0 and r["repeats"] == 2 and len(r["loop_s_all"]) == 2
+    assert r["t_end_s"] == pytest.approx(r["end_s"], rel=1e-9)
+    assert r["end_s"] / r["t_c_s"] == pytest.approx(2.0)
+    assert r["loop_s_min"] <= r["loop_s_median"] <= r["loop_s_max"]
+    assert r["dt_mean_s"] == pytest.approx(r["t_end_s"] / r["steps"])
+
+
+def _measured_like(res: dict, n_free: int, n_driven: int, lam: float, pairs: int) -> dict:
+    """The constructed result with the LAMMPS bar's rows of other sizes, and the fields a current run records."""
+    n = n_free + n_driven
+    for r in res["rows"]:
+        if r.get("case") == "sph-3d-201" and "error" not in r:
+            r.update({"particles": n, "n_free": n_free, "n_driven": n_driven, "pairs": pairs, "lambda": lam,
+                      "dp_mm": 0.5, "c_e_mm_s": 5e6, "dt_s": 0.8 * 0.5 / 5e6,
+                      "stabilisation": {"av_alpha": 0.3, "av_beta": 0.0, "hourglass": 2.0},
+                      "pair_arrays": {"nbr": 4, "w": 24}})
+    lam_ = res["lammps"]
+    lam_.update({"atoms": n, "dt": 0.5 * 0.5 / 5e6, "dt_cfl": 1.25 * 0.5 / 5e6,
+                 "build": {"wheel_tags": ["py3-none-manylinux_2_28_x86_64"], "pair_functions": 12,
+                           "pair_simd": {"instructions": 1000, "xmm": 300, "ymm": 0, "zmm": 0, "fma": 0}}})
+    res["meta"]["machine"].update({"numba_cpu": "testlake", "numba_simd": ["avx", "avx2", "fma"]})
+    res["profiles"][0].update({"particles": n, "pairs": pairs})
+    return res
+
+
+def test_render_follows_the_measured_counts():
+    """No particle count, size or issue number is written into the text: it follows the result."""
+    res = _measured_like(_fake_result(), 12_000, 345, 1.7, 1_500_000)
+    md = bench.render_markdown(json.loads(json.dumps(res)))
+    for stale in ("24321", "24,321", "25047", "25,047", "1,994,322", "201 x 11", "lambda 1.3", "2.6 dp", "issue",
+                  "alpha 0.1", "hourglass control 1)"):
+        assert stale not in md, stale
+    nb = render.interior_neighbours(1.7, 3)
+    for text in ("(12000 free particles, lambda 1.7)", "the 12000-particle bar at one thread",
+                 f"{nb} for an interior particle", "0 < r < 3.4 dp", "support radius 2h = 3.4 dp",
+                 "12,345 particles", "alpha 0.3, hourglass control 2", "(nbr 4 B, w 24 B, row pointers)",
+                 "`timestep`, 5e-08 s = 0.50 dp/c_e", "1.25e-07 s = 1.25 dp/c_e, so the deck takes 0.40 of it",
+                 "tlsph's rows take 8e-08 s = 0.80 dp/c_e", "`py3-none-manylinux_2_28_x86_64`",
+                 "AVX-512 registers (zmm) 0 times", "LLVM target `testlake`, up to AVX2",
+                 "tlsph bench --quick --thread-counts 1,2 --json"):
+        assert text in md, text
+
+
+def test_interior_neighbours():
+    assert render.interior_neighbours(1.3, 3) == 80
+    assert render.interior_neighbours(1.3, 1) == 4
+    assert render.interior_neighbours(1.3, 2) == 20
+
+
+def test_render_time_to_solution():
+    res = _fake_result()
+    md = bench.render_markdown(res)
+    assert "## Time to solution" in md and "Not measured in this session (the quick suite leaves it out)" in md
+
+    def row(t, loop):
+        return {"case": "sph-3d-201", "threads": t, "particles": 25047, "steps": 248, "end_s": 2.9e-5,
+                "t_end_s": 2.9e-5, "t_c_s": 1.45e-5, "dt_mean_s": 2.9e-5 / 248, "dp_mm": 1.0, "c_e_mm_s": 1e7,
+                "repeats": 3, "loop_s_median": loop}
+    res["solution"] = {"case": "sph-3d-201", "command": "tlsph run sph-3d-201 --set material.model=elastic",
+                       "rows": [row(2, 3.0), row(1, 5.0)],
+                       "lammps": {"status": "measured", "run_steps": 290, "dt_s": 1e-7, "t_s": 2.9e-5,
+                                  "dt_cfl_s": 1.25e-7, "own_step_fraction": 0.8,
+                                  "loop_s": 29.0, "others_cores": 0.0}}
+    md = bench.render_markdown(json.loads(json.dumps(res)))
+    for text in ("`tlsph run sph-3d-201 --set material.model=elastic` (25,047 particles, to 2 L/c_e",
+                 "in 248 steps", "290 steps of 1e-07 s = 1.00 dp/c_e, 0.8 of smd/tlsph's own CFL estimate 1.25e-07 s",
+                 "| LAMMPS smd/tlsph | 1 rank | 290 | 1.00 | 29.0 | 1.00 |",
+                 "| tlsph sph-3d-201 | 1 thread(s) | 248 | 1.17 | 5.000 | 5.80 |",
+                 "| tlsph sph-3d-201 | 2 thread(s) | 248 | 1.17 | 3.000 | 9.67 |",
+                 "tlsph 5.00 s, LAMMPS 29.00 s (5.80 x)", "per step the ratio is 4.96",
+                 "time loop 5.00 s on 1 thread(s), 3.00 s on 2 thread(s); LAMMPS to the same time"):
+        assert text in md, text
+    res["solution"]["lammps"] = {"status": "not installed", "reason": "no lammps"}
+    md = bench.render_markdown(res)
+    assert "LAMMPS to the same time: not measured (no lammps)" in md
+
+
+def test_lammps_to_the_same_time_needs_a_measured_step():
+    rows = [{"threads": 1, "t_end_s": 1e-5}]
+    assert lammps.run_lammps_to(rows, None)["status"] == "not measured"
+    assert "stable step" in lammps.run_lammps_to(rows, {"status": "measured"})["reason"]
+    assert lammps.run_lammps_to([{"error": "x"}], {"status": "measured", "dt": 1e-7})["status"] == "not measured"
+    out = lammps.lammps_build(str(REPO / "no-such-python"))
+    assert out["wheel_tags"] == [] and out["library"] is None
+
+
+def test_main_accepts_either_thread_option_name():
+    assert suite.command(False, [1, 2]) == "tlsph bench --thread-counts 1,2"
+    assert suite.command(True, [2]) == "tlsph bench --quick --thread-counts 2"
+    import inspect
+
+    params = inspect.signature(bench.main).parameters
+    assert "thread_counts" in params and "threads" in params

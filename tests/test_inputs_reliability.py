@@ -233,8 +233,9 @@ def test_available_memory_honours_the_address_space_limit(monkeypatch):
 
 
 def test_check_memory_refuses_beyond_the_limit(monkeypatch):
+    # the lambda 3.25 bar needs about 0.6 GiB (the neighbour list at 7 B per pair, and its build): 512 MiB are too few
     cfg = load_config("sph-3d-201", {"solver.lambda": 3.25})
-    monkeypatch.setattr(resource, "getrlimit", lambda which: (_vmsize() + 2**30, resource.RLIM_INFINITY))
+    monkeypatch.setattr(resource, "getrlimit", lambda which: (_vmsize() + 2**29, resource.RLIM_INFINITY))
     with pytest.raises(InputError) as info:
         runner.check_memory(cfg)
     e = info.value
@@ -246,8 +247,9 @@ def test_cli_run_under_ulimit_v(tmp_path):
     def limit():  # like `ulimit -v 2097152` (2 GiB) in the shell that starts tlsph
         resource.setrlimit(resource.RLIMIT_AS, (2 * 2**30, resource.getrlimit(resource.RLIMIT_AS)[1]))
 
-    err = assert_bad(cli("run", "sph-3d-201", "--set", "solver.lambda=3.25", "--out", str(tmp_path / "o"),
-                         preexec_fn=limit), "geometry.n_x = 201", "ulimit -v")
+    # the lambda 3.25 bar fits in 2 GiB now (7 B per pair); the same bar with a section of 21 x 21 does not
+    err = assert_bad(cli("run", "sph-3d-201", "--set", "solver.lambda=3.25", "--set", "geometry.n_t=21", "--out",
+                         str(tmp_path / "o"), preexec_fn=limit), "geometry.n_x = 201", "ulimit -v")
     avail = float(re.search(r"but ([0-9.]+) GiB are available", err).group(1))
     assert avail <= 2.0
     assert files_under(tmp_path) == []

@@ -89,7 +89,7 @@ def _deep(model) -> np.ndarray:
     dp, h = model.dp, model.h
     complete = (X - X.min() + dp >= 2 * h - 1e-9 * dp) & (X.max() - X + dp >= 2 * h - 1e-9 * dp)
     p = model.pairs
-    rows = np.repeat(np.arange(model.n), np.diff(p.indptr))
+    rows = np.repeat(np.arange(model.n), np.diff(p.indptr.astype(np.int64)))
     bad = np.zeros(model.n, bool)
     np.logical_or.at(bad, rows, ~complete[p.nbr])
     return complete & ~bad
@@ -189,8 +189,13 @@ def test_adjoint_identity_stress_power_equals_stress_work_rate(dim, planes, late
 # -- a numpy reference of the two kernels, with a deliberately wrong reflection on request ---------------------------
 
 
+def pairs_w(pairs):
+    """w_ij = V_j grad_i W_ij per entry, from the pair geometry table."""
+    return pairs.table[pairs.geo.astype(np.int64), 3:6]
+
+
 def _rows(pairs):
-    return np.repeat(np.arange(len(pairs.indptr) - 1), np.diff(pairs.indptr))
+    return np.repeat(np.arange(len(pairs.indptr) - 1), np.diff(pairs.indptr.astype(np.int64)))
 
 
 def _image_signs(pairs, flip: str | None = None):
@@ -212,7 +217,7 @@ def _ref_stress_forces(pairs, V, Q, flip=None):
     """f_i = V_i (Q_i b_i + sum_j S Q_j S w_ij); ``flip`` gets the output sign of image entries wrong."""
     s_in = _image_signs(pairs)
     s_out = _image_signs(pairs, flip)
-    q = np.einsum("kab,kb->ka", Q[pairs.nbr], s_in * pairs.w) * s_out
+    q = np.einsum("kab,kb->ka", Q[pairs.nbr], s_in * pairs_w(pairs)) * s_out
     acc = np.einsum("iab,ib->ia", Q, pairs.b)
     rows = _rows(pairs)
     for a in range(3):
@@ -225,7 +230,7 @@ def _ref_deformation_gradient(pairs, u, flip=None):
     s = _image_signs(pairs, flip)
     n = len(pairs.indptr) - 1
     G = -np.einsum("ia,ib->iab", u, pairs.b)
-    outer = np.einsum("ka,kb->kab", s * u[pairs.nbr], pairs.w)
+    outer = np.einsum("ka,kb->kab", s * u[pairs.nbr], pairs_w(pairs))
     rows = _rows(pairs)
     for a in range(3):
         for b in range(3):

@@ -72,7 +72,7 @@ def test_sign_linear_stress_gives_its_divergence_interior():
     assert np.abs(acc[interior] / expect - 1).max() < 1e-10
     # the discrete divergence itself is exact everywhere for a linear field
     div = np.zeros((model.n, 3))
-    equations.divergence(nb.indptr, nb.nbr, nb.code, nb.w, nb.Ainv, P, div)
+    equations.divergence(nb.pairs, P, div)
     assert np.abs(div[:, 0] / 2.5 - 1).max() < 1e-10
 
 

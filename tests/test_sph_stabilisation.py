@@ -19,8 +19,8 @@ def _stab_forces(model, u, v, x, omega=None):
         ms["omega"][:] = omega
     fv, fh = np.zeros((n, 3)), np.zeros((n, 3))
     equations.deformation_gradient(model.pairs, u, ms["F"])
-    equations.stabilisation_forces(model.pairs, model.kw, model.dwr, model.V, ms["F"], u, x, v, ms["omega"],
-                                   model.stab, fv, fh, ms["mu_max"])
+    equations.stabilisation_forces(model.pairs, model.V, ms["F"], u, x, v, ms["omega"], model.stab, fv, fh,
+                                   ms["mu_max"])
     return fv, fh
 
 

@@ -40,9 +40,6 @@ class Tiny:
         self.pairs = self.nb.pairs
         self.V = np.ones(n)
         self.kernel = equations.KernelParams(KERNELS["cubic"], 1, sp.h)
-        self.kw = np.empty(self.nb.n_pairs)
-        self.dwr = np.empty(self.nb.n_pairs)
-        equations.stabilisation_weights(self.pairs, self.V, self.kernel, self.kw, self.dwr)
 
 
 def _kernel(m, u, x, v, omega, F=None):
@@ -51,8 +48,7 @@ def _kernel(m, u, x, v, omega, F=None):
     if F is None:
         F = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
     fv, fh, mu = np.full((n, 3), np.nan), np.full((n, 3), np.nan), np.full(n, np.nan)
-    equations.stabilisation_forces(m.pairs, m.kw, m.dwr, m.V, F, u, x, v, np.asarray(omega, float),
-                                   m.stab, fv, fh, mu)
+    equations.stabilisation_forces(m.pairs, m.V, F, u, x, v, np.asarray(omega, float), m.stab, fv, fh, mu)
     return fv, fh, mu
 
 
@@ -76,13 +72,13 @@ def _hand(m, u, x, v, omega, F, sp, dim):
     """
     p = m.pairs
     n = m.n
-    rows = np.repeat(np.arange(n), np.diff(p.indptr))
+    rows = np.repeat(np.arange(n), np.diff(p.indptr.astype(np.int64)))
     j = p.nbr.astype(np.int64)
     code = p.code.astype(np.int64)
     S = np.ones((len(j), 3))
     S[:, 1] = np.where(code & 1, -1.0, 1.0)
     S[:, 2] = np.where(code & 2, -1.0, 1.0)
-    dX = p.dX  # X_j' - X_i
+    dX = m.nb.dX  # X_j' - X_i
     r = np.linalg.norm(dX, axis=1)
     W, dW = _cubic(r, sp.h, dim)
     grad = -dW[:, None] * dX / r[:, None]  # grad_i W_ij = dW/dr (X_i - X_j') / r
@@ -216,7 +212,7 @@ def bar3d():
     free = np.flatnonzero(m.lat.kind == FREE)
     Xf = m.lat.X[free]
     p = int(free[np.argmin(np.abs(Xf[:, 0]) + Xf[:, 1] + Xf[:, 2])])
-    rows = np.repeat(np.arange(n), np.diff(m.pairs.indptr))
+    rows = np.repeat(np.arange(n), np.diff(m.nb.indptr))
     assert np.any((rows == p) & (m.pairs.nbr == p))  # an image of itself
     assert np.any((rows == p) & (m.pairs.code == 3))  # images across both planes
     return m, u, x, v, F, p
@@ -245,7 +241,7 @@ def test_stabilisation_forces_match_formula_with_damage(bar3d, w_p):
     np.testing.assert_allclose(mu, hmu, rtol=1e-12, atol=0)
 
     fv0, fh0, _ = _kernel(m, u, x, v, np.zeros(m.n), F=F)
-    rows = np.repeat(np.arange(m.n), np.diff(m.pairs.indptr))
+    rows = np.repeat(np.arange(m.n), np.diff(m.nb.indptr))
     if w_p == 1.0:
         assert np.all(fv[p] == 0) and np.all(fh[p] == 0) and mu[p] == 0
     nbrs = np.unique(m.pairs.nbr[rows == p])

@@ -19,6 +19,10 @@ Timing: LAMMPS runs ``warmup`` steps (its set-up: reference configuration, neigh
 whose "Loop time" (LAMMPS's own timer) is the loop time; rate = atoms x steps / loop time. tlsph: the loop time of
 ``integrate.run`` for the same number of steps (see tlsph.bench). Both count every particle, driven layers included
 (25047 for the 201 x 11 x 11 bar with 3 driven layers at each end).
+
+Time step: LAMMPS takes the deck's fixed ``timestep`` (``dt`` of the result). After the timed runs, one more step
+(not logged) under ``fix smd/adjust_dt 1.0`` reads smd/tlsph's own CFL estimate of the stable step (``dt_cfl``);
+``dp_mm`` and ``c_e_mm_s`` are the deck's particle spacing and wave speed.
 """
 
 from __future__ import annotations
@@ -88,18 +92,26 @@ def _probe_child() -> dict:
     return out
 
 
-def _run_child(steps: int, warmup: int, repeats: int) -> dict:
+def _run_child(steps: int, warmup: int, repeats: int, dt_factor: float = 0.5) -> dict:
     import time
 
     with tempfile.TemporaryDirectory(prefix="tlsph-lammps-") as tmp:
         log = Path(tmp) / "log.lammps"
         lmp = _open_lammps(["-log", str(log), "-screen", "none", "-var", "steps", str(steps), "-var", "warmup",
-                            str(warmup), "-var", "repeats", str(repeats)])
+                            str(warmup), "-var", "repeats", str(repeats), "-var", "dtfactor", repr(dt_factor)])
         t0 = time.perf_counter()
         lmp.file(str(DECK))
         wall = time.perf_counter() - t0
         natoms = int(lmp.get_natoms())
         version = lmp.version()
+        dt = float(lmp.extract_global("dt"))  # the deck's time step
+        dp, ce = float(lmp.extract_variable("dp")), float(lmp.extract_variable("ce"))  # spacing, wave speed
+        # smd/tlsph's own CFL estimate of the stable step: one more step, unlogged, under fix smd/adjust_dt with
+        # safety factor 1 (it sets dt to the smallest estimate over the particles at the end of the step)
+        lmp.command("log none")
+        lmp.command("fix tlsph_cfl tlsph smd/adjust_dt 1.0")
+        lmp.command("run 1")
+        dt_cfl = float(lmp.extract_global("dt"))
         lmp.close()
         text = log.read_text()
     loops = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", text)
@@ -119,7 +131,8 @@ def _run_child(steps: int, warmup: int, repeats: int) -> dict:
             "particle_steps_per_s": atoms * nsteps / loop_s,
             "ns_per_pair_step": loop_s / (nsteps * pairs) * 1e9 if pairs else None,
             "avg_neighbours": avg_nb, "max_neighbours": int(mx[-1]) if mx else None,
-            "final_kinetic_energy": ke[-1][2] if ke else None}
+            "final_kinetic_energy": ke[-1][2] if ke else None, "dt": dt, "dt_cfl": dt_cfl,
+            "dp_mm": dp, "c_e_mm_s": ce}
 
 
 def _child(py: str, mode: str, timeout: float, *args: str) -> dict:
@@ -159,9 +172,10 @@ def _busy() -> tuple[float, float, float]:
 
 
 def measure_lammps(steps: int = 30, warmup: int = 5, repeats: int = 3, py: str | None = None,
-                   timeout: float = 900) -> dict:
-    """LAMMPS's rate on bar.in, one MPI rank, median of ``repeats`` timed runs of ``steps`` steps:
-    {"status": "measured", "particle_steps_per_s", ...}, or {"status": "not installed" | "failed", "reason": ...}.
+                   timeout: float = 900, dt_factor: float = 0.5) -> dict:
+    """LAMMPS's rate on bar.in, one MPI rank, median of ``repeats`` timed runs of ``steps`` steps at the fixed step
+    dt = ``dt_factor`` dp / c_e: {"status": "measured", "particle_steps_per_s", ...}, or
+    {"status": "not installed" | "failed", "reason": ...}.
     ``others_cores``: cores that other processes kept busy meanwhile (0 on a quiet machine)."""
     py = py or lammps_python()
     pr = probe(py)
@@ -169,7 +183,7 @@ def measure_lammps(steps: int = 30, warmup: int = 5, repeats: int = 3, py: str |
         return {"status": pr.get("status", "not installed"), "reason": pr.get("reason", "unknown"),
                 "python": py}
     b0 = _busy()
-    out = _child(py, "--lammps-only", timeout, str(steps), str(warmup), str(repeats))
+    out = _child(py, "--lammps-only", timeout, str(steps), str(warmup), str(repeats), repr(float(dt_factor)))
     b1 = _busy()
     wall = b1[0] - b0[0]
     other = (b1[1] - b0[1]) - (b1[2] - b0[2])
@@ -200,7 +214,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     print(f"LAMMPS {lam['version']} smd/tlsph, {lam['procs']} MPI rank: {lam['atoms']} atoms, {lam['steps']} steps, "
           f"loop {lam['loop_s']:.3f} s (median of {lam['repeats']}): {lam['particle_steps_per_s']:.4g} "
-          f"particle-steps/s ({lam['avg_neighbours']} neighbours per particle)")
+          f"particle-steps/s ({lam['avg_neighbours']} neighbours per particle); time step {lam['dt']:.4g} s "
+          f"(smd/tlsph's CFL estimate {lam['dt_cfl']:.4g} s)")
     try:
         from tlsph import bench
     except ImportError as e:
@@ -224,7 +239,8 @@ if __name__ == "__main__":
         if sys.argv[1] == "--probe":
             res = _probe_child()
         else:
-            res = _run_child(int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4]))
+            res = _run_child(int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4]),
+                             float(sys.argv[5]) if len(sys.argv) > 5 else 0.5)
         print(MARK + json.dumps(res))
         sys.exit(0)
     sys.exit(main())

@@ -11,14 +11,19 @@ import tlsph._numba  # noqa: F401  (threading layer, before any kernel runs)
 import numba as nb
 import numpy as np
 
-from tlsph.kernels import w_and_dwdr
+from tlsph.kernels import KERNELS, kernel
+from tlsph.sph.neighbours import VW
 
 
 @nb.njit(cache=True, parallel=True)
-def shepard(indptr, nbr, code, dX, V, f, kind, dim, h, out):
-    """Shepard-normalised kernel average of a vector field f (n, 3)."""
+def shepard(pairs, V, f, w0, out):
+    """Shepard-normalised kernel average of a vector field f (n, 3); ``w0`` = W(0, h)."""
+    indptr = pairs.indptr  # one attribute per statement (see tlsph.sph.equations.deformation_gradient)
+    nbr = pairs.nbr
+    code = pairs.code
+    geo = pairs.geo
+    T = pairs.table
     n = indptr.shape[0] - 1
-    w0, _ = w_and_dwdr(kind, dim, 0.0, h)
     for i in nb.prange(n):
         s = V[i] * w0
         a0 = s * f[i, 0]
@@ -29,9 +34,7 @@ def shepard(indptr, nbr, code, dX, V, f, kind, dim, h, out):
             c = code[k]
             sy = -1.0 if (c & 1) else 1.0
             sz = -1.0 if (c & 2) else 1.0
-            r = np.sqrt(dX[k, 0] ** 2 + dX[k, 1] ** 2 + dX[k, 2] ** 2)
-            w, _ = w_and_dwdr(kind, dim, r, h)
-            vw = V[j] * w
+            vw = T[geo[k], VW]  # V_j W_ij
             s += vw
             a0 += vw * f[j, 0]
             a1 += vw * sy * f[j, 1]
@@ -49,7 +52,7 @@ def particle_scale_energy(model, v) -> float:
     """
     nb_ = model.nb
     vbar = np.empty_like(v)
-    shepard(nb_.indptr, nb_.nbr, nb_.code, nb_.dX, model.V, np.ascontiguousarray(v), nb_.kernel, nb_.dim, nb_.h,
-            vbar)
+    w0 = float(kernel(0.0, nb_.h, nb_.dim, {c: k for k, c in KERNELS.items()}[nb_.kernel])[0][0])
+    shepard(nb_.pairs, model.V, np.ascontiguousarray(v), w0, vbar)
     dv = (v - vbar) * model.free
     return float(np.sum(model.mass[:, None] * dv * dv))

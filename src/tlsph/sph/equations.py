@@ -3,7 +3,16 @@
 One equation per function (PySPH's habit), each with its formula; all loops run in parallel over particles and
 gather from their neighbours, so no two threads write the same entry. Notation of :mod:`tlsph.sph.neighbours`:
 j is the real particle an entry refers to, S its reflection (image neighbours; S = I for direct ones),
-w_ij = V_j grad_i W_ij, b_i = sum_j w_ij, A_i the correction matrix, V_j the reference volume.
+w_ij = V_j grad_i W_ij, b_i = sum_j w_ij, A_i the correction matrix, V_j the reference volume. An entry's
+geometry (dX_ij, w_ij and the stabilisation weights) is row ``geo[k]`` of the small ``table``, which stays in the L1
+cache: the loops stream 7 bytes per entry (neighbour, sign code, table row) and gather the neighbours' fields.
+
+Three pair passes per step: :func:`deformation_gradient`, :func:`stress_forces` and
+:func:`stabilisation_forces` (artificial viscosity and hourglass control in one loop, each term its own inline
+function with its formula). One pass for the stress and the stabilisation together was measured slower (its loop
+holds some thirty accumulators and neighbour values, more than the 16 vector registers of an AVX2 core, and
+spills), so the passes stay apart. The neighbours' 3 x 3 tensors are read as rows of nine ((n, 9) views of the
+(n, 3, 3) arrays): the flat indexing is cheaper in the pair loops.
 
 The kernels are compiled with floating-point contraction and reassociation (``FASTMATH``; no assumption that
 values are finite, so a NaN still reaches the energy check): that lets LLVM fuse multiply-adds, which halves the
@@ -18,8 +27,7 @@ import tlsph._numba  # noqa: F401  (threading layer, before any kernel runs)
 import numba as nb
 import numpy as np
 
-from tlsph.kernels import w_and_dwdr
-from tlsph.sph.neighbours import FASTMATH
+from tlsph.sph.neighbours import DWR, DX, FASTMATH, KW, VW, W_GRAD
 
 
 @nb.njit(cache=True, inline="always")
@@ -74,7 +82,8 @@ def deformation_gradient(pairs, u, F):
     isplit = pairs.isplit
     nbr = pairs.nbr
     code = pairs.code
-    w = pairs.w
+    geo = pairs.geo
+    T = pairs.table
     b = pairs.b
     Ainv = pairs.Ainv
     n = indptr.shape[0] - 1
@@ -87,11 +96,13 @@ def deformation_gradient(pairs, u, F):
              -u2 * b[i, 0], -u2 * b[i, 1], -u2 * b[i, 2])
         for k in range(indptr[i], isplit[i]):
             j = nbr[k]
-            G = _outer_add(G, u[j, 0], u[j, 1], u[j, 2], w[k, 0], w[k, 1], w[k, 2])
+            g = geo[k]
+            G = _outer_add(G, u[j, 0], u[j, 1], u[j, 2], T[g, W_GRAD], T[g, W_GRAD + 1], T[g, W_GRAD + 2])
         for k in range(isplit[i], indptr[i + 1]):
             j = nbr[k]
+            g = geo[k]
             sy, sz = _signs(code[k])
-            G = _outer_add(G, u[j, 0], sy * u[j, 1], sz * u[j, 2], w[k, 0], w[k, 1], w[k, 2])
+            G = _outer_add(G, u[j, 0], sy * u[j, 1], sz * u[j, 2], T[g, W_GRAD], T[g, W_GRAD + 1], T[g, W_GRAD + 2])
         for a in range(3):
             for c in range(3):
                 F[i, a, c] = (1.0 if a == c else 0.0) + G[3 * a] * Ainv[i, 0, c] + G[3 * a + 1] * Ainv[i, 1, c] \
@@ -108,14 +119,49 @@ def corrected_stress(P, Ainv, Q):
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _matvec(Q, j, w0, w1, w2):
-    """Q_j w as a 3-tuple."""
-    return (Q[j, 0, 0] * w0 + Q[j, 0, 1] * w1 + Q[j, 0, 2] * w2,
-            Q[j, 1, 0] * w0 + Q[j, 1, 1] * w1 + Q[j, 1, 2] * w2,
-            Q[j, 2, 0] * w0 + Q[j, 2, 1] * w1 + Q[j, 2, 2] * w2)
+def _stress_term(A, Q9, j, w0, w1, w2, sy, sz):
+    """The neighbour's term of the stress force, S Q_j S w_ij, added to A_ab += s_a Q_j,ab s_b w_b.
+
+    Summed component by component (nine accumulators, row sums taken at the end) so that the loop carries nine
+    independent chains of one multiply-add each instead of three chains of three: the sum is then bound by the
+    loads, not by the latency of the adds. ``sy = sz = 1`` for direct neighbours; ``Q9`` is Q as (n, 9).
+    """
+    v1 = sy * w1
+    v2 = sz * w2
+    return (A[0] + Q9[j, 0] * w0, A[1] + Q9[j, 1] * v1, A[2] + Q9[j, 2] * v2,
+            A[3] + Q9[j, 3] * (sy * w0), A[4] + Q9[j, 4] * (sy * v1), A[5] + Q9[j, 5] * (sy * v2),
+            A[6] + Q9[j, 6] * (sz * w0), A[7] + Q9[j, 7] * (sz * v1), A[8] + Q9[j, 8] * (sz * v2))
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
+def _stress_forces(pairs, V, Q9, f):
+    indptr = pairs.indptr  # one attribute per statement (see deformation_gradient)
+    isplit = pairs.isplit
+    nbr = pairs.nbr
+    code = pairs.code
+    geo = pairs.geo
+    T = pairs.table
+    b = pairs.b
+    n = indptr.shape[0] - 1
+    for i in nb.prange(n):
+        A = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        for k in range(indptr[i], isplit[i]):
+            g = geo[k]
+            A = _stress_term(A, Q9, nbr[k], T[g, W_GRAD], T[g, W_GRAD + 1], T[g, W_GRAD + 2], 1.0, 1.0)
+        for k in range(isplit[i], indptr[i + 1]):
+            g = geo[k]
+            sy, sz = _signs(code[k])
+            A = _stress_term(A, Q9, nbr[k], T[g, W_GRAD], T[g, W_GRAD + 1], T[g, W_GRAD + 2], sy, sz)
+        # the Q_i b_i term
+        a0 = Q9[i, 0] * b[i, 0] + Q9[i, 1] * b[i, 1] + Q9[i, 2] * b[i, 2]
+        a1 = Q9[i, 3] * b[i, 0] + Q9[i, 4] * b[i, 1] + Q9[i, 5] * b[i, 2]
+        a2 = Q9[i, 6] * b[i, 0] + Q9[i, 7] * b[i, 1] + Q9[i, 8] * b[i, 2]
+        vi = V[i]
+        f[i, 0] = vi * (a0 + (A[0] + A[1] + A[2]))
+        f[i, 1] = vi * (a1 + (A[3] + A[4] + A[5]))
+        f[i, 2] = vi * (a2 + (A[6] + A[7] + A[8]))
+
+
 def stress_forces(pairs, V, Q, f):
     """f_i = sum_j V_i V_j (P_i g_ij - S P_j S g_j'i) = V_i (Q_i b_i + sum_j S Q_j S w_ij),  Q = P A^{-T}.
 
@@ -124,86 +170,115 @@ def stress_forces(pairs, V, Q, f):
     -sum_i V_i P_i : dF_i/dt, so the internal forces do exactly the work the stress does (energy), and the pair
     terms cancel in sum_i f_i (linear momentum). It is the "correction inside P_i" form of LAMMPS smd/tlsph.
     The second form follows from g_ij = A_i^{-T} grad_i W_ij and g_j'i = S A_j^{-T} S grad_j' W_j'i.
+    ``Q`` (n, 3, 3) from :func:`corrected_stress`.
     """
+    _stress_forces(pairs, V, _rows9(Q), f)
+
+
+def _rows9(a: np.ndarray) -> np.ndarray:
+    """An (n, 3, 3) array as (n, 9), the same memory where it is contiguous."""
+    return np.ascontiguousarray(a).reshape(len(a), 9)
+
+
+@nb.njit(cache=True, inline="always", fastmath=FASTMATH)
+def _viscosity_term(h, h2, ac0, beta, vx, d0, d1, d2):
+    """Monaghan's viscosity of an approaching pair (Monaghan 1992): (rho0 Pi_ij, mu_ij), given
+    v_ij . x_ij = ``vx`` < 0 and x_ij = d: mu_ij = h v_ij . x_ij / (|x_ij|^2 + 0.01 h^2) and
+    rho0 Pi_ij = -alpha c0 mu_ij + beta mu_ij^2 (``h2`` = 0.01 h^2, ``ac0`` = alpha c0). Separating pairs
+    (vx >= 0) have none; the caller branches (a branch-free form that computed mu for every pair was measured
+    slower: the division then costs every pair, the branch is well predicted in most of the bar)."""
+    mu = h * vx / (d0 * d0 + d1 * d1 + d2 * d2 + h2)
+    return -ac0 * mu + beta * mu * mu, mu
+
+
+@nb.njit(cache=True, inline="always", fastmath=FASTMATH)
+def _hourglass_term(F9, u, j, X0, X1, X2, sy, sz, ui0, ui1, ui2):
+    """The part of the pair's hourglass error e_ij that involves the neighbour: (S u_j - u_i) - 1/2 S H_j S X_ij,
+    H = F - I (Ganzenmueller 2015); the particle's own -1/2 H_i X_ij is applied once per particle from
+    sum_j t_ij X_ij. (S H S)_ab = s_a s_b H_ab; ``F9`` is F as (n, 9)."""
+    hx0 = (F9[j, 0] - 1.0) * X0 + sy * F9[j, 1] * X1 + sz * F9[j, 2] * X2
+    hx1 = sy * F9[j, 3] * X0 + (F9[j, 4] - 1.0) * X1 + sy * sz * F9[j, 5] * X2
+    hx2 = sz * F9[j, 6] * X0 + sy * sz * F9[j, 7] * X1 + (F9[j, 8] - 1.0) * X2
+    return (u[j, 0] - ui0 - 0.5 * hx0, sy * u[j, 1] - ui1 - 0.5 * hx1, sz * u[j, 2] - ui2 - 0.5 * hx2)
+
+
+@nb.njit(cache=True, inline="always", fastmath=FASTMATH)
+def _viscosity_row(nbr, code, geo, T, x, v, omega, k0, k1, images, xi0, xi1, xi2, vi0, vi1, vi2, h, h2, ac0, beta,
+                   q0, q1, q2, mmax):
+    """sum_k rho0 Pi_ij (1 - w_j) dwr_ij X_ij and the largest mu over entries k0..k1 of a row (added to q, mmax)."""
+    for k in range(k0, k1):
+        j = nbr[k]
+        g = geo[k]
+        sy = 1.0
+        sz = 1.0
+        if images:
+            sy, sz = _signs(code[k])
+        X0 = T[g, DX]
+        X1 = T[g, DX + 1]
+        X2 = T[g, DX + 2]
+        # x_ij = x_i - x_j' = -(X_ij + S x_j - x_i); v_ij = v_i - S v_j
+        d0 = -(X0 + x[j, 0] - xi0)
+        d1 = -(X1 + sy * x[j, 1] - xi1)
+        d2 = -(X2 + sz * x[j, 2] - xi2)
+        vx = (vi0 - v[j, 0]) * d0 + (vi1 - sy * v[j, 1]) * d1 + (vi2 - sz * v[j, 2]) * d2
+        if vx < 0.0:
+            fj = 1.0 - omega[j]
+            pi, mu = _viscosity_term(h, h2, ac0, beta, vx, d0, d1, d2)
+            if -mu > mmax and fj > 0.0:  # a fully damaged neighbour adds zero and sets no mu_max
+                mmax = -mu
+            # f_i = -m_i m_j Pi grad_i W = rho0^2 V_i Pi (V_j dW/dr / r) X_ij
+            c = pi * fj * T[g, DWR]
+            q0 += c * X0
+            q1 += c * X1
+            q2 += c * X2
+    return q0, q1, q2, mmax
+
+
+@nb.njit(cache=True, inline="always", fastmath=FASTMATH)
+def _hourglass_row(nbr, code, geo, T, F9, u, omega, k0, k1, images, ui0, ui1, ui2, e0, e1, e2, s0, s1, s2):
+    """sum_k t_ij (S u_j - u_i - 1/2 S H_j S X_ij) and sum_k t_ij X_ij, t_ij = kw_ij (1 - w_j), over entries k0..k1
+    of a row (added to e and s)."""
+    for k in range(k0, k1):
+        j = nbr[k]
+        g = geo[k]
+        sy = 1.0
+        sz = 1.0
+        if images:
+            sy, sz = _signs(code[k])
+        X0 = T[g, DX]
+        X1 = T[g, DX + 1]
+        X2 = T[g, DX + 2]
+        t = T[g, KW] * (1.0 - omega[j])  # zero for a fully damaged neighbour: no branch needed
+        d0, d1, d2 = _hourglass_term(F9, u, j, X0, X1, X2, sy, sz, ui0, ui1, ui2)
+        e0 += t * d0
+        e1 += t * d1
+        e2 += t * d2
+        s0 += t * X0
+        s1 += t * X1
+        s2 += t * X2
+    return e0, e1, e2, s0, s1, s2
+
+
+@nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
+def _stabilisation_forces(pairs, V, F9, u, x, v, omega, sp, f_v, f_h, mu_max):
     indptr = pairs.indptr  # one attribute per statement (see deformation_gradient)
     isplit = pairs.isplit
     nbr = pairs.nbr
     code = pairs.code
-    w = pairs.w
-    b = pairs.b
-    n = indptr.shape[0] - 1
-    for i in nb.prange(n):
-        a0, a1, a2 = _matvec(Q, i, b[i, 0], b[i, 1], b[i, 2])  # the Q_i b_i term
-        for k in range(indptr[i], isplit[i]):
-            q0, q1, q2 = _matvec(Q, nbr[k], w[k, 0], w[k, 1], w[k, 2])
-            a0 += q0
-            a1 += q1
-            a2 += q2
-        for k in range(isplit[i], indptr[i + 1]):
-            sy, sz = _signs(code[k])
-            q0, q1, q2 = _matvec(Q, nbr[k], w[k, 0], sy * w[k, 1], sz * w[k, 2])
-            a0 += q0
-            a1 += sy * q1
-            a2 += sz * q2
-        vi = V[i]
-        f[i, 0] = vi * a0
-        f[i, 1] = vi * a1
-        f[i, 2] = vi * a2
-
-
-@nb.njit(cache=True, parallel=True)
-def stabilisation_weights(pairs, V, kp, kw, dwr):
-    """Per-entry weights of the stabilisation terms: kw = V_j W_ij / |X_ij|^2 and dwr = V_j (dW/dr)(r) / r."""
-    indptr = pairs.indptr  # one attribute per statement (see deformation_gradient)
-    nbr = pairs.nbr
-    dX = pairs.dX
-    kind = kp.kind
-    dim = kp.dim
-    h = kp.h
-    n = indptr.shape[0] - 1
-    for i in nb.prange(n):
-        for k in range(indptr[i], indptr[i + 1]):
-            r2 = dX[k, 0] ** 2 + dX[k, 1] ** 2 + dX[k, 2] ** 2
-            r = np.sqrt(r2)
-            wv, dw = w_and_dwdr(kind, dim, r, h)
-            kw[k] = V[nbr[k]] * wv / r2
-            dwr[k] = V[nbr[k]] * dw / r
-
-
-@nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def stabilisation_forces(pairs, kw, dwr, V, F, u, x, v, omega, sp, f_v, f_h, mu_max):
-    """Monaghan artificial viscosity and hourglass control, faded by damage (one pass, gather form).
-
-    * Artificial viscosity (Monaghan 1992; Randles & Libersky 1996), with the reference kernel gradient
-      grad_i W_ij = dW/dr (X_i - X_j)/r and current pair vectors x_ij = x_i - x_j, v_ij = v_i - v_j: for
-      approaching pairs (v_ij . x_ij < 0), mu_ij = h v_ij . x_ij / (|x_ij|^2 + 0.01 h^2) and
-      Pi_ij = (-alpha c0 mu_ij + beta mu_ij^2) / rho0;  f^v_i = -sum_j m_i m_j Pi_ij grad_i W_ij (1 - w_i)(1 - w_j).
-    * Hourglass (zero-energy mode) control after Ganzenmueller (2015): the pair's displacement that the mean
-      linear field of its two particles does not predict, e_ij = (S u_j - u_i) - 1/2 (H_i + S H_j S) X_ij with
-      H = F - I and X_ij = X_j' - X_i, is penalised by f^h_i = hg M sum_j V_i V_j W_ij e_ij / |X_ij|^2
-      (1 - w_i)(1 - w_j). e_ij vanishes for every linear field (the patch test is kept) and e_ji = -e_ij, so the
-      pair forces cancel (momentum is kept).
-    The factor (1 - w_i)(1 - w_j), w the damage, makes both fade with damage: nothing carries load across a fully
-    damaged zone. ``mu_max[i]`` receives the largest |mu_ij| of particle i (for the time step). ``sp`` is the
-    :class:`StabParams` tuple (h, rho0, c0 = c_e, alpha, beta, hg, modulus = M).
-    """
-    indptr = pairs.indptr  # one attribute per statement (see deformation_gradient)
-    nbr = pairs.nbr
-    code = pairs.code
-    dX = pairs.dX
+    geo = pairs.geo
+    T = pairs.table
     h = sp.h
     rho0 = sp.rho0
-    c0 = sp.c0
-    av_alpha = sp.av_alpha
     av_beta = sp.av_beta
     hg = sp.hg
     modulus = sp.modulus
     n = indptr.shape[0] - 1
-    use_av = av_alpha > 0.0 or av_beta > 0.0
+    use_av = sp.av_alpha > 0.0 or av_beta > 0.0
     use_hg = hg > 0.0
-    rho2 = rho0 * rho0
+    h2 = 0.01 * h * h
+    ac0 = sp.av_alpha * sp.c0
     for i in nb.prange(n):
-        q0 = 0.0
+        q0 = 0.0  # sum_j rho0 Pi_ij (1 - w_j) dwr_ij X_ij
         q1 = 0.0
         q2 = 0.0
         e0 = 0.0  # sum_j t_ij (S u_j - u_i - 1/2 S H_j S X_ij), t_ij = kw_ij (1 - w_j)
@@ -218,52 +293,38 @@ def stabilisation_forces(pairs, kw, dwr, V, F, u, x, v, omega, sp, f_v, f_h, mu_
             ui0 = u[i, 0]
             ui1 = u[i, 1]
             ui2 = u[i, 2]
-            for k in range(indptr[i], indptr[i + 1]):
-                j = nbr[k]
-                fj = 1.0 - omega[j]
-                if fj <= 0.0:
-                    continue
-                sy, sz = _signs(code[k])
-                X0 = dX[k, 0]
-                X1 = dX[k, 1]
-                X2 = dX[k, 2]
-                if use_av:
-                    # x_ij = x_i - x_j' = -(X_ij + S x_j - x_i); v_ij = v_i - S v_j
-                    xi0 = -(X0 + x[j, 0] - x[i, 0])
-                    xi1 = -(X1 + sy * x[j, 1] - x[i, 1])
-                    xi2 = -(X2 + sz * x[j, 2] - x[i, 2])
-                    vx = (v[i, 0] - v[j, 0]) * xi0 + (v[i, 1] - sy * v[j, 1]) * xi1 + (v[i, 2] - sz * v[j, 2]) * xi2
-                    if vx < 0.0:
-                        mu = h * vx / (xi0 * xi0 + xi1 * xi1 + xi2 * xi2 + 0.01 * h * h)
-                        if -mu > mmax:
-                            mmax = -mu
-                        pi_ij = (-av_alpha * c0 * mu + av_beta * mu * mu) / rho0
-                        # f_i = -m_i m_j Pi grad_i W = rho0^2 V_i Pi (V_j dW/dr / r) X_ij
-                        c = rho2 * pi_ij * fj * dwr[k]
-                        q0 += c * X0
-                        q1 += c * X1
-                        q2 += c * X2
-                if use_hg:
-                    t = kw[k] * fj
-                    # (S H_j S) X_ij, H = F - I: (S H S)_ab = s_a s_b H_ab
-                    hx0 = (F[j, 0, 0] - 1.0) * X0 + sy * F[j, 0, 1] * X1 + sz * F[j, 0, 2] * X2
-                    hx1 = sy * F[j, 1, 0] * X0 + (F[j, 1, 1] - 1.0) * X1 + sy * sz * F[j, 1, 2] * X2
-                    hx2 = sz * F[j, 2, 0] * X0 + sy * sz * F[j, 2, 1] * X1 + (F[j, 2, 2] - 1.0) * X2
-                    e0 += t * (u[j, 0] - ui0 - 0.5 * hx0)
-                    e1 += t * (sy * u[j, 1] - ui1 - 0.5 * hx1)
-                    e2 += t * (sz * u[j, 2] - ui2 - 0.5 * hx2)
-                    s0 += t * X0
-                    s1 += t * X1
-                    s2 += t * X2
+            xi0 = x[i, 0]
+            xi1 = x[i, 1]
+            xi2 = x[i, 2]
+            vi0 = v[i, 0]
+            vi1 = v[i, 1]
+            vi2 = v[i, 2]
+            # two loops over the row, viscosity then hourglass: each keeps its accumulators in registers (one loop
+            # with both was measured slower: it spills on a 16-register core); the row is in L1 for the second.
+            # Each runs over the direct entries, then the images: called with images=False the sign logic folds
+            # away.
+            if use_av:
+                q0, q1, q2, mmax = _viscosity_row(nbr, code, geo, T, x, v, omega, indptr[i], isplit[i], False,
+                                                  xi0, xi1, xi2, vi0, vi1, vi2, h, h2, ac0, av_beta, 0.0, 0.0, 0.0,
+                                                  0.0)
+                q0, q1, q2, mmax = _viscosity_row(nbr, code, geo, T, x, v, omega, isplit[i], indptr[i + 1], True,
+                                                  xi0, xi1, xi2, vi0, vi1, vi2, h, h2, ac0, av_beta, q0, q1, q2,
+                                                  mmax)
+            if use_hg:
+                e0, e1, e2, s0, s1, s2 = _hourglass_row(nbr, code, geo, T, F9, u, omega, indptr[i], isplit[i], False,
+                                                        ui0, ui1, ui2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+                e0, e1, e2, s0, s1, s2 = _hourglass_row(nbr, code, geo, T, F9, u, omega, isplit[i], indptr[i + 1],
+                                                        True, ui0, ui1, ui2, e0, e1, e2, s0, s1, s2)
         vi = V[i]
-        f_v[i, 0] = vi * fi * q0
-        f_v[i, 1] = vi * fi * q1
-        f_v[i, 2] = vi * fi * q2
+        cv = vi * fi * rho0  # rho0^2 Pi_ij = rho0 (rho0 Pi_ij)
+        f_v[i, 0] = cv * q0
+        f_v[i, 1] = cv * q1
+        f_v[i, 2] = cv * q2
         if use_hg and fi > 0.0:
             c = hg * modulus * vi * fi
-            f_h[i, 0] = c * (e0 - 0.5 * ((F[i, 0, 0] - 1.0) * s0 + F[i, 0, 1] * s1 + F[i, 0, 2] * s2))
-            f_h[i, 1] = c * (e1 - 0.5 * (F[i, 1, 0] * s0 + (F[i, 1, 1] - 1.0) * s1 + F[i, 1, 2] * s2))
-            f_h[i, 2] = c * (e2 - 0.5 * (F[i, 2, 0] * s0 + F[i, 2, 1] * s1 + (F[i, 2, 2] - 1.0) * s2))
+            f_h[i, 0] = c * (e0 - 0.5 * ((F9[i, 0] - 1.0) * s0 + F9[i, 1] * s1 + F9[i, 2] * s2))
+            f_h[i, 1] = c * (e1 - 0.5 * (F9[i, 3] * s0 + (F9[i, 4] - 1.0) * s1 + F9[i, 5] * s2))
+            f_h[i, 2] = c * (e2 - 0.5 * (F9[i, 6] * s0 + F9[i, 7] * s1 + (F9[i, 8] - 1.0) * s2))
         else:
             f_h[i, 0] = 0.0
             f_h[i, 1] = 0.0
@@ -271,9 +332,34 @@ def stabilisation_forces(pairs, kw, dwr, V, F, u, x, v, omega, sp, f_v, f_h, mu_
         mu_max[i] = mmax
 
 
+def stabilisation_forces(pairs, V, F, u, x, v, omega, sp, f_v, f_h, mu_max):
+    """Monaghan artificial viscosity and hourglass control, faded by damage (one pass, gather form).
+
+    * Artificial viscosity (Monaghan 1992; Randles & Libersky 1996), with the reference kernel gradient
+      grad_i W_ij = dW/dr (X_i - X_j)/r and current pair vectors x_ij = x_i - x_j', v_ij = v_i - S v_j: for
+      approaching pairs (v_ij . x_ij < 0), mu_ij = h v_ij . x_ij / (|x_ij|^2 + 0.01 h^2) and
+      Pi_ij = (-alpha c0 mu_ij + beta mu_ij^2) / rho0;  f^v_i = -sum_j m_i m_j Pi_ij grad_i W_ij (1 - w_i)(1 - w_j).
+    * Hourglass (zero-energy mode) control after Ganzenmueller (2015): the pair's displacement that the mean
+      linear field of its two particles does not predict, e_ij = (S u_j - u_i) - 1/2 (H_i + S H_j S) X_ij with
+      H = F - I and X_ij = X_j' - X_i, is penalised by f^h_i = hg M sum_j V_i V_j W_ij e_ij / |X_ij|^2
+      (1 - w_i)(1 - w_j). e_ij vanishes for every linear field (the patch test is kept) and e_ji = -e_ij, so the
+      pair forces cancel (momentum is kept).
+    The factor (1 - w_i)(1 - w_j), w the damage, makes both fade with damage: nothing carries load across a fully
+    damaged zone. ``mu_max[i]`` receives the largest |mu_ij| of particle i over the pairs that interact (for the
+    time step). ``sp`` is the :class:`StabParams` tuple (h, rho0, c0 = c_e, alpha, beta, hg, modulus = M).
+    """
+    _stabilisation_forces(pairs, V, _rows9(F), u, x, v, omega, sp, f_v, f_h, mu_max)
+
+
 @nb.njit(cache=True, parallel=True)
-def divergence(indptr, nbr, code, w, Ainv, P, out):
+def divergence(pairs, P, out):
     """Corrected SPH divergence of a tensor field, (div P)_i = sum_j V_j (S P_j S - P_i) g_ij (tests, diagnostics)."""
+    indptr = pairs.indptr  # one attribute per statement (see deformation_gradient)
+    nbr = pairs.nbr
+    code = pairs.code
+    geo = pairs.geo
+    T = pairs.table
+    Ainv = pairs.Ainv
     n = indptr.shape[0] - 1
     for i in nb.prange(n):
         for a in range(3):
@@ -282,9 +368,10 @@ def divergence(indptr, nbr, code, w, Ainv, P, out):
             j = nbr[k]
             sy, sz = _signs(code[k])
             s = (1.0, sy, sz)
-            g = (Ainv[i, 0, 0] * w[k, 0] + Ainv[i, 1, 0] * w[k, 1] + Ainv[i, 2, 0] * w[k, 2],
-                 Ainv[i, 0, 1] * w[k, 0] + Ainv[i, 1, 1] * w[k, 1] + Ainv[i, 2, 1] * w[k, 2],
-                 Ainv[i, 0, 2] * w[k, 0] + Ainv[i, 1, 2] * w[k, 1] + Ainv[i, 2, 2] * w[k, 2])
+            w = (T[geo[k], W_GRAD], T[geo[k], W_GRAD + 1], T[geo[k], W_GRAD + 2])
+            g = (Ainv[i, 0, 0] * w[0] + Ainv[i, 1, 0] * w[1] + Ainv[i, 2, 0] * w[2],
+                 Ainv[i, 0, 1] * w[0] + Ainv[i, 1, 1] * w[1] + Ainv[i, 2, 1] * w[2],
+                 Ainv[i, 0, 2] * w[0] + Ainv[i, 1, 2] * w[1] + Ainv[i, 2, 2] * w[2])
             for a in range(3):
                 acc = 0.0
                 for c in range(3):
@@ -293,20 +380,18 @@ def divergence(indptr, nbr, code, w, Ainv, P, out):
 
 
 @nb.njit(cache=True, parallel=True)
-def xsph_velocity(pairs, V, v, omega, kp, eps, out):
+def xsph_velocity(pairs, v, omega, eps, out):
     """XSPH velocity (Monaghan 1989): v_i + eps sum_j V_j (S v_j - v_i) W_ij (1 - w_i)(1 - w_j).
 
     In this Total-Lagrangian scheme it moves the particle positions only; F still comes from eq. (3-10) with
     the particle velocities, so XSPH changes the displayed displacement and the pair separations that the
-    artificial viscosity sees, not the strain. ``kp`` is the :class:`KernelParams` tuple.
+    artificial viscosity sees, not the strain.
     """
     indptr = pairs.indptr  # one attribute per statement (see deformation_gradient)
     nbr = pairs.nbr
     code = pairs.code
-    dX = pairs.dX
-    kind = kp.kind
-    dim = kp.dim
-    h = kp.h
+    geo = pairs.geo
+    T = pairs.table
     n = indptr.shape[0] - 1
     for i in nb.prange(n):
         a0 = 0.0
@@ -316,9 +401,7 @@ def xsph_velocity(pairs, V, v, omega, kp, eps, out):
         for k in range(indptr[i], indptr[i + 1]):
             j = nbr[k]
             sy, sz = _signs(code[k])
-            r = np.sqrt(dX[k, 0] ** 2 + dX[k, 1] ** 2 + dX[k, 2] ** 2)
-            wv, _ = w_and_dwdr(kind, dim, r, h)
-            c = V[j] * wv * fi * (1.0 - omega[j])
+            c = T[geo[k], VW] * fi * (1.0 - omega[j])
             a0 += c * (v[j, 0] - v[i, 0])
             a1 += c * (sy * v[j, 1] - v[i, 1])
             a2 += c * (sz * v[j, 2] - v[i, 2])
@@ -328,14 +411,17 @@ def xsph_velocity(pairs, V, v, omega, kp, eps, out):
 
 
 @nb.njit(cache=True, parallel=True)
-def hourglass_stiffness_bound(indptr, kw):
-    """max_i sum_j V_j W_ij / |X_ij|^2 (= sum of ``kw``): 2 hg (M/rho0) times this bounds the largest eigenvalue
-    of the hourglass operator (Gershgorin), so 2 / sqrt of that bounds the stable step it allows."""
+def hourglass_stiffness_bound(pairs):
+    """max_i sum_j V_j W_ij / |X_ij|^2 (= sum of the entries' kw): 2 hg (M/rho0) times this bounds the largest
+    eigenvalue of the hourglass operator (Gershgorin), so 2 / sqrt of that bounds the stable step it allows."""
+    indptr = pairs.indptr  # one attribute per statement (see deformation_gradient)
+    geo = pairs.geo
+    T = pairs.table
     n = indptr.shape[0] - 1
     out = np.zeros(n)
     for i in nb.prange(n):
         s = 0.0
         for k in range(indptr[i], indptr[i + 1]):
-            s += kw[k]
+            s += T[geo[k], KW]
         out[i] = s
-    return out.max()
+    return out.max() if n else 0.0

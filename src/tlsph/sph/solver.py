@@ -72,15 +72,9 @@ class SPHModel:
         self._vx = np.zeros((n, 3))
         self._Q = np.zeros((n, 3, 3))
         self._dt_hourglass = np.inf
-        nb_ = self.nb
-        self.kw = np.zeros(0)
-        self.dwr = np.zeros(0)
-        if solver.hourglass > 0 or solver.av_alpha > 0 or solver.av_beta > 0:
-            self.kw = np.empty(nb_.n_pairs)
-            self.dwr = np.empty(nb_.n_pairs)
-            equations.stabilisation_weights(self.pairs, self.V, self.kernel, self.kw, self.dwr)
+        self._stabilised = solver.hourglass > 0 or solver.av_alpha > 0 or solver.av_beta > 0
         if solver.hourglass > 0:
-            bound = equations.hourglass_stiffness_bound(nb_.indptr, self.kw)
+            bound = equations.hourglass_stiffness_bound(self.pairs)
             self._dt_hourglass = 2.0 / np.sqrt(2.0 * solver.hourglass * material.M / material.density * bound)
 
     def boundary(self, ramp_time: float = 0.0) -> Boundary:
@@ -124,7 +118,7 @@ class SPHModel:
         nb_, s = self.nb, self.solver
         omega = ms["omega"]
         if s.xsph > 0:
-            equations.xsph_velocity(self.pairs, self.V, v, omega, self.kernel, s.xsph, self._vx)
+            equations.xsph_velocity(self.pairs, v, omega, s.xsph, self._vx)
             # XSPH smooths the free particles' motion only: the driven ones move exactly at +-v
             self._vx *= self.free
             self._vx += v * (1.0 - self.free)
@@ -142,9 +136,9 @@ class SPHModel:
         tick("corrected_stress")
         equations.stress_forces(self.pairs, self.V, self._Q, f[0])
         tick("stress_forces")
-        if self.kw.size:
-            equations.stabilisation_forces(self.pairs, self.kw, self.dwr, self.V, F, u, x, v, omega, self.stab,
-                                           f[1], f[2], ms["mu_max"])
+        if self._stabilised:
+            equations.stabilisation_forces(self.pairs, self.V, F, u, x, v, omega, self.stab, f[1], f[2],
+                                           ms["mu_max"])
         else:
             f[1][:] = 0.0
             f[2][:] = 0.0
@@ -182,40 +176,49 @@ class SPHModel:
 
     @property
     def info(self) -> dict[str, float | int | None]:
-        """What the benchmark reports of the model: bytes of the per-pair arrays (neighbour list and stabilisation
-        weights), image pair entries, h / dp, elements (None)."""
-        return {"pair_bytes": self.nb.nbytes + self.kw.nbytes + self.dwr.nbytes,
-                "image_pairs": self.nb.n_image_pairs, "lambda": self.h / self.dp, "elements": None}
+        """What the benchmark reports of the model: bytes of the neighbour list (per-entry arrays, row pointers
+        and the geometry table), its per-entry arrays by name, image pair entries, h / dp, elements (None)."""
+        nb_ = self.nb
+        return {"pair_bytes": nb_.nbytes,
+                "pair_arrays": {"nbr": nb_.nbr.itemsize, "code": nb_.code.itemsize, "geo": nb_.geo.itemsize},
+                "table_rows": int(nb_.table.shape[0]),
+                "image_pairs": nb_.n_image_pairs, "lambda": self.h / self.dp, "elements": None}
 
     def costs(self) -> dict[str, tuple[float, float]]:
         """(bytes, flops) of each kernel of one step, named as in the profile.
 
-        Bytes: the arrays a kernel streams, each read (and written) once per call; per-pair arrays of the neighbour
-        list (nbr int32 4 B, code int8 1 B, w 24 B, dX 24 B, kw 8 B, dwr 8 B) plus the per-particle arrays of the
-        particle itself. Data gathered from neighbours (u, Q, F, x, v, omega of particle j) is counted once, as if
-        it stayed in cache. Flops: additions and multiplications of the loop bodies (a fused multiply-add counts
-        2), per pair and per particle; approximate (+-30 %), e.g. the viscosity's approaching-pair branch is left
-        out.
+        Bytes: the arrays a kernel streams, each read (and written) once per call: per entry of the neighbour list
+        the neighbour index (4 B) and the geometry row (2 B; the sign code, 1 B, on image entries only), and the
+        per-particle arrays of the particle itself. The geometry table and the data gathered from neighbours (u, Q,
+        F, x, v, omega of particle j) are counted once, as if they stayed in cache. Flops: additions and
+        multiplications of the loop bodies (a fused multiply-add counts 2), per pair and per particle; approximate
+        (+-30 %).
         """
         n = float(self.n)
         nb_, s = self.nb, self.solver
         P = float(nb_.n_pairs)
         Pi = float(nb_.n_image_pairs)
+        per_entry = float(nb_.nbr.itemsize + nb_.geo.itemsize)
         av = s.av_alpha > 0 or s.av_beta > 0
         hg = s.hourglass > 0
         damage = self.material.law.code != 0
         c: dict[str, tuple[float, float]] = {}
-        c["copy x"] = (48 * n, 0.0)
-        # per pair: nbr, w (28 B; code on image entries only), 9 FMA; per particle: indptr, isplit, b, Ainv, u, F
-        c["deformation_gradient"] = (28 * P + Pi + 232 * n, 18 * P + 2 * Pi + 81 * n)
+        if s.xsph > 0:
+            c["xsph_velocity"] = (per_entry * P + Pi + 128 * n, 10 * P + 2 * Pi + 8 * n)
+        else:
+            c["copy x"] = (48 * n, 0.0)
+        # per pair: 9 FMA (+ 2 sign products on images); per particle: indptr, isplit, b, Ainv, u, F
+        c["deformation_gradient"] = (per_entry * P + Pi + 232 * n, 18 * P + 2 * Pi + 81 * n)
         # F read, eps_prev and sig read and written, U written, work read and written (+ kappa, omega with damage)
         c["update_tensor"] = ((464 + (32 if damage else 0)) * n, (70 + (130 if damage else 0)) * n)
         c["corrected_stress"] = (216 * n, 45 * n)  # sig, Ainv read, Q written; 9 x (3 mul + 2 add)
-        c["stress_forces"] = (28 * P + Pi + 144 * n, 18 * P + 4 * Pi + 24 * n)
-        if self.kw.size:
-            bp = 4 + 1 + 24 + (8 if hg else 0) + (8 if av else 0)
-            fp = 1 + (20 if av else 0) + (46 if hg else 0)
-            c["stabilisation_forces"] = (bp * P + 224 * n, fp * P + 40 * n)
+        # 9 FMA (+ 6 sign products on images) per pair; per particle indptr, isplit, b, V, Q read, f written
+        c["stress_forces"] = (per_entry * P + Pi + 152 * n, 18 * P + 6 * Pi + 24 * n)
+        if self._stabilised:
+            # viscosity about 40 (approaching pairs; 9 for the others), hourglass about 43 per pair; per particle:
+            # indptr, isplit, V, F, u, x, v, omega read, two forces and mu_max written
+            fp = (40 if av else 0) + (43 if hg else 0)
+            c["stabilisation_forces"] = (per_entry * P + Pi + 296 * n, fp * P + 8 * Pi + 40 * n)
         else:
             c["stabilisation_forces"] = (48 * n, 0.0)
         c["stable_dt"] = (8 * n if av else 0.0, n if av else 0.0)

@@ -1,0 +1,78 @@
+"""``tlsph bench``: the fixed benchmark suite, the cost of a time step, set-up and memory, against the hardware
+floor and LAMMPS; BENCHMARKS.md is rendered from its result (or its JSON).
+
+One module per job:
+
+* :mod:`tlsph.bench.machine`: machine facts (CPU, numba's target, load, memory) and the copy-bandwidth and dgemm
+  rates the floor is measured against;
+* :mod:`tlsph.bench.costs`: the floor of a step from the costs the model, the integrator and the history observer
+  state (``costs()``); pairs are directed neighbour entries;
+* :mod:`tlsph.bench.timing`: the time loop of :func:`tlsph.integrate.run` as a run takes it, the per-kernel
+  profiler, warm-up and numba's cache statistics;
+* :mod:`tlsph.bench.child`: the jobs, each in a fresh process (``python -m tlsph.bench --child JOB``);
+* :mod:`tlsph.bench.suite`: the cases and running the suite;
+* :mod:`tlsph.bench.lammps`: the LAMMPS smd/tlsph comparison (``benchmarks/lammps/``);
+* :mod:`tlsph.bench.table`, :mod:`tlsph.bench.render`: the terminal table and BENCHMARKS.md (one function per
+  section).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+from tlsph.bench.costs import add_floors, directed_pairs, step_costs
+from tlsph.bench.render import render_markdown
+from tlsph.bench.suite import (FULL_SUITE, LAMMPS_CASE, PROFILE_CASE, QUICK_SUITE, ROW_KEYS, SCHEMA, SOLUTION_RUN,
+                               BenchCase, RunCase, parse_threads, run_case, run_profile, run_solution, run_suite)
+from tlsph.bench.table import print_table, table_rows
+from tlsph.bench.timing import StepProfiler
+from tlsph.errors import InputError
+
+__all__ = ["FULL_SUITE", "LAMMPS_CASE", "PROFILE_CASE", "QUICK_SUITE", "ROW_KEYS", "SCHEMA", "SOLUTION_RUN",
+           "BenchCase", "RunCase", "StepProfiler", "add_floors", "directed_pairs", "main", "parse_threads",
+           "print_table", "render_markdown", "run_case", "run_profile", "run_solution", "run_suite", "step_costs",
+           "table_rows"]
+
+
+def _write_atomic(path: str | Path, text: str) -> None:
+    p = Path(path)
+    if p.parent and not p.parent.exists():
+        p.parent.mkdir(parents=True, exist_ok=True)
+    tmp = p.with_name(p.name + f".tmp-{os.getpid()}")
+    tmp.write_text(text)
+    tmp.replace(p)
+
+
+def _read_result(path: str) -> dict:
+    try:
+        result = json.loads(Path(path).read_text())
+        result["rows"]
+        result["meta"]
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise InputError("--from-json", path, f"must be a JSON file written by `tlsph bench --json` ({e})")
+    return result
+
+
+def main(quick: bool = False, json_path: str | None = None, threads: str | None = None,
+         markdown: str | None = None, from_json: str | None = None, thread_counts: str | None = None) -> int:
+    """``tlsph bench``: run the suite (or read ``from_json``), print the table, write JSON and/or Markdown.
+    ``thread_counts`` (``--thread-counts N[,M]``; ``threads`` is its older name) the numba thread counts."""
+    counts = thread_counts if thread_counts is not None else threads
+    if from_json is not None:
+        result = _read_result(from_json)
+        result["meta"].setdefault("json", str(from_json))
+    else:
+        for opt, p in (("--json", json_path), ("--markdown", markdown)):
+            if p is not None and Path(p).is_dir():
+                raise InputError(opt, p, "is a folder; give a file name")
+        result = run_suite(quick=quick, threads=parse_threads(counts))
+        if json_path is not None:
+            result["meta"]["json"] = str(json_path)
+    print_table(result)
+    if json_path is not None and from_json is None:
+        _write_atomic(json_path, json.dumps(result, indent=1) + "\n")
+    if markdown is not None:
+        _write_atomic(markdown, render_markdown(result))
+    return 1 if any("error" in r for r in result["rows"]) else 0

@@ -1,0 +1,90 @@
+"""The rows of a ``tlsph bench`` result as a table: number formatting, the columns, the terminal table (rich on a
+terminal, aligned text otherwise) and the one-line LAMMPS summary. BENCHMARKS.md uses the same rows
+(:mod:`tlsph.bench.render`)."""
+
+from __future__ import annotations
+
+import math
+import sys
+from typing import Any
+
+from rich.console import Console
+from rich.table import Table
+
+
+def fmt(v: Any, key: str = "") -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return str(v)
+    if isinstance(v, int):
+        return f"{v:,}" if abs(v) >= 10000 else str(v)
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            return str(v)
+        if key in ("particle_steps_per_s", "flops_per_step", "bytes_per_step"):
+            return f"{v:.3g}"
+        if key == "others_cores":
+            return f"{v:.2f}"
+        if abs(v) >= 1000:
+            return f"{v:,.0f}"
+        if abs(v) >= 100:
+            return f"{v:.0f}"
+        if abs(v) >= 10:
+            return f"{v:.1f}"
+        if abs(v) >= 0.01:
+            return f"{v:.3f}"
+        return f"{v:.2e}"
+    return str(v)
+
+
+TABLE_COLUMNS = (
+    ("case", "case"), ("method", "method"), ("dimension", "dim"), ("particles", "particles"), ("n_free", "free"),
+    ("n_driven", "driven"), ("n_ghost", "ghost"), ("pairs", "pairs"), ("threads", "thr"), ("steps", "steps"),
+    ("setup_s", "setup s"), ("jit_s", "jit s"), ("loop_s_median", "loop s med"), ("loop_s_min", "min"),
+    ("loop_s_max", "max"), ("particle_steps_per_s", "particle-steps/s"), ("ns_per_pair_step", "ns/pair-step"),
+    ("peak_rss_mb", "peak RSS MB"), ("bytes_per_pair", "B/pair"), ("others_cores", "others"),
+)
+
+
+def table_rows(result: dict) -> tuple[list[str], list[list[str]]]:
+    head = [h for _, h in TABLE_COLUMNS]
+    body = []
+    for r in result["rows"]:
+        if "error" in r:
+            body.append([r.get("case", "?")] + ["-"] * 7 + [str(r.get("threads")), str(r.get("steps"))]
+                        + [f"error: {r['error']}"] + ["-"] * (len(head) - 11))
+        else:
+            body.append([fmt(r.get(k), k) for k, _ in TABLE_COLUMNS])
+    return head, body
+
+
+def lammps_line(lam: dict) -> str:
+    if lam.get("status") != "measured":
+        return f"LAMMPS: {lam.get('status', 'not measured')}: {lam.get('reason', '')}"
+    parts = [f"LAMMPS smd/tlsph, 1 MPI rank: {lam['particle_steps_per_s']:.3g} particle-steps/s "
+             f"({lam['atoms']} atoms, {lam['steps']} steps)"]
+    for t, v in sorted(lam.get("tlsph", {}).items()):
+        parts.append(f"tlsph {t} thread(s): {v['particle_steps_per_s']:.3g} (ratio {v['ratio']:.2f})")
+    return "; ".join(parts)
+
+
+def print_table(result: dict, file=None) -> None:
+    file = file or sys.stdout
+    head, body = table_rows(result)
+    if file.isatty():
+        t = Table(title="tlsph bench" + (" (quick)" if result["meta"].get("quick") else ""))
+        for i, h in enumerate(head):
+            t.add_column(h, justify="left" if i < 2 else "right")
+        for row in body:
+            t.add_row(*row)
+        Console(file=file).print(t)
+    else:
+        widths = [max(len(h), *(len(r[i]) for r in body)) if body else len(h) for i, h in enumerate(head)]
+        print("  ".join(h.ljust(w) if i < 2 else h.rjust(w) for i, (h, w) in enumerate(zip(head, widths))), file=file)
+        for row in body:
+            print("  ".join(c.ljust(w) if i < 2 else c.rjust(w) for i, (c, w) in enumerate(zip(row, widths))),
+                  file=file)
+    lam = result.get("lammps")
+    if isinstance(lam, dict):
+        print(lammps_line(lam), file=file)

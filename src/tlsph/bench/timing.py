@@ -1,0 +1,136 @@
+"""How ``tlsph bench`` times a run: the time loop of :func:`tlsph.integrate.run` itself, as
+:func:`tlsph.runner.simulate` calls it (the run's observers: history every step with its measures), optionally
+with :class:`StepProfiler` as the integrator's timer hook; fresh states between repeats; the first call of every
+compiled kernel (warm-up) and numba's cache statistics.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+import time
+
+import numba
+import numpy as np
+
+from tlsph import integrate, runner
+from tlsph.config import load_config
+from tlsph.integrate import Schedule
+from tlsph.observers import History
+
+ELASTIC = {"material.model": "elastic"}
+
+
+class StepProfiler:
+    """The benchmark's timer: installed as the integrator's timer hook (``integ.timer``), it is called after each
+    kernel of a step (the model's, the integrator's) and after each observer, with its name, and books the wall time
+    since the previous call to that name. A step starts at its ``stable_dt`` call; the interpreter between two calls
+    is counted with the call that ends the interval, so the parts of a step add up to the step."""
+
+    name = "profiler"
+
+    def __init__(self):
+        self.steps: list[dict[str, float]] = []
+        self._last = time.perf_counter()
+
+    def start(self) -> None:
+        self._last = time.perf_counter()
+
+    def __call__(self, name: str) -> None:
+        now = time.perf_counter()
+        if name == "stable_dt" or not self.steps:
+            self.steps.append({})
+        cur = self.steps[-1]
+        cur[name] = cur.get(name, 0.0) + (now - self._last)
+        self._last = now
+
+    def complete_steps(self) -> list[dict[str, float]]:
+        """The steps taken in full (the run's last look, a kick without a step, is left out)."""
+        return [st for st in self.steps if "_works" in st]
+
+
+def bench_schedule(sim, steps: int) -> Schedule:
+    """The run's own schedule without output times or end, stopped after ``steps`` steps."""
+    return dataclasses.replace(sim.problem.schedule, end=math.inf, outputs=(), max_steps=steps)
+
+
+def _run(sim, schedule: Schedule, profiler: StepProfiler | None = None) -> tuple[float, integrate.RunInfo]:
+    sim.integ.timer = profiler
+    if profiler is not None:
+        profiler.start()
+    t0 = time.perf_counter()
+    info = integrate.run(sim.integ, sim.state, schedule, sim.observers)
+    loop_s = time.perf_counter() - t0
+    sim.integ.timer = None
+    if info.status != "complete":
+        raise RuntimeError(f"benchmark run {info.status}: {info.error}")
+    return loop_s, info
+
+
+def timed_loop(sim, steps: int, profiler: StepProfiler | None = None) -> tuple[float, int]:
+    """Integrate ``steps`` steps from the simulation's state as :func:`tlsph.runner.simulate` does (the run's
+    observers: history every step with its measures), optionally with ``profiler`` as the timer hook;
+    (loop seconds, steps taken)."""
+    loop_s, info = _run(sim, bench_schedule(sim, steps), profiler)
+    return loop_s, info.steps
+
+
+def timed_run(sim) -> tuple[float, int]:
+    """The whole run, to the end of the run's own schedule with its output times: the time loop of
+    :func:`tlsph.runner.simulate` (what ``tlsph run`` takes after the set-up); (loop seconds, steps taken)."""
+    loop_s, info = _run(sim, sim.problem.schedule)
+    return loop_s, info.steps
+
+
+def fresh(sim) -> None:
+    """A new initial state and fresh observers for the next repeat (the model is reused: it holds no state)."""
+    sim.state = sim.integ.init()
+    sim.observers = runner.observers_for(sim.problem, sim.model)
+
+
+def history_cost(sim, calls: int = 10) -> float:
+    """Median time of one history row (energies, momentum, the axis profile and its measures) on the last state."""
+    hist = next(o for o in sim.observers if isinstance(o, History))
+    ev = integrate.Event(None, True)
+    ts = []
+    for _ in range(calls):
+        t0 = time.perf_counter()
+        hist.observe(sim.integ, sim.state, ev)
+        ts.append(time.perf_counter() - t0)
+    return float(np.median(ts))
+
+
+def _tiny_overrides(method: str, dim: int) -> tuple[str, dict]:
+    if method == "fe":
+        return "fe-201", {**ELASTIC, "geometry.n_x": 10}
+    if dim == 1:
+        return "sph-1d-201", {**ELASTIC, "geometry.n_x": 11}
+    return f"sph-{dim}d-101", {**ELASTIC, "geometry.n_x": 11, "geometry.n_t": 3}
+
+
+def warm_up(method: str, dim: int) -> float:
+    """Build a tiny model of this method and dimension and integrate 3 steps: every kernel of a run is called.
+    Returns the wall time (the modules are imported already: compilation or cache loading, and the tiny run)."""
+    spec, ov = _tiny_overrides(method, dim)
+    cfg = load_config(spec, ov)
+    t0 = time.perf_counter()
+    timed_loop(runner.start(cfg), 3)
+    return time.perf_counter() - t0
+
+
+def cache_stats() -> tuple[int, int]:
+    """numba on-disk cache hits and misses (compilations) of the compiled functions of tlsph's modules loaded in
+    this process."""
+    hits = misses = 0
+    seen: set[int] = set()
+    for name, mod in list(sys.modules.items()):
+        if not (name == "tlsph" or name.startswith("tlsph.")) or mod is None:
+            continue
+        for obj in vars(mod).values():
+            if isinstance(obj, numba.core.registry.CPUDispatcher) and id(obj) not in seen:
+                seen.add(id(obj))
+                st = obj.stats
+                hits += sum(st.cache_hits.values())
+                misses += sum(st.cache_misses.values())
+    return hits, misses
