@@ -7,7 +7,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.tlsph-installed
 PYTEST_ARGS ?=
 
-.PHONY: setup test test-slow test-all reproduce reproduce-quick bench mutate clean
+.PHONY: setup test test-slow test-all reproduce reproduce-quick bench mutate chromium clean
 
 setup: $(STAMP)
 
@@ -44,6 +44,13 @@ MUTATE_MODULES ?=
 mutate: setup
 	$(PY) -m pip install --quiet -e '.[test,mutate]'
 	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(PY) scripts/mutate.py $(MUTATE_MODULES)
+
+# Chromium from the distribution's packages, for the browser test of the report page (tests/test_report_page.py,
+# skipped without it outside CI); nothing to do when it is on PATH. apt-get needs root (or sudo).
+chromium:
+	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || { \
+	  SUDO=$$( [ "$$(id -u)" -eq 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && $$SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; }
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache

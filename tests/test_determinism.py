@@ -60,6 +60,8 @@ def _h5(path: Path) -> dict:
             for k, v in obj.attrs.items():
                 if name == "summary" and k == "json":
                     v = json.dumps(_no_wall(json.loads(v)), sort_keys=True)
+                elif name == "summary" and k.endswith("_s"):
+                    continue  # the summary's wall times as attributes (the summary as a group, for HDFView)
                 out[f"{name}@{k}"] = v
 
         visit("/", f)

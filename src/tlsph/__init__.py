@@ -8,6 +8,9 @@ The package imports nothing heavy at start-up; the API is reached lazily:
 
     import tlsph
     res = tlsph.run("sph-1d-201", {"material.model": "elastic"}, out="runs/demo")
+    res                                    # a line; in a notebook a table and a small profile plot
+    res.to_dataframe("history")            # pandas DataFrames of the history and (default) the profiles
+    res = tlsph.load_result("runs/demo")   # a folder read back (2D/3D: particle snapshots read lazily)
     cfg = tlsph.load_config("fe-101")
     sw = tlsph.run_sweep("examples/sweep-h-dp.toml", workers=2)   # a sweep (docs/studies.md)
     df = tlsph.load_catalogue(sw.out)                             # its catalogue, a pandas DataFrame
@@ -22,6 +25,7 @@ _LAZY = {
     "make_config": ("tlsph.config", "make_config"),
     "derive": ("tlsph.config", "derive"),
     "load_result": ("tlsph.results", "load_result"),
+    "Result": ("tlsph.results", "Result"),
     "Bar": ("tlsph.analytic", "Bar"),
     "RunSpec": ("tlsph.study", "RunSpec"),
     "run_specs": ("tlsph.study", "run_specs"),
@@ -42,3 +46,8 @@ def __getattr__(name):
 
 
 __all__ = list(_LAZY) + ["__version__"]
+
+
+def __dir__():
+    # the lazy API is not in the module's namespace until first used: list it (tab completion, dir(tlsph))
+    return sorted(set(__all__) | {n for n in globals() if n.startswith("__") and n.endswith("__")})

@@ -1,18 +1,27 @@
-"""The ``tlsph`` command: ``cases``, ``show``, ``run``, ``reproduce``, ``calibrate``, ``bench``, ``sensitivity``.
+"""The ``tlsph`` command: ``cases``, ``show``, ``run``, ``view``, ``compare``, ``reproduce``, ``calibrate``, ``bench``,
+``sensitivity``, ``sweep``, ``catalogue`` (also ``python -m tlsph``).
 
 Bad input (a config key, a value, a file, a case, an output folder) prints one message naming the key, the value
 and what is allowed, and exits with status 2, never with a traceback. Commands that run no solver import no
 solver code (they answer in well under 2 s).
+
+The long commands (:data:`LONG_COMMANDS`) take ``--threads`` (also before the command), ``--quiet`` and
+``--verbose``: one switch (:mod:`tlsph.log`) for their progress and log lines.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import signal
 import sys
+import textwrap
+import time
 from pathlib import Path
 
+from tlsph import __version__
+from tlsph import log
 from tlsph.errors import InputError, InputErrors, Interrupted, StudyError, WriteError
 
 EXIT_INPUT = 2
@@ -27,32 +36,64 @@ EXIT_CODES = """exit status:
   143  stopped by SIGTERM: as Ctrl-C"""
 
 
+LONG_COMMANDS = ("run", "reproduce", "calibrate", "sensitivity", "sweep", "bench")
+"""The commands that run solvers: they take --threads after the command too, --quiet and --verbose."""
+THREADS_HELP = "numba threads (default: one for a small run, else all cores)"
+
+
 def _err(msg: str) -> None:
     print(f"tlsph: error: {msg}", file=sys.stderr)
+
+
+class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Keeps the epilog's layout (the exit codes) and appends each option's default to its help, unless there is
+    none worth saying (None, False, an empty list) or the help already says it."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        d = action.default
+        if (not action.option_strings or "default" in text or d is None or d is False or d is argparse.SUPPRESS
+                or d == []):
+            return text
+        return f"{text} (default: %(default)s)"
+
+    def _split_lines(self, text, width):
+        # argparse's own, without breaking at hyphens: file names (docs/sph-sensitivity.md) and options stay whole
+        return textwrap.wrap(self._whitespace_matcher.sub(" ", text).strip(), width, break_on_hyphens=False)
+
+
+def _long_options(s: argparse.ArgumentParser) -> None:
+    """--threads, --quiet and --verbose of a long command. --threads after the command means what it means before
+    it (SUPPRESS: given only before the command, the value set there stays)."""
+    s.add_argument("--threads", type=int, default=argparse.SUPPRESS, metavar="N", help=THREADS_HELP)
+    talk = s.add_mutually_exclusive_group()
+    talk.add_argument("--quiet", action="store_true", help="print only errors and the final result")
+    talk.add_argument("--verbose", action="store_true", help="also print per-run detail")
 
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="tlsph",
         description="Total-Lagrangian SPH and explicit FE for strain-softening bars (units: mm, tonne, s, N, MPa, mJ).",
-        epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=EXIT_CODES, formatter_class=_HelpFormatter,
     )
-    p.add_argument("--threads", type=int, default=None, help="numba threads (default: all cores)")
+    p.add_argument("--version", action="version", version=f"tlsph {__version__}")
+    p.add_argument("--threads", type=int, default=None, metavar="N", help=THREADS_HELP)
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     c = sub.add_parser("cases", help="list the built-in cases")
     c.add_argument("--markdown", action="store_true", help="print docs/cases.md")
     c.add_argument("--group", default=None, help="only this group (fe, nl-fe, sph, exp1, exp2, exp3)")
 
-    for name, helptext in (("show", "print the resolved config of a case or TOML file"),
+    for name, helptext in (("show", "print the resolved config of a case, a TOML file or a run folder (with "
+                                    "its summary), as TOML with each key's unit and meaning"),
                            ("run", "run a case or TOML file and write its result folder")):
         s = sub.add_parser(name, help=helptext)
-        s.add_argument("spec", metavar="CASE|FILE.toml")
+        s.add_argument("spec", metavar="CASE|FILE.toml|RUN_DIR" if name == "show" else "CASE|FILE.toml")
         s.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                        help="override a config key, e.g. --set load.velocity=7e4 (repeatable)")
         if name == "run":
             s.add_argument("--out", default=None, help="output folder (default runs/<case>)")
-            s.add_argument("--quiet", action="store_true", help="no progress output")
             s.add_argument("--resume", action="store_true",
                            help="continue the folder's checkpoint.h5 (same physics and code; [output] keys may "
                            "change, e.g. --set output.end_time=3 extends a finished run)")
@@ -61,12 +102,14 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--out", default="runs", help="output root (default runs/)")
     r.add_argument("--quick", action="store_true", help="1D twins and the FE study only (under 2 minutes)")
     r.add_argument("--jobs", type=int, default=1, help="runs in parallel (default 1)")
+    r.add_argument("--format", dest="fig_format", choices=("png", "pdf", "svg"), default="png",
+                   help="figures as PNG (default), or also as PDF or SVG beside each PNG")
 
     b = sub.add_parser("bench", help="the fixed benchmark suite (BENCHMARKS.md)")
     b.add_argument("--quick", action="store_true", help="a reduced suite (under 3 minutes)")
     b.add_argument("--json", default=None, metavar="FILE", help="also write the rows as JSON")
-    b.add_argument("--threads", dest="bench_threads", default=None, metavar="N[,M]",
-                   help="thread counts to run (default 1,2)")
+    b.add_argument("--thread-counts", dest="bench_threads", default=None, metavar="N[,M]",
+                   help="the thread counts the suite runs each case with (default 1,2)")
     b.add_argument("--markdown", default=None, metavar="FILE", help="also write the report (BENCHMARKS.md)")
     b.add_argument("--from-json", dest="from_json", default=None, metavar="FILE",
                    help="render the table (and --markdown) from a --json file instead of running the suite")
@@ -93,7 +136,9 @@ def _parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("sensitivity", help="the SPH sensitivity study (docs/sph-sensitivity.md)")
     s.add_argument("--out", default="runs/sensitivity", help="run folder root")
-    s.add_argument("--doc", default="docs/sph-sensitivity.md", help="Markdown file to write")
+    s.add_argument("--doc", default=None, metavar="FILE.md",
+                   help="Markdown file to write (default: <out>/sph-sensitivity.md; the shipped file is "
+                   "regenerated with --doc docs/sph-sensitivity.md)")
     s.add_argument("--quick", action="store_true", help="1D only")
 
     w = sub.add_parser("sweep", help="run a sweep file: a base config over varied keys, on a Dask cluster or "
@@ -107,7 +152,6 @@ def _parser() -> argparse.ArgumentParser:
                    help="numba threads of each run (default 1 on a cluster; --threads, else automatic, in this "
                    "process)")
     w.add_argument("--out", default=None, help="sweep folder (default runs/sweeps/<name or file stem>)")
-    w.add_argument("--quiet", action="store_true", help="no progress output")
 
     g = sub.add_parser("catalogue", help="print (or write as CSV) the catalogue of a sweep folder")
     g.add_argument("dir", metavar="DIR", help="a sweep folder (or its catalogue.parquet)")
@@ -117,6 +161,29 @@ def _parser() -> argparse.ArgumentParser:
                    help="every column as CSV, to stdout or to FILE")
     g.add_argument("--columns", default=None, metavar="A,B,...",
                    help="the columns of the table (default: the varied keys, status, the figure keys, wall_s)")
+
+    fields = "omega, eps, sigma or u"
+    v = sub.add_parser("view", help="plot a run folder: a field along the bar at the output times, the energy "
+                       "history, the particles (2D/3D)")
+    v.add_argument("run_dir", metavar="RUN_DIR", help="a run folder (written by `tlsph run`)")
+    v.add_argument("--field", default="omega", help=fields)
+    v.add_argument("--time", type=float, default=None, metavar="T",
+                   help="only this output time [L/c_e] (default: every output time; particles at the report time)")
+    v.add_argument("--out", default=None, metavar="F.png", help="the figure, .png, .pdf or .svg (default: "
+                   "RUN_DIR/view-<field>.png)")
+    m = sub.add_parser("compare", help="overlay a field along the bar of several run folders, with the exact "
+                       "solution where it applies")
+    m.add_argument("run_dirs", nargs="+", metavar="RUN_DIR", help="run folders (written by `tlsph run`)")
+    m.add_argument("--field", default="omega", help=fields)
+    m.add_argument("--time", type=float, default=None, metavar="T",
+                   help="the output time [L/c_e] (default: the first run's report time)")
+    m.add_argument("--out", default=None, metavar="F.png",
+                   help="the figure, .png, .pdf or .svg (default: compare-<field>.png here)")
+
+    for name in LONG_COMMANDS:
+        _long_options(sub.choices[name])
+    for s in sub.choices.values():  # defaults in every command's --help
+        s.formatter_class = _HelpFormatter
     return p
 
 
@@ -127,6 +194,8 @@ def main(argv: list[str] | None = None) -> int:
         os.environ.setdefault(var, "1")
 
     args = _parser().parse_args(argv)
+    prev_level = log.set_level(log.QUIET if getattr(args, "quiet", False)
+                               else log.VERBOSE if getattr(args, "verbose", False) else log.NORMAL)
     prev_term = _terminate_as_interrupt()
     try:
         if args.threads is not None:
@@ -135,7 +204,14 @@ def main(argv: list[str] | None = None) -> int:
             from tlsph._numba import request_threads
 
             request_threads(args.threads)  # wins over the one-thread choice for small runs (runner.threads)
-        return _dispatch(args)
+        if args.command not in LONG_COMMANDS or args.command == "run":  # run says what it prints itself
+            return _dispatch(args)
+        t0 = time.time()
+        _say_options(args)
+        with log.quiet_stderr():  # the study modules print their progress to stderr themselves
+            rc = _dispatch(args)
+        _after_study(args, rc, t0)
+        return rc
     except InputErrors as e:
         for one in e.errors:
             _err(str(one))
@@ -157,6 +233,7 @@ def main(argv: list[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     finally:
+        log.set_level(prev_level)
         if prev_term is not None:
             signal.signal(signal.SIGTERM, prev_term)
 
@@ -186,12 +263,12 @@ def _dispatch(args) -> int:
     if args.command == "reproduce":
         from tlsph.reproduce import main as rep
 
-        return rep(out=args.out, quick=args.quick, jobs=args.jobs)
+        return rep(out=args.out, quick=args.quick, jobs=args.jobs, fig_format=args.fig_format)
     if args.command == "bench":
         from tlsph.bench import main as bench
 
-        return bench(quick=args.quick, json_path=args.json, threads=args.bench_threads, markdown=args.markdown,
-                     from_json=args.from_json)
+        return bench(quick=args.quick, json_path=args.json, threads=_thread_counts(args.bench_threads),
+                     markdown=args.markdown, from_json=args.from_json)
     if args.command == "calibrate":
         from tlsph.calibrate_cli import main as cal
 
@@ -199,12 +276,87 @@ def _dispatch(args) -> int:
     if args.command == "sensitivity":
         from tlsph.sensitivity import main as sens
 
-        return sens(out=args.out, doc=args.doc, quick=args.quick)
+        doc = args.doc if args.doc is not None else str(Path(args.out) / "sph-sensitivity.md")  # not over docs/
+        return sens(out=args.out, doc=doc, quick=args.quick)
     if args.command == "sweep":
         return _cmd_sweep(args)
     if args.command == "catalogue":
         return _cmd_catalogue(args)
+    if args.command in ("view", "compare"):
+        return _cmd_view(args)
     raise AssertionError(args.command)
+
+
+def _thread_counts(text: str | None) -> str | None:
+    """bench's --thread-counts checked here, so that the message names the option as the user typed it."""
+    if text is None:
+        return None
+    try:
+        counts = [int(t) for t in text.split(",") if t.strip()]
+    except ValueError:
+        counts = []
+    if not counts or any(n < 1 for n in counts):
+        raise InputError("--thread-counts", text, "must be positive integers separated by commas, e.g. 1,2")
+    return ",".join(map(str, counts))
+
+
+def _threads_text(args) -> str:
+    return str(args.threads) if args.threads is not None else "automatic (one for a small run, else all cores)"
+
+
+def _say_options(args) -> None:
+    """--verbose: what a long command is about to do."""
+    out = getattr(args, "out", None)
+    log.detail(f"tlsph {args.command}: numba threads {_threads_text(args)}"
+               + (f"; output under {out}" if out is not None else ""))
+
+
+def _run_line(folder, summary: dict) -> str:
+    """One line of per-run detail: the folder, its status and its key numbers."""
+    def num(key: str, unit: str = "") -> str:
+        v = summary.get(key)
+        return f"{key} {v:.4g}{unit}" if isinstance(v, (int, float)) and not isinstance(v, bool) else f"{key} -"
+
+    wall = summary.get("wall_s")
+    took = f" in {wall:.3g} s" if isinstance(wall, (int, float)) else ""
+    return (f"{folder}: {summary.get('status', '?')}, {summary.get('steps', '?')} steps{took}; "
+            f"{num('peak_damage')}, {num('width_half', ' mm')}, {num('energy_error')}")
+
+
+def _after_study(args, rc: int, t0: float) -> None:
+    """The final result line of reproduce, and --verbose's per-run detail: one line for each run folder the
+    command wrote (summary.json newer than its start; reused runs are not listed)."""
+    out = getattr(args, "out", None)
+    if args.command == "reproduce":
+        from tlsph.paper import REPORT_DIR
+
+        print(f"reproduce: {'complete' if rc == 0 else 'runs incomplete, see the report'}: "
+              f"{Path(out) / REPORT_DIR / 'report.md'}")
+    if log.level() < log.VERBOSE or out is None or args.command == "sweep":  # sweep lists its manifest itself
+        return
+    for f in sorted(Path(out).rglob("summary.json")):
+        try:
+            if f.stat().st_mtime < t0 - 1:
+                continue
+            summary = json.loads(f.read_text())
+        except (OSError, ValueError):
+            continue
+        log.detail(_run_line(f.parent, summary))
+
+
+def _cmd_view(args) -> int:
+    from tlsph import view
+
+    if args.command == "view":
+        res = view.load_run(args.run_dir)
+        fig = view.view_figure(res, args.field, args.time)
+        out = args.out if args.out is not None else view.default_view_path(res, args.field)
+    else:
+        runs = [view.load_run(d) for d in args.run_dirs]
+        fig = view.compare_figure(runs, args.field, args.time)
+        out = args.out if args.out is not None else f"compare-{args.field}.png"
+    print(view.save(fig, out))
+    return 0
 
 
 def _cmd_cases(args) -> int:
@@ -233,37 +385,26 @@ def _velocity_block(cfg, d) -> list[str]:
 
 
 def _cmd_show(args) -> int:
-    from tlsph.config import derive, load_config
+    from tlsph.show import run_folder, run_text, spec_text
 
-    cfg = load_config(args.spec, args.overrides)
-    d = derive(cfg)
-    sph = cfg.solver.method == "sph"
-    print(f"# case: {cfg.case or '-'}  ({cfg.description or 'no description'})")
-    print(f"# units: mm, tonne, s, N, MPa, mJ; output times in L/c_e; config hash {cfg.hash}")
-    print(cfg.to_toml().rstrip())
-    print()
-    print("# derived")
-    print(f"# L = {d.L:g} mm (half length), dp = {d.dp:.6g} mm" + (
-        f", h = {d.h:.6g} mm, lambda = h/dp = {d.lam:.6g}, driven layers = {d.n_driven_layers} "
-        f"({d.n_driven_layers * d.dp:.4g} mm = {d.n_driven_layers * d.dp / d.h:.3g} h each)"
-        if sph else " (element length)"))
-    steps = f"at least {cfg.output.end_time * d.t_c / d.dt_max:.0f} steps"
-    if sph:
-        print(f"# time step at most cfl * h / c_e = {d.dt_max:.4g} s (hourglass control and viscosity lower it a "
-              f"little); {steps}")
-        print(f"# free particles: {d.n_free}; driven: {d.n_driven}")
-    else:
-        print(f"# time step at most cfl * dx / c_e = {d.dt_max:.4g} s (bulk viscosity lowers it in compression); "
-              f"{steps}")
-        print(f"# nodes: {d.n_particles}; free: {d.n_free}; driven (the two ends): {d.n_driven}")
-        if d.nonlocal_length is not None:
-            m = cfg.material
-            extent = (f"kept for r <= {m.nonlocal_truncation:g} l" if m.nonlocal_weight == "gauss"
-                      else "R = sqrt(7) l")
-            print(f"# nonlocal damage: l = {d.nonlocal_length:g} mm = {d.l_over_dx:.4g} dx, weight "
-                  f"{m.nonlocal_weight} ({extent})")
-    for line in _velocity_block(cfg, d):
-        print(f"# {line}")
+    folder = run_folder(args.spec)
+    if folder is None:
+        sys.stdout.write(spec_text(args.spec, args.overrides))
+        return 0
+    if args.overrides:
+        raise InputError("--set", args.overrides[0], f"applies to a case or a TOML file, not to a run folder "
+                         f"({folder}): `tlsph show CASE --set ...`")
+    if not (folder / "result.h5").is_file():
+        raise InputError("RUN_DIR", str(folder), "holds no result.h5: a run folder holds result.h5 and "
+                         "summary.json (a run still going, or killed, has not written them yet)")
+    from tlsph.results import load_result
+
+    try:
+        res = load_result(folder)
+    except (OSError, KeyError, ValueError) as e:  # a damaged or foreign HDF5 file
+        raise InputError("RUN_DIR", str(folder), f"its result.h5 cannot be read ({' '.join(str(e).split())})") \
+            from None
+    sys.stdout.write(run_text(res, folder))
     return 0
 
 
@@ -331,9 +472,14 @@ def _cmd_run(args) -> int:
     d = derive(cfg)
     check_memory(cfg)
     out = prepare_out(default_out(cfg) if args.out is None else args.out)
-    if not args.quiet:
-        for line in _velocity_block(cfg, d):
-            print(line, file=sys.stderr)
+    for line in _velocity_block(cfg, d):
+        log.info(line)
+    what = (f"{d.n_free} free and {d.n_driven} driven particles, dp = {d.dp:.4g} mm, h = {d.h:.4g} mm"
+            if cfg.solver.method == "sph" else f"{d.n_particles} nodes, dx = {d.dp:.4g} mm")
+    log.detail(f"{cfg.case or 'run'}: {cfg.geometry.dimension}D {cfg.solver.method.upper()}, {what}; time step at "
+               f"most {d.dt_max:.4g} s, at least {cfg.output.end_time * d.t_c / d.dt_max:.0f} steps to "
+               f"{cfg.output.end_time:g} L/c_e; config hash {cfg.hash}")
+    log.detail(f"output {out}; numba threads {_threads_text(args)}")
     prog = _Progress(cfg.output.end_time, cfg.case or "run", args.quiet)
     interrupted = None
     try:
@@ -344,7 +490,12 @@ def _cmd_run(args) -> int:
         res, interrupted = e.result, e
     finally:
         prog.close()
-    print_summary(res.summary, out)
+    if args.quiet:
+        print(_run_line(out, res.summary))  # the final result line
+    else:
+        print_summary(res.summary, out)
+    for name in sorted(p.name for p in out.iterdir() if p.is_file() and not p.name.startswith(".")):
+        log.detail(f"  {out / name}: {(out / name).stat().st_size} bytes")
     status = res.summary["status"]
     if status != "complete":
         _err(f"run {status}: {res.summary.get('error')}" + (
@@ -355,6 +506,7 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
+    from tlsph.results import read_summary
     from tlsph.sweep import load_sweep, run_sweep
 
     for key, v in (("--workers", args.workers), ("--threads-per-worker", args.threads_per_worker)):
@@ -365,6 +517,9 @@ def _cmd_sweep(args) -> int:
     tpw = args.threads_per_worker if args.threads_per_worker is not None else (args.threads if serial else None)
     res = run_sweep(sw, out=args.out, scheduler=args.scheduler, workers=args.workers, threads_per_worker=tpw,
                     progress=not args.quiet)
+    for e in res.manifest:  # --verbose: per-run detail
+        summary = {"status": e.status} if e.status != "complete" else (read_summary(e.folder) or {})
+        log.detail(_run_line(e.folder, summary) + (" (reused)" if e.reused else ""))
     c = res.manifest.counts()
     bad = [e for e in res.manifest if e.status != "complete"]
     print(f"sweep {sw.name}: {len(res.manifest)} runs, {c['complete']} complete ({c['reused']} reused)"

@@ -1,4 +1,5 @@
-"""Observers of a bar run: the history, the axis profiles, the particle snapshots and the progress callback.
+"""Observers of a bar run: the history, the axis profiles, the particle snapshots (held at the output times, or
+streamed every N steps) and the progress callback.
 
 They are what knows the bar (the integrator does not): times in units of L/c_e, energies per mm^2 of
 cross-section, the axial components of momentum and impulse, the axis profile and its measures
@@ -174,6 +175,34 @@ class Snapshots(_AtOutputs):
 
     def fields(self, ms: dict, u, v, x) -> dict:
         return self.model.snapshot(ms, u, v, x)
+
+
+class SnapshotStream:
+    """Every particle's fields (``model.snapshot``, as :class:`Snapshots`) every ``stride`` steps and at each
+    output time, handed to ``sink(t [s], fields)`` as the run goes and not kept: the ParaView animation of
+    ``output.snapshot_stride`` (the runner's sink is :meth:`tlsph.vtk.ParticleStream.append`).
+
+    Its ``data()`` is None: a checkpoint does not hold the frames already streamed, so the runner does not
+    continue a run that streams (:func:`tlsph.runner.run` refuses ``--resume`` with a snapshot stride)."""
+
+    name = "snapshot_stream"
+
+    def __init__(self, model, stride: int, sink: Callable[[float, dict], None]):
+        if int(stride) < 1:
+            raise ValueError(f"SnapshotStream: stride must be at least 1, not {stride!r}")
+        self.model, self.stride, self.sink = model, int(stride), sink
+        self.frames = 0
+
+    def observe(self, integ: CentralDifference, state: State, ev: Event) -> None:
+        if state.step % self.stride == 0 or ev.output is not None:
+            self.sink(state.t, self.model.snapshot(state.material, state.u, mid_velocity(state), state.x))
+            self.frames += 1
+
+    def data(self) -> Any:
+        return None
+
+    def restore(self, data: Any) -> None:
+        pass
 
 
 class Progress:

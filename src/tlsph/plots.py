@@ -1,8 +1,15 @@
-"""Figures (PNG, matplotlib without pyplot: each figure is a ``matplotlib.figure.Figure`` drawn by the Agg canvas).
+"""Figures (matplotlib without pyplot: each figure is a ``matplotlib.figure.Figure`` drawn by the Agg canvas).
 
 Organisation: one small function per figure, ``<name>_png(..., path) -> Path``, writes one PNG and returns its
 path; ``*_figures(out_dir) -> list[Path]`` functions group the figures of one topic. Shared styling and saving
-live in the helpers at the top.
+live in the helpers at the top. Inside ``with plots.formats("pdf")`` (or ``"svg"``; ``tlsph reproduce --format``)
+every figure is also written in that format beside its PNG, same name, other suffix (the report embeds the PNG).
+
+House style, the same in every figure (applied to every text of a figure when it is saved, :func:`house`): times
+in units of L/c$_e$ (axis label ``t / (L/c$_e$) [-]``), velocities as ``1e5 mm/s``, energies per unit
+cross-section in mJ/mm$^2$, Greek symbols for lambda, omega, eps_i and eps_f; titles wrapped to their panel, never
+clipped; every line in a legend, and legends below the axes (off the data); a log axis where a quantity spans
+decades (the centre strain of a softening run, the strain profiles: symmetric log above eps_f).
 
 Exact solution (Section 2.3 of the paper, ``docs/theory.md``):
 
@@ -28,11 +35,15 @@ Units: mm, tonne, s, N, MPa, mJ; energies per mm^2 of cross-section.
 
 from __future__ import annotations
 
+import re
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
-from matplotlib import colormaps
+from matplotlib import colormaps, rc_context
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.text import Text
 
 from tlsph.analytic import Bar
 from tlsph.config import derive, load_config
@@ -40,6 +51,10 @@ from tlsph.damage import law_from_material
 from tlsph.vtk import read_vtkhdf
 
 DPI = 150
+FORMATS = ("png", "pdf", "svg")  # --format: PNG always; pdf or svg also, beside it
+TC = "L/c$_e$"  # the unit of time of every figure
+TIME_LABEL = "t / (L/c$_e$) [-]"
+ENERGY_UNIT = "mJ/mm$^2$"  # energies per unit cross-section
 SOLUTIONS = {False: ("(a) elastic", "C0", "-"), True: ("(b) local softening", "C3", "--")}
 FIELDS = {  # index into Bar.fields, axis label
     "u": (0, "displacement u [mm]"),
@@ -52,9 +67,116 @@ ENERGIES = {  # key of Bar.energies, label, colour
     "elastic": ("elastic U", "C2"),
     "dissipated": ("dissipated D", "C3"),
 }
+EXACT_LOCAL = "exact, local (Bazant & Belytschko, uniaxial strain)"
+
+# Formats written beside each PNG (the block of :func:`formats`); metadata without dates, so that the same figure
+# gives the same bytes.
+_ALSO: list[str] = []
+_META = {"png": None, "pdf": {"CreationDate": None, "ModDate": None}, "svg": {"Date": None}}
 
 
-# -- helpers ----------------------------------------------------------------------------------------------------
+@contextmanager
+def formats(fmt: str | None = "png"):
+    """Within the block every figure is written as PNG and, for ``fmt`` = ``"pdf"`` or ``"svg"``, also in that
+    format beside it (same path, other suffix); ``"png"`` or None: PNG only."""
+    if fmt is not None and fmt not in FORMATS:
+        raise ValueError(f"figure format {fmt!r}: one of {', '.join(FORMATS)}")
+    old = list(_ALSO)
+    _ALSO[:] = [] if fmt in (None, "png") else [fmt]
+    try:
+        yield
+    finally:
+        _ALSO[:] = old
+
+
+# -- house style -------------------------------------------------------------------------------------------------
+
+_RULES = (  # applied outside $...$ only
+    (re.compile(r"\bL/c_e\b"), "L/c$_e$"),
+    (re.compile(r"\b(\d+(?:\.\d+)?)e\+?0*(\d+)(?= ?mm/s)"), r"\1e\2"),  # 1e+05 mm/s -> 1e5 mm/s
+    (re.compile(r"\beps_([a-z])\b"), r"$\\varepsilon_\1$"),
+    (re.compile(r"\blambda\b"), r"$\\lambda$"),
+    (re.compile(r"\bomega\b"), r"$\\omega$"),
+    (re.compile(r"<="), "\u2264"),
+)
+
+
+def house(text: str) -> str:
+    """The house style of a figure text: L/c_e -> L/c$_e$, 1e+05 mm/s -> 1e5 mm/s, eps_f, lambda, omega as
+    symbols, <= as a sign; text between $ signs (mathtext) is left alone, and so is a text with an odd number
+    of $ signs."""
+    parts = text.split("$")
+    if len(parts) % 2 == 0:
+        return text
+    for i in range(0, len(parts), 2):
+        for pattern, repl in _RULES:
+            parts[i] = pattern.sub(repl, parts[i])
+    return "$".join(parts)
+
+
+def velocity_text(v: float) -> str:
+    """1e5 mm/s, 7e4 mm/s, 1.25e5 mm/s: the one way every figure writes a velocity."""
+    m, e = f"{float(v):.3e}".split("e")
+    m = m.rstrip("0").rstrip(".")
+    return f"{m}e{int(e)} mm/s"
+
+
+def _visible_len(text: str) -> int:
+    """Characters a text shows: each mathtext command counts as one."""
+    def math(m):
+        return re.sub(r"[_^{}\\]", "", re.sub(r"\\[a-zA-Z]+", "x", m.group(0)))[1:-1]
+    return len(re.sub(r"\$[^$]*\$", math, text))
+
+
+def _wrap(text: str, width_in: float, fontsize: float = 9) -> str:
+    """``text`` (house style) broken into lines that fit ``width_in`` inches at ``fontsize``; never inside $...$."""
+    n = max(24, int(width_in * 13.0 * 9.0 / fontsize))
+    out = []
+    for line in house(text).split("\n"):
+        parts = line.split("$")
+        for i in range(1, len(parts), 2):
+            parts[i] = parts[i].replace(" ", "\0")
+        cur = ""
+        for word in "$".join(parts).split(" "):
+            if cur and _visible_len(cur + " " + word) > n:
+                out.append(cur)
+                cur = word
+            else:
+                cur = f"{cur} {word}" if cur else word
+        out.append(cur)
+    return "\n".join(out).replace("\0", " ")
+
+
+def _title(ax, text: str, fontsize: float = 9) -> None:
+    fig = ax.get_figure()
+    ax.set_title(_wrap(text, ax.get_position().width * fig.get_figwidth(), fontsize), fontsize=fontsize)
+
+
+def _suptitle(fig, text: str, fontsize: float = 10) -> None:
+    if text:
+        fig.suptitle(_wrap(text, 0.95 * fig.get_figwidth(), fontsize), fontsize=fontsize)
+
+
+def _legend_below(fig, axes, extra=(), fontsize: float = 8) -> None:
+    """One legend for the whole figure, below the axes (off the data): the labelled lines of ``axes`` (each label
+    once) and the (handle, label) pairs of ``extra``. The figure grows by the legend's height."""
+    hs, ls = [], []
+    for ax in axes:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            if lab not in ls:
+                hs.append(h)
+                ls.append(lab)
+    for h, lab in extra:
+        hs.append(h)
+        ls.append(lab)
+    if not hs:
+        return
+    width = fig.get_figwidth()
+    col = 0.8 + max(_visible_len(house(lab)) for lab in ls) * 0.068 * fontsize / 8
+    ncols = max(1, min(len(ls), int(width // col)))
+    rows = -(-len(ls) // ncols)
+    fig.set_size_inches(width, fig.get_figheight() + 0.2 * rows * fontsize / 8 + 0.1)
+    fig.legend(hs, ls, loc="outside lower center", ncols=ncols, fontsize=fontsize, frameon=False)
 
 
 def _figure(width: float = 7.0, height: float = 4.2) -> tuple[Figure, object]:
@@ -65,10 +187,64 @@ def _figure(width: float = 7.0, height: float = 4.2) -> tuple[Figure, object]:
 
 
 def _save(fig: Figure, path: str | Path) -> Path:
+    """Write ``fig`` as PNG to ``path`` (and in the format of :func:`formats` beside it), every text in the house
+    style."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI)
+    for t in fig.findobj(Text):
+        s = t.get_text()
+        if s:
+            t.set_text(house(s))
+    with rc_context({"svg.hashsalt": "tlsph", "pdf.compression": 9}):
+        fig.savefig(path, dpi=DPI)
+        for fmt in _ALSO:
+            fig.savefig(path.with_suffix("." + fmt), format=fmt, metadata=_META[fmt])
     return path
+
+
+def _strain_axis(ax, eps_f: float | None, top: float, bottom: float = -0.005) -> None:
+    """A strain axis that shows the waves (|eps| of order eps_i) and the localised peak (up to many eps_f) at once:
+    linear below eps_f, logarithmic above it (symlog), with a dotted line at eps_f in the legend."""
+    lin = float(eps_f) if eps_f else 0.05
+    top = max(float(top), 2 * lin)
+    ax.set_yscale("symlog", linthresh=lin, linscale=2.0)
+    bottom = max(min(bottom, -0.05 * lin), -lin)
+    ax.set_ylim(bottom, 1.3 * top)
+    step = 10 ** np.floor(np.log10(lin / 3))
+    step *= 2 if lin / step > 6 else 1
+    ticks = list(np.arange(0.0, lin * (1 + 1e-9), step)) + list(np.arange(-step, bottom, -step))
+    k = np.floor(np.log10(lin)) + 1
+    while 10 ** k <= 1.3 * top:
+        ticks.append(10 ** k)
+        if 3 * 10 ** k <= 1.3 * top:
+            ticks.append(3 * 10 ** k)
+        k += 1
+    ticks = sorted(set(round(float(t), 12) for t in ticks))
+    ax.set_yticks(ticks, [f"{t:g}".replace("-", "\u2212") for t in ticks])
+    ax.set_yticks([], minor=True)
+    ax.axhline(lin, color="0.5", lw=0.8, ls=":",
+               label=f"$\\varepsilon_f$ = {lin:g}: axis linear below, logarithmic above")
+
+
+def _fit_height(fig, axs, ratio: float, steps: int = 12) -> None:
+    """Set the height of a figure of stacked panels so that each panel's box has height/width ``ratio`` (the data's
+    aspect: equal scales on both axes) while filling its slot: no empty canvas beside or between them."""
+    width = fig.get_figwidth()
+
+    def box(h):
+        fig.set_size_inches(width, h)
+        fig.draw_without_rendering()
+        pos = axs[0].get_position()
+        return pos.height * h / (pos.width * width)
+
+    lo, hi = 0.2 * fig.get_figheight(), 3.0 * fig.get_figheight()
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        if box(mid) > ratio:
+            hi = mid
+        else:
+            lo = mid
+    box(0.5 * (lo + hi))
 
 
 def _bar(cfg):
@@ -126,9 +302,9 @@ def exact_profile_png(bar, field: str, t: float, path: str | Path) -> Path:
     ax.set_xlabel("x [mm]")
     ax.set_ylabel(ylabel)
     ax.set_xlim(-bar.L, bar.L)
-    ax.set_title(f"exact solution at t = {t_c:.3g} L/c$_e$ = {t:.4g} s (v = {bar.v:.3g} mm/s)" + _regime_note(bar),
-                 fontsize=10)
-    ax.legend(loc="best", fontsize=9)
+    _title(ax, f"exact solution at t = {t_c:.3g} L/c$_e$ = {t:.4g} s (v = {velocity_text(bar.v)})"
+           + _regime_note(bar), fontsize=10)
+    _legend_below(fig, [ax], fontsize=9)
     return _save(fig, path)
 
 
@@ -144,16 +320,15 @@ def exact_energies_png(bar, path: str | Path, n: int = 201) -> Path:
             ax.plot(tau, y, color=colour, lw=1.8, ls="--" if key == "dissipated" else "-", label=elabel)
         total = np.array([r["kinetic"] + r["elastic"] + r["dissipated"] for r in rows])
         ax.plot(tau, total, color="0.6", lw=4, alpha=0.35, zorder=0, label="K + U + D")
-        ax.axvline(1.0, color="0.5", lw=0.8, ls=":")
-        ax.text(1.02, 0.95, "t* = L/c$_e$", transform=ax.get_xaxis_transform(), fontsize=8, color="0.4")
+        ax.axvline(1.0, color="0.5", lw=0.8, ls=":", label="t* = L/c$_e$: the two waves meet at the centre")
         ax.grid(True, alpha=0.3)
         ax.set_xlim(0, 2)
-        ax.set_xlabel("t / (L/c$_e$) [-]")
-        ax.set_title(label, fontsize=10)
-        ax.legend(loc="upper left", fontsize=8)
-    axes[0].set_ylabel("energy per unit cross-section [mJ/mm$^2$]")
-    fig.suptitle(f"exact solutions, v = {bar.v:.3g} mm/s: W = K + U, D = 0 in both "
-                 "((b): the softening zone has zero width)" + _regime_note(bar), fontsize=10)
+        ax.set_xlabel(TIME_LABEL)
+        _title(ax, label, fontsize=10)
+    axes[0].set_ylabel(f"energy per unit cross-section [{ENERGY_UNIT}]")
+    _suptitle(fig, f"exact solutions, v = {velocity_text(bar.v)}: W = K + U, D = 0 in both "
+              "((b): the softening zone has zero width)" + _regime_note(bar))
+    _legend_below(fig, axes, fontsize=9)
     return _save(fig, path)
 
 
@@ -185,33 +360,42 @@ def _exact_bar(results):
     return Bar.from_config(results[0].config)
 
 
-def centre_stress_strain_png(results, path, title: str = "", log_strain: bool = False) -> Path:
+def centre_stress_strain_png(results, path, title: str = "", log_strain: bool | None = None) -> Path:
     """Stress against strain of the centre point over the run, with the material's loading curve
-    (the paper's Figs. 11, 18, 25, 32); left the whole run (``log_strain`` for FE, whose central element strains
-    to many times eps_f), right a zoom on 0 <= eps <= 1.5 eps_f."""
+    (the paper's Figs. 11, 18, 25, 32); left the whole run, right a zoom on 0 <= eps <= 1.5 eps_f. The strain
+    axis of the whole run is logarithmic when ``log_strain``, or (None) when the centre strains to more than ten
+    times eps_f (FE's central element and SPH's centre particle both do in a softening run)."""
 
     cfg = results[0].config
     d = derive(cfg)
     m = cfg.material
+    eps_max = max((float(np.max(r.history["centre_strain"])) for r in results if len(r.history["centre_strain"])),
+                  default=0.0)
+    eps_f = m.eps_f or eps_max or 1.0
+    if log_strain is None:
+        log_strain = eps_max > 10 * eps_f
     fig = Figure(figsize=(11, 4.2), dpi=DPI, layout="constrained")
     axs = fig.subplots(1, 2)
-    e_law = np.linspace(0, m.eps_f, 200)
+    e_law = np.linspace(0, eps_f, 200)
     for ax, zoom in zip(axs, (False, True)):
         ax.grid(True, alpha=0.3)
-        for r in results:
-            ax.plot(r.history["centre_strain"], r.history["centre_stress"], lw=1.1, label=run_label(r))
+        for k, r in enumerate(results):
+            ax.plot(r.history["centre_strain"], r.history["centre_stress"], lw=1.1, color=f"C{k % 10}",
+                    label=run_label(r))
         ax.plot(e_law, law_from_material(m).softening_curve(e_law, d.M), "k--", lw=1, label="material law (loading)")
-        ax.set_xlabel("strain at the centre $\\varepsilon_x$ [-]")
+        ax.set_xlabel("strain at the centre $\\varepsilon_x$ [-]" + (" (log axis)" if log_strain and not zoom
+                                                                     else ""))
         ax.set_ylabel("stress at the centre $\\sigma_x$ [MPa]")
         if zoom:
-            ax.set_xlim(0, 1.5 * m.eps_f)
-            ax.set_title("zoom, 0 <= eps <= 1.5 eps_f", fontsize=9)
+            ax.set_xlim(0, 1.5 * eps_f)
+            _title(ax, "zoom, 0 <= $\\varepsilon_x$ <= 1.5 eps_f")
         else:
             if log_strain:
                 ax.set_xscale("log")
                 ax.set_xlim(1e-3, None)
-            ax.set_title(title or "centre point, whole run", fontsize=9)
-    axs[0].legend(fontsize=7)
+            _title(ax, "whole run" + (", log strain axis" if log_strain else ""))
+    _suptitle(fig, title or "centre point")
+    _legend_below(fig, axs)
     return _save(fig, path)
 
 
@@ -219,7 +403,8 @@ def profile_png(results, field: str, path, title: str = "", exact: bool = True, 
                 per_cell: bool = False) -> Path:
     """A field along the bar axis at the report time for each run, with the exact local solution
     (u, eps, sigma: the paper's Figs. 13-15, 20-22, 27-29, 34-36; omega: Figs. 12, 19, 26, 33).
-    ``per_cell`` draws a value per element as a step (FE strain, stress, damage)."""
+    ``per_cell`` draws a value per element as a step (FE strain, stress, damage). The strain axis is linear
+    below eps_f and logarithmic above (the localised peak is tens of eps_f), see :func:`_strain_axis`."""
     labels = {"u": "displacement u [mm]", "eps": "strain $\\varepsilon_x$ [-]", "sigma": "stress $\\sigma_x$ [MPa]",
               "omega": "damage $\\omega$ [-]"}
     fig, ax = _figure(8, 4.4)
@@ -228,46 +413,63 @@ def profile_png(results, field: str, path, title: str = "", exact: bool = True, 
         bar = _exact_bar(results)
         t = t_c * bar.t_star
         x = _profile_x(bar, t)
+        name = EXACT_LOCAL if bar.softens or bar.eps_i is None else "exact (elastic: this bar does not soften)"
         ax.plot(x, bar.fields(x, t)[FIELDS[field][0]], "k-", lw=2, alpha=0.5,
-                label="exact, local (Bazant & Belytschko, uniaxial strain)")
-    for r in results:
+                label=name + ("; its Dirac delta at x = 0 is not drawn" if field == "eps" and bar.softens else ""))
+    top, low = 0.0, 0.0
+    for k, r in enumerate(results):
         p = r.report
         label = run_label(r) + (f" (max {p[field].max():.3g})" if field == "eps" else "")
+        top, low = max(top, float(np.max(p[field]))), min(low, float(np.min(p[field])))
         if per_cell and field != "u":
-            ax.step(p["x"], p[field], where="mid", lw=1, label=label)
+            ax.step(p["x"], p[field], where="mid", lw=1, color=f"C{k % 10}", label=label)
         else:
-            ax.plot(p["x"], p[field], "-", lw=1, marker=".", ms=2.5, label=label)
+            ax.plot(p["x"], p[field], "-", lw=1, marker=".", ms=2.5, color=f"C{k % 10}", label=label)
     if field == "eps":
-        m = results[0].config.material
-        ax.set_ylim(-0.005, max(2.2 * m.eps_f, 0.01))
-        title = (title + "\n" if title else "") + "the exact local strain has a Dirac delta at x = 0 (clipped)"
+        _strain_axis(ax, results[0].config.material.eps_f, top, 1.2 * low)
     if xlim is not None:
         ax.set_xlim(*xlim)
     ax.set_xlabel("x [mm]")
     ax.set_ylabel(labels[field])
-    ax.set_title(title or f"{field} at t = {t_c:g} L/c$_e$", fontsize=9)
-    ax.legend(fontsize=7)
+    _title(ax, (title or f"{field} at t = {t_c:g} L/c$_e$") + artefact_note(results, field))
+    _legend_below(fig, [ax])
     return _save(fig, path)
+
+
+def artefact_note(results, field: str) -> str:
+    """The numerical artefacts a strain or stress profile of these runs shows, as a second title line ("" for
+    other fields): the ringing behind the unloading fronts (FE and SPH) and, in SPH, the spikes at the first free
+    particles next to the driven end layers."""
+    if field not in ("eps", "sigma") or not results:
+        return ""
+    sph = any(r.config.solver.method != "fe" for r in results)
+    return ("\nnumerical artefacts: the ringing behind the unloading fronts (dispersion of the discrete fronts)"
+            + ("; the spikes next to the driven ends (boundary layers)" if sph else ""))
 
 
 def internal_energy_png(results, path, title: str = "") -> Path:
     """Internal energy (elastic + dissipated by damage) against t/(L/c_e), dotted: dissipated by damage,
-    dashed: numerical dissipation (viscosity + stabilisation) (the paper's Figs. 16, 23, 30, 37)."""
+    dashed: numerical dissipation (viscosity + stabilisation) (the paper's Figs. 16, 23, 30, 37); colour: the
+    run, line style: the quantity (both in the legend)."""
     fig, ax = _figure(8, 4.4)
     bar = _exact_bar(results)
     tt = np.linspace(0, 2.0, 201)
     ax.plot(tt, [bar.energies(x * bar.t_star)["elastic"] for x in tt], "k-", lw=2, alpha=0.5,
             label="exact, local: elastic = internal (no dissipation)")
-    for r in results:
+    for k, r in enumerate(results):
         h = r.history
-        line, = ax.plot(h["time_c"], h["elastic"] + h["dissipated_damage"], lw=1.2, label=run_label(r))
-        ax.plot(h["time_c"], h["dissipated_damage"], ":", lw=1, color=line.get_color())
-        ax.plot(h["time_c"], h["dissipated_viscosity"] + h["stabilisation_work"], "--", lw=0.8,
-                color=line.get_color())
-    ax.set_xlabel("t / (L/c$_e$)")
-    ax.set_ylabel("energy [mJ per mm$^2$ of cross-section]")
-    ax.set_title(title or "internal energy; dotted: dissipated by damage; dashed: numerical", fontsize=9)
-    ax.legend(fontsize=7)
+        colour = f"C{k % 10}"
+        ax.plot(h["time_c"], h["elastic"] + h["dissipated_damage"], lw=1.2, color=colour, label=run_label(r))
+        ax.plot(h["time_c"], h["dissipated_damage"], ":", lw=1, color=colour)
+        ax.plot(h["time_c"], h["dissipated_viscosity"] + h["stabilisation_work"], "--", lw=0.8, color=colour)
+    styles = [(Line2D([], [], color="0.3", lw=1.2), "solid: internal = elastic + dissipated by damage"),
+              (Line2D([], [], color="0.3", lw=1, ls=":"), "dotted: dissipated by damage"),
+              (Line2D([], [], color="0.3", lw=0.8, ls="--"),
+               "dashed: numerical dissipation (viscosity + stabilisation)")]
+    ax.set_xlabel(TIME_LABEL)
+    ax.set_ylabel(f"energy per unit cross-section [{ENERGY_UNIT}]")
+    _title(ax, title or "internal energy")
+    _legend_below(fig, [ax], extra=styles)
     return _save(fig, path)
 
 
@@ -275,17 +477,18 @@ def damage_history_png(results, path, title: str = "") -> Path:
     """Peak damage and width_half against t/(L/c_e), one curve per run."""
     fig = Figure(figsize=(11, 4.0), dpi=DPI, layout="constrained")
     axs = fig.subplots(1, 2)
-    for r in results:
+    for k, r in enumerate(results):
         h = r.history
-        axs[0].plot(h["time_c"], h["peak_damage"], lw=1.1, label=run_label(r))
-        axs[1].plot(h["time_c"], h["width_half"], lw=1.1, label=run_label(r))
+        axs[0].plot(h["time_c"], h["peak_damage"], lw=1.1, color=f"C{k % 10}", label=run_label(r))
+        axs[1].plot(h["time_c"], h["width_half"], lw=1.1, color=f"C{k % 10}", label=run_label(r))
     for ax, lab in zip(axs, ("peak damage [-]", "width_half [mm]")):
         ax.grid(True, alpha=0.3)
-        ax.set_xlabel("t / (L/c$_e$)")
+        ax.set_xlabel(TIME_LABEL)
         ax.set_ylabel(lab)
-    axs[0].set_title(title or "peak damage", fontsize=9)
-    axs[1].set_title("length of the bar axis where omega > half its peak", fontsize=9)
-    axs[0].legend(fontsize=7)
+    _title(axs[0], "peak damage along the bar")
+    _title(axs[1], "width_half: the length where omega > half its peak")
+    _suptitle(fig, title)
+    _legend_below(fig, axs)
     return _save(fig, path)
 
 
@@ -293,14 +496,11 @@ def particles_png(runs, path, time_c: float = 1.5, half_window: float = 15.0, ti
     """3D particles near the centre coloured by damage, one panel per run (the paper's Figs. 24, 31, 38).
 
     ``runs``: list of (label, particles.vtkhdf path). Shown: the particles of the mid-plane z ~ 0 within
-    |x| < ``half_window`` mm, in their current positions, at the output time closest to ``time_c``.
-    """
-
-
-    fig = Figure(figsize=(10, 1.2 + 1.5 * len(runs)), dpi=DPI, layout="constrained")
-    axs = np.atleast_1d(fig.subplots(len(runs), 1, sharex=True))
-    sc = None
-    for ax, (label, vpath) in zip(axs, runs):
+    |x| < ``half_window`` mm, in their current positions, at the output time closest to ``time_c``, as discs of
+    about their spacing with a dark rim (undamaged particles too). The figure's height follows the section, so
+    the panels have no empty canvas."""
+    panels = []
+    for label, vpath in runs:
         snaps = read_vtkhdf(vpath)
         k = int(np.argmin([abs(s[1].get("time_c", np.inf) - time_c) for s in snaps])) if snaps else 0
         f = snaps[k][1]
@@ -309,16 +509,37 @@ def particles_png(runs, path, time_c: float = 1.5, half_window: float = 15.0, ti
         zs = np.unique(X[:, 2])
         z0 = zs[np.argmin(np.abs(zs))]  # the lattice plane nearest the axis
         sel = (np.abs(X[:, 2] - z0) < 1e-9 * max(1.0, float(np.ptp(X[:, 0])))) & (np.abs(X[:, 0]) < half_window)
-        sc = ax.scatter(pos[sel, 0], pos[sel, 1], c=f["omega"][sel], s=10, cmap=colormaps["inferno_r"], vmin=0,
-                        vmax=1, edgecolors="none")
-        ax.set_aspect("equal")
+        ys = np.unique(np.round(X[sel, 1], 9))
+        dp = float(np.min(np.diff(ys))) if ys.size > 1 else 1.0
+        panels.append((label, pos[sel, 0], pos[sel, 1], f["omega"][sel], dp, f.get("time_c", np.nan)))
+    ymin = min((float(p[2].min()) - 0.7 * p[4] for p in panels if p[2].size), default=-1.0)
+    ymax = max((float(p[2].max()) + 0.7 * p[4] for p in panels if p[2].size), default=1.0)
+    pad = 0.7 * max((p[4] for p in panels), default=1.0)
+    xmin = min((float(p[1].min()) for p in panels if p[1].size), default=-half_window) - pad
+    xmax = max((float(p[1].max()) for p in panels if p[1].size), default=half_window) + pad
+    xspan = xmax - xmin  # current positions: the discs at the window's ends are not cut
+    width = 8.0  # inches; the height follows the section (_fit_height)
+    panel_h = max(0.5, 6.6 * (ymax - ymin) / xspan)
+    n = len(panels)
+    head = 0.35 * (1 + (title.count("\n") + 1 if title else 0))
+    fig = Figure(figsize=(width, head + n * (panel_h + 0.4) + 0.45), dpi=DPI, layout="constrained")
+    axs = np.atleast_1d(fig.subplots(n, 1, sharex=True, sharey=True))
+    scs = []
+    for ax, (label, x, y, omega, dp, tc) in zip(axs, panels):
+        scs.append((ax.scatter(x, y, c=omega, cmap=colormaps["viridis"], vmin=0, vmax=1, edgecolors="0.15",
+                               linewidths=0.4), dp))
+        ax.set_xlim(xmin, xmax)
+        ax.set_ylim(ymin, ymax)
         ax.set_ylabel("y [mm]")
-        ax.set_title(label, fontsize=8)
+        _title(ax, f"{label} (t = {tc:.3g} L/c$_e$)", fontsize=8)
     axs[-1].set_xlabel("x [mm] (current position)")
-    if sc is not None:
-        fig.colorbar(sc, ax=list(axs), label="damage $\\omega$ [-]", shrink=0.8)
-    if title:
-        fig.suptitle(title, fontsize=9)
+    if scs:
+        fig.colorbar(scs[0][0], ax=list(axs), label="damage $\\omega$ [-]", shrink=0.9, aspect=max(10, 12 * n))
+    _suptitle(fig, title, fontsize=9)
+    _fit_height(fig, axs, (ymax - ymin) / xspan, steps=10)
+    pts_per_mm = axs[0].get_position().width * width * 72.0 / xspan
+    for sc, dp in scs:  # discs of 0.8 dp
+        sc.set_sizes([(0.8 * dp * pts_per_mm) ** 2])
     return _save(fig, path)
 
 
@@ -330,7 +551,7 @@ def strain_strips_png(results, path, title: str = "") -> Path:
     eps_f = cfg0.material.eps_f
     t_rep = cfg0.output.report_time
     L = cfg0.geometry.length / 2
-    fig = Figure(figsize=(12, 0.8 + 0.7 * len(results)), dpi=DPI, layout="constrained")
+    fig = Figure(figsize=(12, 1.0 + 0.7 * len(results)), dpi=DPI, layout="constrained")
     axs = fig.subplots(1, 2, gridspec_kw={"width_ratios": [3, 2]})
     mappable = None
     for ax, xlim in zip(axs, ((-L, L), (-12.0, 12.0))):
@@ -343,9 +564,9 @@ def strain_strips_png(results, path, title: str = "") -> Path:
         ax.set_yticklabels([run_label(r) for r in results] if ax is axs[0] else [], fontsize=8)
         ax.set_xlim(*xlim)
         ax.set_xlabel("x [mm]")
-    axs[0].set_title(title or f"strain at t = {t_rep:g} L/c_e (colour clipped at eps_f = {eps_f:g})", fontsize=9)
-    axs[1].set_title("zoom |x| < 12 mm", fontsize=9)
-    fig.colorbar(mappable, ax=list(axs), label="eps [-]", extend="max")
+    _title(axs[0], title or f"strain at t = {t_rep:g} L/c$_e$ (colour clipped at eps_f = {eps_f:g})")
+    _title(axs[1], "zoom |x| < 12 mm")
+    fig.colorbar(mappable, ax=list(axs), label="strain $\\varepsilon_x$ [-]", extend="max")
     return _save(fig, path)
 
 
@@ -367,8 +588,8 @@ def nonlocal_objectivity_png(series: dict[int, dict[str, list[float]]], path, ti
         order = np.argsort(ell)
         for ax, key in zip(axs, ("dissipated_damage", "width_half")):
             ax.plot(ell[order], np.asarray(s[key], dtype=float)[order], ls=styles[k % len(styles)], marker="o",
-                    ms=3, lw=1.3, label=f"{n} elements (dx = {200.0 / n:.3g} mm)")
-    for ax, lab in zip(axs, ("dissipated by damage [mJ/mm$^2$]", "width_half [mm]")):
+                    ms=3, lw=1.3, color=f"C{k % 10}", label=f"{n} elements (dx = {200.0 / n:.3g} mm)")
+    for ax, lab in zip(axs, (f"dissipated by damage [{ENERGY_UNIT}]", "width_half [mm]")):
         ax.grid(True, alpha=0.3)
         ax.set_xscale("log")
         ticks = [t for t in (0.25, 0.5, 1, 2, 4, 8, 16, 32) if lo / 1.01 <= t <= hi * 1.01]
@@ -376,10 +597,10 @@ def nonlocal_objectivity_png(series: dict[int, dict[str, list[float]]], path, ti
         ax.set_xticks([], minor=True)
         ax.set_xlabel("characteristic length l [mm] (gauss weight, l its standard deviation)")
         ax.set_ylabel(lab)
-    axs[0].set_title(title or f"nonlocal FE at t = {time_c:g} L/c$_e$: curves on top of each other = objective",
-                     fontsize=9)
-    axs[1].set_title("length of the bar axis where omega > half its peak", fontsize=9)
-    axs[0].legend(fontsize=8)
+    _title(axs[0], "dissipated by damage")
+    _title(axs[1], "width_half: the length where omega > half its peak")
+    _suptitle(fig, title or f"nonlocal FE at t = {time_c:g} L/c$_e$: curves on top of each other = objective")
+    _legend_below(fig, axs)
     return _save(fig, path)
 
 
@@ -400,11 +621,11 @@ def dissipation_elements_png(local: dict[int, float], nonlocal_fe: dict[float, d
                            "nonlocal FE (gauss): the energy is set by l, not by the mesh")):
         ax.grid(True, alpha=0.3)
         ax.set_xscale("log")
-        ax.set_xlabel("number of elements")
-        ax.set_title(t, fontsize=9)
-        ax.legend(fontsize=8)
+        ax.set_xlabel("number of elements (log axis)")
+        _title(ax, t)
         ax.set_ylim(bottom=0)
-    axs[0].set_ylabel(f"dissipated by damage at t = {time_c:g} L/c$_e$ [mJ/mm$^2$]")
+    axs[0].set_ylabel(f"dissipated by damage at t = {time_c:g} L/c$_e$ [{ENERGY_UNIT}]")
+    _legend_below(fig, axs)
     return _save(fig, path)
 
 
@@ -436,16 +657,15 @@ def mapping_png(fits: dict, path, title: str = "") -> Path:
     ax.set_ylim(bottom=0)
     ax.set_xlabel("SPH smoothing length h [mm]")
     ax.set_ylabel("calibrated characteristic length l [mm]")
-    ax.set_title(title or "the mapping: l of the nonlocal FE bar that dissipates as the SPH run, against h",
-                 fontsize=9)
-    ax.legend(fontsize=7)
+    _title(ax, title or "the mapping: l of the nonlocal FE bar that dissipates as the SPH run, against h")
+    _legend_below(fig, [ax])
     return _save(fig, path)
 
 
 def sph_nonlocal_png(runs, path, title: str = "", time_c: float | None = None, omega_xlim=(-25.0, 25.0)) -> Path:
-    """SPH strain (left, whole bar) and damage (right, near the centre) at ``time_c`` L/c_e (default: the
-    report time), each run beside the nonlocal FE profile at its calibrated l (dashed, same colour) and the
-    exact local solution (black).
+    """SPH strain (left, whole bar; linear below eps_f, logarithmic above) and damage (right, near the centre) at
+    ``time_c`` L/c_e (default: the report time), each run beside the nonlocal FE profile at its calibrated l
+    (dashed, same colour) and the exact local solution (black).
 
     ``runs``: list of (SPH Result, nonlocal FE Result, l [mm]); the FE result may be None (no calibration)."""
     if not runs:
@@ -457,23 +677,24 @@ def sph_nonlocal_png(runs, path, title: str = "", time_c: float | None = None, o
     bar = Bar.from_config(cfg0)
     t = t_c * bar.t_star
     x = _profile_x(bar, t)
-    axs[0].plot(x, bar.fields(x, t)[2], "k-", lw=2, alpha=0.45, label="exact, local (Dirac delta at x = 0 not drawn)")
-    axs[1].plot([0, 0], [0, 1], "k-", lw=2, alpha=0.45, label="exact, local: omega = 1 at x = 0 only (zero width)")
-    eps_top = 0.0
+    axs[0].plot(x, bar.fields(x, t)[2], "k-", lw=2, alpha=0.45, label="exact, local strain (Dirac delta at x = 0 "
+                "not drawn)")
+    axs[1].plot([0, 0], [0, 1], "k-", lw=2, alpha=0.45, label="exact, local damage: omega = 1 at x = 0 only "
+                "(zero width)")
+    eps_top, eps_low = 0.0, 0.0
     for k, (sph, fe, ell) in enumerate(runs):
         colour = f"C{k % 10}"
         p = sph.profile_at(t_c)
         axs[0].plot(p["x"], p["eps"], "-", color=colour, lw=1, marker=".", ms=2.5, label="SPH " + run_label(sph))
         axs[1].plot(p["x"], p["omega"], "-", color=colour, lw=1, marker=".", ms=2.5, label="SPH " + run_label(sph))
-        eps_top = max(eps_top, float(np.max(p["eps"])))
+        eps_top, eps_low = max(eps_top, float(np.max(p["eps"]))), min(eps_low, float(np.min(p["eps"])))
         if fe is not None:
             q = fe.profile_at(t_c)
             lab = f"nonlocal FE, l = {ell:.3g} mm ({len(q['x'])} elements)"
             axs[0].plot(q["x"], q["eps"], "--", color=colour, lw=1.2, label=lab)
             axs[1].plot(q["x"], q["omega"], "--", color=colour, lw=1.2, label=lab)
-            eps_top = max(eps_top, float(np.max(q["eps"])))
-    m = cfg0.material
-    axs[0].set_ylim(-0.005, max(1.1 * eps_top, 2.2 * (m.eps_f or 0.0), 0.01))
+            eps_top, eps_low = max(eps_top, float(np.max(q["eps"]))), min(eps_low, float(np.min(q["eps"])))
+    _strain_axis(axs[0], cfg0.material.eps_f, eps_top, 1.2 * eps_low)
     axs[0].set_xlim(-bar.L, bar.L)
     axs[1].set_xlim(*omega_xlim)
     axs[1].set_ylim(-0.02, 1.05)
@@ -481,9 +702,8 @@ def sph_nonlocal_png(runs, path, title: str = "", time_c: float | None = None, o
         ax.grid(True, alpha=0.3)
         ax.set_xlabel("x [mm]")
         ax.set_ylabel(lab)
-        ax.legend(fontsize=6)
-    axs[0].set_title(f"strain at t = {t_c:g} L/c$_e$, whole bar", fontsize=9)
-    axs[1].set_title(f"damage at t = {t_c:g} L/c$_e$, near the centre", fontsize=9)
-    if title:
-        fig.suptitle(title, fontsize=9)
+    _title(axs[0], f"strain at t = {t_c:g} L/c$_e$, whole bar")
+    _title(axs[1], f"damage at t = {t_c:g} L/c$_e$, near the centre")
+    _suptitle(fig, title, fontsize=9)
+    _legend_below(fig, axs)
     return _save(fig, path)

@@ -1,7 +1,8 @@
 """The reproduction report: every claim of the paper judged by a stated rule, with the numbers behind it.
 
-Written by ``tlsph reproduce`` as ``<out>/report/report.md`` and ``report.html`` (figures embedded, so the file
-stands alone). The rules are pure functions of run summaries and histories (``judge_*``), so tests can feed them
+Written by ``tlsph reproduce`` as ``<out>/report/report.md`` and ``report.html``: the page is the Markdown rendered
+by markdown-it-py, with a table of contents, each verdict coloured and linked to its evidence, and the figures
+embedded with captions and alt text (PNG re-encoded with a small palette, so the page stands alone at a few MB). The rules are pure functions of run summaries and histories (``judge_*``), so tests can feed them
 constructed inputs. Unless stated, a rule is applied at 1e5 mm/s at t = 1.5 L/c_e; every verdict is repeated at
 the paper's 7e4 mm/s, where the continuum does not soften and damage is driven by the overshoot behind the
 discrete wave fronts.
@@ -21,6 +22,7 @@ from __future__ import annotations
 import base64
 import datetime
 import html as _html
+import io
 import math
 import os
 import platform
@@ -30,6 +32,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from markdown_it import MarkdownIt
+from PIL import Image
 
 from tlsph import __version__
 from tlsph import calibrate as cb
@@ -500,17 +504,110 @@ def verdicts_for(fe: dict[int, Any], sph: dict[str, Any], vel: str, dims) -> lis
 
 
 # -- rendering ----------------------------------------------------------------------------------------------------
+#
+# Markdown (report.md) is the source; the HTML page (report.html) is that Markdown rendered by markdown-it-py
+# (CommonMark with its table rule, raw HTML off, so every text is escaped), with heading anchors, a table of
+# contents, verdicts coloured by CSS class, and figures as <figure> with alt text and a caption, embedded as PNG
+# re-encoded with a small palette (Pillow) so that the page stands alone at a few MB.
+
+VERDICT_CLASS = {HOLDS: "v-holds", PARTLY: "v-partly", FAILS: "v-fails", NOT_JUDGED: "v-not-judged"}
+_VERDICT_CELL = re.compile(r"^\[?\*\*(" + "|".join(map(re.escape, VERDICT_CLASS)) + r")\*\*")
+EMBED_COLOURS = 32  # palette of an embedded figure: a line plot needs few colours
+CSS = (
+    "body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;line-height:1.45;"
+    "color:#222}h1,h2,h3{line-height:1.25}h2{border-bottom:1px solid #ddd;padding-bottom:.2em;margin-top:2em}"
+    "h3{margin-top:1.6em}:target{scroll-margin-top:1em;background:#fffbe6}"
+    ".table-wrap{overflow-x:auto;margin:.6em 0}table{border-collapse:collapse;font-size:88%}"
+    "td,th{border:1px solid #bbb;padding:2px 6px;vertical-align:top}th{background:#eee;text-align:left}"
+    "img{max-width:100%;height:auto}figure{margin:1.2em 0}figcaption{font-size:90%;color:#333;margin-top:.3em}"
+    "code{background:#f4f4f4;padding:0 .2em}nav.toc{background:#f8f8f8;border:1px solid #ddd;padding:.4em 1em}"
+    "nav.toc h2{margin-top:.4em;border:none}nav.toc ul{margin:.2em 0;padding-left:1.4em}nav.toc>ul>li{margin:.15em 0}"
+    "b.verdict{padding:0 .3em;border-radius:3px}"
+    "td.v-holds,b.v-holds{background:#dff2df;color:#0b5d0b}td.v-partly,b.v-partly{background:#fff0cc;color:#7a4f00}"
+    "td.v-fails,b.v-fails{background:#fadcdc;color:#9b0000}"
+    "td.v-not-judged,b.v-not-judged{background:#eee;color:#555}td.v-holds a,td.v-partly a,td.v-fails a,"
+    "td.v-not-judged a{color:inherit}"
+)
+
+
+def slug(text: str, seen: dict[str, int]) -> str:
+    """The anchor of a heading, as GitHub makes it (lower case, punctuation dropped, spaces to hyphens, "-1",
+    "-2" ... on repeats), from its text without Markdown marks; ``seen`` counts the anchors so far."""
+    s = re.sub(r"[^\w\- ]", "", re.sub(r"[*`]", "", text).strip().lower()).replace(" ", "-")
+    n = seen.get(s, 0)
+    seen[s] = n + 1
+    return s if n == 0 else f"{s}-{n}"
+
+
+def _markdown_it() -> MarkdownIt:
+    """CommonMark with tables, raw HTML off; **bold** as <b> (with the verdict's class when it is one) and a
+    table cell that holds a verdict classed by it."""
+    md = MarkdownIt("commonmark", {"html": False}).enable("table")
+
+    def strong_open(self, tokens, idx, options, env):
+        nxt = tokens[idx + 1] if idx + 1 < len(tokens) else None
+        cls = VERDICT_CLASS.get(nxt.content) if nxt is not None and nxt.type == "text" else None
+        return f'<b class="verdict {cls}">' if cls else "<b>"
+
+    def strong_close(self, tokens, idx, options, env):
+        return "</b>"
+
+    def td_open(self, tokens, idx, options, env):
+        nxt = tokens[idx + 1] if idx + 1 < len(tokens) else None
+        m = _VERDICT_CELL.match(nxt.content.strip()) if nxt is not None and nxt.type == "inline" else None
+        if m:
+            tokens[idx].attrSet("class", VERDICT_CLASS[m.group(1)])
+        return self.renderToken(tokens, idx, options, env)
+
+    md.add_render_rule("strong_open", strong_open)
+    md.add_render_rule("strong_close", strong_close)
+    md.add_render_rule("td_open", td_open)
+    return md
+
+
+def embed_png(path: Path) -> tuple[str, int | None, int | None]:
+    """(base64 of the PNG to embed, width, height in pixels): the figure re-encoded with a palette of
+    :data:`EMBED_COLOURS` colours (no dithering), or as it is when that is not smaller or Pillow cannot read it."""
+    raw = Path(path).read_bytes()
+    data, w, h = raw, None, None
+    try:
+        with Image.open(io.BytesIO(raw)) as im:
+            im.load()
+            w, h = im.size
+            pal = im.convert("RGB").quantize(EMBED_COLOURS, method=Image.Quantize.FASTOCTREE,
+                                             dither=Image.Dither.NONE)
+        buf = io.BytesIO()
+        pal.save(buf, "PNG", optimize=True)
+        if len(buf.getvalue()) < len(raw):
+            data = buf.getvalue()
+    except (OSError, ValueError):  # not an image Pillow reads: embedded as it is
+        pass
+    return base64.b64encode(data).decode("ascii"), w, h
+
+
+def _alt(caption: str) -> str:
+    """A figure's alt text: its caption's first sentence, without Markdown marks."""
+    first = re.split(r"(?<=[\w)])\.\s+(?=[A-Z])", caption.strip(), maxsplit=1)[0]
+    return re.sub(r"[*`]", "", first).rstrip(".")
+
+
+def _cell(text: str) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
 
 
 class Doc:
-    """Blocks rendered to Markdown and to standalone HTML (figures embedded as base64 PNG)."""
+    """Blocks rendered to Markdown and to a standalone HTML page (figures embedded as base64 PNG).
+
+    Headings get GitHub-style anchors; a heading given a ``key`` can be linked from any text as
+    ``[text](#@key)`` (:meth:`ref`), resolved to its anchor when rendered. :meth:`toc` places the table of
+    contents (headings of levels 2 and 3)."""
 
     def __init__(self, root: Path):
         self.blocks: list[tuple[str, Any]] = []
         self.root = root
 
-    def h(self, level: int, text: str):
-        self.blocks.append(("h", (level, text)))
+    def h(self, level: int, text: str, key: str | None = None):
+        self.blocks.append(("h", (level, text, key)))
 
     def p(self, text: str):
         self.blocks.append(("p", text))
@@ -521,67 +618,103 @@ class Doc:
     def table(self, rows: list[list[str]]):
         self.blocks.append(("table", rows))
 
-    def fig(self, path: Path, caption: str):
+    def toc(self):
+        self.blocks.append(("toc", None))
+
+    def fig(self, path: Path, caption: str, alt: str | None = None):
         if Path(path).is_file():
-            self.blocks.append(("fig", (Path(path), caption)))
+            self.blocks.append(("fig", (Path(path), caption, alt or _alt(caption))))
+
+    @staticmethod
+    def ref(key: str) -> str:
+        """The link target of the heading with ``key``: ``f"[text]({Doc.ref(key)})"``."""
+        return f"#@{key}"
+
+    # the parts shared by both renderings
+
+    def _anchors(self) -> tuple[dict[int, str], dict[str, str]]:
+        """block index -> anchor of each heading; key -> anchor."""
+        seen: dict[str, int] = {"contents": 1}
+        ids, keys = {}, {}
+        for i, (kind, b) in enumerate(self.blocks):
+            if kind == "h":
+                ids[i] = slug(b[1], seen)
+                if b[2]:
+                    keys[b[2]] = ids[i]
+        return ids, keys
+
+    def _md(self, kind: str, b, ids: dict[int, str], i: int) -> str:
+        """The Markdown of one block but a figure's (the same in report.md and in the page)."""
+        if kind == "h":
+            return "#" * b[0] + " " + b[1]
+        if kind == "p":
+            return b
+        if kind == "ul":
+            return "\n".join(f"- {x}" for x in b)
+        if kind == "table":
+            lines = ["| " + " | ".join(map(_cell, b[0])) + " |", "|" + "---|" * len(b[0])]
+            return "\n".join(lines + ["| " + " | ".join(map(_cell, r)) + " |" for r in b[1:]])
+        if kind == "toc":
+            out = []
+            for j, (k, hb) in enumerate(self.blocks):
+                if k == "h" and hb[0] in (2, 3):
+                    text = re.sub(r"[\[\]]", "", hb[1])
+                    out.append("  " * (hb[0] - 2) + f"- [{text}](#{ids[j]})")
+            return "\n".join(out)
+        raise ValueError(kind)
 
     def markdown(self, md_dir: Path) -> str:
-        out = []
-        for kind, b in self.blocks:
-            if kind == "h":
-                out.append("#" * b[0] + " " + b[1])
-            elif kind == "p":
-                out.append(b)
-            elif kind == "ul":
-                out.append("\n".join(f"- {x}" for x in b))
-            elif kind == "table":
-                out.append("| " + " | ".join(b[0]) + " |")
-                out.append("|" + "---|" * len(b[0]))
-                out.extend("| " + " | ".join(r) + " |" for r in b[1:])
-            elif kind == "fig":
-                rel = Path(_relpath(b[0], md_dir))
-                out.append(f"![{b[1]}]({rel.as_posix()})\n\n*{b[1]}*")
+        ids, keys = self._anchors()
+        out, n = [], 0
+        for i, (kind, b) in enumerate(self.blocks):
+            if kind == "fig":
+                n += 1
+                rel = Path(_relpath(b[0], md_dir)).as_posix()
+                alt = re.sub(r"([\[\]])", r"\\\1", b[2])
+                out.append(f"![{alt}]({rel})\n\n*Figure {n}. {b[1].replace('*', chr(92) + '*')}*")
+            elif kind == "toc":
+                out.append("**Contents**\n\n" + self._md(kind, b, ids, i))
+            else:
+                out.append(_resolve(self._md(kind, b, ids, i), keys))
             out.append("")
         return "\n".join(out)
 
     def html(self, title: str) -> str:
+        md = _markdown_it()
+        ids, keys = self._anchors()
         e = _html.escape
-        out = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{e(title)}</title>",
-               "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}"
-               "table{border-collapse:collapse;font-size:90%;margin:0.5em 0}td,th{border:1px solid #bbb;"
-               "padding:2px 6px}th{background:#eee}img{max-width:100%}figure{margin:1em 0}"
-               ".holds{color:#060;font-weight:bold}.partly{color:#a60;font-weight:bold}"
-               ".fails{color:#b00;font-weight:bold}</style></head><body>"]
-        for kind, b in self.blocks:
+        out = ["<!DOCTYPE html>", "<html lang='en'><head><meta charset='utf-8'>",
+               "<meta name='viewport' content='width=device-width, initial-scale=1'>",
+               f"<title>{e(title)}</title><style>{CSS}</style></head><body>"]
+        n = 0
+        for i, (kind, b) in enumerate(self.blocks):
             if kind == "h":
-                out.append(f"<h{b[0]}>{_inline(b[1])}</h{b[0]}>")
-            elif kind == "p":
-                out.append(f"<p>{_inline(b)}</p>")
-            elif kind == "ul":
-                out.append("<ul>" + "".join(f"<li>{_inline(x)}</li>" for x in b) + "</ul>")
-            elif kind == "table":
-                out.append("<table><tr>" + "".join(f"<th>{_inline(c)}</th>" for c in b[0]) + "</tr>")
-                out.extend("<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in r) + "</tr>" for r in b[1:])
-                out.append("</table>")
+                out.append(f"<h{b[0]} id=\"{e(ids[i])}\">{md.renderInline(_resolve(b[1], keys))}</h{b[0]}>")
             elif kind == "fig":
-                data = base64.b64encode(b[0].read_bytes()).decode()
-                out.append(f"<figure><img src='data:image/png;base64,{data}'><figcaption>{e(b[1])}"
-                           "</figcaption></figure>")
+                n += 1
+                data, w, hgt = embed_png(b[0])
+                size = f" width=\"{w}\" height=\"{hgt}\"" if w and hgt else ""
+                out.append(f"<figure id=\"figure-{n}\"><img src=\"data:image/png;base64,{data}\" alt=\"{e(b[2])}\""
+                           f"{size}><figcaption><b>Figure {n}.</b> {md.renderInline(b[1])}</figcaption></figure>")
+            elif kind == "toc":
+                out.append("<nav class=\"toc\" aria-label=\"Contents\"><h2 id=\"contents\">Contents</h2>"
+                           + md.render(self._md(kind, b, ids, i)) + "</nav>")
+            elif kind == "table":
+                out.append("<div class=\"table-wrap\">" + md.render(_resolve(self._md(kind, b, ids, i), keys))
+                           + "</div>")
+            else:
+                out.append(md.render(_resolve(self._md(kind, b, ids, i), keys)))
         out.append("</body></html>")
         return "\n".join(out)
 
 
+def _resolve(text: str, keys: dict[str, str]) -> str:
+    """Links to a heading's key (``](#@key)``) as links to its anchor."""
+    return re.sub(r"\]\(#@([\w.-]+)\)", lambda m: f"](#{keys.get(m.group(1), m.group(1))})", text)
+
+
 def _relpath(p: Path, start: Path) -> str:
     return os.path.relpath(p, start)
-
-
-def _inline(text: str) -> str:
-    """Markdown-lite for HTML: escape, then **bold** and `code`."""
-
-    t = _html.escape(text)
-    t = re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", t)
-    t = re.sub(r"`(.+?)`", r"<code>\1</code>", t)
-    return t
 
 
 def run_rows(fe: dict[int, Any], sph: dict[str, Any]) -> list[list[str]]:
@@ -605,6 +738,18 @@ def run_rows(fe: dict[int, Any], sph: dict[str, Any]) -> list[list[str]]:
 
 def _verdict_label(v: str) -> str:
     return f"**{v}**"
+
+
+def _verdict_link(v: str, key: str) -> str:
+    """The verdict, bold, linked to its evidence section (the heading of ``key``)."""
+    return f"[{_verdict_label(v)}]({Doc.ref(key)})"
+
+
+def _evidence_key(vel: str, k: int) -> str:
+    return f"evidence-{vel}-{k}"
+
+
+NL_KEY = "evidence-nonlocal"
 
 
 # -- SPH against the nonlocal solution: reading the runs, the section -------------------------------------------
@@ -662,9 +807,69 @@ def nonlocal_table(rows: list[dict]) -> list[list[str]]:
     return out
 
 
-def evidence(doc: Doc, v: Verdict) -> None:
-    """A verdict's heading, source and rule, its numbers and its table."""
-    doc.h(3, f"{v.claim}: {_verdict_label(v.verdict)}")
+# -- figure captions ---------------------------------------------------------------------------------------------
+
+EXACT_CAPTIONS = {  # file in exact/: caption
+    "exact_u.png": "Exact solutions at 1.5 L/c_e, (a) elastic and (b) local softening: displacement u along the bar "
+                   "(the paper's Fig. 3). In (b) u jumps at x = 0 by the crack opening 4v(t - t_c), t_c = L/c_e.",
+    "exact_eps.png": "Exact solutions at 1.5 L/c_e: strain along the bar (Fig. 4). The strain of (b) is zero between "
+                     "the unloading fronts and has a Dirac delta at x = 0 (the arrow), of weight the crack opening.",
+    "exact_sigma.png": "Exact solutions at 1.5 L/c_e: stress along the bar (Fig. 5); the dotted line is the peak "
+                       "stress M eps_i at which damage starts.",
+    "exact_energies.png": "Exact solutions: external work W, kinetic K, elastic U and dissipated D energy per unit "
+                          "cross-section against t / (L/c_e) (Fig. 6). D = 0 in both: the softening zone of (b) has "
+                          "zero width.",
+}
+FIGURE_CAPTIONS = {  # kind of figure (file name without figNN_): what it shows
+    "centre_stress_strain": "Stress against strain at the centre ({point}) over the whole run (left; a log strain "
+                            "axis where the centre strains to many eps_f) and on 0 <= eps <= 1.5 eps_f (right), "
+                            "with the material's loading curve (eq. 4-2).",
+    "damage": "Damage omega along the bar axis near the centre at t = 1.5 L/c_e.",
+    "displacement": "Displacement u along the bar at t = 1.5 L/c_e, with the {exact}.",
+    "strain": "Strain along the bar at t = 1.5 L/c_e, with the {exact}; the axis is linear below eps_f and "
+              "logarithmic above, so that the waves and the localised peak show at once (the exact Dirac delta at "
+              "x = 0 is not drawn).",
+    "stress": "Stress along the bar at t = 1.5 L/c_e, with the {exact}.",
+    "internal_energy": "Internal energy per unit cross-section (elastic + dissipated by damage, solid) against "
+                       "t / (L/c_e), the energy dissipated by damage (dotted) and the numerical dissipation "
+                       "(viscosity and stabilisation, dashed), with the exact local solution.",
+    "strain_strips": "Strain along the bar at t = 1.5 L/c_e as one colour strip per mesh, the whole bar and "
+                     "|x| < 12 mm (colour clipped at eps_f): the strain localises in one element, as wide as dx.",
+    "particles_damage": "The particles of the mid-plane near the centre at t = 1.5 L/c_e in their current "
+                        "positions, coloured by damage (undamaged dark, fully damaged yellow).",
+    "damage_history": "Peak damage (left) and width_half (right) against t / (L/c_e).",
+}
+ARTEFACTS = {  # method: the numerical artefacts a strain or stress profile shows, as its caption states them
+    "fe": "Numerical artefact, not physics: the over- and undershoot behind the unloading fronts (|x| about "
+          "30-50 mm, where the exact field is constant) is ringing of the discrete solution, the dispersion of a "
+          "step front on the mesh, damped but not removed by the bulk viscosity.",
+    "sph": "Numerical artefacts, not physics: the oscillations behind the unloading fronts (|x| below about 40 mm, "
+           "where the exact field is constant) are ringing of the discrete solution, the dispersion of a step "
+           "front on the particle lattice, damped but not removed by the artificial viscosity; the spikes at the "
+           "first free particles next to the driven end layers (x = -100 and +100 mm) are a boundary artefact of "
+           "the rigidly moving layers, not a stress concentration of the bar.",
+}
+
+
+def figure_caption(path: Path, head: str, velocity: str, method: str) -> str:
+    """The caption of a figure of the FE mesh study (``method`` "fe") or of an SPH experiment ("sph") from its
+    file name (``fig<N>_<kind>.png`` or ``<kind>.png``): ``head`` (which runs), what it shows, the paper's figure
+    number, and the numerical artefacts of a strain or stress profile."""
+    m = re.match(r"fig(\d+)_(.+)", path.stem)
+    number, kind = (int(m.group(1)), m.group(2)) if m else (None, path.stem)
+    exact = ("exact local solution" if velocity != PAPER else
+             "exact solution (elastic: at 7e4 mm/s the continuum does not soften)")
+    text = FIGURE_CAPTIONS.get(kind, kind.replace("_", " ") + ".").format(
+        point="central element" if method == "fe" else "centre particle", exact=exact)
+    out = f"{head}: {text[0].lower()}{text[1:]}" + (f" The paper's Fig. {number}." if number else "")
+    if kind in ("strain", "stress"):
+        out += " " + ARTEFACTS[method]
+    return out
+
+
+def evidence(doc: Doc, v: Verdict, key: str | None = None) -> None:
+    """A verdict's heading (linkable by ``key``, :meth:`Doc.ref`), source and rule, its numbers and its table."""
+    doc.h(3, f"{v.claim}: {_verdict_label(v.verdict)}", key)
     doc.p(f"Source: {v.source}. Rule: {v.rule}.")
     if v.numbers:
         doc.ul(v.numbers)
@@ -707,12 +912,13 @@ def nonlocal_section(doc: Doc, root: Path, rows: list[dict], verdict: Verdict, c
         doc.table(nonlocal_table(rows))
     else:
         doc.p("No calibrated SPH runs (the calibration did not run or failed): nothing to compare.")
-    evidence(doc, verdict)
+    evidence(doc, verdict, NL_KEY)
     for exp in EXPERIMENTS:
         for dim in dims:
             doc.fig(figs / sph_nonlocal_fig(exp, dim), f"{EXPERIMENTS[exp][0]}, {dim}D, 1e5 mm/s: SPH strain and "
                     "damage at 1.5 L/c_e, the nonlocal FE profile at each run's calibrated l (dashed) and the exact "
-                    "local solution")
+                    "local solution; the strain axis is linear below eps_f and logarithmic above. "
+                    + ARTEFACTS["sph"])
     doc.h(3, "The mapping between h and l")
     if mapping and mapping.get("fits"):
         doc.p(f"Least-squares fit l = a h + b dp + c over the calibrated runs ({mapping.get('reference')}, "
@@ -736,6 +942,27 @@ def nonlocal_section(doc: Doc, root: Path, rows: list[dict], verdict: Verdict, c
     doc.fig(figs / NONLOCAL_FIGS["mapping"], "The mapping: calibrated l against h, 1D and 3D, with the fit")
 
 
+def claims_section(doc: Doc, per_vel: dict[str, list[Verdict]], nl_verdict: Verdict) -> None:
+    """The table of claims and verdicts (both velocities; each verdict linked to its evidence) and the evidence
+    sections of the per-velocity claims. ``per_vel``: velocity label -> the verdicts of :func:`verdicts_for`;
+    ``nl_verdict``: the nonlocal claim's, whose evidence is in :func:`nonlocal_section`."""
+    rows = [["claim", "source", "verdict at 1e5 mm/s", "verdict at 7e4 mm/s (overshoot-driven)"]]
+    for k, (a, b) in enumerate(zip(per_vel[DEFAULT], per_vel[PAPER])):
+        rows.append([a.claim, a.source, _verdict_link(a.verdict, _evidence_key(DEFAULT, k)),
+                     _verdict_link(b.verdict, _evidence_key(PAPER, k))])
+    rows.append([nl_verdict.claim, nl_verdict.source, _verdict_link(nl_verdict.verdict, NL_KEY),
+                 "not applied (the calibration is at 1e5 mm/s, where the continuum softens)"])
+    doc.h(2, "Claims and verdicts")
+    doc.table(rows)
+    doc.p("Verdicts: " + ", ".join(_verdict_label(v) for v in (HOLDS, PARTLY, FAILS, NOT_JUDGED))
+          + "; each links to its evidence (the rule, the numbers and the table it was judged on).")
+    for vel in VELOCITIES:
+        doc.h(2, f"Evidence at v = {vel} mm/s" + (" (the continuum does not soften: overshoot-driven)"
+                                                 if vel == PAPER else ""))
+        for k, v in enumerate(per_vel[vel]):
+            evidence(doc, v, _evidence_key(vel, k))
+
+
 def build(root: Path, quick: bool = False, fe_numbers: dict | None = None, wall_s: float | None = None,
           calibrations=None, mapping: dict | None = None, nonlocal_study: dict | None = None,
           nl_runs: dict | None = None) -> Doc:
@@ -754,6 +981,7 @@ def build(root: Path, quick: bool = False, fe_numbers: dict | None = None, wall_
           + (f"; reproduction wall time {wall_s:.0f} s" if wall_s else "") + ". Units: mm, tonne, s, N, MPa, mJ; "
           "energies per mm^2 of cross-section; times in L/c_e."
           + (" **Quick mode: 1D SPH twins and the FE study only; the 3D runs are not judged.**" if quick else ""))
+    doc.toc()
     cfg = load_config(pp.fe_case(pp.FE_TEMPLATE_MESH))
     d = derive(cfg)
     m = cfg.material
@@ -780,21 +1008,10 @@ def build(root: Path, quick: bool = False, fe_numbers: dict | None = None, wall_
           "against the nonlocal solution\", with a converged nonlocal integral FE run, which is tlsph's reading "
           "of that nonlocal solution.")
 
-    summary_rows = [["claim", "source", "verdict at 1e5 mm/s", "verdict at 7e4 mm/s (overshoot-driven)"]]
     per_vel = {vel: verdicts_for(fe[vel], sph[vel], vel, dims) for vel in VELOCITIES}
-    for a, b in zip(per_vel[DEFAULT], per_vel[PAPER]):
-        summary_rows.append([a.claim, a.source, _verdict_label(a.verdict), _verdict_label(b.verdict)])
     nl_rows = nonlocal_rows(calibrations, nl_runs if nl_runs is not None else nonlocal_runs(root, calibrations))
     nl_verdict = judge_sph_closer_to_nonlocal(nl_rows)
-    summary_rows.append([nl_verdict.claim, nl_verdict.source, _verdict_label(nl_verdict.verdict),
-                         "not applied (the calibration is at 1e5 mm/s, where the continuum softens)"])
-    doc.h(2, "Claims and verdicts")
-    doc.table(summary_rows)
-    for vel in VELOCITIES:
-        doc.h(2, f"Evidence at v = {vel} mm/s" + (" (the continuum does not soften: overshoot-driven)"
-                                                 if vel == PAPER else ""))
-        for v in per_vel[vel]:
-            evidence(doc, v)
+    claims_section(doc, per_vel, nl_verdict)
     nonlocal_section(doc, root, nl_rows, nl_verdict, calibrations, mapping, nonlocal_study, dims)
     doc.h(2, "Every run")
     doc.p("Widths in mm (omega > 0.01, > half its peak, > 0.99 along the bar axis), divided by h and by dp; crack "
@@ -805,19 +1022,27 @@ def build(root: Path, quick: bool = False, fe_numbers: dict | None = None, wall_
         doc.h(3, f"v = {vel} mm/s")
         doc.table(run_rows(fe[vel], with_2d[vel]))
     doc.h(2, "Figures")
+    doc.p("Every figure of the reproduction, as written under its folder (PNG; `tlsph reproduce --format pdf` or "
+          "`svg` writes each also in that format beside it). Profiles are at t = 1.5 L/c_e, times in L/c_e, "
+          "energies in mJ/mm^2 of cross-section.")
+    doc.h(3, "Exact solutions (Figs. 3-6)")
     ex = root / pp.EXACT_DIR
-    for name, cap in (("exact_u.png", "Exact solutions, u at 1.5 L/c_e (Fig. 3)"),
-                      ("exact_eps.png", "Exact solutions, strain (Fig. 4)"),
-                      ("exact_sigma.png", "Exact solutions, stress (Fig. 5)"),
-                      ("exact_energies.png", "Exact solutions, energies (Fig. 6)")):
+    for name, cap in EXACT_CAPTIONS.items():
         doc.fig(ex / name, cap)
-    for p in sorted((root / pp.FE_DIR / pp.FE_FIGURES).glob("*.png")):
-        doc.fig(p, f"FE mesh study, 1e5 mm/s: {p.stem}")
+    fe_figs = sorted((root / pp.FE_DIR / pp.FE_FIGURES).glob("*.png"))
+    if fe_figs:
+        doc.h(3, "FE mesh study, v = 1e5 mm/s (Figs. 11-17)")
+    for p in fe_figs:
+        doc.fig(p, figure_caption(p, f"FE mesh study, v = {DEFAULT} mm/s", DEFAULT, "fe"))
     for vel in VELOCITIES:
         for exp in EXPERIMENTS:
             for dim in dims:
-                for p in sorted((root / pp.FIGURES_DIR / pp.experiment_fig_dir(exp, dim, vel)).glob("*.png")):
-                    doc.fig(p, f"{EXPERIMENTS[exp][0]}, {dim}D, v = {vel} mm/s: {p.stem}")
+                figs = sorted((root / pp.FIGURES_DIR / pp.experiment_fig_dir(exp, dim, vel)).glob("*.png"))
+                head = f"{EXPERIMENTS[exp][0]}, {dim}D, v = {vel} mm/s"
+                if figs:
+                    doc.h(3, head)
+                for p in figs:
+                    doc.fig(p, figure_caption(p, head, vel, "sph"))
     if fe_numbers and fe_numbers.get("table"):
         doc.p(f"The FE time-step and bulk-viscosity table is in `{_relpath(Path(fe_numbers['table']), root)}`.")
     return doc

@@ -13,6 +13,8 @@
    ``<out>/figures/nonlocal/``;
 5. the report that judges each claim of the paper -> ``<out>/report/report.md`` and ``report.html``.
 
+Figures are PNG; ``--format pdf`` (or ``svg``) writes each also in that format beside its PNG.
+
 The FE mesh study and the SPH experiments go through the study driver (:func:`tlsph.study.run_specs`), whose
 manifest of both (``<out>/study-manifest.json``) is what the report reads. A run whose folder holds a complete,
 verified result of the same config hash and tlsph version is read back, not run again, and an interrupted run
@@ -146,9 +148,18 @@ def nonlocal_figures(root: Path, study: dict, mapping: dict | None, runs: dict, 
     return out
 
 
-def main(out: str | Path = pp.RUNS, quick: bool = False, jobs: int = 1) -> int:
+def main(out: str | Path = pp.RUNS, quick: bool = False, jobs: int = 1, fig_format: str = "png") -> int:
+    """The whole study (see the module docstring); ``fig_format`` "pdf" or "svg" writes every figure also in that
+    format beside its PNG (:func:`tlsph.plots.formats`). Returns 0, or 1 when a run did not complete."""
     if jobs < 1:
         raise InputError("--jobs", jobs, "must be a positive integer")
+    if fig_format not in plots.FORMATS:
+        raise InputError("--format", fig_format, f"one of {', '.join(plots.FORMATS)}")
+    with plots.formats(fig_format):
+        return _main(out, quick, jobs)
+
+
+def _main(out: str | Path, quick: bool, jobs: int) -> int:
     for var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):  # inherited by the spawned workers
         os.environ.setdefault(var, "1")
     t0 = time.perf_counter()

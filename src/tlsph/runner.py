@@ -21,6 +21,7 @@ from typing import Any, Callable
 import h5py
 import numba
 import numpy as np
+from numba.core import event as numba_event
 
 from tlsph import __version__, _numba, checkpoint, integrate, measures as ms, vtk
 from tlsph.build import Problem, build
@@ -28,7 +29,7 @@ from tlsph.config import Config, Derived, derive, load_config
 from tlsph.errors import InputError, Interrupted, WriteError
 from tlsph.fe.solver import FEModel
 from tlsph.integrate import CentralDifference, State
-from tlsph.observers import History, Profiles, Progress, Snapshots, history_measures
+from tlsph.observers import History, Profiles, Progress, Snapshots, SnapshotStream, history_measures
 from tlsph.results import (RESULT_FILES, SUMMARY_KEYS, Profile, Result, SCHEMA_VERSION, check_manifest, clear_results,
                            git_commit, load_result, read_summary, versions, write_result)
 from tlsph.sph.neighbours import BYTES_PER_PAIR, estimate_pairs
@@ -60,6 +61,7 @@ class Simulation:
     info: integrate.RunInfo | None = None
     wall_before: float = 0.0
     late_signum: int | None = None  # a signal that came after the loop, while its result was made
+    particles: Path | None = None  # the particle file the run streamed (output.snapshot_stride), once renamed
 
 
 def start(cfg: Config, progress: Callable[[float, int], None] | None = None,
@@ -100,7 +102,8 @@ def check_memory(cfg: Config, d: Derived | None = None) -> None:
     g = cfg.geometry
     if cfg.solver.method == "sph":
         n = d.n_particles
-        need = estimate_pairs(n, g.dimension, d.lam) * (BYTES_PER_PAIR + 48) + n * 600
+        # the list and its build (BYTES_PER_PAIR) plus the allocator's slack: measured 16 B per pair at lambda 3.25
+        need = estimate_pairs(n, g.dimension, d.lam) * (BYTES_PER_PAIR + 8) + n * 600
     else:
         need = d.n_particles * 600
     avail = _available_memory()
@@ -157,16 +160,50 @@ def prepare_out(out: str | Path) -> Path:
     return p
 
 
+COMPILING = "compiling kernels, once, about 15 s"
+
+
+class _CompileNotice(numba_event.Listener):
+    """Says :data:`COMPILING` (stderr) when numba starts its first real compilation in this process. numba sends
+    ``numba:compile`` only after its cache missed, so a run whose kernels are all cached says nothing, and the
+    listener costs nothing once the kernels are loaded (it is not on any step's path)."""
+
+    said = False
+
+    def on_start(self, event) -> None:
+        if not _CompileNotice.said:
+            _CompileNotice.said = True
+            _log(COMPILING)
+
+    def on_end(self, event) -> None:
+        pass
+
+
+@contextlib.contextmanager
+def compile_notice():
+    """A block in which numba's first compilation of the process is announced once (see :class:`_CompileNotice`)."""
+    if _CompileNotice.said:  # said already: nothing to listen for
+        yield
+        return
+    with numba_event.install_listener("numba:compile", _CompileNotice()):
+        yield
+
+
 def simulate(cfg: Config, progress: Callable[[float, int], None] | None = None,
              checkpoint_path: str | Path | None = None,
-             resume_from: checkpoint.Checkpoint | None = None) -> tuple[Result, Simulation]:
+             resume_from: checkpoint.Checkpoint | None = None,
+             particles: str | Path | None = None) -> tuple[Result, Simulation]:
     """Run a config in memory; returns the :class:`Result` (not written) and the :class:`Simulation`.
 
     With ``checkpoint_path``, checkpoints are written there (:mod:`tlsph.checkpoint`): as ``output.checkpoint_*``
     ask, when the run is interrupted, and at the end of a run that wrote one (or was resumed). ``resume_from``
-    continues a checkpoint."""
+    continues a checkpoint. With ``particles`` and ``output.snapshot_stride`` > 0 (a run with particle
+    snapshots), the particles are streamed into that file as the run goes (:class:`tlsph.vtk.ParticleStream`,
+    renamed when the run ends, however it ends but by an exception; ``Simulation.particles`` says it was);
+    ``Result.snapshots`` holds the output times only."""
     t0 = time.perf_counter()
-    sim = start(cfg, progress, resume_from)
+    with compile_notice():
+        sim = start(cfg, progress, resume_from)
     setup_s = time.perf_counter() - t0
     observers = sim.observers
     ck = None
@@ -175,16 +212,24 @@ def simulate(cfg: Config, progress: Callable[[float, int], None] | None = None,
         ck = checkpoint.Checkpointer(checkpoint_path, cfg, sim.observers, o.checkpoint_steps, o.checkpoint_seconds,
                                      sim.wall_before)
         observers = sim.observers + [ck]
-    t1 = time.perf_counter()
-    info = sim.info = integrate.run(sim.integ, sim.state, sim.problem.schedule, observers)
-    with integrate.deferred_signals() as late:  # a second Ctrl-C must not lose the checkpoint or the result
-        if ck is not None:
-            if info.status == "interrupted" and info.consistent:
-                ck.save(sim.state)  # between two steps: the run continues from here
-            elif info.status == "complete" and (ck.written or resume_from is not None):
-                ck.save(sim.state, final=True)  # the end state: a finished run can be extended (--resume)
-        wall_s = time.perf_counter() - t1
-        res = result_of(cfg, sim, info, setup_s, wall_s + sim.wall_before)
+    stride = cfg.output.snapshot_stride
+    streams = particles is not None and stride > 0 and any(isinstance(o, Snapshots) for o in sim.observers)
+    with (vtk.ParticleStream(Path(particles), cfg) if streams else contextlib.nullcontext()) as stream:
+        if stream is not None:
+            observers = observers + [SnapshotStream(sim.model, stride, stream.append)]
+        t1 = time.perf_counter()
+        with compile_notice():
+            info = sim.info = integrate.run(sim.integ, sim.state, sim.problem.schedule, observers)
+        with integrate.deferred_signals() as late:  # a second Ctrl-C must not lose the checkpoint or the result
+            if ck is not None:
+                if info.status == "interrupted" and info.consistent:
+                    ck.save(sim.state)  # between two steps: the run continues from here
+                elif info.status == "complete" and (ck.written or resume_from is not None):
+                    ck.save(sim.state, final=True)  # the end state: a finished run can be extended (--resume)
+            if stream is not None and info.consistent:  # (a second Ctrl-C may have cut a frame short: dropped)
+                sim.particles = stream.finish()  # what was streamed, as a result of any status is written
+            wall_s = time.perf_counter() - t1
+            res = result_of(cfg, sim, info, setup_s, wall_s + sim.wall_before)
     sim.late_signum = late.signum
     return res, sim
 
@@ -423,6 +468,12 @@ def _to_continue(out: Path, cfg: Config, resume: bool | str) -> checkpoint.Check
         _log(f"{out}: {why}; running from t = 0")
         return None
     why = checkpoint.mismatch(ck, cfg)
+    if why is None and cfg.output.snapshot_stride > 0:
+        # the frames streamed before the checkpoint are in no checkpoint: a continued run would lack them
+        why = (f"output.snapshot_stride = {cfg.output.snapshot_stride} streams particle frames into "
+               "particles.vtkhdf as the run goes, and a checkpoint does not hold those already written; run "
+               "without --resume (from t = 0), or continue with --set output.snapshot_stride=0 (the particles at "
+               "the output times only)")
     t_c = derive(cfg).t_c
     if why is None and ck.state.t > cfg.output.end_time * t_c * (1 + 1e-9):
         why = f"it is at t = {ck.state.t / t_c:.4g} L/c_e, after output.end_time = {cfg.output.end_time:g}"
@@ -458,8 +509,9 @@ def run(
     The folder is ``out`` or ``runs/<case>``; it holds one run: the run locks it (:func:`folder_lock`) and first
     removes every result file of an earlier run (summary.json first), writes its own when it ends, summary.json
     last, with ``status`` complete, interrupted or failed, and keeps its checkpoint (:mod:`tlsph.checkpoint`).
-    ``resume``: True continues the folder's checkpoint (refusing one of other physics or code), ``"auto"``
-    continues it when it can. ``n_threads``: numba threads (None: see :func:`threads`).
+    ``resume``: True continues the folder's checkpoint (refusing one of other physics or code, and any run with
+    ``output.snapshot_stride`` > 0, whose streamed frames no checkpoint holds), ``"auto"`` continues it when it
+    can. ``n_threads``: numba threads (None: see :func:`threads`).
 
     A run stopped by Ctrl-C or SIGTERM writes its interrupted result and checkpoint, then raises
     :class:`~tlsph.errors.Interrupted` (its ``result`` attribute holds the Result), so a study stops too.
@@ -489,9 +541,9 @@ def run(
         else:
             _log(f"{out_dir}: continuing from step {ck.state.step}, t = {ck.state.t / d.t_c:.4f} L/c_e")
         with threads(n_threads, cfg, d):
-            res, sim = simulate(cfg, progress, out_dir / checkpoint.NAME, ck)
+            res, sim = simulate(cfg, progress, out_dir / checkpoint.NAME, ck, out_dir / "particles.vtkhdf")
         with integrate.deferred_signals() as late:  # a second Ctrl-C must not lose the result being written
-            if res.snapshots and cfg.output.vtk:
+            if res.snapshots and cfg.output.vtk and sim.particles is None:  # (a streamed file is written)
                 vtk.write_vtkhdf(out_dir / "particles.vtkhdf", res.snapshots, cfg)
             write_result(out_dir, res)  # summary.json last: it marks the folder complete
     signum = sim.info.signum or sim.late_signum or late.signum

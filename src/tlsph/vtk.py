@@ -1,4 +1,5 @@
-"""The particles and their fields at the output times, as one VTKHDF file for ParaView (``particles.vtkhdf``).
+"""The particles and their fields at the output times (and every ``output.snapshot_stride`` steps), as one VTKHDF
+file for ParaView (``particles.vtkhdf``).
 
 Written with h5py in the VTK HDF5 format (https://docs.vtk.org/en/latest/vtk_file_formats/vtkhdf_file_format/):
 a temporal ``PolyData`` with one vertex cell per particle and one part per output time. Opened in ParaView
@@ -23,17 +24,26 @@ Layout (``n_k`` particles at step ``k``, ``N = sum n_k``, ``S`` steps)::
             PartOffsets (S,) = k, NumberOfParts (S,) = 1, PointOffsets (S,) = sum_{j<k} n_j,
             CellOffsets (S, 4), ConnectivityIdOffsets (S, 4): Vertices column sum_{j<k} n_j, others 0
             PointDataOffsets/<name> (S,), FieldDataOffsets/<name> (S,) = k, FieldDataSizes/<name> (S, 2) = [1, 1]
-    /tlsph                       attrs units, time_unit, t_c [s], case, config_hash, format (outside VTKHDF: ignored
-                                 by VTK, read by :func:`read_vtkhdf`)
+    /tlsph                       attrs units, time_unit, t_c [s], case, config_hash, format, point_fields;
+                                 datasets time (S,) [s], time_c (S,) [L/c_e] (outside VTKHDF: ignored by VTK)
+
+Every dataset has a ``units`` attribute (VTK ignores it): the point data as in
+:data:`tlsph.results.PARTICLE_FIELDS` (documented in docs/results.md), Points mm, Steps/Values s, time_c L/c_e,
+counts and offsets "-". Every dataset that grows with the steps is chunked and resizable, so one layout serves a
+file written at once (:func:`write_vtkhdf`) and one streamed as a run goes (:class:`ParticleStream`).
 
 Tensors (strain, Cauchy stress) are 9 components, row-major (xx, xy, xz, yx, ...), as VTK expects. Units: mm, tonne,
-s, N, MPa, mJ (energy densities in mJ/mm^3 = MPa). The file is built in memory and written under a temporary name,
-renamed when complete (:func:`tlsph.results.h5_file`); a failed write (a full disk) raises
-:class:`tlsph.errors.WriteError` and leaves no temporary file.
+s, N, MPa, mJ (energy densities in mJ/mm^3 = MPa). :func:`write_vtkhdf` builds the file in memory and writes it
+under a temporary name, renamed when complete (:func:`tlsph.results.h5_file`); :class:`ParticleStream` writes
+its temporary on disk step by step, by Python (:class:`tlsph.results.GuardedFile`), and renames it when the run
+ends. Either way a failed write (a full disk) raises :class:`tlsph.errors.WriteError` and leaves no temporary
+file. Frames are read back lazily by :class:`tlsph.results.ParticleFrames` (:func:`read_vtkhdf`: all at once).
 """
 
 from __future__ import annotations
 
+import contextlib
+import os
 from pathlib import Path
 from typing import Any
 
@@ -41,27 +51,20 @@ import h5py
 import numpy as np
 
 from tlsph.config import derive
-from tlsph.results import h5_file, write_errors
+from tlsph.errors import WriteError
+from tlsph.results import PARTICLE_FIELDS, GuardedFile, ParticleFrames, h5_file, write_errors, write_reason
 
 VERSION = (2, 2)  # VTKHDF 2.0: temporal PolyData; 2.2: data outside /VTKHDF officially ignored
 UNITS = "mm, tonne, s, N, MPa, mJ"
 TOPOLOGIES = ("Vertices", "Lines", "Polygons", "Strips")  # the order of the CellOffsets columns
 
-# point-data name in the file -> (snapshot key, number of components)
-POINT_FIELDS: dict[str, tuple[str, int]] = {
-    "displacement": ("u", 3),
-    "velocity": ("v", 3),
-    "strain": ("eps", 9),
-    "stress": ("sigma", 9),
-    "damage": ("omega", 1),
-    "kappa": ("kappa", 1),
-    "energy_density_elastic": ("U", 1),
-    "energy_density_dissipated": ("dissipated", 1),
-    "kind": ("kind", 1),
-    "reference_position": ("X", 3),
-}
-STATIC_CANDIDATES = ("reference_position", "kind")  # stored once when equal at every step
+# point-data name in the file -> (snapshot key, number of components); units and meaning: PARTICLE_FIELDS
+POINT_FIELDS: dict[str, tuple[str, int]] = {name: (f.key, f.components) for name, f in PARTICLE_FIELDS.items()}
+STATIC_CANDIDATES = ("reference_position", "kind")  # stored once while equal to the first step's
 _COMPRESS: dict[str, Any] = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
+CHUNK_BYTES = 1 << 20  # the most bytes of one chunk of a per-point dataset
+STEP_CHUNK = 64  # entries per chunk of the per-step datasets (offsets, counts, times)
+COUNT = "-"  # the unit of counts and offsets
 
 
 def _t_c(cfg) -> float | None:
@@ -79,14 +82,145 @@ def _field(fields: dict, key: str, comps: int, n: int) -> np.ndarray:
     return np.ascontiguousarray(a.reshape(shape))
 
 
-def _dset(g: h5py.Group, name: str, data: np.ndarray, compress: bool = False) -> h5py.Dataset:
-    data = np.asarray(data)
-    opts = _COMPRESS if (compress and data.size >= 1024) else {}
-    return g.create_dataset(name, data=data, **opts)
+class _Layout:
+    """The module docstring's layout in an open h5py file, one time step appended at a time (:meth:`append`).
+
+    Datasets are made at the first step, when the particle count is known (it sizes the chunks): per-point ones
+    chunked by whole steps (gzip when a chunk holds 1024 values or more), per-step ones by :data:`STEP_CHUNK`.
+    A static candidate (reference position, kind) equal to the first step's is not stored again: its offset
+    repeats 0."""
+
+    def __init__(self, h5: h5py.File, cfg):
+        self.h5, self.t_c = h5, _t_c(cfg)
+        self.steps = 0
+        self.last_t = -np.inf
+        self.first: dict[str, np.ndarray] = {}
+        root = h5.create_group("VTKHDF")
+        root.attrs["Version"] = np.array(VERSION, dtype=np.int64)
+        root.attrs.create("Type", np.bytes_("PolyData"))  # fixed-length ASCII, as VTK writes it
+        root.attrs.create("Units", np.bytes_(UNITS))
+        root.attrs.create("TimeUnit", np.bytes_("s"))
+        meta = h5.create_group("tlsph")
+        meta.attrs["format"] = "tlsph particles: VTKHDF temporal PolyData, one vertex per particle"
+        meta.attrs["units"] = UNITS
+        meta.attrs["time_unit"] = "s (Steps/Values); FieldData/time_c in L/c_e"
+        meta.attrs["t_c"] = self.t_c if self.t_c else np.nan
+        meta.attrs["point_fields"] = ", ".join(f"{k} <- {v[0]}" for k, v in POINT_FIELDS.items())
+        if cfg is not None:
+            meta.attrs["case"] = str(getattr(cfg, "case", None) or "")
+            meta.attrs["config_hash"] = str(getattr(cfg, "hash", "") or "")
+        self.root, self.meta = root, meta
+
+    # -- datasets -------------------------------------------------------------------------------------------------
+
+    def _make(self, g: h5py.Group, name: str, tail: tuple, dtype, unit: str, rows: int) -> None:
+        itemsize = np.dtype(dtype).itemsize * int(np.prod(tail, dtype=np.int64))
+        rows = max(1, min(rows, CHUNK_BYTES // itemsize))
+        opts = _COMPRESS if rows * int(np.prod(tail, dtype=np.int64)) >= 1024 else {}
+        d = g.create_dataset(name, shape=(0, *tail), maxshape=(None, *tail), chunks=(rows, *tail), dtype=dtype,
+                             **opts)
+        d.attrs["units"] = unit
+
+    def _start(self, n: int) -> None:
+        root, meta = self.root, self.meta
+
+        def steps(g: h5py.Group, name: str, unit: str = COUNT, tail: tuple = (), dtype=np.int64) -> None:
+            self._make(g, name, tail, dtype, unit, STEP_CHUNK)  # one entry (or row) per step
+        steps(root, "NumberOfPoints")
+        self._make(root, "Points", (3,), np.float64, PARTICLE_FIELDS["displacement"].unit, n)
+        for topo in TOPOLOGIES:
+            g = root.create_group(topo)
+            steps(g, "NumberOfCells")
+            steps(g, "NumberOfConnectivityIds")
+            if topo == "Vertices":
+                self._make(g, "Connectivity", (), np.int64, COUNT, n)
+                self._make(g, "Offsets", (), np.int64, COUNT, n + 1)
+            else:  # empty: no connectivity, one 0 offset per step
+                g.create_dataset("Connectivity", data=np.zeros(0, dtype=np.int64)).attrs["units"] = COUNT
+                steps(g, "Offsets")
+        pd = root.create_group("PointData")
+        for name, pf in PARTICLE_FIELDS.items():
+            dtype = np.int32 if name == "kind" else np.float64  # 8-bit arrays come out as char in VTK
+            self._make(pd, name, () if pf.components == 1 else (pf.components,), dtype, pf.unit, n)
+        root.create_group("CellData")
+        steps(root.create_group("FieldData"), "time_c", "L/c_e", dtype=np.float64)
+        st = root.create_group("Steps")
+        steps(st, "Values", "s", dtype=np.float64)
+        for name in ("PartOffsets", "NumberOfParts", "PointOffsets"):
+            steps(st, name)
+        steps(st, "CellOffsets", tail=(len(TOPOLOGIES),))
+        steps(st, "ConnectivityIdOffsets", tail=(len(TOPOLOGIES),))
+        pdo = st.create_group("PointDataOffsets")
+        for name in PARTICLE_FIELDS:
+            steps(pdo, name)
+        st.create_group("CellDataOffsets")
+        steps(st.create_group("FieldDataOffsets"), "time_c")
+        steps(st.create_group("FieldDataSizes"), "time_c", tail=(2,))  # 1 component, 1 tuple per step
+        steps(meta, "time", "s", dtype=np.float64)
+        steps(meta, "time_c", "L/c_e", dtype=np.float64)
+
+    @staticmethod
+    def _push(d: h5py.Dataset, a) -> int:
+        """Append ``a`` along the first axis of ``d``; returns the offset it starts at."""
+        a = np.asarray(a, dtype=d.dtype).reshape((-1, *d.shape[1:]))
+        k = d.shape[0]
+        d.resize(k + a.shape[0], axis=0)
+        d[k:] = a
+        return k
+
+    # -- one step ---------------------------------------------------------------------------------------------------
+
+    def append(self, t: float, fields: dict) -> None:
+        """Add the particles of one time step (``t`` [s], later than the last; fields as ``SPHModel.snapshot``)."""
+        t = float(t)
+        if not t > self.last_t:
+            raise ValueError(f"snapshot times must be distinct and ascending; got {t!r} after {self.last_t!r}")
+        n = len(np.asarray(fields["X"]))
+        arrays = {name: _field(fields, key, comps, n) for name, (key, comps) in POINT_FIELDS.items()}
+        if self.steps == 0:
+            self._start(n)
+        root, st, push = self.root, self.root["Steps"], self._push
+        points = np.asarray(arrays["reference_position"], dtype=np.float64) + np.asarray(arrays["displacement"],
+                                                                                        dtype=np.float64)
+        start = push(root["Points"], points)
+        push(root["NumberOfPoints"], [n])
+        push(root["Vertices/NumberOfCells"], [n])
+        push(root["Vertices/NumberOfConnectivityIds"], [n])
+        push(root["Vertices/Connectivity"], np.arange(n, dtype=np.int64))
+        push(root["Vertices/Offsets"], np.arange(n + 1, dtype=np.int64))
+        for topo in TOPOLOGIES[1:]:
+            for name in ("NumberOfCells", "NumberOfConnectivityIds", "Offsets"):
+                push(root[f"{topo}/{name}"], [0])
+        for name, a in arrays.items():
+            d = root[f"PointData/{name}"]
+            if name in STATIC_CANDIDATES and self.steps > 0 and a.shape == self.first[name].shape and np.array_equal(
+                    a, self.first[name]):
+                offset = 0  # the first step's copy serves
+            else:
+                offset = push(d, a)
+                if self.steps == 0 and name in STATIC_CANDIDATES:
+                    self.first[name] = a.copy()
+            push(st[f"PointDataOffsets/{name}"], [offset])
+        tc = t / self.t_c if self.t_c else np.nan
+        push(root["FieldData/time_c"], [tc])
+        push(st["Values"], [t])
+        push(st["PartOffsets"], [self.steps])
+        push(st["NumberOfParts"], [1])
+        push(st["PointOffsets"], [start])
+        push(st["CellOffsets"], [[start, 0, 0, 0]])
+        push(st["ConnectivityIdOffsets"], [[start, 0, 0, 0]])
+        push(st["FieldDataOffsets/time_c"], [self.steps])
+        push(st["FieldDataSizes/time_c"], [[1, 1]])
+        push(self.meta["time"], [t])
+        push(self.meta["time_c"], [tc])
+        self.steps += 1
+        st.attrs["NSteps"] = np.int64(self.steps)
+        self.last_t = t
 
 
 def write_vtkhdf(path: Path, snapshots: list[tuple[float, dict]], cfg) -> None:
-    """Write ``snapshots`` [(t [s], fields from ``SPHModel.snapshot``)] to ``path`` (see the module docstring).
+    """Write ``snapshots`` [(t [s], fields from ``SPHModel.snapshot``)] to ``path`` (see the module docstring), at
+    once: the file is built in memory and written when complete.
 
     ``cfg`` (a :class:`tlsph.config.Config`, or None) gives t_c = L/c_e for the ``time_c`` field data and the
     provenance attributes.
@@ -95,116 +229,103 @@ def write_vtkhdf(path: Path, snapshots: list[tuple[float, dict]], cfg) -> None:
     snaps = sorted(((float(t), f) for t, f in snapshots), key=lambda s: s[0])
     if not snaps:
         raise ValueError("write_vtkhdf needs at least one snapshot")
-    times = np.array([t for t, _ in snaps], dtype=np.float64)
-    if np.any(np.diff(times) <= 0):
-        raise ValueError(f"snapshot times must be distinct; got {times.tolist()}")
-    t_c = _t_c(cfg)
-    time_c = times / t_c if t_c else np.full(len(times), np.nan)
-    ns = np.array([len(np.asarray(f["X"])) for _, f in snaps], dtype=np.int64)
-    S = len(snaps)
-    starts = np.concatenate([[0], np.cumsum(ns)[:-1]]).astype(np.int64)
-
-    arrays: dict[str, list[np.ndarray]] = {name: [] for name in POINT_FIELDS}
-    points = []
-    for (_, f), n in zip(snaps, ns):
-        for name, (key, comps) in POINT_FIELDS.items():
-            arrays[name].append(_field(f, key, comps, int(n)))
-        points.append(np.asarray(arrays["reference_position"][-1], dtype=np.float64)
-                      + np.asarray(arrays["displacement"][-1], dtype=np.float64))
-    static = {name for name in STATIC_CANDIDATES
-              if all(a.shape == arrays[name][0].shape and np.array_equal(a, arrays[name][0]) for a in arrays[name])}
-
+    times = [t for t, _ in snaps]
+    if any(b <= a for a, b in zip(times, times[1:])):
+        raise ValueError(f"snapshot times must be distinct; got {times}")
     with write_errors(path.parent, "cannot create the folder"):
         path.parent.mkdir(parents=True, exist_ok=True)
     with h5_file(path) as h5:
-        root = h5.create_group("VTKHDF")
-        root.attrs["Version"] = np.array(VERSION, dtype=np.int64)
-        root.attrs.create("Type", np.bytes_("PolyData"))  # fixed-length ASCII, as VTK writes it
-        root.attrs.create("Units", np.bytes_(UNITS))
-        root.attrs.create("TimeUnit", np.bytes_("s"))
+        layout = _Layout(h5, cfg)
+        for t, f in snaps:
+            layout.append(t, f)
 
-        _dset(root, "NumberOfPoints", ns)
-        _dset(root, "Points", np.concatenate(points), compress=True)
-        verts = root.create_group("Vertices")
-        _dset(verts, "NumberOfCells", ns)
-        _dset(verts, "NumberOfConnectivityIds", ns)
-        _dset(verts, "Connectivity", np.concatenate([np.arange(n, dtype=np.int64) for n in ns]), compress=True)
-        _dset(verts, "Offsets", np.concatenate([np.arange(n + 1, dtype=np.int64) for n in ns]), compress=True)
-        for topo in TOPOLOGIES[1:]:
-            g = root.create_group(topo)
-            _dset(g, "NumberOfCells", np.zeros(S, dtype=np.int64))
-            _dset(g, "NumberOfConnectivityIds", np.zeros(S, dtype=np.int64))
-            _dset(g, "Connectivity", np.zeros(0, dtype=np.int64))
-            _dset(g, "Offsets", np.zeros(S, dtype=np.int64))
 
-        pd = root.create_group("PointData")
-        for name, parts in arrays.items():
-            data = parts[0] if name in static else np.concatenate(parts)
-            if name == "kind":
-                data = data.astype(np.int32)  # 8-bit arrays come out as (signed) char in VTK: keep it numeric
-            _dset(pd, name, data, compress=True)
-        root.create_group("CellData")
-        fd = root.create_group("FieldData")
-        _dset(fd, "time_c", time_c)
+class ParticleStream:
+    """particles.vtkhdf written step by step while a run goes (``output.snapshot_stride``): each :meth:`append`
+    adds one frame to the resizable datasets of the file, so the frames are not held in memory.
 
-        st = root.create_group("Steps")
-        st.attrs["NSteps"] = np.int64(S)
-        _dset(st, "Values", times)
-        _dset(st, "PartOffsets", np.arange(S, dtype=np.int64))
-        _dset(st, "NumberOfParts", np.ones(S, dtype=np.int64))
-        _dset(st, "PointOffsets", starts)
-        topo_offsets = np.zeros((S, len(TOPOLOGIES)), dtype=np.int64)
-        topo_offsets[:, 0] = starts
-        _dset(st, "CellOffsets", topo_offsets)
-        _dset(st, "ConnectivityIdOffsets", topo_offsets)
-        pdo = st.create_group("PointDataOffsets")
-        for name in arrays:
-            _dset(pdo, name, np.zeros(S, dtype=np.int64) if name in static else starts)
-        st.create_group("CellDataOffsets")
-        fdo = st.create_group("FieldDataOffsets")
-        fds = st.create_group("FieldDataSizes")
-        _dset(fdo, "time_c", np.arange(S, dtype=np.int64))
-        _dset(fds, "time_c", np.ones((S, 2), dtype=np.int64))  # 1 component, 1 tuple per step
+    The file is written under a temporary name beside ``path`` (``.particles.vtkhdf.tmp-PID``, which a run
+    that starts in the folder removes) and renamed by :meth:`finish`; leaving the ``with`` block without
+    :meth:`finish` (an error, a crash) removes it, so a file under its final name is always complete. The bytes
+    go to the disk by Python (:class:`tlsph.results.GuardedFile`): a full disk is a :class:`WriteError` from the
+    :meth:`append` (or :meth:`finish`) that meets it, and HDF5 never sees a failed write.
+    """
 
-        meta = h5.create_group("tlsph")
-        meta.attrs["format"] = "tlsph particles: VTKHDF temporal PolyData, one vertex per particle"
-        meta.attrs["units"] = UNITS
-        meta.attrs["time_unit"] = "s (Steps/Values); FieldData/time_c in L/c_e"
-        meta.attrs["t_c"] = t_c if t_c else np.nan
-        meta.attrs["point_fields"] = ", ".join(f"{k} <- {v[0]}" for k, v in POINT_FIELDS.items())
-        if cfg is not None:
-            meta.attrs["case"] = str(getattr(cfg, "case", None) or "")
-            meta.attrs["config_hash"] = str(getattr(cfg, "hash", "") or "")
-        _dset(meta, "time", times)
-        _dset(meta, "time_c", time_c)
+    def __init__(self, path: Path, cfg):
+        self.path = Path(path)
+        self.tmp = self.path.with_name(f".{self.path.name}.tmp-{os.getpid()}")
+        with write_errors(self.path.parent, "cannot create the folder"):
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+        with write_errors(self.path):
+            self._file = GuardedFile(self.tmp)
+        self._h5: h5py.File | None = None
+        self.done = False
+        try:
+            self._h5 = h5py.File(self._file, "w")
+            self._layout = _Layout(self._h5, cfg)
+        except BaseException:
+            self.__exit__()
+            raise
+
+    @property
+    def frames(self) -> int:
+        return self._layout.steps
+
+    def append(self, t: float, fields: dict) -> None:
+        """Add one frame (``t`` [s], after the last; fields as ``SPHModel.snapshot``)."""
+        if self._h5 is None:
+            raise ValueError(f"{self.path}: the stream is closed")
+        self._layout.append(t, fields)
+        self._raise_write_error()
+
+    def _raise_write_error(self) -> None:
+        e = self._file.error
+        if e is not None:
+            raise WriteError(f"cannot write {self.path}: {write_reason(e)}") from e
+
+    def finish(self) -> Path | None:
+        """Close the file and rename it to ``path``; returns ``path``, or None (and no file) when no frame was
+        written."""
+        if self._h5 is None:
+            raise ValueError(f"{self.path}: the stream is closed")
+        frames = self.frames
+        self._close()
+        if frames == 0:
+            self._remove()
+            return None
+        try:
+            self._raise_write_error()
+            with write_errors(self.path):
+                os.replace(self.tmp, self.path)
+        except BaseException:
+            self._remove()
+            raise
+        self.done = True
+        return self.path
+
+    def _close(self) -> None:
+        h5, self._h5 = self._h5, None
+        if h5 is not None:
+            h5.close()  # cannot fail on a write: the GuardedFile keeps the error instead
+        self._file.close()
+
+    def _remove(self) -> None:
+        with contextlib.suppress(OSError):
+            self.tmp.unlink()
+
+    def __enter__(self) -> "ParticleStream":
+        return self
+
+    def __exit__(self, *exc) -> bool:
+        if not self.done:
+            self._close()
+            self._remove()
+        return False
 
 
 def read_vtkhdf(path: Path) -> list[tuple[float, dict]]:
-    """Read a file from :func:`write_vtkhdf` back as [(t [s], fields)], with the snapshot keys of
+    """Read a particles file back as [(t [s], fields)], every frame, with the snapshot keys of
     ``SPHModel.snapshot`` ("X", "u", "v", "eps" (n,3,3), "sigma" (n,3,3), "omega", "kappa", "U", "dissipated",
-    "kind" int8) plus "points" (X + u as stored) and "time_c" (t / (L/c_e), a float)."""
-    out: list[tuple[float, dict]] = []
-    with h5py.File(Path(path), "r") as h5:
-        root = h5["VTKHDF"]
-        st = root["Steps"]
-        S = int(st.attrs["NSteps"])
-        times = st["Values"][()]
-        n_pts = root["NumberOfPoints"][()]
-        parts = st["PartOffsets"][()]
-        p_off = st["PointOffsets"][()]
-        time_c = root["FieldData/time_c"][()] if "FieldData/time_c" in root else np.full(S, np.nan)
-        fdo = st["FieldDataOffsets/time_c"][()] if "FieldDataOffsets/time_c" in st else np.arange(S)
-        for k in range(S):
-            n = int(n_pts[parts[k]])
-            f: dict[str, Any] = {"points": root["Points"][p_off[k]:p_off[k] + n]}
-            for name, (key, comps) in POINT_FIELDS.items():
-                o = int(st[f"PointDataOffsets/{name}"][k])
-                a = root[f"PointData/{name}"][o:o + n]
-                if comps == 9:
-                    a = a.reshape(n, 3, 3)
-                if key == "kind":
-                    a = a.astype(np.int8)
-                f[key] = a
-            f["time_c"] = float(time_c[fdo[k]])
-            out.append((float(times[k]), f))
-    return out
+    "kind" int8) plus "points" (X + u as stored) and "time_c" (t / (L/c_e), a float). For a long file
+    (``output.snapshot_stride``), :class:`tlsph.results.ParticleFrames` reads frames one by one instead."""
+    return list(ParticleFrames(path))

@@ -1,11 +1,19 @@
 """Building a :class:`~tlsph.config.schema.Config`: from a case name, a TOML file or plain data, with ``--set``
-overrides, and from the config data stored by an older tlsph (:func:`migrate`)."""
+overrides, and from the config data stored by an older tlsph (:func:`migrate`).
+
+A TOML file (or a dict) may start from a built-in case, ``base = "sph-1d-201"``, and give only the keys it
+changes (:func:`read_spec`). The base is resolved here, one layer above the case registry: :mod:`tlsph.cases` is
+plain data that imports nothing of the config (a case is validated where it is used), so the import goes one way,
+config -> cases, and no cycle can form.
+"""
 
 from __future__ import annotations
 
 import copy
+import difflib
 import operator
 import tomllib
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -117,24 +125,111 @@ def _without_none(data: dict) -> dict:
     return out
 
 
+BASE_KEY = "base"
+"""The top-level key of a TOML file (or dict) that names the built-in case it starts from."""
+
+
+@dataclass(frozen=True)
+class Source:
+    """What a spec stands for, before overrides (:func:`read_spec`).
+
+    ``data``: nested config data with ``base`` resolved; ``base``: the built-in case it starts from (a case given
+    by name is its own base), None without one; ``default_case``: the case name the data gets when nothing names
+    it (a case's own name, a file's stem, None for a dict or a Config), which ``tlsph show`` leaves out.
+    """
+
+    data: dict
+    base: str | None = None
+    default_case: str | None = None
+
+
+def _cases_text() -> str:
+    return (f"the built-in cases are {', '.join(cases.names(paper=False))}, each also prefixed paper- "
+            "(`tlsph cases` describes them)")
+
+
+def base_data(name: Any) -> dict:
+    """The config data of the built-in case ``name`` as a base: its keys, not its case name (a config that starts
+    from a case is another run, in another folder), and the description ``from <case> (<its description>)``."""
+    if not isinstance(name, str) or name not in cases.REGISTRY:
+        close = difflib.get_close_matches(name, list(cases.REGISTRY), n=3) if isinstance(name, str) else []
+        hint = f"did you mean {', '.join(close)}? " if close else ""
+        raise InputError(BASE_KEY, name, f"must name a built-in case, e.g. base = \"sph-1d-201\"; {hint}"
+                                         f"{_cases_text()}")
+    data = cases.case_data(name)
+    del data["case"]
+    # the keys given over the base may change what the case's own description says (its lambda, its velocity)
+    data["description"] = f"from {name} ({data['description']})"
+    return data
+
+
+def with_base(data: dict) -> tuple[dict, str | None]:
+    """``data`` over the case its ``base`` names (a new dict, without ``base``), and that base (None without one).
+
+    The keys given replace the base's as ``--set`` overrides do (:func:`apply_overrides`): ``solver.h`` drops
+    the base's ``solver.lambda`` (and the reverse), a new ``solver.method`` drops the base's solver keys of the
+    other method. A key that is no ``section.key`` (an unknown top-level key, a section that is not a table) is
+    passed on as given, for :func:`make_config` to name.
+    """
+    if BASE_KEY not in data:
+        return data, None
+    rest = dict(data)
+    name = rest.pop(BASE_KEY)
+    out = base_data(name)
+    over: dict[str, Any] = {}
+    for key, value in rest.items():
+        if key in SECTIONS and isinstance(value, dict):
+            for k, v in value.items():
+                if "." in k:  # a quoted dotted key inside a table is an unknown key, not a path
+                    out.setdefault(key, {})[k] = v
+                else:
+                    over[f"{key}.{k}"] = v
+        elif key in ("case", "description"):
+            over[key] = value
+        else:
+            out[key] = value
+    return apply_overrides(out, over), name
+
+
+def _file_data(path: Path) -> dict:
+    data = read_toml(path)
+    case = data.get("case")
+    if isinstance(case, str) and case in cases.REGISTRY:
+        # a file is another run than the case of the same name: it must not write into (or be reused from)
+        # runs/<case>, which the study and `tlsph reproduce` own
+        raise InputError("case", case, f"names a built-in case; a config file runs into runs/<file name> "
+                         f"(here runs/{path.stem}) or runs/<its own case name>: leave the case line out or name "
+                         f"the run otherwise, and write base = \"{case}\" to start from that case")
+    return data
+
+
+def read_spec(spec: str | Path | dict | Config) -> Source:
+    """The data a case name, a TOML file, a dict or a Config stands for (:class:`Source`), ``base`` resolved.
+
+    A spec that ends in ``.toml`` or names a file is a TOML file, anything else a case name. A file without a
+    case line is named after its stem (``my.toml`` runs into ``runs/my``); its case line may not name a built-in
+    case. ``base`` with a case line: the case line names the run, the base gives the keys.
+    """
+    if isinstance(spec, Config):
+        return Source(_without_none(spec.as_dict()))
+    if isinstance(spec, dict):
+        data, base = with_base(spec)
+        return Source(data, base)
+    s = str(spec)
+    if s.endswith(".toml") or Path(s).is_file():
+        p = Path(s)
+        data, base = with_base(_file_data(p))
+        data.setdefault("case", p.stem)
+        return Source(data, base, p.stem)
+    return Source(cases.case_data(s), s, s)
+
+
 def load_config(spec: str | Path | dict | Config, overrides: list[str] | dict | None = None) -> Config:
-    """A config from a case name, a TOML file, a dict or a Config, with overrides applied.
+    """A config from a case name, a TOML file, a dict or a Config (:func:`read_spec`), with overrides applied.
 
     >>> cfg = load_config("sph-1d-201", {"load.velocity": 7e4})
     """
-    if isinstance(spec, Config):
-        data = _without_none(spec.as_dict())
-    elif isinstance(spec, dict):
-        data = spec
-    else:
-        s = str(spec)
-        if s.endswith(".toml") or Path(s).is_file():
-            data = read_toml(s)
-            data.setdefault("case", Path(s).stem)
-        else:
-            data = cases.case_data(s)
-    data = apply_overrides(data, overrides)
-    return make_config(data)
+    return make_config(apply_overrides(read_spec(spec).data, overrides))
 
 
 def migrate(data: dict, schema_version: int) -> dict:

@@ -42,7 +42,8 @@ class Geometry(_Section):
     n_t: int = Field(1, ge=1, le=1000, description="particles through the thickness (2D/3D); 1 in 1D")
     length: float = Field(200.0, gt=0, description="length 2L of the free bar [mm]")
     driven_thickness: float = Field(
-        2.0, gt=0, le=20, description="thickness of each driven end layer, in units of h (SPH); at least 2 by default"
+        2.0, gt=0, le=20,
+        description="thickness of each driven end layer, in units of h [h] (SPH); at least 2 by default",
     )
     symmetry_planes: Literal["all", "lower", "none"] = Field(
         "all", description="SPH 2D/3D: mirror planes on all long faces, on y=-a (and z=-a) only, or none"
@@ -56,7 +57,7 @@ class Material(_Section):
     """Table 4-1 of the paper (Vignjevic et al. 2014)."""
 
     model: Literal["elastic", "damage-linear"] = Field("damage-linear", description="constitutive model")
-    density: float = Field(1.55e-9, gt=0, description="rho [tonne/mm^3]")
+    density: float = Field(1.55e-9, gt=0, description="density rho [tonne/mm^3]")
     young: float = Field(70800.0, gt=0, description="Young's modulus E [MPa]")
     poisson: float = Field(0.125, gt=-1, lt=0.5, description="Poisson's ratio nu")
     eps_i: float = Field(0.022, gt=0, description="damage initiation strain (peak stress) [-]")
@@ -71,12 +72,12 @@ class Material(_Section):
         "gauss", description="nonlocal weight: gauss exp(-r^2/2l^2) (eq. 3-2), or bell (1 - r^2/R^2)^2, R = sqrt(7) l "
         "(the same variance)")
     nonlocal_truncation: float = Field(
-        3.0, gt=0, le=10, description="the gauss weight is kept for r <= this many l (cut-off inclusive)")
+        3.0, gt=0, le=10, description="the gauss weight is kept for r <= this many l [l] (cut-off inclusive)")
 
 
 class Load(_Section):
     velocity: float = Field(1.0e5, gt=0, description="speed v at which each end is pulled outward [mm/s]")
-    ramp_time: float = Field(0.0, ge=0, le=1, description="linear ramp of the end velocity, in L/c_e (0: a step)")
+    ramp_time: float = Field(0.0, ge=0, le=1, description="linear ramp of the end velocity [L/c_e] (0: a step)")
 
 
 class Output(_Section):
@@ -89,6 +90,10 @@ class Output(_Section):
                                   "for --resume) every this many steps; 0 = off")
     checkpoint_seconds: float = Field(60.0, ge=0, description="write checkpoint.h5 every this many seconds of wall "
                                       "time [s]; 0 = off (the default 60 leaves runs under a minute without one)")
+    snapshot_stride: int = Field(0, ge=0, le=1_000_000_000, description="also write every particle to "
+                                 "particles.vtkhdf every this many steps [steps] (2D/3D SPH with output.vtk), "
+                                 "streamed as the run goes, for ParaView animations; 0 = off (the output times "
+                                 "only); a run with a stride is not continued by --resume")
 
 
 class SPHSolver(_Section):
