@@ -10,7 +10,6 @@ import errno
 import json
 import os
 import re
-import shutil
 import subprocess
 import sys
 import textwrap
@@ -407,24 +406,6 @@ def test_a_full_disk_while_streaming_is_one_write_error_and_no_crash(tmp_path):
     assert "Traceback" not in r.stderr and "Exception ignored" not in r.stderr, r.stderr
     assert f"WriteError: cannot write {tmp_path / 'particles.vtkhdf'}: no space left on device" in r.stdout
     assert r.stdout.strip().endswith("['after.h5']")  # no particle file, no temporary
-
-
-@pytest.fixture
-def small_disk(tmp_path):
-    """A 200 KiB tmpfs (root only; skipped elsewhere), always unmounted."""
-    mnt = tmp_path / "disk"
-    mnt.mkdir()
-    if shutil.which("mount") is None:
-        pytest.skip("no mount command")
-    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=200k", "tmpfs", str(mnt)], capture_output=True,
-                       text=True, check=False)
-    if r.returncode != 0:
-        pytest.skip(f"cannot mount a tmpfs (needs root): {' '.join(r.stderr.split())}")
-    try:
-        yield mnt
-    finally:
-        if subprocess.run(["umount", str(mnt)], capture_output=True, check=False).returncode != 0:
-            subprocess.run(["umount", "-l", str(mnt)], capture_output=True, check=False)
 
 
 def test_a_real_full_disk_while_streaming(small_disk):

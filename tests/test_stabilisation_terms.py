@@ -18,7 +18,6 @@ import pytest
 from tlsph import integrate
 from tlsph.config import load_config
 from tlsph.geometry import FREE, Lattice
-from tlsph.kernels import KERNELS
 from tlsph.runner import model_for, start
 from tlsph.sph import equations
 from tlsph.sph.neighbours import build
@@ -39,7 +38,6 @@ class Tiny:
         self.nb = build(lat, sp.h, "cubic")
         self.pairs = self.nb.pairs
         self.V = np.ones(n)
-        self.kernel = equations.KernelParams(KERNELS["cubic"], 1, sp.h)
 
 
 def _kernel(m, u, x, v, omega, F=None):

@@ -11,7 +11,7 @@ import tlsph._numba  # noqa: F401  (threading layer, before any kernel runs)
 import numba as nb
 import numpy as np
 
-from tlsph.kernels import KERNELS, kernel
+from tlsph.kernels import w_and_dwdr
 from tlsph.sph.neighbours import VW
 
 
@@ -52,7 +52,7 @@ def particle_scale_energy(model, v) -> float:
     """
     nb_ = model.nb
     vbar = np.empty_like(v)
-    w0 = float(kernel(0.0, nb_.h, nb_.dim, {c: k for k, c in KERNELS.items()}[nb_.kernel])[0][0])
+    w0, _ = w_and_dwdr(nb_.kernel, nb_.dim, 0.0, nb_.h)
     shepard(nb_.pairs, model.V, np.ascontiguousarray(v), w0, vbar)
     dv = (v - vbar) * model.free
     return float(np.sum(model.mass[:, None] * dv * dv))

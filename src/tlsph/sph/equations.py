@@ -45,14 +45,6 @@ def _outer_add(G, d0, d1, d2, w0, w1, w2):
             G[6] + d2 * w0, G[7] + d2 * w1, G[8] + d2 * w2)
 
 
-class KernelParams(NamedTuple):
-    """The kernel of a neighbour list: its code (:data:`tlsph.kernels.KERNELS`), dimension and h [mm]."""
-
-    kind: int
-    dim: int
-    h: float
-
-
 class StabParams(NamedTuple):
     """Parameters of :func:`stabilisation_forces` [mm, tonne/mm^3, mm/s, MPa]."""
 
@@ -203,19 +195,23 @@ def _hourglass_term(F9, u, j, X0, X1, X2, sy, sz, ui0, ui1, ui2):
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
+def _entry(nbr, code, geo, T, k, images):
+    """Entry k of a row: neighbour j, table row g, reflection signs (1 for direct entries, where ``images`` is
+    False and the sign logic folds away) and X_ij = X_j' - X_i."""
+    sy = 1.0
+    sz = 1.0
+    if images:
+        sy, sz = _signs(code[k])
+    g = geo[k]
+    return nbr[k], g, sy, sz, T[g, DX], T[g, DX + 1], T[g, DX + 2]
+
+
+@nb.njit(cache=True, inline="always", fastmath=FASTMATH)
 def _viscosity_row(nbr, code, geo, T, x, v, omega, k0, k1, images, xi0, xi1, xi2, vi0, vi1, vi2, h, h2, ac0, beta,
                    q0, q1, q2, mmax):
     """sum_k rho0 Pi_ij (1 - w_j) dwr_ij X_ij and the largest mu over entries k0..k1 of a row (added to q, mmax)."""
     for k in range(k0, k1):
-        j = nbr[k]
-        g = geo[k]
-        sy = 1.0
-        sz = 1.0
-        if images:
-            sy, sz = _signs(code[k])
-        X0 = T[g, DX]
-        X1 = T[g, DX + 1]
-        X2 = T[g, DX + 2]
+        j, g, sy, sz, X0, X1, X2 = _entry(nbr, code, geo, T, k, images)
         # x_ij = x_i - x_j' = -(X_ij + S x_j - x_i); v_ij = v_i - S v_j
         d0 = -(X0 + x[j, 0] - xi0)
         d1 = -(X1 + sy * x[j, 1] - xi1)
@@ -239,15 +235,7 @@ def _hourglass_row(nbr, code, geo, T, F9, u, omega, k0, k1, images, ui0, ui1, ui
     """sum_k t_ij (S u_j - u_i - 1/2 S H_j S X_ij) and sum_k t_ij X_ij, t_ij = kw_ij (1 - w_j), over entries k0..k1
     of a row (added to e and s)."""
     for k in range(k0, k1):
-        j = nbr[k]
-        g = geo[k]
-        sy = 1.0
-        sz = 1.0
-        if images:
-            sy, sz = _signs(code[k])
-        X0 = T[g, DX]
-        X1 = T[g, DX + 1]
-        X2 = T[g, DX + 2]
+        j, g, sy, sz, X0, X1, X2 = _entry(nbr, code, geo, T, k, images)
         t = T[g, KW] * (1.0 - omega[j])  # zero for a fully damaged neighbour: no branch needed
         d0, d1, d2 = _hourglass_term(F9, u, j, X0, X1, X2, sy, sz, ui0, ui1, ui2)
         e0 += t * d0

@@ -47,7 +47,6 @@ class SPHModel:
         self.lat = lattice or bar_lattice(bar.length, bar.n_x, bar.dimension, bar.n_t, bar.n_driven_layers)
         self.nb = neighbours or build(self.lat, solver.h, solver.kernel, planes=bar.symmetry_planes)
         self.pairs = self.nb.pairs
-        self.kernel = equations.KernelParams(self.nb.kernel, self.nb.dim, self.nb.h)
         n = self.n = self.lat.n
         self.V = np.full(n, self.lat.volume)
         self.mass = material.density * self.V
