@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import logging
 import os
 import signal
 import sys
@@ -564,9 +565,19 @@ def _environ_kept(keys):
 def dask_setup(worker) -> None:
     """The Dask preload hook of the LocalCluster's workers (``preload=["tlsph.study"]``): they ignore SIGINT. A
     Ctrl-C on a terminal reaches the whole process group; the driver cancels the runs and closes the cluster, and
-    the workers would only print tracebacks of their own."""
+    the workers would only print tracebacks of their own. For the same reason they drop the traceback of a
+    heartbeat that finds the scheduler gone: the LocalCluster's scheduler goes only when the driver closes it, and
+    under load a worker's heartbeat can race that close (seen once in a full test run)."""
     with contextlib.suppress(ValueError):  # not the main thread: nothing to do
         signal.signal(signal.SIGINT, signal.SIG_IGN)
+    logging.getLogger("distributed.worker").addFilter(_HeartbeatAfterClose())
+
+
+class _HeartbeatAfterClose(logging.Filter):
+    """Drops distributed's "Failed to communicate with scheduler during heartbeat" (see :func:`dask_setup`)."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not record.getMessage().startswith("Failed to communicate with scheduler during heartbeat")
 
 
 def _check_address(address) -> None:
@@ -585,8 +596,6 @@ def _check_address(address) -> None:
 
 def _connect(scheduler: str | None, workers: int | None, dashboard: bool):
     """(client, cluster or None): a Client of the given scheduler, or of a new LocalCluster."""
-    import logging
-
     import dask
     from distributed import Client, LocalCluster
 
