@@ -38,12 +38,14 @@ reproduce-quick: setup
 bench: setup
 	$(VENV)/bin/tlsph bench
 
-# Mutation testing with cosmic-ray (not in CI: hours for every module). MUTATE_MODULES picks files, e.g.
-# make mutate MUTATE_MODULES=src/tlsph/measures.py; reports in runs/mutate/.
+# Mutation testing with cosmic-ray (not in CI: about two hours on two cores). MUTATE_MODULES picks files, e.g.
+# make mutate MUTATE_MODULES=src/tlsph/measures.py; MUTATE_ARGS=--full (every mutant, no sample) or --retest (the
+# last survivors against the current tests); reports in runs/mutate/.
 MUTATE_MODULES ?=
+MUTATE_ARGS ?=
 mutate: setup
 	$(PY) -m pip install --quiet -e '.[test,mutate]'
-	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(PY) scripts/mutate.py $(MUTATE_MODULES)
+	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(PY) scripts/mutate.py $(MUTATE_ARGS) $(MUTATE_MODULES)
 
 # Chromium from the distribution's packages, for the browser test of the report page (tests/test_report_page.py,
 # skipped without it outside CI); nothing to do when it is on PATH. apt-get needs root (or sudo).

@@ -174,3 +174,11 @@ def test_centre_value_tolerance_edges_on_short_bars():
     # a short bar (length 0.01): the tolerance is still 1e-9, not 1e-9 of the length
     assert ms.centre_value(np.array([-0.005, 5e-10, 0.005]), f) == 2.0
     assert ms.centre_value(np.array([-0.005, 2e-9, 0.005]), f) == 1.5
+
+
+def test_relative_spread_of_small_positive_values():
+    """A mean below 1 is still positive: the spread is finite.
+
+    Kills NumberReplacer on the guard (``v.mean() > 1``), which gives inf for every measure below 1 (widths in
+    mm of a fine bar, energies in mJ)."""
+    assert ms.relative_spread([0.2, 0.3]) == pytest.approx(0.4, rel=1e-14)

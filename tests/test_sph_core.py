@@ -137,3 +137,43 @@ def test_stable_step_accounts_for_strong_hourglass_control():
     measured = model.stable_dt_estimate()
     assert model.stable_dt(ms0) < model.dp / model.c_e  # the hourglass bound governs here
     assert model.stable_dt(ms0) <= measured
+
+
+def test_divergence_of_a_general_linear_field_exact_everywhere():
+    """The corrected divergence (div P)_i = sum_j V_j (P_j - P_i) A_i^-T w_ij is exact for every linear tensor field,
+    every component and every particle, surfaces included (found by mutation: A^-1[0,0] for A^-1[0,1] in the y
+    component of the corrected gradient passed the x-only test above)."""
+    lat = bar_lattice(20.0, 11, dim=3, n_t=4)
+    nb = build(lat, 1.3 * lat.dp, "cubic", planes="none")
+    rng = np.random.default_rng(7)
+    A = rng.normal(size=(3, 3))
+    B = rng.normal(size=(3, 3, 3))
+    P = A + np.einsum("acd,nd->nac", B, lat.X)
+    div = np.zeros((lat.n, 3))
+    equations.divergence(nb.pairs, P, div)
+    expect = np.einsum("acc->a", B)
+    assert np.abs(div - expect).max() < 1e-9 * np.abs(B).sum()
+
+
+def test_xsph_fades_with_the_damage_of_both_particles():
+    """XSPH increment eps sum_j V_j (S v_j - v_i) W_ij (1 - w_i)(1 - w_j): with every particle's damage 0.5 it is a
+    quarter of the undamaged one, with only the particle's own damage 0.5 half (no symmetry planes there: a particle
+    next to a plane is its own image's neighbour) (found by mutation: 2 - w_i for 1 - w_i passed)."""
+    lat = bar_lattice(20.0, 11, dim=3, n_t=3)
+    rng = np.random.default_rng(11)
+    v = rng.normal(size=(lat.n, 3))
+    eps = 0.3
+
+    def increment(omega, planes="all"):
+        nb = build(lat, 1.3 * lat.dp, "cubic", planes=planes)
+        out = np.zeros((lat.n, 3))
+        equations.xsph_velocity(nb.pairs, v, omega, eps, out)
+        return out - v
+
+    base = increment(np.zeros(lat.n))
+    assert np.abs(base).max() > 0.1
+    np.testing.assert_allclose(increment(np.full(lat.n, 0.5)), 0.25 * base, rtol=1e-12, atol=1e-14)
+    own = np.zeros(lat.n)
+    own[5] = 0.5
+    np.testing.assert_allclose(increment(own, "none")[5], 0.5 * increment(np.zeros(lat.n), "none")[5], rtol=1e-12)
+    assert np.abs(increment(np.ones(lat.n))).max() == 0.0

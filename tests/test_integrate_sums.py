@@ -1,0 +1,111 @@
+"""The integrator's compiled sums against numpy, every component, over several fixed blocks (issue 19).
+
+``tlsph.integrate`` sums momentum, reaction, kinetic energy and the step's works in fixed blocks of SUM_BLOCK
+items so that the bits do not depend on the thread count. The bars that the physics tests run hold their lateral
+components at zero (uniaxial strain), so a wrong index in the y or z sum, or a block count that drops the last
+partial block, passed every test; here each sum is compared with its numpy definition on random data with random
+free/prescribed masks, for a count that is not a multiple of the block size.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tlsph import integrate
+from tlsph.integrate import SUM_BLOCK
+
+N = 2 * SUM_BLOCK + 37  # three blocks, the last one partial
+
+
+@pytest.fixture(scope="module")
+def data():
+    rng = np.random.default_rng(19)
+    free = (rng.random((N, 3)) < 0.7).astype(float)
+    return {
+        "v": rng.normal(size=(N, 3)), "w": rng.normal(size=(N, 3)), "mass": rng.uniform(0.5, 2.0, N),
+        "f0": rng.normal(size=(3, N, 3)), "f1": rng.normal(size=(3, N, 3)), "free": free,
+    }
+
+
+def test_momentum_of_the_free_dofs(data):
+    d = data
+    expect = np.sum(d["free"] * d["mass"][:, None] * d["v"], axis=0)
+    np.testing.assert_allclose(integrate._momentum(d["v"], d["mass"], d["free"]), expect, rtol=1e-12)
+
+
+def test_reaction_is_minus_the_force_on_the_prescribed_dofs(data):
+    d = data
+    f = d["f0"][0]
+    expect = -np.sum((1.0 - d["free"]) * f, axis=0)
+    np.testing.assert_allclose(integrate._reaction(f, d["free"]), expect, rtol=1e-12)
+
+
+def test_kinetic_energy_product_form(data):
+    d = data
+    expect = 0.5 * np.sum(d["mass"][:, None] * d["free"] * d["v"] * d["w"])
+    assert integrate._kinetic(d["v"], d["w"], d["mass"], d["free"]) == pytest.approx(expect, rel=1e-12)
+
+
+def test_dot(data):
+    a, b = data["mass"], data["v"][:, 0].copy()
+    assert integrate.dot(a, b) == pytest.approx(float(a @ b), rel=1e-12)
+    assert integrate.dot(a[:5], b[:5]) == pytest.approx(float(a[:5] @ b[:5]), rel=1e-12)
+
+
+@pytest.mark.parametrize("nch", [1, 2, 3])
+def test_works_of_a_step_trapezoidal(data, nch):
+    """(external work on the prescribed DOFs, loss of channel 1, loss of channel 2) over one step of dt with
+    velocity v: W_ext = -sum (1 - free) (f0 + f1)/2 . v dt summed over every channel; the losses are minus the
+    trapezoidal work of channels 1 and 2 over every DOF."""
+    d = data
+    dt = 0.37
+    f0 = np.ascontiguousarray(d["f0"][:nch])
+    f1 = np.ascontiguousarray(d["f1"][:nch])
+    mean = 0.5 * (f0 + f1)
+    du = dt * d["v"]
+    wext = -np.sum((1.0 - d["free"]) * mean.sum(axis=0) * du)
+    loss = [-np.sum(mean[c] * du) if c < nch else 0.0 for c in (1, 2)]
+    got = integrate._works(f0, f1, d["v"], dt, d["free"])
+    np.testing.assert_allclose(got, [wext, *loss], rtol=1e-12, atol=1e-12 * np.abs(mean).sum() * dt)
+
+
+class _Pushed:
+    """A model whose force is a fixed random field in all three components (one channel); some DOFs prescribed."""
+
+    def __init__(self, f):
+        self.f = f
+        self.n = f.shape[0]
+        self.mass = np.full(self.n, 2.0)
+        self.channels = ("stress",)
+
+    def init_material(self):
+        return {}
+
+    def stable_dt(self, ms):
+        return 1.0
+
+    def forces(self, ms, u, v, x, t, dt, f, timer=None):
+        f[0][:] = self.f
+
+    def stored_energy(self, ms):
+        return 0.0
+
+    def stress_work(self, ms):
+        return 0.0
+
+
+def test_kick_books_the_impulse_of_the_reaction_on_every_axis(data):
+    """The kick's impulse is dt^n times the reaction of the prescribed DOFs, each component its own (found by
+    mutation: the y impulse taken from the x reaction passed, the bars' lateral reactions being zero)."""
+    d = data
+    f = d["f0"][1]
+    bc = integrate.Boundary(free=d["free"], velocity=np.zeros((N, 3)))
+    integ = integrate.CentralDifference(_Pushed(f), bc, cfl=0.5)
+    st = integ.init()
+    st.dt_prev = 0.2
+    integ.kick(st, 0.3)
+    expect = 0.25 * -np.sum((1.0 - d["free"]) * f, axis=0)
+    np.testing.assert_allclose(st.kick_impulse, expect, rtol=1e-12)
+    free = d["free"] > 0
+    np.testing.assert_allclose(st.v_half[free], (st.v + 0.25 * f / 2.0)[free], rtol=1e-14)
