@@ -122,6 +122,12 @@ def _copy_tree(tree: Path) -> None:
             shutil.copy2(src, tree / name)
 
 
+def _copy_tests(tree: Path) -> None:
+    """The tests as they are now into the tree (a retest or a resume runs them)."""
+    shutil.rmtree(tree / "tests")
+    shutil.copytree(REPO / "tests", tree / "tests", ignore=shutil.ignore_patterns("__pycache__"))
+
+
 def test_one(module: str, tests: list[str]) -> int:
     """Run inside cosmic-ray for each mutant: drop the stale cached kernels, then the module's tests."""
     cache = Path(os.environ["NUMBA_CACHE_DIR"])
@@ -194,20 +200,25 @@ def _score(session: Path) -> dict[str, int]:
     return out
 
 
-def run(module: str, timeout: float, full: bool, retest: bool = False) -> str:
+def run(module: str, timeout: float, full: bool, retest: bool = False, resume: bool = False) -> str:
     """Mutate ``module`` afresh, or (``retest``) run the survivors of its last session again against the tests as
-    they are now (after tests were added for them; the module's source must be unchanged)."""
+    they are now (after tests were added for them; the module's source must be unchanged), or (``resume``) go on
+    with the mutants of an interrupted session that have no result yet (a fresh start where there is none)."""
     stem = _stem(module)
     tree = OUT / f"tree-{stem}"
     session = OUT / f"{stem}.sqlite"
     missing = [t for t in TARGETS[module] if not (REPO / t).exists()]
     if missing:  # pytest would fail on every mutant, and each would count as killed
         raise SystemExit(f"mutate: {module}: test file(s) {missing} not found")
-    if retest:
+    resume = resume and session.exists() and (tree / module).exists()
+    if resume:  # a mutant applied when the run was stopped is still in the file: the unmutated source back
+        if (tree / module).read_bytes() != (REPO / module).read_bytes():
+            shutil.copy2(REPO / module, tree / module)
+        _copy_tests(tree)
+    elif retest:
         if not session.exists() or (tree / module).read_bytes() != (REPO / module).read_bytes():
             return f"{module}: no session, or its source changed since: run it afresh"
-        shutil.rmtree(tree / "tests")
-        shutil.copytree(REPO / "tests", tree / "tests", ignore=shutil.ignore_patterns("__pycache__"))
+        _copy_tests(tree)
         con = sqlite3.connect(session)
         con.execute("delete from work_results where lower(test_outcome) = 'survived'")
         con.commit()
@@ -228,9 +239,9 @@ def run(module: str, timeout: float, full: bool, retest: bool = False) -> str:
     )
     env = dict(os.environ, PYTHONPATH=str(tree / "src"), NUMBA_CACHE_DIR=str(OUT / f"numba-cache-{stem}"),
                OPENBLAS_NUM_THREADS="1", NUMBA_NUM_THREADS="1", OMP_NUM_THREADS="1")
-    log = (OUT / f"{stem}.log").open("a" if retest else "w")
+    log = (OUT / f"{stem}.log").open("a" if retest or resume else "w")
     t0 = time.perf_counter()
-    if not retest:
+    if not (retest or resume):
         subprocess.run(["cosmic-ray", "init", str(cfg), str(session)], cwd=tree, env=env, check=True, stdout=log,
                        stderr=log)
         _filter(session, module, None if full else SAMPLE.get(module))
@@ -262,6 +273,8 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--full", action="store_true", help="every kept mutant, no sampling (many hours)")
     ap.add_argument("--retest", action="store_true",
                     help="run the survivors of the last session again against the current tests")
+    ap.add_argument("--resume", action="store_true",
+                    help="go on with the mutants of stopped sessions that have no result yet")
     ap.add_argument("--timeout", type=float, default=150.0, help="seconds per mutant before it counts as a timeout")
     args = ap.parse_args(argv)
     modules = args.modules or list(TARGETS)
@@ -272,7 +285,7 @@ def main(argv: list[str]) -> int:
     OUT.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        for line in pool.map(lambda m: run(m, args.timeout, args.full, args.retest), modules):
+        for line in pool.map(lambda m: run(m, args.timeout, args.full, args.retest, args.resume), modules):
             print(line, flush=True)
     print(f"{'retest' if args.retest else 'mutation'} of {len(modules)} module(s): {time.perf_counter() - t0:.0f} s")
     # every module's latest line, whichever run wrote it

@@ -1,4 +1,5 @@
-"""The integrator's compiled sums against numpy, every component, over several fixed blocks (issue 19).
+"""The integrator's compiled sums against numpy, every component, over several fixed blocks; the kick's impulse;
+the loop's corner cases (issue 19: all found by mutation testing, see scripts/mutate.py).
 
 ``tlsph.integrate`` sums momentum, reaction, kinetic energy and the step's works in fixed blocks of SUM_BLOCK
 items so that the bits do not depend on the thread count. The bars that the physics tests run hold their lateral
@@ -109,3 +110,56 @@ def test_kick_books_the_impulse_of_the_reaction_on_every_axis(data):
     np.testing.assert_allclose(st.kick_impulse, expect, rtol=1e-12)
     free = d["free"] > 0
     np.testing.assert_allclose(st.v_half[free], (st.v + 0.25 * f / 2.0)[free], rtol=1e-14)
+
+
+class _Spring:
+    """One free mass on a linear spring (k = 8, m = 2), started stretched."""
+
+    n = 1
+    mass = np.array([2.0])
+    channels = ("stress",)
+    k = 8.0
+
+    def init_material(self):
+        return {}
+
+    def stable_dt(self, ms):
+        return 2.0 / np.sqrt(self.k / self.mass[0])
+
+    def forces(self, ms, u, v, x, t, dt, f, timer=None):
+        f[0][:] = 0.0
+        f[0][0, 0] = -self.k * u[0, 0]
+
+    def stored_energy(self, ms):
+        return 0.0
+
+    def stress_work(self, ms):
+        return 0.0
+
+
+def _spring_run(schedule):
+    m = _Spring()
+    bc = integrate.Boundary(free=np.array([[1.0, 0.0, 0.0]]), velocity=np.zeros((1, 3)))
+    integ = integrate.CentralDifference(m, bc, cfl=0.1)
+    st = integ.init()
+    st.u[0, 0] = 0.5
+    m.forces(st.material, st.u, st.v, st.x, 0.0, 0.0, st.f)
+    return integ, st, integrate.run(integ, st, schedule, [])
+
+
+def test_a_run_without_a_step_kicks_by_the_stable_step():
+    """At the end of a run the closing half-kick uses the last step; a run that ends before its first step (no
+    previous step) uses the stable step, not zero (found by mutation: dt_prev >= 0 for dt_prev > 0 passed)."""
+    integ, st, info = _spring_run(integrate.Schedule(end=1.0, max_steps=0))
+    assert info.status == "complete" and st.step == 0
+    dtk = 0.5 * (0.0 + integ.stable_step(st))  # dt^n = (dt_prev + dt) / 2, dt_prev = 0 before the first step
+    assert st.v_half[0, 0] == pytest.approx(dtk * (-8.0 * 0.5) / 2.0, rel=1e-14)
+
+
+def test_a_finished_run_is_consistent():
+    """RunInfo.consistent is False only after a second Ctrl-C; a run that ends normally, or stops at its step
+    limit, is consistent (the runner writes checkpoints and particle frames only then) (found by mutation: the
+    default False passed)."""
+    for schedule in (integrate.Schedule(end=1.0), integrate.Schedule(end=1.0, max_steps=3)):
+        _, st, info = _spring_run(schedule)
+        assert info.status == "complete" and info.consistent is True
