@@ -119,6 +119,21 @@ def nl_row(case="r", d_nl=None, d_ex=None, ell=2.0, dim=1):
     return {"case": case, "dimension": dim, "l": ell, "d_nonlocal": d_nl, "d_exact": d_ex}
 
 
+def test_sph_closer_to_nonlocal_table_and_wording_for_either_side():
+    """A run that matches the exact local solution exactly (d_ex = 0 < d_nl) has the ratio inf in the table, not
+    the "-" of a field that was not computed; the numbers line states the factor without claiming a side, since
+    below 1 it means closer to the exact local solution."""
+    rows = [nl_row("a", {"eps": 1.0, "omega": 0.4}, {"eps": 0.0, "omega": 0.2})]
+    v = rp.judge_sph_closer_to_nonlocal(rows)
+    assert v.verdict == rp.FAILS
+    head = v.table[0]
+    assert v.table[1][head.index("eps: d_nl / d_ex")] == "inf"
+    assert v.table[1][head.index("omega: d_nl / d_ex")] == "2"
+    line = next(n for n in v.numbers if n.startswith("omega"))
+    assert "median factor d_ex / d_nl = 0.5 (above 1: SPH is closer to the nonlocal solution" in line
+    assert "0 of 1 runs closer to the nonlocal one" in line
+
+
 def test_sph_closer_to_nonlocal_rule():
     closer = [nl_row("a", {"eps": 1.0, "omega": 0.1}, {"eps": 3.0, "omega": 0.5}),
               nl_row("b", {"eps": 2.0, "omega": 0.2}, {"eps": 4.0, "omega": 0.4}, dim=3)]

@@ -265,7 +265,7 @@ def judge_dissipation(fe: dict[int, dict], exp3: dict[str, list[dict]]) -> Verdi
         notes.append(f"SPH experiment 3 ({dim}): relative spread of dissipated_damage {rel:.1%} "
                      f"({'<=' if rel <= 0.15 else '>'} 15%)")
         for s in sorted(runs, key=lambda s: -s["dp"]):
-            rows.append([f"SPH {dim} {s.get('case') or ''}", _fmt(s["dp"]), _fmt(s["dissipated_damage"])])
+            rows.append([f"SPH {dim} {s.get('case') or ''}".rstrip(), _fmt(s["dp"]), _fmt(s["dissipated_damage"])])
     parts = [fe_falls, all(sph_ok) if sph_ok else False]
     return Verdict("Local FE dissipates less and less as the mesh is refined (mesh sensitivity); SPH at fixed h "
                    "does not", "highlight 2; Section 2.3 (Bazant & Belytschko); conclusion",
@@ -355,16 +355,17 @@ def judge_sph_closer_to_nonlocal(rows: list[dict]) -> Verdict:
         for f, q in ratios.items():
             factors[f].append(1.0 / q if q > 0 else float("inf"))
         table.append([str(r["case"]), str(r["dimension"]), _fmt(r["l"])]
-                     + [_fmt(ratios.get(f)) for f in NL_FIELDS]
+                     + ["inf" if ratios.get(f) == math.inf else _fmt(ratios.get(f)) for f in NL_FIELDS]
                      + [", ".join("yes" if o else "no" for o in ok)])
     numbers = []
     for f in NL_FIELDS:
         v = np.asarray(factors[f], dtype=float)
         if v.size:
-            numbers.append(f"{f}{' (judged)' if f in NL_JUDGED else ' (for information)'}: SPH is closer to the "
-                           f"nonlocal solution than to the exact local one by a median factor d_ex / d_nl = "
-                           f"{float(np.median(v)):.3g} (range {float(v.min()):.3g} to {float(v.max()):.3g}, "
-                           f"{int(np.sum(v > 1))} of {v.size} runs closer)")
+            # worded for either side: a factor below 1 means closer to the exact local solution
+            numbers.append(f"{f}{' (judged)' if f in NL_JUDGED else ' (for information)'}: median factor d_ex / d_nl "
+                           f"= {float(np.median(v)):.3g} (above 1: SPH is closer to the nonlocal solution than to "
+                           f"the exact local one; range {float(v.min()):.3g} to {float(v.max()):.3g}, "
+                           f"{int(np.sum(v > 1))} of {v.size} runs closer to the nonlocal one)")
     if skipped:
         numbers.append("not calibrated, left out: " + ", ".join(skipped))
     return Verdict(NL_CLAIM, "Section 3.1 (eqs. 3-1, 3-2); conclusion", rule, _grade(passed), numbers,
