@@ -247,3 +247,47 @@ def test_runner_writes_fe_folder_and_run_cached_reuses_it(tmp_path):
     other = run_cached("fe-31", {"solver.cfl": 0.5}, out)  # another config: rerun into the same folder
     assert other.summary["config_hash"] != s["config_hash"]
     assert other.summary["steps"] > s["steps"]
+
+
+# -- found by mutation testing (issue 19) --------------------------------------------------------------------------
+
+
+def test_stable_step_without_viscosity_is_dx_over_c():
+    """Where no bulk viscosity acts (a stretching step, not in tension mode; or viscosity off) each element's
+    critical step is l / (0 + sqrt(0 + c^2)) = dx / c_e exactly (found by mutation: Q starting at -1 for 0 moved
+    the step by ~1/c relative and passed)."""
+    for ov in ({"material.model": "elastic"}, {"material.model": "elastic", "solver.bulk_viscosity": False}):
+        cfg = load_config("fe-101", ov)
+        m = model_for(cfg)
+        d = derive(cfg)
+        u = np.zeros((m.n, 3))
+        u[:, 0] = (1e-3 if "solver.bulk_viscosity" not in ov else -1e-3) * m.mesh.nodes
+        ms_, _, _ = _forces(m, u, 1e-7)
+        assert m.stable_dt(ms_) == pytest.approx(d.dp / d.c_e, rel=1e-14)
+
+
+def test_axis_fields_are_element_means_of_the_nodal_axial_components():
+    """The profile's u and v at an element centre are the means of its two nodes' x components; the lateral
+    components play no part (found by mutation: v from the z component of one node passed)."""
+    m = model_for(load_config("fe-101"))
+    rng = np.random.default_rng(4)
+    u, v = rng.normal(size=(m.n, 3)), rng.normal(size=(m.n, 3))
+    ax = m.axis(m.init_material(), u, v, None)
+    np.testing.assert_array_equal(ax["u"], 0.5 * (u[1:, 0] + u[:-1, 0]))
+    np.testing.assert_array_equal(ax["v"], 0.5 * (v[1:, 0] + v[:-1, 0]))
+
+
+def test_info_and_costs_of_the_fe_model():
+    """FE has no particle pairs; its nonlocal entries are those of the weight matrix (none for a local run); each
+    kernel's stated cost grows with the element count (found by mutation: -1 pair bytes, 1 entry for none, and
+    costs divided by the element count passed)."""
+    local = model_for(load_config("fe-101"))
+    assert local.info["pair_bytes"] == 0 and local.info["nonlocal_entries"] == 0 and local.info["elements"] == 101
+    nl = model_for(load_config("fe-101", {"solver.regularisation": "nonlocal", "material.nonlocal_length": 2.5}))
+    assert nl.info["nonlocal_entries"] == len(nl.weights.data) > 101
+    big = model_for(load_config("fe-101", {"geometry.n_x": 1001}))
+    c1, c2 = local.costs(), big.costs()
+    assert set(c1) == set(c2)
+    for k in c1:
+        for a, b in zip(c1[k], c2[k]):
+            assert (a == b == 0.0) or (b / a == pytest.approx(1001 / 101, rel=1e-2)), k
