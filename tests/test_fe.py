@@ -282,7 +282,8 @@ def test_info_and_costs_of_the_fe_model():
     kernel's stated cost grows with the element count (found by mutation: -1 pair bytes, 1 entry for none, and
     costs divided by the element count passed)."""
     local = model_for(load_config("fe-101"))
-    assert local.info["pair_bytes"] == 0 and local.info["nonlocal_entries"] == 0 and local.info["elements"] == 101
+    info = local.info
+    assert (info["pair_bytes"], info["image_pairs"], info["nonlocal_entries"], info["elements"]) == (0, 0, 0, 101)
     nl = model_for(load_config("fe-101", {"solver.regularisation": "nonlocal", "material.nonlocal_length": 2.5}))
     assert nl.info["nonlocal_entries"] == len(nl.weights.data) > 101
     big = model_for(load_config("fe-101", {"geometry.n_x": 1001}))

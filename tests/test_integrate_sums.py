@@ -189,3 +189,12 @@ def test_costs_count_the_arrays_each_kernel_streams():
         assert per[10][name][0] == 10 * b and per[1000][name][0] == 1000 * b, name
         flops10, flops1000 = per[10][name][1], per[1000][name][1]
         assert flops10 > 0 and flops1000 == pytest.approx(100 * flops10, rel=1e-15), name
+
+
+def test_boundary_ramp():
+    """The prescribed velocity is scaled by min(1, t / ramp_time): 0 at the start, linear, 1 from the end of the
+    ramp on; a step (1 from t = 0) when ramp_time is 0 (found by mutation: min(0, ...) passed)."""
+    z = np.zeros((1, 3))
+    ramp = integrate.Boundary(free=z, velocity=z, ramp_time=2e-5)
+    assert [ramp.scale(t) for t in (0.0, 5e-6, 1e-5, 2e-5, 1.0)] == pytest.approx([0.0, 0.25, 0.5, 1.0, 1.0])
+    assert integrate.Boundary(free=z, velocity=z).scale(0.0) == 1.0
