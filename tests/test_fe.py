@@ -286,6 +286,10 @@ def test_info_and_costs_of_the_fe_model():
     assert (info["pair_bytes"], info["image_pairs"], info["nonlocal_entries"], info["elements"]) == (0, 0, 0, 101)
     nl = model_for(load_config("fe-101", {"solver.regularisation": "nonlocal", "material.nonlocal_length": 2.5}))
     assert nl.info["nonlocal_entries"] == len(nl.weights.data) > 101
+    # the nonlocal average: per weight entry an index and a weight (8 B each) and 3 flops, plus the strain read and
+    # the average written (8 B each) per element; a local model has no such kernel
+    nnz, ne = len(nl.weights.data), nl.ne
+    assert nl.costs()["nonlocal_strain"] == (16 * nnz + 16 * ne, 3 * nnz) and "nonlocal_strain" not in local.costs()
     big = model_for(load_config("fe-101", {"geometry.n_x": 1001}))
     c1, c2 = local.costs(), big.costs()
     assert set(c1) == set(c2)
