@@ -313,3 +313,26 @@ def test_cli_show_default_velocity_no_warning():
     assert "c_e = sqrt(M/rho) = 6.88253e+06 mm/s" in out
     assert "v/c_e = 0.01453, 2v/c_e = 0.02906" in out
     assert "WARNING" not in out
+
+
+def test_tensor_update_of_an_elastic_point_stress_energy_and_work():
+    """Without damage, update_tensor gives sigma = lam tr(eps) I + 2 mu eps with eps = sym(F) - I, U = 1/2 sigma : eps,
+    and the trapezoidal stress work summed over a path of general deformation gradients (shear included) equals U
+    at every step (exact for a linear material), so work - U, the damage dissipation, is zero (found by mutation:
+    the stress factor starting at 0, the work's shear terms and the stored previous strain changed, all passed)."""
+    rng = np.random.default_rng(41)
+    el = mat.Elastic(LAM, MU)
+    law = damage.NoDamage().params(False)
+    st = mat.point_state(3, tensor=True)
+    F = np.broadcast_to(np.eye(3), (3, 3, 3)).copy()
+    for _ in range(6):
+        F = F + 2e-3 * rng.normal(size=(3, 3, 3))  # a random walk of three points, stretch and shear
+        mat.update_tensor(F.copy(), mat.NO_DRIVE, st, el, law)
+        eps = 0.5 * (F + F.transpose(0, 2, 1)) - np.eye(3)
+        sig = LAM * np.trace(eps, axis1=1, axis2=2)[:, None, None] * np.eye(3) + 2 * MU * eps
+        scale = np.abs(sig).max()
+        np.testing.assert_allclose(st.sig, sig, rtol=0, atol=1e-12 * scale)
+        np.testing.assert_allclose(st.eps, eps, rtol=0, atol=1e-15)
+        U = 0.5 * np.einsum("nab,nab->n", sig, eps)
+        np.testing.assert_allclose(st.U, U, rtol=1e-12)
+        np.testing.assert_allclose(st.work, U, rtol=1e-10, atol=1e-12 * np.abs(U).max())
