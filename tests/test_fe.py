@@ -296,3 +296,19 @@ def test_info_and_costs_of_the_fe_model():
     for k in c1:
         for a, b in zip(c1[k], c2[k]):
             assert (a == b == 0.0) or (b / a == pytest.approx(1001 / 101, rel=1e-2)), k
+
+
+def test_bulk_viscosity_acts_at_any_compression_rate():
+    """The bulk viscosity acts wherever the element compresses (r < 0), however slowly: r = -0.5 /s gives
+    sigma_v = rho l (q1 l |r| r + q2 c r) (found by mutation: the threshold r < -1 passed, the tested rates being
+    far larger)."""
+    cfg = load_config("fe-101", {"material.model": "elastic"})
+    m = model_for(cfg)
+    d = derive(cfg)
+    rho, l, c, q1, q2 = cfg.material.density, d.dp, d.c_e, cfg.solver.bulk_q1, cfg.solver.bulk_q2
+    dt, r = 1e-6, -0.5
+    u = np.zeros((m.n, 3))
+    u[:, 0] = r * dt * m.mesh.nodes  # uniform strain r dt from the virgin state: rate r in every element
+    ms_, _, _ = _forces(m, u, dt)
+    np.testing.assert_allclose(ms_["rate"], r, rtol=1e-9)
+    np.testing.assert_allclose(ms_["sig_v"], rho * l * (q1 * l * abs(r) * r + q2 * c * r), rtol=1e-9)
