@@ -265,6 +265,8 @@ def test_law_validates_its_parameters():
 
     with pytest.raises(InputError, match="material.eps_f"):
         damage.LinearSoftening(0.05, 0.04)
+    with pytest.raises(InputError, match="material.eps_f"):
+        damage.LinearSoftening(0.04, 0.04)  # eps_f = eps_i: a vertical drop, eq. (4-2) divides by zero
     with pytest.raises(InputError, match="material.eps_i"):
         damage.LinearSoftening(0.0, 0.04)
     assert damage.law_from_material(load_config("fe-101", {"material.model": "elastic"}).material) == \
@@ -336,3 +338,16 @@ def test_tensor_update_of_an_elastic_point_stress_energy_and_work():
         U = 0.5 * np.einsum("nab,nab->n", sig, eps)
         np.testing.assert_allclose(st.U, U, rtol=1e-12)
         np.testing.assert_allclose(st.work, U, rtol=1e-10, atol=1e-12 * np.abs(U).max())
+
+
+def test_damage_laws_are_frozen_values():
+    """A damage law is a frozen parameter object (solvers take plain frozen parameters): it cannot be changed after
+    validation, and equal parameters make equal laws (found by mutation: frozen=False passed)."""
+    import dataclasses
+
+    for law in (damage.LinearSoftening(EI, EF), damage.NoDamage()):
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            law.compression = True
+    assert damage.LinearSoftening(EI, EF) == LAW and hash(damage.LinearSoftening(EI, EF)) == hash(LAW)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        LAW.eps_i = 0.03
