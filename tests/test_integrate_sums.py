@@ -198,3 +198,21 @@ def test_boundary_ramp():
     ramp = integrate.Boundary(free=z, velocity=z, ramp_time=2e-5)
     assert [ramp.scale(t) for t in (0.0, 5e-6, 1e-5, 2e-5, 1.0)] == pytest.approx([0.0, 0.25, 0.5, 1.0, 1.0])
     assert integrate.Boundary(free=z, velocity=z).scale(0.0) == 1.0
+
+
+@pytest.mark.parametrize("which", ["free", "velocity", "mass"])
+def test_integrator_refuses_arrays_of_the_wrong_shape(which):
+    """The compiled kernels index free, velocity and mass unchecked: a boundary or mass of another shape than the
+    model's (n, 3) and (n,) is refused with the array named, before it can read past an array's end (found by
+    mutation: an FE model whose free mask was (n, 2) passed every test)."""
+    n = 4
+    model = _Pushed(np.zeros((n, 3)))
+    free, vel = np.ones((n, 3)), np.zeros((n, 3))
+    if which == "free":
+        free = np.ones((n, 2))
+    elif which == "velocity":
+        vel = np.zeros((n + 1, 3))
+    else:
+        model.mass = np.ones(n - 1)
+    with pytest.raises(ValueError, match=f"(boundary )?{which} has shape"):
+        integrate.CentralDifference(model, integrate.Boundary(free=free, velocity=vel), cfl=0.5)

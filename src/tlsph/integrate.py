@@ -317,6 +317,13 @@ class CentralDifference:
     def __init__(self, model: Model, bc: Boundary, cfl: float):
         if not 1 <= len(model.channels) <= MAX_CHANNELS:
             raise ValueError(f"a model has 1 to {MAX_CHANNELS} force channels, not {len(model.channels)}")
+        # the compiled kernels index these arrays unchecked: a wrong shape would read past their ends
+        shapes = {"boundary free": np.shape(bc.free), "boundary velocity": np.shape(bc.velocity)}
+        for name, shape in shapes.items():
+            if shape != (model.n, 3):
+                raise ValueError(f"{name} has shape {shape}; it must be (n, 3) = ({model.n}, 3)")
+        if np.shape(model.mass) != (model.n,):
+            raise ValueError(f"model mass has shape {np.shape(model.mass)}; it must be (n,) = ({model.n},)")
         self.model, self.bc, self.cfl = model, bc, float(cfl)
         self.free = np.ascontiguousarray(bc.free, dtype=float)
         self.v_dir = np.ascontiguousarray(bc.velocity, dtype=float)
