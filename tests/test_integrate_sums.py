@@ -10,6 +10,9 @@ free/prescribed masks, for a count that is not a multiple of the block size.
 
 from __future__ import annotations
 
+import os
+import signal
+
 import numpy as np
 import pytest
 
@@ -137,14 +140,14 @@ class _Spring:
         return 0.0
 
 
-def _spring_run(schedule):
+def _spring_run(schedule, observers=()):
     m = _Spring()
     bc = integrate.Boundary(free=np.array([[1.0, 0.0, 0.0]]), velocity=np.zeros((1, 3)))
     integ = integrate.CentralDifference(m, bc, cfl=0.1)
     st = integ.init()
     st.u[0, 0] = 0.5
     m.forces(st.material, st.u, st.v, st.x, 0.0, 0.0, st.f)
-    return integ, st, integrate.run(integ, st, schedule, [])
+    return integ, st, integrate.run(integ, st, schedule, list(observers))
 
 
 def test_a_run_without_a_step_kicks_by_the_stable_step():
@@ -216,3 +219,50 @@ def test_integrator_refuses_arrays_of_the_wrong_shape(which):
         model.mass = np.ones(n - 1)
     with pytest.raises(ValueError, match=f"(boundary )?{which} has shape"):
         integrate.CentralDifference(model, integrate.Boundary(free=free, velocity=vel), cfl=0.5)
+
+
+def test_schedule_labels_times_in_its_unit():
+    """Error messages give times in the schedule's reference unit: t / time_ref (found by mutation: t * time_ref
+    passed)."""
+    s = integrate.Schedule(end=1.0, time_ref=(4e-5, "L/c_e"))
+    assert s.label(6e-5) == "1.5000 L/c_e"
+    assert integrate.Schedule(end=1.0).label(0.25) == "0.2500 s"
+
+
+def test_booked_ledger_names_are_external_then_the_booked_channels():
+    """State.work holds the external work and then each channel after the stress (booked by the integrator); the
+    stress channel is booked by the material (found by mutation: channels[0:] passed)."""
+    model = _Pushed(np.zeros((2, 3)))
+    model.channels = ("stress", "viscosity", "stabilisation")
+    bc = integrate.Boundary(free=np.ones((2, 3)), velocity=np.zeros((2, 3)))
+    integ = integrate.CentralDifference(model, bc, cfl=0.5)
+    assert integ.booked == ("external", "viscosity", "stabilisation")
+    assert integ.init().work.shape == (3,)
+
+
+class _Signal:
+    """Sends this process ``signum`` while the observers look at step ``at``."""
+
+    name = "signal"
+
+    def __init__(self, signum, at):
+        self.signum, self.at = signum, at
+
+    def observe(self, integ, state, ev):
+        if state.step == self.at:
+            os.kill(os.getpid(), self.signum)
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_an_interrupted_run_names_its_signal(signum):
+    """The error of an interrupted run names the signal, and says Ctrl-C only for SIGINT (found by mutation: the
+    Ctrl-C label negated passed)."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        _, st, info = _spring_run(integrate.Schedule(end=1.0), [_Signal(signum, 3)])
+    finally:
+        signal.signal(signal.SIGINT, old)
+    assert info.status == "interrupted" and st.step == 4
+    name = signal.Signals(signum).name
+    assert info.error == f"interrupted by {name}" + (" (Ctrl-C)" if signum == signal.SIGINT else "")
+

@@ -271,6 +271,11 @@ def test_law_validates_its_parameters():
         damage.LinearSoftening(0.0, 0.04)
     assert damage.law_from_material(load_config("fe-101", {"material.model": "elastic"}).material) == \
         damage.NoDamage()
+    # a model name the schema would refuse, given straight to the law table: the same clear error
+    from types import SimpleNamespace
+
+    with pytest.raises(InputError, match="material.model.*plastic.*must be one of elastic, damage-linear"):
+        damage.law_from_material(SimpleNamespace(model="plastic"))
 
 
 def test_driving_strain_is_separate_from_the_stress_strain():
