@@ -356,3 +356,11 @@ def test_damage_laws_are_frozen_values():
     assert damage.LinearSoftening(EI, EF) == LAW and hash(damage.LinearSoftening(EI, EF)) == hash(LAW)
     with pytest.raises(dataclasses.FrozenInstanceError):
         LAW.eps_i = 0.03
+
+
+def test_law_params_default_to_tension_only_damage():
+    """LawParams of a law built without saying: damage acts in tension only, as the config's default
+    material.compression_damage = false (found by mutation: a default of True passed)."""
+    assert load_config("fe-101").material.compression_damage is False
+    for law in (LAW, damage.NoDamage()):
+        assert law.params().compression is False and law.params(True).compression is True
