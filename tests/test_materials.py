@@ -356,6 +356,8 @@ def test_damage_laws_are_frozen_values():
     assert damage.LinearSoftening(EI, EF) == LAW and hash(damage.LinearSoftening(EI, EF)) == hash(LAW)
     with pytest.raises(dataclasses.FrozenInstanceError):
         LAW.eps_i = 0.03
+    with pytest.raises(dataclasses.FrozenInstanceError):  # the material's parameters too
+        params().density = 1.0
 
 
 def test_law_params_default_to_tension_only_damage():

@@ -14,7 +14,7 @@ from tlsph.integrate import Boundary, CentralDifference
 from tlsph.observers import History, history_measures
 from tlsph.runner import model_for, simulate
 from tlsph.sph import equations
-from tlsph.sph.neighbours import build
+from tlsph.sph.neighbours import VW, build
 
 OFF = {"solver.av_alpha": 0.0, "solver.av_beta": 0.0, "solver.hourglass": 0.0, "solver.xsph": 0.0}
 STABILISATION = {"off": OFF, "defaults": {}}
@@ -172,6 +172,18 @@ def test_xsph_fades_with_the_damage_of_both_particles():
 
     base = increment(np.zeros(lat.n))
     assert np.abs(base).max() > 0.1
+    # the undamaged increment itself, entry by entry from the geometry table (V_j W_ij) and the reflection signs
+    nb = build(lat, 1.3 * lat.dp, "cubic", planes="all")
+    p = nb.pairs
+    rows = np.repeat(np.arange(lat.n), np.diff(p.indptr.astype(np.int64)))
+    j = p.nbr.astype(np.int64)
+    S = np.ones((len(j), 3))
+    S[:, 1] = np.where(p.code & 1, -1.0, 1.0)
+    S[:, 2] = np.where(p.code & 2, -1.0, 1.0)
+    vw = p.table[p.geo.astype(np.int64), VW]
+    terms = eps * vw[:, None] * (S * v[j] - v[rows])
+    hand = np.stack([np.bincount(rows, terms[:, a], minlength=lat.n) for a in range(3)], axis=1)
+    np.testing.assert_allclose(base, hand, rtol=1e-12, atol=1e-12 * np.abs(hand).max())
     np.testing.assert_allclose(increment(np.full(lat.n, 0.5)), 0.25 * base, rtol=1e-12, atol=1e-14)
     own = np.zeros(lat.n)
     own[5] = 0.5

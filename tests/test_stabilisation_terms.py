@@ -306,3 +306,20 @@ def test_work_series_of_each_channel_equals_its_definition():
         np.testing.assert_allclose(ledger, acc, rtol=0, atol=1e-9 * np.abs(acc).max())
     visc = np.array([r[3]["viscosity"] for r in rec.rows])
     assert visc[-1] > 0 and np.all(np.diff(visc) >= -1e-12 * visc[-1])
+
+
+def test_viscosity_off_gives_exactly_no_force_and_a_fully_damaged_neighbour_sets_no_mu_max():
+    """With alpha = beta = 0 the viscous force is exactly zero (no accumulator left over); a fully damaged
+    neighbour adds nothing and does not set mu_max (the time step ignores it), while a partly damaged one does
+    (found by mutation: an accumulator starting at -1 and fj >= 0 for fj > 0 both passed)."""
+    m = Tiny(np.array([0.0, 1.0]))
+    z = np.zeros((2, 3))
+    v = z.copy()
+    v[0, 0] = 2.0  # approaching
+    off = Tiny(np.array([0.0, 1.0]), SP._replace(av_alpha=0.0, av_beta=0.0))
+    fv, _, mu = _kernel(off, z, z, v, [0.0, 0.0])
+    assert np.all(fv == 0.0) and np.all(mu == 0.0)
+    _, _, mu = _kernel(m, z, z, v, [0.0, 1.0])
+    assert mu[0] == 0.0  # its only neighbour is fully damaged
+    _, _, mu = _kernel(m, z, z, v, [0.0, 0.999])
+    assert mu[0] > 0.0
