@@ -266,3 +266,40 @@ def test_an_interrupted_run_names_its_signal(signum):
     name = signal.Signals(signum).name
     assert info.error == f"interrupted by {name}" + (" (Ctrl-C)" if signum == signal.SIGINT else "")
 
+
+
+def test_a_zero_stable_step_is_refused():
+    """A model whose stable step is 0 (or not finite) stops the run with a SimulationError naming the step, rather
+    than stepping by nothing (found by mutation: dt_crit >= 0 for dt_crit > 0 passed)."""
+    for bad in (0.0, float("nan")):
+        model = _Pushed(np.zeros((1, 3)))
+        model.stable_dt = lambda ms, bad=bad: bad
+        integ = integrate.CentralDifference(model, integrate.Boundary(free=np.ones((1, 3)), velocity=np.zeros((1, 3))),
+                                            cfl=0.5)
+        info = integrate.run(integ, integ.init(), integrate.Schedule(end=1.0), [])
+        assert info.status == "failed" and "stable time step" in info.error
+
+
+def test_the_ramp_is_read_at_the_half_step():
+    """The kick gives the prescribed DOFs v_dir * scale(t^n + dt/2), the velocity at the half step that it sets
+    (found by mutation: scale(t - dt/2) passed)."""
+    model = _Pushed(np.zeros((1, 3)))
+    free = np.array([[0.0, 1.0, 1.0]])
+    bc = integrate.Boundary(free=free, velocity=np.array([[3.0, 0.0, 0.0]]), ramp_time=1.0)
+    integ = integrate.CentralDifference(model, bc, cfl=0.5)
+    st = integ.init()
+    st.t = 0.2
+    integ.kick(st, 0.1)
+    assert st.v_half[0, 0] == pytest.approx(3.0 * 0.25, rel=1e-14)
+
+
+def test_boundary_schedule_and_event_are_frozen():
+    """The integrator's plain parameter objects cannot change under a running loop (found by mutation:
+    frozen=False passed)."""
+    import dataclasses
+
+    z = np.zeros((1, 3))
+    for obj, name in ((integrate.Boundary(free=z, velocity=z), "ramp_time"), (integrate.Schedule(end=1.0), "end"),
+                      (integrate.Event(None, False), "end")):
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            setattr(obj, name, 1.0)
