@@ -276,7 +276,8 @@ def test_a_zero_stable_step_is_refused():
         model.stable_dt = lambda ms, bad=bad: bad
         integ = integrate.CentralDifference(model, integrate.Boundary(free=np.ones((1, 3)), velocity=np.zeros((1, 3))),
                                             cfl=0.5)
-        info = integrate.run(integ, integ.init(), integrate.Schedule(end=1.0), [])
+        # (a step limit, so that a loop that accepted the step would end, and fail here, instead of hanging)
+        info = integrate.run(integ, integ.init(), integrate.Schedule(end=1.0, max_steps=5), [])
         assert info.status == "failed" and "stable time step" in info.error
 
 
