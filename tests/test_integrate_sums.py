@@ -16,6 +16,7 @@ import signal
 import numpy as np
 import pytest
 
+from test_state import _Spring  # one free mass on a linear spring (k = 8, m = 2)
 from tlsph import integrate
 from tlsph.integrate import SUM_BLOCK
 
@@ -113,31 +114,6 @@ def test_kick_books_the_impulse_of_the_reaction_on_every_axis(data):
     np.testing.assert_allclose(st.kick_impulse, expect, rtol=1e-12)
     free = d["free"] > 0
     np.testing.assert_allclose(st.v_half[free], (st.v + 0.25 * f / 2.0)[free], rtol=1e-14)
-
-
-class _Spring:
-    """One free mass on a linear spring (k = 8, m = 2), started stretched."""
-
-    n = 1
-    mass = np.array([2.0])
-    channels = ("stress",)
-    k = 8.0
-
-    def init_material(self):
-        return {}
-
-    def stable_dt(self, ms):
-        return 2.0 / np.sqrt(self.k / self.mass[0])
-
-    def forces(self, ms, u, v, x, t, dt, f, timer=None):
-        f[0][:] = 0.0
-        f[0][0, 0] = -self.k * u[0, 0]
-
-    def stored_energy(self, ms):
-        return 0.0
-
-    def stress_work(self, ms):
-        return 0.0
 
 
 def _spring_run(schedule, observers=()):
