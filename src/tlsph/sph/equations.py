@@ -26,8 +26,27 @@ from typing import NamedTuple
 import tlsph._numba  # noqa: F401  (threading layer, before any kernel runs)
 import numba as nb
 import numpy as np
+from llvmlite import ir
+from numba.core import types
+from numba.extending import intrinsic
 
 from tlsph.sph.neighbours import DWR, DX, FASTMATH, KW, VW, W_GRAD
+
+
+@intrinsic
+def _bits(typingctx, x):
+    """The IEEE-754 bit pattern of a float64 as an int64 (a bitcast: no instruction)."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+    return types.int64(types.float64), codegen
+
+
+@intrinsic
+def _from_bits(typingctx, b):
+    """The float64 whose bit pattern is the int64 ``b`` (the inverse of :func:`_bits`)."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+    return types.float64(types.int64), codegen
 
 
 @nb.njit(cache=True, inline="always")
@@ -174,12 +193,11 @@ def _rows9(a: np.ndarray) -> np.ndarray:
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
 def _viscosity_term(h, h2, ac0, beta, vx, d0, d1, d2):
-    """Monaghan's viscosity of an approaching pair (Monaghan 1992): (rho0 Pi_ij, mu_ij), given
-    v_ij . x_ij = ``vx`` < 0 and x_ij = d: mu_ij = h v_ij . x_ij / (|x_ij|^2 + 0.01 h^2) and
-    rho0 Pi_ij = -alpha c0 mu_ij + beta mu_ij^2 (``h2`` = 0.01 h^2, ``ac0`` = alpha c0). Separating pairs
-    (vx >= 0) have none; the caller branches (a branch-free form that computed mu for every pair was measured
-    slower: the division then costs every pair, the branch is well predicted in most of the bar)."""
-    mu = h * vx / (d0 * d0 + d1 * d1 + d2 * d2 + h2)
+    """Monaghan's viscosity of a pair (Monaghan 1992): (rho0 Pi_ij, mu_ij), given v_ij . x_ij = ``vx`` and
+    x_ij = d: mu_ij = h min(v_ij . x_ij, 0) / (|x_ij|^2 + 0.01 h^2) and rho0 Pi_ij = -alpha c0 mu_ij + beta mu_ij^2
+    (``h2`` = 0.01 h^2, ``ac0`` = alpha c0). Separating pairs (vx >= 0) get mu = 0, so Pi = 0, without a branch,
+    so that the row loop vectorises (see :func:`_viscosity_row`)."""
+    mu = h * min(vx, 0.0) / (d0 * d0 + d1 * d1 + d2 * d2 + h2)
     return -ac0 * mu + beta * mu * mu, mu
 
 
@@ -209,7 +227,14 @@ def _entry(nbr, code, geo, T, k, images):
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
 def _viscosity_row(nbr, code, geo, T, x, v, omega, k0, k1, images, xi0, xi1, xi2, vi0, vi1, vi2, h, h2, ac0, beta,
                    q0, q1, q2, mmax):
-    """sum_k rho0 Pi_ij (1 - w_j) dwr_ij X_ij and the largest mu over entries k0..k1 of a row (added to q, mmax)."""
+    """sum_k rho0 Pi_ij (1 - w_j) dwr_ij X_ij and the largest mu over entries k0..k1 of a row (added to q, mmax).
+
+    The loop has no branch and its largest -mu is an integer maximum of bit patterns (:func:`_bits`; -mu >= 0,
+    and non-negative doubles order as their bit patterns do, so it is the same number), so LLVM vectorises the
+    loop over the entries. A float maximum keeps it scalar: LLVM vectorises a float max reduction only where NaN
+    is ruled out, and these kernels let NaN through. On the 3D bar (lambda 1.3, one core) the viscosity loop took
+    14.3 ms per step with a branch on approach, 12.7 ms branch-free with a float maximum, 8.1 ms like this."""
+    mb = _bits(mmax)
     for k in range(k0, k1):
         j, g, sy, sz, X0, X1, X2 = _entry(nbr, code, geo, T, k, images)
         # x_ij = x_i - x_j' = -(X_ij + S x_j - x_i); v_ij = v_i - S v_j
@@ -217,17 +242,16 @@ def _viscosity_row(nbr, code, geo, T, x, v, omega, k0, k1, images, xi0, xi1, xi2
         d1 = -(X1 + sy * x[j, 1] - xi1)
         d2 = -(X2 + sz * x[j, 2] - xi2)
         vx = (vi0 - v[j, 0]) * d0 + (vi1 - sy * v[j, 1]) * d1 + (vi2 - sz * v[j, 2]) * d2
-        if vx < 0.0:
-            fj = 1.0 - omega[j]
-            pi, mu = _viscosity_term(h, h2, ac0, beta, vx, d0, d1, d2)
-            if -mu > mmax and fj > 0.0:  # a fully damaged neighbour adds zero and sets no mu_max
-                mmax = -mu
-            # f_i = -m_i m_j Pi grad_i W = rho0^2 V_i Pi (V_j dW/dr / r) X_ij
-            c = pi * fj * T[g, DWR]
-            q0 += c * X0
-            q1 += c * X1
-            q2 += c * X2
-    return q0, q1, q2, mmax
+        fj = 1.0 - omega[j]
+        pi, mu = _viscosity_term(h, h2, ac0, beta, vx, d0, d1, d2)
+        b = _bits(-mu if fj > 0.0 else 0.0)  # a fully damaged neighbour adds zero and sets no mu_max
+        mb = b if b > mb else mb
+        # f_i = -m_i m_j Pi grad_i W = rho0^2 V_i Pi (V_j dW/dr / r) X_ij
+        c = pi * fj * T[g, DWR]
+        q0 += c * X0
+        q1 += c * X1
+        q2 += c * X2
+    return q0, q1, q2, _from_bits(mb)
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)

@@ -214,7 +214,7 @@ class SPHModel:
         # 9 FMA (+ 6 sign products on images) per pair; per particle indptr, isplit, b, V, Q read, f written
         c["stress_forces"] = (per_entry * P + Pi + 152 * n, 18 * P + 6 * Pi + 24 * n)
         if self._stabilised:
-            # viscosity about 40 (approaching pairs; 9 for the others), hourglass about 43 per pair; per particle:
+            # viscosity about 40 (every pair: the loop has no branch), hourglass about 43 per pair; per particle:
             # indptr, isplit, V, F, u, x, v, omega read, two forces and mu_max written
             fp = (40 if av else 0) + (43 if hg else 0)
             c["stabilisation_forces"] = (per_entry * P + Pi + 296 * n, fp * P + 8 * Pi + 40 * n)
