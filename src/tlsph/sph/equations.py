@@ -196,7 +196,7 @@ def _viscosity_term(h, h2, ac0, beta, vx, d0, d1, d2):
     """Monaghan's viscosity of a pair (Monaghan 1992): (rho0 Pi_ij, mu_ij), given v_ij . x_ij = ``vx`` and
     x_ij = d: mu_ij = h min(v_ij . x_ij, 0) / (|x_ij|^2 + 0.01 h^2) and rho0 Pi_ij = -alpha c0 mu_ij + beta mu_ij^2
     (``h2`` = 0.01 h^2, ``ac0`` = alpha c0). Separating pairs (vx >= 0) get mu = 0, so Pi = 0, without a branch,
-    so that the row loop vectorises (see :func:`_viscosity_row`)."""
+    so that the row loop vectorises (see :func:`_stabilisation_row`)."""
     mu = h * min(vx, 0.0) / (d0 * d0 + d1 * d1 + d2 * d2 + h2)
     return -ac0 * mu + beta * mu * mu, mu
 
@@ -225,50 +225,70 @@ def _entry(nbr, code, geo, T, k, images):
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _viscosity_row(nbr, code, geo, T, x, v, omega, k0, k1, images, xi0, xi1, xi2, vi0, vi1, vi2, h, h2, ac0, beta,
-                   q0, q1, q2, mmax):
-    """sum_k rho0 Pi_ij (1 - w_j) dwr_ij X_ij and the largest mu over entries k0..k1 of a row (added to q, mmax).
-
-    The loop has no branch and its largest -mu is an integer maximum of bit patterns (:func:`_bits`; -mu >= 0,
-    and non-negative doubles order as their bit patterns do, so it is the same number), so LLVM vectorises the
-    loop over the entries. A float maximum keeps it scalar: LLVM vectorises a float max reduction only where NaN
-    is ruled out, and these kernels let NaN through. On the 3D bar (lambda 1.3, one core) the viscosity loop took
-    14.3 ms per step with a branch on approach, 12.7 ms branch-free with a float maximum, 8.1 ms like this."""
-    mb = _bits(mmax)
-    for k in range(k0, k1):
-        j, g, sy, sz, X0, X1, X2 = _entry(nbr, code, geo, T, k, images)
-        # x_ij = x_i - x_j' = -(X_ij + S x_j - x_i); v_ij = v_i - S v_j
-        d0 = -(X0 + x[j, 0] - xi0)
-        d1 = -(X1 + sy * x[j, 1] - xi1)
-        d2 = -(X2 + sz * x[j, 2] - xi2)
-        vx = (vi0 - v[j, 0]) * d0 + (vi1 - sy * v[j, 1]) * d1 + (vi2 - sz * v[j, 2]) * d2
-        fj = 1.0 - omega[j]
-        pi, mu = _viscosity_term(h, h2, ac0, beta, vx, d0, d1, d2)
-        b = _bits(-mu if fj > 0.0 else 0.0)  # a fully damaged neighbour adds zero and sets no mu_max
-        mb = b if b > mb else mb
-        # f_i = -m_i m_j Pi grad_i W = rho0^2 V_i Pi (V_j dW/dr / r) X_ij
-        c = pi * fj * T[g, DWR]
-        q0 += c * X0
-        q1 += c * X1
-        q2 += c * X2
-    return q0, q1, q2, _from_bits(mb)
+def _viscosity_pair(x, v, omega, T, j, g, sy, sz, X0, X1, X2, xv):
+    """The pair's viscous factor c_ij = rho0 Pi_ij (1 - w_j) dwr_ij (its force on i is c_ij X_ij, times rho0 V_i
+    (1 - w_i)) and the bit pattern of its -mu_ij, 0 for a fully damaged neighbour (which sets no mu_max).
+    ``xv`` = (x_i, v_i, h, 0.01 h^2, alpha c0, beta); x_ij = x_i - x_j' = -(X_ij + S x_j - x_i), v_ij = v_i - S v_j.
+    f_i = -m_i m_j Pi_ij grad_i W_ij = rho0^2 V_i Pi_ij (V_j dW/dr / r) X_ij."""
+    xi0, xi1, xi2, vi0, vi1, vi2, h, h2, ac0, beta = xv
+    d0 = -(X0 + x[j, 0] - xi0)
+    d1 = -(X1 + sy * x[j, 1] - xi1)
+    d2 = -(X2 + sz * x[j, 2] - xi2)
+    vx = (vi0 - v[j, 0]) * d0 + (vi1 - sy * v[j, 1]) * d1 + (vi2 - sz * v[j, 2]) * d2
+    fj = 1.0 - omega[j]
+    pi, mu = _viscosity_term(h, h2, ac0, beta, vx, d0, d1, d2)
+    return pi * fj * T[g, DWR], _bits(-mu if fj > 0.0 else 0.0)
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _hourglass_row(nbr, code, geo, T, F9, u, omega, k0, k1, images, ui0, ui1, ui2, e0, e1, e2, s0, s1, s2):
-    """sum_k t_ij (S u_j - u_i - 1/2 S H_j S X_ij) and sum_k t_ij X_ij, t_ij = kw_ij (1 - w_j), over entries k0..k1
-    of a row (added to e and s)."""
+def _hourglass_pair(F9, u, omega, T, j, g, sy, sz, X0, X1, X2, ui):
+    """The pair's hourglass weight t_ij = kw_ij (1 - w_j) (zero for a fully damaged neighbour: no branch needed)
+    and the neighbour's part of its error, (S u_j - u_i) - 1/2 S H_j S X_ij (:func:`_hourglass_term`)."""
+    d0, d1, d2 = _hourglass_term(F9, u, j, X0, X1, X2, sy, sz, ui[0], ui[1], ui[2])
+    return T[g, KW] * (1.0 - omega[j]), d0, d1, d2
+
+
+@nb.njit(cache=True, inline="always", fastmath=FASTMATH)
+def _stabilisation_row(nbr, code, geo, T, F9, u, x, v, omega, k0, k1, images, av, hg, xv, ui, acc):
+    """Entries k0..k1 of a row added to ``acc`` = (q (3), mu bits, e (3), s (3)): with ``av``,
+    q += c_ij X_ij and the largest -mu (:func:`_viscosity_pair`); with ``hg``, e += t_ij (S u_j - u_i -
+    1/2 S H_j S X_ij) and s += t_ij X_ij (:func:`_hourglass_pair`; H_i is applied once per particle, from s).
+
+    ``images``, ``av`` and ``hg`` are literal booleans, so each call compiles to a loop with only what it needs. The
+    loop has no branch, and the largest -mu is an integer maximum of bit patterns (:func:`_bits`; -mu >= 0, and
+    non-negative doubles order as their bit patterns do, so it is the same number): LLVM then vectorises the loop
+    over the entries. A float maximum keeps it scalar (LLVM vectorises a float max reduction only where NaN is
+    ruled out, and these kernels let NaN through). Viscosity and hourglass share one loop: they read the same
+    entry, table row, damage and (without XSPH, where x = u) displacement of the neighbour. On the 3D bar (lambda
+    1.3, one core) the viscosity loop alone took 14.3 ms per step with a branch on approach, 12.7 ms branch-free
+    with a float maximum, 8.1 ms with the integer one; one loop for both terms is 10-20 % faster than two."""
+    q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = acc
     for k in range(k0, k1):
         j, g, sy, sz, X0, X1, X2 = _entry(nbr, code, geo, T, k, images)
-        t = T[g, KW] * (1.0 - omega[j])  # zero for a fully damaged neighbour: no branch needed
-        d0, d1, d2 = _hourglass_term(F9, u, j, X0, X1, X2, sy, sz, ui0, ui1, ui2)
-        e0 += t * d0
-        e1 += t * d1
-        e2 += t * d2
-        s0 += t * X0
-        s1 += t * X1
-        s2 += t * X2
-    return e0, e1, e2, s0, s1, s2
+        if av:
+            c, b = _viscosity_pair(x, v, omega, T, j, g, sy, sz, X0, X1, X2, xv)
+            mb = b if b > mb else mb
+            q0 += c * X0
+            q1 += c * X1
+            q2 += c * X2
+        if hg:
+            t, d0, d1, d2 = _hourglass_pair(F9, u, omega, T, j, g, sy, sz, X0, X1, X2, ui)
+            e0 += t * d0
+            e1 += t * d1
+            e2 += t * d2
+            s0 += t * X0
+            s1 += t * X1
+            s2 += t * X2
+    return q0, q1, q2, mb, e0, e1, e2, s0, s1, s2
+
+
+@nb.njit(cache=True, inline="always", fastmath=FASTMATH)
+def _stabilisation_sums(nbr, code, geo, T, F9, u, x, v, omega, k0, k1, k2, av, hg, xv, ui):
+    """A row's sums (q, mu bits, e, s) of :func:`_stabilisation_row`: the direct entries k0..k1, then the images
+    k1..k2 (called with images=False, the sign logic of the direct loop folds away)."""
+    acc = (0.0, 0.0, 0.0, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    acc = _stabilisation_row(nbr, code, geo, T, F9, u, x, v, omega, k0, k1, False, av, hg, xv, ui, acc)
+    return _stabilisation_row(nbr, code, geo, T, F9, u, x, v, omega, k1, k2, True, av, hg, xv, ui, acc)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
@@ -290,43 +310,25 @@ def _stabilisation_forces(pairs, V, F9, u, x, v, omega, sp, f_v, f_h, mu_max):
     h2 = 0.01 * h * h
     ac0 = sp.av_alpha * sp.c0
     for i in nb.prange(n):
-        q0 = 0.0  # sum_j rho0 Pi_ij (1 - w_j) dwr_ij X_ij
-        q1 = 0.0
-        q2 = 0.0
-        e0 = 0.0  # sum_j t_ij (S u_j - u_i - 1/2 S H_j S X_ij), t_ij = kw_ij (1 - w_j)
-        e1 = 0.0
-        e2 = 0.0
-        s0 = 0.0  # sum_j t_ij X_ij (H_i is applied once at the end)
-        s1 = 0.0
-        s2 = 0.0
-        mmax = 0.0
+        # q = sum_j c_ij X_ij; mb: bits of the largest -mu; e = sum_j t_ij (S u_j - u_i - 1/2 S H_j S X_ij);
+        # s = sum_j t_ij X_ij
+        q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = (0.0, 0.0, 0.0, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         fi = 1.0 - omega[i]
         if fi > 0.0:
-            ui0 = u[i, 0]
-            ui1 = u[i, 1]
-            ui2 = u[i, 2]
-            xi0 = x[i, 0]
-            xi1 = x[i, 1]
-            xi2 = x[i, 2]
-            vi0 = v[i, 0]
-            vi1 = v[i, 1]
-            vi2 = v[i, 2]
-            # two loops over the row, viscosity then hourglass: each keeps its accumulators in registers (one loop
-            # with both was measured slower: it spills on a 16-register core); the row is in L1 for the second.
-            # Each runs over the direct entries, then the images: called with images=False the sign logic folds
-            # away.
-            if use_av:
-                q0, q1, q2, mmax = _viscosity_row(nbr, code, geo, T, x, v, omega, indptr[i], isplit[i], False,
-                                                  xi0, xi1, xi2, vi0, vi1, vi2, h, h2, ac0, av_beta, 0.0, 0.0, 0.0,
-                                                  0.0)
-                q0, q1, q2, mmax = _viscosity_row(nbr, code, geo, T, x, v, omega, isplit[i], indptr[i + 1], True,
-                                                  xi0, xi1, xi2, vi0, vi1, vi2, h, h2, ac0, av_beta, q0, q1, q2,
-                                                  mmax)
-            if use_hg:
-                e0, e1, e2, s0, s1, s2 = _hourglass_row(nbr, code, geo, T, F9, u, omega, indptr[i], isplit[i], False,
-                                                        ui0, ui1, ui2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-                e0, e1, e2, s0, s1, s2 = _hourglass_row(nbr, code, geo, T, F9, u, omega, isplit[i], indptr[i + 1],
-                                                        True, ui0, ui1, ui2, e0, e1, e2, s0, s1, s2)
+            xv = (x[i, 0], x[i, 1], x[i, 2], v[i, 0], v[i, 1], v[i, 2], h, h2, ac0, av_beta)
+            ui = (u[i, 0], u[i, 1], u[i, 2])
+            k0 = indptr[i]
+            k1 = isplit[i]
+            k2 = indptr[i + 1]
+            if use_av and use_hg:
+                q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = _stabilisation_sums(nbr, code, geo, T, F9, u, x, v, omega,
+                                                                             k0, k1, k2, True, True, xv, ui)
+            elif use_av:
+                q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = _stabilisation_sums(nbr, code, geo, T, F9, u, x, v, omega,
+                                                                             k0, k1, k2, True, False, xv, ui)
+            elif use_hg:
+                q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = _stabilisation_sums(nbr, code, geo, T, F9, u, x, v, omega,
+                                                                             k0, k1, k2, False, True, xv, ui)
         vi = V[i]
         cv = vi * fi * rho0  # rho0^2 Pi_ij = rho0 (rho0 Pi_ij)
         f_v[i, 0] = cv * q0
@@ -341,7 +343,7 @@ def _stabilisation_forces(pairs, V, F9, u, x, v, omega, sp, f_v, f_h, mu_max):
             f_h[i, 0] = 0.0
             f_h[i, 1] = 0.0
             f_h[i, 2] = 0.0
-        mu_max[i] = mmax
+        mu_max[i] = _from_bits(mb)
 
 
 def stabilisation_forces(pairs, V, F, u, x, v, omega, sp, f_v, f_h, mu_max):
@@ -358,7 +360,8 @@ def stabilisation_forces(pairs, V, F, u, x, v, omega, sp, f_v, f_h, mu_max):
       pair forces cancel (momentum is kept).
     The factor (1 - w_i)(1 - w_j), w the damage, makes both fade with damage: nothing carries load across a fully
     damaged zone. ``mu_max[i]`` receives the largest |mu_ij| of particle i over the pairs that interact (for the
-    time step). ``sp`` is the :class:`StabParams` tuple (h, rho0, c0 = c_e, alpha, beta, hg, modulus = M).
+    time step). ``sp`` is the :class:`StabParams` tuple (h, rho0, c0 = c_e, alpha, beta, hg, modulus = M); ``x`` the
+    displacement of the current positions (u itself without XSPH).
     """
     _stabilisation_forces(pairs, V, _rows9(F), u, x, v, omega, sp, f_v, f_h, mu_max)
 

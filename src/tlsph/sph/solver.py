@@ -136,8 +136,9 @@ class SPHModel:
         equations.stress_forces(self.pairs, self.V, self._Q, f[0])
         tick("stress_forces")
         if self._stabilised:
-            equations.stabilisation_forces(self.pairs, self.V, F, u, x, v, omega, self.stab, f[1], f[2],
-                                           ms["mu_max"])
+            # without XSPH x is a copy of u: the kernel reads u for both, one array fewer in the cache
+            equations.stabilisation_forces(self.pairs, self.V, F, u, x if s.xsph > 0 else u, v, omega, self.stab,
+                                           f[1], f[2], ms["mu_max"])
         else:
             f[1][:] = 0.0
             f[2][:] = 0.0
