@@ -216,9 +216,10 @@ class SPHModel:
         c["stress_forces"] = (per_entry * P + Pi + 152 * n, 18 * P + 6 * Pi + 24 * n)
         if self._stabilised:
             # viscosity about 40 (every pair: the loop has no branch), hourglass about 43 per pair; per particle:
-            # indptr, isplit, V, F, u, x, v, omega read, two forces and mu_max written
+            # indptr, isplit, V, F, u, v, omega read (x too with XSPH), two forces and mu_max written
             fp = (40 if av else 0) + (43 if hg else 0)
-            c["stabilisation_forces"] = (per_entry * P + Pi + 296 * n, fp * P + 8 * Pi + 40 * n)
+            c["stabilisation_forces"] = (per_entry * P + Pi + (296 if s.xsph > 0 else 272) * n,
+                                         fp * P + 8 * Pi + 40 * n)
         else:
             c["stabilisation_forces"] = (48 * n, 0.0)
         c["stable_dt"] = (8 * n if av else 0.0, n if av else 0.0)
