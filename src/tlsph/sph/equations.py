@@ -201,14 +201,42 @@ def _viscosity_term(h, h2, ac0, beta, vx, d0, d1, d2):
     return -ac0 * mu + beta * mu * mu, mu
 
 
+# The stabilisation pass reads its neighbours' data from one record per particle (:func:`neighbour_record`): x (3),
+# v (3), the damage w, and H = F - I (9, row-major): 16 doubles, 128 bytes, two cache lines where the array is
+# 64-byte aligned (:func:`record_array`). One record instead of four arrays (x, v, w, F) was 10-20 % faster on the
+# 3D bar: a neighbour's data is one address and two lines, and H is formed once per particle, not per pair.
+REC_X, REC_V, REC_W, REC_H = 0, 3, 6, 7
+REC_WIDTH = 16
+
+
+def record_array(n: int) -> np.ndarray:
+    """An (n, REC_WIDTH) float array whose rows start on 64-byte boundaries (a cache line)."""
+    buf = np.zeros(n * REC_WIDTH + 8)
+    first = (-buf.ctypes.data % 64) // 8
+    return buf[first:first + n * REC_WIDTH].reshape(n, REC_WIDTH)
+
+
+@nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
+def neighbour_record(x, v, omega, F9, R):
+    """R_i = (x_i, v_i, w_i, H_i = F_i - I): the data the stabilisation pass gathers from a neighbour."""
+    for i in nb.prange(x.shape[0]):
+        for a in range(3):
+            R[i, REC_X + a] = x[i, a]
+            R[i, REC_V + a] = v[i, a]
+        R[i, REC_W] = omega[i]
+        for a in range(9):
+            R[i, REC_H + a] = F9[i, a] - (1.0 if a % 4 == 0 else 0.0)
+
+
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _hourglass_term(F9, u, j, X0, X1, X2, sy, sz, ui0, ui1, ui2):
+def _hourglass_term(R, u, j, X0, X1, X2, sy, sz, ui0, ui1, ui2):
     """The part of the pair's hourglass error e_ij that involves the neighbour: (S u_j - u_i) - 1/2 S H_j S X_ij,
     H = F - I (Ganzenmueller 2015); the particle's own -1/2 H_i X_ij is applied once per particle from
-    sum_j t_ij X_ij. (S H S)_ab = s_a s_b H_ab; ``F9`` is F as (n, 9)."""
-    hx0 = (F9[j, 0] - 1.0) * X0 + sy * F9[j, 1] * X1 + sz * F9[j, 2] * X2
-    hx1 = sy * F9[j, 3] * X0 + (F9[j, 4] - 1.0) * X1 + sy * sz * F9[j, 5] * X2
-    hx2 = sz * F9[j, 6] * X0 + sy * sz * F9[j, 7] * X1 + (F9[j, 8] - 1.0) * X2
+    sum_j t_ij X_ij. (S H S)_ab = s_a s_b H_ab; H_j from the record ``R`` (:func:`neighbour_record`)."""
+    H = REC_H
+    hx0 = R[j, H] * X0 + sy * R[j, H + 1] * X1 + sz * R[j, H + 2] * X2
+    hx1 = sy * R[j, H + 3] * X0 + R[j, H + 4] * X1 + sy * sz * R[j, H + 5] * X2
+    hx2 = sz * R[j, H + 6] * X0 + sy * sz * R[j, H + 7] * X1 + R[j, H + 8] * X2
     return (u[j, 0] - ui0 - 0.5 * hx0, sy * u[j, 1] - ui1 - 0.5 * hx1, sz * u[j, 2] - ui2 - 0.5 * hx2)
 
 
@@ -225,31 +253,32 @@ def _entry(nbr, code, geo, T, k, images):
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _viscosity_pair(x, v, omega, T, j, g, sy, sz, X0, X1, X2, xv):
+def _viscosity_pair(R, T, j, g, sy, sz, X0, X1, X2, xv):
     """The pair's viscous factor c_ij = rho0 Pi_ij (1 - w_j) dwr_ij (its force on i is c_ij X_ij, times rho0 V_i
     (1 - w_i)) and the bit pattern of its -mu_ij, 0 for a fully damaged neighbour (which sets no mu_max).
-    ``xv`` = (x_i, v_i, h, 0.01 h^2, alpha c0, beta); x_ij = x_i - x_j' = -(X_ij + S x_j - x_i), v_ij = v_i - S v_j.
+    ``xv`` = (x_i, v_i, h, 0.01 h^2, alpha c0, beta); x_ij = x_i - x_j' = -(X_ij + S x_j - x_i), v_ij = v_i - S v_j,
+    x_j, v_j and w_j from the record ``R``.
     f_i = -m_i m_j Pi_ij grad_i W_ij = rho0^2 V_i Pi_ij (V_j dW/dr / r) X_ij."""
     xi0, xi1, xi2, vi0, vi1, vi2, h, h2, ac0, beta = xv
-    d0 = -(X0 + x[j, 0] - xi0)
-    d1 = -(X1 + sy * x[j, 1] - xi1)
-    d2 = -(X2 + sz * x[j, 2] - xi2)
-    vx = (vi0 - v[j, 0]) * d0 + (vi1 - sy * v[j, 1]) * d1 + (vi2 - sz * v[j, 2]) * d2
-    fj = 1.0 - omega[j]
+    d0 = -(X0 + R[j, REC_X] - xi0)
+    d1 = -(X1 + sy * R[j, REC_X + 1] - xi1)
+    d2 = -(X2 + sz * R[j, REC_X + 2] - xi2)
+    vx = (vi0 - R[j, REC_V]) * d0 + (vi1 - sy * R[j, REC_V + 1]) * d1 + (vi2 - sz * R[j, REC_V + 2]) * d2
+    fj = 1.0 - R[j, REC_W]
     pi, mu = _viscosity_term(h, h2, ac0, beta, vx, d0, d1, d2)
     return pi * fj * T[g, DWR], _bits(-mu if fj > 0.0 else 0.0)
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _hourglass_pair(F9, u, omega, T, j, g, sy, sz, X0, X1, X2, ui):
+def _hourglass_pair(R, u, T, j, g, sy, sz, X0, X1, X2, ui):
     """The pair's hourglass weight t_ij = kw_ij (1 - w_j) (zero for a fully damaged neighbour: no branch needed)
     and the neighbour's part of its error, (S u_j - u_i) - 1/2 S H_j S X_ij (:func:`_hourglass_term`)."""
-    d0, d1, d2 = _hourglass_term(F9, u, j, X0, X1, X2, sy, sz, ui[0], ui[1], ui[2])
-    return T[g, KW] * (1.0 - omega[j]), d0, d1, d2
+    d0, d1, d2 = _hourglass_term(R, u, j, X0, X1, X2, sy, sz, ui[0], ui[1], ui[2])
+    return T[g, KW] * (1.0 - R[j, REC_W]), d0, d1, d2
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _stabilisation_row(nbr, code, geo, T, F9, u, x, v, omega, k0, k1, images, av, hg, xv, ui, acc):
+def _stabilisation_row(nbr, code, geo, T, R, u, k0, k1, images, av, hg, xv, ui, acc):
     """Entries k0..k1 of a row added to ``acc`` = (q (3), mu bits, e (3), s (3)): with ``av``,
     q += c_ij X_ij and the largest -mu (:func:`_viscosity_pair`); with ``hg``, e += t_ij (S u_j - u_i -
     1/2 S H_j S X_ij) and s += t_ij X_ij (:func:`_hourglass_pair`; H_i is applied once per particle, from s).
@@ -259,20 +288,20 @@ def _stabilisation_row(nbr, code, geo, T, F9, u, x, v, omega, k0, k1, images, av
     non-negative doubles order as their bit patterns do, so it is the same number): LLVM then vectorises the loop
     over the entries. A float maximum keeps it scalar (LLVM vectorises a float max reduction only where NaN is
     ruled out, and these kernels let NaN through). Viscosity and hourglass share one loop: they read the same
-    entry, table row, damage and (without XSPH, where x = u) displacement of the neighbour. On the 3D bar (lambda
-    1.3, one core) the viscosity loop alone took 14.3 ms per step with a branch on approach, 12.7 ms branch-free
-    with a float maximum, 8.1 ms with the integer one; one loop for both terms is 10-20 % faster than two."""
+    entry, table row and record of the neighbour. On the 3D bar (lambda 1.3, one core) the viscosity loop alone
+    took 14.3 ms per step with a branch on approach, 12.7 ms branch-free with a float maximum, 8.1 ms with the
+    integer one; one loop for both terms was about 10 % faster than two."""
     q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = acc
     for k in range(k0, k1):
         j, g, sy, sz, X0, X1, X2 = _entry(nbr, code, geo, T, k, images)
         if av:
-            c, b = _viscosity_pair(x, v, omega, T, j, g, sy, sz, X0, X1, X2, xv)
+            c, b = _viscosity_pair(R, T, j, g, sy, sz, X0, X1, X2, xv)
             mb = b if b > mb else mb
             q0 += c * X0
             q1 += c * X1
             q2 += c * X2
         if hg:
-            t, d0, d1, d2 = _hourglass_pair(F9, u, omega, T, j, g, sy, sz, X0, X1, X2, ui)
+            t, d0, d1, d2 = _hourglass_pair(R, u, T, j, g, sy, sz, X0, X1, X2, ui)
             e0 += t * d0
             e1 += t * d1
             e2 += t * d2
@@ -283,16 +312,16 @@ def _stabilisation_row(nbr, code, geo, T, F9, u, x, v, omega, k0, k1, images, av
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _stabilisation_sums(nbr, code, geo, T, F9, u, x, v, omega, k0, k1, k2, av, hg, xv, ui):
+def _stabilisation_sums(nbr, code, geo, T, R, u, k0, k1, k2, av, hg, xv, ui):
     """A row's sums (q, mu bits, e, s) of :func:`_stabilisation_row`: the direct entries k0..k1, then the images
     k1..k2 (called with images=False, the sign logic of the direct loop folds away)."""
     acc = (0.0, 0.0, 0.0, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    acc = _stabilisation_row(nbr, code, geo, T, F9, u, x, v, omega, k0, k1, False, av, hg, xv, ui, acc)
-    return _stabilisation_row(nbr, code, geo, T, F9, u, x, v, omega, k1, k2, True, av, hg, xv, ui, acc)
+    acc = _stabilisation_row(nbr, code, geo, T, R, u, k0, k1, False, av, hg, xv, ui, acc)
+    return _stabilisation_row(nbr, code, geo, T, R, u, k1, k2, True, av, hg, xv, ui, acc)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def _stabilisation_forces(pairs, V, F9, u, x, v, omega, sp, f_v, f_h, mu_max):
+def _stabilisation_forces(pairs, V, R, u, sp, f_v, f_h, mu_max):
     indptr = pairs.indptr  # one attribute per statement (see deformation_gradient)
     isplit = pairs.isplit
     nbr = pairs.nbr
@@ -313,22 +342,23 @@ def _stabilisation_forces(pairs, V, F9, u, x, v, omega, sp, f_v, f_h, mu_max):
         # q = sum_j c_ij X_ij; mb: bits of the largest -mu; e = sum_j t_ij (S u_j - u_i - 1/2 S H_j S X_ij);
         # s = sum_j t_ij X_ij
         q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = (0.0, 0.0, 0.0, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        fi = 1.0 - omega[i]
+        fi = 1.0 - R[i, REC_W]
         if fi > 0.0:
-            xv = (x[i, 0], x[i, 1], x[i, 2], v[i, 0], v[i, 1], v[i, 2], h, h2, ac0, av_beta)
+            xv = (R[i, REC_X], R[i, REC_X + 1], R[i, REC_X + 2], R[i, REC_V], R[i, REC_V + 1], R[i, REC_V + 2], h, h2,
+                  ac0, av_beta)
             ui = (u[i, 0], u[i, 1], u[i, 2])
             k0 = indptr[i]
             k1 = isplit[i]
             k2 = indptr[i + 1]
             if use_av and use_hg:
-                q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = _stabilisation_sums(nbr, code, geo, T, F9, u, x, v, omega,
-                                                                             k0, k1, k2, True, True, xv, ui)
+                q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = _stabilisation_sums(nbr, code, geo, T, R, u, k0, k1, k2,
+                                                                             True, True, xv, ui)
             elif use_av:
-                q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = _stabilisation_sums(nbr, code, geo, T, F9, u, x, v, omega,
-                                                                             k0, k1, k2, True, False, xv, ui)
+                q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = _stabilisation_sums(nbr, code, geo, T, R, u, k0, k1, k2,
+                                                                             True, False, xv, ui)
             elif use_hg:
-                q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = _stabilisation_sums(nbr, code, geo, T, F9, u, x, v, omega,
-                                                                             k0, k1, k2, False, True, xv, ui)
+                q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = _stabilisation_sums(nbr, code, geo, T, R, u, k0, k1, k2,
+                                                                             False, True, xv, ui)
         vi = V[i]
         cv = vi * fi * rho0  # rho0^2 Pi_ij = rho0 (rho0 Pi_ij)
         f_v[i, 0] = cv * q0
@@ -336,9 +366,10 @@ def _stabilisation_forces(pairs, V, F9, u, x, v, omega, sp, f_v, f_h, mu_max):
         f_v[i, 2] = cv * q2
         if use_hg and fi > 0.0:
             c = hg * modulus * vi * fi
-            f_h[i, 0] = c * (e0 - 0.5 * ((F9[i, 0] - 1.0) * s0 + F9[i, 1] * s1 + F9[i, 2] * s2))
-            f_h[i, 1] = c * (e1 - 0.5 * (F9[i, 3] * s0 + (F9[i, 4] - 1.0) * s1 + F9[i, 5] * s2))
-            f_h[i, 2] = c * (e2 - 0.5 * (F9[i, 6] * s0 + F9[i, 7] * s1 + (F9[i, 8] - 1.0) * s2))
+            H = REC_H
+            f_h[i, 0] = c * (e0 - 0.5 * (R[i, H] * s0 + R[i, H + 1] * s1 + R[i, H + 2] * s2))
+            f_h[i, 1] = c * (e1 - 0.5 * (R[i, H + 3] * s0 + R[i, H + 4] * s1 + R[i, H + 5] * s2))
+            f_h[i, 2] = c * (e2 - 0.5 * (R[i, H + 6] * s0 + R[i, H + 7] * s1 + R[i, H + 8] * s2))
         else:
             f_h[i, 0] = 0.0
             f_h[i, 1] = 0.0
@@ -346,7 +377,7 @@ def _stabilisation_forces(pairs, V, F9, u, x, v, omega, sp, f_v, f_h, mu_max):
         mu_max[i] = _from_bits(mb)
 
 
-def stabilisation_forces(pairs, V, F, u, x, v, omega, sp, f_v, f_h, mu_max):
+def stabilisation_forces(pairs, V, F, u, x, v, omega, sp, f_v, f_h, mu_max, record=None):
     """Monaghan artificial viscosity and hourglass control, faded by damage (one pass, gather form).
 
     * Artificial viscosity (Monaghan 1992; Randles & Libersky 1996), with the reference kernel gradient
@@ -361,9 +392,12 @@ def stabilisation_forces(pairs, V, F, u, x, v, omega, sp, f_v, f_h, mu_max):
     The factor (1 - w_i)(1 - w_j), w the damage, makes both fade with damage: nothing carries load across a fully
     damaged zone. ``mu_max[i]`` receives the largest |mu_ij| of particle i over the pairs that interact (for the
     time step). ``sp`` is the :class:`StabParams` tuple (h, rho0, c0 = c_e, alpha, beta, hg, modulus = M); ``x`` the
-    displacement of the current positions (u itself without XSPH).
+    displacement of the current positions (u itself without XSPH). ``record``: scratch of :func:`record_array`
+    (allocated when not given), filled by :func:`neighbour_record`.
     """
-    _stabilisation_forces(pairs, V, _rows9(F), u, x, v, omega, sp, f_v, f_h, mu_max)
+    R = record_array(len(u)) if record is None else record
+    neighbour_record(x, v, omega, _rows9(F), R)
+    _stabilisation_forces(pairs, V, R, u, sp, f_v, f_h, mu_max)
 
 
 @nb.njit(cache=True, parallel=True)

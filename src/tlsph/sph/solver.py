@@ -70,6 +70,7 @@ class SPHModel:
         # scratch, overwritten by every step before it is read
         self._vx = np.zeros((n, 3))
         self._Q = np.zeros((n, 3, 3))
+        self._record = equations.record_array(n)
         self._dt_hourglass = np.inf
         self._stabilised = solver.hourglass > 0 or solver.av_alpha > 0 or solver.av_beta > 0
         if solver.hourglass > 0:
@@ -136,9 +137,8 @@ class SPHModel:
         equations.stress_forces(self.pairs, self.V, self._Q, f[0])
         tick("stress_forces")
         if self._stabilised:
-            # without XSPH x is a copy of u: the kernel reads u for both, one array fewer in the cache
-            equations.stabilisation_forces(self.pairs, self.V, F, u, x if s.xsph > 0 else u, v, omega, self.stab,
-                                           f[1], f[2], ms["mu_max"])
+            equations.stabilisation_forces(self.pairs, self.V, F, u, x, v, omega, self.stab, f[1], f[2],
+                                           ms["mu_max"], self._record)
         else:
             f[1][:] = 0.0
             f[2][:] = 0.0
@@ -216,10 +216,10 @@ class SPHModel:
         c["stress_forces"] = (per_entry * P + Pi + 152 * n, 18 * P + 6 * Pi + 24 * n)
         if self._stabilised:
             # viscosity about 40 (every pair: the loop has no branch), hourglass about 43 per pair; per particle:
-            # indptr, isplit, V, F, u, v, omega read (x too with XSPH), two forces and mu_max written
+            # the neighbour record (x, v, omega, F read, 128 B written), then indptr, isplit, V, the record, u read,
+            # two forces and mu_max written
             fp = (40 if av else 0) + (43 if hg else 0)
-            c["stabilisation_forces"] = (per_entry * P + Pi + (296 if s.xsph > 0 else 272) * n,
-                                         fp * P + 8 * Pi + 40 * n)
+            c["stabilisation_forces"] = (per_entry * P + Pi + 488 * n, fp * P + 8 * Pi + 43 * n)
         else:
             c["stabilisation_forces"] = (48 * n, 0.0)
         c["stable_dt"] = (8 * n if av else 0.0, n if av else 0.0)
