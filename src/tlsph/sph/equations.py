@@ -8,11 +8,13 @@ geometry (dX_ij, w_ij and the stabilisation weights) is row ``geo[k]`` of the sm
 cache: the loops stream 7 bytes per entry (neighbour, sign code, table row) and gather the neighbours' fields.
 
 Three pair passes per step: :func:`deformation_gradient`, :func:`stress_forces` and
-:func:`stabilisation_forces` (artificial viscosity and hourglass control in one loop, each term its own inline
-function with its formula). One pass for the stress and the stabilisation together was measured slower (its loop
-holds some thirty accumulators and neighbour values, more than the 16 vector registers of an AVX2 core, and
-spills), so the passes stay apart. The neighbours' 3 x 3 tensors are read as rows of nine ((n, 9) views of the
-(n, 3, 3) arrays): the flat indexing is cheaper in the pair loops.
+:func:`stabilisation_forces` (artificial viscosity and hourglass control in one branch-free loop that LLVM
+vectorises, each term its own inline function with its formula, the neighbours' data read from one record per
+particle). One pass for the stress and the stabilisation together was measured slower with the branched
+stabilisation loop (some thirty accumulators and neighbour values, more than the 16 vector registers of an AVX2
+core: it spills) and no faster with the vectorised one (3D bar, one and two threads), so the passes stay apart.
+The neighbours' 3 x 3 tensors are read as rows of nine ((n, 9) views of the (n, 3, 3) arrays): the flat indexing
+is cheaper in the pair loops.
 
 The kernels are compiled with floating-point contraction and reassociation (``FASTMATH``; no assumption that
 values are finite, so a NaN still reaches the energy check): that lets LLVM fuse multiply-adds, which halves the
