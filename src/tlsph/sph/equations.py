@@ -280,13 +280,14 @@ def _hourglass_pair(R, u, T, j, g, sy, sz, X0, X1, X2, ui):
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _stabilisation_row(nbr, code, geo, T, R, u, k0, k1, images, av, hg, xv, ui, acc):
-    """Entries k0..k1 of a row added to ``acc`` = (q (3), mu bits, e (3), s (3)): with ``av``,
-    q += c_ij X_ij and the largest -mu (:func:`_viscosity_pair`); with ``hg``, e += t_ij (S u_j - u_i -
-    1/2 S H_j S X_ij) and s += t_ij X_ij (:func:`_hourglass_pair`; H_i is applied once per particle, from s).
+def _stabilisation_row(nbr, code, geo, T, R, u, k0, k1, images, xv, ui, acc):
+    """Entries k0..k1 of a row added to ``acc`` = (q (3), mu bits, e (3), s (3)): q += c_ij X_ij and the largest
+    -mu (:func:`_viscosity_pair`), e += t_ij (S u_j - u_i - 1/2 S H_j S X_ij) and s += t_ij X_ij
+    (:func:`_hourglass_pair`; H_i is applied once per particle, from s).
 
-    ``images``, ``av`` and ``hg`` are literal booleans, so each call compiles to a loop with only what it needs. The
-    loop has no branch, and the largest -mu is an integer maximum of bit patterns (:func:`_bits`; -mu >= 0, and
+    Both terms are always summed (with one of them switched off its sum is exactly zero, or unused): a loop
+    specialised per term would be one more compiled copy of this loop for each, and each costs about ten seconds
+    of compilation. The loop has no branch, and the largest -mu is an integer maximum of bit patterns (:func:`_bits`; -mu >= 0, and
     non-negative doubles order as their bit patterns do, so it is the same number): LLVM then vectorises the loop
     over the entries. A float maximum keeps it scalar (LLVM vectorises a float max reduction only where NaN is
     ruled out, and these kernels let NaN through). Viscosity and hourglass share one loop: they read the same
@@ -296,30 +297,28 @@ def _stabilisation_row(nbr, code, geo, T, R, u, k0, k1, images, av, hg, xv, ui, 
     q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = acc
     for k in range(k0, k1):
         j, g, sy, sz, X0, X1, X2 = _entry(nbr, code, geo, T, k, images)
-        if av:
-            c, b = _viscosity_pair(R, T, j, g, sy, sz, X0, X1, X2, xv)
-            mb = b if b > mb else mb
-            q0 += c * X0
-            q1 += c * X1
-            q2 += c * X2
-        if hg:
-            t, d0, d1, d2 = _hourglass_pair(R, u, T, j, g, sy, sz, X0, X1, X2, ui)
-            e0 += t * d0
-            e1 += t * d1
-            e2 += t * d2
-            s0 += t * X0
-            s1 += t * X1
-            s2 += t * X2
+        c, b = _viscosity_pair(R, T, j, g, sy, sz, X0, X1, X2, xv)
+        mb = b if b > mb else mb
+        q0 += c * X0
+        q1 += c * X1
+        q2 += c * X2
+        t, d0, d1, d2 = _hourglass_pair(R, u, T, j, g, sy, sz, X0, X1, X2, ui)
+        e0 += t * d0
+        e1 += t * d1
+        e2 += t * d2
+        s0 += t * X0
+        s1 += t * X1
+        s2 += t * X2
     return q0, q1, q2, mb, e0, e1, e2, s0, s1, s2
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _stabilisation_sums(nbr, code, geo, T, R, u, k0, k1, k2, av, hg, xv, ui):
+def _stabilisation_sums(nbr, code, geo, T, R, u, k0, k1, k2, xv, ui):
     """A row's sums (q, mu bits, e, s) of :func:`_stabilisation_row`: the direct entries k0..k1, then the images
     k1..k2 (called with images=False, the sign logic of the direct loop folds away)."""
     acc = (0.0, 0.0, 0.0, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    acc = _stabilisation_row(nbr, code, geo, T, R, u, k0, k1, False, av, hg, xv, ui, acc)
-    return _stabilisation_row(nbr, code, geo, T, R, u, k1, k2, True, av, hg, xv, ui, acc)
+    acc = _stabilisation_row(nbr, code, geo, T, R, u, k0, k1, False, xv, ui, acc)
+    return _stabilisation_row(nbr, code, geo, T, R, u, k1, k2, True, xv, ui, acc)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
@@ -349,18 +348,8 @@ def _stabilisation_forces(pairs, V, R, u, sp, f_v, f_h, mu_max):
             xv = (R[i, REC_X], R[i, REC_X + 1], R[i, REC_X + 2], R[i, REC_V], R[i, REC_V + 1], R[i, REC_V + 2], h, h2,
                   ac0, av_beta)
             ui = (u[i, 0], u[i, 1], u[i, 2])
-            k0 = indptr[i]
-            k1 = isplit[i]
-            k2 = indptr[i + 1]
-            if use_av and use_hg:
-                q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = _stabilisation_sums(nbr, code, geo, T, R, u, k0, k1, k2,
-                                                                             True, True, xv, ui)
-            elif use_av:
-                q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = _stabilisation_sums(nbr, code, geo, T, R, u, k0, k1, k2,
-                                                                             True, False, xv, ui)
-            elif use_hg:
-                q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = _stabilisation_sums(nbr, code, geo, T, R, u, k0, k1, k2,
-                                                                             False, True, xv, ui)
+            q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = _stabilisation_sums(nbr, code, geo, T, R, u, indptr[i],
+                                                                         isplit[i], indptr[i + 1], xv, ui)
         vi = V[i]
         cv = vi * fi * rho0  # rho0^2 Pi_ij = rho0 (rho0 Pi_ij)
         f_v[i, 0] = cv * q0
@@ -376,7 +365,7 @@ def _stabilisation_forces(pairs, V, R, u, sp, f_v, f_h, mu_max):
             f_h[i, 0] = 0.0
             f_h[i, 1] = 0.0
             f_h[i, 2] = 0.0
-        mu_max[i] = _from_bits(mb)
+        mu_max[i] = _from_bits(mb) if use_av else 0.0  # (with alpha = beta = 0 the force is exactly 0)
 
 
 def stabilisation_forces(pairs, V, F, u, x, v, omega, sp, f_v, f_h, mu_max, record=None):
