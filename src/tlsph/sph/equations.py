@@ -205,8 +205,8 @@ def _viscosity_term(h, h2, ac0, beta, vx, d0, d1, d2):
 
 # The stabilisation pass reads its neighbours' data from one record per particle (:func:`neighbour_record`): x (3),
 # v (3), the damage w, and H = F - I (9, row-major): 16 doubles, 128 bytes, two cache lines where the array is
-# 64-byte aligned (:func:`record_array`). One record instead of four arrays (x, v, w, F) was 10-20 % faster on the
-# 3D bar: a neighbour's data is one address and two lines, and H is formed once per particle, not per pair.
+# 64-byte aligned (:func:`record_array`). One record instead of four arrays (x, v, w, F) made the pass 4-10 % faster
+# on the 3D bar: a neighbour's data is one address and two lines, and H is formed once per particle, not per pair.
 REC_X, REC_V, REC_W, REC_H = 0, 3, 6, 7
 REC_WIDTH = 16
 
@@ -285,9 +285,9 @@ def _stabilisation_row(nbr, code, geo, T, R, u, k0, k1, images, xv, ui, acc):
     -mu (:func:`_viscosity_pair`), e += t_ij (S u_j - u_i - 1/2 S H_j S X_ij) and s += t_ij X_ij
     (:func:`_hourglass_pair`; H_i is applied once per particle, from s).
 
-    Both terms are always summed (with one of them switched off its sum is exactly zero, or unused): a loop
-    specialised per term would be one more compiled copy of this loop for each, and each costs about ten seconds
-    of compilation. The loop has no branch, and the largest -mu is an integer maximum of bit patterns (:func:`_bits`; -mu >= 0, and
+    Both terms are always summed (with one of them switched off its sum is exactly zero, or unused): loops
+    specialised to viscosity only and hourglass only cost four more compiled copies of this loop, 20 s more of cold
+    compilation of the SPH step (60.7 against 40.9 s), for runs that are not the default. The loop has no branch, and the largest -mu is an integer maximum of bit patterns (:func:`_bits`; -mu >= 0, and
     non-negative doubles order as their bit patterns do, so it is the same number): LLVM then vectorises the loop
     over the entries. A float maximum keeps it scalar (LLVM vectorises a float max reduction only where NaN is
     ruled out, and these kernels let NaN through). Viscosity and hourglass share one loop: they read the same
