@@ -287,9 +287,11 @@ def _stabilisation_row(nbr, code, geo, T, R, u, k0, k1, images, xv, ui, acc):
 
     Both terms are always summed (with one of them switched off its sum is exactly zero, or unused): loops
     specialised to viscosity only and hourglass only cost four more compiled copies of this loop, 20 s more of cold
-    compilation of the SPH step (60.7 against 40.9 s), for runs that are not the default. The loop has no branch, and the largest -mu is an integer maximum of bit patterns (:func:`_bits`; -mu >= 0, and
-    non-negative doubles order as their bit patterns do, so it is the same number): LLVM then vectorises the loop
-    over the entries. A float maximum keeps it scalar (LLVM vectorises a float max reduction only where NaN is
+    compilation of the SPH step (60.7 against 40.9 s), for runs that are not the default.
+
+    The loop has no branch, and the largest -mu is an integer maximum of bit patterns (:func:`_bits`; -mu >= 0,
+    and non-negative doubles order as their bit patterns do, so it is the same number): LLVM then vectorises the
+    loop over the entries. A float maximum keeps it scalar (LLVM vectorises a float max reduction only where NaN is
     ruled out, and these kernels let NaN through). Viscosity and hourglass share one loop: they read the same
     entry, table row and record of the neighbour. On the 3D bar (lambda 1.3, one core) the viscosity loop alone
     took 14.3 ms per step with a branch on approach, 12.7 ms branch-free with a float maximum, 8.1 ms with the
