@@ -9,6 +9,7 @@ code that runs several solvers at once uses processes started by "spawn", never 
 
 from __future__ import annotations
 
+import contextlib
 import os
 
 import numba
@@ -45,3 +46,20 @@ def request_threads(n: int | None) -> None:
 def requested_threads() -> int | None:
     """The numba thread count asked for with :func:`request_threads` (None if nobody asked)."""
     return _requested
+
+
+@contextlib.contextmanager
+def slp_vectorised():
+    """Compile the kernels first called inside with LLVM's SLP vectoriser on (numba leaves it off by default).
+
+    The SLP vectoriser packs the independent scalar operations of one loop iteration into vector instructions;
+    :func:`tlsph.sph.equations.stress_forces` is written for it. Only compilation reads the setting (it does not
+    change code compiled before, nor code loaded from numba's cache), so a kernel called inside this context is
+    compiled with it, whichever call compiles it first, and other kernels keep numba's default. Restored on exit.
+    """
+    old = numba.config.SLP_VECTORIZE
+    numba.config.SLP_VECTORIZE = 1
+    try:
+        yield
+    finally:
+        numba.config.SLP_VECTORIZE = old

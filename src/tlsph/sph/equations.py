@@ -25,13 +25,13 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-import tlsph._numba  # noqa: F401  (threading layer, before any kernel runs)
 import numba as nb
 import numpy as np
 from llvmlite import ir
 from numba.core import types
 from numba.extending import intrinsic
 
+from tlsph._numba import slp_vectorised
 from tlsph.sph.neighbours import DWR, DX, FASTMATH, KW, VW, W_GRAD
 
 
@@ -131,40 +131,64 @@ def corrected_stress(P, Ainv, Q):
                 Q[i, a, c] = P[i, a, 0] * Ainv[i, c, 0] + P[i, a, 1] * Ainv[i, c, 1] + P[i, a, 2] * Ainv[i, c, 2]
 
 
-@nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _stress_term(A, Q9, j, w0, w1, w2, sy, sz):
-    """The neighbour's term of the stress force, S Q_j S w_ij, added to A_ab += s_a Q_j,ab s_b w_b.
+# s_a s_b of the nine components (a, b) of S Q S, row-major, for each reflection code (bit 1: y, bit 2: z)
+_SIGNS9 = np.array([np.outer(s, s).ravel() for s in
+                    ([1.0, 1.0 - 2.0 * (c & 1), 1.0 - 2.0 * ((c >> 1) & 1)] for c in range(4))])
+# No entry of a neighbour list holds this index (a list of 2^32 - 1 particles cannot be built): see _stress_forces
+_NO_ENTRY = 0xFFFFFFFF
 
-    Summed component by component (nine accumulators, row sums taken at the end) so that the loop carries nine
-    independent chains of one multiply-add each instead of three chains of three: the sum is then bound by the
-    loads, not by the latency of the adds. ``sy = sz = 1`` for direct neighbours; ``Q9`` is Q as (n, 9).
+
+@nb.njit(cache=True, inline="always", fastmath=FASTMATH)
+def _stress_term(A, Q9, j, Wt, g, s):
+    """The neighbour's term of the stress force, S Q_j S w_ij, added component by component:
+    A_k += Q_j,k (w_ij)_b s_a s_b for k = 3a + b (row-major; the row sums are taken once per particle).
+
+    ``Wt[g]`` is the entry's w_ij tiled three times (w, w, w), so that the nine products take consecutive
+    components of both operands: the SLP vectoriser packs them into two 4-wide multiply-adds and one scalar one.
+    ``s`` the nine signs s_a s_b (all 1 for direct neighbours: the products fold away); ``Q9`` is Q as (n, 9).
     """
-    v1 = sy * w1
-    v2 = sz * w2
-    return (A[0] + Q9[j, 0] * w0, A[1] + Q9[j, 1] * v1, A[2] + Q9[j, 2] * v2,
-            A[3] + Q9[j, 3] * (sy * w0), A[4] + Q9[j, 4] * (sy * v1), A[5] + Q9[j, 5] * (sy * v2),
-            A[6] + Q9[j, 6] * (sz * w0), A[7] + Q9[j, 7] * (sz * v1), A[8] + Q9[j, 8] * (sz * v2))
+    return (A[0] + Q9[j, 0] * (Wt[g, 0] * s[0]), A[1] + Q9[j, 1] * (Wt[g, 1] * s[1]),
+            A[2] + Q9[j, 2] * (Wt[g, 2] * s[2]), A[3] + Q9[j, 3] * (Wt[g, 3] * s[3]),
+            A[4] + Q9[j, 4] * (Wt[g, 4] * s[4]), A[5] + Q9[j, 5] * (Wt[g, 5] * s[5]),
+            A[6] + Q9[j, 6] * (Wt[g, 6] * s[6]), A[7] + Q9[j, 7] * (Wt[g, 7] * s[7]),
+            A[8] + Q9[j, 8] * (Wt[g, 8] * s[8]))
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def _stress_forces(pairs, V, Q9, f):
+def _stress_forces(pairs, V, Q9, Wt, f):
+    """The loops of :func:`stress_forces`, written for LLVM's SLP vectoriser (compiled with it on:
+    :func:`tlsph._numba.slp_vectorised`).
+
+    Each entry's nine products are packed into vector operations (consecutive components of Q_j and of the tiled
+    gradient ``Wt``: two 4-wide loads of each, no gathers). LLVM's loop vectoriser would otherwise take the loop
+    and vectorise it across entries, gathering each of the nine components of Q from four neighbours one by one:
+    1.35x slower on the 3D bar (one and two threads). The test of an impossible entry (``_NO_ENTRY``) makes the
+    loop's trip count unknown to the loop vectoriser, which leaves the loop to the SLP vectoriser; it costs a
+    compare per entry.
+    """
     indptr = pairs.indptr  # one attribute per statement (see deformation_gradient)
     isplit = pairs.isplit
     nbr = pairs.nbr
     code = pairs.code
     geo = pairs.geo
-    T = pairs.table
     b = pairs.b
     n = indptr.shape[0] - 1
+    one = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
     for i in nb.prange(n):
         A = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         for k in range(indptr[i], isplit[i]):
-            g = geo[k]
-            A = _stress_term(A, Q9, nbr[k], T[g, W_GRAD], T[g, W_GRAD + 1], T[g, W_GRAD + 2], 1.0, 1.0)
+            j = nbr[k]
+            if j == _NO_ENTRY:
+                break
+            A = _stress_term(A, Q9, j, Wt, geo[k], one)
         for k in range(isplit[i], indptr[i + 1]):
-            g = geo[k]
-            sy, sz = _signs(code[k])
-            A = _stress_term(A, Q9, nbr[k], T[g, W_GRAD], T[g, W_GRAD + 1], T[g, W_GRAD + 2], sy, sz)
+            j = nbr[k]
+            if j == _NO_ENTRY:
+                break
+            c = code[k]
+            s = (_SIGNS9[c, 0], _SIGNS9[c, 1], _SIGNS9[c, 2], _SIGNS9[c, 3], _SIGNS9[c, 4], _SIGNS9[c, 5],
+                 _SIGNS9[c, 6], _SIGNS9[c, 7], _SIGNS9[c, 8])
+            A = _stress_term(A, Q9, j, Wt, geo[k], s)
         # the Q_i b_i term
         a0 = Q9[i, 0] * b[i, 0] + Q9[i, 1] * b[i, 1] + Q9[i, 2] * b[i, 2]
         a1 = Q9[i, 3] * b[i, 0] + Q9[i, 4] * b[i, 1] + Q9[i, 5] * b[i, 2]
@@ -185,7 +209,8 @@ def stress_forces(pairs, V, Q, f):
     The second form follows from g_ij = A_i^{-T} grad_i W_ij and g_j'i = S A_j^{-T} S grad_j' W_j'i.
     ``Q`` (n, 3, 3) from :func:`corrected_stress`.
     """
-    _stress_forces(pairs, V, _rows9(Q), f)
+    with slp_vectorised():
+        _stress_forces(pairs, V, _rows9(Q), pairs.wtile, f)
 
 
 def _rows9(a: np.ndarray) -> np.ndarray:

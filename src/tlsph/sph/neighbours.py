@@ -52,7 +52,7 @@ CELL_REACH = 2  # the cell list's cells are radius / CELL_REACH wide
 
 
 class Pairs(NamedTuple):
-    """The neighbour list as the pair kernels take it (one typed tuple instead of eight positional arrays)."""
+    """The neighbour list as the pair kernels take it (one typed tuple instead of nine positional arrays)."""
 
     indptr: np.ndarray  # (n + 1,) uint64
     isplit: np.ndarray  # (n,) uint64
@@ -62,6 +62,7 @@ class Pairs(NamedTuple):
     table: np.ndarray  # (rows, 9): dX (3), w (3), kw, dwr, vw of a reference offset
     b: np.ndarray  # (n, 3)
     Ainv: np.ndarray  # (n, 3, 3)
+    wtile: np.ndarray  # (rows, 9): the table's w = V_j grad_i W_ij tiled three times (w, w, w), for stress_forces
 
 
 @dataclass
@@ -84,8 +85,9 @@ class Neighbours:
     def pairs(self) -> Pairs:
         """The kernels' view: the row pointers as uint64 (the same memory), so that no index of a pair loop is
         signed."""
+        wtile = np.ascontiguousarray(np.tile(self.table[:, W_GRAD:W_GRAD + 3], 3))
         return Pairs(self.indptr.view(np.uint64), self.isplit.view(np.uint64), self.nbr, self.code, self.geo,
-                     self.table, self.b, self.Ainv)
+                     self.table, self.b, self.Ainv, wtile)
 
     @property
     def n_pairs(self) -> int:

@@ -212,8 +212,8 @@ class SPHModel:
         # F read, eps_prev and sig read and written, U written, work read and written (+ kappa, omega with damage)
         c["update_tensor"] = ((464 + (32 if damage else 0)) * n, (70 + (130 if damage else 0)) * n)
         c["corrected_stress"] = (216 * n, 45 * n)  # sig, Ainv read, Q written; 9 x (3 mul + 2 add)
-        # 9 FMA (+ 6 sign products on images) per pair; per particle indptr, isplit, b, V, Q read, f written
-        c["stress_forces"] = (per_entry * P + Pi + 152 * n, 18 * P + 6 * Pi + 24 * n)
+        # 9 FMA (+ 9 sign products on images) per pair; per particle indptr, isplit, b, V, Q read, f written
+        c["stress_forces"] = (per_entry * P + Pi + 152 * n, 18 * P + 9 * Pi + 24 * n)
         if self._stabilised:
             # viscosity about 40 (every pair: the loop has no branch), hourglass about 43 per pair; per particle:
             # the neighbour record (x, v, omega, F read, 128 B written), then indptr, isplit, V, the record, u read,
