@@ -189,3 +189,32 @@ def test_xsph_fades_with_the_damage_of_both_particles():
     own[5] = 0.5
     np.testing.assert_allclose(increment(own, "none")[5], 0.5 * increment(np.zeros(lat.n), "none")[5], rtol=1e-12)
     assert np.abs(increment(np.ones(lat.n))).max() == 0.0
+
+
+def test_pairs_wtile_is_the_gradient_tiled_three_times():
+    """stress_forces reads w_ij from ``Pairs.wtile`` (component k = 3a + b holds w_b): a wrong column would pass
+    every interior test of a bar whose gradients share a component, so the layout is checked against the table."""
+    lat = bar_lattice(20.0, 21, dim=3, n_t=5, n_layers=2)
+    nb = build(lat, 1.3 * lat.dp)
+    p = nb.pairs
+    assert p.wtile.shape == (p.table.shape[0], 9) and p.wtile.flags["C_CONTIGUOUS"]
+    for a in range(3):
+        for b in range(3):
+            np.testing.assert_array_equal(p.wtile[:, 3 * a + b], p.table[:, equations.W_GRAD + b])
+
+
+def test_slp_vectorised_switches_numba_setting_and_restores_it():
+    """The context turns LLVM's SLP vectoriser on for what compiles inside it, and restores numba's setting on exit,
+    an exception included (other kernels keep numba's default)."""
+    import numba
+
+    from tlsph._numba import slp_vectorised
+
+    before = numba.config.SLP_VECTORIZE
+    with slp_vectorised():
+        assert numba.config.SLP_VECTORIZE == 1
+    assert numba.config.SLP_VECTORIZE == before
+    with pytest.raises(RuntimeError):
+        with slp_vectorised():
+            raise RuntimeError("inside")
+    assert numba.config.SLP_VECTORIZE == before

@@ -13,8 +13,10 @@ vectorises, each term its own inline function with its formula, the neighbours' 
 particle). One pass for the stress and the stabilisation together was measured slower with the branched
 stabilisation loop (some thirty accumulators and neighbour values, more than the 16 vector registers of an AVX2
 core: it spills) and no faster with the vectorised one (3D bar, one and two threads), so the passes stay apart.
-The neighbours' 3 x 3 tensors are read as rows of nine ((n, 9) views of the (n, 3, 3) arrays): the flat indexing
-is cheaper in the pair loops.
+The pair loops read the neighbours' arrays and the table as flat row-major vectors (:func:`_flat`, views of the same
+memory): entry j of a field of width w is at w j + c, a shift or an lea, where a 2-D array's row stride is a runtime
+value and costs an integer multiply per gathered array and entry (flat: 10 % off the stabilisation pass, 8 % off the
+deformation gradient, 2 % off the stress pass, same results to the bit, 3D bar, one thread).
 
 The kernels are compiled with floating-point contraction and reassociation (``FASTMATH``; no assumption that
 values are finite, so a NaN still reaches the energy check): that lets LLVM fuse multiply-adds, which halves the
@@ -32,7 +34,7 @@ from numba.core import types
 from numba.extending import intrinsic
 
 from tlsph._numba import slp_vectorised
-from tlsph.sph.neighbours import DWR, DX, FASTMATH, KW, VW, W_GRAD
+from tlsph.sph.neighbours import DWR, DX, FASTMATH, KW, TABLE_COLUMNS, VW, W_GRAD
 
 
 @intrinsic
@@ -79,6 +81,40 @@ class StabParams(NamedTuple):
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
+def _deformation_gradient(pairs, u, T, F):
+    """The loop of :func:`deformation_gradient`; ``u`` and the table ``T`` flat (:func:`_flat`)."""
+    # one attribute per statement, no tuple unpacking: numba's parallel backend copies arrays unpacked from a
+    # tuple (numba 0.68; writes to them would be lost, and the copies cost a pass over the pairs)
+    indptr = pairs.indptr
+    isplit = pairs.isplit
+    nbr = pairs.nbr
+    code = pairs.code
+    geo = pairs.geo
+    b = pairs.b
+    Ainv = pairs.Ainv
+    n = indptr.shape[0] - 1
+    for i in nb.prange(n):
+        u0 = u[3 * i]
+        u1 = u[3 * i + 1]
+        u2 = u[3 * i + 2]
+        # the -u_i (x) b_i term starts the sum
+        G = (-u0 * b[i, 0], -u0 * b[i, 1], -u0 * b[i, 2], -u1 * b[i, 0], -u1 * b[i, 1], -u1 * b[i, 2],
+             -u2 * b[i, 0], -u2 * b[i, 1], -u2 * b[i, 2])
+        for k in range(indptr[i], isplit[i]):
+            uj = 3 * nbr[k]
+            w = TABLE_COLUMNS * geo[k] + W_GRAD
+            G = _outer_add(G, u[uj], u[uj + 1], u[uj + 2], T[w], T[w + 1], T[w + 2])
+        for k in range(isplit[i], indptr[i + 1]):
+            uj = 3 * nbr[k]
+            w = TABLE_COLUMNS * geo[k] + W_GRAD
+            sy, sz = _signs(code[k])
+            G = _outer_add(G, u[uj], sy * u[uj + 1], sz * u[uj + 2], T[w], T[w + 1], T[w + 2])
+        for a in range(3):
+            for c in range(3):
+                F[i, a, c] = (1.0 if a == c else 0.0) + G[3 * a] * Ainv[i, 0, c] + G[3 * a + 1] * Ainv[i, 1, c] \
+                    + G[3 * a + 2] * Ainv[i, 2, c]
+
+
 def deformation_gradient(pairs, u, F):
     """F_i = I + sum_j V_j (S u_j - u_i) (x) g_ij = I + (sum_j S u_j (x) w_ij - u_i (x) b_i) A_i^{-1}.
 
@@ -87,39 +123,9 @@ def deformation_gradient(pairs, u, F):
     rate over the steps gives this displacement form, which accumulates no round-off drift. With
     g_ij = A_i^{-T} grad_i W_ij, (d (x) A^{-T} w) = (d (x) w) A^{-1}: the correction is applied once per particle.
     Direct neighbours are summed apart from the images so that their loop carries no reflection. ``pairs`` is the
-    :class:`~tlsph.sph.neighbours.Pairs` tuple.
+    :class:`~tlsph.sph.neighbours.Pairs` tuple; ``u`` (n, 3), ``F`` (n, 3, 3) written.
     """
-    # one attribute per statement, no tuple unpacking: numba's parallel backend copies arrays unpacked from a
-    # tuple (numba 0.68; writes to them would be lost, and the copies cost a pass over the pairs)
-    indptr = pairs.indptr
-    isplit = pairs.isplit
-    nbr = pairs.nbr
-    code = pairs.code
-    geo = pairs.geo
-    T = pairs.table
-    b = pairs.b
-    Ainv = pairs.Ainv
-    n = indptr.shape[0] - 1
-    for i in nb.prange(n):
-        u0 = u[i, 0]
-        u1 = u[i, 1]
-        u2 = u[i, 2]
-        # the -u_i (x) b_i term starts the sum
-        G = (-u0 * b[i, 0], -u0 * b[i, 1], -u0 * b[i, 2], -u1 * b[i, 0], -u1 * b[i, 1], -u1 * b[i, 2],
-             -u2 * b[i, 0], -u2 * b[i, 1], -u2 * b[i, 2])
-        for k in range(indptr[i], isplit[i]):
-            j = nbr[k]
-            g = geo[k]
-            G = _outer_add(G, u[j, 0], u[j, 1], u[j, 2], T[g, W_GRAD], T[g, W_GRAD + 1], T[g, W_GRAD + 2])
-        for k in range(isplit[i], indptr[i + 1]):
-            j = nbr[k]
-            g = geo[k]
-            sy, sz = _signs(code[k])
-            G = _outer_add(G, u[j, 0], sy * u[j, 1], sz * u[j, 2], T[g, W_GRAD], T[g, W_GRAD + 1], T[g, W_GRAD + 2])
-        for a in range(3):
-            for c in range(3):
-                F[i, a, c] = (1.0 if a == c else 0.0) + G[3 * a] * Ainv[i, 0, c] + G[3 * a + 1] * Ainv[i, 1, c] \
-                    + G[3 * a + 2] * Ainv[i, 2, c]
+    _deformation_gradient(pairs, _flat(u), _flat(pairs.table), F)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
@@ -145,13 +151,15 @@ def _stress_term(A, Q9, j, Wt, g, s):
 
     ``Wt[g]`` is the entry's w_ij tiled three times (w, w, w), so that the nine products take consecutive
     components of both operands: the SLP vectoriser packs them into two 4-wide multiply-adds and one scalar one.
-    ``s`` the nine signs s_a s_b (all 1 for direct neighbours: the products fold away); ``Q9`` is Q as (n, 9).
+    ``s`` the nine signs s_a s_b (all 1 for direct neighbours: the products fold away); ``Q9`` and ``Wt`` flat.
     """
-    return (A[0] + Q9[j, 0] * (Wt[g, 0] * s[0]), A[1] + Q9[j, 1] * (Wt[g, 1] * s[1]),
-            A[2] + Q9[j, 2] * (Wt[g, 2] * s[2]), A[3] + Q9[j, 3] * (Wt[g, 3] * s[3]),
-            A[4] + Q9[j, 4] * (Wt[g, 4] * s[4]), A[5] + Q9[j, 5] * (Wt[g, 5] * s[5]),
-            A[6] + Q9[j, 6] * (Wt[g, 6] * s[6]), A[7] + Q9[j, 7] * (Wt[g, 7] * s[7]),
-            A[8] + Q9[j, 8] * (Wt[g, 8] * s[8]))
+    qj = 9 * j
+    wg = 9 * g
+    return (A[0] + Q9[qj] * (Wt[wg] * s[0]), A[1] + Q9[qj + 1] * (Wt[wg + 1] * s[1]),
+            A[2] + Q9[qj + 2] * (Wt[wg + 2] * s[2]), A[3] + Q9[qj + 3] * (Wt[wg + 3] * s[3]),
+            A[4] + Q9[qj + 4] * (Wt[wg + 4] * s[4]), A[5] + Q9[qj + 5] * (Wt[wg + 5] * s[5]),
+            A[6] + Q9[qj + 6] * (Wt[wg + 6] * s[6]), A[7] + Q9[qj + 7] * (Wt[wg + 7] * s[7]),
+            A[8] + Q9[qj + 8] * (Wt[wg + 8] * s[8]))
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
@@ -190,9 +198,10 @@ def _stress_forces(pairs, V, Q9, Wt, f):
                  _SIGNS9[c, 6], _SIGNS9[c, 7], _SIGNS9[c, 8])
             A = _stress_term(A, Q9, j, Wt, geo[k], s)
         # the Q_i b_i term
-        a0 = Q9[i, 0] * b[i, 0] + Q9[i, 1] * b[i, 1] + Q9[i, 2] * b[i, 2]
-        a1 = Q9[i, 3] * b[i, 0] + Q9[i, 4] * b[i, 1] + Q9[i, 5] * b[i, 2]
-        a2 = Q9[i, 6] * b[i, 0] + Q9[i, 7] * b[i, 1] + Q9[i, 8] * b[i, 2]
+        qi = 9 * i
+        a0 = Q9[qi] * b[i, 0] + Q9[qi + 1] * b[i, 1] + Q9[qi + 2] * b[i, 2]
+        a1 = Q9[qi + 3] * b[i, 0] + Q9[qi + 4] * b[i, 1] + Q9[qi + 5] * b[i, 2]
+        a2 = Q9[qi + 6] * b[i, 0] + Q9[qi + 7] * b[i, 1] + Q9[qi + 8] * b[i, 2]
         vi = V[i]
         f[i, 0] = vi * (a0 + (A[0] + A[1] + A[2]))
         f[i, 1] = vi * (a1 + (A[3] + A[4] + A[5]))
@@ -210,12 +219,17 @@ def stress_forces(pairs, V, Q, f):
     ``Q`` (n, 3, 3) from :func:`corrected_stress`.
     """
     with slp_vectorised():
-        _stress_forces(pairs, V, _rows9(Q), pairs.wtile, f)
+        _stress_forces(pairs, V, _flat(Q), _flat(pairs.wtile), f)
 
 
 def _rows9(a: np.ndarray) -> np.ndarray:
     """An (n, 3, 3) array as (n, 9), the same memory where it is contiguous."""
     return np.ascontiguousarray(a).reshape(len(a), 9)
+
+
+def _flat(a: np.ndarray) -> np.ndarray:
+    """An array as one flat row-major vector, the same memory where it is C-contiguous (the pair kernels' view)."""
+    return np.ascontiguousarray(a).reshape(-1)
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -260,11 +274,12 @@ def _hourglass_term(R, u, j, X0, X1, X2, sy, sz, ui0, ui1, ui2):
     """The part of the pair's hourglass error e_ij that involves the neighbour: (S u_j - u_i) - 1/2 S H_j S X_ij,
     H = F - I (Ganzenmueller 2015); the particle's own -1/2 H_i X_ij is applied once per particle from
     sum_j t_ij X_ij. (S H S)_ab = s_a s_b H_ab; H_j from the record ``R`` (:func:`neighbour_record`)."""
-    H = REC_H
-    hx0 = R[j, H] * X0 + sy * R[j, H + 1] * X1 + sz * R[j, H + 2] * X2
-    hx1 = sy * R[j, H + 3] * X0 + R[j, H + 4] * X1 + sy * sz * R[j, H + 5] * X2
-    hx2 = sz * R[j, H + 6] * X0 + sy * sz * R[j, H + 7] * X1 + R[j, H + 8] * X2
-    return (u[j, 0] - ui0 - 0.5 * hx0, sy * u[j, 1] - ui1 - 0.5 * hx1, sz * u[j, 2] - ui2 - 0.5 * hx2)
+    rj = REC_WIDTH * j + REC_H
+    uj = 3 * j
+    hx0 = R[rj] * X0 + sy * R[rj + 1] * X1 + sz * R[rj + 2] * X2
+    hx1 = sy * R[rj + 3] * X0 + R[rj + 4] * X1 + sy * sz * R[rj + 5] * X2
+    hx2 = sz * R[rj + 6] * X0 + sy * sz * R[rj + 7] * X1 + R[rj + 8] * X2
+    return (u[uj] - ui0 - 0.5 * hx0, sy * u[uj + 1] - ui1 - 0.5 * hx1, sz * u[uj + 2] - ui2 - 0.5 * hx2)
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -276,7 +291,8 @@ def _entry(nbr, code, geo, T, k, images):
     if images:
         sy, sz = _signs(code[k])
     g = geo[k]
-    return nbr[k], g, sy, sz, T[g, DX], T[g, DX + 1], T[g, DX + 2]
+    tg = TABLE_COLUMNS * g + DX
+    return nbr[k], g, sy, sz, T[tg], T[tg + 1], T[tg + 2]
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -287,13 +303,14 @@ def _viscosity_pair(R, T, j, g, sy, sz, X0, X1, X2, xv):
     x_j, v_j and w_j from the record ``R``.
     f_i = -m_i m_j Pi_ij grad_i W_ij = rho0^2 V_i Pi_ij (V_j dW/dr / r) X_ij."""
     xi0, xi1, xi2, vi0, vi1, vi2, h, h2, ac0, beta = xv
-    d0 = -(X0 + R[j, REC_X] - xi0)
-    d1 = -(X1 + sy * R[j, REC_X + 1] - xi1)
-    d2 = -(X2 + sz * R[j, REC_X + 2] - xi2)
-    vx = (vi0 - R[j, REC_V]) * d0 + (vi1 - sy * R[j, REC_V + 1]) * d1 + (vi2 - sz * R[j, REC_V + 2]) * d2
-    fj = 1.0 - R[j, REC_W]
+    rj = REC_WIDTH * j
+    d0 = -(X0 + R[rj + REC_X] - xi0)
+    d1 = -(X1 + sy * R[rj + REC_X + 1] - xi1)
+    d2 = -(X2 + sz * R[rj + REC_X + 2] - xi2)
+    vx = (vi0 - R[rj + REC_V]) * d0 + (vi1 - sy * R[rj + REC_V + 1]) * d1 + (vi2 - sz * R[rj + REC_V + 2]) * d2
+    fj = 1.0 - R[rj + REC_W]
     pi, mu = _viscosity_term(h, h2, ac0, beta, vx, d0, d1, d2)
-    return pi * fj * T[g, DWR], _bits(-mu if fj > 0.0 else 0.0)
+    return pi * fj * T[TABLE_COLUMNS * g + DWR], _bits(-mu if fj > 0.0 else 0.0)
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -301,7 +318,7 @@ def _hourglass_pair(R, u, T, j, g, sy, sz, X0, X1, X2, ui):
     """The pair's hourglass weight t_ij = kw_ij (1 - w_j) (zero for a fully damaged neighbour: no branch needed)
     and the neighbour's part of its error, (S u_j - u_i) - 1/2 S H_j S X_ij (:func:`_hourglass_term`)."""
     d0, d1, d2 = _hourglass_term(R, u, j, X0, X1, X2, sy, sz, ui[0], ui[1], ui[2])
-    return T[g, KW] * (1.0 - R[j, REC_W]), d0, d1, d2
+    return T[TABLE_COLUMNS * g + KW] * (1.0 - R[REC_WIDTH * j + REC_W]), d0, d1, d2
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -349,13 +366,12 @@ def _stabilisation_sums(nbr, code, geo, T, R, u, k0, k1, k2, xv, ui):
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def _stabilisation_forces(pairs, V, R, u, sp, f_v, f_h, mu_max):
+def _stabilisation_forces(pairs, V, R, u, T, sp, f_v, f_h, mu_max):
     indptr = pairs.indptr  # one attribute per statement (see deformation_gradient)
     isplit = pairs.isplit
     nbr = pairs.nbr
     code = pairs.code
     geo = pairs.geo
-    T = pairs.table
     h = sp.h
     rho0 = sp.rho0
     av_beta = sp.av_beta
@@ -370,11 +386,12 @@ def _stabilisation_forces(pairs, V, R, u, sp, f_v, f_h, mu_max):
         # q = sum_j c_ij X_ij; mb: bits of the largest -mu; e = sum_j t_ij (S u_j - u_i - 1/2 S H_j S X_ij);
         # s = sum_j t_ij X_ij
         q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = (0.0, 0.0, 0.0, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        fi = 1.0 - R[i, REC_W]
+        ri = REC_WIDTH * i
+        fi = 1.0 - R[ri + REC_W]
         if fi > 0.0:
-            xv = (R[i, REC_X], R[i, REC_X + 1], R[i, REC_X + 2], R[i, REC_V], R[i, REC_V + 1], R[i, REC_V + 2], h, h2,
-                  ac0, av_beta)
-            ui = (u[i, 0], u[i, 1], u[i, 2])
+            xv = (R[ri + REC_X], R[ri + REC_X + 1], R[ri + REC_X + 2], R[ri + REC_V], R[ri + REC_V + 1],
+                  R[ri + REC_V + 2], h, h2, ac0, av_beta)
+            ui = (u[3 * i], u[3 * i + 1], u[3 * i + 2])
             q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = _stabilisation_sums(nbr, code, geo, T, R, u, indptr[i],
                                                                          isplit[i], indptr[i + 1], xv, ui)
         vi = V[i]
@@ -384,10 +401,10 @@ def _stabilisation_forces(pairs, V, R, u, sp, f_v, f_h, mu_max):
         f_v[i, 2] = cv * q2
         if use_hg and fi > 0.0:
             c = hg * modulus * vi * fi
-            H = REC_H
-            f_h[i, 0] = c * (e0 - 0.5 * (R[i, H] * s0 + R[i, H + 1] * s1 + R[i, H + 2] * s2))
-            f_h[i, 1] = c * (e1 - 0.5 * (R[i, H + 3] * s0 + R[i, H + 4] * s1 + R[i, H + 5] * s2))
-            f_h[i, 2] = c * (e2 - 0.5 * (R[i, H + 6] * s0 + R[i, H + 7] * s1 + R[i, H + 8] * s2))
+            H = ri + REC_H
+            f_h[i, 0] = c * (e0 - 0.5 * (R[H] * s0 + R[H + 1] * s1 + R[H + 2] * s2))
+            f_h[i, 1] = c * (e1 - 0.5 * (R[H + 3] * s0 + R[H + 4] * s1 + R[H + 5] * s2))
+            f_h[i, 2] = c * (e2 - 0.5 * (R[H + 6] * s0 + R[H + 7] * s1 + R[H + 8] * s2))
         else:
             f_h[i, 0] = 0.0
             f_h[i, 1] = 0.0
@@ -415,7 +432,7 @@ def stabilisation_forces(pairs, V, F, u, x, v, omega, sp, f_v, f_h, mu_max, reco
     """
     R = record_array(len(u)) if record is None else record
     neighbour_record(x, v, omega, _rows9(F), R)
-    _stabilisation_forces(pairs, V, R, u, sp, f_v, f_h, mu_max)
+    _stabilisation_forces(pairs, V, _flat(R), _flat(u), _flat(pairs.table), sp, f_v, f_h, mu_max)
 
 
 @nb.njit(cache=True, parallel=True)
