@@ -144,26 +144,30 @@ def test_a_finished_run_is_consistent():
         assert info.status == "complete" and info.consistent is True
 
 
-def test_costs_count_the_arrays_each_kernel_streams():
+@pytest.mark.parametrize("nch", [1, 3])
+def test_costs_count_the_arrays_each_kernel_streams(nch):
     """The integrator's stated bytes per step (the benchmark's floor) are the arrays each kernel reads and writes,
-    for three force channels: (n, 3) float arrays of 24 B per point, the inverse mass 8 B; every cost scales with
-    n (found by mutation: changed constants and 6 / n for 6 * n passed)."""
+    for one and three force channels: (n, 3) float arrays of 24 B per point, the inverse mass 8 B; every cost
+    scales with n (found by mutation: changed constants and 6 / n for 6 * n passed)."""
     v3 = 24  # B per point of an (n, 3) float64 array
     expect = {
-        "force sum (numpy)": 3 * v3 + 3 * v3,  # ftot = f0 + f1, then ftot += f2: two reads and a write each
-        "_kick": 5 * v3 + 8,  # v_old, f, free, v_dir read and v_new written; inv_m
+        # the nch channels read and their sum written; v_old, free, v_dir read and v_new written; inv_m
+        "_kick": nch * v3 + v3 + 4 * v3 + 8,
         "_reaction": 2 * v3,  # f and free read
         "_drift": 3 * v3,  # u read and written, v read
-        "_works": 2 * 3 * v3 + 2 * v3,  # f at both ends of the step, three channels each; v and free
+        "_works": 2 * nch * v3 + 2 * v3,  # f at both ends of the step, every channel; v and free
     }
     per = {}
     for n in (10, 1000):
         f = np.zeros((n, 3))
+        model = _Pushed(f)
+        model.channels = ("stress", "viscosity", "stabilisation")[:nch]
         bc = integrate.Boundary(free=np.ones((n, 3)), velocity=np.zeros((n, 3)))
-        per[n] = integrate.CentralDifference(_Pushed(f), bc, cfl=0.5).costs()
+        per[n] = integrate.CentralDifference(model, bc, cfl=0.5).costs()
     assert set(per[10]) == set(expect)
-    # flops per point where the count is plain: u += dt v (2 per DOF), two adds per DOF, v + dtk f inv_m (3 per DOF)
-    assert [per[10][k][1] for k in ("_drift", "force sum (numpy)", "_kick")] == [60, 60, 90]
+    # flops per point where the count is plain: u += dt v (2 per DOF); nch - 1 adds per DOF (the channel sum) and
+    # v + dtk f inv_m (3 per DOF)
+    assert [per[10][k][1] for k in ("_drift", "_kick")] == [60, 10 * (3 * (nch - 1) + 9)]
     for name, b in expect.items():
         assert per[10][name][0] == 10 * b and per[1000][name][0] == 1000 * b, name
         flops10, flops1000 = per[10][name][1], per[1000][name][1]

@@ -111,12 +111,19 @@ class State:
 
 
 @nb.njit(cache=True, parallel=True)
-def _kick(v_new, v_old, f, inv_m, free, v_dir, scale, dtk):
+def _kick(v_new, v_old, f, ftot, inv_m, free, v_dir, scale, dtk):
+    """ftot = sum_c f[c] (channel 0, then each channel in turn) and v^{n+1/2} = v^{n-1/2} + dtk ftot / m on the
+    free DOFs, the prescribed velocity on the others: one pass over the forces instead of a numpy sum before."""
     n = v_new.shape[0]
+    nch = f.shape[0]
     for i in nb.prange(n):
         for a in range(3):
+            s = f[0, i, a]
+            for c in range(1, nch):
+                s += f[c, i, a]
+            ftot[i, a] = s
             if free[i, a] > 0.0:
-                v_new[i, a] = v_old[i, a] + dtk * f[i, a] * inv_m[i]
+                v_new[i, a] = v_old[i, a] + dtk * s * inv_m[i]
             else:
                 v_new[i, a] = v_dir[i, a] * scale
 
@@ -360,17 +367,10 @@ class CentralDifference:
         """v^{n+1/2} into ``state.v_half`` with dt^{n+1/2} = ``dt``; the impulse of the kick into
         ``state.kick_impulse`` (added to ``state.impulse`` by :meth:`advance`). Repeatable: it reads only
         v^{n-1/2}, f^n and t^n."""
-        f, ftot = state.f, self._ftot
-        if self.nch == 1:
-            ftot[:] = f[0]
-        else:
-            np.add(f[0], f[1], out=ftot)
-            for c in range(2, self.nch):
-                ftot += f[c]
-        self._tick("force sum (numpy)")
+        ftot = self._ftot
         dtk = 0.5 * (state.dt_prev + dt)
-        _kick(state.v_half, state.v, ftot, self.inv_m, self.free, self.v_dir, self.bc.scale(state.t + 0.5 * dt),
-              dtk)
+        _kick(state.v_half, state.v, state.f, ftot, self.inv_m, self.free, self.v_dir,
+              self.bc.scale(state.t + 0.5 * dt), dtk)
         self._tick("_kick")
         r = _reaction(ftot, self.free)
         state.kick_impulse[0] = dtk * r[0]
@@ -429,8 +429,9 @@ class CentralDifference:
     def costs(self) -> dict[str, tuple[float, float]]:
         """(bytes, flops) of the integrator's own kernels per step ((n, 3) float arrays are 24 B per point)."""
         n = float(self.model.n)
-        return {"force sum (numpy)": (144 * n, 6 * n), "_kick": (128 * n, 9 * n), "_reaction": (48 * n, 2 * n),
-                "_drift": (72 * n, 6 * n), "_works": (192 * n, 40 * n)}
+        # _kick: the nch force channels read, their sum written, v_old, free, v_dir read, v_new written, inv_m read
+        return {"_kick": ((24 * self.nch + 128) * n, (3 * (self.nch - 1) + 9) * n), "_reaction": (48 * n, 2 * n),
+                "_drift": (72 * n, 6 * n), "_works": ((48 * self.nch + 48) * n, 40 * n)}
 
 
 # -- the loop ---------------------------------------------------------------------------------------------------------
