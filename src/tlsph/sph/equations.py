@@ -10,7 +10,14 @@ cache: the loops stream 7 bytes per entry (neighbour, sign code, table row) and 
 Three pair passes per step: :func:`deformation_gradient`, :func:`stress_forces` and
 :func:`stabilisation_forces` (artificial viscosity and hourglass control in one branch-free loop that LLVM
 vectorises, each term its own inline function with its formula, the neighbours' data read from one record per
-particle). One pass for the stress and the stabilisation together was measured slower with the branched
+particle). The first and the last are vectorised across entries by LLVM's loop vectoriser (four neighbours per
+vector, their fields gathered one by one); the stress pass is written for the SLP vectoriser instead (one entry's
+nine products per two vectors and a scalar, from consecutive memory: :func:`_stress_forces`). Measured on the
+3D bar, one thread: the SLP form is 1.35x faster for the stress pass; for the stabilisation loop it was slower
+(16.9 against 14.0 ms: the viscosity's per-pair scalars and division do not pack), and the hourglass term alone in
+SLP form beside a viscosity loop kept as it is gained 3 % (less than two loops cost in complexity); for the
+deformation gradient 11 % (with u padded to four components per step), about what flat indexing gave it. Neither
+was kept. One pass for the stress and the stabilisation together was measured slower with the branched
 stabilisation loop (some thirty accumulators and neighbour values, more than the 16 vector registers of an AVX2
 core: it spills) and no faster with the vectorised one (3D bar, one and two threads), so the passes stay apart.
 The pair loops read the neighbours' arrays and the table as flat row-major vectors (:func:`_flat`, views of the same
