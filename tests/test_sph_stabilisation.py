@@ -70,12 +70,19 @@ def test_artificial_viscosity_dissipates_only():
 
 
 def test_xsph_moves_positions_only():
+    """F comes from the velocities (eq. 3-10): strain, stress and damage are unchanged by XSPH, which changes the
+    positions only (here they feed nothing else: no viscosity).
+
+    Unchanged to round-off, not to the bit: without XSPH the stabilisation loop is a compiled variant of its own
+    (it reads the positions from the neighbour record, x = u), whose sums LLVM orders its own way; the two runs
+    differed by 2e-13 of the largest stress when that variant came in. Any real coupling of XSPH into F is orders
+    of magnitude above the 1e-11 allowed here (XSPH moves the displayed displacement by O(1) below)."""
     base = {"solver.av_alpha": 0.0, "solver.hourglass": 1.0}
     r0, m0 = simulate(load_config("sph-1d-201", {**base, "solver.xsph": 0.0}))
     r1, m1 = simulate(load_config("sph-1d-201", {**base, "solver.xsph": 0.5}))
-    # F comes from the velocities (eq. 3-10): strain, stress and damage are unchanged by XSPH
-    assert np.array_equal(r0.report["sigma"], r1.report["sigma"])
-    assert np.array_equal(r0.report["omega"], r1.report["omega"])
+    for key in ("sigma", "omega"):
+        a, b = r0.report[key], r1.report[key]
+        assert np.abs(a - b).max() <= 1e-11 * max(np.abs(a).max(), 1.0), key
     # what it changes is the displayed displacement (positions)
     assert not np.allclose(r0.report["u"], r1.report["u"])
 

@@ -249,11 +249,11 @@ def _viscosity_term(h, h2, ac0, beta, vx, d0, d1, d2):
     return -ac0 * mu + beta * mu * mu, mu
 
 
-# The stabilisation pass reads its neighbours' data from one record per particle (:func:`neighbour_record`): x (3),
+# The stabilisation pass reads its neighbours' data from one record per particle (:func:`neighbour_record`): u (3),
 # v (3), the damage w, and H = F - I (9, row-major): 16 doubles, 128 bytes, two cache lines where the array is
 # 64-byte aligned (:func:`record_array`). One record instead of four arrays (x, v, w, F) made the pass 4-10 % faster
 # on the 3D bar: a neighbour's data is one address and two lines, and H is formed once per particle, not per pair.
-REC_X, REC_V, REC_W, REC_H = 0, 3, 6, 7
+REC_U, REC_V, REC_W, REC_H = 0, 3, 6, 7
 REC_WIDTH = 16
 
 
@@ -265,11 +265,11 @@ def record_array(n: int) -> np.ndarray:
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def neighbour_record(x, v, omega, F9, R):
-    """R_i = (x_i, v_i, w_i, H_i = F_i - I): the data the stabilisation pass gathers from a neighbour."""
-    for i in nb.prange(x.shape[0]):
+def neighbour_record(u, v, omega, F9, R):
+    """R_i = (u_i, v_i, w_i, H_i = F_i - I): the data the stabilisation pass gathers from a neighbour."""
+    for i in nb.prange(u.shape[0]):
         for a in range(3):
-            R[i, REC_X + a] = x[i, a]
+            R[i, REC_U + a] = u[i, a]
             R[i, REC_V + a] = v[i, a]
         R[i, REC_W] = omega[i]
         for a in range(9):
@@ -277,16 +277,16 @@ def neighbour_record(x, v, omega, F9, R):
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _hourglass_term(R, u, j, X0, X1, X2, sy, sz, ui0, ui1, ui2):
+def _hourglass_term(R, j, X0, X1, X2, sy, sz, ui0, ui1, ui2):
     """The part of the pair's hourglass error e_ij that involves the neighbour: (S u_j - u_i) - 1/2 S H_j S X_ij,
     H = F - I (Ganzenmueller 2015); the particle's own -1/2 H_i X_ij is applied once per particle from
-    sum_j t_ij X_ij. (S H S)_ab = s_a s_b H_ab; H_j from the record ``R`` (:func:`neighbour_record`)."""
+    sum_j t_ij X_ij. (S H S)_ab = s_a s_b H_ab; u_j and H_j from the record ``R`` (:func:`neighbour_record`)."""
+    uj = REC_WIDTH * j + REC_U
     rj = REC_WIDTH * j + REC_H
-    uj = 3 * j
     hx0 = R[rj] * X0 + sy * R[rj + 1] * X1 + sz * R[rj + 2] * X2
     hx1 = sy * R[rj + 3] * X0 + R[rj + 4] * X1 + sy * sz * R[rj + 5] * X2
     hx2 = sz * R[rj + 6] * X0 + sy * sz * R[rj + 7] * X1 + R[rj + 8] * X2
-    return (u[uj] - ui0 - 0.5 * hx0, sy * u[uj + 1] - ui1 - 0.5 * hx1, sz * u[uj + 2] - ui2 - 0.5 * hx2)
+    return (R[uj] - ui0 - 0.5 * hx0, sy * R[uj + 1] - ui1 - 0.5 * hx1, sz * R[uj + 2] - ui2 - 0.5 * hx2)
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -303,17 +303,25 @@ def _entry(nbr, code, geo, T, k, images):
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _viscosity_pair(R, T, j, g, sy, sz, X0, X1, X2, xv):
+def _viscosity_pair(R, x, T, j, g, sy, sz, X0, X1, X2, xv):
     """The pair's viscous factor c_ij = rho0 Pi_ij (1 - w_j) dwr_ij (its force on i is c_ij X_ij, times rho0 V_i
     (1 - w_i)) and the bit pattern of its -mu_ij, 0 for a fully damaged neighbour (which sets no mu_max).
     ``xv`` = (x_i, v_i, h, 0.01 h^2, alpha c0, beta); x_ij = x_i - x_j' = -(X_ij + S x_j - x_i), v_ij = v_i - S v_j,
-    x_j, v_j and w_j from the record ``R``.
+    v_j and w_j from the record ``R``, x_j from ``x``, or the record's u where ``x`` is None (no XSPH: x = u).
     f_i = -m_i m_j Pi_ij grad_i W_ij = rho0^2 V_i Pi_ij (V_j dW/dr / r) X_ij."""
     xi0, xi1, xi2, vi0, vi1, vi2, h, h2, ac0, beta = xv
     rj = REC_WIDTH * j
-    d0 = -(X0 + R[rj + REC_X] - xi0)
-    d1 = -(X1 + sy * R[rj + REC_X + 1] - xi1)
-    d2 = -(X2 + sz * R[rj + REC_X + 2] - xi2)
+    if x is None:  # a compiled variant of its own (numba prunes the branch for a None argument)
+        xj0 = R[rj + REC_U]
+        xj1 = R[rj + REC_U + 1]
+        xj2 = R[rj + REC_U + 2]
+    else:
+        xj0 = x[3 * j]
+        xj1 = x[3 * j + 1]
+        xj2 = x[3 * j + 2]
+    d0 = -(X0 + xj0 - xi0)
+    d1 = -(X1 + sy * xj1 - xi1)
+    d2 = -(X2 + sz * xj2 - xi2)
     vx = (vi0 - R[rj + REC_V]) * d0 + (vi1 - sy * R[rj + REC_V + 1]) * d1 + (vi2 - sz * R[rj + REC_V + 2]) * d2
     fj = 1.0 - R[rj + REC_W]
     pi, mu = _viscosity_term(h, h2, ac0, beta, vx, d0, d1, d2)
@@ -321,15 +329,15 @@ def _viscosity_pair(R, T, j, g, sy, sz, X0, X1, X2, xv):
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _hourglass_pair(R, u, T, j, g, sy, sz, X0, X1, X2, ui):
+def _hourglass_pair(R, T, j, g, sy, sz, X0, X1, X2, ui):
     """The pair's hourglass weight t_ij = kw_ij (1 - w_j) (zero for a fully damaged neighbour: no branch needed)
     and the neighbour's part of its error, (S u_j - u_i) - 1/2 S H_j S X_ij (:func:`_hourglass_term`)."""
-    d0, d1, d2 = _hourglass_term(R, u, j, X0, X1, X2, sy, sz, ui[0], ui[1], ui[2])
+    d0, d1, d2 = _hourglass_term(R, j, X0, X1, X2, sy, sz, ui[0], ui[1], ui[2])
     return T[TABLE_COLUMNS * g + KW] * (1.0 - R[REC_WIDTH * j + REC_W]), d0, d1, d2
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _stabilisation_row(nbr, code, geo, T, R, u, k0, k1, images, xv, ui, acc):
+def _stabilisation_row(nbr, code, geo, T, R, x, k0, k1, images, xv, ui, acc):
     """Entries k0..k1 of a row added to ``acc`` = (q (3), mu bits, e (3), s (3)): q += c_ij X_ij and the largest
     -mu (:func:`_viscosity_pair`), e += t_ij (S u_j - u_i - 1/2 S H_j S X_ij) and s += t_ij X_ij
     (:func:`_hourglass_pair`; H_i is applied once per particle, from s).
@@ -348,12 +356,12 @@ def _stabilisation_row(nbr, code, geo, T, R, u, k0, k1, images, xv, ui, acc):
     q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = acc
     for k in range(k0, k1):
         j, g, sy, sz, X0, X1, X2 = _entry(nbr, code, geo, T, k, images)
-        c, b = _viscosity_pair(R, T, j, g, sy, sz, X0, X1, X2, xv)
+        c, b = _viscosity_pair(R, x, T, j, g, sy, sz, X0, X1, X2, xv)
         mb = b if b > mb else mb
         q0 += c * X0
         q1 += c * X1
         q2 += c * X2
-        t, d0, d1, d2 = _hourglass_pair(R, u, T, j, g, sy, sz, X0, X1, X2, ui)
+        t, d0, d1, d2 = _hourglass_pair(R, T, j, g, sy, sz, X0, X1, X2, ui)
         e0 += t * d0
         e1 += t * d1
         e2 += t * d2
@@ -364,16 +372,16 @@ def _stabilisation_row(nbr, code, geo, T, R, u, k0, k1, images, xv, ui, acc):
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _stabilisation_sums(nbr, code, geo, T, R, u, k0, k1, k2, xv, ui):
+def _stabilisation_sums(nbr, code, geo, T, R, x, k0, k1, k2, xv, ui):
     """A row's sums (q, mu bits, e, s) of :func:`_stabilisation_row`: the direct entries k0..k1, then the images
     k1..k2 (called with images=False, the sign logic of the direct loop folds away)."""
     acc = (0.0, 0.0, 0.0, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    acc = _stabilisation_row(nbr, code, geo, T, R, u, k0, k1, False, xv, ui, acc)
-    return _stabilisation_row(nbr, code, geo, T, R, u, k1, k2, True, xv, ui, acc)
+    acc = _stabilisation_row(nbr, code, geo, T, R, x, k0, k1, False, xv, ui, acc)
+    return _stabilisation_row(nbr, code, geo, T, R, x, k1, k2, True, xv, ui, acc)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
-def _stabilisation_forces(pairs, V, R, u, T, sp, f_v, f_h, mu_max):
+def _stabilisation_forces(pairs, V, R, x, T, sp, f_v, f_h, mu_max):
     indptr = pairs.indptr  # one attribute per statement (see deformation_gradient)
     isplit = pairs.isplit
     nbr = pairs.nbr
@@ -396,10 +404,13 @@ def _stabilisation_forces(pairs, V, R, u, T, sp, f_v, f_h, mu_max):
         ri = REC_WIDTH * i
         fi = 1.0 - R[ri + REC_W]
         if fi > 0.0:
-            xv = (R[ri + REC_X], R[ri + REC_X + 1], R[ri + REC_X + 2], R[ri + REC_V], R[ri + REC_V + 1],
-                  R[ri + REC_V + 2], h, h2, ac0, av_beta)
-            ui = (u[3 * i], u[3 * i + 1], u[3 * i + 2])
-            q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = _stabilisation_sums(nbr, code, geo, T, R, u, indptr[i],
+            ui = (R[ri + REC_U], R[ri + REC_U + 1], R[ri + REC_U + 2])
+            if x is None:
+                xi = ui
+            else:
+                xi = (x[3 * i], x[3 * i + 1], x[3 * i + 2])
+            xv = (xi[0], xi[1], xi[2], R[ri + REC_V], R[ri + REC_V + 1], R[ri + REC_V + 2], h, h2, ac0, av_beta)
+            q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = _stabilisation_sums(nbr, code, geo, T, R, x, indptr[i],
                                                                          isplit[i], indptr[i + 1], xv, ui)
         vi = V[i]
         cv = vi * fi * rho0  # rho0^2 Pi_ij = rho0 (rho0 Pi_ij)
@@ -434,12 +445,17 @@ def stabilisation_forces(pairs, V, F, u, x, v, omega, sp, f_v, f_h, mu_max, reco
     The factor (1 - w_i)(1 - w_j), w the damage, makes both fade with damage: nothing carries load across a fully
     damaged zone. ``mu_max[i]`` receives the largest |mu_ij| of particle i over the pairs that interact (for the
     time step). ``sp`` is the :class:`StabParams` tuple (h, rho0, c0 = c_e, alpha, beta, hg, modulus = M); ``x`` the
-    displacement of the current positions (u itself without XSPH). ``record``: scratch of :func:`record_array`
-    (allocated when not given), filled by :func:`neighbour_record`.
+    displacement of the current positions: without XSPH it is u, and the caller passes ``u`` itself (the same
+    array), which the loop then reads from the record (a compiled variant of its own; the hourglass term reads u
+    from the record in both, so that its sums are the same code with and without XSPH). ``record``: scratch of
+    :func:`record_array` (allocated when not given), filled by :func:`neighbour_record`.
     """
     R = record_array(len(u)) if record is None else record
-    neighbour_record(x, v, omega, _rows9(F), R)
-    _stabilisation_forces(pairs, V, _flat(R), _flat(u), _flat(pairs.table), sp, f_v, f_h, mu_max)
+    neighbour_record(u, v, omega, _rows9(F), R)
+    # without XSPH (x is u) the viscosity takes the neighbours' positions from the record, where the hourglass term
+    # takes u: three gathered fields fewer per entry, 7 % off the pass (3D bar, one and two threads)
+    _stabilisation_forces(pairs, V, _flat(R), None if x is u else _flat(x), _flat(pairs.table), sp, f_v, f_h,
+                          mu_max)
 
 
 @nb.njit(cache=True, parallel=True)

@@ -137,8 +137,9 @@ class SPHModel:
         equations.stress_forces(self.pairs, self.V, self._Q, f[0])
         tick("stress_forces")
         if self._stabilised:
-            equations.stabilisation_forces(self.pairs, self.V, F, u, x, v, omega, self.stab, f[1], f[2],
-                                           ms["mu_max"], self._record)
+            # without XSPH the positions are u itself (x holds a copy for the state): u is passed for both
+            equations.stabilisation_forces(self.pairs, self.V, F, u, x if s.xsph > 0 else u, v, omega, self.stab,
+                                           f[1], f[2], ms["mu_max"], self._record)
         else:
             f[1][:] = 0.0
             f[2][:] = 0.0
@@ -216,10 +217,11 @@ class SPHModel:
         c["stress_forces"] = (per_entry * P + Pi + 152 * n, 18 * P + 9 * Pi + 24 * n)
         if self._stabilised:
             # viscosity about 40 (every pair: the loop has no branch), hourglass about 43 per pair; per particle:
-            # the neighbour record (x, v, omega, F read, 128 B written), then indptr, isplit, V, the record, u read,
-            # two forces and mu_max written
+            # the neighbour record (u, v, omega, F read, 128 B written), then indptr, isplit, V, the record (and x
+            # with XSPH) read, two forces and mu_max written
             fp = (40 if av else 0) + (43 if hg else 0)
-            c["stabilisation_forces"] = (per_entry * P + Pi + 488 * n, fp * P + 8 * Pi + 43 * n)
+            c["stabilisation_forces"] = (per_entry * P + Pi + (464 + (24 if s.xsph > 0 else 0)) * n,
+                                         fp * P + 8 * Pi + 43 * n)
         else:
             c["stabilisation_forces"] = (48 * n, 0.0)
         c["stable_dt"] = (8 * n if av else 0.0, n if av else 0.0)
