@@ -447,8 +447,9 @@ def stabilisation_forces(pairs, V, F, u, x, v, omega, sp, f_v, f_h, mu_max, reco
     time step). ``sp`` is the :class:`StabParams` tuple (h, rho0, c0 = c_e, alpha, beta, hg, modulus = M); ``x`` the
     displacement of the current positions: without XSPH it is u, and the caller passes ``u`` itself (the same
     array), which the loop then reads from the record (a compiled variant of its own; the hourglass term reads u
-    from the record in both, so that its sums are the same code with and without XSPH). ``record``: scratch of
-    :func:`record_array` (allocated when not given), filled by :func:`neighbour_record`.
+    from the record in both; the two variants agree to round-off, not to the bit: LLVM orders their sums its own
+    way). ``record``: scratch of :func:`record_array` (allocated when not given), filled by
+    :func:`neighbour_record`.
     """
     R = record_array(len(u)) if record is None else record
     neighbour_record(u, v, omega, _rows9(F), R)
