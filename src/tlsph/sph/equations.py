@@ -229,11 +229,6 @@ def stress_forces(pairs, V, Q, f):
         _stress_forces(pairs, V, _flat(Q), _flat(pairs.wtile), f)
 
 
-def _rows9(a: np.ndarray) -> np.ndarray:
-    """An (n, 3, 3) array as (n, 9), the same memory where it is contiguous."""
-    return np.ascontiguousarray(a).reshape(len(a), 9)
-
-
 def _flat(a: np.ndarray) -> np.ndarray:
     """An array as one flat row-major vector, the same memory where it is C-contiguous (the pair kernels' view)."""
     return np.ascontiguousarray(a).reshape(-1)
@@ -266,14 +261,15 @@ def record_array(n: int) -> np.ndarray:
 
 @nb.njit(cache=True, parallel=True, fastmath=FASTMATH)
 def neighbour_record(u, v, omega, F9, R):
-    """R_i = (u_i, v_i, w_i, H_i = F_i - I): the data the stabilisation pass gathers from a neighbour."""
+    """R_i = (u_i, v_i, w_i, H_i = F_i - I): the data the stabilisation pass gathers from a neighbour (``F9``: F
+    flat, nine per particle)."""
     for i in nb.prange(u.shape[0]):
         for a in range(3):
             R[i, REC_U + a] = u[i, a]
             R[i, REC_V + a] = v[i, a]
         R[i, REC_W] = omega[i]
         for a in range(9):
-            R[i, REC_H + a] = F9[i, a] - (1.0 if a % 4 == 0 else 0.0)
+            R[i, REC_H + a] = F9[9 * i + a] - (1.0 if a % 4 == 0 else 0.0)
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -452,7 +448,7 @@ def stabilisation_forces(pairs, V, F, u, x, v, omega, sp, f_v, f_h, mu_max, reco
     :func:`neighbour_record`.
     """
     R = record_array(len(u)) if record is None else record
-    neighbour_record(u, v, omega, _rows9(F), R)
+    neighbour_record(u, v, omega, _flat(F), R)
     # without XSPH (x is u) the viscosity takes the neighbours' positions from the record, where the hourglass term
     # takes u: three gathered fields fewer per entry, 7 % off the pass (3D bar, one and two threads)
     _stabilisation_forces(pairs, V, _flat(R), None if x is u else _flat(x), _flat(pairs.table), sp, f_v, f_h,
