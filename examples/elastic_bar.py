@@ -10,7 +10,7 @@ also plots u against the exact solution into runs/examples/elastic_bar.png.
 """
 
 import tlsph
-from tlsph.measures import rel_l2
+from tlsph.problem.measures import rel_l2
 
 # In memory: write=False keeps the run out of runs/; overrides are {"section.key": value}, as `--set` on the CLI.
 res = tlsph.run("sph-1d-201", {"material.model": "elastic"}, write=False)

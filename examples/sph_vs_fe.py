@@ -11,7 +11,7 @@ runs/examples/sph_vs_fe.png.
 """
 
 import tlsph
-from tlsph.damage import law_from_material
+from tlsph.physics.damage import law_from_material
 
 # The same spacing dp = 200/201 mm for both: 201 particles (h = 1.3 dp) and 201 two-node elements.
 runs = {name: tlsph.run(case, write=False) for name, case in (("SPH", "sph-1d-201"), ("FE", "fe-201"))}

@@ -5,7 +5,9 @@
 For every folder holding a summary.json under OLD_RUNS (sph/<case>, fe/runs/<name>, ...), the folder of the same
 relative path under NEW_RUNS must exist and hold: a profile.csv with the same bytes; a summary.json whose numbers
 are equal (the provenance and timing keys, which a refactor changes by design, are listed and skipped); a result.h5
-whose history and profile arrays are equal element for element. Prints one line per folder and a total; exits 1
+whose history and profile arrays (and every array under ``/probes``, where a run has probes) are equal element for
+element; and, where OLD has one, a particles.vtkhdf whose every dataset is equal element for element (the particle
+snapshots of a 2D/3D run: points, fields, time steps). Prints one line per folder and a total; exits 1
 on any difference. A refactor or an optimisation that changes no result passes this. With ``--allow-new``, summary
 keys and history series that exist only in NEW (a feature that adds a measure) are listed but do not fail.
 """
@@ -23,6 +25,18 @@ SKIP = {"wall_s", "setup_s", "commit", "tlsph_version", "schema_version", "confi
         "numba_version"}
 
 
+def _datasets(group: h5py.Group, prefix: str) -> dict[str, np.ndarray]:
+    """Every dataset below an HDF5 group, by its path."""
+    out = {}
+
+    def visit(name, obj):
+        if isinstance(obj, h5py.Dataset):
+            out[f"{prefix}{name}"] = np.asarray(obj[()])
+
+    group.visititems(visit)
+    return out
+
+
 def _arrays(h5: Path) -> dict[str, np.ndarray]:
     out = {}
     with h5py.File(h5, "r") as f:
@@ -32,11 +46,22 @@ def _arrays(h5: Path) -> dict[str, np.ndarray]:
             for k, v in f["profiles"][g].items():
                 out[f"profiles/{g}/{k}"] = np.asarray(v)
             out[f"profiles/{g}/@time"] = np.asarray(f["profiles"][g].attrs["time"])
+        if "probes" in f:
+            out.update(_datasets(f["probes"], "probes/"))
     return out
 
 
+def _vtkhdf(path: Path) -> dict[str, np.ndarray]:
+    with h5py.File(path, "r") as f:
+        return _datasets(f, "")
+
+
 def _same(a: np.ndarray, b: np.ndarray) -> bool:
-    return a.shape == b.shape and bool(np.all((a == b) | (np.isnan(a) & np.isnan(b))))
+    if a.shape != b.shape:
+        return False
+    if a.dtype.kind not in "fc":
+        return bool(np.all(a == b))
+    return bool(np.all((a == b) | (np.isnan(a) & np.isnan(b))))
 
 
 def _by(a: np.ndarray, b: np.ndarray) -> str:
@@ -81,6 +106,17 @@ def compare(old: Path, new: Path, allow_new: bool = False) -> tuple[list[str], l
             problems.append(f"result.h5 {k}: only in {'old' if k in ao else 'new'}")
         elif not _same(ao[k], an[k]):
             problems.append(f"result.h5 {k} differs{_by(ao[k], an[k])}")
+    vo, vn = old / "particles.vtkhdf", new / "particles.vtkhdf"
+    if vo.is_file():
+        if not vn.is_file():
+            problems.append("particles.vtkhdf missing")
+        else:
+            do, dn = _vtkhdf(vo), _vtkhdf(vn)
+            for k in sorted(set(do) | set(dn)):
+                if k not in do or k not in dn:
+                    problems.append(f"particles.vtkhdf {k}: only in {'old' if k in do else 'new'}")
+                elif not _same(do[k], dn[k]):
+                    problems.append(f"particles.vtkhdf {k} differs{_by(do[k], dn[k])}")
     return problems, added
 
 
@@ -89,21 +125,25 @@ def main(argv: list[str]) -> int:
     argv = [a for a in argv if a != "--allow-new"]
     old_root, new_root = Path(argv[0]), Path(argv[1])
     folders = sorted(p.parent for p in old_root.rglob("summary.json"))
-    bad = 0
+    bad = n_vtk_runs = 0
     additions: set[str] = set()
     for f in folders:
         rel = f.relative_to(old_root)
         problems, added = compare(f, new_root / rel, allow_new)
         additions.update(added)
         n_arrays = len(_arrays(f / "result.h5")) if (f / "result.h5").is_file() else 0
-        print(f"{'ok  ' if not problems else 'DIFF'} {rel} ({n_arrays} arrays)")
+        n_vtk = len(_vtkhdf(f / "particles.vtkhdf")) if (f / "particles.vtkhdf").is_file() else 0
+        n_vtk_runs += bool(n_vtk)
+        vtk = f", particles.vtkhdf {n_vtk} datasets" if n_vtk else ""
+        print(f"{'ok  ' if not problems else 'DIFF'} {rel} ({n_arrays} arrays{vtk})")
         for p in problems[:10]:
             print(f"       {p}")
         bad += bool(problems)
     if additions:
         print("only in the new runs (allowed): " + ", ".join(sorted(additions)))
     print(f"{len(folders) - bad} of {len(folders)} run folders identical (summaries without {sorted(SKIP)}, "
-          "profile.csv bytes, every history and profile array of result.h5)")
+          f"profile.csv bytes, every history, profile and probe array of result.h5, every dataset of the "
+          f"{n_vtk_runs} particles.vtkhdf)")
     return 1 if bad or not folders else 0
 
 

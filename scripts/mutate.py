@@ -45,12 +45,12 @@ OUT = REPO / "runs" / "mutate"
 TARGETS = {  # the longest first: with two jobs, one works through it while the other takes the rest
     "src/tlsph/sph/equations.py": ["tests/test_operator_identities.py", "tests/test_stabilisation_terms.py",
                                    "tests/test_sph_core.py"],
-    "src/tlsph/measures.py": ["tests/test_measures_mutants.py", "tests/test_results.py"],
-    "src/tlsph/report.py": ["tests/test_report.py", "tests/test_report_edges.py", "tests/test_report_mutants.py"],
-    "src/tlsph/integrate.py": ["tests/test_integrate_sums.py", "tests/test_state.py", "tests/test_step_sequence.py",
+    "src/tlsph/problem/measures.py": ["tests/test_measures_mutants.py", "tests/test_results.py"],
+    "src/tlsph/paper/report.py": ["tests/test_report.py", "tests/test_report_edges.py", "tests/test_report_mutants.py"],
+    "src/tlsph/time/integrate.py": ["tests/test_integrate_sums.py", "tests/test_state.py", "tests/test_step_sequence.py",
                                "tests/test_ledger_margins.py"],
-    "src/tlsph/materials.py": ["tests/test_materials.py"],
-    "src/tlsph/damage.py": ["tests/test_materials.py"],
+    "src/tlsph/physics/materials.py": ["tests/test_materials.py"],
+    "src/tlsph/physics/damage.py": ["tests/test_materials.py"],
     "src/tlsph/fe/solver.py": ["tests/test_fe.py", "tests/test_nonlocal.py"],
 }
 
@@ -60,13 +60,13 @@ TARGETS = {  # the longest first: with two jobs, one works through it while the 
 SAMPLE = {
     "src/tlsph/sph/equations.py": 200,
     "src/tlsph/fe/solver.py": 80,
-    "src/tlsph/integrate.py": 200,
-    "src/tlsph/materials.py": 150,
+    "src/tlsph/time/integrate.py": 200,
+    "src/tlsph/physics/materials.py": 150,
 }
 
 # module file: the only functions mutated there (None: the whole module)
 DEFINITIONS: dict[str, set[str] | None] = {
-    "src/tlsph/report.py": {"_grade", "judge_fe_localises", "judge_sph_spreads", "stress_hold_time",
+    "src/tlsph/paper/report.py": {"_grade", "judge_fe_localises", "judge_sph_spreads", "stress_hold_time",
                             "judge_waves_pass", "judge_width_grows_with_h", "spread_rule",
                             "judge_fixed_h_independent", "judge_four_h", "full_damage_time",
                             "judge_peak_falls_with_h", "judge_dissipation", "_rms", "nonlocal_row",

@@ -11,7 +11,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "2")
 @pytest.fixture
 def tmp_out(tmp_path):
     return tmp_path / "out"
-# numpy's BLAS threads fight numba's workers for the two cores (see tlsph/cli.py)
+# numpy's BLAS threads fight numba's workers for the two cores (see tlsph/cli/main.py)
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("MKL_NUM_THREADS", "1")
 

@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from tlsph.analytic import Bar, exact_for
 from tlsph.config import load_config
+from tlsph.problem.analytic import Bar, exact_for
 
 E, NU, RHO, L, V = 70800.0, 0.125, 1.55e-9, 100.0, 1.0e5
 M = E * (1 - NU) / ((1 + NU) * (1 - 2 * NU))

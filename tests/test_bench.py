@@ -50,7 +50,7 @@ def test_run_case_tiny_row():
 
 def _tiny_sim(spec="sph-3d-101", **ov):
     from tlsph.config import load_config
-    from tlsph.runner import start
+    from tlsph.driver.runner import start
 
     over = {"material.model": "elastic", **ov}
     if spec.startswith("sph-3d"):
@@ -151,7 +151,7 @@ def test_render_markdown_from_json(tmp_path):
     js = tmp_path / "bench.json"
     js.write_text(json.dumps(res))
     out = tmp_path / "BENCHMARKS.md"
-    rc = subprocess.run([sys.executable, "-m", "tlsph.cli", "bench", "--from-json", str(js), "--markdown", str(out)],
+    rc = subprocess.run([sys.executable, "-m", "tlsph.cli.main", "bench", "--from-json", str(js), "--markdown", str(out)],
                         capture_output=True, text=True, env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
     assert rc.returncode == 1, rc.stderr  # the constructed result has a failed case
     res["meta"]["json"] = str(js)

@@ -14,15 +14,16 @@ import sys
 import numpy as np
 import pytest
 
-from tlsph import integrate, runner
 from tlsph.config import load_config
+from tlsph.driver import runner
 from tlsph.errors import SimulationError
+from tlsph.time import integrate
 
 ENV = {**os.environ, "NUMBA_NUM_THREADS": "2", "PYTHONDONTWRITEBYTECODE": "1"}
 
 
 def cli(*args):
-    return subprocess.run([sys.executable, "-m", "tlsph.cli", *args], capture_output=True, text=True, env=ENV,
+    return subprocess.run([sys.executable, "-m", "tlsph.cli.main", *args], capture_output=True, text=True, env=ENV,
                           timeout=120)
 
 

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from test_cli_errors import assert_bad, cli
-from tlsph import calibrate as cb
+from tlsph.driver.runner import run_cached
 from tlsph.errors import InputError
-from tlsph.runner import run_cached
+from tlsph.paper import calibrate as cb
 
 
 @pytest.fixture(scope="module")

@@ -18,13 +18,15 @@ import h5py
 import numpy as np
 import pytest
 
-from tlsph import checkpoint, integrate, runner
+from tlsph.driver import runner
 from tlsph.errors import InputError, Interrupted
+from tlsph.io import checkpoint
+from tlsph.time import integrate
 
 ENV = {**os.environ, "NUMBA_NUM_THREADS": "2", "PYTHONDONTWRITEBYTECODE": "1"}
 # a child whose Ctrl-C raises KeyboardInterrupt even when the test runner's shell ignores SIGINT
 LAUNCH = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
-          "from tlsph.cli import main; sys.exit(main(sys.argv[1:]))")
+          "from tlsph.cli.main import main; sys.exit(main(sys.argv[1:]))")
 WALL_KEYS = {"wall_s", "setup_s"}
 
 CASES = {  # case and settings, checkpoint interval in steps (often: slow enough to be killed midway)
@@ -362,8 +364,8 @@ def test_a_signal_during_the_last_look_is_not_lost(tmp_path, monkeypatch, ctrl_c
 
 
 def test_a_study_whose_runs_left_no_result_says_so(tmp_path):
+    from tlsph.driver.study import Entry, Manifest
     from tlsph.errors import StudyError
-    from tlsph.study import Entry, Manifest
 
     m = Manifest([Entry(str(tmp_path / "gone"), "gone", "fe-101", None, {}, None, "0", "failed", "KilledWorker")])
     with pytest.raises(StudyError, match=r"FE mesh study: 1 run\(s\) left no result: gone \(failed: KilledWorker\)"):

@@ -63,7 +63,7 @@ def test_the_version_is_one_number_everywhere():
 
 def test_license_is_the_mit_licence_pyproject_declares():
     project = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
-    assert project["license"] == {"text": "MIT"}
+    assert project["license"] == "MIT"  # an SPDX expression (the TOML table form is deprecated by setuptools)
     text = (REPO / "LICENSE").read_text()
     assert text.startswith("MIT License\n")
     assert "Copyright (c) 2026 tlsph developers" in text

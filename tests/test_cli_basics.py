@@ -2,7 +2,7 @@
 command, bench's ``--thread-counts``, ``--quiet`` / ``--verbose``, defaults in ``--help``, sensitivity writing into
 its output folder, and ``tlsph view`` / ``tlsph compare`` (figures that decode, clear errors naming the folder).
 
-Most tests call :func:`tlsph.cli.main` in this process (the solver compiles once); the entry points run as
+Most tests call :func:`tlsph.cli.main.main` in this process (the solver compiles once); the entry points run as
 subprocesses. The runs are tiny: sph-1d-101 with 51 particles, sph-2d-101 with 31 x 3, fe-101 with 51 elements.
 """
 
@@ -17,8 +17,11 @@ import numba
 import pytest
 from matplotlib.image import imread
 
+from tlsph import _numba, log
 import tlsph
-from tlsph import _numba, cli, integrate, log, view
+from tlsph.cli import main as cli
+from tlsph.time import integrate
+from tlsph.viz import view
 
 ENV = {**os.environ, "NUMBA_NUM_THREADS": "2", "PYTHONDONTWRITEBYTECODE": "1"}
 SPH_1D = ["sph-1d-101", "--set", "geometry.n_x=51"]
@@ -147,10 +150,10 @@ def test_bench_thread_counts(monkeypatch, capsys):
 
 
 def test_sensitivity_writes_into_its_output_folder(tmp_path, monkeypatch):
-    import tlsph.sensitivity
+    import tlsph.paper.sensitivity
 
     got = {}
-    monkeypatch.setattr(tlsph.sensitivity, "main", lambda **kw: got.update(kw) or 0)
+    monkeypatch.setattr(tlsph.paper.sensitivity, "main", lambda **kw: got.update(kw) or 0)
     assert cli.main(["sensitivity", "--quick", "--out", str(tmp_path / "s")]) == 0
     assert got["doc"] == str(tmp_path / "s" / "sph-sensitivity.md")
     assert cli.main(["sensitivity", "--out", str(tmp_path / "s"), "--doc", str(tmp_path / "d.md")]) == 0

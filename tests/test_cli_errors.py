@@ -1,6 +1,6 @@
 """Bad input through the real command line: one message naming the key, the value and what is allowed, exit 2.
 
-Every test runs ``python -m tlsph.cli`` in a subprocess, as a user would, and checks the exit status, that the
+Every test runs ``python -m tlsph.cli.main`` in a subprocess, as a user would, and checks the exit status, that the
 message on stderr names the key, the value and what is allowed, and that no traceback is printed. Also: the
 commands that run no solver answer in under 2 s and import no solver code.
 """
@@ -18,7 +18,7 @@ ENV = {**os.environ, "NUMBA_NUM_THREADS": "2", "PYTHONDONTWRITEBYTECODE": "1"}
 
 
 def cli(*args: str, cwd=None, timeout: float = 60) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "tlsph.cli", *args], capture_output=True, text=True, cwd=cwd,
+    return subprocess.run([sys.executable, "-m", "tlsph.cli.main", *args], capture_output=True, text=True, cwd=cwd,
                           env=ENV, timeout=timeout)
 
 
@@ -401,7 +401,7 @@ def test_fast_commands_under_2s(args):
 def test_fast_commands_import_no_solver(argv):
     code = (
         "import sys, io, contextlib\n"
-        "from tlsph.cli import main\n"
+        "from tlsph.cli.main import main\n"
         "with contextlib.redirect_stdout(io.StringIO()):\n"
         f"    rc = main({argv!r})\n"
         "print(rc, [m for m in ('numba', 'h5py', 'scipy', 'matplotlib') if m in sys.modules])\n"

@@ -10,13 +10,13 @@ import sys
 import numpy as np
 import pytest
 
-from tlsph import cases
+from tlsph.body.geometry import bar_lattice
 from tlsph.config import (
     DEFAULT_CFL, Config, FESolver, SPHSolver, apply_overrides, derive, load_config, make_config, migrate,
 )
-from tlsph.elasticity import elastic_constants, wave_speed
 from tlsph.errors import InputError, InputErrors
-from tlsph.geometry import bar_lattice
+from tlsph.physics.elasticity import elastic_constants, wave_speed
+from tlsph.plan import cases
 
 SPH_KEYS = {"h", "lambda", "kernel", "av_alpha", "av_beta", "hourglass", "xsph"}
 FE_KEYS = {"bulk_viscosity", "bulk_q1", "bulk_q2", "bulk_viscosity_in_tension"}
@@ -238,14 +238,14 @@ def test_migrate_refuses_a_bad_schema_version(version):
 
 
 def test_cases_do_not_import_config():
-    code = "import sys, tlsph.cases; print([m for m in sys.modules if m.startswith(('tlsph.config', 'pydantic'))])"
+    code = "import sys, tlsph.plan.cases; print([m for m in sys.modules if m.startswith(('tlsph.config', 'pydantic'))])"
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "[]"
 
 
 @pytest.mark.parametrize("module", ["tlsph.config.schema", "tlsph.config.messages", "tlsph.config.load",
-                                    "tlsph.config.derived", "tlsph.casedoc", "tlsph.config"])
+                                    "tlsph.config.derived", "tlsph.cli.casedoc", "tlsph.config"])
 def test_each_module_imports_first(module):
     r = subprocess.run([sys.executable, "-c", f"import {module}"], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr

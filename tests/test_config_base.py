@@ -9,10 +9,10 @@ import sys
 
 import pytest
 
-from tlsph import cases
 from tlsph.config import FESolver, SPHSolver, load_config, read_spec
+from tlsph.driver.runner import default_out
 from tlsph.errors import InputError, InputErrors
-from tlsph.runner import default_out
+from tlsph.plan import cases
 
 
 def write(tmp_path, text: str, name: str = "my.toml"):
@@ -110,7 +110,7 @@ def test_a_file_may_not_run_into_a_built_in_case_folder(tmp_path, text):
 
 def test_cli_unknown_base_exits_2(tmp_path):
     p = write(tmp_path, 'base = "nope"\n')
-    r = subprocess.run([sys.executable, "-m", "tlsph.cli", "show", str(p)], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-m", "tlsph.cli.main", "show", str(p)], capture_output=True, text=True,
                        timeout=60)
     assert r.returncode == 2 and r.stdout == ""
     assert r.stderr.startswith("tlsph: error: base = 'nope': must name a built-in case")
@@ -142,11 +142,11 @@ def test_a_case_spec_still_keeps_its_own_name_and_description():
 # -- layering: the registry imports nothing of the config; the config resolves base above it ----------------------
 
 
-@pytest.mark.parametrize("first", ["tlsph.cases", "tlsph.config.load", "tlsph.config.reference", "tlsph.show",
+@pytest.mark.parametrize("first", ["tlsph.plan.cases", "tlsph.config.load", "tlsph.config.reference", "tlsph.cli.show",
                                    "tlsph.config"])
 def test_import_order_has_no_cycle(first):
     code = (f"import importlib, sys\nimportlib.import_module({first!r})\n"
-            "import tlsph.cases, tlsph.config, tlsph.show\n"
+            "import tlsph.plan.cases, tlsph.config, tlsph.cli.show\n"
             "print('tlsph.config' in sys.modules, 'numba' in sys.modules, 'h5py' in sys.modules)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
@@ -154,7 +154,7 @@ def test_import_order_has_no_cycle(first):
 
 
 def test_the_case_registry_does_not_import_the_config():
-    code = "import sys, tlsph.cases\nprint(sorted(m for m in sys.modules if m.startswith('tlsph.config')))"
+    code = "import sys, tlsph.plan.cases\nprint(sorted(m for m in sys.modules if m.startswith('tlsph.config')))"
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "[]"

@@ -14,13 +14,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tlsph import cases
-from tlsph.cli import main
+from tlsph.cli.main import main
+from tlsph.cli.show import SUMMARY_UNITS, spec_text
 from tlsph.config import SECTIONS, SOLVERS, load_config
 from tlsph.config.reference import UNITS, key_docs, markdown, section_models, unit_and_meaning
 from tlsph.config.schema import SECTION_MODELS, accepted_keys
-from tlsph.results import SUMMARY_KEYS, Profile, Result, write_result
-from tlsph.show import SUMMARY_UNITS, spec_text
+from tlsph.io.results import SUMMARY_KEYS, Profile, Result, write_result
+from tlsph.plan import cases
 
 REPO = Path(__file__).resolve().parents[1]
 DOC = REPO / "docs" / "config.md"
@@ -199,7 +199,7 @@ def test_cli_show_case_prints_the_same_text():
 
 
 def _fake_run(folder: Path, spec: str, overrides=None) -> Result:
-    """A run folder written by tlsph.results from made-up numbers: what `show` reads needs no solver."""
+    """A run folder written by tlsph.io.results from made-up numbers: what `show` reads needs no solver."""
     cfg = load_config(spec, overrides)
     x = np.linspace(-100, 100, 5)
     fields = {k: np.zeros(5) for k in ("u", "v", "eps", "sigma", "omega")}
@@ -285,7 +285,7 @@ def test_show_prints_summary_keys_that_exist():
 def test_cli_show_run_dir_in_a_fresh_process(tmp_path):
     folder = tmp_path / "r"
     _fake_run(folder, "sph-1d-101")
-    r = subprocess.run([sys.executable, "-m", "tlsph.cli", "show", str(folder)], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-m", "tlsph.cli.main", "show", str(folder)], capture_output=True, text=True,
                        timeout=60)
     assert r.returncode == 0, r.stderr
     assert tomllib.loads(r.stdout)["base"] == "sph-1d-101"

@@ -5,7 +5,7 @@ Configs are generated as random keys of every section (and unknown keys, unknown
 solver keys, ``case`` and ``description``) with random values of random types: values in the allowed range,
 out-of-range numbers, wrong types, huge and tiny floats, NaN and infinities, strings with slashes. They go
 through :func:`make_config` (nested data), :func:`load_config` with a dict of overrides and with ``--set``-style
-strings, then :func:`derive` and :func:`tlsph.runner.check_memory`. A config that loads has finite, positive
+strings, then :func:`derive` and :func:`tlsph.driver.runner.check_memory`. A config that loads has finite, positive
 derived scales. A few examples go through the real command line as well.
 
 The profile is fixed (derandomized, no example database) so CI sees the same examples on every run.
@@ -23,11 +23,11 @@ import typing
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tlsph import cases
 from tlsph.config import SECTIONS, SOLVERS, derive, load_config, make_config
 from tlsph.config.schema import SECTION_MODELS, accepted_keys
+from tlsph.driver.runner import check_memory
 from tlsph.errors import InputError, InputErrors
-from tlsph.runner import check_memory
+from tlsph.plan import cases
 
 PROFILE = settings(max_examples=300, derandomize=True, deadline=None, database=None,
                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
@@ -257,7 +257,7 @@ def test_cli_matches_the_loader(case, kv):
         expect_ok = True
     except (InputError, InputErrors):
         expect_ok = False
-    r = subprocess.run([sys.executable, "-m", "tlsph.cli", "show", case, "--set", f"{key}={text}"],
+    r = subprocess.run([sys.executable, "-m", "tlsph.cli.main", "show", case, "--set", f"{key}={text}"],
                        capture_output=True, text=True, env=ENV, timeout=60, check=False)
     both = r.stdout + r.stderr
     assert "Traceback" not in both, both

@@ -2,7 +2,7 @@
 summary as groups of attributes beside their JSON text, every particles.vtkhdf field documented in
 docs/results.md, profile.csv's header, and ``output.snapshot_stride``: particle frames streamed into
 particles.vtkhdf as the run goes, written under a temporary name, never continued by --resume, and safe on a full
-disk (tlsph.results.GuardedFile)."""
+disk (tlsph.io.results.GuardedFile)."""
 
 from __future__ import annotations
 
@@ -19,11 +19,12 @@ import h5py
 import numpy as np
 import pytest
 
-from tlsph import results, runner, vtk
 from tlsph.config import derive, load_config
+from tlsph.driver import runner
 from tlsph.errors import InputError, InputErrors, WriteError
-from tlsph.observers import SnapshotStream
-from tlsph.results import PARTICLE_FIELDS, GuardedFile, ParticleFrames, load_result, read_attrs
+from tlsph.io import results, vtk
+from tlsph.io.results import PARTICLE_FIELDS, GuardedFile, ParticleFrames, load_result, read_attrs
+from tlsph.problem.observers import SnapshotStream
 
 REPO = Path(__file__).resolve().parents[1]
 SHORT = {"output.end_time": 0.5, "output.times": [0.25, 0.5], "output.report_time": 0.5}
@@ -369,7 +370,7 @@ def test_guarded_file_goes_on_in_memory_after_a_failed_write(tmp_path, monkeypat
 _FULL_SCRIPT = """
 import errno, os, sys
 import numpy as np
-from tlsph import results, vtk
+from tlsph.io import results, vtk
 from tlsph.errors import WriteError
 real, left = os.pwrite, [20000]
 def pwrite(fd, data, pos):
@@ -412,7 +413,7 @@ def test_a_real_full_disk_while_streaming(small_disk):
     out = small_disk / "x"
     args = [a for k, v in (("output.end_time", "0.5"), ("output.times", "[0.25,0.5]"), ("output.report_time", "0.5"),
                            ("output.snapshot_stride", "1")) for a in ("--set", f"{k}={v}")]
-    r = subprocess.run([sys.executable, "-m", "tlsph.cli", "run", "sph-2d-101", *args, "--out", str(out), "--quiet"],
+    r = subprocess.run([sys.executable, "-m", "tlsph.cli.main", "run", "sph-2d-101", *args, "--out", str(out), "--quiet"],
                        capture_output=True, text=True, timeout=300, check=False)
     assert r.returncode == 1, (r.returncode, r.stderr[-2000:])
     lines = [line for line in r.stderr.splitlines() if line != runner.COMPILING]  # (a cold numba cache says so)

@@ -1,10 +1,10 @@
 """Determinism (issue 16, item 9): ``--threads N`` is obeyed, and a run gives the same bits on 1 and 2 threads.
 
-Each case runs twice through the real command line (``python -m tlsph.cli --threads N run ...`` in a subprocess),
+Each case runs twice through the real command line (``python -m tlsph.cli.main --threads N run ...`` in a subprocess),
 on one and on two numba threads, and every output must agree: profile.csv byte for byte, every dataset and
 attribute of the HDF5 files (result.h5 with its history, particles.vtkhdf), summary.json apart from the wall
 times. The cases are cut short (a fast load, so that damage starts at once) but are big enough that the compiled
-sums of :mod:`tlsph.integrate` span several blocks (3D SPH, the long FE bar) or one (1D SPH, nonlocal FE).
+sums of :mod:`tlsph.time.integrate` span several blocks (3D SPH, the long FE bar) or one (1D SPH, nonlocal FE).
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ CASES = {
 
 
 def _run(out: Path, threads: int, args: list[str]) -> None:
-    r = subprocess.run([sys.executable, "-m", "tlsph.cli", "--threads", str(threads), "run", *args, "--out",
+    r = subprocess.run([sys.executable, "-m", "tlsph.cli.main", "--threads", str(threads), "run", *args, "--out",
                         str(out), "--quiet"], capture_output=True, text=True, env=ENV, timeout=300, check=False)
     assert r.returncode == 0, r.stdout + r.stderr
 
@@ -97,7 +97,7 @@ def test_same_bits_on_one_and_two_threads(case, tmp_path):
 
 def test_compiled_sums_do_not_depend_on_threads():
     """The integrator's sums give the same bits on 1 and 2 threads, over one block, several and a ragged end."""
-    from tlsph import integrate as ig
+    from tlsph.time import integrate as ig
 
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("needs two numba threads")
@@ -126,8 +126,9 @@ def test_compiled_sums_do_not_depend_on_threads():
 def test_explicit_thread_count_wins_for_small_problems():
     """Nobody asked: one thread for a small run. ``--threads`` (request_threads) or an enclosing threads(n) wins
     over the inner threads(None) of runner.run; everything is restored afterwards."""
-    from tlsph import _numba, runner
+    from tlsph import _numba
     from tlsph.config import load_config
+    from tlsph.driver import runner
 
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("needs two numba threads")
@@ -157,7 +158,9 @@ def test_explicit_thread_count_wins_for_small_problems():
 
 def test_cli_threads_reach_the_kernels(tmp_path, monkeypatch):
     """``tlsph --threads 2 run`` of a small case runs its kernels on two threads (it ran on one before)."""
-    from tlsph import _numba, cli, integrate
+    from tlsph import _numba
+    from tlsph.cli import main as cli
+    from tlsph.time import integrate
 
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("needs two numba threads")

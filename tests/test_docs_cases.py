@@ -2,7 +2,8 @@
 
 from pathlib import Path
 
-from tlsph import casedoc, cases
+from tlsph.cli import casedoc
+from tlsph.plan import cases
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "cases.md"
 

@@ -7,14 +7,14 @@ from pathlib import Path
 
 import numpy as np
 
-from tlsph import nonlocal_study as ns
+from tlsph.paper import nonlocal_study as ns
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "nonlocal.md"
 
 
 def test_generated_tables_are_current():
     assert ns.generated_block(DOC.read_text()) == ns.markdown(), (
-        "docs/nonlocal.md is stale: python -c \"import tlsph.nonlocal_study as s; s.update('docs/nonlocal.md')\"")
+        "docs/nonlocal.md is stale: python -c \"import tlsph.paper.nonlocal_study as s; s.update('docs/nonlocal.md')\"")
 
 
 def test_dissipation_grows_linearly_with_l():

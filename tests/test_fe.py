@@ -1,7 +1,7 @@
 """Explicit FE solver (issue 4): operators, the elastic and softening bar against the exact solution, energies.
 
 The runs are 1D and small (101-801 elements, <= 1000 steps); they run on one numba thread (the parallel launch
-costs more than the work at this size, see ``tlsph.runner.threads``).
+costs more than the work at this size, see ``tlsph.driver.runner.threads``).
 """
 
 from __future__ import annotations
@@ -12,10 +12,10 @@ import numba
 import numpy as np
 import pytest
 
-from tlsph import measures as ms
-from tlsph.analytic import Bar
 from tlsph.config import derive, load_config
-from tlsph.runner import model_for, simulate
+from tlsph.driver.runner import model_for, simulate
+from tlsph.problem import measures as ms
+from tlsph.problem.analytic import Bar
 
 MESHES = (101, 201, 401, 801)
 
@@ -234,7 +234,7 @@ def test_paper_velocity_damage_is_front_overshoot():
 
 
 def test_runner_writes_fe_folder_and_run_cached_reuses_it(tmp_path):
-    from tlsph.runner import run_cached
+    from tlsph.driver.runner import run_cached
 
     out = tmp_path / "fe-31"
     res = run_cached("fe-31", None, out)

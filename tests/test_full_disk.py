@@ -16,9 +16,11 @@ import h5py
 import numpy as np
 import pytest
 
-from tlsph import cli, results, runner, vtk
+from tlsph.cli import main as cli
 from tlsph.config import load_config
+from tlsph.driver import runner
 from tlsph.errors import WriteError
+from tlsph.io import results, vtk
 
 SHORT = {"output.end_time": 0.5, "output.times": [0.25, 0.5], "output.report_time": 0.5}
 SHORT_SET = [a for k, v in (("output.end_time", "0.5"), ("output.times", "[0.25,0.5]"),
@@ -34,7 +36,7 @@ def _snapshot(folder: Path) -> dict[str, bytes]:
 
 
 def _tlsph(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "tlsph.cli", *args], capture_output=True, text=True, timeout=120,
+    return subprocess.run([sys.executable, "-m", "tlsph.cli.main", *args], capture_output=True, text=True, timeout=120,
                           check=False)
 
 

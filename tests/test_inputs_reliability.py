@@ -21,17 +21,18 @@ import sys
 
 import pytest
 
-from tlsph import cases, runner
 from tlsph.config import derive, load_config, make_config
 from tlsph.config.messages import LENGTH_RANGE
+from tlsph.driver import runner
 from tlsph.errors import InputError, InputErrors
+from tlsph.plan import cases
 
 ENV = {**os.environ, "NUMBA_NUM_THREADS": "2", "PYTHONDONTWRITEBYTECODE": "1"}
 SHORT = ["--set", "output.end_time=0.1", "--set", "output.times=[0.1]", "--set", "output.report_time=0.1"]
 
 
 def cli(*args: str, cwd=None, preexec_fn=None, timeout: float = 120) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "tlsph.cli", *args], capture_output=True, text=True, cwd=cwd,
+    return subprocess.run([sys.executable, "-m", "tlsph.cli.main", *args], capture_output=True, text=True, cwd=cwd,
                           env=ENV, timeout=timeout, preexec_fn=preexec_fn, check=False)
 
 

@@ -1,7 +1,7 @@
 """The integrator's compiled sums against numpy, every component, over several fixed blocks; the kick's impulse;
 the loop's corner cases (issue 19: all found by mutation testing, see scripts/mutate.py).
 
-``tlsph.integrate`` sums momentum, reaction, kinetic energy and the step's works in fixed blocks of SUM_BLOCK
+``tlsph.time.integrate`` sums momentum, reaction, kinetic energy and the step's works in fixed blocks of SUM_BLOCK
 items so that the bits do not depend on the thread count. The bars that the physics tests run hold their lateral
 components at zero (uniaxial strain), so a wrong index in the y or z sum, or a block count that drops the last
 partial block, passed every test; here each sum is compared with its numpy definition on random data with random
@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 from test_state import _Spring  # one free mass on a linear spring (k = 8, m = 2)
-from tlsph import integrate
-from tlsph.integrate import SUM_BLOCK
+from tlsph.time import integrate
+from tlsph.time.integrate import SUM_BLOCK
 
 N = 2 * SUM_BLOCK + 37  # three blocks, the last one partial
 

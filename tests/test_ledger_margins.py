@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from tlsph.config import load_config
-from tlsph.runner import simulate
+from tlsph.driver.runner import simulate
 
 # history series of the ledger: W = K + U + D + V + S (+ the balance error)
 TERMS = ("kinetic", "elastic", "dissipated_damage", "dissipated_viscosity", "stabilisation_work")

@@ -11,9 +11,11 @@ import shutil
 
 import pytest
 
-from tlsph import reproduce, results, runner
 from tlsph.config import load_config
-from tlsph.results import SUMMARY_KEYS
+from tlsph.driver import runner
+from tlsph.io import results
+from tlsph.io.results import SUMMARY_KEYS
+from tlsph.paper import reproduce
 
 CASE = "fe-101"
 SHORT = {"output.end_time": 0.5, "output.times": [0.25, 0.5], "output.report_time": 0.5}  # about 0.05 s a run

@@ -12,10 +12,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tlsph import damage, materials as mat
-from tlsph.build import material_params
 from tlsph.config import load_config
-from tlsph.elasticity import elastic_constants
+from tlsph.physics import damage, materials as mat
+from tlsph.physics.elasticity import elastic_constants
+from tlsph.problem.build import material_params
 
 E, NU, EI, EF = 70800.0, 0.125, 0.022, 0.060
 LAM, MU, M = elastic_constants(E, NU)
@@ -301,7 +301,7 @@ def test_driving_strain_is_separate_from_the_stress_strain():
 
 
 def _show(case):
-    r = subprocess.run([sys.executable, "-m", "tlsph.cli", "show", case], capture_output=True, text=True, timeout=60)
+    r = subprocess.run([sys.executable, "-m", "tlsph.cli.main", "show", case], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     return r.stdout
 

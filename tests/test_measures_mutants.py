@@ -1,4 +1,4 @@
-"""Tests aimed at the mutants of src/tlsph/measures.py that survived tests/test_results.py (issue 19).
+"""Tests aimed at the mutants of src/tlsph/problem/measures.py that survived tests/test_results.py (issue 19).
 
 Each test names the surviving mutants it kills, by cosmic-ray operator and occurrence (the numbering of
 `cr-report --show-diff runs/mutate/measures.sqlite`). The 8 survivors not named here are equivalent:
@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tlsph import measures as ms
+from tlsph.problem import measures as ms
 
 # -- zone_length / widths on two points ------------------------------------------------------------------------------
 

@@ -10,10 +10,10 @@ import pytest
 from scipy.special import erf
 
 from test_cli_errors import assert_bad, cli
-from tlsph import regularisation as rg
+from tlsph.body.geometry import bar_mesh
 from tlsph.config import load_config
-from tlsph.geometry import bar_mesh
-from tlsph.runner import simulate
+from tlsph.driver.runner import simulate
+from tlsph.physics import regularisation as rg
 
 NL = {"solver.regularisation": "nonlocal"}
 

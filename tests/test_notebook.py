@@ -14,8 +14,9 @@ import numpy as np
 import pytest
 
 import tlsph
-from tlsph import results, runner
-from tlsph.results import Profile, Result, load_result
+from tlsph.driver import runner
+from tlsph.io import results
+from tlsph.io.results import Profile, Result, load_result
 
 SHORT = {"output.end_time": 0.5, "output.times": [0.25, 0.5], "output.report_time": 0.5}
 

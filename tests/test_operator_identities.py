@@ -22,9 +22,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from tlsph.body.geometry import FREE
 from tlsph.config import load_config
-from tlsph.geometry import FREE
-from tlsph.runner import model_for
+from tlsph.driver.runner import model_for
 from tlsph.sph import equations
 
 LATTICES = {  # small lattices: every particle is within a few h of a plane or an end

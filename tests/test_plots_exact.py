@@ -1,7 +1,7 @@
 """The exact-solution figures (the paper's Figures 3-6) are written and non-trivial."""
 
 from tlsph.config import load_config
-from tlsph.plots import exact_figures
+from tlsph.viz.plots import exact_figures
 
 
 def test_exact_figures(tmp_path):

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from tlsph import plots
 from tlsph.config import load_config
-from tlsph.results import Profile, Result
+from tlsph.io.results import Profile, Result
+from tlsph.viz import plots
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

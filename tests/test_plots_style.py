@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-from tlsph import plots
-from tlsph.analytic import Bar
 from tlsph.config import load_config
-from tlsph.results import Profile, Result
+from tlsph.io.results import Profile, Result
+from tlsph.problem.analytic import Bar
+from tlsph.viz import plots
 
 
 @pytest.fixture

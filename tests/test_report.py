@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from tlsph import report as rp
+from tlsph.paper import report as rp
 
 
 def fe_summary(n, count_full, dd=100.0):
@@ -175,7 +175,7 @@ def test_closeness_ratio_edges():
 
 
 class _Cal:
-    """What nonlocal_row reads of a tlsph.calibrate.Calibration."""
+    """What nonlocal_row reads of a tlsph.paper.calibrate.Calibration."""
 
     def __init__(self):
         self.case, self.dimension, self.dp, self.h, self.length = "sph-x", 1, 1.0, 1.3, 2.0

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from test_report import fe_summary, nl_row, sph_summary
-from tlsph import report as rp
+from tlsph.paper import report as rp
 
 INF = math.inf
 

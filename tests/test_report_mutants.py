@@ -1,9 +1,9 @@
-"""Tests aimed at the mutants of the report rules (src/tlsph/report.py) that survived tests/test_report.py and
+"""Tests aimed at the mutants of the report rules (src/tlsph/paper/report.py) that survived tests/test_report.py and
 tests/test_report_edges.py.
 
 Those files pin each rule's verdict at the edges of its thresholds; the survivors are in what a reader sees beside
-the verdict (the evidence tables and notes of a :class:`tlsph.report.Verdict`), in :func:`tlsph.report.nonlocal_row`
-and in :func:`tlsph.report.verdicts_for`, which no test called: which runs it pairs and which experiments it
+the verdict (the evidence tables and notes of a :class:`tlsph.paper.report.Verdict`), in :func:`tlsph.paper.report.nonlocal_row`
+and in :func:`tlsph.paper.report.verdicts_for`, which no test called: which runs it pairs and which experiments it
 groups (only complete ones, exactly 3 runs). Each test names the surviving mutants it kills, by cosmic-ray operator
 and occurrence (the numbering of the mutation run on report.py). The 5 survivors not named here are equivalent:
 
@@ -27,9 +27,9 @@ import numpy as np
 import pytest
 
 from test_report import fe_summary, nl_row, sph_summary
-from tlsph import measures as ms
-from tlsph import report as rp
-from tlsph.paper import DEFAULT, EXP2_LAMBDAS, EXP3_H, PAPER, SPACINGS, VELOCITIES, experiment_cases
+from tlsph.paper import report as rp
+from tlsph.plan.paper import DEFAULT, EXP2_LAMBDAS, EXP3_H, PAPER, SPACINGS, VELOCITIES, experiment_cases
+from tlsph.problem import measures as ms
 
 
 def column(v: rp.Verdict, name: str) -> list[str]:
@@ -242,7 +242,7 @@ def test_dissipation_fe_note_says_whether_it_falls(dds, falls):
 
 
 class _Cal:
-    """What nonlocal_row reads of a tlsph.calibrate.Calibration."""
+    """What nonlocal_row reads of a tlsph.paper.calibrate.Calibration."""
 
     def __init__(self):
         self.case, self.dimension, self.dp, self.h, self.length = "sph-1d-101", 1, 200 / 101, 1.3 * 200 / 101, 2.0
@@ -283,7 +283,7 @@ def test_nonlocal_row_distances_from_the_exact_solution():
 
 
 def test_nonlocal_row_relative_differences_from_the_nonlocal_profile():
-    """rel_nonlocal is tlsph.measures.rel_l2 of the SPH field against the FE field interpolated onto the SPH x, in
+    """rel_nonlocal is tlsph.problem.measures.rel_l2 of the SPH field against the FE field interpolated onto the SPH x, in
     every field where that field is not zero everywhere; where it is (an FE run that did not damage), None, as
     for the exact damage. d_nonlocal is the RMS of the same difference.
 
@@ -387,7 +387,7 @@ def _stress_hist(hold):
 
 
 def _result(summary, history):
-    """What verdicts_for reads of a tlsph.results.Result."""
+    """What verdicts_for reads of a tlsph.io.results.Result."""
     return SimpleNamespace(summary=summary, history=history)
 
 

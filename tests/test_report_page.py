@@ -3,7 +3,7 @@ and linked to their evidence, figures with captions and alt text, embedded as co
 opened in a real browser (Chromium, headless), where every image decodes, the verdict table shows its colours and
 every in-page link lands on an element of the page.
 
-The page is built from constructed verdicts (the rules of tlsph.report on small summaries) and two real figures,
+The page is built from constructed verdicts (the rules of tlsph.paper.report on small summaries) and two real figures,
 so the module runs in seconds. Chromium comes from the distribution's packages (`make chromium`, which .ci/run
 calls before the tests); without it the browser test is skipped, except in CI (env CI set), where it fails."""
 
@@ -23,10 +23,10 @@ import pytest
 from PIL import Image
 
 from test_report import fe_summary, sph_summary
-from tlsph import plots
-from tlsph import report as rp
-from tlsph.analytic import Bar
 from tlsph.config import load_config
+from tlsph.paper import report as rp
+from tlsph.problem.analytic import Bar
+from tlsph.viz import plots
 
 VERDICT_CLASSES = set(rp.VERDICT_CLASS.values())
 

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tlsph import report as rp
+from tlsph.paper import report as rp
 
 
 def _complete(folders):
@@ -30,7 +30,7 @@ def _complete(folders):
 @pytest.fixture(scope="module")
 def quick_reproduction(tmp_path_factory):
     out = tmp_path_factory.mktemp("repro") / "runs"
-    cmd = [sys.executable, "-m", "tlsph.cli", "reproduce", "--quick", "--out", str(out)]
+    cmd = [sys.executable, "-m", "tlsph.cli.main", "reproduce", "--quick", "--out", str(out)]
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
     deadline = time.time() + 300

@@ -13,11 +13,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tlsph import measures as ms
-from tlsph import results, runner
 from tlsph.config import derive, load_config
+from tlsph.driver import runner
 from tlsph.errors import InputError, WriteError
-from tlsph.results import HISTORY_KEYS, PROFILE_COLUMNS, SUMMARY_KEYS, Profile, Result
+from tlsph.io import results
+from tlsph.io.results import HISTORY_KEYS, PROFILE_COLUMNS, SUMMARY_KEYS, Profile, Result
+from tlsph.problem import measures as ms
 
 # -- a real run, shared by the tests of this module (about a second) -------------------------------------------------
 

@@ -5,11 +5,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tlsph import measures as ms
-from tlsph.analytic import Bar
+from tlsph.body.geometry import FREE, bar_lattice, symmetry_images
 from tlsph.config import load_config
-from tlsph.geometry import FREE, bar_lattice, symmetry_images
-from tlsph.runner import simulate
+from tlsph.driver.runner import simulate
+from tlsph.problem import measures as ms
+from tlsph.problem.analytic import Bar
 from tlsph.sph.neighbours import build
 
 from test_sph_core import OFF, STABILISATION, deformation_gradient

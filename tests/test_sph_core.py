@@ -3,18 +3,18 @@
 import numpy as np
 import pytest
 
-from tlsph import measures as ms
-from tlsph.analytic import Bar
+from tlsph.body.geometry import bar_lattice
 from tlsph.config import load_config
-from tlsph.geometry import bar_lattice
-from tlsph.kernels import kernel
-from tlsph import integrate
-from tlsph.build import build as build_problem
-from tlsph.integrate import Boundary, CentralDifference
-from tlsph.observers import History, history_measures
-from tlsph.runner import model_for, simulate
+from tlsph.driver.runner import model_for, simulate
+from tlsph.problem import measures as ms
+from tlsph.problem.analytic import Bar
+from tlsph.problem.build import build as build_problem
+from tlsph.problem.observers import History, history_measures
 from tlsph.sph import equations
+from tlsph.sph.kernels import kernel
 from tlsph.sph.neighbours import VW, build
+from tlsph.time import integrate
+from tlsph.time.integrate import Boundary, CentralDifference
 
 OFF = {"solver.av_alpha": 0.0, "solver.av_beta": 0.0, "solver.hourglass": 0.0, "solver.xsph": 0.0}
 STABILISATION = {"off": OFF, "defaults": {}}

@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from tlsph.analytic import Bar
+from tlsph.body.geometry import FREE
 from tlsph.config import load_config
-from tlsph.geometry import FREE
-from tlsph import integrate
-from tlsph.integrate import Event
-from tlsph.runner import model_for, simulate, start
+from tlsph.driver.runner import model_for, simulate, start
+from tlsph.problem.analytic import Bar
 from tlsph.sph import equations
+from tlsph.time import integrate
+from tlsph.time.integrate import Event
 
 
 def _stab_forces(model, u, v, x, omega=None):
@@ -127,7 +127,7 @@ def test_sph_3d_damage_does_not_localise(case):
 @pytest.mark.slow
 def test_long_run_3d_elastic_no_hourglass_growth():
     """201 x 11 x 11, defaults, to 10 L/c_e: the particle-scale energy stays below 1 % of the total."""
-    from tlsph.sph.diagnostics import particle_scale_energy
+    from sph_diagnostics import particle_scale_energy  # a helper of the tests (tests/sph_diagnostics.py)
 
     times = [float(t) for t in range(1, 11)]
     cfg = load_config("sph-3d-201", {"material.model": "elastic", "output.end_time": 10.0, "output.times": times,

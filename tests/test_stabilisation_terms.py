@@ -15,12 +15,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from tlsph import integrate
+from tlsph.body.geometry import FREE, Lattice
 from tlsph.config import load_config
-from tlsph.geometry import FREE, Lattice
-from tlsph.runner import model_for, start
+from tlsph.driver.runner import model_for, start
 from tlsph.sph import equations
 from tlsph.sph.neighbours import build
+from tlsph.time import integrate
 
 H = 1.3  # smoothing length of the hand-placed particles (dp = 1)
 SP = equations.StabParams(h=H, rho0=2.0, c0=3.0, av_alpha=0.7, av_beta=0.4, hg=1.5, modulus=5.0)
@@ -51,7 +51,7 @@ def _kernel(m, u, x, v, omega, F=None):
 
 
 def _cubic(r, h, dim):
-    """Cubic B-spline W and dW/dr (written out here, apart from tlsph.kernels)."""
+    """Cubic B-spline W and dW/dr (written out here, apart from tlsph.sph.kernels)."""
     c = {1: 2 / (3 * h), 2: 10 / (7 * np.pi * h**2), 3: 1 / (np.pi * h**3)}[dim]
     q = r / h
     w = np.where(q < 1, 1 - 1.5 * q**2 + 0.75 * q**3, 0.25 * (2 - q) ** 3)

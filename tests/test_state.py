@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tlsph import integrate
 from tlsph.config import load_config
-from tlsph.runner import simulate, start
+from tlsph.driver.runner import simulate, start
+from tlsph.time import integrate
 
 
 

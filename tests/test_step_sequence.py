@@ -1,7 +1,7 @@
 """The integrator's step sequence (issue 19): every step at least half the stable step, every output time hit
 exactly, and the equal-halves shortening before an output time.
 
-``tlsph.integrate.run`` takes the model's stable step times cfl; when an output time (or the end) is less than two
+``tlsph.time.integrate.run`` takes the model's stable step times cfl; when an output time (or the end) is less than two
 steps ahead, the two steps before it are shortened to reach it in equal halves. Issue 19 found that dropping the
 equal halves (one full step, then whatever remains) passed every test: output times were still hit, but a step of
 6 % of the stable step appeared, the kind the FE docs say excites the odd-even mode. The observers here record
@@ -14,9 +14,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tlsph import integrate
 from tlsph.config import load_config
-from tlsph.runner import start
+from tlsph.driver.runner import start
+from tlsph.time import integrate
 
 REL = 1e-12
 OUTPUTS = [0.3, 0.77, 1.1, 1.5, 2.0]  # [L/c_e]; none a whole number of steps from the one before

@@ -1,4 +1,4 @@
-"""The study driver (tlsph.study) on Dask: a worker killed mid-run, a real `dask scheduler` / `dask worker`, Ctrl-C;
+"""The study driver (tlsph.driver.study) on Dask: a worker killed mid-run, a real `dask scheduler` / `dask worker`, Ctrl-C;
 and its bookkeeping (keys, duplicates, invalid specs) in this process.
 
 The Dask sweep is 3 x 2 runs of the 1D bar of 101 particles for 40 L/c_e (about 1 s each), so that a kill lands
@@ -18,9 +18,9 @@ from pathlib import Path
 
 import pytest
 
+from tlsph.driver.study import Manifest, RunSpec, run_specs
+from tlsph.driver.sweep import load_catalogue, run_sweep
 from tlsph.errors import InputErrors
-from tlsph.study import Manifest, RunSpec, run_specs
-from tlsph.sweep import load_catalogue, run_sweep
 
 ENV = {**os.environ, "NUMBA_NUM_THREADS": "2", "OMP_WAIT_POLICY": "passive", "PYTHONDONTWRITEBYTECODE": "1"}
 LONG_SWEEP = """\
@@ -148,7 +148,7 @@ def dask_cluster(tmp_path):
 
 def test_sweep_on_a_running_scheduler_equals_the_local_run(long_sweep, serial_catalogue, dask_cluster, tmp_path):
     out = tmp_path / "remote"
-    r = subprocess.run([sys.executable, "-m", "tlsph.cli", "sweep", str(long_sweep), "--scheduler", dask_cluster,
+    r = subprocess.run([sys.executable, "-m", "tlsph.cli.main", "sweep", str(long_sweep), "--scheduler", dask_cluster,
                         "--out", str(out)], capture_output=True, text=True, env=ENV, timeout=180)
     assert r.returncode == 0, r.stdout + r.stderr
     assert f"scheduler {dask_cluster}" in r.stderr and "[6/6]" in r.stderr  # plain progress lines, not a tty
@@ -161,7 +161,7 @@ def test_ctrl_c_stops_a_cluster_sweep_with_one_line(long_sweep, tmp_path):
     # a session of its own, so that the SIGINT reaches the whole group, workers included, as Ctrl-C on a terminal
     # the driver's process takes Ctrl-C even when the test runner's shell ignores SIGINT (nohup, a background job)
     launch = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
-              "from tlsph.cli import main; sys.exit(main(sys.argv[1:]))")
+              "from tlsph.cli.main import main; sys.exit(main(sys.argv[1:]))")
     p = subprocess.Popen([sys.executable, "-c", launch, "sweep", str(long_sweep), "--workers", "2",
                           "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV,
                          start_new_session=True)

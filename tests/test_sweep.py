@@ -1,4 +1,4 @@
-"""Sweep files (tlsph.sweep) and the `tlsph sweep` / `tlsph catalogue` commands, in this process (serial runs of the
+"""Sweep files (tlsph.driver.sweep) and the `tlsph sweep` / `tlsph catalogue` commands, in this process (serial runs of the
 1D bar, a fraction of a second each): the file format and its errors, failed runs, resuming, the catalogue, the
 example examples/sweep-h-dp.toml. The Dask paths are in test_study.py."""
 
@@ -12,11 +12,11 @@ import pandas as pd
 import pytest
 
 import tlsph
-from tlsph.cli import main
+from tlsph.cli.main import main
 from tlsph.config.schema import CASE_PATTERN
+from tlsph.driver.study import Manifest
+from tlsph.driver.sweep import load_catalogue, load_sweep, parse_sweep, run_sweep, slugs
 from tlsph.errors import InputError
-from tlsph.study import Manifest
-from tlsph.sweep import load_catalogue, load_sweep, parse_sweep, run_sweep, slugs
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "sweep-h-dp.toml"
 SHORT = '[set]\n"output.end_time" = 1.5\n"output.times" = [1.5]\n'
@@ -203,7 +203,7 @@ def test_lazy_api_names():
 
 
 def test_a_range_of_small_numbers_keeps_its_significant_digits():
-    from tlsph.sweep import _range
+    from tlsph.driver.sweep import _range
 
     vals = _range("material.density", {"start": 1.5e-9, "stop": 1.6e-9, "num": 9})
     assert vals[1] == pytest.approx(1.5125e-9, rel=1e-12) and vals[3] == pytest.approx(1.5375e-9, rel=1e-12)

@@ -1,11 +1,11 @@
-"""The ParaView file (tlsph.vtk): VTKHDF temporal PolyData, checked with h5py and with VTK's own reader."""
+"""The ParaView file (tlsph.io.vtk): VTKHDF temporal PolyData, checked with h5py and with VTK's own reader."""
 
 import h5py
 import numpy as np
 import pytest
 
 from tlsph.config import derive, load_config
-from tlsph.vtk import POINT_FIELDS, UNITS, read_vtkhdf, write_vtkhdf
+from tlsph.io.vtk import POINT_FIELDS, UNITS, read_vtkhdf, write_vtkhdf
 
 vtk = pytest.importorskip("vtk")
 from vtk.util.numpy_support import vtk_to_numpy  # noqa: E402
@@ -150,7 +150,7 @@ def test_write_is_atomic(tmp_path, cfg):
 
 
 def test_run_writes_particles_file(tmp_path):
-    from tlsph.runner import run
+    from tlsph.driver.runner import run
 
     res = run("sph-3d-101", {"material.model": "elastic", "output.end_time": 0.5, "output.times": [0.25, 0.5],
                              "output.report_time": 0.5}, out=tmp_path / "r")

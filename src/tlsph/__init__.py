@@ -19,20 +19,20 @@ The package imports nothing heavy at start-up; the API is reached lazily:
 __version__ = "0.2.0"
 
 _LAZY = {
-    "run": ("tlsph.runner", "run"),
-    "simulate": ("tlsph.runner", "simulate"),
+    "run": ("tlsph.driver.runner", "run"),
+    "simulate": ("tlsph.driver.runner", "simulate"),
     "load_config": ("tlsph.config", "load_config"),
     "make_config": ("tlsph.config", "make_config"),
     "derive": ("tlsph.config", "derive"),
-    "load_result": ("tlsph.results", "load_result"),
-    "Result": ("tlsph.results", "Result"),
-    "Bar": ("tlsph.analytic", "Bar"),
-    "RunSpec": ("tlsph.study", "RunSpec"),
-    "run_specs": ("tlsph.study", "run_specs"),
-    "Manifest": ("tlsph.study", "Manifest"),
-    "load_sweep": ("tlsph.sweep", "load_sweep"),
-    "run_sweep": ("tlsph.sweep", "run_sweep"),
-    "load_catalogue": ("tlsph.sweep", "load_catalogue"),
+    "load_result": ("tlsph.io.results", "load_result"),
+    "Result": ("tlsph.io.results", "Result"),
+    "Bar": ("tlsph.problem.analytic", "Bar"),
+    "RunSpec": ("tlsph.driver.study", "RunSpec"),
+    "run_specs": ("tlsph.driver.study", "run_specs"),
+    "Manifest": ("tlsph.driver.study", "Manifest"),
+    "load_sweep": ("tlsph.driver.sweep", "load_sweep"),
+    "run_sweep": ("tlsph.driver.sweep", "run_sweep"),
+    "load_catalogue": ("tlsph.driver.sweep", "load_catalogue"),
 }
 
 

@@ -36,7 +36,7 @@ def request_threads(n: int | None) -> None:
     """Ask for ``n`` numba threads (capped at NUMBA_NUM_THREADS) and apply it now; ``None`` forgets the request.
 
     An explicit request wins over the automatic one-thread choice for small problems
-    (:func:`tlsph.runner.threads`)."""
+    (:func:`tlsph.driver.runner.threads`)."""
     global _requested
     _requested = None if n is None else max(1, min(int(n), numba.config.NUMBA_NUM_THREADS))
     if _requested is not None:

@@ -10,7 +10,7 @@ letting through only error lines (``tlsph: error: ...``), warnings and traceback
 :func:`info` needs no filter.
 
 The level is module state (one command per process); :func:`set_level` returns the previous one, so a caller that
-runs several commands in one process (the tests, a notebook calling ``tlsph.cli.main``) can restore it.
+runs several commands in one process (the tests, a notebook calling ``tlsph.cli.main.main``) can restore it.
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ One module per job:
   rates the floor is measured against;
 * :mod:`tlsph.bench.costs`: the floor of a step from the costs the model, the integrator and the history observer
   state (``costs()``); pairs are directed neighbour entries;
-* :mod:`tlsph.bench.timing`: the time loop of :func:`tlsph.integrate.run` as a run takes it, the per-kernel
+* :mod:`tlsph.bench.timing`: the time loop of :func:`tlsph.time.integrate.run` as a run takes it, the per-kernel
   profiler, warm-up and numba's cache statistics;
 * :mod:`tlsph.bench.child`: the jobs, each in a fresh process (``python -m tlsph.bench --child JOB``);
 * :mod:`tlsph.bench.suite`: the cases and running the suite;

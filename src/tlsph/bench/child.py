@@ -36,10 +36,11 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from tlsph import _numba, runner
+from tlsph import _numba
 from tlsph.bench import machine, timing
 from tlsph.bench.costs import directed_pairs, step_costs
 from tlsph.config import load_config
+from tlsph.driver import runner
 
 RESULT_MARK = "TLSPH_BENCH_RESULT "
 SRC = Path(__file__).resolve().parents[2]  # the folder that holds the tlsph package

@@ -12,7 +12,7 @@ visits: ns per pair-step and bytes per pair stay comparable when a loop visits e
 
 from __future__ import annotations
 
-from tlsph.observers import History
+from tlsph.problem.observers import History
 
 
 def directed_pairs(counts: dict) -> int:
@@ -22,7 +22,7 @@ def directed_pairs(counts: dict) -> int:
 
 
 def step_costs(sim) -> dict[str, tuple[float, float]]:
-    """(bytes, flops) of each timed part of one step of a :class:`tlsph.runner.Simulation`, named as in the
+    """(bytes, flops) of each timed part of one step of a :class:`tlsph.driver.runner.Simulation`, named as in the
     profile: the model's kernels (``model.costs()``), the integrator's (``integ.costs()``) and the history
     observer's row (``History.costs``)."""
     c = dict(sim.model.costs())

@@ -192,7 +192,7 @@ def results_section(result: dict) -> list[str]:
                  "profile below shows every small parallel kernel taking several milliseconds then)"
                  if busy2 > 0.3 else ": " + ", ".join(r["case"] for r in slower) + ", where a step's parallel "
                  "regions cost more to start and join than their work (`tlsph run` picks one thread for small "
-                 "problems, see `tlsph.runner.threads`)") + "."]
+                 "problems, see `tlsph.driver.runner.threads`)") + "."]
     L += ["", "Definitions:", "",
           "* `setup_s`: building the model after compilation: lattice, neighbour list (k-d tree, images, sort), "
           "kernel gradients, correction matrices and inverses, stabilisation weights, state arrays.",
@@ -201,7 +201,7 @@ def results_section(result: dict) -> list[str]:
           + ("warm (every kernel loaded from the cache, no compilation)" if ok and all(
               r.get("jit_cache_misses", 1) == 0 for r in ok) else "partly cold (see `jit_cache_misses` in the JSON)")
           + ", so this is a load time; a cold compile is listed below.",
-          "* `loop`: `tlsph.integrate.run` for `steps` steps from rest (the call `tlsph run` makes, with the "
+          "* `loop`: `tlsph.time.integrate.run` for `steps` steps from rest (the call `tlsph run` makes, with the "
           "history of every step and its measures), timed from the end of the initial force evaluation; the step "
           "is held at its initial stable value so every repeat takes exactly `steps` steps.",
           "* `ns/pair-step`: the median loop time per step and per directed pair (i-j and j-i count as two, images "
@@ -339,7 +339,7 @@ def solution_section(result: dict) -> list[str]:
     L += [f"The whole elastic run `{sol.get('command', sol.get('case'))}` ({r0['particles']:,} particles, to "
           f"{r0['end_s'] / r0['t_c_s']:g} L/c_e = {r0['end_s']:.4g} s in {r0['steps']} steps of "
           f"{r0['dt_mean_s']:.4g} s{_in_dp_over_c(r0['dt_mean_s'], r0)} on average): the time loop as `tlsph run` "
-          "takes it (`tlsph.integrate.run` with the run's own schedule, output times and observers), set-up and "
+          "takes it (`tlsph.time.integrate.run` with the run's own schedule, output times and observers), set-up and "
           f"compilation not included, median of {r0.get('repeats', 1)} runs in a fresh process per thread count.", ""]
     if measured:
         own = (f"{sl['own_step_fraction']:g} of smd/tlsph's own CFL estimate {sl['dt_cfl_s']:.4g} s (the fraction "
@@ -430,7 +430,7 @@ def profile_section(result: dict) -> list[str]:
     profs = [p for p in result.get("profiles") or [] if "error" not in p]
     if not profs:
         return L + ["Not measured in this session.", ""]
-    L += ["The steps of `tlsph.integrate.run` itself, timed by an observer (`tlsph.bench.timing.StepProfiler`, the "
+    L += ["The steps of `tlsph.time.integrate.run` itself, timed by an observer (`tlsph.bench.timing.StepProfiler`, the "
           "integrator's timer hook): it is called after each kernel of the model and of the integrator and after "
           "each observer, and books the wall time since the previous call, so the interpreter between two calls "
           "(argument checks and unboxing of the compiled functions, the loop's bookkeeping) is counted with the "

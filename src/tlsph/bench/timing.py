@@ -1,5 +1,5 @@
-"""How ``tlsph bench`` times a run: the time loop of :func:`tlsph.integrate.run` itself, as
-:func:`tlsph.runner.simulate` calls it (the run's observers: history every step with its measures), optionally
+"""How ``tlsph bench`` times a run: the time loop of :func:`tlsph.time.integrate.run` itself, as
+:func:`tlsph.driver.runner.simulate` calls it (the run's observers: history every step with its measures), optionally
 with :class:`StepProfiler` as the integrator's timer hook; fresh states between repeats; the first call of every
 compiled kernel (warm-up) and numba's cache statistics.
 """
@@ -14,10 +14,11 @@ import time
 import numba
 import numpy as np
 
-from tlsph import integrate, runner
 from tlsph.config import load_config
-from tlsph.integrate import Schedule
-from tlsph.observers import History
+from tlsph.driver import runner
+from tlsph.problem.observers import History
+from tlsph.time import integrate
+from tlsph.time.integrate import Schedule
 
 ELASTIC = {"material.model": "elastic"}
 
@@ -69,7 +70,7 @@ def _run(sim, schedule: Schedule, profiler: StepProfiler | None = None) -> tuple
 
 
 def timed_loop(sim, steps: int, profiler: StepProfiler | None = None) -> tuple[float, int]:
-    """Integrate ``steps`` steps from the simulation's state as :func:`tlsph.runner.simulate` does (the run's
+    """Integrate ``steps`` steps from the simulation's state as :func:`tlsph.driver.runner.simulate` does (the run's
     observers: history every step with its measures), optionally with ``profiler`` as the timer hook;
     (loop seconds, steps taken)."""
     loop_s, info = _run(sim, bench_schedule(sim, steps), profiler)
@@ -78,7 +79,7 @@ def timed_loop(sim, steps: int, profiler: StepProfiler | None = None) -> tuple[f
 
 def timed_run(sim) -> tuple[float, int]:
     """The whole run, to the end of the run's own schedule with its output times: the time loop of
-    :func:`tlsph.runner.simulate` (what ``tlsph run`` takes after the set-up); (loop seconds, steps taken)."""
+    :func:`tlsph.driver.runner.simulate` (what ``tlsph run`` takes after the set-up); (loop seconds, steps taken)."""
     loop_s, info = _run(sim, sim.problem.schedule)
     return loop_s, info.steps
 

@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass, field
 
 from tlsph.config.schema import Config, SPHSolver
-from tlsph.elasticity import elastic_constants, wave_speed
+from tlsph.physics.elasticity import elastic_constants, wave_speed
 
 
 @dataclass(frozen=True)

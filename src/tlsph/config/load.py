@@ -2,7 +2,7 @@
 overrides, and from the config data stored by an older tlsph (:func:`migrate`).
 
 A TOML file (or a dict) may start from a built-in case, ``base = "sph-1d-201"``, and give only the keys it
-changes (:func:`read_spec`). The base is resolved here, one layer above the case registry: :mod:`tlsph.cases` is
+changes (:func:`read_spec`). The base is resolved here, one layer above the case registry: :mod:`tlsph.plan.cases` is
 plain data that imports nothing of the config (a case is validated where it is used), so the import goes one way,
 config -> cases, and no cycle can form.
 """
@@ -19,10 +19,10 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from tlsph import cases
 from tlsph.config.messages import check_relations, errors_from_pydantic
 from tlsph.config.schema import DEFAULT_METHOD, SECTIONS, SOLVERS, Config, accepted_keys
 from tlsph.errors import InputError, InputErrors
+from tlsph.plan import cases
 
 
 def make_config(data: dict | None = None) -> Config:

@@ -16,8 +16,8 @@ from pydantic.fields import FieldInfo
 from tlsph.config.schema import (
     DEFAULT_METHOD, SECTION_MODELS, SECTIONS, SOLVERS, Config, SPHSolver, accepted_keys,
 )
-from tlsph.elasticity import elastic_constants, wave_speed
 from tlsph.errors import InputError, InputErrors
+from tlsph.physics.elasticity import elastic_constants, wave_speed
 
 _BOUND_ERRORS = ("greater_than", "greater_than_equal", "less_than", "less_than_equal")
 

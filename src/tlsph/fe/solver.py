@@ -1,14 +1,14 @@
-"""Explicit finite elements for the bar in uniaxial strain, as a :class:`tlsph.integrate.Model`.
+"""Explicit finite elements for the bar in uniaxial strain, as a :class:`tlsph.time.integrate.Model`.
 
 Mesh: ``geometry.n_x`` two-node linear elements on [-L, L], dx = 2L/n_x, nodes X_i = -L + i dx
-(:func:`tlsph.geometry.bar_mesh`). One integration point per element: the 1D equivalent of the laterally
+(:func:`tlsph.body.geometry.bar_mesh`). One integration point per element: the 1D equivalent of the laterally
 constrained one-point 8-node hexahedron of DYNA3D (the lateral DOFs are prescribed zero, so an element sees
 only its axial strain and the constrained modulus M). Everything is per unit cross-section (``section`` = 1),
 so energies are in mJ/mm^2.
 
 * Lumped mass: rho dx / 2 per node per element, so m_i = rho dx inside and rho dx / 2 at the two end nodes.
 * Kinematics: B = [-1/dx, 1/dx], engineering strain eps_e = (u_{e+1} - u_e) / dx.
-* Material: :func:`tlsph.materials.update_uniaxial` with its history per element (eps_prev, sig, kappa, omega,
+* Material: :func:`tlsph.physics.materials.update_uniaxial` with its history per element (eps_prev, sig, kappa, omega,
   U, work); the stored energy is dx sum_e U_e, the stress work dx sum_e work_e, the damage dissipation
   (stress work - stored energy) follows in the integrator's ledger.
 * Force channels: ``stress`` and ``viscosity`` (the bulk viscosity); the material state holds the element
@@ -31,7 +31,7 @@ so energies are in mJ/mm^2.
   (omega_max = 2 c / dx); at cfl = 1 the elastic scheme reproduces d'Alembert's solution at the nodes, but it
   is only neutrally stable there: without bulk viscosity, the odd-even mode excited by the shortened steps
   before output times grows linearly and spreads damage over the whole bar (see the CFL table of
-  :mod:`tlsph.mesh_study`). With the viscosity on, Q > 0 keeps the step below dx / c where the bar compresses.
+  :mod:`tlsph.paper.mesh_study`). With the viscosity on, Q > 0 keeps the step below dx / c where the bar compresses.
 * Boundary conditions: the node at x = -L moves at -v, the node at x = +L at +v (``v_dir``; the integrator
   prescribes them); y and z are prescribed zero at every node.
 
@@ -48,11 +48,11 @@ import tlsph._numba  # noqa: F401  (threading layer, before any kernel runs)
 import numba as nb
 import numpy as np
 
-from tlsph import materials, regularisation
-from tlsph.params import BarParams, FEParams
-from tlsph.geometry import bar_mesh
-from tlsph.integrate import Boundary, Timer
-from tlsph.materials import MaterialParams, PointState
+from tlsph.body.geometry import bar_mesh
+from tlsph.physics import materials, regularisation
+from tlsph.physics.materials import MaterialParams, PointState
+from tlsph.problem.params import BarParams, FEParams
+from tlsph.time.integrate import Boundary, Timer
 
 
 class BulkViscosity(NamedTuple):

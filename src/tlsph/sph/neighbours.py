@@ -2,7 +2,7 @@
 
 Built once in the reference configuration and stored as CSR arrays over the real particles (free and driven). A
 neighbour is either a real particle or an image of one across the symmetry planes (see
-:func:`tlsph.geometry.symmetry_images`); an entry stores the index of the real particle it copies and a sign code
+:func:`tlsph.body.geometry.symmetry_images`); an entry stores the index of the real particle it copies and a sign code
 (bit 0: y reflected, bit 1: z reflected), so images cost no state of their own: an image moves, and carries stress,
 as the mirror of its source (v' = S v, P' = S P S). Within each row the direct neighbours come first
 (``indptr[i] .. isplit[i]``), then the images (``isplit[i] .. indptr[i+1]``), each group by source index (memory
@@ -38,8 +38,8 @@ import tlsph._numba  # noqa: F401  (threading layer, before any kernel runs)
 import numba as nb
 import numpy as np
 
-from tlsph.geometry import Lattice, symmetry_images
-from tlsph.kernels import KERNELS, w_and_dwdr
+from tlsph.body.geometry import Lattice, symmetry_images
+from tlsph.sph.kernels import KERNELS, w_and_dwdr
 
 FASTMATH = {"contract", "reassoc", "nsz", "arcp"}  # no nnan/ninf: NaN and inf must still propagate
 # per entry: neighbour index 4 B, sign code 1 B, geometry index 2 B (4 B for a table of one row per entry), and
@@ -102,11 +102,6 @@ class Neighbours:
         """Bytes of the per-entry and per-row arrays and of the table (not b and Ainv, per particle)."""
         return sum(a.nbytes for a in (self.indptr, self.isplit, self.nbr, self.code, self.geo, self.table))
 
-    @property
-    def lattice_table(self) -> bool:
-        """Whether the table holds one row per reference offset (a lattice) rather than one per entry."""
-        return self.table.shape[0] < self.n_pairs or self.n_pairs == 0
-
     def column(self, start: int, width: int = 1) -> np.ndarray:
         """A table column expanded to every entry, (pairs,) or (pairs, width): tests and diagnostics."""
         a = self.table[self.geo.astype(np.int64), start:start + width]
@@ -126,16 +121,6 @@ class Neighbours:
     def kw(self) -> np.ndarray:
         """V_j W_ij / |X_ij|^2 per entry (the hourglass weight)."""
         return self.column(KW)
-
-    @property
-    def dwr(self) -> np.ndarray:
-        """V_j (dW/dr)(r) / r per entry (the viscosity weight)."""
-        return self.column(DWR)
-
-    def corrected_gradients(self, V: np.ndarray) -> np.ndarray:
-        """g_ij = A_i^{-T} grad_i W_ij per entry (pairs, 3), for particle volumes ``V``: tests and diagnostics."""
-        rows = np.repeat(np.arange(len(self.indptr) - 1), np.diff(self.indptr))
-        return np.einsum("kba,kb->ka", self.Ainv[rows], self.w / V[self.nbr][:, None])
 
 
 def estimate_pairs(n: int, dim: int, lam: float) -> int:

@@ -1,7 +1,7 @@
-"""The Total-Lagrangian SPH model of the bar, as a :class:`tlsph.integrate.Model`.
+"""The Total-Lagrangian SPH model of the bar, as a :class:`tlsph.time.integrate.Model`.
 
 Per step (from u^{n+1}, v^{n+1/2}): deformation gradient (eq. 3-10, :func:`equations.deformation_gradient`),
-material update with its history per particle (:func:`tlsph.materials.update_tensor`), stress forces in the
+material update with its history per particle (:func:`tlsph.physics.materials.update_tensor`), stress forces in the
 momentum-conserving adjoint form (:func:`equations.stress_forces`), then artificial viscosity and hourglass
 control (:func:`equations.stabilisation_forces`). The stress is the small-strain stress sigma = C : (sym F - I),
 used as the first Piola-Kirchhoff stress (exact for the axial component in uniaxial strain). Driven end layers
@@ -23,13 +23,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from tlsph import integrate, materials
-from tlsph.params import BarParams, SPHParams
-from tlsph.geometry import DRIVEN_LEFT, DRIVEN_RIGHT, FREE, Lattice, axis_indices, bar_lattice
-from tlsph.integrate import Boundary, Timer
-from tlsph.materials import MaterialParams, PointState
+from tlsph.body.geometry import DRIVEN_LEFT, DRIVEN_RIGHT, FREE, Lattice, axis_indices, bar_lattice
+from tlsph.physics import materials
+from tlsph.physics.materials import MaterialParams, PointState
+from tlsph.problem.params import BarParams, SPHParams
 from tlsph.sph import equations
 from tlsph.sph.neighbours import Neighbours, build
+from tlsph.time import integrate
+from tlsph.time.integrate import Boundary, Timer
 
 
 def _no_tick(name: str) -> None:

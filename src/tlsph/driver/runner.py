@@ -1,0 +1,558 @@
+"""Run a config with its solver and write the result folder: the one entry point of the CLI and the Python API.
+
+>>> from tlsph.driver.runner import run
+>>> res = run("sph-1d-201", {"material.model": "elastic"}, out="runs/elastic-201")
+>>> res.summary["energy_error"]
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import json
+import os
+import resource
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import h5py
+import numba
+import numpy as np
+from numba.core import event as numba_event
+
+from tlsph import __version__, _numba
+from tlsph.config import Config, Derived, derive, load_config
+from tlsph.errors import InputError, Interrupted, WriteError
+from tlsph.fe.solver import FEModel
+from tlsph.io import checkpoint, vtk
+from tlsph.io.results import (RESULT_FILES, SCHEMA_VERSION, SUMMARY_KEYS, Profile, Result, check_manifest,
+                              clear_results, git_commit, load_result, read_summary, versions, write_result)
+from tlsph.problem import measures as ms
+from tlsph.problem.build import Problem, build
+from tlsph.problem.observers import History, Profiles, Progress, Snapshots, SnapshotStream, history_measures
+from tlsph.sph.neighbours import BYTES_PER_PAIR, estimate_pairs
+from tlsph.sph.solver import SPHModel
+from tlsph.time import integrate
+from tlsph.time.integrate import CentralDifference, State
+
+
+def make_model(p: Problem):
+    """The solver model of a problem (SPH or FE), built from its plain parameters."""
+    if p.method == "sph":
+        return SPHModel(p.bar, p.material, p.solver, p.load.velocity)
+    return FEModel(p.bar, p.material, p.solver, p.load.velocity)
+
+
+def model_for(cfg: Config):
+    """The solver model of a config (tests, examples, diagnostics)."""
+    return make_model(build(cfg))
+
+
+@dataclass
+class Simulation:
+    """A run in memory: the problem, the model, the integrator, the state and the observers; ``info`` once run,
+    ``wall_before`` the wall time of earlier sessions of a resumed run [s]."""
+
+    problem: Problem
+    model: Any
+    integ: CentralDifference
+    state: State
+    observers: list
+    info: integrate.RunInfo | None = None
+    wall_before: float = 0.0
+    late_signum: int | None = None  # a signal that came after the loop, while its result was made
+    particles: Path | None = None  # the particle file the run streamed (output.snapshot_stride), once renamed
+
+
+def start(cfg: Config, progress: Callable[[float, int], None] | None = None,
+          resume_from: checkpoint.Checkpoint | None = None) -> Simulation:
+    """Build the model, the integrator, the initial state (or the state of ``resume_from``, with the observers'
+    data it holds) and the bar's observers of a config."""
+    p = build(cfg)
+    model = make_model(p)
+    integ = CentralDifference(model, model.boundary(p.load.ramp_time), p.solver.cfl)
+    obs = observers_for(p, model, progress)
+    if resume_from is None:
+        return Simulation(p, model, integ, integ.init(), obs)
+    checkpoint.restore(resume_from, obs)
+    return Simulation(p, model, integ, resume_from.state, obs, wall_before=float(resume_from.meta.get("wall_s", 0)))
+
+
+def observers_for(p: Problem, model, progress: Callable[[float, int], None] | None = None) -> list:
+    """History (first: it stops a run that blows up), profiles, snapshots (2D/3D with VTK on), progress (last).
+
+    The history's energy floor is the kinetic energy of the whole bar at the end speed, 1/2 M v^2 [mJ]: the
+    scale below which a balance error is not judged against the external work (the first steps)."""
+    d = p.derived
+    floor = 0.5 * float(np.sum(model.mass)) * p.load.velocity ** 2
+    obs: list = [History(model, p.bar.section, d.t_c, p.output.history_stride, history_measures(d.M, d.dp),
+                         p.output.energy_tolerance, floor),
+                 Profiles(model)]
+    if p.output.vtk and hasattr(model, "snapshot"):
+        obs.append(Snapshots(model))
+    if progress is not None:
+        obs.append(Progress(progress, d.t_c))
+    return obs
+
+
+def check_memory(cfg: Config, d: Derived | None = None) -> None:
+    """Refuse, with a clear message, a problem that would not fit in the available memory: the free memory
+    (``MemAvailable``) or, when the process has one (``ulimit -v``), what is left below its address-space limit."""
+    d = d or derive(cfg)
+    g = cfg.geometry
+    if cfg.solver.method == "sph":
+        n = d.n_particles
+        # the list and its build (BYTES_PER_PAIR) plus the allocator's slack: measured 16 B per pair at lambda 3.25
+        need = estimate_pairs(n, g.dimension, d.lam) * (BYTES_PER_PAIR + 8) + n * 600
+    else:
+        need = d.n_particles * 600
+    avail = _available_memory()
+    if avail is not None and need > 0.8 * avail:
+        raise InputError(
+            "geometry.n_x", g.n_x,
+            f"the problem needs about {need / 2**30:.1f} GiB but {avail / 2**30:.1f} GiB are available (the free "
+            "memory, or what the address-space limit `ulimit -v` leaves when that is less); use fewer particles "
+            "(geometry.n_x, geometry.n_t) or a smaller solver.lambda / solver.h",
+        )
+
+
+def _proc_bytes(path: str, field: str) -> int | None:
+    """A ``Field:  N kB`` line of a /proc file, in bytes (None when it cannot be read)."""
+    try:
+        with open(path) as f:
+            for line in f:
+                if line.startswith(field + ":"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def _available_memory() -> int | None:
+    """Bytes a run may still allocate: MemAvailable or, when the process has an address-space limit (``ulimit
+    -v``, the soft RLIMIT_AS) and that leaves less, the limit minus the address space in use (``VmSize``).
+    None when neither is known."""
+    free = _proc_bytes("/proc/meminfo", "MemAvailable")
+    try:
+        soft = resource.getrlimit(resource.RLIMIT_AS)[0]
+    except (OSError, ValueError):
+        return free
+    if soft == resource.RLIM_INFINITY or soft < 0:
+        return free
+    left = max(0, soft - (_proc_bytes("/proc/self/status", "VmSize") or 0))
+    return left if free is None else min(free, left)
+
+
+def prepare_out(out: str | Path) -> Path:
+    """Create the output folder and check that it is writable; refuse an empty path (it would be the current
+    folder)."""
+    if out is None or not str(out).strip():
+        raise InputError("--out", "" if out is None else str(out),
+                         "must name a folder (an empty path would write into the current folder)")
+    p = Path(out)
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        probe = p / f".write-test-{os.getpid()}"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as e:
+        raise InputError("--out", str(p), f"output folder is not writable ({e.strerror or e})") from None
+    return p
+
+
+COMPILING = "compiling kernels, once, about 15 s"
+
+
+class _CompileNotice(numba_event.Listener):
+    """Says :data:`COMPILING` (stderr) when numba starts its first real compilation in this process. numba sends
+    ``numba:compile`` only after its cache missed, so a run whose kernels are all cached says nothing, and the
+    listener costs nothing once the kernels are loaded (it is not on any step's path)."""
+
+    said = False
+
+    def on_start(self, event) -> None:
+        if not _CompileNotice.said:
+            _CompileNotice.said = True
+            _log(COMPILING)
+
+    def on_end(self, event) -> None:
+        pass
+
+
+@contextlib.contextmanager
+def compile_notice():
+    """A block in which numba's first compilation of the process is announced once (see :class:`_CompileNotice`)."""
+    if _CompileNotice.said:  # said already: nothing to listen for
+        yield
+        return
+    with numba_event.install_listener("numba:compile", _CompileNotice()):
+        yield
+
+
+def simulate(cfg: Config, progress: Callable[[float, int], None] | None = None,
+             checkpoint_path: str | Path | None = None,
+             resume_from: checkpoint.Checkpoint | None = None,
+             particles: str | Path | None = None) -> tuple[Result, Simulation]:
+    """Run a config in memory; returns the :class:`Result` (not written) and the :class:`Simulation`.
+
+    With ``checkpoint_path``, checkpoints are written there (:mod:`tlsph.io.checkpoint`): as ``output.checkpoint_*``
+    ask, when the run is interrupted, and at the end of a run that wrote one (or was resumed). ``resume_from``
+    continues a checkpoint. With ``particles`` and ``output.snapshot_stride`` > 0 (a run with particle
+    snapshots), the particles are streamed into that file as the run goes (:class:`tlsph.io.vtk.ParticleStream`,
+    renamed when the run ends, however it ends but by an exception; ``Simulation.particles`` says it was);
+    ``Result.snapshots`` holds the output times only."""
+    t0 = time.perf_counter()
+    with compile_notice():
+        sim = start(cfg, progress, resume_from)
+    setup_s = time.perf_counter() - t0
+    observers = sim.observers
+    ck = None
+    if checkpoint_path is not None:
+        o = sim.problem.output
+        ck = checkpoint.Checkpointer(checkpoint_path, cfg, sim.observers, o.checkpoint_steps, o.checkpoint_seconds,
+                                     sim.wall_before)
+        observers = sim.observers + [ck]
+    stride = cfg.output.snapshot_stride
+    streams = particles is not None and stride > 0 and any(isinstance(o, Snapshots) for o in sim.observers)
+    with (vtk.ParticleStream(Path(particles), cfg) if streams else contextlib.nullcontext()) as stream:
+        if stream is not None:
+            observers = observers + [SnapshotStream(sim.model, stride, stream.append)]
+        t1 = time.perf_counter()
+        with compile_notice():
+            info = sim.info = integrate.run(sim.integ, sim.state, sim.problem.schedule, observers)
+        with integrate.deferred_signals() as late:  # a second Ctrl-C must not lose the checkpoint or the result
+            if ck is not None:
+                if info.status == "interrupted" and info.consistent:
+                    ck.save(sim.state)  # between two steps: the run continues from here
+                elif info.status == "complete" and (ck.written or resume_from is not None):
+                    ck.save(sim.state, final=True)  # the end state: a finished run can be extended (--resume)
+            if stream is not None and info.consistent:  # (a second Ctrl-C may have cut a frame short: dropped)
+                sim.particles = stream.finish()  # what was streamed, as a result of any status is written
+            wall_s = time.perf_counter() - t1
+            res = result_of(cfg, sim, info, setup_s, wall_s + sim.wall_before)
+    sim.late_signum = late.signum
+    return res, sim
+
+
+def result_of(cfg: Config, sim: Simulation, info: integrate.RunInfo, setup_s: float, wall_s: float) -> Result:
+    """The :class:`Result` of a simulation from its observers' data."""
+    t_c = sim.problem.t_c
+    hist = next(o for o in sim.observers if isinstance(o, History))
+    prof = next(o for o in sim.observers if isinstance(o, Profiles))
+    snaps = next((o.items for o in sim.observers if isinstance(o, Snapshots)), [])
+    profiles = [Profile(t, t / t_c, ax) for t, ax in prof.items]
+    history = hist.history()
+    summary = make_summary(cfg, sim.problem.derived, sim.model, info, history, profiles, setup_s, wall_s)
+    return Result(cfg, summary, history, profiles, snapshots=list(snaps))
+
+
+def make_summary(cfg: Config, d: Derived, model, info: integrate.RunInfo, h: dict[str, np.ndarray],
+                 profiles: list[Profile], setup_s: float, wall_s: float) -> dict[str, Any]:
+    sph = cfg.solver.method == "sph"
+    s: dict[str, Any] = {"schema_version": SCHEMA_VERSION, "status": info.status}
+    s.update(versions())
+    s["commit"] = git_commit()
+    s["config_hash"] = cfg.hash
+    s["method"] = cfg.solver.method
+    s["case"] = cfg.case
+    s.update(model.counts)
+    s.update({"dp": d.dp, "h": d.h if sph else None, "lambda": d.lam if sph else None, "c_e": d.c_e, "v": d.v,
+              "report_time": cfg.output.report_time, "nonlocal_length": d.nonlocal_length})
+    rep = next((p for p in profiles if abs(p.time_c - cfg.output.report_time) < 1e-9), None)
+    keys = ("peak_damage", "width_1pct", "width_half", "width_full", "crack_opening", "centre_strain",
+            "centre_stress", "dissipated_damage", "dissipated_numerical")
+    for k in keys:
+        s[k] = None
+    if rep is not None:
+        w = ms.widths(rep["x"], rep["omega"])
+        s.update({k: w[k] for k in ("peak_damage", "width_1pct", "width_half", "width_full")})
+        s["crack_opening"] = ms.crack_opening(rep["eps"], rep["sigma"], d.M, d.dp)
+        s["centre_strain"] = ms.centre_value(rep["x"], rep["eps"])
+        s["centre_stress"] = ms.centre_value(rep["x"], rep["sigma"])
+        k = int(np.argmin(np.abs(h["time_c"] - cfg.output.report_time)))
+        s["dissipated_damage"] = float(h["dissipated_damage"][k])
+        s["dissipated_numerical"] = float(h["dissipated_viscosity"][k] + h["stabilisation_work"][k])
+        s["external_work"] = float(h["external_work"][k])
+        s["dissipated_viscosity"] = float(h["dissipated_viscosity"][k])
+        s["stabilisation_work"] = float(h["stabilisation_work"][k])
+        if "dissipated_damage_Y" in h:
+            s["dissipated_damage_Y"] = float(h["dissipated_damage_Y"][k])
+        s.update({c: w[c] for c in ("count_1pct", "count_half", "count_full")})
+    if len(h.get("external_work", [])):
+        wmax = float(np.max(np.abs(h["external_work"])))
+        s["energy_error"] = float(np.max(np.abs(h["balance_error"])) / wmax) if wmax > 0 else 0.0
+    else:
+        s["energy_error"] = None
+    s["steps"] = info.steps
+    s["wall_s"] = round(wall_s + setup_s, 4)
+    s["setup_s"] = round(setup_s, 4)
+    s["error"] = info.error
+    s["units"] = "mm, tonne, s, N, MPa, mJ; energies in mJ per mm^2 of cross-section"
+    return s
+
+
+SERIAL_BELOW_PAIRS = 100_000  # per-step pair (or element) count below which one numba thread is faster
+
+
+def work_size(cfg: Config, d: Derived | None = None) -> int:
+    """Pair interactions (SPH) or elements (FE) per step, estimated from the config."""
+    if cfg.solver.method == "fe":
+        return cfg.geometry.n_x
+    d = d or derive(cfg)
+    return estimate_pairs(d.n_particles, cfg.geometry.dimension, d.lam)
+
+
+@contextlib.contextmanager
+def threads(n: int | None, cfg: Config | None = None, d: Derived | None = None):
+    """Run with ``n`` numba threads, restored afterwards; ``n = None`` keeps an explicit request, else picks one
+    thread for small problems.
+
+    An explicit count wins: ``--threads`` (:func:`tlsph._numba.request_threads`) or an enclosing ``threads(n)``
+    (it is the request while it lasts), so an inner ``threads(None)`` keeps it. Only when nobody asked does a
+    small run get one thread: it does ~10 microseconds of work per compiled kernel call; a parallel launch costs
+    more than that and, on a loaded machine, can stall for ~0.5 ms (an 800-element FE run: 2-6 s on two threads,
+    0.25 s on one).
+    """
+    old = numba.get_num_threads()
+    asked = _numba.requested_threads()
+    if n is not None:
+        _numba.request_threads(n)  # the request while this context lasts (applies it)
+    elif asked is not None:
+        numba.set_num_threads(asked)
+    elif cfg is not None and work_size(cfg, d) < SERIAL_BELOW_PAIRS:
+        numba.set_num_threads(1)
+    try:
+        yield
+    finally:
+        if n is not None:
+            _numba.request_threads(asked)
+        numba.set_num_threads(old)
+
+
+def _stored_output(out: Path) -> dict | None:
+    """The ``[output]`` section of the config stored in ``out/result.h5`` (None if unreadable)."""
+    try:
+        with h5py.File(Path(out) / "result.h5", "r") as f:
+            return json.loads(f["config"].attrs["json"]).get("output")
+    except (OSError, KeyError, ValueError):
+        return None
+
+
+def reuse_problem(out: str | Path, cfg: Config) -> str | None:
+    """None when ``out`` holds a complete result of ``cfg`` that can be reused, else what is wrong, in a few words.
+
+    Checked, cheapest first: summary.json says ``complete`` and has every key of :data:`SUMMARY_KEYS`; this tlsph
+    version; the same config hash (the physics); manifest.json lists result.h5 and every result file there, with
+    its size and SHA-256, and the summary's (:func:`tlsph.io.results.check_manifest`; a folder without one, from an
+    older tlsph, is not reused); the same output settings (the hash leaves them out, but they decide what the
+    folder holds)."""
+    out = Path(out)
+    s = read_summary(out)
+    if s is None:
+        return "summary.json is unreadable" if (out / "summary.json").exists() else "no summary.json"
+    if s.get("status") != "complete":
+        return f"summary.json says status {s.get('status')!r}, not 'complete'"
+    missing = [k for k in SUMMARY_KEYS if k not in s]
+    if missing:
+        return f"summary.json lacks {', '.join(missing)}"
+    if s.get("tlsph_version") != __version__:
+        return f"written by tlsph {s.get('tlsph_version')}, not {__version__}"
+    if s.get("config_hash") != cfg.hash:
+        return f"holds config {s.get('config_hash')}, not {cfg.hash}"
+    err, tol = s.get("energy_error"), cfg.solver.energy_tolerance  # the tolerance is not hashed: judge it here
+    if isinstance(err, (int, float)) and err > tol:
+        return f"its energy error {err:.3g} exceeds solver.energy_tolerance = {tol:g}"
+    problem = check_manifest(out)
+    if problem is not None:
+        return problem
+    if _recorded(_stored_output(out)) != _recorded(cfg.as_dict()["output"]):
+        return "its [output] settings differ from the config's"
+    return None
+
+
+def _recorded(output: dict | None) -> dict | None:
+    """The ``[output]`` keys that decide what a folder holds (the checkpoint intervals do not)."""
+    return None if output is None else {k: v for k, v in output.items() if not k.startswith("checkpoint_")}
+
+
+def is_complete(out: str | Path, cfg: Config) -> bool:
+    """True when ``out`` holds a complete, intact result of ``cfg`` from this tlsph version
+    (:func:`reuse_problem` finds nothing wrong)."""
+    return reuse_problem(out, cfg) is None
+
+
+def run_cached(spec, overrides=None, out: str | Path | None = None, progress=None) -> Result:
+    """Like :func:`run`, but read the folder back instead when it already holds this run (:func:`reuse_problem`);
+    the Result says which (``reused``).
+
+    This is what makes an interrupted ``tlsph reproduce`` resume: a folder that holds result files but cannot be
+    reused is run again, with one line on stderr naming the folder and what did not match, continuing its
+    checkpoint when it has one of the same physics and code (``resume="auto"``). The check covers the
+    config, the tlsph version and the files' checksums, not uncommitted code changes: delete the folder after
+    changing a solver.
+    """
+    cfg = load_config(spec, overrides)
+    out = Path(out or default_out(cfg))
+    problem = reuse_problem(out, cfg)
+    if problem is None:
+        try:
+            res = load_result(out)
+            res.reused = True
+            return res
+        except (OSError, KeyError, ValueError) as e:
+            problem = f"result.h5 cannot be read ({' '.join(str(e).split())})"
+    if any((out / name).exists() for name in RESULT_FILES):
+        print(f"{out}: {problem}; running again", file=sys.stderr, flush=True)
+    return run(cfg, out=out, progress=progress, resume="auto")
+
+
+def default_out(cfg: Config) -> Path:
+    return Path("runs") / (cfg.case or f"run-{cfg.hash}")
+
+
+def _log(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+@contextlib.contextmanager
+def folder_lock(out: Path):
+    """Hold the advisory lock of a run folder (``.lock``, flock) while a run writes it; a second run into the
+    same folder is refused with the pid of the one that holds it. The kernel drops the lock when the process
+    ends, however it ends."""
+    path = Path(out) / ".lock"
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as e:
+        raise InputError("--out", str(out), f"cannot create its lock file ({e.strerror or e})") from None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "unknown"
+            raise InputError("--out", str(out), f"is in use by another tlsph run (pid {holder}); wait for it to "
+                             "finish or choose another folder") from None
+        except OSError as e:  # a file system without flock (some NFS, CIFS or Lustre mounts)
+            raise InputError("--out", str(out), f"cannot be locked ({e.strerror or e}): a file system without "
+                             "flock; choose a folder on a local disk") from None
+        try:
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        except OSError as e:
+            raise WriteError(f"cannot write {path}: {e.strerror or e}") from None
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
+def _to_continue(out: Path, cfg: Config, resume: bool | str) -> checkpoint.Checkpoint | None:
+    """The checkpoint of ``out`` that a run of ``cfg`` continues, or None to start at t = 0.
+
+    ``resume=True`` (``tlsph run --resume``) refuses, naming why, a folder without a usable checkpoint;
+    ``"auto"`` (reuse in studies) continues a usable one and otherwise starts from t = 0, saying why."""
+    if not resume:
+        return None
+    path = Path(out) / checkpoint.NAME
+    strict = resume is True
+    if not path.is_file():
+        if strict:
+            raise InputError("--resume", str(out), f"holds no {checkpoint.NAME} to continue (one is written when a "
+                             "run is interrupted, every output.checkpoint_seconds or output.checkpoint_steps, and "
+                             "at the end of a run that wrote one); run without --resume to start at t = 0")
+        return None
+    try:
+        ck = checkpoint.load(path)
+    except (OSError, KeyError, ValueError, TypeError) as e:
+        why = f"{path} is unreadable ({e})"
+        if strict:
+            raise InputError("--resume", str(out), why) from None
+        _log(f"{out}: {why}; running from t = 0")
+        return None
+    why = checkpoint.mismatch(ck, cfg)
+    if why is None and cfg.output.snapshot_stride > 0:
+        # the frames streamed before the checkpoint are in no checkpoint: a continued run would lack them
+        why = (f"output.snapshot_stride = {cfg.output.snapshot_stride} streams particle frames into "
+               "particles.vtkhdf as the run goes, and a checkpoint does not hold those already written; run "
+               "without --resume (from t = 0), or continue with --set output.snapshot_stride=0 (the particles at "
+               "the output times only)")
+    t_c = derive(cfg).t_c
+    if why is None and ck.state.t > cfg.output.end_time * t_c * (1 + 1e-9):
+        why = f"it is at t = {ck.state.t / t_c:.4g} L/c_e, after output.end_time = {cfg.output.end_time:g}"
+    missing = checkpoint.missing_outputs(ck, cfg) if why is None else []
+    if missing:
+        why = (f"output times {', '.join(f'{t:g}' for t in missing)} L/c_e (output.times, output.report_time) lie "
+               f"before it (t = {ck.state.t / t_c:.4g} L/c_e) and were not recorded")
+    if why is None and not strict:
+        stored = json.loads(ck.meta.get("output", "null") or "null")
+        if ck.meta.get("final"):
+            why = "it is the end of a finished run (only `tlsph run --resume` extends one)"
+        elif _recorded(stored) != _recorded(cfg.as_dict()["output"]):
+            why = "it was written with other [output] settings"
+    if why is not None:
+        if strict:
+            raise InputError("--resume", str(out), f"cannot continue {path}: {why}")
+        _log(f"{out}: not continuing {checkpoint.NAME}: {why}; running from t = 0")
+        return None
+    return ck
+
+
+def run(
+    spec: str | Path | dict | Config,
+    overrides: list[str] | dict | None = None,
+    out: str | Path | None = None,
+    progress: Callable[[float, int], None] | None = None,
+    write: bool = True,
+    n_threads: int | None = None,
+    resume: bool | str = False,
+) -> Result:
+    """Load, validate, run and (by default) write a run; returns its :class:`Result`.
+
+    The folder is ``out`` or ``runs/<case>``; it holds one run: the run locks it (:func:`folder_lock`) and first
+    removes every result file of an earlier run (summary.json first), writes its own when it ends, summary.json
+    last, with ``status`` complete, interrupted or failed, and keeps its checkpoint (:mod:`tlsph.io.checkpoint`).
+    ``resume``: True continues the folder's checkpoint (refusing one of other physics or code, and any run with
+    ``output.snapshot_stride`` > 0, whose streamed frames no checkpoint holds), ``"auto"`` continues it when it
+    can. ``n_threads``: numba threads (None: see :func:`threads`).
+
+    A run stopped by Ctrl-C or SIGTERM writes its interrupted result and checkpoint, then raises
+    :class:`~tlsph.errors.Interrupted` (its ``result`` attribute holds the Result), so a study stops too.
+    """
+    cfg = load_config(spec, overrides)
+    d = derive(cfg)
+    check_memory(cfg, d)
+    if not write:
+        with threads(n_threads, cfg, d):
+            res, sim = simulate(cfg, progress)
+        signum = sim.info.signum or sim.late_signum
+        if signum is not None:
+            e = Interrupted(signum, f"{res.summary['status']} at step {res.summary['steps']}")
+            e.result = res
+            raise e
+        return res
+    out_dir = prepare_out(out or default_out(cfg))
+    with folder_lock(out_dir):
+        ck = _to_continue(out_dir, cfg, resume)
+        clear_results(out_dir)
+        for tmp in out_dir.glob(f".{checkpoint.NAME}.tmp-*"):  # a checkpoint being written when SIGKILL came
+            with contextlib.suppress(FileNotFoundError):
+                tmp.unlink()
+        if ck is None:
+            with contextlib.suppress(FileNotFoundError):
+                (out_dir / checkpoint.NAME).unlink()
+        else:
+            _log(f"{out_dir}: continuing from step {ck.state.step}, t = {ck.state.t / d.t_c:.4f} L/c_e")
+        with threads(n_threads, cfg, d):
+            res, sim = simulate(cfg, progress, out_dir / checkpoint.NAME, ck, out_dir / "particles.vtkhdf")
+        with integrate.deferred_signals() as late:  # a second Ctrl-C must not lose the result being written
+            if res.snapshots and cfg.output.vtk and sim.particles is None:  # (a streamed file is written)
+                vtk.write_vtkhdf(out_dir / "particles.vtkhdf", res.snapshots, cfg)
+            write_result(out_dir, res)  # summary.json last: it marks the folder complete
+    signum = sim.info.signum or sim.late_signum or late.signum
+    if signum is not None:
+        e = Interrupted(signum, f"{out_dir}: {res.summary['status']} at step {res.summary['steps']}"
+                        + (f", t = {sim.state.t / d.t_c:.4f} L/c_e" if res.summary["status"] != "complete" else ""))
+        e.result = res
+        raise e
+    return res

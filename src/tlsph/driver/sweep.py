@@ -1,0 +1,600 @@
+"""Sweep files: a base config, fixed overrides and varied keys, run through the study driver into one folder with a
+catalogue of every run (``docs/studies.md``).
+
+A sweep file is TOML::
+
+    name = "h-dp"                      # optional: names the folder runs/sweeps/<name> (default: the file's stem)
+    base = "sph-1d-201"                # a case name, or a TOML file path relative to the sweep file
+    mode = "grid"                      # optional: "grid" (every combination, the default) or "zip" (i-th with i-th)
+
+    [set]                              # optional: overrides of every run (dotted keys, or nested tables)
+    "output.end_time" = 1.5
+
+    [vary]                             # dotted keys -> a list, or a range table
+    "solver.h" = {start = 2.0, stop = 4.0, num = 5}     # linspace, both ends included
+    "geometry.n_x" = [101, 201, 401]                    # or {start, stop, step}: start, start + step, ... <= stop
+
+    [figures]                          # optional: a PNG of each key against each varied parameter
+    keys = ["width_half", "dissipated_damage"]
+
+The sweep folder holds ``runs/<slug>`` (one folder per point; the slug, from the varied values, e.g.
+``h2.5-n_x101``, is also the run's ``case``), ``sweep.json`` (the sweep as resolved), ``study-manifest.json`` (the
+study's manifest), ``catalogue.parquet`` (one row per point: the varied parameters, one column per dotted key,
+``run``, ``status``, ``error``, every scalar of the run's summary.json, ``reused``, ``folder``) and
+``figures/<key>-vs-<param>.png``. Running the same sweep again runs only what is missing or failed.
+
+Every mistake in a sweep file raises :class:`~tlsph.errors.InputError` naming the key (``base``, ``mode``,
+``[vary] solver.h``, ``[figures] keys``, ...) and what is allowed, before anything runs. pandas, pyarrow and
+matplotlib are imported only where the catalogue and the figures are written or read.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from tlsph import __version__
+from tlsph.config import load_config, read_toml
+from tlsph.config.schema import CASE_MAX_LEN, CASE_PATTERN, SECTIONS
+from tlsph.driver.runner import prepare_out
+from tlsph.driver.study import Event, Manifest, RunSpec, check_options, run_specs
+from tlsph.errors import InputError, InputErrors
+from tlsph.io.results import read_summary, write_text_atomic
+from tlsph.plan import cases
+
+SWEEP_KEYS = ("name", "base", "mode", "set", "vary", "figures")
+MODES = ("grid", "zip")
+RANGE_KEYS = ("start", "stop", "num", "step")
+MAX_POINTS = 100_000
+CATALOGUE = "catalogue.parquet"
+FIGURE_KEYS = (  # the summary numbers a figure can show (summary.json, docs/results.md)
+    "peak_damage", "width_1pct", "width_half", "width_full", "count_1pct", "count_half", "count_full",
+    "crack_opening", "centre_strain", "centre_stress", "dissipated_damage", "dissipated_damage_Y",
+    "dissipated_numerical", "dissipated_viscosity", "stabilisation_work", "external_work", "energy_error",
+    "n_free", "n_driven", "n_ghost", "n_pairs", "dp", "h", "lambda", "c_e", "v", "nonlocal_length", "steps",
+    "wall_s", "setup_s",
+)
+DEFAULT_TABLE_KEYS = ("width_half", "dissipated_damage", "energy_error")
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A parsed sweep file: ``base`` (a case name or an absolute TOML path), ``set`` and ``vary`` (dotted keys;
+    ``vary`` maps each to its values, in order), ``mode``, the ``figures`` keys and the file it came from."""
+
+    name: str
+    base: str
+    set: dict = field(default_factory=dict)
+    vary: dict = field(default_factory=dict)
+    mode: str = "grid"
+    figures: tuple = ()
+    path: str | None = None
+
+    @property
+    def params(self) -> list[str]:
+        return list(self.vary)
+
+    def points(self) -> list[dict]:
+        """The varied values of each run, in order (the last key varies fastest in a grid)."""
+        keys = self.params
+        if self.mode == "zip":
+            rows = zip(*(self.vary[k] for k in keys))
+        else:
+            rows = itertools.product(*(self.vary[k] for k in keys))
+        return [dict(zip(keys, row)) for row in rows]
+
+    def slugs(self) -> list[str]:
+        return slugs(self.points(), self.params)
+
+    def specs(self, out: str | Path) -> list[RunSpec]:
+        """One :class:`RunSpec` per point, into ``out/runs/<slug>``, its ``case`` the slug."""
+        root = Path(out) / "runs"
+        return [RunSpec(self.base, {**self.set, **p, "case": s}, str(root / s), label=s, params=p)
+                for p, s in zip(self.points(), self.slugs())]
+
+    def as_dict(self) -> dict:
+        return {"name": self.name, "base": self.base, "mode": self.mode, "set": self.set,
+                "vary": {k: list(v) for k, v in self.vary.items()}, "figures": list(self.figures),
+                "path": self.path, "tlsph_version": __version__}
+
+
+# -- slugs -------------------------------------------------------------------------------------------------------------
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if v.is_integer() and abs(v) < 1e15:
+            return str(int(v))
+        return repr(v)
+    if isinstance(v, (list, tuple)):
+        return "_".join(_fmt(x) for x in v)
+    return str(v)
+
+
+def _clean(s: str) -> str:
+    out = "".join(c if (c.isascii() and (c.isalnum() or c in "._-")) else "_" for c in s)
+    if not out or not out[0].isalnum():
+        out = "r" + out
+    return out
+
+
+def slugs(points: list[dict], keys: list[str]) -> list[str]:
+    """Readable, unique run names from the varied values (``h2.5-n_x101``): the last part of each dotted key
+    (the whole key with '_' for '.' where two keys end alike) and the value; only letters, digits, '.', '_' and
+    '-', a letter or digit first, at most the length a case name may have."""
+    last = [k.rsplit(".", 1)[-1] for k in keys]
+    short = [k.replace(".", "_") if last.count(s) > 1 else s for k, s in zip(keys, last)]
+    seen: dict[str, int] = {}
+    out = []
+    for p in points:
+        s = _clean("-".join(f"{n}{_fmt(p[k])}" for n, k in zip(short, keys)))
+        if len(s) > CASE_MAX_LEN - 12:
+            s = s[:CASE_MAX_LEN - 21] + "-" + hashlib.sha1(s.encode()).hexdigest()[:8]
+        n = seen.get(s, 0) + 1
+        seen[s] = n
+        out.append(s if n == 1 else f"{s}-{n}")
+    assert all(CASE_PATTERN.fullmatch(s) and len(s) <= CASE_MAX_LEN for s in out), out
+    return out
+
+
+# -- parsing -----------------------------------------------------------------------------------------------------------
+
+
+def _is_range(v: Any) -> bool:
+    return isinstance(v, dict) and bool(set(v) & set(RANGE_KEYS))
+
+
+def _flatten(table: dict, prefix: str, where: str, leaf: Callable[[Any], bool]) -> dict:
+    out = {}
+    for k, v in table.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict) and not leaf(v):
+            if not v:
+                raise InputError(f"{where} {key}", v, "is an empty table; give a value")
+            out.update(_flatten(v, f"{key}.", where, leaf))
+        else:
+            out[key] = v
+    return out
+
+
+def _number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+RANGE_RULE = ("a range table is {start, stop, num} (num >= 2 values from start to stop, both included) or "
+              "{start, stop, step} (start, start + step, ... up to stop; step of the sign of stop - start)")
+
+
+def _range(key: str, r: dict) -> list:
+    where = f"[vary] {key}"
+    unknown = sorted(set(r) - set(RANGE_KEYS))
+    if unknown:
+        raise InputError(f"{where}.{unknown[0]}", r[unknown[0]], f"unknown key; {RANGE_RULE}")
+    for k in ("start", "stop"):
+        if k not in r:
+            raise InputError(f"{where}.{k}", None, f"is missing; {RANGE_RULE}")
+        if not _number(r[k]):
+            raise InputError(f"{where}.{k}", r[k], f"must be a finite number; {RANGE_RULE}")
+    if ("num" in r) == ("step" in r):
+        raise InputError(f"{where}", r, f"needs exactly one of num and step; {RANGE_RULE}")
+    start, stop = r["start"], r["stop"]
+    ints = all(isinstance(r[k], int) for k in r)
+    if "num" in r:
+        num = r["num"]
+        if isinstance(num, bool) or not isinstance(num, int) or not 2 <= num <= MAX_POINTS:
+            raise InputError(f"{where}.num", num, f"must be an integer from 2 to {MAX_POINTS}; {RANGE_RULE}")
+        vals = [start + (stop - start) * i / (num - 1) for i in range(num)]
+        vals[-1] = stop
+    else:
+        step = r["step"]
+        if not _number(step) or step == 0 or (stop - start) * step < 0:
+            raise InputError(f"{where}.step", step, f"must be a nonzero number of the sign of stop - start "
+                             f"({stop} - {start}); {RANGE_RULE}")
+        n = math.floor((stop - start) / step * (1 + 1e-12) + 1e-9) + 1
+        if n > MAX_POINTS:
+            raise InputError(f"{where}.step", step, f"gives {n} values, more than {MAX_POINTS}")
+        vals = [start + i * step for i in range(n)]
+    vals = [float(f"{v:.12g}") if isinstance(v, float) else v for v in vals]
+    if ints and all(float(v).is_integer() for v in vals):
+        vals = [int(v) for v in vals]
+    return vals
+
+
+def _check_key(where: str, key: str, value: Any) -> None:
+    if key == "case":
+        raise InputError(f"{where} {key}", value, "is set by the sweep: each run is named after its varied values "
+                         "(the slug of its folder runs/<slug>)")
+    if key == "description":
+        return
+    parts = key.split(".")
+    if len(parts) != 2 or parts[0] not in SECTIONS:
+        raise InputError(f"{where} {key}", value, f"must be a dotted key section.key with a section of "
+                         f"{', '.join(SECTIONS)} (e.g. solver.h), or description")
+
+
+def _values(key: str, v: Any, mode: str) -> list:
+    where = f"[vary] {key}"
+    if _is_range(v):
+        return _range(key, v)
+    if not isinstance(v, list):
+        raise InputError(where, v, f"must be a list of values or a range table; {RANGE_RULE}")
+    if not v:
+        raise InputError(where, v, "is an empty list: give at least one value")
+    for x in v:
+        if isinstance(x, dict):
+            raise InputError(where, x, "a list of values holds numbers, strings, booleans or lists, not tables")
+    if mode == "grid":  # in a zip a value may come back with other values of the other keys
+        reprs = [json.dumps(x, sort_keys=True) for x in v]
+        dup = next((x for x, r in zip(v, reprs) if reprs.count(r) > 1), None)
+        if dup is not None:
+            raise InputError(where, dup, "is listed more than once: each value once")
+    return list(v)
+
+
+def _base(value: Any, here: Path) -> str:
+    rule = "must be a case name (see `tlsph cases`) or a TOML file path relative to the sweep file"
+    if value is None:
+        raise InputError("base", None, f"is missing: {rule}")
+    if not isinstance(value, str) or not value.strip():
+        raise InputError("base", value, rule)
+    p = (here / value) if not Path(value).is_absolute() else Path(value)
+    if value.endswith(".toml") or "/" in value or os.sep in value or p.is_file():
+        if not p.is_file():
+            raise InputError("base", value, f"no such file ({p.absolute()}); {rule}")
+        return str(p.resolve())
+    try:
+        cases.case_data(value)
+    except InputError as e:
+        raise InputError("base", value, f"{e.allowed}; or a TOML file path relative to the sweep file") from None
+    return value
+
+
+def parse_sweep(data: Any, here: str | Path = ".", default_name: str = "sweep", path: str | None = None) -> Sweep:
+    """A :class:`Sweep` from the plain data of a sweep file; ``here``: the folder relative paths start from."""
+    if not isinstance(data, dict):
+        raise InputError("sweep file", data, "must be a TOML table")
+    for k in data:
+        if k not in SWEEP_KEYS:
+            raise InputError(k, data[k], f"unknown key; a sweep file accepts: {', '.join(SWEEP_KEYS)}")
+    name = data.get("name", default_name)
+    if not isinstance(name, str) or not (len(name) <= CASE_MAX_LEN and CASE_PATTERN.fullmatch(name)):
+        raise InputError("name", name, "must be a name of letters, digits, '.', '_' or '-', a letter or digit first "
+                         "(it names the sweep folder runs/sweeps/<name>)")
+    base = _base(data.get("base"), Path(here))
+    mode = data.get("mode", "grid")
+    if mode not in MODES:
+        raise InputError("mode", mode, f"must be one of {', '.join(MODES)} (grid: every combination; zip: the i-th "
+                         "value of each key together)")
+    fixed = data.get("set", {})
+    if not isinstance(fixed, dict):
+        raise InputError("set", fixed, "must be a table of dotted keys -> values, e.g. \"output.end_time\" = 1.5")
+    fixed = _flatten(fixed, "", "[set]", lambda v: False)
+    for k, v in fixed.items():
+        _check_key("[set]", k, v)
+    vary = data.get("vary")
+    if not isinstance(vary, dict) or not vary:
+        raise InputError("vary", vary, "must be a table of at least one dotted key -> a list of values or a range "
+                         "table, e.g. \"solver.h\" = [2.0, 3.0]")
+    vary = _flatten(vary, "", "[vary]", _is_range)
+    values = {}
+    for k, v in vary.items():
+        _check_key("[vary]", k, v)
+        if k in fixed:
+            raise InputError(f"[vary] {k}", v, "is also given in [set]: give it in one of them")
+        values[k] = _values(k, v, mode)
+    if mode == "zip":
+        lengths = {k: len(v) for k, v in values.items()}
+        if len(set(lengths.values())) > 1:
+            have = ", ".join(f"{k}: {n}" for k, n in lengths.items())
+            raise InputError("mode", mode, f"zip needs [vary] lists of one length; have {have} values (or use "
+                             "mode = \"grid\" for every combination)")
+        rows = [json.dumps(r, sort_keys=True) for r in zip(*values.values())]
+        dup = next((i for i, r in enumerate(rows) if rows.count(r) > 1), None)
+        if dup is not None:
+            point = {k: v[dup] for k, v in values.items()}
+            raise InputError("vary", point, "this point comes more than once in the zip: each point once")
+    n_points = math.prod(len(v) for v in values.values()) if mode == "grid" else len(next(iter(values.values())))
+    if n_points > MAX_POINTS:
+        raise InputError("vary", f"{n_points} runs", f"a sweep has at most {MAX_POINTS} runs")
+    figs = data.get("figures", {})
+    if not isinstance(figs, dict):
+        raise InputError("figures", figs, "must be a table: [figures] keys = [\"width_half\", ...]")
+    for k in figs:
+        if k != "keys":
+            raise InputError(f"[figures] {k}", figs[k], "unknown key; [figures] accepts: keys")
+    keys = figs.get("keys", [])
+    allowed = f"must be a list of summary numbers: {', '.join(FIGURE_KEYS)}"
+    if not isinstance(keys, list):
+        raise InputError("[figures] keys", keys, allowed)
+    for k in keys:
+        if k not in FIGURE_KEYS:
+            raise InputError("[figures] keys", k, allowed)
+    return Sweep(name, base, fixed, {k: tuple(v) for k, v in values.items()}, mode, tuple(keys), path)
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """Read and check a sweep file (:func:`parse_sweep`); relative paths in it start from its folder."""
+    p = Path(path)
+    return parse_sweep(read_toml(p, "sweep file"), p.parent, p.stem, str(p.resolve()))
+
+
+def _where(key: str, sweep: Sweep) -> str:
+    if key in sweep.vary:
+        return f"[vary] {key}"
+    if key in sweep.set:
+        return f"[set] {key}"
+    return key
+
+
+def check(sweep: Sweep, out: str | Path = ".") -> list[RunSpec]:
+    """The sweep's run specs, after validating the config of every point: raise :class:`InputErrors` (each
+    message once, keyed ``[vary] ...`` or ``[set] ...``, naming the runs) when any is refused."""
+    specs = sweep.specs(out)
+    errors: dict[tuple, tuple[InputError, list[str]]] = {}
+    for s in specs:
+        try:
+            load_config(s.spec, s.overrides)
+        except (InputError, InputErrors) as e:
+            for one in (e.errors if isinstance(e, InputErrors) else [e]):
+                k = _where(one.key, sweep)
+                errors.setdefault((k, one.allowed), (InputError(k, one.value, one.allowed), []))[1].append(s.name)
+    if errors:
+        out_errors = []
+        for e, labels in errors.values():
+            more = f" and {len(labels) - 3} more" if len(labels) > 3 else ""
+            out_errors.append(InputError(e.key, e.value, f"{e.allowed} (run{'s' if len(labels) > 1 else ''} "
+                                         f"{', '.join(labels[:3])}{more})"))
+        raise InputErrors(out_errors)
+    return specs
+
+
+# -- running -----------------------------------------------------------------------------------------------------------
+
+
+def default_out(sweep: Sweep) -> Path:
+    return Path("runs") / "sweeps" / sweep.name
+
+
+@dataclass
+class SweepResult:
+    """What :func:`run_sweep` did: the sweep folder, the manifest, the catalogue and the figures written."""
+
+    sweep: Sweep
+    out: Path
+    manifest: Manifest
+    catalogue: Path | None
+    figures: list = field(default_factory=list)
+
+    @property
+    def complete(self) -> bool:
+        return self.manifest.complete
+
+
+def run_sweep(sweep: Sweep | str | Path, out: str | Path | None = None, scheduler: str | None = None,
+              workers: int | None = None, threads_per_worker: int | None = None,
+              progress: bool | Callable[[Event], None] = True, serial: bool = False,
+              dashboard: bool = True) -> SweepResult:
+    """Run a sweep (a :class:`Sweep` or a sweep file) into ``out`` (default ``runs/sweeps/<name>``) with
+    :func:`tlsph.driver.study.run_specs`, then write its catalogue and figures. Every point is validated before anything
+    runs (:func:`check`); complete runs are reused."""
+    sw = sweep if isinstance(sweep, Sweep) else load_sweep(sweep)
+    check_options(scheduler, workers, threads_per_worker)
+    if out is not None and not str(out).strip():
+        prepare_out(out)  # refuses the empty path (it would be the current folder)
+    root = Path(default_out(sw) if out is None else out).absolute()
+    specs = check(sw, root)  # before the folder is created: a refused sweep leaves nothing behind
+    prepare_out(root)
+    write_text_atomic(root / "sweep.json", json.dumps(sw.as_dict(), indent=1) + "\n")
+    manifest = run_specs(specs, scheduler=scheduler, workers=workers, threads_per_worker=threads_per_worker,
+                         progress=progress, serial=serial, manifest=root / "study-manifest.json",
+                         name=f"sweep {sw.name}", dashboard=dashboard)
+    cat = write_catalogue(root, sw, manifest)
+    figs = figures(root, sw) if sw.figures else []
+    return SweepResult(sw, root, manifest, cat, figs)
+
+
+# -- the catalogue -----------------------------------------------------------------------------------------------------
+
+
+def _scalar(v: Any) -> bool:
+    return v is None or isinstance(v, (bool, int, float, str))
+
+
+def catalogue_rows(root: Path, sweep: Sweep, manifest: Manifest) -> list[dict]:
+    """One row per run: the varied values, run, status, error, the summary's scalars, reused, folder."""
+    rows = []
+    for e in manifest:
+        row: dict[str, Any] = {k: e.params.get(k) for k in sweep.params}
+        row.update(run=e.label, status=e.status, error=e.error)
+        s = read_summary(Path(e.folder)) if e.status not in ("invalid",) else None
+        if s is not None and s.get("config_hash") != e.config_hash:
+            s = None  # an earlier run's summary (another config) left in a folder this run could not write
+        for k, v in (s or {}).items():
+            if k not in ("status", "error") and k not in row and _scalar(v):
+                row[k] = v
+        try:
+            folder = str(Path(e.folder).relative_to(root))
+        except ValueError:
+            folder = e.folder
+        row.update(reused=e.reused, folder=folder)
+        rows.append(row)
+    return rows
+
+
+def _column(values: list):
+    import pyarrow as pa
+
+    try:
+        return pa.array(values)
+    except (pa.ArrowInvalid, pa.ArrowTypeError, TypeError, ValueError, OverflowError):
+        return pa.array([None if v is None else json.dumps(v) if isinstance(v, (list, dict)) else str(v)
+                         for v in values], type=pa.string())
+
+
+def write_catalogue(root: str | Path, sweep: Sweep, manifest: Manifest) -> Path:
+    """Write ``root/catalogue.parquet`` (atomically) from the manifest and the run folders' summaries."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    root = Path(root)
+    rows = catalogue_rows(root, sweep, manifest)
+    names: list[str] = []
+    for r in rows:
+        names += [k for k in r if k not in names]
+    if not rows:
+        names = list(sweep.params) + ["run", "status", "error", "reused", "folder"]
+    # the row's own keys first, the summary's in the order they appear, reused and folder last
+    names = [n for n in names if n not in ("reused", "folder")] + ["reused", "folder"]
+    cols = {n: _column([r.get(n) for r in rows]) for n in names}
+    meta = {"sweep": sweep.name, "params": sweep.params, "figures": list(sweep.figures), "mode": sweep.mode,
+            "base": sweep.base, "tlsph_version": __version__}
+    table = pa.table(cols).replace_schema_metadata({"tlsph": json.dumps(meta)})
+    path = root / CATALOGUE
+    tmp = root / f".{CATALOGUE}.tmp-{os.getpid()}"
+    try:
+        pq.write_table(table, tmp)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def _catalogue_path(path: str | Path) -> Path:
+    p = Path(path)
+    f = p / CATALOGUE if p.is_dir() else p
+    if not f.is_file():
+        raise InputError("catalogue", str(p), f"holds no {CATALOGUE} (`tlsph sweep` writes one in its sweep "
+                         "folder, e.g. runs/sweeps/<name>)")
+    return f
+
+
+def load_catalogue(path: str | Path):
+    """The catalogue of a sweep folder (or a catalogue.parquet file) as a pandas DataFrame, one row per run."""
+    import pandas as pd
+
+    f = _catalogue_path(path)
+    try:
+        return pd.read_parquet(f, engine="pyarrow")
+    except Exception as e:  # noqa: BLE001 - pyarrow raises several kinds for a damaged file
+        raise InputError("catalogue", str(f), f"cannot be read ({type(e).__name__}: {e})") from None
+
+
+def catalogue_meta(path: str | Path) -> dict:
+    """The metadata written with a catalogue: sweep name, params (the varied keys), figures, mode, base."""
+    import pyarrow.parquet as pq
+
+    f = _catalogue_path(path)
+    try:
+        md = pq.read_schema(f).metadata or {}
+        return json.loads(md.get(b"tlsph", b"{}"))
+    except Exception:  # noqa: BLE001 - a catalogue without our metadata: nothing known
+        return {}
+
+
+def query(df, expr: str):
+    """``df.query(expr)`` where dotted column names also work as written (``solver.h > 2``), as well as quoted
+    in backticks (`` `solver.h` > 2 ``); a bad expression raises InputError naming ``--where``."""
+    from types import SimpleNamespace
+
+    groups: dict[str, dict] = {}
+    for c in df.columns:
+        if isinstance(c, str) and "." in c:
+            a, b = c.split(".", 1)
+            if a.isidentifier() and b.isidentifier() and a not in df.columns:
+                groups.setdefault(a, {})[b] = df[c]
+    resolvers = [{a: SimpleNamespace(**d) for a, d in groups.items()}]
+    try:
+        out = df.query(expr, resolvers=resolvers)
+    except Exception as e:  # noqa: BLE001 - pandas raises SyntaxError, NameError, AttributeError, TypeError, ...
+        cols = ", ".join(str(c) for c in df.columns[:12]) + (", ..." if len(df.columns) > 12 else "")
+        raise InputError("--where", expr, f"is not a pandas query over the catalogue's columns ({type(e).__name__}: "
+                         f"{' '.join(str(e).split())}); e.g. \"status == 'complete' and solver.h > 2\"; columns: "
+                         f"{cols}") from None
+    if not hasattr(out, "columns") or len(out.columns) != len(df.columns):
+        raise InputError("--where", expr, "must be a condition that selects rows, e.g. \"status == 'complete'\"")
+    return out
+
+
+# -- figures -----------------------------------------------------------------------------------------------------------
+
+
+def _py(v: Any) -> Any:
+    """A plain Python value of a catalogue cell (numpy scalars and arrays as Python numbers and lists)."""
+    if hasattr(v, "tolist"):
+        return v.tolist()
+    return v
+
+
+def _float(v: Any) -> float | None:
+    v = _py(v)
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        return None
+    return float(v)
+
+
+def figures(root: str | Path, sweep: Sweep, df=None) -> list[Path]:
+    """A PNG of each ``[figures]`` key against each varied parameter (complete runs; in a grid one line for each
+    combination of the other parameters), in ``root/figures/<key>-vs-<param>.png``."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    root = Path(root)
+    df = load_catalogue(root) if df is None else df
+    rows = [r for r in df.to_dict("records") if r.get("status") == "complete"]
+    out = []
+    for key in sweep.figures:
+        if key not in df.columns:
+            continue
+        for p in sweep.params:
+            others = [q for q in sweep.params if q != p] if sweep.mode == "grid" else []
+            xs_all = list(sweep.vary[p])
+            numeric = all(_float(x) is not None for x in xs_all)
+            pos = {_fmt(x): i for i, x in enumerate(xs_all)}
+            lines: dict[tuple, list] = {}
+            for r in rows:
+                y = _float(r.get(key))
+                x = _py(r.get(p))
+                if y is None:
+                    continue
+                xv = _float(x) if numeric else pos.get(_fmt(x))
+                if xv is None:
+                    continue
+                g = tuple(_fmt(_py(r.get(q))) for q in others)
+                lines.setdefault(g, []).append((xv, y))
+            if not lines:
+                continue
+            fig = Figure(figsize=(6.4, 4.4), layout="constrained")
+            FigureCanvasAgg(fig)
+            ax = fig.add_subplot()
+            order = {q: [_fmt(v) for v in sweep.vary[q]] for q in others}
+            for g in sorted(lines, key=lambda g: [order[q].index(v) if v in order[q] else 0
+                                                  for q, v in zip(others, g)]):
+                pts = sorted(lines[g])
+                label = ", ".join(f"{q} = {v}" for q, v in zip(others, g)) or None
+                ax.plot([a for a, _ in pts], [b for _, b in pts], marker="o", label=label)
+            if not numeric:
+                ax.set_xticks(range(len(xs_all)), [_fmt(x) for x in xs_all])
+            ax.set_xlabel(p)
+            ax.set_ylabel(key)
+            ax.set_title(f"sweep {sweep.name}: {key} against {p}", fontsize=10)
+            ax.grid(alpha=0.3)
+            if 1 < len(lines) <= 12:
+                ax.legend(fontsize=8)
+            path = root / "figures" / f"{key}-vs-{p}.png"
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}.png")
+            fig.savefig(tmp, dpi=110)
+            os.replace(tmp, path)
+            out.append(path)
+    return out

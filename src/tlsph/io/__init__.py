@@ -1,0 +1,1 @@
+"""What a run writes and reads: result.h5 / profile.csv / summary.json, particles.vtkhdf and checkpoint.h5."""

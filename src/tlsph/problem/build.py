@@ -1,0 +1,70 @@
+"""From a validated :class:`~tlsph.config.Config` to the plain frozen parameter objects the solvers take.
+
+:func:`build` is the one place where a config becomes a problem: the bar, the material (with its damage law
+object), the solver settings of the method, the load and the time schedule (in seconds). Solvers never see the
+config; derived quantities come from :func:`tlsph.config.derive`, computed once here. Units: mm, tonne, s, N,
+MPa, mJ.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from tlsph.config import Config, Derived, derive
+from tlsph.physics import damage
+from tlsph.physics.elasticity import elastic_constants
+from tlsph.physics.materials import MaterialParams
+from tlsph.physics.regularisation import NonlocalParams
+from tlsph.problem.params import BarParams, FEParams, LoadParams, OutputParams, SPHParams
+from tlsph.time.integrate import Schedule
+
+TIME_TOL = 1e-9  # output times are hit to this fraction of L/c_e
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Everything a run is made of, as plain values."""
+
+    method: str
+    bar: BarParams
+    material: MaterialParams
+    solver: SPHParams | FEParams
+    load: LoadParams
+    schedule: Schedule
+    output: OutputParams
+    derived: Derived
+
+    @property
+    def t_c(self) -> float:
+        """L / c_e [s], the runner's unit of time."""
+        return self.derived.t_c
+
+
+def material_params(material) -> MaterialParams:
+    """The material of a validated ``[material]`` section: elastic constants, the damage law object, the nonlocal
+    length when given."""
+    lam, mu, M = elastic_constants(material.young, material.poisson)
+    nl = (NonlocalParams(material.nonlocal_length, material.nonlocal_weight, material.nonlocal_truncation)
+          if material.nonlocal_length is not None else None)
+    return MaterialParams(material.density, lam, mu, M, damage.law_from_material(material),
+                          bool(material.compression_damage), nl)
+
+
+def build(cfg: Config) -> Problem:
+    d = derive(cfg)
+    g, s, o = cfg.geometry, cfg.solver, cfg.output
+    bar = BarParams(g.length, g.n_x, g.n_t, g.dimension, d.dp, d.section, d.n_driven_layers, g.symmetry_planes,
+                    g.lateral_motion)
+    if s.method == "sph":
+        solver: SPHParams | FEParams = SPHParams(d.h, s.kernel, s.cfl, s.av_alpha, s.av_beta, s.hourglass, s.xsph)
+    else:
+        solver = FEParams(s.cfl, s.regularisation, bool(s.bulk_viscosity), float(s.bulk_q1), float(s.bulk_q2),
+                          bool(s.bulk_viscosity_in_tension))
+    t_c = d.t_c
+    schedule = Schedule(end=o.end_time * t_c, outputs=tuple(float(t) * t_c for t in o.times), tol=TIME_TOL * t_c,
+                        time_ref=(t_c, "L/c_e"))
+    output = OutputParams(tuple(float(t) for t in o.times), float(o.report_time), int(o.history_stride),
+                          bool(o.vtk), float(s.energy_tolerance), int(o.checkpoint_steps),
+                          float(o.checkpoint_seconds))
+    load = LoadParams(cfg.load.velocity, cfg.load.ramp_time * t_c)
+    return Problem(s.method, bar, material_params(cfg.material), solver, load, schedule, output, d)

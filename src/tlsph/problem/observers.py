@@ -1,0 +1,227 @@
+"""Observers of a bar run: the history, the axis profiles, the particle snapshots (held at the output times, or
+streamed every N steps) and the progress callback.
+
+They are what knows the bar (the integrator does not): times in units of L/c_e, energies per mm^2 of
+cross-section, the axial components of momentum and impulse, the axis profile and its measures
+(:mod:`tlsph.problem.measures`). Each looks at a kicked state (u^n, v^{n-1/2}, v^{n+1/2} at t^n; see
+:func:`tlsph.time.integrate.run`), and ``data()``/``restore()`` carry what it accumulated, so that a saved state with its
+observers' data continues a run exactly.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import time
+from typing import Any, Callable
+
+import numpy as np
+
+from tlsph.errors import SimulationError
+from tlsph.problem import measures as ms
+from tlsph.time.integrate import CentralDifference, Event, State
+
+HISTORY_ENERGIES = (  # history key: ledger entry of CentralDifference.energies (absent channels book 0)
+    ("external_work", "external_work"), ("kinetic", "kinetic"), ("elastic", "elastic"),
+    ("dissipated_damage", "dissipated_damage"), ("dissipated_viscosity", "viscosity"),
+    ("stabilisation_work", "stabilisation"), ("balance_error", "balance_error"),
+)
+
+
+def mid_velocity(state: State) -> np.ndarray:
+    """v^n = (v^{n-1/2} + v^{n+1/2}) / 2 of a kicked state."""
+    return 0.5 * (state.v + state.v_half)
+
+
+def history_measures(M: float, weight: float) -> Callable[[dict], dict]:
+    """The history scalars of an axis profile: centre strain and stress, damage widths, crack opening."""
+
+    def f(ax: dict) -> dict:
+        w = ms.widths(ax["x"], ax["omega"])
+        return {
+            "centre_strain": ms.centre_value(ax["x"], ax["eps"]),
+            "centre_stress": ms.centre_value(ax["x"], ax["sigma"]),
+            "peak_damage": w["peak_damage"],
+            "width_1pct": w["width_1pct"],
+            "width_half": w["width_half"],
+            "width_full": w["width_full"],
+            "crack_opening": ms.crack_opening(ax["eps"], ax["sigma"], M, weight),
+        }
+
+    return f
+
+
+class History:
+    """One row every ``stride`` steps (and at output times and the end): time [s], time_c [L/c_e], the energy
+    ledger per mm^2 of ``section`` [mJ/mm^2], axial momentum and impulse per mm^2, and the measures of the axis
+    profile.
+
+    It is also the run's guard against blow-ups, at every row it records: the run stops as failed when an energy
+    becomes non-finite, or when |balance error| exceeds ``tolerance`` times the larger of the largest external
+    work recorded so far and ``floor`` [mJ] (so the first steps, where the work is near zero, do not trip it).
+    The message names the step, the time, the quantity and the point with the largest velocity."""
+
+    name = "history"
+
+    def __init__(self, model, section: float, t_c: float, stride: int, measures: Callable[[dict], dict],
+                 tolerance: float = math.inf, floor: float = 0.0):
+        self.model, self.section, self.t_c, self.stride, self.measures = model, section, t_c, stride, measures
+        self.tolerance, self.floor = tolerance, floor
+        keys = ("time", "time_c") + tuple(k for k, _ in HISTORY_ENERGIES) + ("momentum", "impulse")
+        self.rows: dict[str, list] = {k: [] for k in keys}
+        self._wmax = 0.0  # the largest |external work| recorded so far [mJ]
+
+    def observe(self, integ: CentralDifference, state: State, ev: Event) -> None:
+        if not (state.step % self.stride == 0 or ev.output is not None or ev.end):
+            return
+        e = integ.energies(state)
+        self._guard(state, e)
+        s, t = self.section, state.t
+        row = {"time": t, "time_c": t / self.t_c}
+        for key, entry in HISTORY_ENERGIES:
+            row[key] = e.get(entry, 0.0) / s
+        row["momentum"] = float(integ.momentum(state)[0]) / s
+        row["impulse"] = float(integ.impulse(state)[0]) / s
+        if hasattr(self.model, "extra_energies"):
+            for k, val in self.model.extra_energies(state.material).items():
+                row[k] = val / s
+        ax = self.model.axis(state.material, state.u, mid_velocity(state), state.x)
+        row.update(self.measures(ax))
+        for k, val in row.items():  # the whole row at once: every series keeps the same length
+            self.rows.setdefault(k, []).append(val)
+
+    def _guard(self, state: State, e: dict) -> None:
+        bad = [k for k, val in e.items() if not math.isfinite(val)]
+        where = f"at step {state.step}, t = {state.t / self.t_c:.4f} L/c_e"
+        if bad:
+            raise SimulationError(f"{', '.join(bad)} became non-finite {where}; {self._fastest(state)}")
+        self._wmax = max(self._wmax, abs(e["external_work"]))
+        ref = max(self._wmax, self.floor)
+        ratio = abs(e["balance_error"]) / ref if ref > 0 else 0.0
+        if ratio > self.tolerance:
+            raise SimulationError(
+                f"energy balance error {e['balance_error']:.4g} mJ is {ratio:.3g} ({100 * ratio:.3g} %) of "
+                f"max(external work, floor) = {ref:.4g} mJ, above solver.energy_tolerance = {self.tolerance:g}, "
+                f"{where}; {self._fastest(state)}")
+
+    def _fastest(self, state: State) -> str:
+        """The point with the largest velocity |v^{n+1/2}| and where it sits (the likely seat of a blow-up)."""
+        speed = np.sqrt(np.sum(state.v_half ** 2, axis=1))
+        if not np.isfinite(speed).all():
+            i = int(np.argmax(~np.isfinite(speed)))
+            what = "a non-finite velocity"
+        else:
+            i = int(np.argmax(speed))
+            what = f"the largest velocity |v| = {speed[i]:.4g} mm/s"
+        X = getattr(getattr(self.model, "lat", None), "X", None)
+        if X is None:
+            X = getattr(getattr(self.model, "mesh", None), "nodes", None)
+        pos = "" if X is None else " (X = " + ", ".join(f"{c:.4g}" for c in np.atleast_1d(X[i])) + " mm)"
+        kind = "particle" if hasattr(self.model, "lat") else "node"
+        return f"{what} at {kind} {i}{pos}"
+
+    def history(self) -> dict[str, np.ndarray]:
+        return {k: np.asarray(v, dtype=float) for k, v in self.rows.items()}
+
+    def data(self) -> Any:
+        return copy.deepcopy(self.rows)
+
+    def restore(self, data: Any) -> None:
+        self.rows = copy.deepcopy(data)
+        self._wmax = self.section * max((abs(w) for w in self.rows.get("external_work", [])), default=0.0)
+
+    def costs(self, n: int, n_axis: int) -> tuple[float, float]:
+        """(bytes, flops) of one recorded row: kinetic energy, momentum, the energy sums, the mid-step velocity,
+        the axis profile and its measures."""
+        return 80 * n + 56 * n + 32 * n + 72 * n + 600 * n_axis, 11 * n + 3 * n + 4 * n + 3 * n + 50 * n_axis
+
+
+class _AtOutputs:
+    """Records ``self.fields(material, u, v^n, x)`` at each output time: a list of (t [s], fields)."""
+
+    name = "outputs"
+
+    def __init__(self, model):
+        self.model = model
+        self.items: list[tuple[float, dict]] = []
+
+    def fields(self, ms: dict, u, v, x) -> dict:
+        raise NotImplementedError
+
+    def observe(self, integ: CentralDifference, state: State, ev: Event) -> None:
+        if ev.output is not None:
+            self.items.append((state.t, self.fields(state.material, state.u, mid_velocity(state), state.x)))
+
+    def data(self) -> Any:
+        return copy.deepcopy(self.items)
+
+    def restore(self, data: Any) -> None:
+        self.items = copy.deepcopy(data)
+
+
+class Profiles(_AtOutputs):
+    """The axis profile at each output time (``model.axis``)."""
+
+    name = "profiles"
+
+    def fields(self, ms: dict, u, v, x) -> dict:
+        return self.model.axis(ms, u, v, x)
+
+
+class Snapshots(_AtOutputs):
+    """Every particle's fields at each output time (``model.snapshot``), for the ParaView file."""
+
+    name = "snapshots"
+
+    def fields(self, ms: dict, u, v, x) -> dict:
+        return self.model.snapshot(ms, u, v, x)
+
+
+class SnapshotStream:
+    """Every particle's fields (``model.snapshot``, as :class:`Snapshots`) every ``stride`` steps and at each
+    output time, handed to ``sink(t [s], fields)`` as the run goes and not kept: the ParaView animation of
+    ``output.snapshot_stride`` (the runner's sink is :meth:`tlsph.io.vtk.ParticleStream.append`).
+
+    Its ``data()`` is None: a checkpoint does not hold the frames already streamed, so the runner does not
+    continue a run that streams (:func:`tlsph.driver.runner.run` refuses ``--resume`` with a snapshot stride)."""
+
+    name = "snapshot_stream"
+
+    def __init__(self, model, stride: int, sink: Callable[[float, dict], None]):
+        if int(stride) < 1:
+            raise ValueError(f"SnapshotStream: stride must be at least 1, not {stride!r}")
+        self.model, self.stride, self.sink = model, int(stride), sink
+        self.frames = 0
+
+    def observe(self, integ: CentralDifference, state: State, ev: Event) -> None:
+        if state.step % self.stride == 0 or ev.output is not None:
+            self.sink(state.t, self.model.snapshot(state.material, state.u, mid_velocity(state), state.x))
+            self.frames += 1
+
+    def data(self) -> Any:
+        return None
+
+    def restore(self, data: Any) -> None:
+        pass
+
+
+class Progress:
+    """Calls ``callback(t / t_c, step)`` about every ``every`` seconds of wall time, and at the end."""
+
+    name = "progress"
+
+    def __init__(self, callback: Callable[[float, int], None], t_c: float, every: float = 0.2):
+        self.callback, self.t_c, self.every = callback, t_c, every
+        self._last = time.perf_counter()
+
+    def observe(self, integ: CentralDifference, state: State, ev: Event) -> None:
+        now = time.perf_counter()
+        if ev.end or now - self._last > self.every:
+            self.callback(state.t / self.t_c, state.step)
+            self._last = now
+
+    def data(self) -> Any:
+        return None
+
+    def restore(self, data: Any) -> None:
+        pass
