@@ -6,6 +6,8 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.tlsph-installed
 PYTEST_ARGS ?=
+# the fast suite's pytest-xdist workers: one per core of the CI machine (2); TEST_WORKERS=0 runs it in one process
+TEST_WORKERS ?= 2
 
 .PHONY: setup test test-slow test-all reproduce reproduce-quick bench mutate chromium clean
 
@@ -18,11 +20,12 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	@touch $(STAMP)
 
-# The suite without the long physics runs (marked slow); `make test-all` runs everything.
+# The suite without the long physics runs (marked slow), in TEST_WORKERS processes; `make test-all` runs everything.
 test: setup
-	$(PY) -m pytest -m "not slow" $(PYTEST_ARGS)
+	$(PY) -m pytest -m "not slow" -n $(TEST_WORKERS) $(PYTEST_ARGS)
 
-# The long physics runs alone (3D damage bars, the 10 L/c_e stability run): about 2 minutes.
+# The long physics runs alone (3D damage bars, the 10 L/c_e stability run, a killed and resumed `reproduce --quick`),
+# in one process: each run uses both cores (numba threads).
 test-slow: setup
 	$(PY) -m pytest -m slow $(PYTEST_ARGS)
 

@@ -14,6 +14,11 @@ def tmp_out(tmp_path):
 # numpy's BLAS threads fight numba's workers for the two cores (see tlsph/cli/main.py)
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("MKL_NUM_THREADS", "1")
+# Under pytest-xdist (`make test` runs two workers) each worker's OpenMP threads would spin while they wait for work,
+# taking the cores the other worker needs (the nonlocal FE tests ran 4-7x slower); a passive wait costs a parallel
+# launch a few microseconds more and changes no result (the kernels give the same bits on any thread count).
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 
 @pytest.fixture

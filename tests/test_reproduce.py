@@ -14,6 +14,10 @@ import pytest
 
 from tlsph.paper import report as rp
 
+# One reproduction, killed and resumed, feeds every test here: about a minute of runs, so the slow suite (`make
+# test-slow`, in CI) holds them and the fast one stays short.
+pytestmark = pytest.mark.slow
+
 
 def _complete(folders):
     out = {}
