@@ -24,6 +24,7 @@ from tlsph.driver import runner
 from tlsph.errors import InputError, InputErrors, WriteError
 from tlsph.io import results, vtk
 from tlsph.io.results import PARTICLE_FIELDS, GuardedFile, ParticleFrames, load_result, read_attrs
+from tlsph.problem.build import build
 from tlsph.problem.observers import SnapshotStream
 
 REPO = Path(__file__).resolve().parents[1]
@@ -287,7 +288,7 @@ def test_stream_is_renamed_only_when_finished(tmp_path):
     cfg = load_config("sph-2d-101")
     path = tmp_path / "particles.vtkhdf"
     snaps = _snapshots()
-    with vtk.ParticleStream(path, cfg) as s:
+    with vtk.ParticleStream(path, build(cfg)) as s:
         for t, f in snaps:
             s.append(t, f)
             assert not path.exists() and len(list(tmp_path.glob(".particles.vtkhdf.tmp-*"))) == 1
@@ -296,17 +297,17 @@ def test_stream_is_renamed_only_when_finished(tmp_path):
         assert s.finish() == path
     assert sorted(p.name for p in tmp_path.iterdir()) == ["particles.vtkhdf"]
     write_once = tmp_path / "once.vtkhdf"
-    vtk.write_vtkhdf(write_once, snaps, cfg)  # the same layout, built in memory
+    vtk.write_vtkhdf(write_once, snaps, build(cfg))  # the same layout, built in memory
     _assert_same_snapshots(vtk.read_vtkhdf(path), vtk.read_vtkhdf(write_once))
     _assert_same_snapshots(vtk.read_vtkhdf(path), snaps)
     with h5py.File(path, "r") as f:
         assert f["VTKHDF/PointData/reference_position"].shape == (40, 3)  # stored once: X does not change
 
     with pytest.raises(RuntimeError):  # an error inside the block: no file, no temporary
-        with vtk.ParticleStream(tmp_path / "b.vtkhdf", cfg) as s:
+        with vtk.ParticleStream(tmp_path / "b.vtkhdf", build(cfg)) as s:
             s.append(*snaps[0])
             raise RuntimeError("boom")
-    with vtk.ParticleStream(tmp_path / "c.vtkhdf", cfg) as s:
+    with vtk.ParticleStream(tmp_path / "c.vtkhdf", build(cfg)) as s:
         assert s.finish() is None  # no frame: no file
     assert sorted(p.name for p in tmp_path.iterdir()) == ["once.vtkhdf", "particles.vtkhdf"]
 

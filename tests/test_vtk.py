@@ -6,6 +6,7 @@ import pytest
 
 from tlsph.config import derive, load_config
 from tlsph.io.vtk import POINT_FIELDS, UNITS, read_vtkhdf, write_vtkhdf
+from tlsph.problem.build import build
 
 vtk = pytest.importorskip("vtk")
 from vtk.util.numpy_support import vtk_to_numpy  # noqa: E402
@@ -62,7 +63,7 @@ def arr(data, name):
 def test_round_trip_h5py(tmp_path, cfg, moving_reference):
     snaps = make_snapshots(cfg, moving_reference=moving_reference)
     p = tmp_path / "particles.vtkhdf"
-    write_vtkhdf(p, snaps, cfg)
+    write_vtkhdf(p, snaps, build(cfg))
     assert p.exists() and [q.name for q in tmp_path.iterdir()] == ["particles.vtkhdf"]  # no temp file left
     back = read_vtkhdf(p)
     assert [t for t, _ in back] == [t for t, _ in snaps]
@@ -90,7 +91,7 @@ def test_round_trip_h5py(tmp_path, cfg, moving_reference):
 def test_vtk_reader_reads_every_step(tmp_path, cfg):
     snaps = make_snapshots(cfg, seed=1)
     p = tmp_path / "particles.vtkhdf"
-    write_vtkhdf(p, snaps[::-1], cfg)  # order of the input does not matter: steps are sorted by time
+    write_vtkhdf(p, snaps[::-1], build(cfg))  # order of the input does not matter: steps are sorted by time
     r, steps = open_reader(p)
     assert len(steps) == len(snaps)
     assert np.allclose(steps, [t for t, _ in snaps], rtol=1e-15, atol=0)
@@ -120,7 +121,7 @@ def test_vtk_reader_particle_count_changes(tmp_path, cfg):
     sizes = [50, 37, 61]
     snaps = make_snapshots(cfg, seed=2, sizes=sizes)
     p = tmp_path / "p.vtkhdf"
-    write_vtkhdf(p, snaps, cfg)
+    write_vtkhdf(p, snaps, build(cfg))
     r, steps = open_reader(p)
     assert len(steps) == 3
     for (t, f), n in zip(snaps[::-1], sizes[::-1]):  # also backwards in time
@@ -136,16 +137,16 @@ def test_vtk_reader_particle_count_changes(tmp_path, cfg):
 def test_write_is_atomic(tmp_path, cfg):
     p = tmp_path / "particles.vtkhdf"
     good = make_snapshots(cfg)
-    write_vtkhdf(p, good, cfg)
+    write_vtkhdf(p, good, build(cfg))
     before = p.read_bytes()
     bad = make_snapshots(cfg, seed=3)
     bad[1][1]["sigma"] = bad[1][1]["sigma"][:10]  # wrong shape: the write fails
     with pytest.raises(ValueError):
-        write_vtkhdf(p, bad, cfg)
+        write_vtkhdf(p, bad, build(cfg))
     assert p.read_bytes() == before  # the old file is untouched ...
     assert [q.name for q in tmp_path.iterdir()] == ["particles.vtkhdf"]  # ... and no temporary is left
     with pytest.raises(ValueError):
-        write_vtkhdf(tmp_path / "empty.vtkhdf", [], cfg)
+        write_vtkhdf(tmp_path / "empty.vtkhdf", [], build(cfg))
     assert not (tmp_path / "empty.vtkhdf").exists()
 
 

@@ -465,12 +465,14 @@ def print_summary(summary: dict, out: Path | None = None) -> None:
 
 
 def _cmd_run(args) -> int:
-    from tlsph.config import derive, load_config
+    from tlsph.config import load_config
     from tlsph.driver.runner import check_memory, default_out, prepare_out, run
+    from tlsph.problem.build import build
 
     cfg = load_config(args.spec, args.overrides)
-    d = derive(cfg)
-    check_memory(cfg)
+    problem = build(cfg)  # the run's one derivation of the config: the run below takes it
+    d = problem.derived
+    check_memory(cfg, d)
     out = prepare_out(default_out(cfg) if args.out is None else args.out)
     for line in _velocity_block(cfg, d):
         log.info(line)
@@ -483,7 +485,7 @@ def _cmd_run(args) -> int:
     prog = _Progress(cfg.output.end_time, cfg.case or "run", args.quiet)
     interrupted = None
     try:
-        res = run(cfg, out=out, progress=prog, n_threads=args.threads, resume=args.resume)
+        res = run(cfg, out=out, progress=prog, n_threads=args.threads, resume=args.resume, problem=problem)
     except Interrupted as e:
         if e.result is None:
             raise

@@ -68,10 +68,11 @@ class Simulation:
 
 
 def start(cfg: Config, progress: Callable[[float, int], None] | None = None,
-          resume_from: checkpoint.Checkpoint | None = None) -> Simulation:
+          resume_from: checkpoint.Checkpoint | None = None, problem: Problem | None = None) -> Simulation:
     """Build the model, the integrator, the initial state (or the state of ``resume_from``, with the observers'
-    data it holds) and the bar's observers of a config."""
-    p = build(cfg)
+    data it holds) and the bar's observers of a config; ``problem``: the config's Problem when the caller built
+    it already (:func:`build` runs once per run)."""
+    p = problem if problem is not None else build(cfg)
     model = make_model(p)
     integ = CentralDifference(model, model.boundary(p.load.ramp_time), p.solver.cfl)
     obs = observers_for(p, model, progress)
@@ -195,7 +196,7 @@ def compile_notice():
 def simulate(cfg: Config, progress: Callable[[float, int], None] | None = None,
              checkpoint_path: str | Path | None = None,
              resume_from: checkpoint.Checkpoint | None = None,
-             particles: str | Path | None = None) -> tuple[Result, Simulation]:
+             particles: str | Path | None = None, problem: Problem | None = None) -> tuple[Result, Simulation]:
     """Run a config in memory; returns the :class:`Result` (not written) and the :class:`Simulation`.
 
     With ``checkpoint_path``, checkpoints are written there (:mod:`tlsph.io.checkpoint`): as ``output.checkpoint_*``
@@ -203,10 +204,10 @@ def simulate(cfg: Config, progress: Callable[[float, int], None] | None = None,
     continues a checkpoint. With ``particles`` and ``output.snapshot_stride`` > 0 (a run with particle
     snapshots), the particles are streamed into that file as the run goes (:class:`tlsph.io.vtk.ParticleStream`,
     renamed when the run ends, however it ends but by an exception; ``Simulation.particles`` says it was);
-    ``Result.snapshots`` holds the output times only."""
+    ``Result.snapshots`` holds the output times only. ``problem``: as for :func:`start`."""
     t0 = time.perf_counter()
     with compile_notice():
-        sim = start(cfg, progress, resume_from)
+        sim = start(cfg, progress, resume_from, problem)
     setup_s = time.perf_counter() - t0
     observers = sim.observers
     ck = None
@@ -217,7 +218,7 @@ def simulate(cfg: Config, progress: Callable[[float, int], None] | None = None,
         observers = sim.observers + [ck]
     stride = cfg.output.snapshot_stride
     streams = particles is not None and stride > 0 and any(isinstance(o, Snapshots) for o in sim.observers)
-    with (vtk.ParticleStream(Path(particles), cfg) if streams else contextlib.nullcontext()) as stream:
+    with (vtk.ParticleStream(Path(particles), sim.problem) if streams else contextlib.nullcontext()) as stream:
         if stream is not None:
             observers = observers + [SnapshotStream(sim.model, stride, stream.append)]
         t1 = time.perf_counter()
@@ -384,7 +385,8 @@ def is_complete(out: str | Path, cfg: Config) -> bool:
     return reuse_problem(out, cfg) is None
 
 
-def run_cached(spec, overrides=None, out: str | Path | None = None, progress=None) -> Result:
+def run_cached(spec, overrides=None, out: str | Path | None = None, progress=None,
+               problem: Problem | None = None) -> Result:
     """Like :func:`run`, but read the folder back instead when it already holds this run (:func:`reuse_problem`);
     the Result says which (``reused``).
 
@@ -392,21 +394,21 @@ def run_cached(spec, overrides=None, out: str | Path | None = None, progress=Non
     reused is run again, with one line on stderr naming the folder and what did not match, continuing its
     checkpoint when it has one of the same physics and code (``resume="auto"``). The check covers the
     config, the tlsph version and the files' checksums, not uncommitted code changes: delete the folder after
-    changing a solver.
+    changing a solver. ``problem``: the config's Problem when the caller built it already.
     """
     cfg = load_config(spec, overrides)
     out = Path(out or default_out(cfg))
-    problem = reuse_problem(out, cfg)
-    if problem is None:
+    why = reuse_problem(out, cfg)
+    if why is None:
         try:
             res = load_result(out)
             res.reused = True
             return res
         except (OSError, KeyError, ValueError) as e:
-            problem = f"result.h5 cannot be read ({' '.join(str(e).split())})"
+            why = f"result.h5 cannot be read ({' '.join(str(e).split())})"
     if any((out / name).exists() for name in RESULT_FILES):
-        print(f"{out}: {problem}; running again", file=sys.stderr, flush=True)
-    return run(cfg, out=out, progress=progress, resume="auto")
+        print(f"{out}: {why}; running again", file=sys.stderr, flush=True)
+    return run(cfg, out=out, progress=progress, resume="auto", problem=problem)
 
 
 def default_out(cfg: Config) -> Path:
@@ -447,8 +449,8 @@ def folder_lock(out: Path):
         os.close(fd)  # releases the lock
 
 
-def _to_continue(out: Path, cfg: Config, resume: bool | str) -> checkpoint.Checkpoint | None:
-    """The checkpoint of ``out`` that a run of ``cfg`` continues, or None to start at t = 0.
+def _to_continue(out: Path, cfg: Config, resume: bool | str, t_c: float) -> checkpoint.Checkpoint | None:
+    """The checkpoint of ``out`` that a run of ``cfg`` (L/c_e = ``t_c`` [s]) continues, or None to start at t = 0.
 
     ``resume=True`` (``tlsph run --resume``) refuses, naming why, a folder without a usable checkpoint;
     ``"auto"`` (reuse in studies) continues a usable one and otherwise starts from t = 0, saying why."""
@@ -477,10 +479,9 @@ def _to_continue(out: Path, cfg: Config, resume: bool | str) -> checkpoint.Check
                "particles.vtkhdf as the run goes, and a checkpoint does not hold those already written; run "
                "without --resume (from t = 0), or continue with --set output.snapshot_stride=0 (the particles at "
                "the output times only)")
-    t_c = derive(cfg).t_c
     if why is None and ck.state.t > cfg.output.end_time * t_c * (1 + 1e-9):
         why = f"it is at t = {ck.state.t / t_c:.4g} L/c_e, after output.end_time = {cfg.output.end_time:g}"
-    missing = checkpoint.missing_outputs(ck, cfg) if why is None else []
+    missing = checkpoint.missing_outputs(ck, cfg, t_c) if why is None else []
     if missing:
         why = (f"output times {', '.join(f'{t:g}' for t in missing)} L/c_e (output.times, output.report_time) lie "
                f"before it (t = {ck.state.t / t_c:.4g} L/c_e) and were not recorded")
@@ -506,6 +507,7 @@ def run(
     write: bool = True,
     n_threads: int | None = None,
     resume: bool | str = False,
+    problem: Problem | None = None,
 ) -> Result:
     """Load, validate, run and (by default) write a run; returns its :class:`Result`.
 
@@ -514,17 +516,19 @@ def run(
     last, with ``status`` complete, interrupted or failed, and keeps its checkpoint (:mod:`tlsph.io.checkpoint`).
     ``resume``: True continues the folder's checkpoint (refusing one of other physics or code, and any run with
     ``output.snapshot_stride`` > 0, whose streamed frames no checkpoint holds), ``"auto"`` continues it when it
-    can. ``n_threads``: numba threads (None: see :func:`threads`).
+    can. ``n_threads``: numba threads (None: see :func:`threads`). ``problem``: the config's Problem when the
+    caller built it already; otherwise it is built here, once (the config is derived once per run).
 
     A run stopped by Ctrl-C or SIGTERM writes its interrupted result and checkpoint, then raises
     :class:`~tlsph.errors.Interrupted` (its ``result`` attribute holds the Result), so a study stops too.
     """
     cfg = load_config(spec, overrides)
-    d = derive(cfg)
+    problem = problem if problem is not None else build(cfg)
+    d = problem.derived
     check_memory(cfg, d)
     if not write:
         with threads(n_threads, cfg, d):
-            res, sim = simulate(cfg, progress)
+            res, sim = simulate(cfg, progress, problem=problem)
         signum = sim.info.signum or sim.late_signum
         if signum is not None:
             e = Interrupted(signum, f"{res.summary['status']} at step {res.summary['steps']}")
@@ -533,7 +537,7 @@ def run(
         return res
     out_dir = prepare_out(out or default_out(cfg))
     with folder_lock(out_dir):
-        ck = _to_continue(out_dir, cfg, resume)
+        ck = _to_continue(out_dir, cfg, resume, d.t_c)
         clear_results(out_dir)
         for tmp in out_dir.glob(f".{checkpoint.NAME}.tmp-*"):  # a checkpoint being written when SIGKILL came
             with contextlib.suppress(FileNotFoundError):
@@ -544,10 +548,11 @@ def run(
         else:
             _log(f"{out_dir}: continuing from step {ck.state.step}, t = {ck.state.t / d.t_c:.4f} L/c_e")
         with threads(n_threads, cfg, d):
-            res, sim = simulate(cfg, progress, out_dir / checkpoint.NAME, ck, out_dir / "particles.vtkhdf")
+            res, sim = simulate(cfg, progress, out_dir / checkpoint.NAME, ck, out_dir / "particles.vtkhdf",
+                                problem)
         with integrate.deferred_signals() as late:  # a second Ctrl-C must not lose the result being written
             if res.snapshots and cfg.output.vtk and sim.particles is None:  # (a streamed file is written)
-                vtk.write_vtkhdf(out_dir / "particles.vtkhdf", res.snapshots, cfg)
+                vtk.write_vtkhdf(out_dir / "particles.vtkhdf", res.snapshots, sim.problem)
             write_result(out_dir, res)  # summary.json last: it marks the folder complete
     signum = sim.info.signum or sim.late_signum or late.signum
     if signum is not None:

@@ -65,6 +65,7 @@ from tlsph.config import Config, load_config
 from tlsph.driver.runner import reuse_problem, run_cached, threads, work_size
 from tlsph.errors import InputError, InputErrors, Interrupted, StudyError
 from tlsph.io.results import Result, load_result, write_text_atomic
+from tlsph.problem.build import Problem, build
 
 ALLOWED_FAILURES = 3  # worker deaths a task survives on the LocalCluster (distributed.scheduler.allowed-failures)
 STATUSES = ("complete", "failed", "interrupted", "invalid", "cancelled")
@@ -216,6 +217,7 @@ class _Run:
     work: int
     indices: list[int]
     attempts: int = 0
+    problem: Problem | None = None  # built once here, sent with the config (the run derives nothing again)
     started: float | None = None
 
 
@@ -258,7 +260,8 @@ def plan_runs(specs: Iterable[RunSpec], invalid: str = "raise") -> tuple[Manifes
             entry.config_hash = cfg.hash
             other = runs.get(folder)
             if other is None:
-                runs[folder] = _Run(cfg, folder, s.name, work_size(cfg), [i])
+                problem = build(cfg)
+                runs[folder] = _Run(cfg, folder, s.name, work_size(cfg, problem.derived), [i], problem=problem)
             elif other.cfg.as_dict() == cfg.as_dict():
                 other.indices.append(i)  # the same run into the same folder: run once
             else:
@@ -291,7 +294,7 @@ def _announce(topic: str | None, index: int) -> None:
 
 
 def execute(cfg: Config, folder: str, n_threads: int | None = None, topic: str | None = None,
-            index: int = 0) -> dict:
+            index: int = 0, problem: Problem | None = None) -> dict:
     """Run (or reuse) one config into ``folder``, where this is called (this process or a Dask worker); returns
     a small dict (status, error, reused, wall_s, config_hash, pid), never the result itself. A failure of any
     kind is returned as status ``failed`` with its message; Ctrl-C / SIGTERM (:class:`Interrupted`) propagates."""
@@ -299,8 +302,9 @@ def execute(cfg: Config, folder: str, n_threads: int | None = None, topic: str |
     t0 = time.perf_counter()
     out: dict[str, Any] = {"pid": os.getpid(), "config_hash": cfg.hash}
     try:
-        with threads(n_threads, cfg):
-            res = run_cached(cfg, None, folder)
+        problem = problem if problem is not None else build(cfg)
+        with threads(n_threads, cfg, problem.derived):
+            res = run_cached(cfg, None, folder, problem=problem)
     except (InputErrors, InputError) as e:
         out.update(status="failed", error=str(e), reused=False)
     except Exception as e:  # noqa: BLE001 - recorded, the study goes on
@@ -539,7 +543,7 @@ def _run_serial(todo: list[_Run], entries: Manifest, n_threads: int | None, trac
     for k, r in enumerate(todo):
         tracker.start(k, os.getpid(), None)
         try:
-            out = execute(r.cfg, r.folder, n_threads)
+            out = execute(r.cfg, r.folder, n_threads, problem=r.problem)
         except KeyboardInterrupt as e:
             res = getattr(e, "result", None)
             _record(entries, r, {"status": "interrupted", "reused": False,
@@ -655,8 +659,8 @@ def _run_dask(todo: list[_Run], entries: Manifest, scheduler: str | None, worker
             tracker.begin(where + f", {n_threads} numba thread{'s' if n_threads > 1 else ''} each",
                           _dashboard(client), reused)
             for k, r in enumerate(todo):
-                fut = client.submit(execute, r.cfg, r.folder, n_threads, topic, k, key=f"tlsph-run-{k}-{topic[-12:]}",
-                                    pure=False, priority=r.work)
+                fut = client.submit(execute, r.cfg, r.folder, n_threads, topic, k, r.problem,
+                                    key=f"tlsph-run-{k}-{topic[-12:]}", pure=False, priority=r.work)
                 pending[fut] = k
             polled = time.perf_counter()
             while pending:

@@ -31,7 +31,6 @@ import h5py
 import numpy as np
 
 from tlsph import __version__
-from tlsph.config import derive
 from tlsph.io.results import git_commit, h5_file
 from tlsph.time.integrate import State
 
@@ -158,10 +157,10 @@ def mismatch(ck: Checkpoint, cfg) -> str | None:
     return None
 
 
-def missing_outputs(ck: Checkpoint, cfg) -> list[float]:
+def missing_outputs(ck: Checkpoint, cfg, t_c: float) -> list[float]:
     """The output times [L/c_e] of ``cfg`` (its times and report time) that lie before the checkpoint but were
-    not recorded in it: a run continued from it could never produce them."""
-    t_c = derive(cfg).t_c
+    not recorded in it: a run continued from it could never produce them. ``t_c``: L/c_e [s] of the run's
+    Problem."""
     recorded = [t / t_c for t, _ in ck.observers.get("profiles", [])]
     wanted = sorted(set(float(t) for t in cfg.output.times) | {float(cfg.output.report_time)})
     t_ck = ck.state.t / t_c

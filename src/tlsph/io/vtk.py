@@ -50,7 +50,6 @@ from typing import Any
 import h5py
 import numpy as np
 
-from tlsph.config import derive
 from tlsph.errors import WriteError
 from tlsph.io.results import PARTICLE_FIELDS, GuardedFile, ParticleFrames, h5_file, write_errors, write_reason
 
@@ -65,13 +64,6 @@ _COMPRESS: dict[str, Any] = {"compression": "gzip", "compression_opts": 4, "shuf
 CHUNK_BYTES = 1 << 20  # the most bytes of one chunk of a per-point dataset
 STEP_CHUNK = 64  # entries per chunk of the per-step datasets (offsets, counts, times)
 COUNT = "-"  # the unit of counts and offsets
-
-
-def _t_c(cfg) -> float | None:
-    if cfg is None:
-        return None
-
-    return float(derive(cfg).t_c)
 
 
 def _field(fields: dict, key: str, comps: int, n: int) -> np.ndarray:
@@ -90,8 +82,8 @@ class _Layout:
     A static candidate (reference position, kind) equal to the first step's is not stored again: its offset
     repeats 0."""
 
-    def __init__(self, h5: h5py.File, cfg):
-        self.h5, self.t_c = h5, _t_c(cfg)
+    def __init__(self, h5: h5py.File, problem):
+        self.h5, self.t_c = h5, (None if problem is None else float(problem.t_c))
         self.steps = 0
         self.last_t = -np.inf
         self.first: dict[str, np.ndarray] = {}
@@ -106,9 +98,9 @@ class _Layout:
         meta.attrs["time_unit"] = "s (Steps/Values); FieldData/time_c in L/c_e"
         meta.attrs["t_c"] = self.t_c if self.t_c else np.nan
         meta.attrs["point_fields"] = ", ".join(f"{k} <- {v[0]}" for k, v in POINT_FIELDS.items())
-        if cfg is not None:
-            meta.attrs["case"] = str(getattr(cfg, "case", None) or "")
-            meta.attrs["config_hash"] = str(getattr(cfg, "hash", "") or "")
+        if problem is not None:
+            meta.attrs["case"] = str(problem.case or "")
+            meta.attrs["config_hash"] = str(problem.config_hash or "")
         self.root, self.meta = root, meta
 
     # -- datasets -------------------------------------------------------------------------------------------------
@@ -218,12 +210,12 @@ class _Layout:
         self.last_t = t
 
 
-def write_vtkhdf(path: Path, snapshots: list[tuple[float, dict]], cfg) -> None:
+def write_vtkhdf(path: Path, snapshots: list[tuple[float, dict]], problem) -> None:
     """Write ``snapshots`` [(t [s], fields from ``SPHModel.snapshot``)] to ``path`` (see the module docstring), at
     once: the file is built in memory and written when complete.
 
-    ``cfg`` (a :class:`tlsph.config.Config`, or None) gives t_c = L/c_e for the ``time_c`` field data and the
-    provenance attributes.
+    ``problem`` (the run's :class:`tlsph.problem.build.Problem`, or None) gives t_c = L/c_e for the ``time_c``
+    field data and the provenance attributes (case, config hash).
     """
     path = Path(path)
     snaps = sorted(((float(t), f) for t, f in snapshots), key=lambda s: s[0])
@@ -235,7 +227,7 @@ def write_vtkhdf(path: Path, snapshots: list[tuple[float, dict]], cfg) -> None:
     with write_errors(path.parent, "cannot create the folder"):
         path.parent.mkdir(parents=True, exist_ok=True)
     with h5_file(path) as h5:
-        layout = _Layout(h5, cfg)
+        layout = _Layout(h5, problem)
         for t, f in snaps:
             layout.append(t, f)
 
@@ -251,7 +243,7 @@ class ParticleStream:
     :meth:`append` (or :meth:`finish`) that meets it, and HDF5 never sees a failed write.
     """
 
-    def __init__(self, path: Path, cfg):
+    def __init__(self, path: Path, problem):
         self.path = Path(path)
         self.tmp = self.path.with_name(f".{self.path.name}.tmp-{os.getpid()}")
         with write_errors(self.path.parent, "cannot create the folder"):
@@ -262,7 +254,7 @@ class ParticleStream:
         self.done = False
         try:
             self._h5 = h5py.File(self._file, "w")
-            self._layout = _Layout(self._h5, cfg)
+            self._layout = _Layout(self._h5, problem)
         except BaseException:
             self.__exit__()
             raise

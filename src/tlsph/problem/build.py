@@ -33,6 +33,8 @@ class Problem:
     schedule: Schedule
     output: OutputParams
     derived: Derived
+    case: str | None = None  # the config's case label (what the writers record beside the data)
+    config_hash: str = ""  # the config's hash (the physics the data belong to)
 
     @property
     def t_c(self) -> float:
@@ -51,6 +53,8 @@ def material_params(material) -> MaterialParams:
 
 
 def build(cfg: Config) -> Problem:
+    """The problem of a validated config: the one call of :func:`tlsph.config.derive` of a run (every later step
+    of the run, the writers included, takes the Problem)."""
     d = derive(cfg)
     g, s, o = cfg.geometry, cfg.solver, cfg.output
     bar = BarParams(g.length, g.n_x, g.n_t, g.dimension, d.dp, d.section, d.n_driven_layers, g.symmetry_planes,
@@ -67,4 +71,5 @@ def build(cfg: Config) -> Problem:
                           bool(o.vtk), float(s.energy_tolerance), int(o.checkpoint_steps),
                           float(o.checkpoint_seconds))
     load = LoadParams(cfg.load.velocity, cfg.load.ramp_time * t_c)
-    return Problem(s.method, bar, material_params(cfg.material), solver, load, schedule, output, d)
+    return Problem(s.method, bar, material_params(cfg.material), solver, load, schedule, output, d, cfg.case,
+                   cfg.hash)
