@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import io
 import os
+import re
 import subprocess
 import sys
+from pathlib import Path
 
 import numba
 import pytest
@@ -20,6 +22,7 @@ from matplotlib.image import imread
 from tlsph import _numba, log
 import tlsph
 from tlsph.cli import main as cli
+from tlsph.errors import EXIT_CODES, exit_codes_markdown
 from tlsph.time import integrate
 from tlsph.viz import view
 
@@ -81,6 +84,18 @@ def test_python_m_help_lists_the_commands_and_the_exit_codes():
     assert r.returncode == 0, r.stderr
     for word in ("run", "view", "compare", "reproduce", "--version", "--threads", "exit status:", "130"):
         assert word in r.stdout, word
+
+
+def test_exit_codes_are_one_table_for_the_help_and_the_docs():
+    """`tlsph --help` and docs/results.md list the statuses of tlsph.errors.EXIT_CODES, each with its meaning."""
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "results.md").read_text()
+    block = re.search(r"  <!-- exit-codes -->\n(.*?)  <!-- /exit-codes -->\n", doc, re.S)
+    assert block and block.group(1) == exit_codes_markdown("  "), "docs/results.md's exit-code table is stale"
+    help_text = " ".join(entry("--help").stdout.split())
+    for code, meaning in EXIT_CODES:
+        assert f"{code} {meaning}" in help_text, code
+    assert [c for c, _ in EXIT_CODES] == [0, 1, 2, 130, 143]
+    assert cli.EXIT_INPUT == 2 and cli.EXIT_FAILED == 1
 
 
 def test_help_shows_defaults(capsys):

@@ -7,6 +7,33 @@ NaN, a blown-up step) raise :class:`SimulationError`; the run is then recorded a
 
 from __future__ import annotations
 
+import textwrap
+
+EXIT_OK, EXIT_FAILED, EXIT_INPUT = 0, 1, 2
+EXIT_CODES = (  # (status, meaning): `tlsph --help` and the table of docs/results.md are made from this
+    (EXIT_OK, "done: every run complete"),
+    (EXIT_FAILED, "a run failed (non-finite values, an energy balance error above solver.energy_tolerance), a result "
+                  "could not be written (a full disk), or a study left runs incomplete"),
+    (EXIT_INPUT, "bad input: a config key or value, a file, a case, an option, an output folder in use by another "
+                 "run, a checkpoint that --resume cannot continue"),
+    (130, "interrupted by Ctrl-C (SIGINT): the interrupted result and a checkpoint are written"),
+    (143, "stopped by SIGTERM: as Ctrl-C"),
+)
+
+
+def exit_codes_text(width: int = 116) -> str:
+    """The exit statuses as ``tlsph --help`` ends with them."""
+    lines = ["exit status:"]
+    for code, meaning in EXIT_CODES:
+        lines += textwrap.wrap(meaning, width, initial_indent=f"  {code:<5}", subsequent_indent=" " * 7)
+    return "\n".join(lines)
+
+
+def exit_codes_markdown(indent: str = "") -> str:
+    """The exit statuses as a Markdown table (docs/results.md, between its ``exit-codes`` markers)."""
+    rows = ["| exit | meaning |", "|---|---|"] + [f"| {code} | {meaning} |" for code, meaning in EXIT_CODES]
+    return "\n".join(indent + r for r in rows) + "\n"
+
 
 class InputError(ValueError):
     """Bad input: ``key`` = ``value`` is not allowed; ``allowed`` says what is."""

@@ -22,18 +22,8 @@ from pathlib import Path
 
 from tlsph import __version__
 from tlsph import log
-from tlsph.errors import InputError, InputErrors, Interrupted, StudyError, WriteError
-
-EXIT_INPUT = 2
-EXIT_FAILED = 1
-EXIT_CODES = """exit status:
-  0    done (every run complete)
-  1    a run failed (non-finite values, energy balance error above solver.energy_tolerance), a result could not
-       be written (a full disk), or a study left runs incomplete
-  2    bad input: a config key or value, a file, a case, an option, an output folder in use by another run,
-       a checkpoint that --resume cannot continue
-  130  interrupted by Ctrl-C (SIGINT): the interrupted result and a checkpoint are written
-  143  stopped by SIGTERM: as Ctrl-C"""
+from tlsph.errors import (EXIT_FAILED, EXIT_INPUT, InputError, InputErrors, Interrupted, StudyError, WriteError,
+                          exit_codes_text)
 
 
 LONG_COMMANDS = ("run", "reproduce", "calibrate", "sensitivity", "sweep", "bench")
@@ -75,7 +65,7 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="tlsph",
         description="Total-Lagrangian SPH and explicit FE for strain-softening bars (units: mm, tonne, s, N, MPa, mJ).",
-        epilog=EXIT_CODES, formatter_class=_HelpFormatter,
+        epilog=exit_codes_text(), formatter_class=_HelpFormatter,
     )
     p.add_argument("--version", action="version", version=f"tlsph {__version__}")
     p.add_argument("--threads", type=int, default=None, metavar="N", help=THREADS_HELP)
