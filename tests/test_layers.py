@@ -189,3 +189,23 @@ def test_the_order_inside_a_package_is_checked(tmp_path):
     assert bad[1].startswith("line 2: tlsph.sph.neighbours (sph) imports tlsph.fe.solver (fe), a package of the same "
                              "rank")
     assert len(_violations("tlsph.sph.solver", f)) == 1  # solver is listed last in sph: only fe is refused
+
+
+METHOD_TEST = re.compile(r"\bmethod\s*[!=]=|\bhasattr\((self\.|sim\.)?model\b|\bisinstance\((self\.|sim\.)?model\b")
+METHOD_TEST_ALLOWED = ("tlsph/config/", "tlsph/problem/methods.py")  # the config's validation and the registry
+
+
+def test_no_module_tells_the_methods_apart_by_name():
+    """Only the config's validation and the method registry test a method's name or a model's type; everything
+    else asks tlsph.problem.methods / tlsph.driver.runner.MODELS, so a third method touches those two."""
+    bad = []
+    for name, path in sorted(MODULES.items()):
+        rel = path.relative_to(SRC).as_posix()
+        if rel.startswith(METHOD_TEST_ALLOWED):
+            continue
+        for k, line in enumerate(path.read_text().splitlines(), 1):
+            if METHOD_TEST.search(line.split("#")[0]):
+                bad.append(f"{rel}:{k}: {line.strip()}")
+    assert not bad, "\n".join(bad)
+    assert METHOD_TEST.search('if cfg.solver.method == "sph":') and METHOD_TEST.search("hasattr(model, 'lat')")
+    assert METHOD_TEST.search("isinstance(self.model, FEModel)") and not METHOD_TEST.search("method_of(m).point")

@@ -41,6 +41,7 @@ from tlsph.bench import machine, timing
 from tlsph.bench.costs import directed_pairs, step_costs
 from tlsph.config import load_config
 from tlsph.driver import runner
+from tlsph.problem.methods import method_of
 
 RESULT_MARK = "TLSPH_BENCH_RESULT "
 SRC = Path(__file__).resolve().parents[2]  # the folder that holds the tlsph package
@@ -52,9 +53,10 @@ def _threads(job: dict) -> int:
     return threads
 
 
-def _particles(method: str, model) -> int:
+def _particles(model) -> int:
+    """Particles or nodes of a model, free and driven (FE: every node)."""
     counts = model.counts
-    return int(counts["n_free"] + counts["n_driven"] if method == "sph" else model.n)
+    return int(counts["n_free"] + counts["n_driven"])
 
 
 def case_job(job: dict) -> dict:
@@ -87,7 +89,7 @@ def case_job(job: dict) -> dict:
     hwm = machine.status_kb("VmHWM") or 0.0
     counts, info = model.counts, model.info
     med = float(np.median(loops))
-    particles = _particles(method, model)
+    particles = _particles(model)
     pairs = directed_pairs(counts)
     costs = step_costs(sim)
     d = sim.problem.derived
@@ -114,9 +116,9 @@ def case_job(job: dict) -> dict:
         "others_cores": others,
         "dt_s": dt_s, "dp_mm": d.dp, "c_e_mm_s": d.c_e,
     }
-    if method == "sph":
-        row["stabilisation"] = {"av_alpha": cfg.solver.av_alpha, "av_beta": cfg.solver.av_beta,
-                                "hourglass": cfg.solver.hourglass}
+    keys = method_of(method).stabilisation
+    if keys:
+        row["stabilisation"] = {k: getattr(cfg.solver, k) for k in keys}
     if info.get("pair_arrays"):  # {array: bytes per pair entry}, where the model names them
         row["pair_arrays"] = dict(info["pair_arrays"])
     return row
@@ -178,7 +180,7 @@ def solution_job(job: dict) -> dict:
     d = sim.problem.derived
     med = float(np.median(loops))
     return {"case": job["name"], "spec": job["spec"], "overrides": job["overrides"], "threads": threads,
-            "method": method, "particles": _particles(method, sim.model), "pairs": directed_pairs(sim.model.counts),
+            "method": method, "particles": _particles(sim.model), "pairs": directed_pairs(sim.model.counts),
             "steps": int(steps or 0), "t_end_s": float(sim.state.t), "end_s": float(sim.problem.schedule.end),
             "t_c_s": float(d.t_c), "dt_mean_s": float(sim.state.t) / max(int(steps or 0), 1), "dp_mm": d.dp,
             "c_e_mm_s": d.c_e, "setup_s": setup_s, "jit_s": jit_s, "repeats": len(loops), "loop_s_median": med,

@@ -102,12 +102,16 @@ def history_cost(sim, calls: int = 10) -> float:
     return float(np.median(ts))
 
 
+TINY = {  # (method, dimension): the smallest model of a method and dimension that calls every kernel of its run
+    ("fe", 1): ("fe-201", {**ELASTIC, "geometry.n_x": 10}),
+    ("sph", 1): ("sph-1d-201", {**ELASTIC, "geometry.n_x": 11}),
+    ("sph", 2): ("sph-2d-101", {**ELASTIC, "geometry.n_x": 11, "geometry.n_t": 3}),
+    ("sph", 3): ("sph-3d-101", {**ELASTIC, "geometry.n_x": 11, "geometry.n_t": 3}),
+}
+
+
 def _tiny_overrides(method: str, dim: int) -> tuple[str, dict]:
-    if method == "fe":
-        return "fe-201", {**ELASTIC, "geometry.n_x": 10}
-    if dim == 1:
-        return "sph-1d-201", {**ELASTIC, "geometry.n_x": 11}
-    return f"sph-{dim}d-101", {**ELASTIC, "geometry.n_x": 11, "geometry.n_t": 3}
+    return TINY.get((method, dim)) or TINY[(method, 1)]  # FE is 1D, whatever the dimension asked
 
 
 def warm_up(method: str, dim: int) -> float:

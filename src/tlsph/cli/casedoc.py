@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from tlsph.config import derive, load_config
 from tlsph.plan import cases
+from tlsph.problem.methods import method_of
 
 
 def markdown() -> str:
@@ -22,8 +23,9 @@ def markdown() -> str:
         cfg = load_config(n)
         d = derive(cfg)
         g = cfg.geometry
-        h = f"{d.h:.4g}" if cfg.solver.method == "sph" else "-"
-        lam = f"{d.lam:.4g}" if cfg.solver.method == "sph" else "-"
+        smoothing = method_of(cfg.solver.method).smoothing
+        h = f"{d.h:.4g}" if smoothing else "-"
+        lam = f"{d.lam:.4g}" if smoothing else "-"
         lines.append(
             f"| `{n}` | {cfg.solver.method} | {g.dimension} | {g.n_x} | {g.n_t} | {d.dp:.4g} | {h} | {lam} | "
             f"{cfg.load.velocity:.0e} | {c.alias_of or ''} | {c.description} |"

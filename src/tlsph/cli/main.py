@@ -458,6 +458,7 @@ def _cmd_run(args) -> int:
     from tlsph.config import load_config
     from tlsph.driver.runner import check_memory, default_out, prepare_out, run
     from tlsph.problem.build import build
+    from tlsph.problem.methods import method_of
 
     cfg = load_config(args.spec, args.overrides)
     problem = build(cfg)  # the run's one derivation of the config: the run below takes it
@@ -466,8 +467,7 @@ def _cmd_run(args) -> int:
     out = prepare_out(default_out(cfg) if args.out is None else args.out)
     for line in _velocity_block(cfg, d):
         log.info(line)
-    what = (f"{d.n_free} free and {d.n_driven} driven particles, dp = {d.dp:.4g} mm, h = {d.h:.4g} mm"
-            if cfg.solver.method == "sph" else f"{d.n_particles} nodes, dx = {d.dp:.4g} mm")
+    what = method_of(cfg.solver.method).text(d)
     log.detail(f"{cfg.case or 'run'}: {cfg.geometry.dimension}D {cfg.solver.method.upper()}, {what}; time step at "
                f"most {d.dt_max:.4g} s, at least {cfg.output.end_time * d.t_c / d.dt_max:.0f} steps to "
                f"{cfg.output.end_time:g} L/c_e; config hash {cfg.hash}")

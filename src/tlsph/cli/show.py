@@ -17,6 +17,7 @@ from tlsph.config import Config, Derived, apply_overrides, derive, make_config
 from tlsph.config.load import base_data, read_spec
 from tlsph.config.reference import annotated_toml
 from tlsph.plan import cases
+from tlsph.problem.methods import method_of
 
 UNITS_LINE = "# units: mm, tonne, s, N, MPa, mJ; output times in L/c_e"
 SAVE_LINE = ("# this is TOML: saved as NAME.toml, `tlsph run NAME.toml` runs it into runs/NAME; every key is "
@@ -50,7 +51,7 @@ def velocity_lines(cfg: Config, d: Derived) -> list[str]:
 
 def derived_lines(cfg: Config, d: Derived) -> list[str]:
     """The derived quantities and the velocity check, as comment lines."""
-    sph = cfg.solver.method == "sph"
+    sph = method_of(cfg.solver.method).smoothing  # h, lambda and driven particle layers; else FE's element length
     out = ["# derived"]
     out.append(f"# L = {d.L:g} mm (half length), dp = {d.dp:.6g} mm" + (
         f", h = {d.h:.6g} mm, lambda = h/dp = {d.lam:.6g}, driven layers = {d.n_driven_layers} "

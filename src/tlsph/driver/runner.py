@@ -32,18 +32,22 @@ from tlsph.io.results import (RESULT_FILES, SCHEMA_VERSION, SUMMARY_KEYS, Profil
                               clear_results, git_commit, load_result, read_summary, versions, write_result)
 from tlsph.problem import measures as ms
 from tlsph.problem.build import Problem, build
+from tlsph.problem.methods import method_of
 from tlsph.problem.observers import History, Profiles, Progress, Snapshots, SnapshotStream, history_measures
-from tlsph.sph.neighbours import BYTES_PER_PAIR, estimate_pairs
 from tlsph.sph.solver import SPHModel
 from tlsph.time import integrate
 from tlsph.time.integrate import CentralDifference, State
 
 
+MODELS = {"sph": SPHModel, "fe": FEModel}
+"""The model class of each method (keyed as :data:`tlsph.problem.methods.METHODS`): built from a problem's plain
+parameters, ``Model(bar, material, solver, velocity)``, with its static ``work_estimate`` and ``memory_estimate``
+(``n_x, dimension, n_points, lambda``)."""
+
+
 def make_model(p: Problem):
-    """The solver model of a problem (SPH or FE), built from its plain parameters."""
-    if p.method == "sph":
-        return SPHModel(p.bar, p.material, p.solver, p.load.velocity)
-    return FEModel(p.bar, p.material, p.solver, p.load.velocity)
+    """The solver model of a problem, built from its plain parameters."""
+    return MODELS[p.method](p.bar, p.material, p.solver, p.load.velocity)
 
 
 def model_for(cfg: Config):
@@ -92,7 +96,7 @@ def observers_for(p: Problem, model, progress: Callable[[float, int], None] | No
     obs: list = [History(model, p.bar.section, d.t_c, p.output.history_stride, history_measures(d.M, d.dp),
                          p.output.energy_tolerance, floor),
                  Profiles(model)]
-    if p.output.vtk and hasattr(model, "snapshot"):
+    if p.output.vtk and method_of(p.method).particle_snapshots:
         obs.append(Snapshots(model))
     if progress is not None:
         obs.append(Progress(progress, d.t_c))
@@ -104,12 +108,7 @@ def check_memory(cfg: Config, d: Derived | None = None) -> None:
     (``MemAvailable``) or, when the process has one (``ulimit -v``), what is left below its address-space limit."""
     d = d or derive(cfg)
     g = cfg.geometry
-    if cfg.solver.method == "sph":
-        n = d.n_particles
-        # the list and its build (BYTES_PER_PAIR) plus the allocator's slack: measured 16 B per pair at lambda 3.25
-        need = estimate_pairs(n, g.dimension, d.lam) * (BYTES_PER_PAIR + 8) + n * 600
-    else:
-        need = d.n_particles * 600
+    need = MODELS[cfg.solver.method].memory_estimate(g.n_x, g.dimension, d.n_particles, d.lam)
     avail = _available_memory()
     if avail is not None and need > 0.8 * avail:
         raise InputError(
@@ -252,7 +251,6 @@ def result_of(cfg: Config, sim: Simulation, info: integrate.RunInfo, setup_s: fl
 
 def make_summary(cfg: Config, d: Derived, model, info: integrate.RunInfo, h: dict[str, np.ndarray],
                  profiles: list[Profile], setup_s: float, wall_s: float) -> dict[str, Any]:
-    sph = cfg.solver.method == "sph"
     s: dict[str, Any] = {"schema_version": SCHEMA_VERSION, "status": info.status}
     s.update(versions())
     s["commit"] = git_commit()
@@ -260,7 +258,7 @@ def make_summary(cfg: Config, d: Derived, model, info: integrate.RunInfo, h: dic
     s["method"] = cfg.solver.method
     s["case"] = cfg.case
     s.update(model.counts)
-    s.update({"dp": d.dp, "h": d.h if sph else None, "lambda": d.lam if sph else None, "c_e": d.c_e, "v": d.v,
+    s.update({"dp": d.dp, **method_of(cfg.solver.method).summary_extras(d), "c_e": d.c_e, "v": d.v,
               "report_time": cfg.output.report_time, "nonlocal_length": d.nonlocal_length})
     rep = next((p for p in profiles if abs(p.time_c - cfg.output.report_time) < 1e-9), None)
     keys = ("peak_damage", "width_1pct", "width_half", "width_full", "crack_opening", "centre_strain",
@@ -299,11 +297,11 @@ SERIAL_BELOW_PAIRS = 100_000  # per-step pair (or element) count below which one
 
 
 def work_size(cfg: Config, d: Derived | None = None) -> int:
-    """Pair interactions (SPH) or elements (FE) per step, estimated from the config."""
-    if cfg.solver.method == "fe":
-        return cfg.geometry.n_x
+    """Pair interactions (SPH) or elements (FE) per step, estimated from the config (the model's
+    ``work_estimate``)."""
     d = d or derive(cfg)
-    return estimate_pairs(d.n_particles, cfg.geometry.dimension, d.lam)
+    g = cfg.geometry
+    return MODELS[cfg.solver.method].work_estimate(g.n_x, g.dimension, d.n_particles, d.lam)
 
 
 @contextlib.contextmanager

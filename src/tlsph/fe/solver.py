@@ -135,6 +135,17 @@ class FEModel:
     """Fixed data and operators of one explicit FE run (see the module docstring)."""
 
     channels = ("stress", "viscosity")
+    point = "node"  # a point of the discretisation, in messages
+
+    @staticmethod
+    def work_estimate(n_x: int, dimension: int, n_points: int, lam: float | None) -> int:
+        """Elements per step."""
+        return n_x
+
+    @staticmethod
+    def memory_estimate(n_x: int, dimension: int, n_points: int, lam: float | None) -> int:
+        """Bytes a run needs: about 600 B per node (the nonlocal weights are not counted)."""
+        return n_points * 600
 
     def __init__(self, bar: BarParams, material: MaterialParams, solver: FEParams, velocity: float):
         self.bar, self.material, self.solver = bar, material, solver

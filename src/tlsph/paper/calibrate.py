@@ -40,6 +40,7 @@ from tlsph.plan.paper import (  # the calibration's place in the study: its grid
     CALIBRATE_DIR, DEFAULT_MESH, GRID, REPORT_TIME, RUNS, SPACINGS, THICKNESS, TIMES, cached_run_dir, experiment_dims,
     experiment_runs, nonlocal_case, sph_case, sph_run_dir,
 )
+from tlsph.problem.methods import method_of
 
 CRITERIA = {"energy": "dissipated_damage", "width_half": "width_half"}  # criterion: history key
 DEFAULT_CRITERION = "energy"  # the stable one (docs/nonlocal.md: the drift of each)
@@ -179,7 +180,7 @@ def calibrate(sph: Result, criterion: str = DEFAULT_CRITERION, mesh: int = DEFAU
     if criterion not in CRITERIA:
         raise InputError("--criterion", criterion, f"must be one of {', '.join(CRITERIA)}")
     cfg = sph.config
-    if cfg.solver.method != "sph":
+    if not method_of(cfg.solver.method).calibratable:
         raise InputError("run", cfg.case, "must be an SPH run (calibrate measures SPH against nonlocal FE)")
     if sph.summary.get("status") != "complete":
         raise InputError("run", cfg.case, f"is not complete (status {sph.summary.get('status')})")
@@ -354,7 +355,7 @@ def load_run(spec: str, root: str | Path = RUNS) -> Result:
     if (p / "summary.json").is_file():
         return load_result(p)
     cfg = load_config(spec)
-    if cfg.solver.method != "sph":
+    if not method_of(cfg.solver.method).calibratable:
         raise InputError("run", spec, "must be an SPH run or case (calibrate measures SPH against nonlocal FE)")
     return run_cached(cfg, None, Path(root) / sph_run_dir(cfg.case or f"run-{cfg.hash}"))
 

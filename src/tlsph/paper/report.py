@@ -47,6 +47,7 @@ from tlsph.plan.paper import (
 )
 from tlsph.problem import measures as ms
 from tlsph.problem.analytic import Bar
+from tlsph.problem.methods import method_of
 
 HOLDS, PARTLY, FAILS, NOT_JUDGED = "holds", "partly", "does not hold", "not judged"
 
@@ -861,7 +862,7 @@ def figure_caption(path: Path, head: str, velocity: str, method: str) -> str:
     exact = ("exact local solution" if velocity != PAPER else
              "exact solution (elastic: at 7e4 mm/s the continuum does not soften)")
     text = FIGURE_CAPTIONS.get(kind, kind.replace("_", " ") + ".").format(
-        point="central element" if method == "fe" else "centre particle", exact=exact)
+        point=method_of(method).centre, exact=exact)
     out = f"{head}: {text[0].lower()}{text[1:]}" + (f" The paper's Fig. {number}." if number else "")
     if kind in ("strain", "stress"):
         out += " " + ARTEFACTS[method]

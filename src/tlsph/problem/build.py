@@ -15,6 +15,7 @@ from tlsph.physics import damage
 from tlsph.physics.elasticity import elastic_constants
 from tlsph.physics.materials import MaterialParams
 from tlsph.physics.regularisation import NonlocalParams
+from tlsph.problem.methods import method_of
 from tlsph.problem.params import BarParams, FEParams, LoadParams, OutputParams, SPHParams
 from tlsph.time.integrate import Schedule
 
@@ -59,11 +60,7 @@ def build(cfg: Config) -> Problem:
     g, s, o = cfg.geometry, cfg.solver, cfg.output
     bar = BarParams(g.length, g.n_x, g.n_t, g.dimension, d.dp, d.section, d.n_driven_layers, g.symmetry_planes,
                     g.lateral_motion)
-    if s.method == "sph":
-        solver: SPHParams | FEParams = SPHParams(d.h, s.kernel, s.cfl, s.av_alpha, s.av_beta, s.hourglass, s.xsph)
-    else:
-        solver = FEParams(s.cfl, s.regularisation, bool(s.bulk_viscosity), float(s.bulk_q1), float(s.bulk_q2),
-                          bool(s.bulk_viscosity_in_tension))
+    solver = method_of(s.method).solver_params(d, s)
     t_c = d.t_c
     schedule = Schedule(end=o.end_time * t_c, outputs=tuple(float(t) * t_c for t in o.times), tol=TIME_TOL * t_c,
                         time_ref=(t_c, "L/c_e"))

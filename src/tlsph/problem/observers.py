@@ -82,9 +82,8 @@ class History:
             row[key] = e.get(entry, 0.0) / s
         row["momentum"] = float(integ.momentum(state)[0]) / s
         row["impulse"] = float(integ.impulse(state)[0]) / s
-        if hasattr(self.model, "extra_energies"):
-            for k, val in self.model.extra_energies(state.material).items():
-                row[k] = val / s
+        for k, val in self.model.extra_energies(state.material).items():
+            row[k] = val / s
         ax = self.model.axis(state.material, state.u, mid_velocity(state), state.x)
         row.update(self.measures(ax))
         for k, val in row.items():  # the whole row at once: every series keeps the same length
@@ -117,7 +116,7 @@ class History:
         if X is None:
             X = getattr(getattr(self.model, "mesh", None), "nodes", None)
         pos = "" if X is None else " (X = " + ", ".join(f"{c:.4g}" for c in np.atleast_1d(X[i])) + " mm)"
-        kind = "particle" if hasattr(self.model, "lat") else "node"
+        kind = getattr(self.model, "point", "point")  # "particle", "node": the model's word for its points
         return f"{what} at {kind} {i}{pos}"
 
     def history(self) -> dict[str, np.ndarray]:

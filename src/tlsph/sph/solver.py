@@ -28,7 +28,7 @@ from tlsph.physics import materials
 from tlsph.physics.materials import MaterialParams, PointState
 from tlsph.problem.params import BarParams, SPHParams
 from tlsph.sph import equations
-from tlsph.sph.neighbours import Neighbours, build
+from tlsph.sph.neighbours import BYTES_PER_PAIR, Neighbours, build, estimate_pairs
 from tlsph.time import integrate
 from tlsph.time.integrate import Boundary, Timer
 
@@ -41,6 +41,18 @@ class SPHModel:
     """Fixed data and operators of one SPH run (see the module docstring)."""
 
     channels = ("stress", "viscosity", "stabilisation")
+    point = "particle"  # a point of the discretisation, in messages
+
+    @staticmethod
+    def work_estimate(n_x: int, dimension: int, n_points: int, lam: float) -> int:
+        """Pair interactions per step (images included), estimated before the list is built."""
+        return estimate_pairs(n_points, dimension, lam)
+
+    @staticmethod
+    def memory_estimate(n_x: int, dimension: int, n_points: int, lam: float) -> int:
+        """Bytes a run needs: the neighbour list and its build (BYTES_PER_PAIR) plus the allocator's slack
+        (measured 16 B per pair at lambda 3.25), and about 600 B per particle."""
+        return estimate_pairs(n_points, dimension, lam) * (BYTES_PER_PAIR + 8) + n_points * 600
 
     def __init__(self, bar: BarParams, material: MaterialParams, solver: SPHParams, velocity: float,
                  lattice: Lattice | None = None, neighbours: Neighbours | None = None):
@@ -151,6 +163,10 @@ class SPHModel:
 
     def stress_work(self, ms: dict) -> float:
         return integrate.dot(self.V, ms["work"])
+
+    def extra_energies(self, ms: dict) -> dict[str, float]:
+        """Energies recorded beside the ledger [mJ]: none (FE records its Y d(omega) check here)."""
+        return {}
 
     def axis(self, ms: dict, u, v, x) -> dict[str, np.ndarray]:
         """Fields of the free particles on the bar axis, x ascending (the runner's profiles)."""

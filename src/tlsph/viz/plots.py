@@ -49,6 +49,7 @@ from tlsph.config import derive, load_config
 from tlsph.io.vtk import read_vtkhdf
 from tlsph.physics.damage import law_from_material
 from tlsph.problem.analytic import Bar
+from tlsph.problem.methods import method_of
 
 DPI = 150
 FORMATS = ("png", "pdf", "svg")  # --format: PNG always; pdf or svg also, beside it
@@ -349,10 +350,7 @@ def run_label(res) -> str:
     """'3D, dp = 0.995 mm, lambda = 1.3, h = 1.29 mm' (SPH) or 'FE, n = 101, dx = 1.98 mm'."""
 
     cfg = res.config
-    d = derive(cfg)
-    if cfg.solver.method == "fe":
-        return f"FE, n = {cfg.geometry.n_x}, dx = {d.dp:.3g} mm"
-    return f"{cfg.geometry.dimension}D, dp = {d.dp:.3g} mm, $\\lambda$ = {d.lam:.3g}, h = {d.h:.3g} mm"
+    return method_of(cfg.solver.method).run_label(cfg.geometry.dimension, cfg.geometry.n_x, derive(cfg))
 
 
 def _exact_bar(results):
@@ -441,9 +439,9 @@ def artefact_note(results, field: str) -> str:
     particles next to the driven end layers."""
     if field not in ("eps", "sigma") or not results:
         return ""
-    sph = any(r.config.solver.method != "fe" for r in results)
+    layers = any(method_of(r.config.solver.method).driven_layers for r in results)
     return ("\nnumerical artefacts: the ringing behind the unloading fronts (dispersion of the discrete fronts)"
-            + ("; the spikes next to the driven ends (boundary layers)" if sph else ""))
+            + ("; the spikes next to the driven ends (boundary layers)" if layers else ""))
 
 
 def internal_energy_png(results, path, title: str = "") -> Path:
