@@ -23,6 +23,7 @@ from tlsph import _numba, log
 import tlsph
 from tlsph.cli import main as cli
 from tlsph.errors import EXIT_CODES, exit_codes_markdown
+from tlsph.io.results import open_run
 from tlsph.time import integrate
 from tlsph.viz import view
 
@@ -263,8 +264,8 @@ def test_view_2d_draws_the_particles(runs, tmp_path, capsys):
                         "--out", str(tmp_path / "v.png"))
     assert rc == 0, err
     decodes(tmp_path / "v.png")
-    res = view.load_run(runs["2d"])
-    one, two = view.view_figure(view.load_run(runs["1d"])), view.view_figure(res, "omega")
+    res = open_run(runs["2d"])
+    one, two = view.view_figure(open_run(runs["1d"])), view.view_figure(res, "omega")
     assert len(two.axes) > len(one.axes)  # the particle panels (and their colour bar)
     assert len(view.view_figure(res, "sigma", 1.0).axes[0].lines) == 1
     assert len(view.view_figure(res, "sigma").axes[0].lines) == len(res.profiles)
@@ -279,10 +280,10 @@ def test_compare_with_the_exact_solution(runs, tmp_path, capsys):
     assert rc == 0, err
     assert said.strip() == str(out)
     decodes(out)
-    same = [view.load_run(runs[k]) for k in ("1d", "fe")]
+    same = [open_run(runs[k]) for k in ("1d", "fe")]
     labels = [line.get_label() for line in view.compare_figure(same, "u").axes[0].lines]
     assert any(label.startswith("exact") for label in labels) and len(labels) == 3
-    mixed = [view.load_run(runs[k]) for k in ("1d", "slow")]
+    mixed = [open_run(runs[k]) for k in ("1d", "slow")]
     fig = view.compare_figure(mixed, "u")
     assert not any(line.get_label().startswith("exact") for line in fig.axes[0].lines)
     assert "no exact solution" in fig.axes[0].get_title()

@@ -13,10 +13,10 @@ import sys
 
 import pytest
 
-import tlsph.config.derived
 from tlsph import log
 from tlsph.cli import main as cli
 from tlsph.config import load_config
+import tlsph.config.derived
 from tlsph.driver import runner
 from tlsph.driver.study import RunSpec, run_specs
 

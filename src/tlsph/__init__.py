@@ -25,6 +25,7 @@ _LAZY = {
     "make_config": ("tlsph.config", "make_config"),
     "derive": ("tlsph.config", "derive"),
     "load_result": ("tlsph.io.results", "load_result"),
+    "open_run": ("tlsph.io.results", "open_run"),
     "Result": ("tlsph.io.results", "Result"),
     "Bar": ("tlsph.problem.analytic", "Bar"),
     "RunSpec": ("tlsph.driver.study", "RunSpec"),

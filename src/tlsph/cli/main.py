@@ -335,14 +335,15 @@ def _after_study(args, rc: int, t0: float) -> None:
 
 
 def _cmd_view(args) -> int:
+    from tlsph.io.results import open_run
     from tlsph.viz import view
 
     if args.command == "view":
-        res = view.load_run(args.run_dir)
+        res = open_run(args.run_dir)
         fig = view.view_figure(res, args.field, args.time)
         out = args.out if args.out is not None else view.default_view_path(res, args.field)
     else:
-        runs = [view.load_run(d) for d in args.run_dirs]
+        runs = [open_run(d) for d in args.run_dirs]
         fig = view.compare_figure(runs, args.field, args.time)
         out = args.out if args.out is not None else f"compare-{args.field}.png"
     print(view.save(fig, out))
@@ -384,17 +385,9 @@ def _cmd_show(args) -> int:
     if args.overrides:
         raise InputError("--set", args.overrides[0], f"applies to a case or a TOML file, not to a run folder "
                          f"({folder}): `tlsph show CASE --set ...`")
-    if not (folder / "result.h5").is_file():
-        raise InputError("RUN_DIR", str(folder), "holds no result.h5: a run folder holds result.h5 and "
-                         "summary.json (a run still going, or killed, has not written them yet)")
-    from tlsph.io.results import load_result
+    from tlsph.io.results import open_run
 
-    try:
-        res = load_result(folder)
-    except (OSError, KeyError, ValueError) as e:  # a damaged or foreign HDF5 file
-        raise InputError("RUN_DIR", str(folder), f"its result.h5 cannot be read ({' '.join(str(e).split())})") \
-            from None
-    sys.stdout.write(run_text(res, folder))
+    sys.stdout.write(run_text(open_run(folder), folder))
     return 0
 
 

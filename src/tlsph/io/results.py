@@ -841,6 +841,27 @@ def load_result(path: str | Path) -> Result:
     return Result(cfg, summary, history, profiles, h5.parent, snapshots)
 
 
+def open_run(path: str | Path) -> Result:
+    """The run in folder ``path`` (or its result.h5), as every command reads one (``tlsph show``, ``view``,
+    ``compare``, ``calibrate``): an :class:`InputError` naming the folder (key ``RUN_DIR``) when it does not
+    exist, holds no result.h5 or holds one that cannot be read; ``Result.path`` is the folder."""
+    p = Path(path)
+    if not p.exists():
+        raise InputError("RUN_DIR", str(path), "does not exist")
+    h5 = p / "result.h5" if p.is_dir() else p
+    if not h5.is_file():
+        raise InputError("RUN_DIR", str(path), "holds no result.h5, so it is not a run folder (one holds result.h5 and "
+                         "summary.json: `tlsph run` writes them; a run still going, or killed, has not written them yet)")
+    try:
+        res = load_result(h5)
+    except InputError:
+        raise
+    except (OSError, KeyError, ValueError) as e:  # a damaged or foreign HDF5 file
+        raise InputError("RUN_DIR", str(path), f"its result.h5 cannot be read ({' '.join(str(e).split())})") from None
+    res.path = h5.parent
+    return res
+
+
 def load_complete(path: str | Path) -> Result | None:
     """The result in ``path`` if it is readable and its status is ``complete``, else None."""
     try:

@@ -35,7 +35,8 @@ from tlsph import __version__, log
 from tlsph.config import Config, derive, load_config
 from tlsph.driver.runner import run_cached
 from tlsph.errors import InputError
-from tlsph.io.results import Result, git_commit, load_result, write_text_atomic
+from tlsph.io.results import Result, git_commit, open_run, write_text_atomic
+from tlsph.plan import cases
 from tlsph.plan.paper import (  # the calibration's place in the study: its grid of l, reference mesh, times, folders
     CALIBRATE_DIR, DEFAULT_MESH, GRID, REPORT_TIME, RUNS, SPACINGS, THICKNESS, TIMES, cached_run_dir, experiment_dims,
     experiment_runs, nonlocal_case, sph_case, sph_run_dir,
@@ -349,11 +350,12 @@ def verify(rec: Recommendation, mapping: dict[str, Any], root: str | Path = DEFA
 
 
 def load_run(spec: str, root: str | Path = RUNS) -> Result:
-    """A run folder (with summary.json), or an SPH case run (or reused) into ``root/sph/<case>``, where
-    ``tlsph reproduce`` keeps its runs."""
+    """A run folder (with summary.json, or any folder that is not a built-in case's name: :func:`open_run` names
+    what it lacks), or an SPH case run (or reused) into ``root/sph/<case>``, where ``tlsph reproduce`` keeps its
+    runs."""
     p = Path(spec)
-    if (p / "summary.json").is_file():
-        return load_result(p)
+    if (p / "summary.json").is_file() or (p.is_dir() and spec not in cases.REGISTRY):
+        return open_run(p)
     cfg = load_config(spec)
     if not method_of(cfg.solver.method).calibratable:
         raise InputError("run", spec, "must be an SPH run or case (calibrate measures SPH against nonlocal FE)")

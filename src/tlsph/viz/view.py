@@ -7,8 +7,8 @@
 
 Each returns a ``matplotlib.figure.Figure`` built without pyplot (the Agg canvas draws it: no display needed, and a
 notebook shows it as it is); writing a file is the caller's choice (:func:`save`). Runs are read with
-:func:`load_run` (a :class:`tlsph.io.results.Result` with a clear error for a folder that holds none); the particles of
-a 2D/3D run come from its ``particles.vtkhdf`` (:func:`particle_frame`, :func:`particle_snapshots`). Field names
+:func:`tlsph.io.results.open_run` (a Result, with a clear error for a folder that holds none); the particles of a
+2D/3D run come from its ``particles.vtkhdf`` (:func:`particle_frame`, :func:`particle_snapshots`). Field names
 are those of ``profile.csv``: ``omega``, ``eps``, ``sigma``, ``u``; times are in L/c_e. Units: mm, tonne, s, N,
 MPa, mJ; energies per mm^2 of cross-section.
 """
@@ -45,24 +45,6 @@ CMAP = "viridis"  # its lowest colour is dark, so undamaged particles stay visib
 
 
 # -- reading ---------------------------------------------------------------------------------------------------------
-
-
-def load_run(path: str | Path) -> Result:
-    """The run in folder ``path`` (or its result.h5); an :class:`InputError` naming the folder when it holds none."""
-    p = Path(path)
-    if not p.exists():
-        raise InputError("RUN_DIR", str(path), "does not exist")
-    h5 = p / "result.h5" if p.is_dir() else p
-    if not h5.is_file():
-        raise InputError("RUN_DIR", str(path), "is not a run folder: it holds no result.h5 (`tlsph run` writes one)")
-    try:
-        res = load_result(h5)
-    except InputError:
-        raise
-    except (OSError, KeyError, ValueError) as e:
-        raise InputError("RUN_DIR", str(path), f"its result.h5 cannot be read ({' '.join(str(e).split())})") from None
-    res.path = h5.parent
-    return res
 
 
 def _where(res: Result) -> str:
