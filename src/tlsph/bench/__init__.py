@@ -19,7 +19,6 @@ One module per job:
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 from tlsph.bench.costs import add_floors, directed_pairs, step_costs
@@ -29,6 +28,7 @@ from tlsph.bench.suite import (FULL_SUITE, LAMMPS_CASE, PROFILE_CASE, QUICK_SUIT
 from tlsph.bench.table import print_table, table_rows
 from tlsph.bench.timing import StepProfiler
 from tlsph.errors import InputError
+from tlsph.io.results import write_text_atomic
 
 __all__ = ["FULL_SUITE", "LAMMPS_CASE", "PROFILE_CASE", "QUICK_SUITE", "ROW_KEYS", "SCHEMA", "SOLUTION_RUN",
            "BenchCase", "RunCase", "StepProfiler", "add_floors", "directed_pairs", "main", "parse_threads",
@@ -36,13 +36,10 @@ __all__ = ["FULL_SUITE", "LAMMPS_CASE", "PROFILE_CASE", "QUICK_SUITE", "ROW_KEYS
            "table_rows"]
 
 
-def _write_atomic(path: str | Path, text: str) -> None:
-    p = Path(path)
-    if p.parent and not p.parent.exists():
-        p.parent.mkdir(parents=True, exist_ok=True)
-    tmp = p.with_name(p.name + f".tmp-{os.getpid()}")
-    tmp.write_text(text)
-    tmp.replace(p)
+def _write(path: Path, text: str) -> None:
+    """``text`` into ``path`` (its folder made when missing), atomically."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(path, text)
 
 
 def _read_result(path: str) -> dict:
@@ -72,7 +69,7 @@ def main(quick: bool = False, json_path: str | None = None, threads: str | None 
             result["meta"]["json"] = str(json_path)
     print_table(result)
     if json_path is not None and from_json is None:
-        _write_atomic(json_path, json.dumps(result, indent=1) + "\n")
+        _write(Path(json_path), json.dumps(result, indent=1) + "\n")
     if markdown is not None:
-        _write_atomic(markdown, render_markdown(result))
+        _write(Path(markdown), render_markdown(result))
     return 1 if any("error" in r for r in result["rows"]) else 0

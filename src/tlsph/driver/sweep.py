@@ -45,7 +45,7 @@ from tlsph.config.schema import CASE_MAX_LEN, CASE_PATTERN, SECTIONS
 from tlsph.driver.runner import prepare_out
 from tlsph.driver.study import Event, Manifest, RunSpec, check_options, run_specs
 from tlsph.errors import InputError, InputErrors
-from tlsph.io.results import read_summary, write_text_atomic
+from tlsph.io.results import atomic_path, read_summary, write_text_atomic
 from tlsph.plan import cases
 
 SWEEP_KEYS = ("name", "base", "mode", "set", "vary", "figures")
@@ -460,13 +460,8 @@ def write_catalogue(root: str | Path, sweep: Sweep, manifest: Manifest) -> Path:
             "base": sweep.base, "tlsph_version": __version__}
     table = pa.table(cols).replace_schema_metadata({"tlsph": json.dumps(meta)})
     path = root / CATALOGUE
-    tmp = root / f".{CATALOGUE}.tmp-{os.getpid()}"
-    try:
+    with atomic_path(path) as tmp:  # a full disk: one WriteError naming the file, no temporary left
         pq.write_table(table, tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
     return path
 
 
@@ -593,8 +588,7 @@ def figures(root: str | Path, sweep: Sweep, df=None) -> list[Path]:
                 ax.legend(fontsize=8)
             path = root / "figures" / f"{key}-vs-{p}.png"
             path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}.png")
-            fig.savefig(tmp, dpi=110)
-            os.replace(tmp, path)
+            with atomic_path(path) as tmp:
+                fig.savefig(tmp, dpi=110, format="png")
             out.append(path)
     return out

@@ -46,6 +46,7 @@ from matplotlib.lines import Line2D
 from matplotlib.text import Text
 
 from tlsph.config import derive, load_config
+from tlsph.io.results import atomic_path, write_errors
 from tlsph.io.vtk import read_vtkhdf
 from tlsph.physics.damage import law_from_material
 from tlsph.problem.analytic import Bar
@@ -186,20 +187,31 @@ def _figure(width: float = 7.0, height: float = 4.2) -> tuple[Figure, object]:
     return fig, ax
 
 
+def save_figure(fig: Figure, path: str | Path, dpi: float | None = DPI, also: tuple[str, ...] = ()) -> Path:
+    """The one way tlsph writes a figure: ``path`` in the format of its suffix (at ``dpi``), and beside it each
+    format of ``also`` (pdf, svg: with the fixed metadata that makes them reproducible), each file under a
+    temporary name renamed when it is complete, so that a crash or a full disk leaves no figure half-written (a
+    :class:`~tlsph.errors.WriteError` naming the file)."""
+    path = Path(path)
+    with write_errors(path.parent, "cannot create the folder"):
+        path.parent.mkdir(parents=True, exist_ok=True)
+    with rc_context({"svg.hashsalt": "tlsph", "pdf.compression": 9}):
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=dpi, format=path.suffix.lstrip(".").lower() or "png")
+        for fmt in also:
+            with atomic_path(path.with_suffix("." + fmt)) as tmp:
+                fig.savefig(tmp, format=fmt, metadata=_META[fmt])
+    return path
+
+
 def _save(fig: Figure, path: str | Path) -> Path:
     """Write ``fig`` as PNG to ``path`` (and in the format of :func:`formats` beside it), every text in the house
     style."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     for t in fig.findobj(Text):
         s = t.get_text()
         if s:
             t.set_text(house(s))
-    with rc_context({"svg.hashsalt": "tlsph", "pdf.compression": 9}):
-        fig.savefig(path, dpi=DPI)
-        for fmt in _ALSO:
-            fig.savefig(path.with_suffix("." + fmt), format=fmt, metadata=_META[fmt])
-    return path
+    return save_figure(fig, path, DPI, tuple(_ALSO))
 
 
 def _strain_axis(ax, eps_f: float | None, top: float, bottom: float = -0.005) -> None:

@@ -15,7 +15,6 @@ MPa, mJ; energies per mm^2 of cross-section.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
@@ -23,13 +22,12 @@ from matplotlib import colormaps
 from matplotlib.figure import Figure
 
 from tlsph.config import derive
-from tlsph.errors import InputError
-from tlsph.io.results import Profile, Result, load_result
+from tlsph.errors import InputError, WriteError
+from tlsph.io.results import Profile, Result
 from tlsph.io.vtk import read_vtkhdf
 from tlsph.problem.analytic import Bar
-from tlsph.viz.plots import run_label
+from tlsph.viz.plots import DPI, run_label, save_figure
 
-DPI = 150
 FIELDS = {  # profile field -> axis label (the particle panels show the x component of u, eps and sigma)
     "omega": "damage $\\omega$ [-]",
     "eps": "strain $\\varepsilon_x$ [-]",
@@ -374,13 +372,7 @@ def save(fig: Figure, path: str | Path) -> Path:
     path = Path(path)
     if path.suffix.lower() not in FORMATS:
         raise InputError("--out", str(path), f"must end in {', '.join(FORMATS[:-1])} or {FORMATS[-1]}")
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}{path.suffix}")
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(tmp, dpi=DPI)
-        os.replace(tmp, path)
-    except OSError as e:
-        raise InputError("--out", str(path), f"cannot be written ({e.strerror or e})") from None
-    finally:
-        tmp.unlink(missing_ok=True)
-    return path
+        return save_figure(fig, path, DPI)
+    except WriteError as e:
+        raise InputError("--out", str(path), f"cannot be written ({e})") from None

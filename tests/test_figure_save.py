@@ -1,0 +1,47 @@
+"""One atomic save for every figure (tlsph.viz.plots.save_figure): a write that fails (a full disk) leaves neither
+the figure nor a temporary, and says which file; the files it writes are the figure's bytes as matplotlib makes
+them."""
+
+from __future__ import annotations
+
+import errno
+import io
+
+import pytest
+from matplotlib.figure import Figure
+
+from tlsph.errors import InputError, WriteError
+from tlsph.viz import plots, view
+
+
+def _fig() -> Figure:
+    fig = Figure(figsize=(3, 2))
+    fig.add_subplot().plot([0, 1], [1, 0])
+    return fig
+
+
+def test_a_failed_write_leaves_nothing(tmp_path, monkeypatch):
+    fig = _fig()
+    real = Figure.savefig
+
+    def full_disk(self, fname, *a, **k):
+        real(self, fname, *a, **k)  # the bytes reach the temporary, then the disk is full
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(Figure, "savefig", full_disk)
+    with pytest.raises(WriteError, match="no space left on device") as e:
+        plots.save_figure(fig, tmp_path / "a.png", also=("pdf",))
+    assert "a.png" in str(e.value)
+    with pytest.raises(InputError, match="--out") as e:
+        view.save(fig, tmp_path / "b.svg")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_saved_bytes_are_matplotlibs(tmp_path):
+    fig = _fig()
+    path = plots.save_figure(fig, tmp_path / "a.png", also=("svg",))
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=plots.DPI, format="png")
+    assert path.read_bytes() == buf.getvalue()
+    assert (tmp_path / "a.svg").read_text().startswith("<?xml")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.png", "a.svg"]
