@@ -4,10 +4,10 @@ Three levels: :data:`QUIET` (errors, warnings and the command's final result onl
 log lines, the default) and :data:`VERBOSE` (also per-run detail). Progress and log lines go to stderr, results to
 stdout, so ``tlsph ... > result.txt`` keeps the result apart from the progress.
 
-:func:`info` and :func:`detail` print a line when the level allows it; :func:`quiet_stderr` hides, at QUIET, what
-code that prints to stderr by itself (the study driver's progress, a module's own log helper) writes there,
-letting through only error lines (``tlsph: error: ...``), warnings and tracebacks. A module whose log helper calls
-:func:`info` needs no filter.
+:func:`info` and :func:`detail` print a line when the level allows it, :func:`notice` at every level (this is
+the package's one logger: modules call these rather than print to stderr); :func:`quiet_stderr` hides, at QUIET,
+what code that prints to stderr by itself (the study driver's progress) writes there, letting through only error
+lines (``tlsph: error: ...``), warnings and tracebacks.
 
 The level is module state (one command per process); :func:`set_level` returns the previous one, so a caller that
 runs several commands in one process (the tests, a notebook calling ``tlsph.cli.main.main``) can restore it.
@@ -42,6 +42,12 @@ def info(msg: str) -> None:
     """A progress or log line on stderr (not at QUIET)."""
     if _level >= NORMAL:
         print(msg, file=sys.stderr, flush=True)
+
+
+def notice(msg: str) -> None:
+    """A line on stderr at every level: what even a quiet command says (a run continued from its checkpoint, or
+    why not; a folder run again)."""
+    print(msg, file=sys.stderr, flush=True)
 
 
 def detail(msg: str) -> None:

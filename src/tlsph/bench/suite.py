@@ -6,7 +6,6 @@ the hardware rates, a cold compile and the LAMMPS comparison, each job in a fres
 
 from __future__ import annotations
 
-import sys
 import tempfile
 import time
 from dataclasses import dataclass, field
@@ -18,6 +17,7 @@ from tlsph.bench.costs import add_floors
 from tlsph.bench.machine import loadavg, machine_info
 from tlsph.bench.timing import ELASTIC
 from tlsph.errors import InputError
+from tlsph.log import info as log_info
 
 SCHEMA = 2  # 2: the whole run to its end (``solution``), steps and SIMD targets of both codes
 
@@ -165,7 +165,7 @@ def run_suite(quick: bool = False, threads: list[int] | None = None, cases: tupl
     """Run the suite; returns the result (``meta``, ``hardware``, ``rows``, ``profiles``, ``lammps``,
     ``solution``, ``jit_cold``). ``solution`` (default: the full suite) times :data:`SOLUTION_RUN` to its end and,
     with ``lammps``, LAMMPS to the same time."""
-    log = log or (lambda s: print(s, file=sys.stderr, flush=True))
+    log = log or log_info
     threads = threads or [1, 2]
     cases = cases if cases is not None else (QUICK_SUITE if quick else FULL_SUITE)
     jit_cold = (not quick) if jit_cold is None else jit_cold

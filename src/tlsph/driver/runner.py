@@ -12,7 +12,6 @@ import fcntl
 import json
 import os
 import resource
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,7 +22,7 @@ import numba
 import numpy as np
 from numba.core import event as numba_event
 
-from tlsph import __version__, _numba
+from tlsph import __version__, _numba, log
 from tlsph.config import Config, Derived, derive, load_config
 from tlsph.errors import InputError, Interrupted, WriteError
 from tlsph.fe.solver import FEModel
@@ -176,7 +175,7 @@ class _CompileNotice(numba_event.Listener):
     def on_start(self, event) -> None:
         if not _CompileNotice.said:
             _CompileNotice.said = True
-            _log(COMPILING)
+            log.notice(COMPILING)
 
     def on_end(self, event) -> None:
         pass
@@ -405,16 +404,12 @@ def run_cached(spec, overrides=None, out: str | Path | None = None, progress=Non
         except (OSError, KeyError, ValueError) as e:
             why = f"result.h5 cannot be read ({' '.join(str(e).split())})"
     if any((out / name).exists() for name in RESULT_FILES):
-        print(f"{out}: {why}; running again", file=sys.stderr, flush=True)
+        log.notice(f"{out}: {why}; running again")
     return run(cfg, out=out, progress=progress, resume="auto", problem=problem)
 
 
 def default_out(cfg: Config) -> Path:
     return Path("runs") / (cfg.case or f"run-{cfg.hash}")
-
-
-def _log(msg: str) -> None:
-    print(msg, file=sys.stderr, flush=True)
 
 
 @contextlib.contextmanager
@@ -468,7 +463,7 @@ def _to_continue(out: Path, cfg: Config, resume: bool | str, t_c: float) -> chec
         why = f"{path} is unreadable ({e})"
         if strict:
             raise InputError("--resume", str(out), why) from None
-        _log(f"{out}: {why}; running from t = 0")
+        log.notice(f"{out}: {why}; running from t = 0")
         return None
     why = checkpoint.mismatch(ck, cfg)
     if why is None and cfg.output.snapshot_stride > 0:
@@ -492,7 +487,7 @@ def _to_continue(out: Path, cfg: Config, resume: bool | str, t_c: float) -> chec
     if why is not None:
         if strict:
             raise InputError("--resume", str(out), f"cannot continue {path}: {why}")
-        _log(f"{out}: not continuing {checkpoint.NAME}: {why}; running from t = 0")
+        log.notice(f"{out}: not continuing {checkpoint.NAME}: {why}; running from t = 0")
         return None
     return ck
 
@@ -544,7 +539,7 @@ def run(
             with contextlib.suppress(FileNotFoundError):
                 (out_dir / checkpoint.NAME).unlink()
         else:
-            _log(f"{out_dir}: continuing from step {ck.state.step}, t = {ck.state.t / d.t_c:.4f} L/c_e")
+            log.notice(f"{out_dir}: continuing from step {ck.state.step}, t = {ck.state.t / d.t_c:.4f} L/c_e")
         with threads(n_threads, cfg, d):
             res, sim = simulate(cfg, progress, out_dir / checkpoint.NAME, ck, out_dir / "particles.vtkhdf",
                                 problem)

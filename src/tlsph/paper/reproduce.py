@@ -27,10 +27,10 @@ fork-safe), each with cores/N numba threads. BLAS is kept to one thread in every
 from __future__ import annotations
 
 import os
-import sys
 import time
 from pathlib import Path
 
+from tlsph import log
 from tlsph.config import load_config
 from tlsph.driver.runner import prepare_out, run_cached, work_size
 from tlsph.driver.study import Manifest, RunSpec, run_specs
@@ -45,10 +45,6 @@ from tlsph.plan.paper import (
     PAPER, VELOCITIES, canonical, experiment_cases, experiment_dims, nonlocal_case, sph_plan,
 )
 from tlsph.viz import plots
-
-
-def _log(msg: str) -> None:
-    print(msg, file=sys.stderr, flush=True)
 
 
 def run_sph(names: list[str], root: Path, jobs: int = 1) -> Manifest:
@@ -165,11 +161,11 @@ def _main(out: str | Path, quick: bool, jobs: int) -> int:
         os.environ.setdefault(var, "1")
     t0 = time.perf_counter()
     root = prepare_out(out)
-    _log(f"tlsph reproduce{' --quick' if quick else ''}: output in {root}/ (units mm, tonne, s, N, MPa, mJ)")
+    log.info(f"tlsph reproduce{' --quick' if quick else ''}: output in {root}/ (units mm, tonne, s, N, MPa, mJ)")
     figs = plots.exact_figures(root / pp.EXACT_DIR)
-    _log(f"exact solutions: {len(figs)} figures in {root / pp.EXACT_DIR}")
+    log.info(f"exact solutions: {len(figs)} figures in {root / pp.EXACT_DIR}")
     fe = mesh_study(root / pp.FE_DIR, quick=quick, jobs=jobs)
-    _log(f"FE mesh study: {len(fe['figures'])} figures, table {fe['table']} ({fe['wall_s']:.0f} s)")
+    log.info(f"FE mesh study: {len(fe['figures'])} figures, table {fe['table']} ({fe['wall_s']:.0f} s)")
     sph = run_sph(sph_plan(quick), root / pp.SPH_DIR, jobs)
     Manifest(fe["manifest"] + sph).write(root / pp.STUDY_MANIFEST)  # what the report reads
     sph.require_results("SPH experiments")
@@ -177,9 +173,9 @@ def _main(out: str | Path, quick: bool, jobs: int) -> int:
     bad = {k: v for k, v in statuses.items() if v != "complete"}
     fe_bad = {e.label: e.status for e in fe["manifest"] if e.status != "complete"}
     if fe_bad:
-        _log(f"FE runs not complete: {fe_bad}")
+        log.info(f"FE runs not complete: {fe_bad}")
     if bad:
-        _log(f"runs not complete: {bad}; their figures and verdicts are left out")
+        log.info(f"runs not complete: {bad}; their figures and verdicts are left out")
     fig_paths = []
     for vel in VELOCITIES:
         for exp in EXPERIMENTS:
@@ -187,32 +183,32 @@ def _main(out: str | Path, quick: bool, jobs: int) -> int:
                 if any(canonical(n) in bad for n in experiment_cases(exp, dim, vel)):
                     continue
                 fig_paths += experiment_figures(exp, dim, vel, root / pp.SPH_DIR, root / pp.FIGURES_DIR)
-    _log(f"SPH experiments: {len(statuses)} runs, {len(fig_paths)} figures in {root / pp.FIGURES_DIR}")
+    log.info(f"SPH experiments: {len(statuses)} runs, {len(fig_paths)} figures in {root / pp.FIGURES_DIR}")
 
     dims = experiment_dims(quick)
     t1 = time.perf_counter()
     mapping, cals = None, []
     needed = [n for dim in dims for n in pp.experiment_runs(dim, DEFAULT)]
     if any(n in bad for n in needed):
-        _log("calibration left out: an experiment run at 1e5 mm/s is not complete")
+        log.info("calibration left out: an experiment run at 1e5 mm/s is not complete")
     else:
         try:
             mapping, cals = cb.fit_experiments(root, quick)
             path = cb.write_mapping(root / pp.REPORT_DIR / pp.MAPPING_JSON, mapping)
-            _log(f"calibration: {len(cals)} runs, mapping {path} ({time.perf_counter() - t1:.0f} s)")
+            log.info(f"calibration: {len(cals)} runs, mapping {path} ({time.perf_counter() - t1:.0f} s)")
         except (ValueError, RuntimeError, InputError) as e:
-            _log(f"calibration failed ({e}); the nonlocal claim is not judged")
+            log.info(f"calibration failed ({e}); the nonlocal claim is not judged")
     t1 = time.perf_counter()
     # the calibration's material and load (every experiment run shares them), so its 801-element runs are reused
     sph_cfg = load_result(root / pp.sph_run_dir(cals[0].case)).config if cals else None
     study = nonlocal_study(root, sph_cfg)
     nl_runs = report.nonlocal_runs(root, cals)  # read once, for the figures and the report
     nl_figs = nonlocal_figures(root, study, mapping, nl_runs, dims)
-    _log(f"nonlocal solution: {len(nl_figs)} figures in {root / pp.NONLOCAL_FIG_DIR} "
+    log.info(f"nonlocal solution: {len(nl_figs)} figures in {root / pp.NONLOCAL_FIG_DIR} "
          f"({time.perf_counter() - t1:.0f} s)")
 
     md, html = report.write(root, quick=quick, fe_numbers=fe, wall_s=time.perf_counter() - t0, calibrations=cals,
                             mapping=mapping, nonlocal_study=study, nl_runs=nl_runs)
-    _log(f"report: {md} and {html}")
-    _log(f"done in {time.perf_counter() - t0:.0f} s")
+    log.info(f"report: {md} and {html}")
+    log.info(f"done in {time.perf_counter() - t0:.0f} s")
     return 0 if not (bad or fe_bad) else 1
