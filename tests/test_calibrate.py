@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from test_cli_errors import assert_bad, cli
+from tlsph.config import load_config
 from tlsph.driver.runner import run_cached
 from tlsph.errors import InputError
 from tlsph.paper import calibrate as cb
@@ -154,3 +155,16 @@ def test_cli_calibrates_a_case(tmp_path, sph_1d):
 ])
 def test_cli_bad_input(args, expected, tmp_path):
     assert_bad(cli("calibrate", *args, "--out", str(tmp_path)), *expected)
+
+
+def test_the_reference_grid_runs_through_the_study_driver(tmp_path):
+    """Reference.run_all runs (or reuses) the grid's nonlocal FE runs through the study driver, into the folders
+    Reference.result reads back without running again (so `tlsph reproduce --jobs N` reaches them)."""
+    ref = cb.Reference(load_config("sph-1d-201"), 101, tmp_path)
+    ref.run_all([1.5, 3.0], progress=False)
+    folders = sorted(p.name for p in tmp_path.iterdir())
+    assert len(folders) == 2 and all(json.loads((tmp_path / f / "summary.json").read_text())["status"] == "complete"
+                                     for f in folders)
+    res = ref.result(1.5)
+    assert res.reused and res.config.material.nonlocal_length == 1.5 and res.config.geometry.n_x == 101
+    assert sorted(p.name for p in tmp_path.iterdir()) == folders  # nothing new was run

@@ -34,6 +34,7 @@ import numpy as np
 from tlsph import __version__, log
 from tlsph.config import Config, derive, load_config
 from tlsph.driver.runner import run_cached
+from tlsph.driver.study import RunSpec, run_specs
 from tlsph.errors import InputError
 from tlsph.io.results import Result, git_commit, open_run, write_text_atomic
 from tlsph.plan import cases
@@ -77,11 +78,26 @@ class Reference:
         self.sph, self.mesh, self.root = sph, int(mesh), Path(root)
         self.runs: dict[float, Result] = {}
 
+    def _run(self, ell: float) -> tuple[Config, Path]:
+        cfg = nonlocal_config(self.sph, ell, self.mesh)
+        return cfg, self.root / cached_run_dir(cfg.case, cfg.hash)
+
+    def run_all(self, ells, jobs: int = 1, progress: bool = True) -> None:
+        """Run (or reuse) the nonlocal runs at every l of ``ells`` [mm] through the study driver, in this process
+        (``jobs`` = 1) or on a Dask LocalCluster of ``jobs`` workers (``--jobs`` of ``tlsph reproduce``);
+        :meth:`result` then reads them back."""
+        specs = []
+        for ell in ells:
+            cfg, folder = self._run(float(f"{ell:.6g}"))
+            specs.append(RunSpec(cfg, None, folder, label=cfg.case))
+        run_specs(specs, workers=jobs, serial=jobs <= 1, progress=progress,
+                  name=f"nonlocal FE reference ({self.mesh} elements)")
+
     def result(self, ell: float) -> Result:
         ell = float(f"{ell:.6g}")
         if ell not in self.runs:
-            cfg = nonlocal_config(self.sph, ell, self.mesh)
-            res = run_cached(cfg, None, self.root / cached_run_dir(cfg.case, cfg.hash))
+            cfg, folder = self._run(ell)
+            res = run_cached(cfg, None, folder)
             if res.summary["status"] != "complete":
                 raise RuntimeError(f"nonlocal FE run at l = {ell} mm {res.summary['status']}: {res.summary['error']}")
             self.runs[ell] = res
@@ -362,9 +378,11 @@ def load_run(spec: str, root: str | Path = RUNS) -> Result:
     return run_cached(cfg, None, Path(root) / sph_run_dir(cfg.case or f"run-{cfg.hash}"))
 
 
-def fit_experiments(out: Path, quick: bool = False, mesh: int = DEFAULT_MESH) -> tuple[dict, list[Calibration]]:
+def fit_experiments(out: Path, quick: bool = False, mesh: int = DEFAULT_MESH,
+                    jobs: int = 1) -> tuple[dict, list[Calibration]]:
     """Calibrate every experiment run at 1e5 mm/s (stored as ``tlsph reproduce`` stores them, ``out/sph/<case>``,
-    reused when complete) and fit the mapping per dimension."""
+    reused when complete) and fit the mapping per dimension; the reference's grid of l runs through the study
+    driver (``jobs`` workers), the refinement of each calibration one run at a time."""
     cals: list[Calibration] = []
     fits = {}
     ref = None
@@ -374,7 +392,9 @@ def fit_experiments(out: Path, quick: bool = False, mesh: int = DEFAULT_MESH) ->
         for name in experiment_runs(dim):
             res = run_cached(name, None, out / sph_run_dir(name))
             first_cfg = first_cfg or res.config
-            ref = ref or Reference(res.config, mesh, out / CALIBRATE_DIR)
+            if ref is None:
+                ref = Reference(res.config, mesh, out / CALIBRATE_DIR)
+                ref.run_all(GRID, jobs)
             c = calibrate(res, DEFAULT_CRITERION, mesh, ref=ref)
             log.info(f"{name}: l = {c.length:.4g} mm (l/h = {c.length / c.h:.3f})" if c.length
                      else f"{name}: not matched")

@@ -86,34 +86,53 @@ def experiment_figures(exp: str, dim: int, velocity: str, sph_root: Path, fig_ro
     return out
 
 
+def _local_fe_run(root: Path, n: int):
+    """The config and folder of the local FE bar of n elements at 1e5 mm/s run for the nonlocal study (into
+    ``root/nonlocal``)."""
+    cfg = load_config(pp.fe_case(pp.FE_TEMPLATE_MESH), {"geometry.n_x": n, "case": pp.fe_case(n)})
+    return cfg, root / pp.NONLOCAL_DIR / pp.cached_run_dir(cfg.case, cfg.hash)
+
+
+def _nonlocal_run(root: Path, n: int, ell: float):
+    cfg = load_config(nonlocal_case(n, ell))
+    return cfg, root / pp.NONLOCAL_DIR / pp.cached_run_dir(cfg.case, cfg.hash)
+
+
 def _local_fe(root: Path, n: int) -> Result:
     """The local FE bar of n elements at 1e5 mm/s: the mesh study's run when it has one, else run into
     ``root/nonlocal``."""
     r = load_complete(root / pp.fe_run_dir(pp.fe_case(n)))
     if r is not None:
         return r
-    cfg = load_config(pp.fe_case(pp.FE_TEMPLATE_MESH), {"geometry.n_x": n, "case": pp.fe_case(n)})
-    return run_cached(cfg, None, root / pp.NONLOCAL_DIR / pp.cached_run_dir(cfg.case, cfg.hash))
+    cfg, folder = _local_fe_run(root, n)
+    return run_cached(cfg, None, folder)
 
 
-def nonlocal_study(root: Path, sph_cfg=None) -> dict:
+def nonlocal_study(root: Path, sph_cfg=None, jobs: int = 1) -> dict:
     """The nonlocal FE runs behind the objectivity figures and table (see the module docstring); returns
     ``objectivity`` (elements -> {l, dissipated_damage, width_half} at 1.5 L/c_e), ``meshes`` (l -> elements ->
     {dissipated_damage, width_half}) and ``local`` (elements -> dissipated_damage)."""
     sph_cfg = sph_cfg or load_config("sph-1d-201")
     t = pp.REPORT_TIME
+    # the runs of the mesh tables first, through the study driver (``jobs`` workers); read back below
+    runs = [_nonlocal_run(root, n, ell) for ell in MESH_STUDY_LENGTHS for n in NONLOCAL_MESHES]
+    runs += [_local_fe_run(root, n) for n in LOCAL_MESHES
+             if load_complete(root / pp.fe_run_dir(pp.fe_case(n))) is None]
+    run_specs([RunSpec(cfg, None, folder, label=cfg.case) for cfg, folder in runs], workers=jobs, serial=jobs <= 1,
+              name="nonlocal study")
     objectivity = {}
     for n in OBJECTIVITY_MESHES:
         ref = cb.Reference(sph_cfg, n, root / (pp.CALIBRATE_DIR if n == pp.DEFAULT_MESH else pp.NONLOCAL_DIR))
         ells = [ell for ell in pp.GRID if ell <= OBJECTIVITY_L_MAX * (1 + 1e-9)]
+        ref.run_all(ells, jobs)
         objectivity[n] = {"l": ells, "dissipated_damage": [ref.value(ell, "energy", t) for ell in ells],
                           "width_half": [ref.value(ell, "width_half", t) for ell in ells]}
     meshes: dict[float, dict[int, dict[str, float]]] = {}
     for ell in MESH_STUDY_LENGTHS:
         meshes[ell] = {}
         for n in NONLOCAL_MESHES:
-            cfg = load_config(nonlocal_case(n, ell))
-            r = run_cached(cfg, None, root / pp.NONLOCAL_DIR / pp.cached_run_dir(cfg.case, cfg.hash))
+            cfg, folder = _nonlocal_run(root, n, ell)
+            r = run_cached(cfg, None, folder)
             if r.summary["status"] == "complete":
                 meshes[ell][n] = {k: cb.at_time(r, k, t) for k in ("dissipated_damage", "width_half")}
     local = {}
@@ -193,7 +212,7 @@ def _main(out: str | Path, quick: bool, jobs: int) -> int:
         log.info("calibration left out: an experiment run at 1e5 mm/s is not complete")
     else:
         try:
-            mapping, cals = cb.fit_experiments(root, quick)
+            mapping, cals = cb.fit_experiments(root, quick, jobs=jobs)
             path = cb.write_mapping(root / pp.REPORT_DIR / pp.MAPPING_JSON, mapping)
             log.info(f"calibration: {len(cals)} runs, mapping {path} ({time.perf_counter() - t1:.0f} s)")
         except (ValueError, RuntimeError, InputError) as e:
@@ -201,7 +220,7 @@ def _main(out: str | Path, quick: bool, jobs: int) -> int:
     t1 = time.perf_counter()
     # the calibration's material and load (every experiment run shares them), so its 801-element runs are reused
     sph_cfg = load_result(root / pp.sph_run_dir(cals[0].case)).config if cals else None
-    study = nonlocal_study(root, sph_cfg)
+    study = nonlocal_study(root, sph_cfg, jobs)
     nl_runs = report.nonlocal_runs(root, cals)  # read once, for the figures and the report
     nl_figs = nonlocal_figures(root, study, mapping, nl_runs, dims)
     log.info(f"nonlocal solution: {len(nl_figs)} figures in {root / pp.NONLOCAL_FIG_DIR} "
