@@ -5,7 +5,8 @@
 For every folder holding a summary.json under OLD_RUNS (sph/<case>, fe/runs/<name>, ...), the folder of the same
 relative path under NEW_RUNS must exist and hold: a profile.csv with the same bytes; a summary.json whose numbers
 are equal (the provenance and timing keys, which a refactor changes by design, are listed and skipped); a result.h5
-whose history and profile arrays (and every array under ``/probes``, where a run has probes) are equal element for
+whose history and profile arrays (and every array under ``/probes``, where a run has probes: none of today's runs
+do; the bodies' probes will) are equal element for
 element; and, where OLD has one, a particles.vtkhdf whose every dataset is equal element for element (the particle
 snapshots of a 2D/3D run: points, fields, time steps). Prints one line per folder and a total; exits 1
 on any difference. A refactor or an optimisation that changes no result passes this. With ``--allow-new``, summary

@@ -5,7 +5,7 @@
     python scripts/kernel_check.py damage OLD NEW     # run trees of `tlsph reproduce`: damage runs' energies
                                                       # to 1e-4 relative, thresholded widths within one dp
 
-``run`` executes every config of ELASTIC with ``python -m tlsph.cli.main run`` and ``PYTHONPATH=SRC``, so the code
+``run`` executes every config of ELASTIC with ``python -m tlsph run`` and ``PYTHONPATH=SRC``, so the code
 before a change (a git worktree of the old commit) and after it run the same way. Differences are relative to
 each field's norm over the bar: max |new - old| / max |old| per history series and per profile field (one
 output time). Exits 1 when a bar is exceeded; prints the largest difference either way.
@@ -45,7 +45,7 @@ ENERGIES = ("kinetic", "elastic", "dissipated_damage", "dissipated_viscosity", "
 def run(src: Path, out: Path) -> None:
     env = dict(os.environ, PYTHONPATH=str(src))
     for folder, case, sets in ELASTIC:
-        args = [sys.executable, "-m", "tlsph.cli.main", "run", case, "--quiet", "--out", str(out / folder)]
+        args = [sys.executable, "-m", "tlsph", "run", case, "--quiet", "--out", str(out / folder)]
         for s in ELASTIC_SET[1:] + sets:
             args += ["--set", s]
         subprocess.run(args, env=env, check=True)

@@ -45,8 +45,9 @@ def info(msg: str) -> None:
 
 
 def notice(msg: str) -> None:
-    """A line on stderr at every level: what even a quiet command says (a run continued from its checkpoint, or
-    why not; a folder run again)."""
+    """A line on stderr at every level: what even ``tlsph run --quiet`` says (a run continued from its checkpoint,
+    or why not; a folder run again). The study commands at QUIET (reproduce, sweep, ...) filter it out with the
+    rest of their stderr (:func:`quiet_stderr`), as before."""
     print(msg, file=sys.stderr, flush=True)
 
 

@@ -1,1 +1,1 @@
-"""The ``tlsph`` command: argument parsing and what each sub-command prints (:mod:`tlsph.cli.main.main`)."""
+"""The ``tlsph`` command: argument parsing and what each sub-command prints (:mod:`tlsph.cli.main`)."""

@@ -90,8 +90,10 @@ class Reference:
         for ell in ells:
             cfg, folder = self._run(float(f"{ell:.6g}"))
             specs.append(RunSpec(cfg, None, folder, label=cfg.case))
-        run_specs(specs, workers=jobs, serial=jobs <= 1, progress=progress,
-                  name=f"nonlocal FE reference ({self.mesh} elements)")
+        manifest = run_specs(specs, workers=jobs, serial=jobs <= 1, progress=progress,
+                             name=f"nonlocal FE reference ({self.mesh} elements)")
+        for e in manifest.failed:  # as result() does: a reference that cannot be run stops the calibration
+            raise RuntimeError(f"nonlocal FE run {e.label} {e.status}: {e.error}")
 
     def result(self, ell: float) -> Result:
         ell = float(f"{ell:.6g}")

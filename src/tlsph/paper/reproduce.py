@@ -15,8 +15,9 @@
 
 Figures are PNG; ``--format pdf`` (or ``svg``) writes each also in that format beside its PNG.
 
-The FE mesh study and the SPH experiments go through the study driver (:func:`tlsph.driver.study.run_specs`), whose
-manifest of both (``<out>/study-manifest.json``) is what the report reads. A run whose folder holds a complete,
+The FE mesh study, the SPH experiments, the calibration's grid of nonlocal runs and the nonlocal study's runs go
+through the study driver (:func:`tlsph.driver.study.run_specs`); the manifest of the first two
+(``<out>/study-manifest.json``) is what the report reads. A run whose folder holds a complete,
 verified result of the same config hash and tlsph version is read back, not run again, and an interrupted run
 continues from its checkpoint, so an interrupted reproduction resumes where it stopped. ``--jobs N`` runs N
 solvers at once on a Dask LocalCluster (worker processes started by "spawn": the OpenMP runtime is not
@@ -98,14 +99,11 @@ def _nonlocal_run(root: Path, n: int, ell: float):
     return cfg, root / pp.NONLOCAL_DIR / pp.cached_run_dir(cfg.case, cfg.hash)
 
 
-def _local_fe(root: Path, n: int) -> Result:
-    """The local FE bar of n elements at 1e5 mm/s: the mesh study's run when it has one, else run into
-    ``root/nonlocal``."""
+def _local_fe(root: Path, n: int) -> Result | None:
+    """The complete local FE bar of n elements at 1e5 mm/s: the mesh study's run when it has one, else the one
+    :func:`nonlocal_study` ran into ``root/nonlocal`` (None when that failed)."""
     r = load_complete(root / pp.fe_run_dir(pp.fe_case(n)))
-    if r is not None:
-        return r
-    cfg, folder = _local_fe_run(root, n)
-    return run_cached(cfg, None, folder)
+    return r if r is not None else load_complete(_local_fe_run(root, n)[1])
 
 
 def nonlocal_study(root: Path, sph_cfg=None, jobs: int = 1) -> dict:
@@ -131,14 +129,13 @@ def nonlocal_study(root: Path, sph_cfg=None, jobs: int = 1) -> dict:
     for ell in MESH_STUDY_LENGTHS:
         meshes[ell] = {}
         for n in NONLOCAL_MESHES:
-            cfg, folder = _nonlocal_run(root, n, ell)
-            r = run_cached(cfg, None, folder)
-            if r.summary["status"] == "complete":
+            r = load_complete(_nonlocal_run(root, n, ell)[1])  # run above; a run that failed there is left out
+            if r is not None:
                 meshes[ell][n] = {k: cb.at_time(r, k, t) for k in ("dissipated_damage", "width_half")}
     local = {}
     for n in LOCAL_MESHES:
         r = _local_fe(root, n)
-        if r.summary["status"] == "complete":
+        if r is not None:
             local[n] = cb.at_time(r, "dissipated_damage", t)
     return {"objectivity": objectivity, "meshes": meshes, "local": local}
 

@@ -6,8 +6,9 @@ it has a smoothing length (h and lambda = h/dp: the summary, ``tlsph show``, doc
 (particles.vtkhdf), driven end layers, stabilisation keys, and whether ``tlsph calibrate`` measures it. The
 solver's model class, with its work and memory estimates, is the registry's other half, keyed the same way
 (:data:`tlsph.driver.runner.MODELS`), since the models sit above this layer. The modules that build, run,
-describe, plot, judge or benchmark a run ask the registry instead of testing the method's name, so a third
-method adds one entry here and one there (``tests/test_layers.py`` greps for tests of the name elsewhere).
+describe, plot, judge or benchmark a run ask the registry instead of testing the method's name
+(``tests/test_layers.py`` greps for such tests elsewhere); a third method adds one entry here, one there, and a
+row to the few tables still keyed by the method (docs/architecture.md, "Methods").
 
 Units: mm, s.
 """

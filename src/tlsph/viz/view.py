@@ -374,5 +374,5 @@ def save(fig: Figure, path: str | Path) -> Path:
         raise InputError("--out", str(path), f"must end in {', '.join(FORMATS[:-1])} or {FORMATS[-1]}")
     try:
         return save_figure(fig, path, DPI)
-    except WriteError as e:
-        raise InputError("--out", str(path), f"cannot be written ({e})") from None
+    except WriteError as e:  # "cannot write PATH: REASON"
+        raise InputError("--out", str(path), str(e)) from None
