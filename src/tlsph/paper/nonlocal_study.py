@@ -12,6 +12,7 @@ Units: mm; energies in mJ/mm^2; times in L/c_e.
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +29,13 @@ BEGIN, END = "<!-- generated: tlsph.paper.nonlocal_study.markdown() -->", "<!-- 
 
 
 def _summary(n: int, ell: float | None) -> dict:
+    return dict(_run_summary(n, ell))  # a copy: the cached one stays as the run made it
+
+
+@functools.lru_cache(maxsize=None)
+def _run_summary(n: int, ell: float | None) -> dict:
+    """The summary of the FE bar of n elements (nonlocal with l = ``ell`` mm, or local), run once per process:
+    the document's tables and the tests that check them share the runs."""
     ov = {"geometry.n_x": n, "output.vtk": False}
     if ell is not None:
         ov.update({"solver.regularisation": "nonlocal", "material.nonlocal_length": ell})
