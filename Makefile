@@ -6,8 +6,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.tlsph-installed
 PYTEST_ARGS ?=
-# the fast suite's pytest-xdist workers: one per core of the CI machine (2); TEST_WORKERS=0 runs it in one process;
-# worksteal: a worker that runs out of tests takes the other's queued ones (the suite's tail is a few long tests)
+# the fast suite's pytest-xdist workers: one per core of the CI machine (2); TEST_WORKERS=0 runs it in one process
 TEST_WORKERS ?= 2
 
 .PHONY: setup test test-slow test-all reproduce reproduce-quick bench mutate chromium clean
@@ -23,7 +22,7 @@ $(STAMP): pyproject.toml
 
 # The suite without the long physics runs (marked slow), in TEST_WORKERS processes; `make test-all` runs everything.
 test: setup
-	$(PY) -m pytest -m "not slow" -n $(TEST_WORKERS) --dist worksteal $(PYTEST_ARGS)
+	$(PY) -m pytest -m "not slow" -n $(TEST_WORKERS) $(PYTEST_ARGS)
 
 # The long physics runs alone (3D damage bars, the 10 L/c_e stability run, a killed and resumed `reproduce --quick`),
 # in one process: each run uses both cores (numba threads).
