@@ -858,7 +858,6 @@ def open_run(path: str | Path) -> Result:
         raise
     except (OSError, KeyError, ValueError) as e:  # a damaged or foreign HDF5 file
         raise InputError("RUN_DIR", str(path), f"its result.h5 cannot be read ({' '.join(str(e).split())})") from None
-    res.path = h5.parent
     return res
 
 

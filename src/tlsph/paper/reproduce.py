@@ -33,10 +33,10 @@ from pathlib import Path
 
 from tlsph import log
 from tlsph.config import load_config
-from tlsph.driver.runner import prepare_out, run_cached, work_size
+from tlsph.driver.runner import prepare_out, work_size
 from tlsph.driver.study import Manifest, RunSpec, run_specs
 from tlsph.errors import InputError
-from tlsph.io.results import Result, load_complete, load_result
+from tlsph.io.results import load_complete, load_result
 from tlsph.paper import calibrate as cb
 from tlsph.paper import report
 from tlsph.paper.mesh_study import mesh_study
@@ -87,23 +87,9 @@ def experiment_figures(exp: str, dim: int, velocity: str, sph_root: Path, fig_ro
     return out
 
 
-def _local_fe_run(root: Path, n: int):
-    """The config and folder of the local FE bar of n elements at 1e5 mm/s run for the nonlocal study (into
-    ``root/nonlocal``)."""
-    cfg = load_config(pp.fe_case(pp.FE_TEMPLATE_MESH), {"geometry.n_x": n, "case": pp.fe_case(n)})
-    return cfg, root / pp.NONLOCAL_DIR / pp.cached_run_dir(cfg.case, cfg.hash)
-
-
-def _nonlocal_run(root: Path, n: int, ell: float):
-    cfg = load_config(nonlocal_case(n, ell))
-    return cfg, root / pp.NONLOCAL_DIR / pp.cached_run_dir(cfg.case, cfg.hash)
-
-
-def _local_fe(root: Path, n: int) -> Result | None:
-    """The complete local FE bar of n elements at 1e5 mm/s: the mesh study's run when it has one, else the one
-    :func:`nonlocal_study` ran into ``root/nonlocal`` (None when that failed)."""
-    r = load_complete(root / pp.fe_run_dir(pp.fe_case(n)))
-    return r if r is not None else load_complete(_local_fe_run(root, n)[1])
+def _nonlocal_folder(root: Path, cfg) -> Path:
+    """Where the nonlocal study keeps a run of its own: ``root/nonlocal/<case>-<hash>``."""
+    return root / pp.NONLOCAL_DIR / pp.cached_run_dir(cfg.case, cfg.hash)
 
 
 def nonlocal_study(root: Path, sph_cfg=None, jobs: int = 1) -> dict:
@@ -112,12 +98,17 @@ def nonlocal_study(root: Path, sph_cfg=None, jobs: int = 1) -> dict:
     {dissipated_damage, width_half}) and ``local`` (elements -> dissipated_damage)."""
     sph_cfg = sph_cfg or load_config("sph-1d-201")
     t = pp.REPORT_TIME
-    # the runs of the mesh tables first, through the study driver (``jobs`` workers); read back below
-    runs = [_nonlocal_run(root, n, ell) for ell in MESH_STUDY_LENGTHS for n in NONLOCAL_MESHES]
-    runs += [_local_fe_run(root, n) for n in LOCAL_MESHES
-             if load_complete(root / pp.fe_run_dir(pp.fe_case(n))) is None]
-    run_specs([RunSpec(cfg, None, folder, label=cfg.case) for cfg, folder in runs], workers=jobs, serial=jobs <= 1,
-              name="nonlocal study")
+    # the nonlocal bars of the mesh table, and the local bars the FE mesh study has not run (the mesh study's run
+    # is read when it is complete), through the study driver (``jobs`` workers); each is read back once below, a
+    # run that failed there left out
+    nonlocal_runs = {(ell, n): load_config(nonlocal_case(n, ell)) for ell in MESH_STUDY_LENGTHS
+                     for n in NONLOCAL_MESHES}
+    local = {n: load_complete(root / pp.fe_run_dir(pp.fe_case(n))) for n in LOCAL_MESHES}
+    local_runs = {n: load_config(pp.fe_case(pp.FE_TEMPLATE_MESH), {"geometry.n_x": n, "case": pp.fe_case(n)})
+                  for n, r in local.items() if r is None}
+    run_specs([RunSpec(cfg, None, _nonlocal_folder(root, cfg), label=cfg.case)
+               for cfg in [*nonlocal_runs.values(), *local_runs.values()]],
+              workers=jobs, serial=jobs <= 1, name="nonlocal study")
     objectivity = {}
     for n in OBJECTIVITY_MESHES:
         ref = cb.Reference(sph_cfg, n, root / (pp.CALIBRATE_DIR if n == pp.DEFAULT_MESH else pp.NONLOCAL_DIR))
@@ -125,19 +116,15 @@ def nonlocal_study(root: Path, sph_cfg=None, jobs: int = 1) -> dict:
         ref.run_all(ells, jobs)
         objectivity[n] = {"l": ells, "dissipated_damage": [ref.value(ell, "energy", t) for ell in ells],
                           "width_half": [ref.value(ell, "width_half", t) for ell in ells]}
-    meshes: dict[float, dict[int, dict[str, float]]] = {}
-    for ell in MESH_STUDY_LENGTHS:
-        meshes[ell] = {}
-        for n in NONLOCAL_MESHES:
-            r = load_complete(_nonlocal_run(root, n, ell)[1])  # run above; a run that failed there is left out
-            if r is not None:
-                meshes[ell][n] = {k: cb.at_time(r, k, t) for k in ("dissipated_damage", "width_half")}
-    local = {}
-    for n in LOCAL_MESHES:
-        r = _local_fe(root, n)
+    meshes: dict[float, dict[int, dict[str, float]]] = {ell: {} for ell in MESH_STUDY_LENGTHS}
+    for (ell, n), cfg in nonlocal_runs.items():
+        r = load_complete(_nonlocal_folder(root, cfg))
         if r is not None:
-            local[n] = cb.at_time(r, "dissipated_damage", t)
-    return {"objectivity": objectivity, "meshes": meshes, "local": local}
+            meshes[ell][n] = {k: cb.at_time(r, k, t) for k in ("dissipated_damage", "width_half")}
+    for n, cfg in local_runs.items():
+        local[n] = load_complete(_nonlocal_folder(root, cfg))
+    dissipated = {n: cb.at_time(r, "dissipated_damage", t) for n, r in local.items() if r is not None}
+    return {"objectivity": objectivity, "meshes": meshes, "local": dissipated}
 
 
 def nonlocal_figures(root: Path, study: dict, mapping: dict | None, runs: dict, dims) -> list[Path]:
