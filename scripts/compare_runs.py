@@ -22,7 +22,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-SKIP = {"wall_s", "setup_s", "commit", "tlsph_version", "schema_version", "config_hash", "numpy_version",
+SKIP = {"wall_s", "setup_s", "jit_s", "commit", "tlsph_version", "schema_version", "config_hash", "numpy_version",
         "numba_version"}
 
 

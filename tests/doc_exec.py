@@ -19,7 +19,7 @@ the first ``...`` are the first lines of the output, those after the last ``...`
 in between is found in the output by its shape (the lines with numbers and hashes masked, whitespace collapsed;
 else by its first line), so ``--write`` can update the numbers and keep the cut.
 
-Compared after masking on both sides: wall-clock times (``wall_s``, ``setup_s``), numbers below 1e-12 in
+Compared after masking on both sides: wall-clock times (``wall_s``, ``setup_s``, ``jit_s``), numbers below 1e-12 in
 magnitude written with an exponent (round-off, ``2.8e-17``), and the paths of the temporary folder and the
 repository, which are written as ``.`` and ``<repo>``. Lines that announce numba compiling (printed only when
 the cache is cold) are dropped from the output.
@@ -53,7 +53,7 @@ _FENCE = re.compile(r"^```\s*([\w+-]*)\s*$")
 _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 _HASH = re.compile(r"\b[0-9a-f]{16}\b")
 _TINY = re.compile(r"[-+]?\d+(?:\.\d+)?[eE]-(?:1[2-9]|[2-9]\d|\d{3,})\b")
-_TIMES = re.compile(r"\b((?:wall|setup)_s\b\W*)[-+0-9.eE]+")
+_TIMES = re.compile(r"\b((?:wall|setup|jit)_s\b\W*)[-+0-9.eE]+")
 _DROP = re.compile(r"(?i)\bcompil(?:e|es|ing)\b.*\bkernels?\b")
 
 

@@ -86,7 +86,7 @@ def _same_files(a: Path, b: Path) -> bool:
             arrs.append(out)
         if arrs[0].keys() != arrs[1].keys() or any(not np.array_equal(arrs[0][k], arrs[1][k]) for k in arrs[0]):
             return False
-    wall = {"wall_s", "setup_s"}
+    wall = {"wall_s", "setup_s", "jit_s"}
     sa, sb = (json.loads((d / "summary.json").read_text()) for d in (a, b))
     return {k: v for k, v in sa.items() if k not in wall} == {k: v for k, v in sb.items() if k not in wall}
 
@@ -272,6 +272,15 @@ def _resume_other(d: Path, what: str) -> Outcome:
     return _cli("run", "sph-1d-201", "--quiet", "--out", str(out), "--resume")
 
 
+def _other_physics(d: Path) -> Outcome:
+    """A run of other physics into a folder that holds a complete run: refused, and the first result kept."""
+    out = d / "x"
+    _child("run", "sph-1d-201", "--quiet", "--out", str(out))
+    before = (out / "summary.json").read_bytes()
+    o = _cli("run", "sph-1d-201", "--quiet", "--out", str(out), "--set", "load.velocity=7e4")
+    return Outcome(o.exit, f"{o.says}; the first result kept: {(out / 'summary.json').read_bytes() == before}")
+
+
 # -- the rows ------------------------------------------------------------------------------------------------------
 
 
@@ -313,6 +322,8 @@ def rows() -> list[tuple[str, str, Callable[[Path], Outcome]]]:
         ("`--resume` with other code", "a checkpoint of other sources", lambda d: _resume_other(d, "code")),
         ("`--resume` without a checkpoint", "`tlsph run sph-1d-201 --out EMPTY --resume`",
          lambda d: _cli("run", "sph-1d-201", "--out", str(d / "empty"), "--resume")),
+        ("a run of other physics into a complete folder", "`--out` of a complete run, `--set load.velocity=7e4`",
+         _other_physics),
         ("a second run into a folder in use", "`tlsph run` while another holds the folder", _locked),
         ("stale files of another run", "result.h5 and a temporary in the folder, no summary", _stale),
         ("a flipped byte in result.h5", "reuse (`run_cached`) of the folder", lambda d: _reuse(d, _flip_byte)),

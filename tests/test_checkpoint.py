@@ -27,7 +27,7 @@ ENV = {**os.environ, "NUMBA_NUM_THREADS": "2", "PYTHONDONTWRITEBYTECODE": "1"}
 # a child whose Ctrl-C raises KeyboardInterrupt even when the test runner's shell ignores SIGINT
 LAUNCH = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
           "from tlsph.cli.main import main; sys.exit(main(sys.argv[1:]))")
-WALL_KEYS = {"wall_s", "setup_s"}
+WALL_KEYS = {"wall_s", "setup_s", "jit_s"}
 
 CASES = {  # case and settings, checkpoint interval in steps (often: slow enough to be killed midway)
     "1d": (["sph-1d-201"], 4),

@@ -278,7 +278,7 @@ def test_a_case_name_wins_over_a_folder_of_that_name(tmp_path, monkeypatch):
 
 def test_show_prints_summary_keys_that_exist():
     # a key misspelt in SUMMARY_UNITS would print "null" for every run
-    extra = set(SUMMARY_UNITS) - set(SUMMARY_KEYS) - {"nonlocal_length", "external_work", "error"}
+    extra = set(SUMMARY_UNITS) - set(SUMMARY_KEYS) - {"nonlocal_length", "external_work", "jit_s", "error"}
     assert not extra, extra
 
 

@@ -157,7 +157,7 @@ def test_a_failed_rewrite_keeps_nothing_that_looks_complete(tmp_path, monkeypatc
     _disk_full(monkeypatch)
     with pytest.raises(WriteError):
         results.write_result(tmp_path, small_result)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["profile.csv", "result.h5"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["profile.csv", "profile.csv-metadata.json", "result.h5"]
     assert (tmp_path / "result.h5").read_bytes() == old
 
 

@@ -61,7 +61,7 @@ def test_manifest_lists_every_file_with_size_and_sha256(folder):
     m = json.loads((folder / "manifest.json").read_text())
     assert m["algorithm"] == "sha256" and m["manifest_version"] == results.MANIFEST_VERSION
     assert m["config_hash"] == _cfg().hash
-    assert sorted(m["files"]) == ["profile.csv", "result.h5"]  # FE: no particles.vtkhdf
+    assert sorted(m["files"]) == ["profile.csv", "profile.csv-metadata.json", "result.h5"]  # FE: no particles.vtkhdf
     for name, e in m["files"].items():
         assert e == {"bytes": (folder / name).stat().st_size, "sha256": _sha(folder / name)}
     assert m["summary"]["file"] == "summary.json"

@@ -103,7 +103,7 @@ def test_local_limit_is_bit_identical(weight, ell):
     for a, b in zip(local.profiles, nl.profiles):
         for k in a.fields:
             np.testing.assert_array_equal(a[k], b[k], err_msg=k)
-    skip = {"wall_s", "setup_s", "config_hash", "nonlocal_length"}
+    skip = {"wall_s", "setup_s", "jit_s", "config_hash", "nonlocal_length", "case"}  # case: named after the overrides
     assert {k: v for k, v in local.summary.items() if k not in skip} == \
         {k: v for k, v in nl.summary.items() if k not in skip}
     assert nl.summary["nonlocal_length"] == ell and local.summary["nonlocal_length"] is None

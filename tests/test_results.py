@@ -9,6 +9,7 @@ import shutil
 
 import h5py
 import numpy as np
+import pandas as pd
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -40,7 +41,7 @@ def damage_run(tmp_path_factory):
 def test_run_folder_holds_exactly_the_result_files(elastic_run):
     _, out = elastic_run
     names = sorted(p.name for p in out.iterdir() if p.name != ".lock")  # (.lock: the folder lock of the run)
-    assert names == ["manifest.json", "profile.csv", "result.h5", "summary.json"]  # no temp files
+    assert names == ["manifest.json", "profile.csv", "profile.csv-metadata.json", "result.h5", "summary.json"]  # no temp files
 
 
 def test_summary_json_keys_and_status_first(elastic_run):
@@ -53,7 +54,7 @@ def test_summary_json_keys_and_status_first(elastic_run):
         assert k in s, k
     assert s["schema_version"] == results.SCHEMA_VERSION
     assert s["config_hash"] == res.config.hash
-    assert s["method"] == "sph" and s["case"] == "sph-1d-101"
+    assert s["method"] == "sph" and s["case"] == "sph-1d-101-modelelastic"  # named after its overrides
     assert s["n_free"] == 101 and s["n_driven"] > 0 and s["n_pairs"] > 0
     assert s["report_time"] == res.config.output.report_time
     d = derive(res.config)
@@ -518,3 +519,18 @@ def test_relative_spread():
     assert ms.relative_spread([9.0, 10.0, 11.0]) == pytest.approx(0.2, rel=1e-15)
     assert ms.relative_spread([5.0]) == 0.0
     assert ms.relative_spread([0.0, 0.0]) == math.inf and ms.relative_spread([-1.0, 0.5]) == math.inf
+
+
+def test_profile_csv_stays_plain_and_its_units_are_beside_it(tmp_path):
+    """profile.csv is a header and numbers (any CSV reader takes it); profile.csv-metadata.json (CSV on the Web)
+    gives each column's unit, the same as result.h5's units attributes (issue 28)."""
+    res = runner.run("fe-101", {"material.model": "elastic"}, out=tmp_path / "r")
+    df = pd.read_csv(res.path / "profile.csv")
+    assert list(df.columns) == list(results.PROFILE_COLUMNS) and all(t.kind == "f" for t in df.dtypes)
+    meta = json.loads((res.path / results.PROFILE_METADATA).read_text())
+    assert meta["url"] == "profile.csv" and meta["@context"] == "http://www.w3.org/ns/csvw"
+    cols = meta["tableSchema"]["columns"]
+    assert [c["name"] for c in cols] == list(df.columns)
+    assert {c["name"]: c["unit"] for c in cols} == {c: results.PROFILE_UNITS[c] for c in df.columns}
+    assert {c["name"]: c["titles"] for c in cols}["sigma"] == "sigma [MPa]"
+    assert results.check_manifest(res.path) is None  # listed and checked with the other files

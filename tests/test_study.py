@@ -32,7 +32,7 @@ base = "sph-1d-101"
 "solver.h" = [2.0, 2.5, 3.0]
 "load.velocity" = [9e4, 1e5]
 """
-VOLATILE = {"wall_s", "setup_s", "folder", "reused"}  # what may differ between two runs of the same physics
+VOLATILE = {"wall_s", "setup_s", "jit_s", "folder", "reused"}  # what may differ between two runs of the same physics
 
 
 @pytest.fixture(autouse=True)

@@ -15,7 +15,7 @@ import tlsph
 from tlsph.cli.main import main
 from tlsph.config.schema import CASE_PATTERN
 from tlsph.driver.study import Manifest
-from tlsph.driver.sweep import load_catalogue, load_sweep, parse_sweep, run_sweep, slugs
+from tlsph.driver.sweep import catalogue_meta, load_catalogue, load_sweep, parse_sweep, run_sweep, slugs
 from tlsph.errors import InputError
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "sweep-h-dp.toml"
@@ -159,6 +159,11 @@ def test_a_failed_run_is_recorded_and_a_resumed_sweep_reruns_only_what_is_missin
     # the catalogue command: a table, a query, CSV to stdout and to a file
     rc, table, _ = cli(capsys, "catalogue", out)
     assert rc == 0 and "h2.5-energy_tolerance1e-09" in table and "width_half" in table and "energy balance" in table
+    head = table.splitlines()[0]  # each column headed by its unit (issue 28)
+    for label in ("solver.h [mm]", "width_half [mm]", "wall_s [s]", "jit_s [s]"):
+        assert label in head, head
+    assert "status [" not in head and "run [" not in head
+    assert catalogue_meta(out)["units"]["width_half"] == "mm" and catalogue_meta(out)["units"]["solver.h"] == "mm"
     rc, csv, _ = cli(capsys, "catalogue", out, "--where", "status == 'complete'", "--csv")
     assert rc == 0
     df = pd.read_csv(io.StringIO(csv))

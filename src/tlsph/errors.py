@@ -15,7 +15,8 @@ EXIT_CODES = (  # (status, meaning): `tlsph --help` and the table of docs/result
     (EXIT_FAILED, "a run failed (non-finite values, an energy balance error above solver.energy_tolerance), a result "
                   "could not be written (a full disk), or a study left runs incomplete"),
     (EXIT_INPUT, "bad input: a config key or value, a file, a case, an option, an output folder in use by another "
-                 "run, a checkpoint that --resume cannot continue"),
+                 "run or holding a complete run of other physics (without --force), a checkpoint that --resume "
+                 "cannot continue"),
     (130, "interrupted by Ctrl-C (SIGINT): the interrupted result and a checkpoint are written"),
     (143, "stopped by SIGTERM: as Ctrl-C"),
 )

@@ -83,7 +83,10 @@ def _parser() -> argparse.ArgumentParser:
         s.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                        help="override a config key, e.g. --set load.velocity=7e4 (repeatable)")
         if name == "run":
-            s.add_argument("--out", default=None, help="output folder (default runs/<case>)")
+            s.add_argument("--out", default=None, help="output folder (default runs/<case>; with --set, "
+                           "runs/<case>-<overrides>, e.g. runs/sph-1d-201-velocity70000)")
+            s.add_argument("--force", action="store_true",
+                           help="replace a complete run of other physics (another config hash) in the folder")
             s.add_argument("--resume", action="store_true",
                            help="continue the folder's checkpoint.h5 (same physics and code; [output] keys may "
                            "change, e.g. --set output.end_time=3 extends a finished run)")
@@ -307,8 +310,10 @@ def _run_line(folder, summary: dict) -> str:
         v = summary.get(key)
         return f"{key} {v:.4g}{unit}" if isinstance(v, (int, float)) and not isinstance(v, bool) else f"{key} -"
 
-    wall = summary.get("wall_s")
+    wall, jit = summary.get("wall_s"), summary.get("jit_s")
     took = f" in {wall:.3g} s" if isinstance(wall, (int, float)) else ""
+    if isinstance(jit, (int, float)) and jit > 0:
+        took += f" (and {jit:.3g} s in numba's compiler)"
     return (f"{folder}: {summary.get('status', '?')}, {summary.get('steps', '?')} steps{took}; "
             f"{num('peak_damage')}, {num('width_half', ' mm')}, {num('energy_error')}")
 
@@ -424,16 +429,21 @@ class _Progress:
 
 
 def print_summary(summary: dict, out: Path | None = None) -> None:
+    """The run's summary, each number with its unit (:data:`tlsph.problem.measures.SUMMARY_UNITS`)."""
+    from tlsph.problem.measures import SUMMARY_UNITS
+
     keys = ["status", "case", "method", "n_free", "n_driven", "n_ghost", "n_pairs", "dp", "h", "lambda", "c_e", "v",
             "report_time", "peak_damage", "width_1pct", "width_half", "width_full", "count_full", "crack_opening",
             "centre_strain", "centre_stress", "dissipated_damage", "dissipated_numerical", "energy_error", "steps",
-            "wall_s", "error"]
+            "wall_s", "jit_s", "error"]
     rows = []
     for k in keys:
         v = summary.get(k)
-        if v is None and k in ("error", "h", "lambda"):
+        if v is None and k in ("error", "h", "lambda", "jit_s"):
             continue
-        rows.append((k, f"{v:.6g}" if isinstance(v, float) else str(v)))
+        unit = SUMMARY_UNITS.get(k, "-")
+        text = f"{v:.6g}" if isinstance(v, float) else str(v)
+        rows.append((k, text if v is None or unit == "-" else f"{text} {unit}"))
     if sys.stdout.isatty():
         from rich.console import Console
         from rich.table import Table
@@ -449,7 +459,7 @@ def print_summary(summary: dict, out: Path | None = None) -> None:
 
 def _cmd_run(args) -> int:
     from tlsph.config import load_config
-    from tlsph.driver.runner import check_memory, default_out, prepare_out, run
+    from tlsph.driver.runner import check_memory, check_replace, default_out, prepare_out, run
     from tlsph.problem.build import build
     from tlsph.problem.methods import method_of
 
@@ -458,6 +468,8 @@ def _cmd_run(args) -> int:
     d = problem.derived
     check_memory(cfg, d)
     out = prepare_out(default_out(cfg) if args.out is None else args.out)
+    if not args.force and not args.resume:
+        check_replace(out, cfg)  # before any output; checked again when the run holds the folder's lock
     for line in _velocity_block(cfg, d):
         log.info(line)
     what = method_of(cfg.solver.method).text(d)
@@ -468,7 +480,8 @@ def _cmd_run(args) -> int:
     prog = _Progress(cfg.output.end_time, cfg.case or "run", args.quiet)
     interrupted = None
     try:
-        res = run(cfg, out=out, progress=prog, n_threads=args.threads, resume=args.resume, problem=problem)
+        res = run(cfg, out=out, progress=prog, n_threads=args.threads, resume=args.resume, problem=problem,
+                  force=args.force)
     except Interrupted as e:
         if e.result is None:
             raise
@@ -518,7 +531,8 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_catalogue(args) -> int:
-    from tlsph.driver.sweep import DEFAULT_TABLE_KEYS, catalogue_meta, load_catalogue, query
+    from tlsph.config import load_config
+    from tlsph.driver.sweep import DEFAULT_TABLE_KEYS, catalogue_meta, column_label, load_catalogue, query
 
     df = load_catalogue(args.dir)
     if args.where is not None:
@@ -541,14 +555,19 @@ def _cmd_catalogue(args) -> int:
     else:
         meta = catalogue_meta(args.dir)
         keys = list(meta.get("figures") or DEFAULT_TABLE_KEYS)
-        cols = list(meta.get("params", [])) + ["run", "status"] + keys + ["wall_s"]
+        cols = list(meta.get("params", [])) + ["run", "status"] + keys + ["wall_s", "jit_s"]
         if "error" in df.columns and df["error"].notna().any():
             cols.append("error")
         cols = [c for c in dict.fromkeys(cols) if c in df.columns]
     if df.empty:
         print("(no runs match)" if args.where else "(no runs)")
         return 0
-    print(df[cols].to_string(index=False, float_format=lambda v: f"{v:.6g}"))
+    try:  # the solver whose keys' units head the columns
+        base = load_config(catalogue_meta(args.dir).get("base") or "sph-1d-201")
+    except (InputError, InputErrors):
+        base = None
+    table = df[cols].rename(columns=lambda c: column_label(c, base))
+    print(table.to_string(index=False, float_format=lambda v: f"{v:.6g}"))
     return 0
 
 

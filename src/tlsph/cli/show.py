@@ -13,26 +13,26 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from tlsph.config import Config, Derived, apply_overrides, derive, make_config
+from tlsph.config import Config, Derived, apply_overrides, derive, load_config, make_config
 from tlsph.config.load import base_data, read_spec
 from tlsph.config.reference import annotated_toml
 from tlsph.plan import cases
+from tlsph.problem.measures import SUMMARY_UNITS as UNITS
 from tlsph.problem.methods import method_of
 
 UNITS_LINE = "# units: mm, tonne, s, N, MPa, mJ; output times in L/c_e"
 SAVE_LINE = ("# this is TOML: saved as NAME.toml, `tlsph run NAME.toml` runs it into runs/NAME; every key is "
              "described in docs/config.md")
 
-SUMMARY_UNITS: dict[str, str] = {
-    "status": "", "case": "", "method": "", "config_hash": "", "tlsph_version": "", "commit": "",
-    "n_free": "", "n_driven": "", "n_ghost": "", "n_pairs": "", "dp": "mm", "h": "mm", "lambda": "-",
-    "c_e": "mm/s", "v": "mm/s", "nonlocal_length": "mm", "report_time": "L/c_e", "peak_damage": "-",
-    "width_1pct": "mm", "width_half": "mm", "width_full": "mm", "crack_opening": "mm", "centre_strain": "-",
-    "centre_stress": "MPa", "dissipated_damage": "mJ/mm^2", "dissipated_numerical": "mJ/mm^2",
-    "external_work": "mJ/mm^2", "energy_error": "-", "steps": "", "wall_s": "s", "error": "",
-}
+SHOWN_SUMMARY = (
+    "status", "case", "method", "config_hash", "tlsph_version", "commit", "n_free", "n_driven", "n_ghost", "n_pairs",
+    "dp", "h", "lambda", "c_e", "v", "nonlocal_length", "report_time", "peak_damage", "width_1pct", "width_half",
+    "width_full", "crack_opening", "centre_strain", "centre_stress", "dissipated_damage", "dissipated_numerical",
+    "external_work", "energy_error", "steps", "wall_s", "jit_s", "error",
+)
+SUMMARY_UNITS: dict[str, str] = {k: UNITS.get(k, "") for k in SHOWN_SUMMARY}
 """The summary keys ``tlsph show RUN_DIR`` prints, in this order, with their units (docs/results.md)."""
-_UNLESS_SET = ("h", "lambda", "nonlocal_length", "error")  # left out when null: they do not apply to the run
+_UNLESS_SET = ("h", "lambda", "nonlocal_length", "jit_s", "error")  # left out when null: they do not apply to the run
 
 
 def config_text(cfg: Config, base: str | None, default_case: str | None) -> str:
@@ -79,11 +79,14 @@ def derived_lines(cfg: Config, d: Derived) -> list[str]:
 def spec_text(spec: str | Path | dict | Config, overrides: list[str] | dict | None = None) -> str:
     """What ``tlsph show CASE|FILE`` prints: a header, the annotated config, the derived quantities."""
     src = read_spec(spec)
-    cfg = make_config(apply_overrides(src.data, overrides))
+    cfg = load_config(spec, overrides)  # named after its overrides, as `tlsph run` names it
+    named = make_config(apply_overrides(src.data, overrides)).case != cfg.case
     d = derive(cfg)
     head = [f"# case: {cfg.case or '-'}  ({cfg.description or 'no description'})",
             f"{UNITS_LINE}; config hash {cfg.hash}", SAVE_LINE]
-    return "\n".join(head) + "\n" + config_text(cfg, src.base, src.default_case) + "\n" + \
+    # the name the overrides give is no case line: the saved file is named after itself
+    default_case = cfg.case if named else src.default_case
+    return "\n".join(head) + "\n" + config_text(cfg, src.base, default_case) + "\n" + \
         "\n".join(derived_lines(cfg, d)) + "\n"
 
 
@@ -112,12 +115,21 @@ def summary_lines(summary: dict[str, Any]) -> list[str]:
     return [f"#   {k:<{width}}  {v}" for k, v in rows]
 
 
+def base_case(case: str | None) -> str | None:
+    """The built-in case a run's case name starts from: the case itself, or the longest built-in case that a
+    name given by overrides begins with (``sph-1d-201-velocity70000``: ``sph-1d-201``); None for another name."""
+    if case is None or case in cases.REGISTRY:
+        return case
+    starts = [c for c in cases.REGISTRY if case.startswith(c + "-")]
+    return max(starts, key=len) if starts else None
+
+
 def run_text(result: Any, folder: str | Path) -> str:
     """What ``tlsph show RUN_DIR`` prints for a :class:`~tlsph.io.results.Result` read from ``folder``: its config
-    (``base`` = its case when that is a built-in case; never a case line, so the saved text does not run into
+    (``base`` = the built-in case it starts from, :func:`base_case`; never a case line, so the saved text does not run into
     the same folder) and its summary."""
     cfg, summary = result.config, result.summary
-    base = cfg.case if cfg.case in cases.REGISTRY else None
+    base = base_case(cfg.case)
     head = [f"# run folder: {folder}  (status {summary.get('status', '-')}; case {cfg.case or '-'}: "
             f"{cfg.description or 'no description'})",
             f"{UNITS_LINE}; config hash {cfg.hash}", SAVE_LINE]

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import copy
 import difflib
+import hashlib
 import operator
 import tomllib
 from dataclasses import dataclass
@@ -20,7 +21,9 @@ from typing import Any
 from pydantic import ValidationError
 
 from tlsph.config.messages import check_relations, errors_from_pydantic
-from tlsph.config.schema import DEFAULT_METHOD, SECTIONS, SOLVERS, Config, accepted_keys
+from tlsph.config.schema import (
+    CASE_MAX_LEN, CASE_PATTERN, DEFAULT_METHOD, SECTIONS, SOLVERS, Config, accepted_keys,
+)
 from tlsph.errors import InputError, InputErrors
 from tlsph.plan import cases
 
@@ -62,7 +65,7 @@ def apply_overrides(data: dict, overrides: list[str] | dict[str, Any] | None) ->
     out = copy.deepcopy(data)
     if not overrides:
         return out
-    items = list(overrides.items()) if isinstance(overrides, dict) else [_split_override(o) for o in overrides]
+    items = _override_items(overrides)
     given: dict[str, set] = {}
     for key, _ in items:
         if "." in key:
@@ -227,9 +230,109 @@ def read_spec(spec: str | Path | dict | Config) -> Source:
 def load_config(spec: str | Path | dict | Config, overrides: list[str] | dict | None = None) -> Config:
     """A config from a case name, a TOML file, a dict or a Config (:func:`read_spec`), with overrides applied.
 
-    >>> cfg = load_config("sph-1d-201", {"load.velocity": 7e4})
+    Overrides that change the config rename the run (:func:`overridden_name`): ``sph-1d-201`` with
+    ``load.velocity=2e6`` is the case ``sph-1d-201-velocity2000000``, whose description ends ``(overrides:
+    load.velocity = 2e+06)``, so it runs into its own folder (``runs/<case>``), never into the folder of the case
+    it starts from. Overrides that set ``case`` name the run themselves; overrides that change nothing (a key set
+    to the value it has) keep the name.
+
+    >>> load_config("sph-1d-201", {"load.velocity": 7e4}).case
+    'sph-1d-201-velocity70000'
     """
-    return make_config(apply_overrides(read_spec(spec).data, overrides))
+    data = read_spec(spec).data
+    cfg = make_config(apply_overrides(data, overrides))
+    keys = _changed_keys(data, cfg, overrides)
+    if not keys or cfg.case is None:
+        return cfg
+    changes = {k: _value_at(cfg.as_dict(), k) for k in keys}
+    update = {"case": overridden_name(cfg.case, changes)}
+    if not any(k == "description" for k, _ in _override_items(overrides)):  # words the user gave stay as given
+        update["description"] = (f"{cfg.description} (overrides: "
+                                 + ", ".join(f"{k} = {_described(v)}" for k, v in changes.items()) + ")")
+    return cfg.model_copy(update=update)
+
+
+def _override_items(overrides: list[str] | dict | None) -> list[tuple[str, Any]]:
+    if not overrides:
+        return []
+    return list(overrides.items()) if isinstance(overrides, dict) else [_split_override(o) for o in overrides]
+
+
+def _value_at(d: dict, key: str) -> Any:
+    sec, k = key.split(".", 1)
+    return d.get(sec, {}).get(k)
+
+
+def _changed_keys(data: dict, cfg: Config, overrides: list[str] | dict | None) -> list[str]:
+    """The ``section.key`` overrides whose value in ``cfg`` differs from the config of ``data`` alone (all of them
+    when that config does not validate alone); none when the overrides name the case themselves."""
+    items = _override_items(overrides)
+    if any(k == "case" for k, _ in items):
+        return []
+    keys = list(dict.fromkeys(k for k, _ in items if "." in k))
+    if not keys:
+        return []
+    try:
+        before = make_config(data).as_dict()
+    except InputErrors:
+        return keys
+    after = cfg.as_dict()
+    return [k for k in keys if _value_at(before, k) != _value_at(after, k)]
+
+
+def _described(v: Any) -> str:
+    return f"{v:g}" if isinstance(v, float) else str(v)
+
+
+def overridden_name(case: str, changes: dict[str, Any]) -> str:
+    """The case name of ``case`` with the overrides ``changes`` (dotted key -> value): the case, '-', and the
+    overrides as a sweep names its runs (:func:`slugs`), shortened with a hash to a case name's length."""
+    name = f"{case}-{slugs([changes], list(changes))[0]}"
+    if len(name) > CASE_MAX_LEN:
+        name = name[:CASE_MAX_LEN - 9] + "-" + hashlib.sha1(name.encode()).hexdigest()[:8]
+    return name
+
+
+def slug_value(v: Any) -> str:
+    """A value as it appears in a run name: integers and whole floats without a point, lists joined by '_'."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if v.is_integer() and abs(v) < 1e15:
+            return str(int(v))
+        return repr(v)
+    if isinstance(v, (list, tuple)):
+        return "_".join(slug_value(x) for x in v)
+    return str(v)
+
+
+def _clean(s: str) -> str:
+    out = "".join(c if (c.isascii() and (c.isalnum() or c in "._-")) else "_" for c in s)
+    if not out or not out[0].isalnum():
+        out = "r" + out
+    return out
+
+
+def slugs(points: list[dict], keys: list[str]) -> list[str]:
+    """Readable, unique run names from the varied values (``h2.5-n_x101``): the last part of each dotted key
+    (the whole key with '_' for '.' where two keys end alike) and the value; only letters, digits, '.', '_' and
+    '-', a letter or digit first, at most the length a case name may have. Sweeps name their runs so, and
+    :func:`overridden_name` a run with overrides."""
+    last = [k.rsplit(".", 1)[-1] for k in keys]
+    short = [k.replace(".", "_") if last.count(s) > 1 else s for k, s in zip(keys, last)]
+    seen: dict[str, int] = {}
+    out = []
+    for p in points:
+        s = _clean("-".join(f"{n}{slug_value(p[k])}" for n, k in zip(short, keys)))
+        if len(s) > CASE_MAX_LEN - 12:
+            s = s[:CASE_MAX_LEN - 21] + "-" + hashlib.sha1(s.encode()).hexdigest()[:8]
+        n = seen.get(s, 0) + 1
+        seen[s] = n
+        out.append(s if n == 1 else f"{s}-{n}")
+    assert all(CASE_PATTERN.fullmatch(s) and len(s) <= CASE_MAX_LEN for s in out), out
+    return out
 
 
 def migrate(data: dict, schema_version: int) -> dict:

@@ -165,30 +165,53 @@ def prepare_out(out: str | Path) -> Path:
 COMPILING = "compiling kernels, once, about 15 s"
 
 
-class _CompileNotice(numba_event.Listener):
+class _Announce(numba_event.Listener):
     """Says :data:`COMPILING` (stderr) when numba starts its first real compilation in this process. numba sends
-    ``numba:compile`` only after its cache missed, so a run whose kernels are all cached says nothing, and the
-    listener costs nothing once the kernels are loaded (it is not on any step's path)."""
+    ``numba:compile`` only after its cache missed, so a run whose kernels are all cached says nothing."""
 
     said = False
 
     def on_start(self, event) -> None:
-        if not _CompileNotice.said:
-            _CompileNotice.said = True
+        if not _Announce.said:
+            _Announce.said = True
             log.notice(COMPILING)
 
     def on_end(self, event) -> None:
         pass
 
 
+class _JitTimer(numba_event.Listener):
+    """The seconds spent inside numba's compiler lock (``numba:compiler_lock``), where it compiles a kernel and
+    where it loads one from its cache: what a first call costs beyond the computation. Nested acquisitions (a
+    kernel compiles the functions it calls) are timed once, as the outermost. The lock is not taken when a
+    compiled kernel is called, so the listener is not on any step's path."""
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self._depth = 0
+        self._t0 = 0.0
+
+    def on_start(self, event) -> None:
+        if self._depth == 0:
+            self._t0 = time.perf_counter()
+        self._depth += 1
+
+    def on_end(self, event) -> None:
+        self._depth -= 1
+        if self._depth == 0:
+            self.seconds += time.perf_counter() - self._t0
+
+
 @contextlib.contextmanager
-def compile_notice():
-    """A block in which numba's first compilation of the process is announced once (see :class:`_CompileNotice`)."""
-    if _CompileNotice.said:  # said already: nothing to listen for
-        yield
-        return
-    with numba_event.install_listener("numba:compile", _CompileNotice()):
-        yield
+def compiling():
+    """A block whose numba compilations and cache loads are timed (the timer's ``seconds``, [s]), the first real
+    compilation of the process announced once (:class:`_Announce`)."""
+    timer = _JitTimer()
+    with contextlib.ExitStack() as stack:
+        if not _Announce.said:
+            stack.enter_context(numba_event.install_listener("numba:compile", _Announce()))
+        stack.enter_context(numba_event.install_listener("numba:compiler_lock", timer))
+        yield timer
 
 
 def simulate(cfg: Config, progress: Callable[[float, int], None] | None = None,
@@ -204,9 +227,9 @@ def simulate(cfg: Config, progress: Callable[[float, int], None] | None = None,
     renamed when the run ends, however it ends but by an exception; ``Simulation.particles`` says it was);
     ``Result.snapshots`` holds the output times only. ``problem``: as for :func:`start`."""
     t0 = time.perf_counter()
-    with compile_notice():
+    with compiling() as jit_setup:
         sim = start(cfg, progress, resume_from, problem)
-    setup_s = time.perf_counter() - t0
+    setup_s = time.perf_counter() - t0 - jit_setup.seconds
     observers = sim.observers
     ck = None
     if checkpoint_path is not None:
@@ -220,7 +243,7 @@ def simulate(cfg: Config, progress: Callable[[float, int], None] | None = None,
         if stream is not None:
             observers = observers + [SnapshotStream(sim.model, stride, stream.append)]
         t1 = time.perf_counter()
-        with compile_notice():
+        with compiling() as jit_run:
             info = sim.info = integrate.run(sim.integ, sim.state, sim.problem.schedule, observers)
         with integrate.deferred_signals() as late:  # a second Ctrl-C must not lose the checkpoint or the result
             if ck is not None:
@@ -230,26 +253,33 @@ def simulate(cfg: Config, progress: Callable[[float, int], None] | None = None,
                     ck.save(sim.state, final=True)  # the end state: a finished run can be extended (--resume)
             if stream is not None and info.consistent:  # (a second Ctrl-C may have cut a frame short: dropped)
                 sim.particles = stream.finish()  # what was streamed, as a result of any status is written
-            wall_s = time.perf_counter() - t1
-            res = result_of(cfg, sim, info, setup_s, wall_s + sim.wall_before)
+            wall_s = time.perf_counter() - t1 - jit_run.seconds
+            res = result_of(cfg, sim, info, setup_s, wall_s + sim.wall_before, jit_setup.seconds + jit_run.seconds)
     sim.late_signum = late.signum
     return res, sim
 
 
-def result_of(cfg: Config, sim: Simulation, info: integrate.RunInfo, setup_s: float, wall_s: float) -> Result:
-    """The :class:`Result` of a simulation from its observers' data."""
+def result_of(cfg: Config, sim: Simulation, info: integrate.RunInfo, setup_s: float, wall_s: float,
+              jit_s: float = 0.0) -> Result:
+    """The :class:`Result` of a simulation from its observers' data; the times [s] as :func:`make_summary` takes
+    them."""
     t_c = sim.problem.t_c
     hist = next(o for o in sim.observers if isinstance(o, History))
     prof = next(o for o in sim.observers if isinstance(o, Profiles))
     snaps = next((o.items for o in sim.observers if isinstance(o, Snapshots)), [])
     profiles = [Profile(t, t / t_c, ax) for t, ax in prof.items]
     history = hist.history()
-    summary = make_summary(cfg, sim.problem.derived, sim.model, info, history, profiles, setup_s, wall_s)
+    summary = make_summary(cfg, sim.problem.derived, sim.model, info, history, profiles, setup_s, wall_s, jit_s)
     return Result(cfg, summary, history, profiles, snapshots=list(snaps))
 
 
 def make_summary(cfg: Config, d: Derived, model, info: integrate.RunInfo, h: dict[str, np.ndarray],
-                 profiles: list[Profile], setup_s: float, wall_s: float) -> dict[str, Any]:
+                 profiles: list[Profile], setup_s: float, wall_s: float, jit_s: float = 0.0) -> dict[str, Any]:
+    """The run's summary.json (docs/results.md). Times [s]: ``setup_s`` the set-up, ``wall_s`` the set-up and the
+    time loop
+    (its wall_s key is both), each without the time in numba's compiler (compiling kernels or loading them from
+    its cache), which is ``jit_s`` (0 once the process has its kernels): catalogues compare runs, not compile
+    times."""
     s: dict[str, Any] = {"schema_version": SCHEMA_VERSION, "status": info.status}
     s.update(versions())
     s["commit"] = git_commit()
@@ -287,6 +317,7 @@ def make_summary(cfg: Config, d: Derived, model, info: integrate.RunInfo, h: dic
     s["steps"] = info.steps
     s["wall_s"] = round(wall_s + setup_s, 4)
     s["setup_s"] = round(setup_s, 4)
+    s["jit_s"] = round(jit_s, 4)
     s["error"] = info.error
     s["units"] = "mm, tonne, s, N, MPa, mJ; energies in mJ per mm^2 of cross-section"
     return s
@@ -405,7 +436,20 @@ def run_cached(spec, overrides=None, out: str | Path | None = None, progress=Non
             why = f"result.h5 cannot be read ({' '.join(str(e).split())})"
     if any((out / name).exists() for name in RESULT_FILES):
         log.notice(f"{out}: {why}; running again")
-    return run(cfg, out=out, progress=progress, resume="auto", problem=problem)
+    # a study owns its folders: one that holds other physics (a changed plan) is run again
+    return run(cfg, out=out, progress=progress, resume="auto", problem=problem, force=True)
+
+
+def check_replace(out: Path, cfg: Config) -> None:
+    """Refuse (InputError on ``--out``, exit 2) to replace a complete run of other physics: a folder whose
+    summary.json says ``complete`` with a config hash other than ``cfg``'s. A run of the same physics (other output
+    settings, a rerun) and an incomplete or unreadable folder are replaced; ``--force`` replaces any."""
+    s = read_summary(out)
+    if not s or s.get("status") != "complete" or s.get("config_hash") in (None, cfg.hash):
+        return
+    raise InputError("--out", str(out), f"holds a complete run of other physics (case {s.get('case')}, config hash "
+                     f"{s.get('config_hash')}); this run is case {cfg.case}, config hash {cfg.hash}: choose another "
+                     "folder with --out, or pass --force to replace it")
 
 
 def default_out(cfg: Config) -> Path:
@@ -501,6 +545,7 @@ def run(
     n_threads: int | None = None,
     resume: bool | str = False,
     problem: Problem | None = None,
+    force: bool = False,
 ) -> Result:
     """Load, validate, run and (by default) write a run; returns its :class:`Result`.
 
@@ -509,7 +554,8 @@ def run(
     last, with ``status`` complete, interrupted or failed, and keeps its checkpoint (:mod:`tlsph.io.checkpoint`).
     ``resume``: True continues the folder's checkpoint (refusing one of other physics or code, and any run with
     ``output.snapshot_stride`` > 0, whose streamed frames no checkpoint holds), ``"auto"`` continues it when it
-    can. ``n_threads``: numba threads (None: see :func:`threads`). ``problem``: the config's Problem when the
+    can. A folder that holds a complete run of other physics (another config hash) is refused unless ``force``
+    (:func:`check_replace`). ``n_threads``: numba threads (None: see :func:`threads`). ``problem``: the config's Problem when the
     caller built it already; otherwise it is built here, once (the config is derived once per run).
 
     A run stopped by Ctrl-C or SIGTERM writes its interrupted result and checkpoint, then raises
@@ -530,6 +576,8 @@ def run(
         return res
     out_dir = prepare_out(out or default_out(cfg))
     with folder_lock(out_dir):
+        if not force and resume is not True:  # (--resume refuses a checkpoint of other physics itself)
+            check_replace(out_dir, cfg)
         ck = _to_continue(out_dir, cfg, resume, d.t_c)
         clear_results(out_dir)
         for tmp in out_dir.glob(f".{checkpoint.NAME}.tmp-*"):  # a checkpoint being written when SIGKILL came

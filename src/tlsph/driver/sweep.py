@@ -30,7 +30,6 @@ matplotlib are imported only where the catalogue and the figures are written or 
 
 from __future__ import annotations
 
-import hashlib
 import itertools
 import json
 import math
@@ -41,12 +40,15 @@ from typing import Any, Callable
 
 from tlsph import __version__
 from tlsph.config import load_config, read_toml
+from tlsph.config.load import slug_value, slugs
+from tlsph.config.reference import key_docs, section_models
 from tlsph.config.schema import CASE_MAX_LEN, CASE_PATTERN, SECTIONS
 from tlsph.driver.runner import prepare_out
 from tlsph.driver.study import Event, Manifest, RunSpec, check_options, run_specs
 from tlsph.errors import InputError, InputErrors
 from tlsph.io.results import atomic_path, read_summary, write_text_atomic
 from tlsph.plan import cases
+from tlsph.problem.measures import SUMMARY_UNITS
 
 SWEEP_KEYS = ("name", "base", "mode", "set", "vary", "figures")
 MODES = ("grid", "zip")
@@ -102,49 +104,6 @@ class Sweep:
         return {"name": self.name, "base": self.base, "mode": self.mode, "set": self.set,
                 "vary": {k: list(v) for k, v in self.vary.items()}, "figures": list(self.figures),
                 "path": self.path, "tlsph_version": __version__}
-
-
-# -- slugs -------------------------------------------------------------------------------------------------------------
-
-
-def _fmt(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if v.is_integer() and abs(v) < 1e15:
-            return str(int(v))
-        return repr(v)
-    if isinstance(v, (list, tuple)):
-        return "_".join(_fmt(x) for x in v)
-    return str(v)
-
-
-def _clean(s: str) -> str:
-    out = "".join(c if (c.isascii() and (c.isalnum() or c in "._-")) else "_" for c in s)
-    if not out or not out[0].isalnum():
-        out = "r" + out
-    return out
-
-
-def slugs(points: list[dict], keys: list[str]) -> list[str]:
-    """Readable, unique run names from the varied values (``h2.5-n_x101``): the last part of each dotted key
-    (the whole key with '_' for '.' where two keys end alike) and the value; only letters, digits, '.', '_' and
-    '-', a letter or digit first, at most the length a case name may have."""
-    last = [k.rsplit(".", 1)[-1] for k in keys]
-    short = [k.replace(".", "_") if last.count(s) > 1 else s for k, s in zip(keys, last)]
-    seen: dict[str, int] = {}
-    out = []
-    for p in points:
-        s = _clean("-".join(f"{n}{_fmt(p[k])}" for n, k in zip(short, keys)))
-        if len(s) > CASE_MAX_LEN - 12:
-            s = s[:CASE_MAX_LEN - 21] + "-" + hashlib.sha1(s.encode()).hexdigest()[:8]
-        n = seen.get(s, 0) + 1
-        seen[s] = n
-        out.append(s if n == 1 else f"{s}-{n}")
-    assert all(CASE_PATTERN.fullmatch(s) and len(s) <= CASE_MAX_LEN for s in out), out
-    return out
 
 
 # -- parsing -----------------------------------------------------------------------------------------------------------
@@ -456,8 +415,10 @@ def write_catalogue(root: str | Path, sweep: Sweep, manifest: Manifest) -> Path:
     # the row's own keys first, the summary's in the order they appear, reused and folder last
     names = [n for n in names if n not in ("reused", "folder")] + ["reused", "folder"]
     cols = {n: _column([r.get(n) for r in rows]) for n in names}
+    base = load_config(sweep.base)
+    units = {n: u for n in names if (u := unit_of(n, base)) not in ("", "-")}
     meta = {"sweep": sweep.name, "params": sweep.params, "figures": list(sweep.figures), "mode": sweep.mode,
-            "base": sweep.base, "tlsph_version": __version__}
+            "base": sweep.base, "units": units, "tlsph_version": __version__}
     table = pa.table(cols).replace_schema_metadata({"tlsph": json.dumps(meta)})
     path = root / CATALOGUE
     with atomic_path(path) as tmp:  # a full disk: one WriteError naming the file, no temporary left
@@ -486,7 +447,8 @@ def load_catalogue(path: str | Path):
 
 
 def catalogue_meta(path: str | Path) -> dict:
-    """The metadata written with a catalogue: sweep name, params (the varied keys), figures, mode, base."""
+    """The metadata written with a catalogue: sweep name, params (the varied keys), figures, mode, base, and the
+    unit of each column that has one (``units``: column -> unit, e.g. ``width_half``: mm)."""
     import pyarrow.parquet as pq
 
     f = _catalogue_path(path)
@@ -538,6 +500,33 @@ def _float(v: Any) -> float | None:
     return float(v)
 
 
+def unit_of(key: str, cfg=None) -> str:
+    """The unit of a catalogue column: a summary number's (:data:`tlsph.problem.measures.SUMMARY_UNITS`) or a
+    dotted config key's (the schema's, for the solver of ``cfg``: ``solver.h`` mm, ``output.report_time``
+    L/c_e); "" for a string or boolean key (no unit) or one that neither knows."""
+    unit = SUMMARY_UNITS.get(key)
+    if unit is None and "." in key:
+        sec, name = key.split(".", 1)
+        models = section_models(cfg.solver.method if cfg is not None else "sph")
+        if sec in models:
+            unit = next((d.unit for d in key_docs(models[sec], sec) if d.key == name), None)
+    return unit or ""
+
+
+def column_label(key: str, cfg=None) -> str:
+    """``key [unit]`` (``width_half [mm]``) for a table header, :func:`unit_of`; the key alone without a unit
+    or with "-"."""
+    unit = unit_of(key, cfg)
+    return f"{key} [{unit}]" if unit and unit != "-" else key
+
+
+def axis_label(key: str, cfg=None) -> str:
+    """``key [unit]`` for a figure axis (``width_half [mm]``, ``dissipated_damage [mJ/mm$^2$]``), :func:`unit_of`
+    in the figures' mathtext; the key alone for a key without a unit."""
+    unit = unit_of(key, cfg).replace("^2", "$^2$").replace("L/c_e", "L/c$_e$")  # as the other figures write them
+    return f"{key} [{unit}]" if unit else key
+
+
 def figures(root: str | Path, sweep: Sweep, df=None) -> list[Path]:
     """A PNG of each ``[figures]`` key against each varied parameter (complete runs; in a grid one line for each
     combination of the other parameters), in ``root/figures/<key>-vs-<param>.png``."""
@@ -547,6 +536,7 @@ def figures(root: str | Path, sweep: Sweep, df=None) -> list[Path]:
     root = Path(root)
     df = load_catalogue(root) if df is None else df
     rows = [r for r in df.to_dict("records") if r.get("status") == "complete"]
+    base = load_config(sweep.base)  # the solver whose keys' units label the axes
     out = []
     for key in sweep.figures:
         if key not in df.columns:
@@ -555,33 +545,33 @@ def figures(root: str | Path, sweep: Sweep, df=None) -> list[Path]:
             others = [q for q in sweep.params if q != p] if sweep.mode == "grid" else []
             xs_all = list(sweep.vary[p])
             numeric = all(_float(x) is not None for x in xs_all)
-            pos = {_fmt(x): i for i, x in enumerate(xs_all)}
+            pos = {slug_value(x): i for i, x in enumerate(xs_all)}
             lines: dict[tuple, list] = {}
             for r in rows:
                 y = _float(r.get(key))
                 x = _py(r.get(p))
                 if y is None:
                     continue
-                xv = _float(x) if numeric else pos.get(_fmt(x))
+                xv = _float(x) if numeric else pos.get(slug_value(x))
                 if xv is None:
                     continue
-                g = tuple(_fmt(_py(r.get(q))) for q in others)
+                g = tuple(slug_value(_py(r.get(q))) for q in others)
                 lines.setdefault(g, []).append((xv, y))
             if not lines:
                 continue
             fig = Figure(figsize=(6.4, 4.4), layout="constrained")
             FigureCanvasAgg(fig)
             ax = fig.add_subplot()
-            order = {q: [_fmt(v) for v in sweep.vary[q]] for q in others}
+            order = {q: [slug_value(v) for v in sweep.vary[q]] for q in others}
             for g in sorted(lines, key=lambda g: [order[q].index(v) if v in order[q] else 0
                                                   for q, v in zip(others, g)]):
                 pts = sorted(lines[g])
                 label = ", ".join(f"{q} = {v}" for q, v in zip(others, g)) or None
                 ax.plot([a for a, _ in pts], [b for _, b in pts], marker="o", label=label)
             if not numeric:
-                ax.set_xticks(range(len(xs_all)), [_fmt(x) for x in xs_all])
-            ax.set_xlabel(p)
-            ax.set_ylabel(key)
+                ax.set_xticks(range(len(xs_all)), [slug_value(x) for x in xs_all])
+            ax.set_xlabel(axis_label(p, base))
+            ax.set_ylabel(axis_label(key, base))
             ax.set_title(f"sweep {sweep.name}: {key} against {p}", fontsize=10)
             ax.grid(alpha=0.3)
             if 1 < len(lines) <= 12:

@@ -4,7 +4,8 @@ A run folder holds
 
 * ``result.h5``: the resolved config, the history (one row per recorded step), the axis profiles at each output
   time and the summary;
-* ``profile.csv``: the axis profile at the report time, columns ``x,u,eps,sigma,omega``;
+* ``profile.csv``: the axis profile at the report time, columns ``x,u,eps,sigma,omega``, and its units in
+  ``profile.csv-metadata.json`` (:data:`PROFILE_METADATA`);
 * ``particles.vtkhdf`` (2D/3D SPH): the particles and their fields at the output times (and every
   ``output.snapshot_stride`` steps), for ParaView; written by :mod:`tlsph.io.vtk`, read back here
   (:class:`ParticleFrames`);
@@ -489,10 +490,33 @@ def versions() -> dict[str, str]:
 
 
 def write_profile_csv(path: Path, prof: Profile) -> None:
+    """profile.csv: a header line ``x,u,eps,sigma,omega`` and one row per axis point, nothing else, so every CSV
+    reader takes it as it is; its units are in the companion :func:`profile_metadata`."""
     cols = [np.asarray(prof.fields[c], dtype=float) for c in PROFILE_COLUMNS]
     data = np.column_stack(cols)
     with atomic_path(path) as tmp:
         np.savetxt(tmp, data, delimiter=",", header=",".join(PROFILE_COLUMNS), comments="", fmt="%.10e")
+
+
+PROFILE_METADATA = "profile.csv-metadata.json"
+"""The companion of profile.csv that gives its columns' units: CSV on the Web metadata (W3C, "Metadata Vocabulary
+for Tabular Data"), which names such a file ``<csv file>-metadata.json``. A units row in the CSV itself would turn
+every column into text for pandas, numpy and spreadsheet readers."""
+PROFILE_TITLES = {"x": "reference position X along the bar axis", "u": "axial displacement",
+                  "eps": "axial strain", "sigma": "axial stress", "omega": "damage"}
+
+
+def profile_metadata(time_c: float) -> dict[str, Any]:
+    """The CSVW metadata of profile.csv at ``time_c`` [L/c_e]: each column's name, title and unit."""
+    return {
+        "@context": "http://www.w3.org/ns/csvw",
+        "url": "profile.csv",
+        "dc:description": f"the axis profile at t = {time_c:g} L/c_e (output.report_time); units mm, tonne, s, N, "
+                          "MPa, mJ",
+        "tableSchema": {"columns": [
+            {"name": c, "titles": f"{c} [{PROFILE_UNITS[c]}]", "datatype": "double",
+             "dc:description": PROFILE_TITLES[c], "unit": PROFILE_UNITS[c]} for c in PROFILE_COLUMNS]},
+    }
 
 
 def summary_text(summary: dict[str, Any]) -> str:
@@ -612,7 +636,8 @@ def write_result(out_dir: Path, result: Result) -> None:
         rep = None
     if rep is not None:
         write_profile_csv(out_dir / "profile.csv", rep)
-        written.append("profile.csv")
+        write_text_atomic(out_dir / PROFILE_METADATA, json.dumps(profile_metadata(rep.time_c), indent=2) + "\n")
+        written += ["profile.csv", PROFILE_METADATA]
     if (out_dir / "particles.vtkhdf").is_file():
         written.append("particles.vtkhdf")
     text = summary_text(result.summary)
@@ -621,7 +646,7 @@ def write_result(out_dir: Path, result: Result) -> None:
     result.path = out_dir
 
 
-RESULT_FILES = ("summary.json", "manifest.json", "result.h5", "profile.csv", "particles.vtkhdf")
+RESULT_FILES = ("summary.json", "manifest.json", "result.h5", "profile.csv", PROFILE_METADATA, "particles.vtkhdf")
 """The files a run writes into its folder (summary.json first: removing it first makes the folder incomplete)."""
 DATA_FILES = RESULT_FILES[2:]  # the files a manifest lists, besides the summary
 

@@ -21,6 +21,25 @@ import numpy as np
 THRESH_1PCT = 0.01
 THRESH_FULL = 0.99
 
+SUMMARY_UNITS: dict[str, str] = {
+    "n_free": "-", "n_driven": "-", "n_ghost": "-", "n_pairs": "-", "dp": "mm", "h": "mm", "lambda": "-",
+    "c_e": "mm/s", "v": "mm/s", "nonlocal_length": "mm", "report_time": "L/c_e", "peak_damage": "-",
+    "width_1pct": "mm", "width_half": "mm", "width_full": "mm", "count_1pct": "-", "count_half": "-",
+    "count_full": "-", "crack_opening": "mm", "centre_strain": "-", "centre_stress": "MPa",
+    **{k: "mJ/mm^2" for k in ("dissipated_damage", "dissipated_damage_Y", "dissipated_numerical",
+                              "dissipated_viscosity", "stabilisation_work", "external_work")},
+    "energy_error": "-", "steps": "-", "wall_s": "s", "setup_s": "s", "jit_s": "s",
+}
+"""The unit of every number of a run's summary (docs/results.md): one table for ``tlsph show``, the ``tlsph run``
+printout, the catalogue and the sweep figures. Energies are per mm^2 of the bar's cross-section."""
+
+
+def with_unit(key: str, unit: str | None = None) -> str:
+    """``key [unit]`` (``width_half [mm]``), the unit from :data:`SUMMARY_UNITS` unless given; the key alone
+    when it has none."""
+    unit = SUMMARY_UNITS.get(key) if unit is None else unit
+    return f"{key} [{unit}]" if unit else key
+
 
 def zone_length(x, omega, threshold: float) -> float:
     """Length of {x : omega(x) > threshold}, omega linear between the points ``x`` (ascending)."""
