@@ -289,12 +289,13 @@ def test_compare_with_the_exact_solution(runs, tmp_path, capsys):
     assert "no exact solution" in fig.axes[0].get_title()
 
 
-def test_compare_writes_here_by_default(runs, tmp_path, capsys, monkeypatch):
-    monkeypatch.chdir(tmp_path)
+def test_compare_writes_into_runs_by_default(runs, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # issue 28: runs/compare-<field>-<folders>.png, not compare-<field>.png here
     rc, said, err = main(capsys, "compare", str(runs["1d"]), str(runs["slow"]), "--field", "sigma", "--time", "1")
     assert rc == 0, err
-    assert said.strip() == "compare-sigma.png"
-    decodes(tmp_path / "compare-sigma.png")
+    assert said.strip() == str(Path("runs") / "compare-sigma-sph1d-vs-slow.png")
+    decodes(tmp_path / "runs" / "compare-sigma-sph1d-vs-slow.png")
+    assert not list(tmp_path.glob("*.png"))
 
 
 def test_view_errors_name_the_folder(runs, tmp_path, capsys):

@@ -171,7 +171,7 @@ def _parser() -> argparse.ArgumentParser:
     m.add_argument("--time", type=float, default=None, metavar="T",
                    help="the output time [L/c_e] (default: the first run's report time)")
     m.add_argument("--out", default=None, metavar="F.png",
-                   help="the figure, .png, .pdf or .svg (default: compare-<field>.png here)")
+                   help="the figure, .png, .pdf or .svg (default: runs/compare-<field>-<folder>-vs-<folder>.png)")
 
     for name in LONG_COMMANDS:
         _long_options(sub.choices[name])
@@ -350,7 +350,7 @@ def _cmd_view(args) -> int:
     else:
         runs = [open_run(d) for d in args.run_dirs]
         fig = view.compare_figure(runs, args.field, args.time)
-        out = args.out if args.out is not None else f"compare-{args.field}.png"
+        out = args.out if args.out is not None else view.default_compare_path(runs, args.field)
     print(view.save(fig, out))
     return 0
 

@@ -56,6 +56,7 @@ DPI = 150
 FORMATS = ("png", "pdf", "svg")  # --format: PNG always; pdf or svg also, beside it
 TIME_LABEL = "t / (L/c$_e$) [-]"
 ENERGY_UNIT = "mJ/mm$^2$"  # energies per unit cross-section
+ZOOM_HALF = 15.0  # [mm] half window of the centre zoom on the damage zone (the particle figures, tlsph view)
 SOLUTIONS = {False: ("(a) elastic", "C0", "-"), True: ("(b) local softening", "C3", "--")}
 FIELDS = {  # index into Bar.fields, axis label
     "u": (0, "displacement u [mm]"),
@@ -501,7 +502,7 @@ def damage_history_png(results, path, title: str = "") -> Path:
     return _save(fig, path)
 
 
-def particles_png(runs, path, time_c: float = 1.5, half_window: float = 15.0, title: str = "") -> Path:
+def particles_png(runs, path, time_c: float = 1.5, half_window: float = ZOOM_HALF, title: str = "") -> Path:
     """3D particles near the centre coloured by damage, one panel per run (the paper's Figs. 24, 31, 38).
 
     ``runs``: list of (label, particles.vtkhdf path). Shown: the particles of the mid-plane z ~ 0 within

@@ -5,8 +5,10 @@
 * :func:`compare_figure`: several runs: their profiles of one field at one output time overlaid, with the exact
   solution of the bar (:class:`tlsph.problem.analytic.Bar`) where one applies, and their dissipated energies.
 
-Each returns a ``matplotlib.figure.Figure`` built without pyplot (the Agg canvas draws it: no display needed, and a
-notebook shows it as it is); writing a file is the caller's choice (:func:`save`). Runs are read with
+Each returns a :class:`NotebookFigure`, a ``matplotlib.figure.Figure`` built without pyplot (the Agg canvas draws
+it: no display needed) whose ``_repr_png_`` lets a notebook show it as an image without ``%matplotlib inline``;
+writing a file is the caller's choice (:func:`save`; ``tlsph compare`` writes into ``runs/`` by default,
+:func:`default_compare_path`). Runs are read with
 :func:`tlsph.io.results.open_run` (a Result, with a clear error for a folder that holds none); the particles of a
 2D/3D run come from its ``particles.vtkhdf`` (:func:`particle_frame`, :func:`particle_snapshots`). Field names
 are those of ``profile.csv``: ``omega``, ``eps``, ``sigma``, ``u``; times are in L/c_e. Units: mm, tonne, s, N,
@@ -15,18 +17,22 @@ MPa, mJ; energies per mm^2 of cross-section.
 
 from __future__ import annotations
 
+import hashlib
+import io
 from pathlib import Path
 
 import numpy as np
 from matplotlib import colormaps
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
 from tlsph.config import derive
 from tlsph.errors import InputError, WriteError
 from tlsph.io.results import Profile, Result
 from tlsph.io.vtk import read_vtkhdf
 from tlsph.problem.analytic import Bar
-from tlsph.viz.plots import DPI, run_label, save_figure
+from tlsph.viz.plots import (DPI, ENERGY_UNIT, TIME_LABEL, ZOOM_HALF, _legend_below, _strain_axis, run_label,
+                              save_figure)
 
 FIELDS = {  # profile field -> axis label (the particle panels show the x component of u, eps and sigma)
     "omega": "damage $\\omega$ [-]",
@@ -38,8 +44,24 @@ EXACT_INDEX = {"u": 0, "eps": 2, "sigma": 3}  # index into Bar.fields
 TIME_TOL = 1e-6  # [L/c_e]: output times are stored as computed floats (1.4999999999999998); a typed 1.5 matches
 FORMATS = (".png", ".pdf", ".svg")
 PARTICLES_FILE = "particles.vtkhdf"
-ZOOM_HALF = 15.0  # [mm] half window of the centre zoom of the particle panels
+RUNS_DIR = Path("runs")  # where `tlsph compare` writes its figure unless --out says otherwise
+LINE_STYLES = ("-", "--", "-.", ":")  # one per output time, so that coinciding profiles all stay visible
+MARKERS = ("o", "s", "^", "D", "v")  # hollow, one per output time in the zoom, largest first
+MAX_DIFF_KEYS = 4  # differing config keys named in each legend label of compare (the title names them all)
 CMAP = "viridis"  # its lowest colour is dark, so undamaged particles stay visible (not white on white)
+
+
+
+
+class NotebookFigure(Figure):
+    """A Figure that shows itself in a notebook: IPython displays an object with ``_repr_png_`` as image/png, so
+    the figure appears without ``%matplotlib inline`` (pyplot never manages it; where the inline backend is on,
+    its own formatter draws the same PNG)."""
+
+    def _repr_png_(self) -> bytes:
+        buf = io.BytesIO()
+        self.savefig(buf, format="png", dpi=self.dpi)
+        return buf.getvalue()
 
 
 # -- reading ---------------------------------------------------------------------------------------------------------
@@ -153,15 +175,53 @@ def _time_colours(n: int) -> list:
     return [cmap(0.85 * k / max(n - 1, 1)) for k in range(n)]
 
 
-def _draw_profiles(ax, res: Result, field: str, profiles: list[Profile]) -> None:
-    for p, colour in zip(profiles, _time_colours(len(profiles))):
-        ax.plot(p["x"], p[field], "-", marker=".", ms=2.5, lw=1.1, color=colour,
-                label=f"t = {p.time_c:.3g} L/c$_e$")
-    ax.set_xlabel("x [mm] (reference position)")
-    ax.set_ylabel(FIELDS[field])
-    ax.set_title(f"{field} along the bar axis", fontsize=9)
-    _grid(ax)
-    ax.legend(fontsize=7, loc="best")
+def _time_styles(n: int) -> list[dict]:
+    """Line properties of each of ``n`` output times: an earlier time wide and translucent, a later one thinner,
+    in another dash and on top; in the zoom, hollow markers of another shape, smaller for later times. Profiles
+    that coincide (the damage once it is frozen) so all stay visible."""
+    widths = np.linspace(4.5, 1.2, n) if n > 1 else [1.4]
+    sizes = np.linspace(8.0, 3.5, n) if n > 1 else [4.0]
+    return [dict(color=c, ls=LINE_STYLES[k % len(LINE_STYLES)], lw=float(w), alpha=1.0 if k == n - 1 else 0.55,
+                 zorder=2 + k, marker=MARKERS[k % len(MARKERS)], ms=float(m), mfc="none", mew=1.0)
+            for k, (c, w, m) in enumerate(zip(_time_colours(n), widths, sizes))]
+
+
+def _softening_eps_f(res: Result) -> float | None:
+    """eps_f of a run's softening material (None for an elastic one, whose eps_f is not used)."""
+    m = res.config.material
+    return m.eps_f if m.model != "elastic" and m.eps_f else None
+
+
+def _strain_axes(res: Result, axs, profiles: list[Profile], field: str) -> None:
+    """The report's strain axis (linear below eps_f, logarithmic above, :func:`tlsph.viz.plots._strain_axis`) on
+    ``axs`` for a strain field of a run with a softening material; a linear axis otherwise."""
+    eps_f = _softening_eps_f(res)
+    if field != "eps" or not eps_f or not profiles:
+        return
+    top = max(float(np.max(p[field])) for p in profiles)
+    low = min(float(np.min(p[field])) for p in profiles)
+    for ax in axs:
+        _strain_axis(ax, eps_f, top, 1.2 * low)
+
+
+def _draw_profiles(axs, res: Result, field: str, profiles: list[Profile]) -> None:
+    """``field`` along the whole bar (``axs[0]``, the zoom window shaded) and over |x| <= ZOOM_HALF (``axs[1]``,
+    the damage zone, each particle or element a dot)."""
+    whole, zoom = axs
+    for p, style in zip(profiles, _time_styles(len(profiles))):
+        label = f"t = {p.time_c:.3g} L/c$_e$"
+        line = {k: v for k, v in style.items() if k not in ("marker", "ms", "mfc", "mew")}
+        whole.plot(p["x"], p[field], label=label, **line)
+        zoom.plot(p["x"], p[field], label=label, **style)
+    _strain_axes(res, axs, profiles, field)
+    whole.axvspan(-ZOOM_HALF, ZOOM_HALF, color="0.5", alpha=0.12, lw=0, zorder=0)
+    zoom.set_xlim(-ZOOM_HALF, ZOOM_HALF)
+    whole.set_title(f"{field} along the bar axis (shaded: the zoom)", fontsize=9)
+    zoom.set_title(f"zoom on the centre, |x| \u2264 {ZOOM_HALF:g} mm", fontsize=9)
+    for ax in axs:
+        ax.set_xlabel("x [mm] (reference position)")
+        ax.set_ylabel(FIELDS[field])
+        _grid(ax)
 
 
 def _draw_energies(ax, res: Result, mark: list[float]) -> None:
@@ -183,10 +243,9 @@ def _draw_energies(ax, res: Result, mark: list[float]) -> None:
         ax.axvline(t, color="0.5", lw=0.8, ls=":")
     err = res.summary.get("energy_error")
     ax.set_title("energies" + (f" (energy error {err:.2g})" if isinstance(err, (int, float)) else ""), fontsize=9)
-    ax.set_xlabel("t / (L/c$_e$) [-]")
-    ax.set_ylabel("energy [mJ per mm$^2$ of cross-section]")
+    ax.set_xlabel(TIME_LABEL)
+    ax.set_ylabel(f"energy per unit cross-section [{ENERGY_UNIT}]")
     _grid(ax)
-    ax.legend(fontsize=7, loc="upper left")
 
 
 def _axis_plane(X: np.ndarray, dp: float) -> np.ndarray:
@@ -234,23 +293,23 @@ def _draw_particles(fig, axs, res: Result, field: str, snap: tuple[float, dict])
 # -- one run ---------------------------------------------------------------------------------------------------------
 
 
-def view_figure(res: Result, field: str = "omega", time_c: float | None = None) -> Figure:
-    """One run at a glance: ``field`` along the bar axis at every output time (or at ``time_c`` [L/c_e] only), the
-    energy history and, for a 2D/3D run with particle snapshots, the particles coloured by ``field`` at
-    ``time_c`` (default: the report time when it is an output time, else the last one)."""
+def view_figure(res: Result, field: str = "omega", time_c: float | None = None) -> NotebookFigure:
+    """One run at a glance: ``field`` along the bar axis at every output time (or at ``time_c`` [L/c_e] only),
+    whole bar and a zoom on the centre (|x| <= ZOOM_HALF), the energy history and, for a 2D/3D run with particle
+    snapshots, the particles coloured by ``field`` at ``time_c`` (default: the report time when it is an output
+    time, else the last one). One legend, below the panels. ``axes[0]`` is the whole-bar profile panel."""
     check_field(res, field)
     profiles = profiles_at(res, time_c)
     dim = res.config.geometry.dimension
     snap = particle_frame(res, time_c) if dim > 1 else None
-    fig = Figure(figsize=(11, 7.6 if snap else 4.4), dpi=DPI, layout="constrained")
-    if snap:  # profiles and energies above, the particles below: the whole bar (wide) and the centre zoom
-        gs = fig.add_gridspec(2, 10, height_ratios=[3, 2])
-        top = [fig.add_subplot(gs[0, :5]), fig.add_subplot(gs[0, 5:])]
-        bottom = [fig.add_subplot(gs[1, :6]), fig.add_subplot(gs[1, 6:])]
-    else:
-        top = fig.subplots(1, 2)
-    _draw_profiles(top[0], res, field, profiles)
-    _draw_energies(top[1], res, [time_c] if time_c is not None else [])
+    fig = NotebookFigure(figsize=(13, 7.6 if snap else 4.4), dpi=DPI, layout="constrained")
+    # profiles (whole bar, zoom) and energies above; below, for 2D/3D, the particles: the whole bar and the zoom
+    gs = fig.add_gridspec(2 if snap else 1, 12, height_ratios=[3, 2] if snap else None)
+    top = [fig.add_subplot(gs[0, :5]), fig.add_subplot(gs[0, 5:8]), fig.add_subplot(gs[0, 8:])]
+    bottom = [fig.add_subplot(gs[1, :7]), fig.add_subplot(gs[1, 7:])] if snap else []
+    _draw_profiles(top[:2], res, field, profiles)
+    _draw_energies(top[2], res, [time_c] if time_c is not None else [])
+    _legend_below(fig, [top[1], top[0], top[2]], fontsize=7)  # the zoom's lines first: with their markers
     note = ""
     if snap:
         _draw_particles(fig, bottom, res, field, snap)
@@ -265,12 +324,64 @@ def view_figure(res: Result, field: str = "omega", time_c: float | None = None) 
 # -- several runs ----------------------------------------------------------------------------------------------------
 
 
-def _labels(results: list[Result]) -> list[str]:
-    """Each run's folder (its name when the names differ, else the whole path) and its discretisation."""
+def _names(results: list[Result]) -> list[str]:
+    """Each run's folder: its name when the names differ, else the whole path."""
     names = [Path(r.path).name if r.path is not None else (r.config.case or "run") for r in results]
     if len(set(names)) < len(names):
         names = [_where(r) for r in results]
-    return [f"{n}: {run_label(r)}" for n, r in zip(names, results)]
+    return names
+
+
+def _flat(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def _value_text(v) -> str:
+    if v is None:
+        return "unset"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_value_text(x) for x in v) + "]"
+    return str(v)
+
+
+def config_differences(results: list[Result]) -> list[str]:
+    """The dotted config keys (of ``Config.as_dict()``) whose values differ between the runs, in the config's
+    order; ``case`` and ``description`` left out (the folder names the run), and so are keys that only some runs
+    have, where those runs agree (an SPH run's kernel beside an FE run: ``solver.method`` differs already); a key
+that two SPH runs beside an FE run set differently (``solver.lambda``) is named."""
+    flats = [_flat(r.config.as_dict()) for r in results]
+    keys = []
+    for f in flats:
+        keys += [k for k in f if k not in keys and k not in ("case", "description")]
+    return [k for k in keys if len({repr(f[k]) for f in flats if k in f}) > 1]
+
+
+def _labels(results: list[Result], differ: list[str]) -> list[str]:
+    """Each run's folder, its discretisation and its values of the differing config keys (at most MAX_DIFF_KEYS
+    of them, the title names every one)."""
+    out = []
+    for n, r in zip(_names(results), results):
+        flat = _flat(r.config.as_dict())
+        shown = [f"{k} = {_value_text(flat[k]) if k in flat else 'n/a'}" for k in differ[:MAX_DIFF_KEYS]]
+        more = f", +{len(differ) - MAX_DIFF_KEYS} more" if len(differ) > MAX_DIFF_KEYS else ""
+        out.append(f"{n}: {run_label(r)}" + (f" [{', '.join(shown)}{more}]" if shown else ""))
+    return out
+
+
+def _differ_text(differ: list[str]) -> str:
+    if not differ:
+        return "the runs' configs are the same (but for case and description)"
+    return "settings that differ between the runs (values in the legend): " + ", ".join(differ)
 
 
 def _exact_x(bar: Bar, t: float, n: int = 2001) -> np.ndarray:
@@ -317,45 +428,62 @@ def _draw_exact(ax, bar: Bar, field: str, time_c: float) -> None:
 
 
 def compare_figure(results: list[Result], field: str = "omega", time_c: float | None = None,
-                   exact: bool = True) -> Figure:
+                   exact: bool = True) -> NotebookFigure:
     """Several runs: ``field`` along the bar axis at output time ``time_c`` [L/c_e] (default: the first run's
     report time), every run overlaid, with the exact solution of the bar where it applies (the same bar and
     velocity in every run, a step in velocity, uniaxial strain, t <= 2 L/c_e); beside it the energy each run
-    dissipates by damage (solid) and numerically (dashed), against time."""
+    dissipates by damage (solid) and numerically (dashed), against time. The legend sits below the axes; the
+    title names the config keys whose values differ between the runs (:func:`config_differences`) and each
+    label gives the run's values of them. A strain field of a softening material gets the report's axis,
+    linear below eps_f and logarithmic above."""
     if not results:
         raise InputError("RUN_DIR", "", "compare needs at least one run folder")
     for r in results:
         check_field(r, field)
     t = results[0].config.output.report_time if time_c is None else time_c
     profiles = [profiles_at(r, t)[0] for r in results]
-    labels = _labels(results)
-    fig = Figure(figsize=(12, 4.8), dpi=DPI, layout="constrained")
-    axs = fig.subplots(1, 2, gridspec_kw={"width_ratios": [3, 2]})
+    differ = config_differences(results)
+    labels = _labels(results, differ)
+    fig = NotebookFigure(figsize=(14, 4.8), dpi=DPI, layout="constrained")
+    whole, zoom, energy = fig.subplots(1, 3, gridspec_kw={"width_ratios": [5, 3, 4]})
     bar, why = exact_bar(results, t) if exact else (None, "")
     if bar is not None:
-        _draw_exact(axs[0], bar, field, t)
-        axs[1].axhline(0.0, color="k", lw=2, alpha=0.45, label="exact: no dissipation (zero-width zone)")
-    for r, p, label in zip(results, profiles, labels):
+        for ax in (whole, zoom):
+            _draw_exact(ax, bar, field, t)
+        energy.axhline(0.0, color="k", lw=2, alpha=0.45, label="exact: no dissipation (zero-width zone)")
+    for k, (r, p, label) in enumerate(zip(results, profiles, labels)):
         extra = f" (max {np.max(p[field]):.3g})" if field == "eps" else ""
-        line, = axs[0].plot(p["x"], p[field], "-", marker=".", ms=2.5, lw=1.0, label=label + extra)
+        colour = f"C{k % 10}"
+        whole.plot(p["x"], p[field], "-", lw=1.0, color=colour, label=label + extra)
+        zoom.plot(p["x"], p[field], "-", marker=".", ms=3.5, lw=1.0, color=colour, label=label + extra)
         h = r.history
-        if len(h.get("time_c", [])):
-            axs[1].plot(h["time_c"], h["dissipated_damage"], lw=1.2, color=line.get_color(), label=label)
-            axs[1].plot(h["time_c"], np.asarray(h["dissipated_viscosity"]) + np.asarray(h["stabilisation_work"]),
-                        "--", lw=0.9, color=line.get_color())
-    if bar is not None and field == "eps" and bar.softens:
-        top = max(2.2 * (results[0].config.material.eps_f or 0.0), 4 * bar.v / bar.c)
-        axs[0].set_ylim(-0.05 * top, top)  # the runs' centre strain runs far above: see (max ...) in the legend
-    axs[0].set_xlabel("x [mm] (reference position)")
-    axs[0].set_ylabel(FIELDS[field])
-    axs[0].set_title(f"{field} at t = {t:.3g} L/c$_e$" + (f"\n{why}" if why else ""), fontsize=9)
-    axs[1].axvline(t, color="0.5", lw=0.8, ls=":")
-    axs[1].set_xlabel("t / (L/c$_e$) [-]")
-    axs[1].set_ylabel("dissipated energy [mJ per mm$^2$]")
-    axs[1].set_title("by damage (solid), numerical: viscosity + stabilisation (dashed)", fontsize=9)
+        if len(h.get("time_c", [])):  # no labels: the colour names the run in the legend
+            energy.plot(h["time_c"], h["dissipated_damage"], lw=1.2, color=colour)
+            energy.plot(h["time_c"], np.asarray(h["dissipated_viscosity"]) + np.asarray(h["stabilisation_work"]),
+                        "--", lw=0.9, color=colour)
+    eps_f = next((e for e in map(_softening_eps_f, results) if e), None)
+    if field == "eps" and eps_f:  # the localised peak (tens of eps_f) and the waves (about eps_i) both visible
+        for ax in (whole, zoom):
+            _strain_axis(ax, eps_f, max(float(np.max(p[field])) for p in profiles),
+                         1.2 * min(float(np.min(p[field])) for p in profiles))
+    whole.axvspan(-ZOOM_HALF, ZOOM_HALF, color="0.5", alpha=0.12, lw=0, zorder=0)
+    zoom.set_xlim(-ZOOM_HALF, ZOOM_HALF)
+    for ax in (whole, zoom):
+        ax.set_xlabel("x [mm] (reference position)")
+        ax.set_ylabel(FIELDS[field])
+    whole.set_title(f"{field} at t = {t:.3g} L/c$_e$ (shaded: the zoom)" + (f"\n{why}" if why else ""), fontsize=9)
+    zoom.set_title(f"zoom on the centre, |x| \u2264 {ZOOM_HALF:g} mm", fontsize=9)
+    energy.axvline(t, color="0.5", lw=0.8, ls=":")
+    energy.set_xlabel(TIME_LABEL)
+    energy.set_ylabel(f"dissipated energy per unit cross-section [{ENERGY_UNIT}]")
+    energy.set_title("dissipated by damage (solid) and numerically (dashed)", fontsize=9)
+    axs = [whole, zoom, energy]
     for ax in axs:
         _grid(ax)
-        ax.legend(fontsize=7, loc="best")
+    styles = [(Line2D([], [], color="0.3", lw=1.2), "solid: dissipated by damage"),
+              (Line2D([], [], color="0.3", lw=0.9, ls="--"), "dashed: numerical (viscosity + stabilisation)")]
+    fig.suptitle(_differ_text(differ), fontsize=9)
+    _legend_below(fig, axs, extra=styles, fontsize=7)
     return fig
 
 
@@ -364,6 +492,19 @@ def compare_figure(results: list[Result], field: str = "omega", time_c: float | 
 
 def default_view_path(res: Result, field: str) -> Path:
     return Path(res.path if res.path is not None else ".") / f"view-{field}.png"
+
+
+def default_compare_path(results: list[Result], field: str) -> Path:
+    """``runs/compare-<field>-<folder>-vs-<folder>....png`` (relative to the current folder, never the current
+    folder itself); the folder names are the runs' (a character outside letters, digits and ``._-`` as ``_``);
+    a name over 120 characters becomes ``compare-<field>-<n>-runs-<hash of the paths>``."""
+    names = [Path(r.path).name if r.path is not None else (r.config.case or "run") for r in results]
+    stem = "".join(c if c.isascii() and (c.isalnum() or c in "._-") else "_"
+                   for c in f"compare-{field}-" + "-vs-".join(names))
+    if len(stem) > 120:
+        digest = hashlib.sha1("\n".join(_where(r) for r in results).encode()).hexdigest()[:10]
+        stem = f"compare-{field}-{len(results)}-runs-{digest}"
+    return RUNS_DIR / f"{stem}.png"
 
 
 def save(fig: Figure, path: str | Path) -> Path:
