@@ -1,9 +1,19 @@
-"""The ``tlsph calibrate`` command: input checks, the three modes of :mod:`tlsph.paper.calibrate`, and what they print.
+"""The ``tlsph calibrate`` command: input checks, the modes of :mod:`tlsph.paper.calibrate`, and what they print.
 
-* ``tlsph calibrate RUN_DIR|CASE [--criterion energy|width_half] [--mesh N]``: l of one SPH run;
-* ``tlsph calibrate --material-length L [--dp DP | --lambda LAM] [--dimension 1|3]``: the SPH settings that
-  regularise like a material of length L, checked by one SPH run against the nonlocal FE bar;
-* ``tlsph calibrate --fit [--quick]``: every experiment run at 1e5 mm/s, and the mapping l = a h + b dp + c.
+* ``tlsph calibrate RUN_DIR|CASE [--set KEY=VALUE] [--criterion energy|width_half] [--mesh N]``: l of one SPH
+  run (refused, naming the key, where the nonlocal FE reference does not describe it: a 2D/3D bar not in uniaxial
+  strain, a material without damage, thin driven layers);
+* ``tlsph calibrate --material-length L [--dp DP | --lambda LAM] [--dimension 1|3] [CASE|FILE.toml|RUN_DIR |
+  --base SPEC] [--set KEY=VALUE] [--max-runs N]``: the SPH settings that regularise like a material of length L:
+  from the mapping (``--mapping FILE``, default the shipped one) where it covers the case, checked by one SPH run
+  against the nonlocal FE bar; else (L outside its range, another material, velocity or SPH setting, or
+  ``--search``) searched by real calibrations of at most N SPH runs;
+* ``tlsph calibrate --fit [--quick]``: every experiment run at 1e5 mm/s, and the mapping l = a h + b dp + c;
+  ``tlsph calibrate --fit FOLDER|RUN... [--mapping FILE]``: the mapping from the user's runs (a sweep folder's
+  ``runs/<slug>/`` included), written where ``--mapping FILE`` reads it.
+
+Every answer prints its uncertainty part by part (residual, the spread between the criteria, the drift over the
+window) and their root-sum-square; ``--json`` carries the same parts.
 
 Units: mm; energies in mJ per mm^2 of cross-section; times in L/c_e.
 """
@@ -26,18 +36,32 @@ def _check(args) -> None:
         raise InputError("--criterion", args.criterion, f"must be one of {', '.join(cb.CRITERIA)}")
     if args.mesh is not None and not 101 <= args.mesh <= 20001:
         raise InputError("--mesh", args.mesh, "must be an element count in [101, 20001]")
-    if args.dimension not in EXPERIMENT_DIMS:  # the dimensions a mapping is fitted in
+    if args.dimension is not None and args.dimension not in EXPERIMENT_DIMS:  # the dimensions a mapping is fitted in
         raise InputError("--dimension", args.dimension, f"must be {' or '.join(map(str, EXPERIMENT_DIMS))}")
     if not str(args.out).strip():  # Path("") is the current folder: runs and calibrate/ would land there
         raise InputError("--out", args.out, "must name a folder (an empty path would write into the current folder)")
-    modes = [bool(args.spec), args.material_length is not None, bool(args.fit)]
+    fit = args.fit is not None
+    material = args.material_length is not None
+    if args.spec and args.base:
+        raise InputError("--base", args.base, f"give the base config once: as RUN_DIR|CASE ({args.spec}) or as --base")
+    modes = [bool(args.spec) and not material, material, fit]
     if sum(modes) != 1:
         raise InputError("calibrate", args.spec or "", "give exactly one of RUN_DIR|CASE, --material-length L or --fit")
-    if args.material_length is not None and not args.material_length > 0:
+    if material and not args.material_length > 0:
         raise InputError("--material-length", args.material_length, "must be > 0 [mm]")
-    if args.material_length is None and (args.dp is not None or args.lam is not None):
+    if not material and (args.dp is not None or args.lam is not None):
         raise InputError("--dp" if args.dp is not None else "--lambda", args.dp or args.lam,
                          "applies with --material-length only")
+    if not material:
+        for flag, given in (("--base", args.base), ("--max-runs", args.max_runs), ("--search", args.search or None)):
+            if given is not None:
+                raise InputError(flag, given, "applies with --material-length only")
+    if args.max_runs is not None and not args.max_runs >= 1:
+        raise InputError("--max-runs", args.max_runs, "must be >= 1 (SPH runs the search may make)")
+    if fit and args.overrides:
+        raise InputError("--set", args.overrides[0], "does not apply with --fit (the runs' configs are fitted as run)")
+    if fit and args.fit and args.quick:
+        raise InputError("--quick", True, "applies with --fit alone (the built-in experiments), not with FOLDER|RUN")
 
 
 def _l(x) -> str:
@@ -64,11 +88,23 @@ def print_calibration(c: cb.Calibration) -> None:
         f"{crit} {c.target[crit][t]:.4g} {units[crit]}" for crit in cb.CRITERIA))
 
 
+def print_uncertainty(u: cb.Uncertainty, what: str = "l") -> None:
+    """The uncertainty of ``what``, each part on its own line, then their root-sum-square."""
+    def mm(v):
+        return "-" if v is None else f"+-{v:.2g} mm"
+
+    print(f"  uncertainty of {what} (root-sum-square of the parts below): {mm(u.total)}")
+    print(f"    fit residual:                 {mm(u.residual)}: {u.residual_is}")
+    print(f"    spread between the criteria:  {mm(u.criteria)}: {u.criteria_is}")
+    print(f"    drift over 1.35 .. 2 L/c_e:   {mm(u.drift)}: {u.drift_is}")
+
+
 def _one(args) -> int:
-    res = cb.load_run(args.spec, args.out)
+    res = cb.load_run(args.spec, args.out, args.overrides)
     c = cb.calibrate(res, args.criterion or cb.DEFAULT_CRITERION, args.mesh or cb.DEFAULT_MESH,
                      Path(args.out) / CALIBRATE_DIR)
     print_calibration(c)
+    print_uncertainty(c.uncertainty())
     if args.json:
         write_text_atomic(Path(args.json), json.dumps(c.as_dict(), indent=1) + "\n")
     return 0 if c.length is not None else 1
@@ -85,35 +121,118 @@ def print_mapping(doc: dict) -> None:
 
 def _fit(args) -> int:
     out = Path(args.out)
-    doc, cals = cb.fit_experiments(out, args.quick, args.mesh or cb.DEFAULT_MESH)
-    path = cb.write_mapping(Path(args.json) if args.json else out / CALIBRATE_DIR / MAPPING_JSON, doc)
+    target = args.mapping or args.json
+    if args.fit:  # the user's runs
+        doc, cals = cb.fit_runs(args.fit, args.criterion or cb.DEFAULT_CRITERION, args.mesh or cb.DEFAULT_MESH,
+                                out / CALIBRATE_DIR)
+    else:
+        doc, cals = cb.fit_experiments(out, args.quick, args.mesh or cb.DEFAULT_MESH)
+    path = cb.write_mapping(Path(target) if target else out / CALIBRATE_DIR / MAPPING_JSON, doc)
     print_mapping(doc)
+    if args.fit:
+        a = doc["assumes"]
+        print(f"  from {len(doc['sources'])} runs; it assumes v = {a['velocity']:g} mm/s, "
+              f"{', '.join(f'{k} = {a[k]}' for k in cb.SPH_SETTINGS)}, the material and the {a['length']:g} mm bar "
+              "of those runs")
     print(f"written to {path}")
+    if args.fit:
+        print(f"use it: tlsph calibrate --material-length L --lambda LAM --mapping {path}")
     return 0
+
+
+def _dimension(args, base) -> int:
+    """--dimension, else the base config's, else 1."""
+    if args.dimension is not None:
+        return args.dimension
+    return base.geometry.dimension if base is not None else 1
 
 
 def _material(args) -> int:
     mapping = cb.read_mapping(args.mapping)
-    rec = cb.recommend(mapping, args.material_length, args.dimension, args.dp, args.lam)
+    spec = args.spec or args.base
+    base = cb.base_config(spec, args.overrides) if spec else None
+    if base is not None:
+        cb.check_reference(base, "base")  # before anything runs: method, material, 2D/3D uniaxial strain
+    dim = _dimension(args, base)
+    if base is None and args.overrides:  # --set over the bar the mapping assumes
+        base = cb.mapping_bar(mapping, dim, args.overrides)
+    gap = cb.mapping_gap(mapping, args.material_length, dim, base)
+    if gap is None and not args.search:
+        return _from_mapping(args, mapping, base, dim)
+    if base is None:
+        base = cb.mapping_bar(mapping, dim)
+    return _search(args, mapping, base, dim, gap or "--search asked for a search")
+
+
+def _from_mapping(args, mapping: dict, base, dim: int) -> int:
+    rec = cb.recommend(mapping, args.material_length, dim, args.dp, args.lam)
     a = mapping["assumes"]
+    u = cb.mapping_uncertainty(mapping, rec)
     print(f"for a material of characteristic length L = {rec.material_length:g} mm ({rec.dimension}D SPH):")
     print(f"  h = {rec.h:.4g} mm at dp = {rec.dp:.4g} mm (n_x = {rec.n_x}), lambda = h/dp = {rec.lam:.3f}; "
-          f"uncertainty of l at these settings +-{rec.sigma_l:.2g} mm")
+          f"from the mapping (criterion {mapping['criterion']})")
+    print_uncertainty(u)
     print(f"  the mapping assumes: {', '.join(f'{k} = {a[k]}' for k in cb.SPH_SETTINGS)}, v = {a['velocity']:g} mm/s, "
-          f"the Table 4-1 material and a {a['length']:g} mm bar ({mapping['reference']}, "
-          f"tlsph {mapping['tlsph_version']}, {mapping['date']}); other settings: fit anew with `tlsph calibrate --fit`")
+          f"the material and the {a['length']:g} mm bar of its runs ({mapping['reference']}, "
+          f"tlsph {mapping['tlsph_version']}, {mapping['date']}); for other settings give them (a base config, "
+          "--set): the answer is then searched by SPH runs, or fit a mapping from your runs with "
+          "`tlsph calibrate --fit FOLDER|RUN...`")
+    doc = {"recommendation": rec.__dict__, "source": "mapping", "uncertainty": u.as_dict()}
     if args.verify:
-        v = cb.verify(rec, mapping, Path(args.out) / CALIBRATE_DIR, args.mesh or cb.DEFAULT_MESH)
+        v = cb.verify(rec, mapping, Path(args.out) / CALIBRATE_DIR, args.mesh or cb.DEFAULT_MESH, base=base)
         print(f"  check: the SPH bar dissipates {v['sph_dissipated_damage']:.4g} mJ/mm^2 at 1.5 L/c_e, the nonlocal "
               f"FE bar at l = L {v['nonlocal_dissipated_damage']:.4g} mJ/mm^2 ({100 * v['relative_difference']:+.1f} %)")
-        if args.json:
-            write_text_atomic(Path(args.json), json.dumps({"recommendation": rec.__dict__, "check": v}, indent=1))
+        doc["check"] = v
+    if args.json:
+        write_text_atomic(Path(args.json), json.dumps(doc, indent=1) + "\n")
     return 0
+
+
+def _search(args, mapping: dict, base, dim: int, gap: str) -> int:
+    max_runs = args.max_runs or cb.SEARCH_MAX_RUNS
+    crit = args.criterion or cb.DEFAULT_CRITERION
+    mesh = args.mesh or cb.DEFAULT_MESH
+    root = Path(args.out) / CALIBRATE_DIR
+    L = args.material_length
+    held = f"lambda = {args.lam:g} held" if args.lam is not None else f"dp = {args.dp:g} mm held"
+    r = cb.search(base, L, dim, args.dp, args.lam, crit, mesh, root, max_runs, mapping=mapping)
+    print(f"for a material of characteristic length L = {L:g} mm ({dim}D SPH, base {base.case}):")
+    print(f"  the mapping does not answer: {gap}")
+    print(f"  searched h by calibrations of SPH runs ({held}, criterion {crit}, tolerance {100 * cb.SEARCH_TOL:g} % "
+          f"of L, at most {max_runs} SPH runs; nonlocal FE reference {mesh} elements, runs in {root}):")
+    for k, st in enumerate(r.steps, 1):
+        ell = "outside the grid" if st.l is None else f"l = {st.l:.4g} mm ({100 * (st.l - L) / L:+.1f} %)"
+        print(f"    run {k}: n_x = {st.n_x}, dp = {st.dp:.4g} mm, h = {st.h:.4g} mm: {ell}"
+              + ("  (reused)" if st.reused else ""))
+    b = r.best
+    if b is None:
+        print(f"  no run was calibrated ({r.why}): no answer")
+        _search_json(args, r)
+        return 1
+    state = (f"converged in {r.runs} SPH runs of at most {max_runs}" if r.converged
+             else f"not converged to {100 * cb.SEARCH_TOL:g} % ({r.why}): the best of {r.runs} runs")
+    print(f"  h = {b.h:.4g} mm at dp = {b.dp:.4g} mm (n_x = {b.n_x}), lambda = h/dp = {b.h / b.dp:.3f}; "
+          f"criterion {crit}: l = {b.l:.4g} mm; {state}")
+    v = r.check
+    print(f"  verifying run {v['sph_run']}: the SPH bar dissipates {v['sph_dissipated_damage']:.4g} mJ/mm^2 at "
+          f"1.5 L/c_e, the nonlocal FE bar at l = L {v['nonlocal_dissipated_damage']:.4g} mJ/mm^2 "
+          f"({100 * v['relative_difference']:+.1f} %)")
+    if "sph_width_half" in v:
+        print(f"  its width_half {v['sph_width_half']:.4g} mm, the nonlocal FE bar's {v['nonlocal_width_half']:.4g} mm "
+              f"({100 * v['width_relative_difference']:+.1f} %)")
+    print_uncertainty(r.uncertainty)
+    _search_json(args, r)
+    return 0 if r.converged else 1
+
+
+def _search_json(args, r: cb.SearchResult) -> None:
+    if args.json:
+        write_text_atomic(Path(args.json), json.dumps({"source": "search", **r.as_dict()}, indent=1) + "\n")
 
 
 def main(args) -> int:
     _check(args)
-    if args.fit:
+    if args.fit is not None:
         return _fit(args)
     if args.material_length is not None:
         return _material(args)

@@ -109,21 +109,34 @@ def _parser() -> argparse.ArgumentParser:
 
     k = sub.add_parser("calibrate", help="the nonlocal length l at which SPH regularises like nonlocal damage, "
                        "and the h that gives a material length (docs/nonlocal.md)")
-    k.add_argument("spec", nargs="?", metavar="RUN_DIR|CASE", help="an SPH run folder or case to calibrate")
+    k.add_argument("spec", nargs="?", metavar="RUN_DIR|CASE", help="an SPH run folder or case to calibrate; with "
+                   "--material-length: the base config (a case, TOML file or run folder: its material, load and SPH "
+                   "settings)")
+    k.add_argument("--base", default=None, metavar="CASE|FILE.toml|RUN_DIR",
+                   help="with --material-length: the base config (as RUN_DIR|CASE)")
+    k.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a key of the case or base config, e.g. --set load.velocity=9e4 (repeatable)")
     k.add_argument("--criterion", default=None, help="energy (default: the stable one) or width_half")
     k.add_argument("--mesh", type=int, default=None, help="elements of the nonlocal FE reference (default 801)")
     k.add_argument("--material-length", dest="material_length", type=float, default=None, metavar="L",
                    help="recommend SPH settings for a material of characteristic length L [mm]")
     k.add_argument("--dp", type=float, default=None, help="with --material-length: the particle spacing [mm]")
     k.add_argument("--lambda", dest="lam", type=float, default=None, help="with --material-length: h/dp")
-    k.add_argument("--dimension", type=int, default=1, help="with --material-length: 1 or 3 (default 1)")
+    k.add_argument("--dimension", type=int, default=None,
+                   help="with --material-length: 1 or 3 (default: the base config's, else 1)")
     k.add_argument("--mapping", default=None, metavar="FILE",
-                   help="the mapping to use (default: the one shipped with tlsph, from `tlsph calibrate --fit`)")
+                   help="the mapping to use (default: the one shipped with tlsph); with --fit: where to write it")
+    k.add_argument("--max-runs", dest="max_runs", type=int, default=None, metavar="N",
+                   help="with --material-length: SPH runs a search may make where the mapping does not cover the "
+                   "case (default 8)")
+    k.add_argument("--search", action="store_true",
+                   help="with --material-length: search h by SPH runs even where the mapping covers the case")
     k.add_argument("--no-verify", dest="verify", action="store_false",
                    help="with --material-length: do not run the SPH bar to check the answer")
-    k.add_argument("--fit", action="store_true", help="calibrate every experiment run at 1e5 mm/s (1D and 3D) "
-                   "and fit the mapping l = a h + b dp + c")
-    k.add_argument("--quick", action="store_true", help="with --fit: 1D only")
+    k.add_argument("--fit", nargs="*", default=None, metavar="FOLDER|RUN",
+                   help="fit the mapping l = a h + b dp + c: alone, over every experiment run at 1e5 mm/s (1D and "
+                   "3D); with run folders or sweep folders, over those runs (written to --mapping FILE)")
+    k.add_argument("--quick", action="store_true", help="with --fit alone: 1D only")
     k.add_argument("--out", default="runs", help="run folder root (default runs/)")
     k.add_argument("--json", default=None, metavar="FILE", help="also write the result as JSON")
 
