@@ -719,23 +719,39 @@ def _relpath(p: Path, start: Path) -> str:
     return os.path.relpath(p, start)
 
 
-def run_rows(fe: dict[int, Any], sph: dict[str, Any]) -> list[list[str]]:
-    head = ["run", "method", "dp or dx [mm]", "h [mm]", "lambda", "peak", "w_1% [mm]", "w_half [mm]", "w_full [mm]",
-            "w_1%/h", "w_half/h", "w_full/h", "w_1%/dp", "w_half/dp", "w_full/dp", "opening [mm]",
-            "D_damage", "D_numerical", "centre strain", "centre stress [MPa]", "energy error", "wall [s]"]
-    rows = [head]
-    items = [(f"fe-{n}", r) for n, r in sorted(fe.items())] + list(sph.items())
-    for name, r in items:
-        s = r.summary
-        h = s["h"] if s.get("h") else None
-        dp = s["dp"]
-        w = [s["width_1pct"], s["width_half"], s["width_full"]]
-        rows.append([name, s["method"], _fmt(dp), _fmt(h), _fmt(s.get("lambda")), _fmt(s["peak_damage"])]
-                    + [_fmt(x) for x in w] + [_fmt(x / h) if h else "-" for x in w] + [_fmt(x / dp) for x in w]
-                    + [_fmt(s["crack_opening"]), _fmt(s["dissipated_damage"]), _fmt(s["dissipated_numerical"]),
-                       _fmt(s["centre_strain"]), _fmt(s["centre_stress"]), _fmt(s["energy_error"], ".1e"),
-                       _fmt(s["wall_s"], ".3g")])
-    return rows
+RUN_TABLES = (
+    ("Widths and crack opening",
+     ["dp or dx [mm]", "h [mm]", "lambda", "peak", "w_1% [mm]", "w_half [mm]", "w_full [mm]", "opening [mm]"]),
+    ("Widths in units of h and of dp", ["w_1%/h", "w_half/h", "w_full/h", "w_1%/dp", "w_half/dp", "w_full/dp"]),
+    ("Energies, centre values and errors",
+     ["D_damage [mJ/mm^2]", "D_numerical [mJ/mm^2]", "centre strain", "centre stress [MPa]", "energy error",
+      "wall [s]"]),
+)
+"""The report's tables of every run (:func:`run_tables`): three narrow tables of one row per run, each first
+column the run and its method, so none scrolls sideways on the page."""
+
+
+def _run_values(s: dict) -> dict[str, str]:
+    h = s["h"] if s.get("h") else None
+    dp = s["dp"]
+    w = dict(zip(("w_1%", "w_half", "w_full"), (s["width_1pct"], s["width_half"], s["width_full"])))
+    out = {"dp or dx [mm]": _fmt(dp), "h [mm]": _fmt(h), "lambda": _fmt(s.get("lambda")),
+           "peak": _fmt(s["peak_damage"]), **{f"{k} [mm]": _fmt(x) for k, x in w.items()},
+           **{f"{k}/h": _fmt(x / h) if h else "-" for k, x in w.items()}, **{f"{k}/dp": _fmt(x / dp) for k, x in w.items()},
+           "opening [mm]": _fmt(s["crack_opening"]), "D_damage [mJ/mm^2]": _fmt(s["dissipated_damage"]),
+           "D_numerical [mJ/mm^2]": _fmt(s["dissipated_numerical"]), "centre strain": _fmt(s["centre_strain"]),
+           "centre stress [MPa]": _fmt(s["centre_stress"]), "energy error": _fmt(s["energy_error"], ".1e"),
+           "wall [s]": _fmt(s["wall_s"], ".3g")}
+    return out
+
+
+def run_tables(fe: dict[int, Any], sph: dict[str, Any], vel: str) -> list[tuple[str, list[list[str]]]]:
+    """(title, rows) of each of :data:`RUN_TABLES` for the runs at ``vel``: the FE mesh study's (each named by its
+    case at that velocity, ``fe-N`` or ``paper-fe-N``), then the SPH runs."""
+    items = [(f"{pp.fe_base(vel)}-{n}", r) for n, r in sorted(fe.items())] + list(sph.items())
+    values = [(name, r.summary["method"], _run_values(r.summary)) for name, r in items]
+    return [(title, [["run", "method"] + cols] + [[name, method] + [v[c] for c in cols] for name, method, v in values])
+            for title, cols in RUN_TABLES]
 
 
 def _verdict_label(v: str) -> str:
@@ -879,6 +895,11 @@ def evidence(doc: Doc, v: Verdict, key: str | None = None) -> None:
         doc.table(v.table)
 
 
+def _dims_text(dims, apart: str = "apart") -> str:
+    """"1D and 3D apart" (or "1D only" in quick mode): what a mapping's fit or figure holds."""
+    return f"{dims[0]}D only" if len(dims) == 1 else " and ".join(f"{d}D" for d in dims) + f" {apart}"
+
+
 def nonlocal_section(doc: Doc, root: Path, rows: list[dict], verdict: Verdict, calibrations, mapping,
                      study: dict | None, dims) -> None:
     """The section "SPH against the nonlocal solution": the reading, objectivity, the table, the verdict, the
@@ -924,7 +945,7 @@ def nonlocal_section(doc: Doc, root: Path, rows: list[dict], verdict: Verdict, c
     doc.h(3, "The mapping between h and l")
     if mapping and mapping.get("fits"):
         doc.p(f"Least-squares fit l = a h + b dp + c over the calibrated runs ({mapping.get('reference')}, "
-              f"criterion {mapping.get('criterion')}), 1D and 3D apart; the same mapping is written to "
+              f"criterion {mapping.get('criterion')}), {_dims_text(dims)}; the same mapping is written to "
               "`report/mapping.json` (read by `tlsph calibrate --material-length L --mapping FILE`). It holds for "
               "the SPH settings it assumes: " + ", ".join(f"{k} = {mapping['assumes'][k]}" for k in cb.SPH_SETTINGS
                                                           if k in mapping.get("assumes", {}))
@@ -941,7 +962,8 @@ def nonlocal_section(doc: Doc, root: Path, rows: list[dict], verdict: Verdict, c
                  f"the default of `tlsph calibrate` is {cb.DEFAULT_CRITERION}") + "): "
               + "; ".join(f"{c}: median |drift| {100 * s['median_abs']:.1f} %, from {100 * s['min']:+.1f} % to "
                           f"{100 * s['max']:+.1f} % over {s['n']} runs" for c, s in stats.items()) + ".")
-    doc.fig(figs / NONLOCAL_FIGS["mapping"], "The mapping: calibrated l against h, 1D and 3D, with the fit")
+    doc.fig(figs / NONLOCAL_FIGS["mapping"], f"The mapping: calibrated l against h, {_dims_text(dims, 'markers')}, "
+            "with the fit")
 
 
 def claims_section(doc: Doc, per_vel: dict[str, list[Verdict]], nl_verdict: Verdict) -> None:
@@ -957,7 +979,8 @@ def claims_section(doc: Doc, per_vel: dict[str, list[Verdict]], nl_verdict: Verd
     doc.h(2, "Claims and verdicts")
     doc.table(rows)
     doc.p("Verdicts: " + ", ".join(_verdict_label(v) for v in (HOLDS, PARTLY, FAILS, NOT_JUDGED))
-          + "; each links to its evidence (the rule, the numbers and the table it was judged on).")
+          + "; each links to its evidence (the rule, the numbers and the table it was judged on). \"not applied\": "
+          "the claim is not tested at that velocity (the row says why).")
     for vel in VELOCITIES:
         doc.h(2, f"Evidence at v = {vel} mm/s" + (" (the continuum does not soften: overshoot-driven)"
                                                  if vel == PAPER else ""))
@@ -1022,7 +1045,9 @@ def build(root: Path, quick: bool = False, fe_numbers: dict | None = None, wall_
     _, with_2d = gather(root, quick, extra=True)
     for vel in VELOCITIES:
         doc.h(3, f"v = {vel} mm/s")
-        doc.table(run_rows(fe[vel], with_2d[vel]))
+        for title, rows in run_tables(fe[vel], with_2d[vel], vel):
+            doc.p(f"**{title}** (v = {vel} mm/s)")
+            doc.table(rows)
     doc.h(2, "Figures")
     doc.p("Every figure of the reproduction, as written under its folder (PNG; `tlsph reproduce --format pdf` or "
           "`svg` writes each also in that format beside it). Profiles are at t = 1.5 L/c_e, times in L/c_e, "
