@@ -3,12 +3,14 @@ times; the ``tlsph run`` printout gives every number its unit."""
 
 from __future__ import annotations
 
+import contextlib
 import time
 
 import numba as nb
 import pytest
 
 from tlsph.cli.main import print_summary
+from tlsph.config import load_config
 from tlsph.driver import runner
 from tlsph.problem.measures import SUMMARY_UNITS
 
@@ -33,12 +35,30 @@ def test_compilation_is_timed_once_however_deep_it_nests():
     assert again.seconds == 0 and timer.seconds == first
 
 
-def test_summary_keeps_compilation_out_of_wall_time(tmp_path):
-    res = runner.run("sph-1d-101", {"output.end_time": 0.5, "output.times": [0.5], "output.report_time": 0.5},
-                     out=tmp_path / "r")
+class _Fixed:
+    seconds = 0.25
+
+
+@contextlib.contextmanager
+def _fixed_compiling():
+    time.sleep(_Fixed.seconds)  # a compilation of 0.25 s inside the block, as numba's listener would time it
+    yield _Fixed()
+
+
+def test_summary_keeps_compilation_out_of_wall_time(monkeypatch):
+    """simulate's two timed blocks (set-up, time loop) each spend and report 0.25 s in the compiler: jit_s is their
+    sum and wall_s + jit_s is the time the run took, so wall_s holds no compile time."""
+    ov = {"output.end_time": 0.5, "output.times": [0.5], "output.report_time": 0.5}
+    runner.simulate(load_config("sph-1d-101", ov))  # the kernels loaded: the run below has nothing of its own
+    monkeypatch.setattr(runner, "compiling", _fixed_compiling)
+    t0 = time.perf_counter()
+    res, _ = runner.simulate(load_config("sph-1d-101", ov))
+    elapsed = time.perf_counter() - t0
     s = res.summary
-    assert {"wall_s", "setup_s", "jit_s"} <= set(s) and s["jit_s"] >= 0
-    assert 0 <= s["setup_s"] <= s["wall_s"]
+    assert s["jit_s"] == 0.5
+    assert 0 <= s["setup_s"] <= s["wall_s"] < elapsed - 0.45  # both without the 0.5 s
+    assert s["wall_s"] + s["jit_s"] <= elapsed + 1e-3  # compile time counted once, not also in wall_s
+    assert s["wall_s"] + s["jit_s"] >= 0.5 * elapsed
 
 
 @pytest.mark.parametrize("key", ["width_half", "centre_stress", "dissipated_damage", "c_e", "wall_s", "dp"])

@@ -31,9 +31,27 @@ def test_overrides_name_the_run():
     assert (same.case, same.description) == (base.case, base.description)
     # overrides that name the case name the run themselves (sweeps, the mesh study)
     assert load_config("sph-1d-201", {"load.velocity": 2e6, "case": "mine"}).case == "mine"
-    # output settings too: the folder holds other output
-    assert load_config("sph-1d-201", {"output.end_time": 3.0}).case == "sph-1d-201-end_time3"
+    # [output] keys and the energy tolerance change what is recorded, not the physics (nor the hash): the run keeps
+    # its folder, so `tlsph run CASE --resume --set output.end_time=3` extends it there
+    for ov in ({"output.end_time": 3.0}, {"solver.energy_tolerance": 0.5}):
+        kept = load_config("sph-1d-201", ov)
+        assert (kept.case, kept.hash) == (base.case, base.hash), ov
+    mixed = load_config("sph-1d-201", {"output.end_time": 3.0, "material.model": "elastic"})
+    assert mixed.case == "sph-1d-201-modelelastic" and "end_time" not in mixed.description
     assert runner.default_out(cfg).name == "sph-1d-201-velocity2000000"
+
+
+def test_more_overrides_on_a_renamed_config_name_it_from_its_case():
+    once = load_config("sph-1d-201", {"load.velocity": 2e6})
+    again = load_config(once, {"load.velocity": 3e6})
+    assert again.case == "sph-1d-201-velocity3000000"
+    assert again.description == f"{load_config('sph-1d-201').description} (overrides: load.velocity = 3e+06)"
+    more = load_config(again, {"material.model": "elastic"})
+    assert more.case == "sph-1d-201-velocity3000000-modelelastic"
+    assert more.description.endswith("(overrides: load.velocity = 3e+06, material.model = elastic)")
+    # a description that only looks like the note, on a case that does not end with its name, is kept whole
+    own = load_config({**once.as_dict(), "case": "mine"}, {"load.velocity": 3e6})
+    assert own.case == "mine-velocity3000000" and own.description.count("(overrides:") == 2
 
 
 def test_long_overrides_give_a_valid_case_name():
@@ -50,7 +68,7 @@ def test_long_overrides_give_a_valid_case_name():
 def test_python_run_keeps_the_first_result(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     first = runner.run("sph-1d-101", SHORT)
-    assert first.path.name == "sph-1d-101-end_time0.5-times0.5-report_time0.5"
+    assert first.path.name == "sph-1d-101"  # [output] keys only: the case's own folder
     before = (first.path / "summary.json").read_bytes()
     second = runner.run("sph-1d-101", {**SHORT, "load.velocity": 2e5})
     assert second.path != first.path and second.path.parent == first.path.parent
@@ -66,6 +84,14 @@ def test_python_run_keeps_the_first_result(tmp_path, monkeypatch):
     assert read_summary(first.path)["config_hash"] == first.config.hash
     runner.run("sph-1d-101", {**SHORT, "load.velocity": 2e5}, out=first.path, force=True)
     assert read_summary(first.path)["config_hash"] == second.config.hash
+
+
+def test_resume_with_output_overrides_extends_the_case_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    first = runner.run("sph-1d-101", {**SHORT, "output.checkpoint_steps": 10})
+    longer = runner.run("sph-1d-101", {"output.end_time": 1.0, "output.times": [0.5, 1.0],
+                                       "output.report_time": 0.5, "output.checkpoint_steps": 10}, resume=True)
+    assert longer.path == first.path and longer.summary["steps"] > first.summary["steps"]
 
 
 def _tlsph(*args, cwd):

@@ -37,8 +37,7 @@ def test_repr_is_one_short_line(run_1d):
         text = repr(r)
         assert len(text) < 500 and "\n" not in text, text
         # a run with overrides is named after them (issue 28)
-        assert text.startswith("<Result sph-1d-101-end_time0.5-times0.25_0.5-report_time0.5-velocity300000: sph, "
-                               "complete, "), text
+        assert text.startswith("<Result sph-1d-101-velocity300000: sph, complete, "), text
         assert f"{r.summary['steps']} steps" in text and f"path {out}" in text
         assert f"width_half {r.summary['width_half']:.4g} mm" in text
         assert f"energy_error {r.summary['energy_error']:.4g}" in text

@@ -544,7 +544,6 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_catalogue(args) -> int:
-    from tlsph.config import load_config
     from tlsph.driver.sweep import DEFAULT_TABLE_KEYS, catalogue_meta, column_label, load_catalogue, query
 
     df = load_catalogue(args.dir)
@@ -575,11 +574,9 @@ def _cmd_catalogue(args) -> int:
     if df.empty:
         print("(no runs match)" if args.where else "(no runs)")
         return 0
-    try:  # the solver whose keys' units head the columns
-        base = load_config(catalogue_meta(args.dir).get("base") or "sph-1d-201")
-    except (InputError, InputErrors):
-        base = None
-    table = df[cols].rename(columns=lambda c: column_label(c, base))
+    units = catalogue_meta(args.dir).get("units")  # written with the catalogue; one of an older tlsph has none
+    table = df[cols].rename(columns=lambda c: (f"{c} [{units[c]}]" if c in units else c) if units is not None
+                            else column_label(c))
     print(table.to_string(index=False, float_format=lambda v: f"{v:.6g}"))
     return 0
 

@@ -126,8 +126,8 @@ def base_case(case: str | None) -> str | None:
 
 def run_text(result: Any, folder: str | Path) -> str:
     """What ``tlsph show RUN_DIR`` prints for a :class:`~tlsph.io.results.Result` read from ``folder``: its config
-    (``base`` = the built-in case it starts from, :func:`base_case`; never a case line, so the saved text does not run into
-    the same folder) and its summary."""
+    (``base`` = the built-in case it starts from, :func:`base_case`; never a case line, so the saved text does
+    not run into the same folder) and its summary."""
     cfg, summary = result.config, result.summary
     base = base_case(cfg.case)
     head = [f"# run folder: {folder}  (status {summary.get('status', '-')}; case {cfg.case or '-'}: "

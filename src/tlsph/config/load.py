@@ -13,6 +13,7 @@ import copy
 import difflib
 import hashlib
 import operator
+import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,7 +23,7 @@ from pydantic import ValidationError
 
 from tlsph.config.messages import check_relations, errors_from_pydantic
 from tlsph.config.schema import (
-    CASE_MAX_LEN, CASE_PATTERN, DEFAULT_METHOD, SECTIONS, SOLVERS, Config, accepted_keys,
+    CASE_MAX_LEN, CASE_PATTERN, DEFAULT_METHOD, NOT_HASHED, SECTIONS, SOLVERS, Config, accepted_keys,
 )
 from tlsph.errors import InputError, InputErrors
 from tlsph.plan import cases
@@ -230,11 +231,14 @@ def read_spec(spec: str | Path | dict | Config) -> Source:
 def load_config(spec: str | Path | dict | Config, overrides: list[str] | dict | None = None) -> Config:
     """A config from a case name, a TOML file, a dict or a Config (:func:`read_spec`), with overrides applied.
 
-    Overrides that change the config rename the run (:func:`overridden_name`): ``sph-1d-201`` with
+    Overrides that change the physics rename the run (:func:`overridden_name`): ``sph-1d-201`` with
     ``load.velocity=2e6`` is the case ``sph-1d-201-velocity2000000``, whose description ends ``(overrides:
     load.velocity = 2e+06)``, so it runs into its own folder (``runs/<case>``), never into the folder of the case
-    it starts from. Overrides that set ``case`` name the run themselves; overrides that change nothing (a key set
-    to the value it has) keep the name.
+    it starts from. Overrides that set ``case`` name the run themselves; ``[output]`` keys and
+    ``solver.energy_tolerance`` (what the config hash leaves out: they change what is recorded, not the physics,
+    so ``--resume --set output.end_time=3`` extends the run in its own folder) and overrides that change nothing
+    keep the name. A config renamed so and given more overrides is named from the case it started from, with
+    all its overrides (not ``...-velocity2000000-velocity3000000``).
 
     >>> load_config("sph-1d-201", {"load.velocity": 7e4}).case
     'sph-1d-201-velocity70000'
@@ -244,12 +248,37 @@ def load_config(spec: str | Path | dict | Config, overrides: list[str] | dict | 
     keys = _changed_keys(data, cfg, overrides)
     if not keys or cfg.case is None:
         return cfg
-    changes = {k: _value_at(cfg.as_dict(), k) for k in keys}
-    update = {"case": overridden_name(cfg.case, changes)}
+    case, description, earlier = _started_from(data)
+    after = cfg.as_dict()
+    changes = {k: _value_at(after, k) for k in dict.fromkeys(earlier + keys)}
+    update = {"case": overridden_name(case, changes)}
     if not any(k == "description" for k, _ in _override_items(overrides)):  # words the user gave stay as given
-        update["description"] = (f"{cfg.description} (overrides: "
+        update["description"] = (f"{description} (overrides: "
                                  + ", ".join(f"{k} = {_described(v)}" for k, v in changes.items()) + ")")
     return cfg.model_copy(update=update)
+
+
+_OVERRIDES_NOTE = re.compile(r"(.*) \(overrides: (.*)\)", re.S)
+_NOTE_KEY = re.compile(r"(?:^|, )([A-Za-z_]+\.[A-Za-z0-9_]+) = ")
+
+
+def _started_from(data: dict) -> tuple[str, str, list[str]]:
+    """The case and description that ``data`` started from, and the overrides that renamed it: its own case and
+    description and none, unless its description ends ``(overrides: k = v, ...)`` and its case ends with the
+    name those overrides give (a config :func:`load_config` renamed)."""
+    case, description = data.get("case"), data.get("description") or ""
+    m = _OVERRIDES_NOTE.fullmatch(description)
+    if m is None or not isinstance(case, str):
+        return case, description, []
+    keys = _NOTE_KEY.findall(m.group(2))
+    try:
+        values = {k: _value_at(data, k) for k in keys}
+        suffix = "-" + slugs([values], keys)[0] if keys else ""
+    except (AttributeError, ValueError):  # a description that only looks like the note
+        return case, description, []
+    if not suffix or not case.endswith(suffix) or len(case) == len(suffix):
+        return case, description, []
+    return case[:-len(suffix)], m.group(1), keys
 
 
 def _override_items(overrides: list[str] | dict | None) -> list[tuple[str, Any]]:
@@ -264,12 +293,13 @@ def _value_at(d: dict, key: str) -> Any:
 
 
 def _changed_keys(data: dict, cfg: Config, overrides: list[str] | dict | None) -> list[str]:
-    """The ``section.key`` overrides whose value in ``cfg`` differs from the config of ``data`` alone (all of them
-    when that config does not validate alone); none when the overrides name the case themselves."""
+    """The physics ``section.key`` overrides (:func:`_is_physics`) whose value in ``cfg`` differs from the config
+    of ``data`` alone (all of them when that config does not validate alone); none when the overrides name the
+    case themselves."""
     items = _override_items(overrides)
     if any(k == "case" for k, _ in items):
         return []
-    keys = list(dict.fromkeys(k for k, _ in items if "." in k))
+    keys = list(dict.fromkeys(k for k, _ in items if "." in k and _is_physics(k)))
     if not keys:
         return []
     try:
@@ -278,6 +308,13 @@ def _changed_keys(data: dict, cfg: Config, overrides: list[str] | dict | None) -
         return keys
     after = cfg.as_dict()
     return [k for k in keys if _value_at(before, k) != _value_at(after, k)]
+
+
+def _is_physics(key: str) -> bool:
+    """A dotted key that enters the config hash (:meth:`Config.physics_dict`): not ``[output]``, not
+    :data:`NOT_HASHED`."""
+    sec, k = key.split(".", 1)
+    return sec != "output" and (sec, k) not in NOT_HASHED
 
 
 def _described(v: Any) -> str:

@@ -184,7 +184,8 @@ class _JitTimer(numba_event.Listener):
     """The seconds spent inside numba's compiler lock (``numba:compiler_lock``), where it compiles a kernel and
     where it loads one from its cache: what a first call costs beyond the computation. Nested acquisitions (a
     kernel compiles the functions it calls) are timed once, as the outermost. The lock is not taken when a
-    compiled kernel is called, so the listener is not on any step's path."""
+    compiled kernel is called, so the listener is not on any step's path. With numba threads in other Python
+    threads (not tlsph's case: a run compiles in its own thread), the wait for the lock would be counted too."""
 
     def __init__(self) -> None:
         self.seconds = 0.0
@@ -276,10 +277,8 @@ def result_of(cfg: Config, sim: Simulation, info: integrate.RunInfo, setup_s: fl
 def make_summary(cfg: Config, d: Derived, model, info: integrate.RunInfo, h: dict[str, np.ndarray],
                  profiles: list[Profile], setup_s: float, wall_s: float, jit_s: float = 0.0) -> dict[str, Any]:
     """The run's summary.json (docs/results.md). Times [s]: ``setup_s`` the set-up, ``wall_s`` the set-up and the
-    time loop
-    (its wall_s key is both), each without the time in numba's compiler (compiling kernels or loading them from
-    its cache), which is ``jit_s`` (0 once the process has its kernels): catalogues compare runs, not compile
-    times."""
+    time loop, each without the time in numba's compiler (compiling kernels or loading them from its cache), which
+    is ``jit_s`` (0 once the process has its kernels): catalogues compare runs, not compile times."""
     s: dict[str, Any] = {"schema_version": SCHEMA_VERSION, "status": info.status}
     s.update(versions())
     s["commit"] = git_commit()
@@ -441,15 +440,20 @@ def run_cached(spec, overrides=None, out: str | Path | None = None, progress=Non
 
 
 def check_replace(out: Path, cfg: Config) -> None:
-    """Refuse (InputError on ``--out``, exit 2) to replace a complete run of other physics: a folder whose
+    """Refuse (InputError on the run folder, exit 2) to replace a complete run of other physics: a folder whose
     summary.json says ``complete`` with a config hash other than ``cfg``'s. A run of the same physics (other output
-    settings, a rerun) and an incomplete or unreadable folder are replaced; ``--force`` replaces any."""
+    settings, a rerun) and an unreadable folder are replaced; an interrupted or failed run of other physics too,
+    with a line on stderr; ``--force`` replaces any."""
     s = read_summary(out)
-    if not s or s.get("status") != "complete" or s.get("config_hash") in (None, cfg.hash):
+    if not s or s.get("config_hash") in (None, cfg.hash):
         return
-    raise InputError("--out", str(out), f"holds a complete run of other physics (case {s.get('case')}, config hash "
-                     f"{s.get('config_hash')}); this run is case {cfg.case}, config hash {cfg.hash}: choose another "
-                     "folder with --out, or pass --force to replace it")
+    if s.get("status") != "complete":
+        log.notice(f"{out}: replacing a{'n' if s.get('status') == 'interrupted' else ''} {s.get('status')} run of "
+                   f"other physics (case {s.get('case')}, config hash {s.get('config_hash')})")
+        return
+    raise InputError("run folder", str(out), f"holds a complete run of other physics (case {s.get('case')}, config "
+                     f"hash {s.get('config_hash')}); this run is case {cfg.case}, config hash {cfg.hash}: give it "
+                     "another folder (--out DIR, or --set case=NAME), or pass --force to replace that run")
 
 
 def default_out(cfg: Config) -> Path:
@@ -555,8 +559,8 @@ def run(
     ``resume``: True continues the folder's checkpoint (refusing one of other physics or code, and any run with
     ``output.snapshot_stride`` > 0, whose streamed frames no checkpoint holds), ``"auto"`` continues it when it
     can. A folder that holds a complete run of other physics (another config hash) is refused unless ``force``
-    (:func:`check_replace`). ``n_threads``: numba threads (None: see :func:`threads`). ``problem``: the config's Problem when the
-    caller built it already; otherwise it is built here, once (the config is derived once per run).
+    (:func:`check_replace`). ``n_threads``: numba threads (None: see :func:`threads`). ``problem``: the config's
+    Problem when the caller built it already; otherwise it is built here, once (the config is derived once per run).
 
     A run stopped by Ctrl-C or SIGTERM writes its interrupted result and checkpoint, then raises
     :class:`~tlsph.errors.Interrupted` (its ``result`` attribute holds the Result), so a study stops too.

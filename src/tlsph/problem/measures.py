@@ -34,13 +34,6 @@ SUMMARY_UNITS: dict[str, str] = {
 printout, the catalogue and the sweep figures. Energies are per mm^2 of the bar's cross-section."""
 
 
-def with_unit(key: str, unit: str | None = None) -> str:
-    """``key [unit]`` (``width_half [mm]``), the unit from :data:`SUMMARY_UNITS` unless given; the key alone
-    when it has none."""
-    unit = SUMMARY_UNITS.get(key) if unit is None else unit
-    return f"{key} [{unit}]" if unit else key
-
-
 def zone_length(x, omega, threshold: float) -> float:
     """Length of {x : omega(x) > threshold}, omega linear between the points ``x`` (ascending)."""
     x = np.asarray(x, dtype=float)

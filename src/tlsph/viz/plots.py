@@ -159,7 +159,7 @@ def _suptitle(fig, text: str, fontsize: float = 10) -> None:
         fig.suptitle(_wrap(text, 0.95 * fig.get_figwidth(), fontsize), fontsize=fontsize)
 
 
-def _legend_below(fig, axes, extra=(), fontsize: float = 8) -> None:
+def legend_below(fig, axes, extra=(), fontsize: float = 8) -> None:
     """One legend for the whole figure, below the axes (off the data): the labelled lines of ``axes`` (each label
     once) and the (handle, label) pairs of ``extra``. The figure grows by the legend's height."""
     hs, ls = [], []
@@ -215,7 +215,7 @@ def _save(fig: Figure, path: str | Path) -> Path:
     return save_figure(fig, path, DPI, tuple(_ALSO))
 
 
-def _strain_axis(ax, eps_f: float | None, top: float, bottom: float = -0.005) -> None:
+def strain_axis(ax, eps_f: float | None, top: float, bottom: float = -0.005) -> None:
     """A strain axis that shows the waves (|eps| of order eps_i) and the localised peak (up to many eps_f) at once:
     linear below eps_f, logarithmic above it (symlog), with a dotted line at eps_f in the legend."""
     lin = float(eps_f) if eps_f else 0.05
@@ -317,7 +317,7 @@ def exact_profile_png(bar, field: str, t: float, path: str | Path) -> Path:
     ax.set_xlim(-bar.L, bar.L)
     _title(ax, f"exact solution at t = {t_c:.3g} L/c$_e$ = {t:.4g} s (v = {velocity_text(bar.v)})"
            + _regime_note(bar), fontsize=10)
-    _legend_below(fig, [ax], fontsize=9)
+    legend_below(fig, [ax], fontsize=9)
     return _save(fig, path)
 
 
@@ -341,7 +341,7 @@ def exact_energies_png(bar, path: str | Path, n: int = 201) -> Path:
     axes[0].set_ylabel(f"energy per unit cross-section [{ENERGY_UNIT}]")
     _suptitle(fig, f"exact solutions, v = {velocity_text(bar.v)}: W = K + U, D = 0 in both "
               "((b): the softening zone has zero width)" + _regime_note(bar))
-    _legend_below(fig, axes, fontsize=9)
+    legend_below(fig, axes, fontsize=9)
     return _save(fig, path)
 
 
@@ -405,7 +405,7 @@ def centre_stress_strain_png(results, path, title: str = "", log_strain: bool | 
                 ax.set_xlim(1e-3, None)
             _title(ax, "whole run" + (", log strain axis" if log_strain else ""))
     _suptitle(fig, title or "centre point")
-    _legend_below(fig, axs)
+    legend_below(fig, axs)
     return _save(fig, path)
 
 
@@ -414,7 +414,7 @@ def profile_png(results, field: str, path, title: str = "", exact: bool = True, 
     """A field along the bar axis at the report time for each run, with the exact local solution
     (u, eps, sigma: the paper's Figs. 13-15, 20-22, 27-29, 34-36; omega: Figs. 12, 19, 26, 33).
     ``per_cell`` draws a value per element as a step (FE strain, stress, damage). The strain axis is linear
-    below eps_f and logarithmic above (the localised peak is tens of eps_f), see :func:`_strain_axis`."""
+    below eps_f and logarithmic above (the localised peak is tens of eps_f), see :func:`strain_axis`."""
     labels = {"u": "displacement u [mm]", "eps": "strain $\\varepsilon_x$ [-]", "sigma": "stress $\\sigma_x$ [MPa]",
               "omega": "damage $\\omega$ [-]"}
     fig, ax = _figure(8, 4.4)
@@ -436,13 +436,13 @@ def profile_png(results, field: str, path, title: str = "", exact: bool = True, 
         else:
             ax.plot(p["x"], p[field], "-", lw=1, marker=".", ms=2.5, color=f"C{k % 10}", label=label)
     if field == "eps":
-        _strain_axis(ax, results[0].config.material.eps_f, top, 1.2 * low)
+        strain_axis(ax, results[0].config.material.eps_f, top, 1.2 * low)
     if xlim is not None:
         ax.set_xlim(*xlim)
     ax.set_xlabel("x [mm]")
     ax.set_ylabel(labels[field])
     _title(ax, (title or f"{field} at t = {t_c:g} L/c$_e$") + artefact_note(results, field))
-    _legend_below(fig, [ax])
+    legend_below(fig, [ax])
     return _save(fig, path)
 
 
@@ -479,7 +479,7 @@ def internal_energy_png(results, path, title: str = "") -> Path:
     ax.set_xlabel(TIME_LABEL)
     ax.set_ylabel(f"energy per unit cross-section [{ENERGY_UNIT}]")
     _title(ax, title or "internal energy")
-    _legend_below(fig, [ax], extra=styles)
+    legend_below(fig, [ax], extra=styles)
     return _save(fig, path)
 
 
@@ -498,7 +498,7 @@ def damage_history_png(results, path, title: str = "") -> Path:
     _title(axs[0], "peak damage along the bar")
     _title(axs[1], "width_half: the length where omega > half its peak")
     _suptitle(fig, title)
-    _legend_below(fig, axs)
+    legend_below(fig, axs)
     return _save(fig, path)
 
 
@@ -610,7 +610,7 @@ def nonlocal_objectivity_png(series: dict[int, dict[str, list[float]]], path, ti
     _title(axs[0], "dissipated by damage")
     _title(axs[1], "width_half: the length where omega > half its peak")
     _suptitle(fig, title or f"nonlocal FE at t = {time_c:g} L/c$_e$: curves on top of each other = objective")
-    _legend_below(fig, axs)
+    legend_below(fig, axs)
     return _save(fig, path)
 
 
@@ -635,7 +635,7 @@ def dissipation_elements_png(local: dict[int, float], nonlocal_fe: dict[float, d
         _title(ax, t)
         ax.set_ylim(bottom=0)
     axs[0].set_ylabel(f"dissipated by damage at t = {time_c:g} L/c$_e$ [{ENERGY_UNIT}]")
-    _legend_below(fig, axs)
+    legend_below(fig, axs)
     return _save(fig, path)
 
 
@@ -668,7 +668,7 @@ def mapping_png(fits: dict, path, title: str = "") -> Path:
     ax.set_xlabel("SPH smoothing length h [mm]")
     ax.set_ylabel("calibrated characteristic length l [mm]")
     _title(ax, title or "the mapping: l of the nonlocal FE bar that dissipates as the SPH run, against h")
-    _legend_below(fig, [ax])
+    legend_below(fig, [ax])
     return _save(fig, path)
 
 
@@ -704,7 +704,7 @@ def sph_nonlocal_png(runs, path, title: str = "", time_c: float | None = None, o
             axs[0].plot(q["x"], q["eps"], "--", color=colour, lw=1.2, label=lab)
             axs[1].plot(q["x"], q["omega"], "--", color=colour, lw=1.2, label=lab)
             eps_top, eps_low = max(eps_top, float(np.max(q["eps"]))), min(eps_low, float(np.min(q["eps"])))
-    _strain_axis(axs[0], cfg0.material.eps_f, eps_top, 1.2 * eps_low)
+    strain_axis(axs[0], cfg0.material.eps_f, eps_top, 1.2 * eps_low)
     axs[0].set_xlim(-bar.L, bar.L)
     axs[1].set_xlim(*omega_xlim)
     axs[1].set_ylim(-0.02, 1.05)
@@ -715,5 +715,5 @@ def sph_nonlocal_png(runs, path, title: str = "", time_c: float | None = None, o
     _title(axs[0], f"strain at t = {t_c:g} L/c$_e$, whole bar")
     _title(axs[1], f"damage at t = {t_c:g} L/c$_e$, near the centre")
     _suptitle(fig, title, fontsize=9)
-    _legend_below(fig, axs)
+    legend_below(fig, axs)
     return _save(fig, path)

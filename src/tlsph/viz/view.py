@@ -31,8 +31,7 @@ from tlsph.errors import InputError, WriteError
 from tlsph.io.results import Profile, Result
 from tlsph.io.vtk import read_vtkhdf
 from tlsph.problem.analytic import Bar
-from tlsph.viz.plots import (DPI, ENERGY_UNIT, TIME_LABEL, ZOOM_HALF, _legend_below, _strain_axis, run_label,
-                              save_figure)
+from tlsph.viz.plots import DPI, ENERGY_UNIT, TIME_LABEL, ZOOM_HALF, legend_below, run_label, save_figure, strain_axis
 
 FIELDS = {  # profile field -> axis label (the particle panels show the x component of u, eps and sigma)
     "omega": "damage $\\omega$ [-]",
@@ -49,8 +48,6 @@ LINE_STYLES = ("-", "--", "-.", ":")  # one per output time, so that coinciding 
 MARKERS = ("o", "s", "^", "D", "v")  # hollow, one per output time in the zoom, largest first
 MAX_DIFF_KEYS = 4  # differing config keys named in each legend label of compare (the title names them all)
 CMAP = "viridis"  # its lowest colour is dark, so undamaged particles stay visible (not white on white)
-
-
 
 
 class NotebookFigure(Figure):
@@ -193,7 +190,7 @@ def _softening_eps_f(res: Result) -> float | None:
 
 
 def _strain_axes(res: Result, axs, profiles: list[Profile], field: str) -> None:
-    """The report's strain axis (linear below eps_f, logarithmic above, :func:`tlsph.viz.plots._strain_axis`) on
+    """The report's strain axis (linear below eps_f, logarithmic above, :func:`tlsph.viz.plots.strain_axis`) on
     ``axs`` for a strain field of a run with a softening material; a linear axis otherwise."""
     eps_f = _softening_eps_f(res)
     if field != "eps" or not eps_f or not profiles:
@@ -201,7 +198,7 @@ def _strain_axes(res: Result, axs, profiles: list[Profile], field: str) -> None:
     top = max(float(np.max(p[field])) for p in profiles)
     low = min(float(np.min(p[field])) for p in profiles)
     for ax in axs:
-        _strain_axis(ax, eps_f, top, 1.2 * low)
+        strain_axis(ax, eps_f, top, 1.2 * low)
 
 
 def _draw_profiles(axs, res: Result, field: str, profiles: list[Profile]) -> None:
@@ -309,7 +306,7 @@ def view_figure(res: Result, field: str = "omega", time_c: float | None = None) 
     bottom = [fig.add_subplot(gs[1, :7]), fig.add_subplot(gs[1, 7:])] if snap else []
     _draw_profiles(top[:2], res, field, profiles)
     _draw_energies(top[2], res, [time_c] if time_c is not None else [])
-    _legend_below(fig, [top[1], top[0], top[2]], fontsize=7)  # the zoom's lines first: with their markers
+    legend_below(fig, [top[1], top[0], top[2]], fontsize=7)  # the zoom's lines first: with their markers
     note = ""
     if snap:
         _draw_particles(fig, bottom, res, field, snap)
@@ -464,7 +461,7 @@ def compare_figure(results: list[Result], field: str = "omega", time_c: float | 
     eps_f = next((e for e in map(_softening_eps_f, results) if e), None)
     if field == "eps" and eps_f:  # the localised peak (tens of eps_f) and the waves (about eps_i) both visible
         for ax in (whole, zoom):
-            _strain_axis(ax, eps_f, max(float(np.max(p[field])) for p in profiles),
+            strain_axis(ax, eps_f, max(float(np.max(p[field])) for p in profiles),
                          1.2 * min(float(np.min(p[field])) for p in profiles))
     whole.axvspan(-ZOOM_HALF, ZOOM_HALF, color="0.5", alpha=0.12, lw=0, zorder=0)
     zoom.set_xlim(-ZOOM_HALF, ZOOM_HALF)
@@ -483,7 +480,7 @@ def compare_figure(results: list[Result], field: str = "omega", time_c: float | 
     styles = [(Line2D([], [], color="0.3", lw=1.2), "solid: dissipated by damage"),
               (Line2D([], [], color="0.3", lw=0.9, ls="--"), "dashed: numerical (viscosity + stabilisation)")]
     fig.suptitle(_differ_text(differ), fontsize=9)
-    _legend_below(fig, axs, extra=styles, fontsize=7)
+    legend_below(fig, axs, extra=styles, fontsize=7)
     return fig
 
 
@@ -496,9 +493,10 @@ def default_view_path(res: Result, field: str) -> Path:
 
 def default_compare_path(results: list[Result], field: str) -> Path:
     """``runs/compare-<field>-<folder>-vs-<folder>....png`` (relative to the current folder, never the current
-    folder itself); the folder names are the runs' (a character outside letters, digits and ``._-`` as ``_``);
-    a name over 120 characters becomes ``compare-<field>-<n>-runs-<hash of the paths>``."""
-    names = [Path(r.path).name if r.path is not None else (r.config.case or "run") for r in results]
+    folder itself); the folder names are the runs' as the legend gives them (:func:`_names`: the whole paths when
+    two names are alike; a character outside letters, digits and ``._-`` as ``_``); a name over 120 characters
+    becomes ``compare-<field>-<n>-runs-<hash of the paths>``."""
+    names = _names(results)
     stem = "".join(c if c.isascii() and (c.isalnum() or c in "._-") else "_"
                    for c in f"compare-{field}-" + "-vs-".join(names))
     if len(stem) > 120:
