@@ -13,6 +13,7 @@ from tlsph.config import load_config
 from tlsph.driver.runner import run_cached
 from tlsph.errors import InputError
 from tlsph.paper import calibrate as cb
+from tlsph.paper import mapping as mp
 
 
 @pytest.fixture(scope="module")
@@ -71,12 +72,12 @@ def test_fit_recovers_a_known_linear_law():
     h = rng.uniform(1, 4, 9)
     dp = rng.uniform(0.8, 2, 9)
     ell = 0.7 * h + 0.9 * dp + 0.2
-    f = cb.fit_mapping([_fake(a, b, c) for a, b, c in zip(h, dp, ell)])
+    f = mp.fit_mapping([_fake(a, b, c) for a, b, c in zip(h, dp, ell)])
     assert f["fit"]["a"] == pytest.approx(0.7, abs=1e-9) and f["fit"]["b"] == pytest.approx(0.9, abs=1e-9)
     assert f["fit"]["c"] == pytest.approx(0.2, abs=1e-9) and f["fit"]["residual_std"] < 1e-9
     assert f["l_over_h_mean"] == pytest.approx(np.mean(ell / h))
     with pytest.raises(ValueError):
-        cb.fit_mapping([_fake(1, 1, 1)] * 3)
+        mp.fit_mapping([_fake(1, 1, 1)] * 3)
 
 
 def _mapping(a=0.7, b=0.9, c=0.2, lo=1.0, hi=4.0):
@@ -89,22 +90,22 @@ def _mapping(a=0.7, b=0.9, c=0.2, lo=1.0, hi=4.0):
 
 def test_recommend_inverts_the_mapping():
     m = _mapping()
-    r = cb.recommend(m, 2.5, 1, dp=1.0)
+    r = mp.recommend(m, 2.5, 1, dp=1.0)
     assert r.dp == pytest.approx(1.0) and r.n_x == 200
     assert 0.7 * r.h + 0.9 * r.dp + 0.2 == pytest.approx(2.5)
-    r = cb.recommend(m, 2.5, 1, lam=1.5)
+    r = mp.recommend(m, 2.5, 1, lam=1.5)
     assert r.lam == pytest.approx(1.5) and r.dp == pytest.approx(200 / r.n_x)
     assert abs(0.7 * r.h + 0.9 * r.dp + 0.2 - 2.5) < 0.7 * 1.5 * (r.dp * 0.01) + 0.05  # dp rounded to the lattice
     with pytest.raises(InputError, match="outside the lengths"):
-        cb.recommend(m, 9.0, 1, dp=1.0)
+        mp.recommend(m, 9.0, 1, dp=1.0)
     with pytest.raises(InputError, match="exactly one"):
-        cb.recommend(m, 2.5, 1)
+        mp.recommend(m, 2.5, 1)
     with pytest.raises(InputError, match="finer dp"):
-        cb.recommend(m, 1.1, 1, dp=1.0)  # h = (1.1 - 0.9 - 0.2)/0.7 = 0 < dp
+        mp.recommend(m, 1.1, 1, dp=1.0)  # h = (1.1 - 0.9 - 0.2)/0.7 = 0 < dp
 
 
 def test_shipped_mapping_is_complete():
-    m = cb.read_mapping()
+    m = mp.read_mapping()
     assert set(m["fits"]) == {"1", "3"} and m["criterion"] == "energy"
     for f in m["fits"].values():
         assert f["n_runs"] == 9 and f["fit"]["residual_std"] > 0 and f["l_range"][0] < f["l_range"][1]
@@ -115,9 +116,10 @@ def test_shipped_mapping_is_complete():
 def test_material_length_round_trip_1d(length, root):
     """A length the mapping was not fitted on: the SPH bar at the recommended h dissipates within 10 % of the
     nonlocal FE bar at l = L (the issue's bar)."""
-    m = cb.read_mapping()
-    r = cb.recommend(m, length, 1, lam=1.3)
-    v = cb.verify(r, m, root / "verify")
+    m = mp.read_mapping()
+    r = mp.recommend(m, length, 1, lam=1.3)
+    v = mp.verify(r, m, root / "verify")
+    assert v["sph_case"] == f"recommended-1d-L{length:g}" and v["sph_run"] == str(root / "verify" / v["sph_case"])
     print(f"L = {length} mm: h = {r.h:.3f} mm, dp = {r.dp:.3f} mm: SPH {v['sph_dissipated_damage']:.1f}, "
           f"nonlocal FE {v['nonlocal_dissipated_damage']:.1f} mJ/mm^2 ({100 * v['relative_difference']:+.1f} %)")
     assert abs(v["relative_difference"]) <= 0.10
@@ -125,9 +127,9 @@ def test_material_length_round_trip_1d(length, root):
 
 @pytest.mark.parametrize("length", [1.8, 2.2, 2.5])
 def test_material_length_round_trip_3d(length, tmp_path):
-    m = cb.read_mapping()
-    r = cb.recommend(m, length, 3, lam=1.3)
-    v = cb.verify(r, m, tmp_path)
+    m = mp.read_mapping()
+    r = mp.recommend(m, length, 3, lam=1.3)
+    v = mp.verify(r, m, tmp_path)
     print(f"3D L = {length} mm: h = {r.h:.3f} mm: SPH {v['sph_dissipated_damage']:.1f}, nonlocal FE "
           f"{v['nonlocal_dissipated_damage']:.1f} mJ/mm^2 ({100 * v['relative_difference']:+.1f} %)")
     assert abs(v["relative_difference"]) <= 0.10
@@ -148,13 +150,49 @@ def test_cli_calibrates_a_case(tmp_path, sph_1d):
     (["sph-1d-101", "--mesh", "10"], ("--mesh", "10", "[101, 20001]")),
     (["--material-length", "-1"], ("--material-length", "-1", "> 0")),
     (["--material-length", "2", "--dp", "1", "--lambda", "1.3"], ("--dp", "exactly one")),
-    (["--material-length", "2", "--dimension", "2"], ("--dimension", "2", "1 or 3")),
+    (["--material-length", "2", "--dimension", "4"], ("--dimension", "4", "1, 2 or 3")),
+    (["--material-length", "3"], ("--dp", "exactly one of --dp DP [mm] or --lambda LAM")),  # not a TypeError
     (["--material-length", "50", "--dp", "1"], ("--material-length", "50", "outside the lengths")),
     (["--dp", "1"], ("calibrate", "exactly one")),
     (["fe-101"], ("run", "SPH run")),
 ])
 def test_cli_bad_input(args, expected, tmp_path):
     assert_bad(cli("calibrate", *args, "--out", str(tmp_path)), *expected)
+
+
+def test_a_case_that_ends_before_the_window_is_refused_before_it_runs(tmp_path):
+    """`tlsph calibrate CASE --set output.end_time=1.8`: refused from the config alone (exit 2), nothing run."""
+    assert_bad(cli("calibrate", "sph-1d-101", "--set", "output.end_time=1.8", "--set", "output.times=[0.5, 1.5]",
+                   "--out", str(tmp_path)), "output.end_time", "1.8", ">= 2", "1.35 .. 2 L/c_e")
+    assert list(tmp_path.iterdir()) == []
+    with pytest.raises(InputError) as e:
+        cb.load_run("sph-1d-101", tmp_path, {"output.end_time": 1.8, "output.times": [0.5, 1.5]})
+    assert e.value.key == "output.end_time" and list(tmp_path.iterdir()) == []
+
+
+def test_line_point_is_the_inverse_of_the_line():
+    fit = {"a": 0.7, "b": 0.9, "c": 0.2}
+    dp, h = mp.line_point(fit, 2.5, dp=1.0)
+    assert dp == 1.0 and 0.7 * h + 0.9 * dp + 0.2 == pytest.approx(2.5)
+    dp, h = mp.line_point(fit, 2.5, lam=1.5)
+    assert h == pytest.approx(1.5 * dp) and 0.7 * h + 0.9 * dp + 0.2 == pytest.approx(2.5)
+
+
+def test_the_built_in_fit_records_what_fit_runs_records():
+    """One builder of what a mapping assumes: the keys the built-in fit writes are those fit_runs writes, and
+    they are what assumption_differences reads (the ramp and the driven layers included)."""
+    cfg = load_config("sph-1d-201")
+    doc = mp.mapping_document({}, cfg, 801)
+    assert doc["assumes"] == mp.assumes(cfg) and doc["criterion"] == "energy"
+    assert {"ramp_time", "driven_thickness"} <= set(doc["assumes"])
+    assert mp.assumption_differences(doc["assumes"], cfg) == []
+    assert mp.mapping_document({}, cfg, 801, "width_half")["criterion"] == "width_half"
+    # the shipped mapping (which does not record them) and one that does give the same bar
+    shipped = mp.read_mapping()
+    assert "ramp_time" not in shipped["assumes"]
+    full = {**shipped, "assumes": {**shipped["assumes"], "ramp_time": 0.0, "driven_thickness": 2.0}}
+    rec = mp.recommend(shipped, 2.2, 1, lam=1.3)
+    assert load_config(*mp.sph_overrides(rec, shipped)).hash == load_config(*mp.sph_overrides(rec, full)).hash
 
 
 def test_the_reference_grid_runs_through_the_study_driver(tmp_path):

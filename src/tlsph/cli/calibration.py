@@ -1,19 +1,21 @@
-"""The ``tlsph calibrate`` command: input checks, the modes of :mod:`tlsph.paper.calibrate`, and what they print.
+"""The ``tlsph calibrate`` command: input checks, the modes of :mod:`tlsph.paper.calibrate`, :mod:`tlsph.paper.mapping`
+and :mod:`tlsph.paper.search`, and what they print.
 
 * ``tlsph calibrate RUN_DIR|CASE [--set KEY=VALUE] [--criterion energy|width_half] [--mesh N]``: l of one SPH
   run (refused, naming the key, where the nonlocal FE reference does not describe it: a 2D/3D bar not in uniaxial
   strain, a material without damage, thin driven layers);
-* ``tlsph calibrate --material-length L [--dp DP | --lambda LAM] [--dimension 1|3] [CASE|FILE.toml|RUN_DIR |
+* ``tlsph calibrate --material-length L --dp DP | --lambda LAM [--dimension 1|2|3] [CASE|FILE.toml|RUN_DIR |
   --base SPEC] [--set KEY=VALUE] [--max-runs N]``: the SPH settings that regularise like a material of length L:
   from the mapping (``--mapping FILE``, default the shipped one) where it covers the case, checked by one SPH run
-  against the nonlocal FE bar; else (L outside its range, another material, velocity or SPH setting, or
-  ``--search``) searched by real calibrations of at most N SPH runs;
+  against the nonlocal FE bar; else (L outside its range, another material, velocity, SPH setting or
+  ``--criterion``, 2D, or ``--search``) searched by real calibrations of at most N SPH runs;
 * ``tlsph calibrate --fit [--quick]``: every experiment run at 1e5 mm/s, and the mapping l = a h + b dp + c;
   ``tlsph calibrate --fit FOLDER|RUN... [--mapping FILE]``: the mapping from the user's runs (a sweep folder's
   ``runs/<slug>/`` included), written where ``--mapping FILE`` reads it.
 
 Every answer prints its uncertainty part by part (residual, the spread between the criteria, the drift over the
-window) and their root-sum-square; ``--json`` carries the same parts.
+window) and their root-sum-square, an indicative total (not a confidence interval); ``--json`` carries the same
+parts.
 
 Units: mm; energies in mJ per mm^2 of cross-section; times in L/c_e.
 """
@@ -26,9 +28,11 @@ from pathlib import Path
 from tlsph.errors import InputError
 from tlsph.io.results import write_text_atomic
 from tlsph.paper import calibrate as cb
-from tlsph.plan.paper import (
-    CALIBRATE_DIR, EXPERIMENT_DIMS, MAPPING_JSON, TIMES,
-)
+from tlsph.paper import mapping as mp
+from tlsph.paper import search as sr
+from tlsph.plan.paper import CALIBRATE_DIR, MAPPING_JSON, TIMES
+
+DIMENSIONS = (1, 2, 3)  # --dimension: a mapping is fitted in 1D and 3D; a 2D answer is searched
 
 
 def _check(args) -> None:
@@ -36,8 +40,9 @@ def _check(args) -> None:
         raise InputError("--criterion", args.criterion, f"must be one of {', '.join(cb.CRITERIA)}")
     if args.mesh is not None and not 101 <= args.mesh <= 20001:
         raise InputError("--mesh", args.mesh, "must be an element count in [101, 20001]")
-    if args.dimension is not None and args.dimension not in EXPERIMENT_DIMS:  # the dimensions a mapping is fitted in
-        raise InputError("--dimension", args.dimension, f"must be {' or '.join(map(str, EXPERIMENT_DIMS))}")
+    if args.dimension is not None and args.dimension not in DIMENSIONS:
+        raise InputError("--dimension", args.dimension, "must be 1, 2 or 3 (2: searched by SPH runs, the mapping "
+                         "has 1D and 3D fits)")
     if not str(args.out).strip():  # Path("") is the current folder: runs and calibrate/ would land there
         raise InputError("--out", args.out, "must name a folder (an empty path would write into the current folder)")
     fit = args.fit is not None
@@ -49,6 +54,8 @@ def _check(args) -> None:
         raise InputError("calibrate", args.spec or "", "give exactly one of RUN_DIR|CASE, --material-length L or --fit")
     if material and not args.material_length > 0:
         raise InputError("--material-length", args.material_length, "must be > 0 [mm]")
+    if material and (args.dp is None) == (args.lam is None):
+        raise InputError("--dp", args.dp, "give exactly one of --dp DP [mm] or --lambda LAM with --material-length")
     if not material and (args.dp is not None or args.lam is not None):
         raise InputError("--dp" if args.dp is not None else "--lambda", args.dp or args.lam,
                          "applies with --material-length only")
@@ -69,7 +76,7 @@ def _l(x) -> str:
 
 
 def print_calibration(c: cb.Calibration) -> None:
-    t = cb._tkey(cb.REPORT_TIME)
+    t = cb.tkey(cb.REPORT_TIME)
     print(f"calibration of {c.case} ({c.dimension}D, dp = {c.dp:.4g} mm, h = {c.h:.4g} mm, lambda = {c.lam:.3g}) "
           f"against nonlocal FE ({c.mesh} elements, gauss weight), at t = {cb.REPORT_TIME:g} L/c_e:")
     for crit in cb.CRITERIA:
@@ -77,26 +84,31 @@ def print_calibration(c: cb.Calibration) -> None:
         mark = "  (chosen)" if crit == c.criterion else ""
         ratio = f", l/h = {ell / c.h:.3f}, l/dp = {ell / c.dp:.3f}" if ell else ""
         print(f"  {crit:>10}: l = {_l(ell)}{ratio}{mark}")
-    print("  drift of l over 1.35 .. 2 L/c_e (l(1.35), l(1.5), l(2.0); (l(2) - l(1.35)) / l(1.5)):")
+    ls_ = ", ".join(f"l({t:g})" for t in TIMES)
+    print(f"  drift of l over {cb.WINDOW} ({ls_}; (l({TIMES[-1]:g}) - l({TIMES[0]:g})) / l({cb.REPORT_TIME:g})):")
     for crit in cb.CRITERIA:
         ls = c.l[crit]
         d = c.drift(crit)
-        print(f"  {crit:>10}: {', '.join(_l(ls[cb._tkey(t)]) for t in TIMES)}; "
+        print(f"  {crit:>10}: {', '.join(_l(ls[cb.tkey(t)]) for t in TIMES)}; "
               f"drift {'-' if d is None else f'{100 * d:+.1f} %'}")
     units = {"energy": "mJ/mm^2", "width_half": "mm"}
-    print("  SPH values matched at 1.5 L/c_e: " + ", ".join(
+    print(f"  SPH values matched at {cb.REPORT_TIME:g} L/c_e: " + ", ".join(
         f"{crit} {c.target[crit][t]:.4g} {units[crit]}" for crit in cb.CRITERIA))
 
 
 def print_uncertainty(u: cb.Uncertainty, what: str = "l") -> None:
-    """The uncertainty of ``what``, each part on its own line, then their root-sum-square."""
+    """The uncertainty of ``what``, each part on its own line, then their root-sum-square (indicative: "-" where
+    no part is known)."""
     def mm(v):
         return "-" if v is None else f"+-{v:.2g} mm"
 
-    print(f"  uncertainty of {what} (root-sum-square of the parts below): {mm(u.total)}")
-    print(f"    fit residual:                 {mm(u.residual)}: {u.residual_is}")
-    print(f"    spread between the criteria:  {mm(u.criteria)}: {u.criteria_is}")
-    print(f"    drift over 1.35 .. 2 L/c_e:   {mm(u.drift)}: {u.drift_is}")
+    rows = [(f"{u.residual_name}:", u.residual, u.residual_is),
+            ("spread between the criteria:", u.criteria, u.criteria_is),
+            (f"drift over {cb.WINDOW}:", u.drift, u.drift_is)]
+    width = max(len(name) for name, _, _ in rows) + 1
+    print(f"  uncertainty of {what} (root-sum-square of the parts below, indicative): {mm(u.total)}")
+    for name, v, is_ in rows:
+        print(f"    {name:<{width}} {mm(v)}: {is_}")
 
 
 def _one(args) -> int:
@@ -123,16 +135,16 @@ def _fit(args) -> int:
     out = Path(args.out)
     target = args.mapping or args.json
     if args.fit:  # the user's runs
-        doc, cals = cb.fit_runs(args.fit, args.criterion or cb.DEFAULT_CRITERION, args.mesh or cb.DEFAULT_MESH,
+        doc, cals = mp.fit_runs(args.fit, args.criterion or cb.DEFAULT_CRITERION, args.mesh or cb.DEFAULT_MESH,
                                 out / CALIBRATE_DIR)
     else:
-        doc, cals = cb.fit_experiments(out, args.quick, args.mesh or cb.DEFAULT_MESH)
-    path = cb.write_mapping(Path(target) if target else out / CALIBRATE_DIR / MAPPING_JSON, doc)
+        doc, cals = mp.fit_experiments(out, args.quick, args.mesh or cb.DEFAULT_MESH)
+    path = mp.write_mapping(Path(target) if target else out / CALIBRATE_DIR / MAPPING_JSON, doc)
     print_mapping(doc)
     if args.fit:
         a = doc["assumes"]
         print(f"  from {len(doc['sources'])} runs; it assumes v = {a['velocity']:g} mm/s, "
-              f"{', '.join(f'{k} = {a[k]}' for k in cb.SPH_SETTINGS)}, the material and the {a['length']:g} mm bar "
+              f"{', '.join(f'{k} = {a[k]}' for k in mp.SPH_SETTINGS)}, the material and the {a['length']:g} mm bar "
               "of those runs")
     print(f"written to {path}")
     if args.fit:
@@ -148,40 +160,43 @@ def _dimension(args, base) -> int:
 
 
 def _material(args) -> int:
-    mapping = cb.read_mapping(args.mapping)
+    mapping = mp.read_mapping(args.mapping)
     spec = args.spec or args.base
-    base = cb.base_config(spec, args.overrides) if spec else None
+    base = sr.base_config(spec, args.overrides) if spec else None
     if base is not None:
         cb.check_reference(base, "base")  # before anything runs: method, material, 2D/3D uniaxial strain
     dim = _dimension(args, base)
+    given = base is not None or bool(args.overrides)  # the user gave settings of their own
     if base is None and args.overrides:  # --set over the bar the mapping assumes
-        base = cb.mapping_bar(mapping, dim, args.overrides)
-    gap = cb.mapping_gap(mapping, args.material_length, dim, base)
+        base = sr.mapping_bar(mapping, dim, args.overrides)
+    gap = mp.mapping_gap(mapping, args.material_length, dim, base, args.criterion)
     if gap is None and not args.search:
-        return _from_mapping(args, mapping, base, dim)
+        return _from_mapping(args, mapping, base, dim, given)
     if base is None:
-        base = cb.mapping_bar(mapping, dim)
+        base = sr.mapping_bar(mapping, dim)
     return _search(args, mapping, base, dim, gap or "--search asked for a search")
 
 
-def _from_mapping(args, mapping: dict, base, dim: int) -> int:
-    rec = cb.recommend(mapping, args.material_length, dim, args.dp, args.lam)
+def _from_mapping(args, mapping: dict, base, dim: int, given: bool) -> int:
+    rec = mp.recommend(mapping, args.material_length, dim, args.dp, args.lam)
     a = mapping["assumes"]
-    u = cb.mapping_uncertainty(mapping, rec)
+    u = mp.mapping_uncertainty(mapping, rec)
     print(f"for a material of characteristic length L = {rec.material_length:g} mm ({rec.dimension}D SPH):")
     print(f"  h = {rec.h:.4g} mm at dp = {rec.dp:.4g} mm (n_x = {rec.n_x}), lambda = h/dp = {rec.lam:.3f}; "
           f"from the mapping (criterion {mapping['criterion']})")
     print_uncertainty(u)
-    print(f"  the mapping assumes: {', '.join(f'{k} = {a[k]}' for k in cb.SPH_SETTINGS)}, v = {a['velocity']:g} mm/s, "
+    advice = ("your settings (the base config, --set) are those it assumes" if given else
+              "for other settings give them (a base config, --set)")
+    print(f"  the mapping assumes: {', '.join(f'{k} = {a[k]}' for k in mp.SPH_SETTINGS)}, v = {a['velocity']:g} mm/s, "
           f"the material and the {a['length']:g} mm bar of its runs ({mapping['reference']}, "
-          f"tlsph {mapping['tlsph_version']}, {mapping['date']}); for other settings give them (a base config, "
-          "--set): the answer is then searched by SPH runs, or fit a mapping from your runs with "
-          "`tlsph calibrate --fit FOLDER|RUN...`")
+          f"tlsph {mapping['tlsph_version']}, {mapping['date']}); {advice}: where they differ the answer is searched "
+          "by SPH runs, or fit a mapping from your runs with `tlsph calibrate --fit FOLDER|RUN...`")
     doc = {"recommendation": rec.__dict__, "source": "mapping", "uncertainty": u.as_dict()}
     if args.verify:
-        v = cb.verify(rec, mapping, Path(args.out) / CALIBRATE_DIR, args.mesh or cb.DEFAULT_MESH, base=base)
-        print(f"  check: the SPH bar dissipates {v['sph_dissipated_damage']:.4g} mJ/mm^2 at 1.5 L/c_e, the nonlocal "
-              f"FE bar at l = L {v['nonlocal_dissipated_damage']:.4g} mJ/mm^2 ({100 * v['relative_difference']:+.1f} %)")
+        v = mp.verify(rec, mapping, Path(args.out) / CALIBRATE_DIR, args.mesh or cb.DEFAULT_MESH, base=base)
+        print(f"  check: the SPH bar dissipates {v['sph_dissipated_damage']:.4g} mJ/mm^2 at {cb.REPORT_TIME:g} L/c_e, "
+              f"the nonlocal FE bar at l = L {v['nonlocal_dissipated_damage']:.4g} mJ/mm^2 "
+              f"({100 * v['relative_difference']:+.1f} %)")
         doc["check"] = v
     if args.json:
         write_text_atomic(Path(args.json), json.dumps(doc, indent=1) + "\n")
@@ -189,16 +204,18 @@ def _from_mapping(args, mapping: dict, base, dim: int) -> int:
 
 
 def _search(args, mapping: dict, base, dim: int, gap: str) -> int:
-    max_runs = args.max_runs or cb.SEARCH_MAX_RUNS
+    max_runs = args.max_runs or sr.SEARCH_MAX_RUNS
     crit = args.criterion or cb.DEFAULT_CRITERION
     mesh = args.mesh or cb.DEFAULT_MESH
     root = Path(args.out) / CALIBRATE_DIR
     L = args.material_length
-    held = f"lambda = {args.lam:g} held" if args.lam is not None else f"dp = {args.dp:g} mm held"
-    r = cb.search(base, L, dim, args.dp, args.lam, crit, mesh, root, max_runs, mapping=mapping)
+    r = sr.search(base, L, dim, args.dp, args.lam, crit, mesh, root, max_runs, mapping=mapping)
+    held = (f"lambda = {r.held_value:g} held" if r.held == "lambda" else
+            f"dp = {r.held_value:.4g} mm held (n_x = {round(base.geometry.length / r.held_value)}, the lattice's "
+            f"nearest to the {args.dp:g} mm given)")
     print(f"for a material of characteristic length L = {L:g} mm ({dim}D SPH, base {base.case}):")
     print(f"  the mapping does not answer: {gap}")
-    print(f"  searched h by calibrations of SPH runs ({held}, criterion {crit}, tolerance {100 * cb.SEARCH_TOL:g} % "
+    print(f"  searched h by calibrations of SPH runs ({held}, criterion {crit}, tolerance {100 * sr.SEARCH_TOL:g} % "
           f"of L, at most {max_runs} SPH runs; nonlocal FE reference {mesh} elements, runs in {root}):")
     for k, st in enumerate(r.steps, 1):
         ell = "outside the grid" if st.l is None else f"l = {st.l:.4g} mm ({100 * (st.l - L) / L:+.1f} %)"
@@ -210,12 +227,12 @@ def _search(args, mapping: dict, base, dim: int, gap: str) -> int:
         _search_json(args, r)
         return 1
     state = (f"converged in {r.runs} SPH runs of at most {max_runs}" if r.converged
-             else f"not converged to {100 * cb.SEARCH_TOL:g} % ({r.why}): the best of {r.runs} runs")
+             else f"not converged to {100 * sr.SEARCH_TOL:g} % ({r.why}): the best of {r.runs} runs")
     print(f"  h = {b.h:.4g} mm at dp = {b.dp:.4g} mm (n_x = {b.n_x}), lambda = h/dp = {b.h / b.dp:.3f}; "
           f"criterion {crit}: l = {b.l:.4g} mm; {state}")
     v = r.check
     print(f"  verifying run {v['sph_run']}: the SPH bar dissipates {v['sph_dissipated_damage']:.4g} mJ/mm^2 at "
-          f"1.5 L/c_e, the nonlocal FE bar at l = L {v['nonlocal_dissipated_damage']:.4g} mJ/mm^2 "
+          f"{cb.REPORT_TIME:g} L/c_e, the nonlocal FE bar at l = L {v['nonlocal_dissipated_damage']:.4g} mJ/mm^2 "
           f"({100 * v['relative_difference']:+.1f} %)")
     if "sph_width_half" in v:
         print(f"  its width_half {v['sph_width_half']:.4g} mm, the nonlocal FE bar's {v['nonlocal_width_half']:.4g} mm "
@@ -225,7 +242,7 @@ def _search(args, mapping: dict, base, dim: int, gap: str) -> int:
     return 0 if r.converged else 1
 
 
-def _search_json(args, r: cb.SearchResult) -> None:
+def _search_json(args, r: sr.SearchResult) -> None:
     if args.json:
         write_text_atomic(Path(args.json), json.dumps({"source": "search", **r.as_dict()}, indent=1) + "\n")
 

@@ -116,14 +116,16 @@ def _parser() -> argparse.ArgumentParser:
                    help="with --material-length: the base config (as RUN_DIR|CASE)")
     k.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a key of the case or base config, e.g. --set load.velocity=9e4 (repeatable)")
-    k.add_argument("--criterion", default=None, help="energy (default: the stable one) or width_half")
+    k.add_argument("--criterion", default=None, help="energy (default: the stable one) or width_half; with "
+                   "--material-length, one other than the mapping's is searched by SPH runs")
     k.add_argument("--mesh", type=int, default=None, help="elements of the nonlocal FE reference (default 801)")
     k.add_argument("--material-length", dest="material_length", type=float, default=None, metavar="L",
                    help="recommend SPH settings for a material of characteristic length L [mm]")
     k.add_argument("--dp", type=float, default=None, help="with --material-length: the particle spacing [mm]")
     k.add_argument("--lambda", dest="lam", type=float, default=None, help="with --material-length: h/dp")
     k.add_argument("--dimension", type=int, default=None,
-                   help="with --material-length: 1 or 3 (default: the base config's, else 1)")
+                   help="with --material-length: 1, 2 or 3 (default: the base config's, else 1; 2D is searched: "
+                   "the mapping has 1D and 3D fits)")
     k.add_argument("--mapping", default=None, metavar="FILE",
                    help="the mapping to use (default: the one shipped with tlsph); with --fit: where to write it")
     k.add_argument("--max-runs", dest="max_runs", type=int, default=None, metavar="N",

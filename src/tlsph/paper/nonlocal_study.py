@@ -19,7 +19,7 @@ import numpy as np
 
 from tlsph.config import derive, load_config
 from tlsph.driver.runner import simulate
-from tlsph.paper.calibrate import read_mapping
+from tlsph.paper.mapping import read_mapping
 from tlsph.physics.damage import law_from_material
 from tlsph.plan.paper import DOC_LENGTHS as LENGTHS, DOC_OBJECTIVITY as OBJECTIVITY, DOC_SLOPE_MESH as SLOPE_MESH
 from tlsph.plan.paper import FE_TEMPLATE_MESH, fe_case

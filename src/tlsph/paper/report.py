@@ -40,6 +40,7 @@ from tlsph.config import derive, load_config
 from tlsph.driver.study import Manifest
 from tlsph.io.results import git_commit, load_complete, write_text_atomic
 from tlsph.paper import calibrate as cb
+from tlsph.paper import mapping as mp
 from tlsph.plan import paper as pp
 from tlsph.plan.paper import (
     CALIBRATE_DIR, DEFAULT, EXPERIMENT_RUNS, EXPERIMENTS, EXTRA_2D, NONLOCAL_FIG_DIR, NONLOCAL_FIGS, PAPER,
@@ -737,7 +738,8 @@ def _run_values(s: dict) -> dict[str, str]:
     w = dict(zip(("w_1%", "w_half", "w_full"), (s["width_1pct"], s["width_half"], s["width_full"])))
     out = {"dp or dx [mm]": _fmt(dp), "h [mm]": _fmt(h), "lambda": _fmt(s.get("lambda")),
            "peak": _fmt(s["peak_damage"]), **{f"{k} [mm]": _fmt(x) for k, x in w.items()},
-           **{f"{k}/h": _fmt(x / h) if h else "-" for k, x in w.items()}, **{f"{k}/dp": _fmt(x / dp) for k, x in w.items()},
+           **{f"{k}/h": _fmt(x / h) if h else "-" for k, x in w.items()},
+           **{f"{k}/dp": _fmt(x / dp) for k, x in w.items()},
            "opening [mm]": _fmt(s["crack_opening"]), "D_damage [mJ/mm^2]": _fmt(s["dissipated_damage"]),
            "D_numerical [mJ/mm^2]": _fmt(s["dissipated_numerical"]), "centre strain": _fmt(s["centre_strain"]),
            "centre stress [MPa]": _fmt(s["centre_stress"]), "energy error": _fmt(s["energy_error"], ".1e"),
@@ -947,7 +949,7 @@ def nonlocal_section(doc: Doc, root: Path, rows: list[dict], verdict: Verdict, c
         doc.p(f"Least-squares fit l = a h + b dp + c over the calibrated runs ({mapping.get('reference')}, "
               f"criterion {mapping.get('criterion')}), {_dims_text(dims)}; the same mapping is written to "
               "`report/mapping.json` (read by `tlsph calibrate --material-length L --mapping FILE`). It holds for "
-              "the SPH settings it assumes: " + ", ".join(f"{k} = {mapping['assumes'][k]}" for k in cb.SPH_SETTINGS
+              "the SPH settings it assumes: " + ", ".join(f"{k} = {mapping['assumes'][k]}" for k in mp.SPH_SETTINGS
                                                           if k in mapping.get("assumes", {}))
               + f", v = {mapping.get('assumes', {}).get('velocity', float('nan')):g} mm/s, and only for l in the "
               "fitted range.")

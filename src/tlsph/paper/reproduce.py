@@ -6,7 +6,7 @@
    7e4 mm/s (``paper-`` cases) -> one folder per run in ``<out>/sph/``; their figures -> ``<out>/figures/``
    (Figs. 18-38, plus peak damage and width_half against time);
 4. the nonlocal solution (issue 14): every experiment run at 1e5 mm/s (1D, and 3D unless ``--quick``) is
-   calibrated against the nonlocal FE bar (:func:`tlsph.paper.calibrate.fit_experiments`; FE runs in ``<out>/calibrate/``), the
+   calibrated against the nonlocal FE bar (:func:`tlsph.paper.mapping.fit_experiments`; FE runs in ``<out>/calibrate/``), the
    mapping l = a h + b dp + c -> ``<out>/report/mapping.json``; the nonlocal FE objectivity runs (201 and 401
    elements over the calibration grid up to 8 mm, the ``nl-fe-*`` cases at l = 2.5 and 5 mm, local FE up to 1601
    elements) -> ``<out>/nonlocal/``; their figures and SPH against the nonlocal solution ->
@@ -33,11 +33,12 @@ from pathlib import Path
 
 from tlsph import log
 from tlsph.config import load_config
-from tlsph.driver.runner import prepare_out, work_size
+from tlsph.driver.runner import folder_lock, prepare_out, work_size
 from tlsph.driver.study import Manifest, RunSpec, run_specs
 from tlsph.errors import InputError
 from tlsph.io.results import load_complete, load_result
 from tlsph.paper import calibrate as cb
+from tlsph.paper import mapping as mp
 from tlsph.paper import report
 from tlsph.paper.mesh_study import mesh_study
 from tlsph.plan import paper as pp
@@ -155,15 +156,17 @@ def main(out: str | Path = pp.RUNS, quick: bool = False, jobs: int = 1, fig_form
         raise InputError("--jobs", jobs, "must be a positive integer")
     if fig_format not in plots.FORMATS:
         raise InputError("--format", fig_format, f"one of {', '.join(plots.FORMATS)}")
-    with plots.formats(fig_format):
-        return _main(out, quick, jobs)
+    root = prepare_out(out)
+    # one reproduction per folder at a time: a second one exits 2 naming the pid of the first (its runs' own
+    # folder locks would make it record the runs the first is computing as failed)
+    with folder_lock(root), plots.formats(fig_format):
+        return _main(root, quick, jobs)
 
 
-def _main(out: str | Path, quick: bool, jobs: int) -> int:
+def _main(root: Path, quick: bool, jobs: int) -> int:
     for var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):  # inherited by the spawned workers
         os.environ.setdefault(var, "1")
     t0 = time.perf_counter()
-    root = prepare_out(out)
     log.info(f"tlsph reproduce{' --quick' if quick else ''}: output in {root}/ (units mm, tonne, s, N, MPa, mJ)")
     figs = plots.exact_figures(root / pp.EXACT_DIR)
     log.info(f"exact solutions: {len(figs)} figures in {root / pp.EXACT_DIR}")
@@ -196,8 +199,8 @@ def _main(out: str | Path, quick: bool, jobs: int) -> int:
         log.info("calibration left out: an experiment run at 1e5 mm/s is not complete")
     else:
         try:
-            mapping, cals = cb.fit_experiments(root, quick, jobs=jobs)
-            path = cb.write_mapping(root / pp.REPORT_DIR / pp.MAPPING_JSON, mapping)
+            mapping, cals = mp.fit_experiments(root, quick, jobs=jobs)
+            path = mp.write_mapping(root / pp.REPORT_DIR / pp.MAPPING_JSON, mapping)
             log.info(f"calibration: {len(cals)} runs, mapping {path} ({time.perf_counter() - t1:.0f} s)")
         except (ValueError, RuntimeError, InputError) as e:
             log.info(f"calibration failed ({e}); the nonlocal claim is not judged")
