@@ -176,6 +176,31 @@ def _locked(d: Path) -> Outcome:
     return Outcome(r.returncode, _first_error(r.stderr))
 
 
+SWEEP = ('name = "two"\nbase = "sph-1d-101"\n[set]\n"output.end_time" = 1.5\n"output.times" = [1.5]\n'
+         '[vary]\n"solver.h" = [2.0, 2.5]\n')
+
+
+def _sweep_locked(d: Path) -> Outcome:
+    from tlsph.driver.runner import folder_lock
+
+    out = d / "busy-sweep"
+    out.mkdir()
+    (d / "s.toml").write_text(SWEEP)
+    with folder_lock(out):
+        r = _child("sweep", str(d / "s.toml"), "--out", str(out), "--workers", "1", "--quiet")
+    return Outcome(r.returncode, _first_error(r.stderr))
+
+
+def _sweep_other_plan(d: Path) -> Outcome:
+    out = d / "sw"
+    (d / "s.toml").write_text(SWEEP)
+    (d / "o.toml").write_text(SWEEP.replace("[2.0, 2.5]", "[3.0]"))
+    _child("sweep", str(d / "s.toml"), "--out", str(out), "--workers", "1", "--quiet")
+    before = (out / "catalogue.parquet").read_bytes()
+    o = _cli("sweep", str(d / "o.toml"), "--out", str(out), "--workers", "1", "--quiet")
+    return Outcome(o.exit, f"{o.says}; the catalogue kept: {(out / 'catalogue.parquet').read_bytes() == before}")
+
+
 def _stale(d: Path) -> Outcome:
     out = d / "x"
     out.mkdir()
@@ -268,7 +293,12 @@ def _resume_other(d: Path, what: str) -> Outcome:
     import h5py
 
     with h5py.File(out / "checkpoint.h5", "r+") as f:
-        f.attrs["source_hash"] = "0" * 16
+        if what == "tampered":  # one velocity scaled by 1.001
+            v = f["state/v"][()]
+            v.flat[0] *= 1.001
+            f["state/v"][...] = v
+        else:
+            f.attrs["source_hash"] = "0" * 16
     return _cli("run", "sph-1d-201", "--quiet", "--out", str(out), "--resume")
 
 
@@ -298,6 +328,12 @@ def rows() -> list[tuple[str, str, Callable[[Path], Outcome]]]:
         ("a path as case name", "`--set case=../x`", lambda d: _cli("run", "sph-1d-201", "--set", "case=../x")),
         ("a case line with a leading dot", "`case = \".hidden\"` in a TOML file",
          lambda d: _cli("run", _toml(d, 'case = ".hidden"\n'))),
+        ("a config file that is a FIFO", "`tlsph run x.toml`, x.toml a FIFO with no writer",
+         lambda d: (os.mkfifo(d / "x.toml"), _cli("run", str(d / "x.toml")))[1]),
+        ("a config file that is /dev/zero", "`tlsph run z.toml`, z.toml a symlink to /dev/zero",
+         lambda d: ((d / "z.toml").symlink_to("/dev/zero"), _cli("run", str(d / "z.toml")))[1]),
+        ("a sweep file of 2 MB", "`tlsph sweep big.toml`",
+         lambda d: ((d / "big.toml").write_text("#" * 2_000_000), _cli("sweep", str(d / "big.toml")))[1]),
         ("an empty output folder", "`tlsph run sph-1d-201 --out ''`", lambda d: _cli("run", "sph-1d-201", "--out", "")),
         ("a bar of 1e-300 mm", "`--set geometry.length=1e-300`",
          lambda d: _cli("run", "sph-1d-201", "--set", "geometry.length=1e-300")),
@@ -320,15 +356,25 @@ def rows() -> list[tuple[str, str, Callable[[Path], Outcome]]]:
          _second_ctrl_c),
         ("`--resume` of other physics", "`--resume --set load.velocity=7e4`", lambda d: _resume_other(d, "physics")),
         ("`--resume` with other code", "a checkpoint of other sources", lambda d: _resume_other(d, "code")),
+        ("`--resume` of a changed checkpoint", "one velocity in checkpoint.h5 scaled by 1.001",
+         lambda d: _resume_other(d, "tampered")),
         ("`--resume` without a checkpoint", "`tlsph run sph-1d-201 --out EMPTY --resume`",
          lambda d: _cli("run", "sph-1d-201", "--out", str(d / "empty"), "--resume")),
         ("a run of other physics into a complete folder", "`--out` of a complete run, `--set load.velocity=7e4`",
          _other_physics),
         ("calibrating a run not in uniaxial strain", "`tlsph calibrate sph-2d-101 --set geometry.lateral_motion=free`",
          lambda d: _cli("calibrate", "sph-2d-101", "--set", "geometry.lateral_motion=free", "--out", str(d))),
-        ("a calibration search without the runs it needs", "`tlsph calibrate --material-length 3 --max-runs 0`",
-         lambda d: _cli("calibrate", "--material-length", "3", "--max-runs", "0", "--out", str(d))),
+        ("a calibration search without the runs it needs",
+         "`tlsph calibrate --material-length 3 --lambda 1.3 --max-runs 0`",
+         lambda d: _cli("calibrate", "--material-length", "3", "--lambda", "1.3", "--max-runs", "0", "--out", str(d))),
+        ("a mapping of the wrong structure", "`tlsph calibrate --material-length 2.2 --lambda 1.3 --mapping m.json`, "
+         "m.json without fits", lambda d: ((d / "m.json").write_text('{"criterion": "energy"}'),
+                                           _cli("calibrate", "--material-length", "2.2", "--lambda", "1.3",
+                                                "--mapping", str(d / "m.json"), "--out", str(d)))[1]),
         ("a second run into a folder in use", "`tlsph run` while another holds the folder", _locked),
+        ("a second sweep into a folder in use", "`tlsph sweep` while another study holds the folder", _sweep_locked),
+        ("a sweep of another plan into a sweep folder", "`tlsph sweep o.toml --out` the folder of another sweep",
+         _sweep_other_plan),
         ("stale files of another run", "result.h5 and a temporary in the folder, no summary", _stale),
         ("a flipped byte in result.h5", "reuse (`run_cached`) of the folder", lambda d: _reuse(d, _flip_byte)),
         ("a summary key missing", "reuse of a summary.json without `steps`", lambda d: _reuse(d, _drop_key)),

@@ -322,7 +322,7 @@ def test_missing_file(tmp_path):
 def test_directory_as_file(tmp_path):
     p = tmp_path / "folder.toml"
     p.mkdir()
-    assert_bad(cli("run", str(p)), f"config file = '{p}'", "cannot be read", "Is a directory")
+    assert_bad(cli("run", str(p)), f"config file = '{p}'", "is a folder; give a regular file")  # (issue 29)
 
 
 @pytest.mark.skipif(not hasattr(os, "geteuid") or os.geteuid() == 0,

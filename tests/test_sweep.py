@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import io
 import json
+import os
 from pathlib import Path
 
 import pandas as pd
@@ -14,6 +15,7 @@ import pytest
 import tlsph
 from tlsph.cli.main import main
 from tlsph.config.schema import CASE_PATTERN
+from tlsph.driver.runner import folder_lock
 from tlsph.driver.study import Manifest
 from tlsph.driver.sweep import catalogue_meta, load_catalogue, load_sweep, parse_sweep, run_sweep, slugs
 from tlsph.errors import InputError
@@ -212,3 +214,33 @@ def test_a_range_of_small_numbers_keeps_its_significant_digits():
 
     vals = _range("material.density", {"start": 1.5e-9, "stop": 1.6e-9, "num": 9})
     assert vals[1] == pytest.approx(1.5125e-9, rel=1e-12) and vals[3] == pytest.approx(1.5375e-9, rel=1e-12)
+
+
+# -- the study folder: one sweep at a time, one plan (issue 29, item 2) ------------------------------------------------
+
+TWO = 'name = "two"\nbase = "sph-1d-101"\n' + SHORT + '[vary]\n"solver.h" = [2.0, 2.5]\n'
+
+
+def test_a_second_sweep_into_a_folder_in_use_is_refused(tmp_path, capsys):
+    out = tmp_path / "busy"
+    out.mkdir()
+    with folder_lock(out):  # the first sweep holds the folder
+        rc, _, err = cli(capsys, "sweep", sweep_file(tmp_path, TWO), "--out", out, "--workers", "1")
+    assert rc == 2 and f"is in use by another tlsph run (pid {os.getpid()})" in err, err
+    assert not (out / "sweep.json").exists() and not (out / "catalogue.parquet").exists()
+
+
+def test_a_sweep_of_another_plan_into_a_sweep_folder_needs_force(tmp_path, capsys):
+    out = tmp_path / "s"
+    rc, _, err = cli(capsys, "sweep", sweep_file(tmp_path, TWO), "--out", out, "--workers", "1")
+    assert rc == 0, err
+    before = (out / "catalogue.parquet").read_bytes()
+    other = TWO.replace("[2.0, 2.5]", "[3.0]")
+    rc, _, err = cli(capsys, "sweep", sweep_file(tmp_path, other, "o.toml"), "--out", out, "--workers", "1")
+    assert rc == 2 and "holds sweep two of another plan (vary differ)" in err and "--force" in err, err
+    assert (out / "catalogue.parquet").read_bytes() == before
+    # the same plan again (another file name) reuses; --force runs the other plan there
+    rc, stdout, err = cli(capsys, "sweep", sweep_file(tmp_path, TWO, "again.toml"), "--out", out, "--workers", "1")
+    assert rc == 0 and "2 reused" in stdout, stdout + err
+    rc, _, err = cli(capsys, "sweep", sweep_file(tmp_path, other, "o.toml"), "--out", out, "--workers", "1", "--force")
+    assert rc == 0 and list(load_catalogue(out)["solver.h"]) == [3.0], err

@@ -160,6 +160,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="numba threads of each run (default 1 on a cluster; --threads, else automatic, in this "
                    "process)")
     w.add_argument("--out", default=None, help="sweep folder (default runs/sweeps/<name or file stem>)")
+    w.add_argument("--force", action="store_true",
+                   help="run into a sweep folder that holds a sweep of another plan (base, mode, set, vary)")
 
     g = sub.add_parser("catalogue", help="print (or write as CSV) the catalogue of a sweep folder")
     g.add_argument("dir", metavar="DIR", help="a sweep folder (or its catalogue.parquet)")
@@ -529,7 +531,7 @@ def _cmd_sweep(args) -> int:
     serial = args.scheduler is None and args.workers == 1  # in this process: --threads applies
     tpw = args.threads_per_worker if args.threads_per_worker is not None else (args.threads if serial else None)
     res = run_sweep(sw, out=args.out, scheduler=args.scheduler, workers=args.workers, threads_per_worker=tpw,
-                    progress=not args.quiet)
+                    progress=not args.quiet, force=args.force)
     for e in res.manifest:  # --verbose: per-run detail
         summary = {"status": e.status} if e.status != "complete" else (read_summary(e.folder) or {})
         log.detail(_run_line(e.folder, summary) + (" (reused)" if e.reused else ""))

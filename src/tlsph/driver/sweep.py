@@ -43,7 +43,7 @@ from tlsph.config import load_config, read_toml
 from tlsph.config.load import slug_value, slugs
 from tlsph.config.reference import key_docs, section_models
 from tlsph.config.schema import CASE_MAX_LEN, CASE_PATTERN, SECTIONS
-from tlsph.driver.runner import prepare_out
+from tlsph.driver.runner import folder_lock, prepare_out
 from tlsph.driver.study import Event, Manifest, RunSpec, check_options, run_specs
 from tlsph.errors import InputError, InputErrors
 from tlsph.io.results import atomic_path, read_summary, write_text_atomic
@@ -342,10 +342,12 @@ class SweepResult:
 def run_sweep(sweep: Sweep | str | Path, out: str | Path | None = None, scheduler: str | None = None,
               workers: int | None = None, threads_per_worker: int | None = None,
               progress: bool | Callable[[Event], None] = True, serial: bool = False,
-              dashboard: bool = True) -> SweepResult:
+              dashboard: bool = True, force: bool = False) -> SweepResult:
     """Run a sweep (a :class:`Sweep` or a sweep file) into ``out`` (default ``runs/sweeps/<name>``) with
     :func:`tlsph.driver.study.run_specs`, then write its catalogue and figures. Every point is validated before anything
-    runs (:func:`check`); complete runs are reused."""
+    runs (:func:`check`); complete runs are reused. The sweep holds the folder's lock while it runs (a second study
+    into it is refused, naming the pid of the first, :func:`tlsph.driver.runner.folder_lock`); a folder that holds a
+    sweep of another plan is refused unless ``force`` (:func:`check_plan`)."""
     sw = sweep if isinstance(sweep, Sweep) else load_sweep(sweep)
     check_options(scheduler, workers, threads_per_worker)
     if out is not None and not str(out).strip():
@@ -353,13 +355,36 @@ def run_sweep(sweep: Sweep | str | Path, out: str | Path | None = None, schedule
     root = Path(default_out(sw) if out is None else out).absolute()
     specs = check(sw, root)  # before the folder is created: a refused sweep leaves nothing behind
     prepare_out(root)
-    write_text_atomic(root / "sweep.json", json.dumps(sw.as_dict(), indent=1) + "\n")
-    manifest = run_specs(specs, scheduler=scheduler, workers=workers, threads_per_worker=threads_per_worker,
-                         progress=progress, serial=serial, manifest=root / "study-manifest.json",
-                         name=f"sweep {sw.name}", dashboard=dashboard)
-    cat = write_catalogue(root, sw, manifest)
-    figs = figures(root, sw) if sw.figures else []
+    with folder_lock(root):
+        if not force:
+            check_plan(root, sw)
+        write_text_atomic(root / "sweep.json", json.dumps(sw.as_dict(), indent=1) + "\n")
+        manifest = run_specs(specs, scheduler=scheduler, workers=workers, threads_per_worker=threads_per_worker,
+                             progress=progress, serial=serial, manifest=root / "study-manifest.json",
+                             name=f"sweep {sw.name}", dashboard=dashboard)
+        cat = write_catalogue(root, sw, manifest)
+        figs = figures(root, sw) if sw.figures else []
     return SweepResult(sw, root, manifest, cat, figs)
+
+
+PLAN_KEYS = ("base", "mode", "set", "vary")
+"""What makes two sweeps the same plan: the runs they hold (a new name, figures or file path are the same plan)."""
+
+
+def check_plan(root: Path, sweep: Sweep) -> None:
+    """Refuse (InputError on ``--out``, exit 2) a sweep into a folder whose sweep.json holds another plan
+    (:data:`PLAN_KEYS`): its catalogue would list only the new sweep's runs, silently dropping the earlier ones.
+    A folder without sweep.json, or with an unreadable one, is not refused."""
+    try:
+        old = json.loads((root / "sweep.json").read_text())
+    except (OSError, ValueError):
+        return
+    new = json.loads(json.dumps(sweep.as_dict()))  # lists as JSON reads them back
+    differ = [k for k in PLAN_KEYS if old.get(k) != new.get(k)] if isinstance(old, dict) else list(PLAN_KEYS)
+    if differ:
+        raise InputError("--out", str(root), f"holds sweep {old.get('name') if isinstance(old, dict) else '?'} of "
+                         f"another plan ({', '.join(differ)} differ); choose another folder, or pass --force to run "
+                         "this sweep there (its catalogue then lists this sweep's runs only)")
 
 
 # -- the catalogue -----------------------------------------------------------------------------------------------------

@@ -15,7 +15,10 @@ as a subgroup) and the group ``observers`` (each observer's ``data()`` by its na
 
 A checkpoint is only continued by the same physics and the same code: :func:`mismatch` compares the config hash,
 the tlsph version, the commit and a hash of the package's sources (:func:`source_hash`: uncommitted changes
-count). Output keys may change.
+count). Output keys may change. It is only continued as it was written: the root attribute ``checksums`` holds a
+SHA-256 (16 hex digits) of every object of the file (each dataset's dtype, shape and bytes, each object's
+attributes; :func:`digests`), checked when it is read (:attr:`Checkpoint.damaged`); a checkpoint changed after it
+was written, or of the format before checksums (1), is refused naming the dataset or the format.
 """
 
 from __future__ import annotations
@@ -35,7 +38,8 @@ from tlsph.io.results import git_commit, h5_file
 from tlsph.time.integrate import State
 
 NAME = "checkpoint.h5"
-FORMAT = 1
+FORMAT = 2  # 2: with checksums (tlsph 0.2, issue 29); 1 had none
+CHECKSUMS = "checksums"
 _SOURCE_HASH: str | None = None
 
 
@@ -106,6 +110,47 @@ class Checkpoint:
     meta: dict[str, Any]  # config_hash, tlsph_version, commit, step, time, wall_s, output
     state: State
     observers: dict[str, Any]
+    damaged: str | None = None  # what does not match the checksums written with it (None: all of it matches)
+
+
+def _attr_bytes(v: Any) -> bytes:
+    if isinstance(v, np.ndarray):
+        return v.dtype.str.encode() + repr(v.shape).encode() + v.tobytes()
+    return repr(v.item() if isinstance(v, np.generic) else v).encode()
+
+
+def digests(f: h5py.File) -> dict[str, str]:
+    """SHA-256 (16 hex digits) of every object of an open checkpoint, by its path ("/" the root): its attributes
+    (names and values, but the root's ``checksums``) and, for a dataset, its dtype, shape and bytes."""
+    out: dict[str, str] = {}
+
+    def one(name: str, obj) -> None:
+        h = hashlib.sha256()
+        for k in sorted(obj.attrs):
+            if name == "/" and k == CHECKSUMS:
+                continue
+            h.update(k.encode() + b"\0" + _attr_bytes(obj.attrs[k]) + b"\0")
+        if isinstance(obj, h5py.Dataset):
+            a = np.asarray(obj[()])
+            h.update(a.dtype.str.encode() + repr(a.shape).encode() + a.tobytes())
+        out[name] = h.hexdigest()[:16]
+
+    one("/", f)
+    f.visititems(one)
+    return out
+
+
+def _damage(stored: dict[str, str], now: dict[str, str]) -> str | None:
+    """The first object whose digest differs from the one written with the checkpoint, in words."""
+    for name in sorted(set(stored) | set(now)):
+        if name not in now:
+            return f"{name} is missing (it was written with the checkpoint)"
+        if name not in stored:
+            return f"{name} was added after the checkpoint was written"
+        if stored[name] != now[name]:
+            what = "its attributes" if name == "/" else name
+            return f"{what} changed after the checkpoint was written (the checksum written with it differs)"
+    return None
 
 
 def save(path: Path, cfg, state: State, observers, wall_s: float, final: bool = False) -> None:
@@ -125,6 +170,7 @@ def save(path: Path, cfg, state: State, observers, wall_s: float, final: bool = 
             data = ob.data()
             if data is not None:
                 _put(obs, ob.name, data)
+        f.attrs[CHECKSUMS] = json.dumps(digests(f), sort_keys=True)  # last: over everything written above
 
 
 def load(path: Path) -> Checkpoint:
@@ -132,18 +178,21 @@ def load(path: Path) -> Checkpoint:
     with h5py.File(Path(path), "r") as f:
         meta = {k: (v.item() if isinstance(v, np.generic) else v) for k, v in f.attrs.items()}
         if int(meta.get("format", 0)) != FORMAT:
-            raise ValueError(f"checkpoint format {meta.get('format')} (this tlsph reads {FORMAT})")
+            raise ValueError(f"checkpoint format {meta.get('format')} (this tlsph reads {FORMAT}, whose checkpoints "
+                             "carry checksums)")
+        damaged = _damage(json.loads(meta.pop(CHECKSUMS)), digests(f))
         st = {fl.name: _get(f["state"][fl.name]) for fl in fields(State)}
         obs = {k: _get(f["observers"][k]) for k in f["observers"]}
     for k in ("t", "dt_prev", "dt"):
         st[k] = float(st[k])
     for k in ("step", "observed"):
         st[k] = int(st[k])
-    return Checkpoint(meta, State(**st), obs)
+    return Checkpoint(meta, State(**st), obs, damaged)
 
 
 def mismatch(ck: Checkpoint, cfg) -> str | None:
-    """Why ``ck`` cannot continue a run of ``cfg`` with this code (None when it can)."""
+    """Why ``ck`` cannot continue a run of ``cfg`` with this code (None when it can): other physics, other code
+    (checked first: they name what differs), or a checkpoint changed after it was written (:func:`digests`)."""
     m = ck.meta
     if m.get("config_hash") != cfg.hash:
         return (f"it holds a run of other physics (config hash {m.get('config_hash')}, this config {cfg.hash}): "
@@ -154,6 +203,8 @@ def mismatch(ck: Checkpoint, cfg) -> str | None:
     if m.get("commit") != commit or m.get("source_hash") != source_hash():
         return (f"it was written by other code (commit {m.get('commit') or 'unknown'}, sources "
                 f"{m.get('source_hash')}; this is commit {commit or 'unknown'}, sources {source_hash()})")
+    if ck.damaged is not None:
+        return ck.damaged
     return None
 
 
