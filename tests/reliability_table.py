@@ -201,6 +201,91 @@ def _sweep_other_plan(d: Path) -> Outcome:
     return Outcome(o.exit, f"{o.says}; the catalogue kept: {(out / 'catalogue.parquet').read_bytes() == before}")
 
 
+def _sweep_full_disk(d: Path) -> Outcome:
+    """The catalogue's write fails as on a full disk (ENOSPC from pyarrow): deterministic, unlike a tmpfs."""
+    import pyarrow.parquet as pq
+
+    (d / "s.toml").write_text(SWEEP)
+    out = d / "sw"
+
+    def full(table, where, *a, **k):
+        Path(where).write_bytes(b"PAR1")
+        raise OSError(errno.ENOSPC, "Error writing bytes to file. Detail: [errno 28] No space left on device")
+
+    real, pq.write_table = pq.write_table, full
+    try:
+        o = _cli("sweep", str(d / "s.toml"), "--out", str(out), "--workers", "1", "--quiet")
+    finally:
+        pq.write_table = real
+    left = sorted(p.name for p in out.rglob("*") if ".tmp-" in p.name)
+    status = [e["status"] for e in json.loads((out / "study-manifest.json").read_text())["entries"]]
+    return Outcome(o.exit, f"{o.says} (temporaries left: {left or 'none'}; the manifest records the runs "
+                   f"{', '.join(status)})")
+
+
+def _sweep_many_workers(d: Path) -> Outcome:
+    (d / "s.toml").write_text(SWEEP)
+    r = _child("sweep", str(d / "s.toml"), "--out", str(d / "sw"), "--workers", "64", timeout=300)
+    m = re.search(r"to run on (a LocalCluster of \d+ workers)", r.stderr)
+    return Outcome(r.returncode, f"the runs go to {m.group(1) if m else '?'}: as many as the runs, not 64 (a "
+                   "notice when that is more than the cores)")
+
+
+def _sweep_no_scheduler(d: Path) -> Outcome:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    (d / "s.toml").write_text(SWEEP)
+    o = _cli("sweep", str(d / "s.toml"), "--out", str(d / "sw"), "--scheduler", f"tcp://127.0.0.1:{port}")
+    return Outcome(o.exit, f"{o.says.replace(str(port), 'PORT')}; the sweep folder made: {(d / 'sw').exists()}")
+
+
+def _sweep_finished_at_shutdown(d: Path) -> Outcome:
+    """Ctrl-C, and the workers finish both runs while the cluster shuts down (the driver had recorded them
+    cancelled): simulated in this process, as the timing of a real one cannot be chosen."""
+    from tlsph.driver import study
+
+    def finish_then_ctrl_c(todo, entries, *a, **k):
+        for r in todo:
+            study.execute(r.cfg, r.folder, 1, problem=r.problem)
+        for r in todo:
+            study._record(entries, r, {"status": "cancelled", "error": "the study was interrupted", "reused": False,
+                                       "wall_s": None})
+        raise KeyboardInterrupt
+
+    (d / "s.toml").write_text(SWEEP)
+    real, study._run_dask = study._run_dask, finish_then_ctrl_c
+    try:
+        o = _cli("sweep", str(d / "s.toml"), "--out", str(d / "sw"), "--workers", "2", "--quiet")
+    finally:
+        study._run_dask = real
+    from tlsph.driver.sweep import load_catalogue
+
+    status = [e["status"] for e in json.loads((d / "sw" / "study-manifest.json").read_text())["entries"]]
+    listed = list(load_catalogue(d / "sw")["status"])
+    return Outcome(o.exit, f"{o.says} (the manifest: {', '.join(status)}; the catalogue: {', '.join(listed)})")
+
+
+def _view_without_summary(d: Path) -> Outcome:
+    from tlsph.driver import runner
+
+    out = d / "x"
+    runner.run("sph-1d-101", {"output.end_time": 1.5, "output.times": [1.5]}, out=out)
+    (out / "summary.json").unlink()
+    return _cli("view", str(out))
+
+
+def _failed_energy_error(d: Path) -> Outcome:
+    r = _child("run", "sph-1d-201", "--quiet", "--out", str(d / "x"), "--set", "solver.energy_tolerance=1e-7")
+    s = json.loads((d / "x" / "summary.json").read_text())
+    ratio = re.search(r"mJ is (\S+) \(", s["error"]).group(1)
+    return Outcome(r.returncode, f"summary.json: status {s['status']}, energy_error {s['energy_error']:.2g} (over the "
+                   f"history and the step it failed at, not in the history); the message's ratio {float(ratio):.2g} "
+                   "(of max(external work, floor))")
+
+
 def _stale(d: Path) -> Outcome:
     out = d / "x"
     out.mkdir()
@@ -311,6 +396,57 @@ def _other_physics(d: Path) -> Outcome:
     return Outcome(o.exit, f"{o.says}; the first result kept: {(out / 'summary.json').read_bytes() == before}")
 
 
+NONLOCAL_HUGE = ["--set", "geometry.n_x=20001", "--set", "solver.regularisation=nonlocal", "--set",
+                 "material.nonlocal_length=60", "--set", "material.nonlocal_truncation=10"]
+
+
+def _ulimit_child(code: str, *argv: str) -> subprocess.CompletedProcess:
+    """``python -c code argv`` in a shell that set ``ulimit -v 4000000`` (3.8 GiB of address space) first."""
+    return subprocess.run(["bash", "-c", 'ulimit -v 4000000; exec "$0" "$@"', sys.executable, "-c", code, *argv],
+                          capture_output=True, text=True, env=ENV, timeout=300)
+
+
+def _nonlocal_memory(d: Path) -> Outcome:
+    r = _ulimit_child(LAUNCH, "run", "fe-101", *NONLOCAL_HUGE, "--out", str(d / "x"))
+    return Outcome(r.returncode, f"{_first_error(r.stderr)} (a traceback: {'Traceback' in r.stderr}; the folder "
+                   f"made: {(d / 'x').exists()})")
+
+
+def _memory_error_escapes(d: Path) -> Outcome:
+    """The same run with the memory check blinded (no memory known): numpy's MemoryError of the weights."""
+    from tlsph.driver.runner import folder_lock
+    from tlsph.errors import InputError
+
+    blind = "import tlsph.driver.runner as r; r._available_memory = lambda: None; " + LAUNCH
+    r = _ulimit_child(blind, "run", "fe-101", *NONLOCAL_HUGE, "--set", "output.end_time=0.2", "--set",
+                      "output.times=[0.2]", "--set", "output.report_time=0.2", "--quiet", "--out", str(d / "x"))
+    try:
+        with folder_lock(d / "x"):
+            held = False
+    except InputError:
+        held = True
+    return Outcome(r.returncode, f"{_first_error(r.stderr)} (a traceback: {'Traceback' in r.stderr}; summary.json "
+                   f"written: {(d / 'x' / 'summary.json').exists()}; the folder lock held: {held})")
+
+
+def _many_times(d: Path) -> Outcome:
+    times = ", ".join(f"{2 * i / 99_999:.6g}" for i in range(100_000))
+    o = _cli("run", _toml(d, f'base = "fe-101"\n[output]\ntimes = [{times}]\nreport_time = 2.0\n'), "--out",
+             str(d / "x"))
+    return Outcome(o.exit, f"{o.says} (the folder made: {(d / 'x').exists()})")
+
+
+def _local_reach(d: Path) -> Outcome:
+    from tlsph.cli.main import main
+
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
+        code = main(["show", "fe-101", "--set", "solver.regularisation=nonlocal", "--set",
+                     "material.nonlocal_length=10", "--set", "material.nonlocal_truncation=0.1"])
+    warned = [ln.lstrip("# ") for ln in out.getvalue().splitlines() if "WARNING" in ln]
+    return Outcome(code, warned[0] if warned else "no warning")
+
+
 # -- the rows ------------------------------------------------------------------------------------------------------
 
 
@@ -371,10 +507,33 @@ def rows() -> list[tuple[str, str, Callable[[Path], Outcome]]]:
          "m.json without fits", lambda d: ((d / "m.json").write_text('{"criterion": "energy"}'),
                                            _cli("calibrate", "--material-length", "2.2", "--lambda", "1.3",
                                                 "--mapping", str(d / "m.json"), "--out", str(d)))[1]),
+        ("nonlocal weights larger than memory", "`tlsph run fe-101 --set geometry.n_x=20001 --set "
+         "solver.regularisation=nonlocal --set material.nonlocal_length=60 --set material.nonlocal_truncation=10` "
+         "under `ulimit -v 4000000`", _nonlocal_memory),
+        ("a MemoryError that escapes the memory check", "the same run under `ulimit -v 4000000`, the check blinded "
+         "(no memory known)", _memory_error_escapes),
+        ("100 000 output times", "`tlsph run many.toml`, `output.times` of 100 000 times", _many_times),
+        ("a nonlocal weight inside one element", "`tlsph show fe-101 --set solver.regularisation=nonlocal --set "
+         "material.nonlocal_length=10 --set material.nonlocal_truncation=0.1`", _local_reach),
         ("a second run into a folder in use", "`tlsph run` while another holds the folder", _locked),
         ("a second sweep into a folder in use", "`tlsph sweep` while another study holds the folder", _sweep_locked),
         ("a sweep of another plan into a sweep folder", "`tlsph sweep o.toml --out` the folder of another sweep",
          _sweep_other_plan),
+        ("a sweep onto a full disk", "`tlsph sweep` whose catalogue.parquet write fails with ENOSPC",
+         _sweep_full_disk),
+        ("more workers than runs", "`tlsph sweep --workers 64` of two runs", _sweep_many_workers),
+        ("an unreachable scheduler", "`tlsph sweep --scheduler tcp://127.0.0.1:PORT`, nothing listening there",
+         _sweep_no_scheduler),
+        ("runs that finish while a sweep shuts down", "Ctrl-C, both runs finishing as the cluster closes (simulated)",
+         _sweep_finished_at_shutdown),
+        ("`tlsph view` of a folder without summary.json", "result.h5 left by a run whose last write failed",
+         _view_without_summary),
+        ("a failed run's energy_error", "`--set solver.energy_tolerance=1e-7`, summary.json against the message",
+         _failed_energy_error),
+        ("`calibrate --dp 1e300`", "`tlsph calibrate --material-length 2.2 --dp 1e300`",
+         lambda d: _cli("calibrate", "--material-length", "2.2", "--dp", "1e300", "--out", str(d))),
+        ("`calibrate --lambda nan`", "`tlsph calibrate --material-length 2.2 --lambda nan`",
+         lambda d: _cli("calibrate", "--material-length", "2.2", "--lambda", "nan", "--out", str(d))),
         ("stale files of another run", "result.h5 and a temporary in the folder, no summary", _stale),
         ("a flipped byte in result.h5", "reuse (`run_cached`) of the folder", lambda d: _reuse(d, _flip_byte)),
         ("a summary key missing", "reuse of a summary.json without `steps`", lambda d: _reuse(d, _drop_key)),

@@ -75,3 +75,12 @@ def test_a_second_reproduction_into_a_folder_in_use_is_refused(tmp_path):
         code, err = _cli("reproduce", "--quick", "--out", str(out))
     assert code == 2 and f"is in use by another tlsph run (pid {os.getpid()})" in err, err
     assert sorted(p.name for p in out.iterdir()) == [".lock"]
+
+
+def test_a_folder_given_as_the_case_is_named_a_folder(tmp_path):
+    """Issue 29, item 6: `tlsph run DIR` (an empty folder, a run folder) says it is a folder, not "unknown case"."""
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    code, err = _cli("run", str(empty))
+    assert code == 2 and f"case = '{empty}': is a folder, not a case or a TOML file" in err, err
+    assert "unknown" not in err

@@ -23,8 +23,10 @@ Units: mm; energies in mJ per mm^2 of cross-section; times in L/c_e.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
+from tlsph.config.schema import Geometry
 from tlsph.errors import InputError
 from tlsph.io.results import write_text_atomic
 from tlsph.paper import calibrate as cb
@@ -33,6 +35,38 @@ from tlsph.paper import search as sr
 from tlsph.plan.paper import CALIBRATE_DIR, MAPPING_JSON, TIMES
 
 DIMENSIONS = (1, 2, 3)  # --dimension: a mapping is fitted in 1D and 3D; a 2D answer is searched
+
+
+def _n_x_bound(kind: str) -> int:
+    return next(getattr(m, kind) for m in Geometry.model_fields["n_x"].metadata if hasattr(m, kind))
+
+
+N_X_MIN, N_X_MAX = _n_x_bound("ge"), _n_x_bound("le")  # geometry.n_x: the bar's lattice, dp = length/n_x
+LAMBDA_MAX = N_X_MAX / 4  # h = lambda dp <= length/4 (2h fits in half the bar) at the finest lattice
+
+
+def _grouped(n: float) -> str:
+    return f"{n:,.0f}".replace(",", " ")  # 50 000 000
+
+
+DP_RULE = f"dp = length/n_x with {N_X_MIN} <= geometry.n_x <= {_grouped(N_X_MAX)}"
+LAMBDA_RULE = (f"must be a finite number from 1 to {_grouped(LAMBDA_MAX)} (h = lambda dp: h >= dp, and the support 2h "
+               f"fits in half the bar, lambda <= n_x/4 with n_x <= {_grouped(N_X_MAX)})")
+
+
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and math.isfinite(v)
+
+
+def check_spacing(dp: float | None, length: float) -> None:
+    """Refuse (InputError naming ``--dp``) a spacing the bar of ``length`` [mm] cannot have on its lattice:
+    dp from length/N_X_MAX to length/N_X_MIN."""
+    if dp is None:
+        return
+    lo, hi = length / N_X_MAX, length / N_X_MIN
+    if not lo * (1 - 1e-9) <= dp <= hi * (1 + 1e-9):
+        raise InputError("--dp", dp, f"must be from length/{_grouped(N_X_MAX)} to length/{N_X_MIN} = [{lo:.4g}, "
+                         f"{hi:.4g}] mm for the {length:g} mm bar ({DP_RULE})")
 
 
 def _check(args) -> None:
@@ -52,10 +86,15 @@ def _check(args) -> None:
     modes = [bool(args.spec) and not material, material, fit]
     if sum(modes) != 1:
         raise InputError("calibrate", args.spec or "", "give exactly one of RUN_DIR|CASE, --material-length L or --fit")
-    if material and not args.material_length > 0:
-        raise InputError("--material-length", args.material_length, "must be > 0 [mm]")
+    if material and not (_finite(args.material_length) and args.material_length > 0):
+        raise InputError("--material-length", args.material_length, "must be a finite length > 0 [mm]")
     if material and (args.dp is None) == (args.lam is None):
         raise InputError("--dp", args.dp, "give exactly one of --dp DP [mm] or --lambda LAM with --material-length")
+    if material and args.dp is not None and not (_finite(args.dp) and args.dp > 0):
+        raise InputError("--dp", args.dp, f"must be a finite spacing > 0 [mm], at most the bar's length/{N_X_MIN} "
+                         f"({DP_RULE})")
+    if material and args.lam is not None and not (_finite(args.lam) and 1 <= args.lam <= LAMBDA_MAX):
+        raise InputError("--lambda", args.lam, LAMBDA_RULE)
     if not material and (args.dp is not None or args.lam is not None):
         raise InputError("--dp" if args.dp is not None else "--lambda", args.dp or args.lam,
                          "applies with --material-length only")
@@ -169,6 +208,7 @@ def _material(args) -> int:
     given = base is not None or bool(args.overrides)  # the user gave settings of their own
     if base is None and args.overrides:  # --set over the bar the mapping assumes
         base = sr.mapping_bar(mapping, dim, args.overrides)
+    check_spacing(args.dp, base.geometry.length if base is not None else mapping["assumes"]["length"])
     gap = mp.mapping_gap(mapping, args.material_length, dim, base, args.criterion)
     if gap is None and not args.search:
         return _from_mapping(args, mapping, base, dim, given)

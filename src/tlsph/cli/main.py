@@ -357,15 +357,14 @@ def _after_study(args, rc: int, t0: float) -> None:
 
 
 def _cmd_view(args) -> int:
-    from tlsph.io.results import open_run
     from tlsph.viz import view
 
-    if args.command == "view":
-        res = open_run(args.run_dir)
+    if args.command == "view":  # a folder without a complete run (no summary.json) is refused, exit 2
+        res = view.open_viewable(args.run_dir)
         fig = view.view_figure(res, args.field, args.time)
         out = args.out if args.out is not None else view.default_view_path(res, args.field)
     else:
-        runs = [open_run(d) for d in args.run_dirs]
+        runs = [view.open_viewable(d) for d in args.run_dirs]
         fig = view.compare_figure(runs, args.field, args.time)
         out = args.out if args.out is not None else view.default_compare_path(runs, args.field)
     print(view.save(fig, out))

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from tlsph.config.messages import nonlocal_reach_warning
 from tlsph.config.schema import Config, SPHSolver
 from tlsph.physics.elasticity import elastic_constants, wave_speed
 
@@ -86,7 +87,10 @@ def derive(cfg: Config) -> Derived:
     softens = voc < m.eps_i < 2 * voc
     ell = m.nonlocal_length if s.regularisation == "nonlocal" else None
     warnings = _warnings(cfg, voc, c_e, softens)
-    if ell is not None and ell < 2 * dp:
+    local = nonlocal_reach_warning(cfg)  # a weight that reaches no neighbour: local damage exactly
+    if local is not None:
+        warnings.append(local)
+    elif ell is not None and ell < 2 * dp:
         warnings.append(f"nonlocal length l = {ell:g} mm is {ell / dp:.3g} dx: the weight is not resolved by the mesh "
                         f"(needs l >= 2 dx = {2 * dp:.4g} mm; use more elements)")
     return Derived(

@@ -258,6 +258,9 @@ def read_spec(spec: str | Path | dict | Config) -> Source:
         data, base = with_base(_file_data(p))
         data.setdefault("case", p.stem)
         return Source(data, base, p.stem)
+    if s not in cases.REGISTRY and Path(s).is_dir():  # not "unknown case" for a run folder or an empty one
+        raise InputError("case", s, "is a folder, not a case or a TOML file (`tlsph show DIR` and `tlsph view DIR` "
+                         "read a run folder; `tlsph run DIR --resume` is `tlsph run CASE|FILE --out DIR --resume`)")
     return Source(cases.case_data(s), s, s)
 
 

@@ -111,6 +111,22 @@ def errors_from_pydantic(err: ValidationError) -> InputErrors:
 
 # -- checks between keys ----------------------------------------------------------------------------------------------
 
+MAX_OUTPUT_TIMES = 8000
+"""The most output.times a config may list. result.h5 stores the config as HDF5 attributes too (/config/output,
+:func:`tlsph.io.results.write_attrs`), and HDF5 keeps an attribute in its object header, one message of at most
+64 KiB: an array of 8183 float64 times fits there, 8184 do not ("object header message is too large", measured
+with h5py 3.16 / HDF5 2.0). The texts of the config (its JSON and TOML) are variable-length strings, stored on the
+heap: no limit there. 8000 leaves the header's overhead a margin."""
+
+
+class _Abbreviated(list):
+    """A long list as a message shows it: its first and last items and its length."""
+
+    def __repr__(self) -> str:
+        head = ", ".join(f"{x:g}" if isinstance(x, float) else repr(x) for x in self[:3])
+        return f"[{head}, ..., {self[-1]:g}] ({len(self)} items)" if len(self) > 4 else super().__repr__()
+
+
 
 def check_relations(cfg: Config) -> None:
     """Checks between keys that a single field cannot express; raise :class:`InputErrors`."""
@@ -154,18 +170,57 @@ def check_relations(cfg: Config) -> None:
         elif m.nonlocal_length >= g.length:
             errs.append(InputError("material.nonlocal_length", m.nonlocal_length,
                                    f"must be shorter than the bar (geometry.length = {g.length:g} mm)"))
-    if not o.times:
-        errs.append(InputError("output.times", o.times, "must list at least one time"))
-    for t in o.times:
-        if not (math.isfinite(t) and 0 <= t <= o.end_time):
-            errs.append(InputError("output.times", o.times, f"each time must lie in [0, end_time = {o.end_time}]"))
-            break
-    if not any(abs(t - o.report_time) < 1e-12 for t in o.times):
-        errs.append(InputError("output.report_time", o.report_time, f"must be one of output.times = {o.times}"))
+    if len(o.times) > MAX_OUTPUT_TIMES:  # (the times themselves are not checked: a message would list them all)
+        errs.append(InputError("output.times", _Abbreviated(o.times), f"lists {len(o.times)} times; result.h5 holds "
+                               f"at most {MAX_OUTPUT_TIMES} (the config is stored as HDF5 attributes, and an array "
+                               "attribute must fit in a 64 KiB object-header message): give at most "
+                               f"{MAX_OUTPUT_TIMES} output times (the history records every "
+                               "output.history_stride steps besides)"))
+    else:
+        if not o.times:
+            errs.append(InputError("output.times", o.times, "must list at least one time"))
+        for t in o.times:
+            if not (math.isfinite(t) and 0 <= t <= o.end_time):
+                errs.append(InputError("output.times", o.times,
+                                       f"each time must lie in [0, end_time = {o.end_time}]"))
+                break
+        if not any(abs(t - o.report_time) < 1e-12 for t in o.times):
+            errs.append(InputError("output.report_time", o.report_time, f"must be one of output.times = {o.times}"))
     if not errs:
         errs.extend(check_scales(cfg))
     if errs:
         raise InputErrors(errs)
+
+
+def nonlocal_reach_warning(cfg: Config) -> str | None:
+    """A warning, or None: a nonlocal FE run (``solver.regularisation = 'nonlocal'``) whose weight reaches no
+    neighbouring element. Neighbouring element centres are dx = geometry.length / geometry.n_x apart, and the
+    weight's support ends at c l (gauss, c = material.nonlocal_truncation, the cut-off inclusive) or R = sqrt(7) l
+    (bell, its edge exclusive): shorter than dx, the weights are the identity and the run is the local one bit for
+    bit (:mod:`tlsph.physics.regularisation`). A warning (printed by ``tlsph run`` and ``tlsph show``), not a
+    refusal: that local limit is the nonlocal solver's own check (tests/test_nonlocal.py runs it)."""
+    m, s, g = cfg.material, cfg.solver, cfg.geometry
+    if s.regularisation != "nonlocal" or m.nonlocal_length is None:
+        return None
+    ell, dx = m.nonlocal_length, g.length / g.n_x
+    if m.nonlocal_weight == "gauss":
+        radius = m.nonlocal_truncation * ell
+        if radius >= dx * (1 - 1e-9):
+            return None
+        how = f"c l = material.nonlocal_truncation x material.nonlocal_length = {m.nonlocal_truncation:g} x {ell:g} mm"
+        need = f"material.nonlocal_length >= dx / c = {dx / m.nonlocal_truncation:.6g} mm"
+        if dx / ell <= 10:  # (the largest truncation allowed)
+            need += f" or material.nonlocal_truncation >= dx / l = {dx / ell:.6g}"
+    else:
+        radius = math.sqrt(7.0) * ell
+        if radius > dx * (1 + 1e-9):
+            return None
+        how = f"R = sqrt(7) l, l = material.nonlocal_length = {ell:g} mm, the bell weight's edge"
+        need = f"material.nonlocal_length > dx / sqrt(7) = {dx / math.sqrt(7.0):.6g} mm"
+    return (f"the nonlocal weight reaches {radius:.6g} mm ({how}), not the neighbouring element {dx:.6g} mm away "
+            f"(dx = geometry.length / geometry.n_x): the weights are the identity and the run is local damage "
+            f"exactly; for nonlocal damage use {need} (or more elements), or solver.regularisation = 'none' for "
+            "local damage")
 
 
 LENGTH_RANGE = (1e-3, 1e6)

@@ -24,7 +24,7 @@ import tomli_w
 from pydantic import BaseModel
 
 from tlsph.config.load import BASE_KEY
-from tlsph.config.messages import LENGTH_RANGE, allowed_range
+from tlsph.config.messages import LENGTH_RANGE, MAX_OUTPUT_TIMES, allowed_range
 from tlsph.config.schema import CASE_RULE, METHODS, SECTION_MODELS, SECTIONS, SOLVERS, Config
 
 # A unit is a bracketed word without spaces or commas: "[mm]", "[tonne/mm^3]", "[L/c_e]", "[-]"; an interval such
@@ -195,6 +195,8 @@ _RELATIONS = [
     "bar.",
     "Every `output.times` lies in [0, `output.end_time`], there is at least one, and `output.report_time` is one "
     "of them.",
+    f"`output.times` lists at most {MAX_OUTPUT_TIMES} times (result.h5 stores the config as HDF5 attributes, and an "
+    "attribute holds at most 8183 numbers).",
     "`load.velocity` < c_e = sqrt(M/rho), M = E(1-nu)/((1+nu)(1-2nu)); `geometry.length` in "
     f"[{LENGTH_RANGE[0]:g}, {LENGTH_RANGE[1]:.0f}] mm; the wave speed, the spacing and the time step finite and "
     "positive.",

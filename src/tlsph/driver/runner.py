@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import json
+import math
 import os
 import resource
 import time
@@ -29,6 +30,7 @@ from tlsph.fe.solver import FEModel
 from tlsph.io import checkpoint, vtk
 from tlsph.io.results import (RESULT_FILES, SCHEMA_VERSION, SUMMARY_KEYS, Profile, Result, check_manifest,
                               clear_results, git_commit, load_result, read_summary, versions, write_result)
+from tlsph.physics import regularisation
 from tlsph.problem import measures as ms
 from tlsph.problem.build import Problem, build
 from tlsph.problem.methods import method_of
@@ -40,8 +42,9 @@ from tlsph.time.integrate import CentralDifference, State
 
 MODELS = {"sph": SPHModel, "fe": FEModel}
 """The model class of each method (keyed as :data:`tlsph.problem.methods.METHODS`): built from a problem's plain
-parameters, ``Model(bar, material, solver, velocity)``, with its static ``work_estimate`` and ``memory_estimate``
-(``n_x, dimension, n_points, lambda``)."""
+parameters, ``Model(bar, material, solver, velocity)``, with its static ``work_estimate``, ``memory_parts`` and
+``memory_estimate`` (``n_x, dimension, n_points, lambda``; ``memory_parts`` also FE's nonlocal reach) and the sizes
+:func:`memory_needs` reads (``STATE_BYTES``, ``AXIS_FIELDS``, ``SNAPSHOT_BYTES``)."""
 
 
 def make_model(p: Problem):
@@ -102,20 +105,101 @@ def observers_for(p: Problem, model, progress: Callable[[float, int], None] | No
     return obs
 
 
+HISTORY_VALUES = 20
+"""Values in one history row, at most: time, time_c, seven energies, momentum, impulse, seven measures of the axis
+profile and FE's Y d(omega) check."""
+HISTORY_BYTES_PER_VALUE = 64
+"""Bytes per history value at the peak of a run: 36 in the History's lists (an 8 B pointer and a 24 B float object,
+and the lists' slack), 24 in the copies made while a checkpoint or the result is written (a list, its array, the
+file built in memory)."""
+STEP_FACTOR = 1.3
+"""Steps of a run per output.end_time t_c / dt_max (dt_max the step before stabilisation and bulk viscosity shorten
+it, and output times cut one short): 1.03 to 1.28 measured over the shipped FE and SPH cases."""
+DATA_COPIES = 4
+"""Profiles and particle snapshots are held once and copied about three times while a checkpoint (the copy of the
+observers' data, its arrays, the file built in memory) or the result (result.h5, particles.vtkhdf) is written."""
+MEMORY_MARGIN = 0.8
+"""A run is refused when its estimate exceeds this fraction of the memory available (the allocator's slack, the
+estimate's error)."""
+
+
+def memory_needs(cfg: Config, d: Derived | None = None) -> dict[str, tuple[int, str]]:
+    """The bytes a run of ``cfg`` needs, by part, each with what sets it (the config keys that shrink it),
+    estimated from the config alone (nothing is built): the model's arrays (``memory_parts`` of its class in
+    :data:`MODELS`: SPH's neighbour list and table, FE's nonlocal weights), the history (a row every
+    output.history_stride steps), the axis profiles and particle snapshots at the output times, and the copy of
+    the state a checkpoint makes (:mod:`tlsph.io.checkpoint`; every run may write one, on Ctrl-C at least)."""
+    d = d or derive(cfg)
+    g, o, m = cfg.geometry, cfg.output, cfg.material
+    model = MODELS[cfg.solver.method]
+    reach = None
+    if d.nonlocal_length is not None:
+        radius = regularisation.NonlocalParams(d.nonlocal_length, m.nonlocal_weight, m.nonlocal_truncation).radius
+        reach = radius / d.dp
+    parts = dict(model.memory_parts(g.n_x, g.dimension, d.n_particles, d.lam, reach))
+    size = "geometry.n_x, geometry.n_t" if g.dimension > 1 else "geometry.n_x"
+    steps = STEP_FACTOR * o.end_time * d.t_c / d.dt_max
+    frames = len(o.times)
+    rows = math.ceil(steps / o.history_stride) + frames + 1
+    parts["history"] = (rows * HISTORY_VALUES * HISTORY_BYTES_PER_VALUE,
+                        f"about {rows} rows: output.history_stride, output.end_time")
+    parts["profiles"] = (frames * g.n_x * model.AXIS_FIELDS * 8 * DATA_COPIES,
+                         f"{frames} output times of {g.n_x} points: output.times, geometry.n_x")
+    if o.vtk and method_of(cfg.solver.method).particle_snapshots:
+        held = frames + (2 if o.snapshot_stride > 0 else 0)  # a streamed frame and its buffer besides
+        parts["particle snapshots"] = (held * d.n_particles * model.SNAPSHOT_BYTES * DATA_COPIES,
+                                       f"{frames} output times of {d.n_particles} particles: output.times, "
+                                       f"output.vtk (false writes none), {size}")
+    parts["checkpoint"] = (2 * model.STATE_BYTES * d.n_particles, f"the state, copied while it is written: {size}")
+    return parts
+
+
+def _size(b: float) -> str:
+    return f"{b / 2**30:.1f} GiB" if b >= 0.1 * 2**30 else f"{b / 2**20:.1f} MiB"
+
+
 def check_memory(cfg: Config, d: Derived | None = None) -> None:
     """Refuse, with a clear message, a problem that would not fit in the available memory: the free memory
-    (``MemAvailable``) or, when the process has one (``ulimit -v``), what is left below its address-space limit."""
+    (``MemAvailable``) or, when the process has one (``ulimit -v``), what is left below its address-space limit.
+    The need is :func:`memory_needs` (every large array of the run); the message names the (at most three) parts
+    that need the most and the keys that shrink them; the key of the error is geometry.n_x, the size of every
+    part."""
     d = d or derive(cfg)
     g = cfg.geometry
-    need = MODELS[cfg.solver.method].memory_estimate(g.n_x, g.dimension, d.n_particles, d.lam)
+    parts = memory_needs(cfg, d)
+    need = sum(b for b, _ in parts.values())
     avail = _available_memory()
-    if avail is not None and need > 0.8 * avail:
+    if avail is not None and need > MEMORY_MARGIN * avail:
+        big = sorted(parts.items(), key=lambda kv: -kv[1][0])
+        shown = [f"{name} {_size(b)} ({what})" for name, (b, what) in big[:3] if b >= 0.05 * need]
         raise InputError(
             "geometry.n_x", g.n_x,
             f"the problem needs about {need / 2**30:.1f} GiB but {avail / 2**30:.1f} GiB are available (the free "
-            "memory, or what the address-space limit `ulimit -v` leaves when that is less); use fewer particles "
-            "(geometry.n_x, geometry.n_t) or a smaller solver.lambda / solver.h",
+            "memory, or what the address-space limit `ulimit -v` leaves when that is less; a run may use "
+            f"{MEMORY_MARGIN:.0%} of it): {'; '.join(shown)}; make the largest part smaller with the keys named: "
+            "use fewer particles or elements, a smaller solver.lambda / solver.h, a shorter nonlocal reach, fewer "
+            "history rows or output times",
         )
+
+
+@contextlib.contextmanager
+def out_of_memory(cfg: Config, d: Derived, what: str):
+    """Turn a MemoryError of the block (an allocation the estimate of :func:`check_memory` did not foresee, or
+    memory that other processes took meanwhile) into an :class:`InputError` on geometry.n_x (exit 2, as the
+    check's refusal): one line naming the allocation that failed, the estimate and the keys that shrink a run.
+    The folder lock is released as the error leaves :func:`folder_lock`; no summary.json is written."""
+    try:
+        yield
+    except MemoryError as e:
+        need = sum(b for b, _ in memory_needs(cfg, d).values())
+        said = " ".join(str(e).split()) or "no message"
+        raise InputError(
+            "geometry.n_x", cfg.geometry.n_x,
+            f"ran out of memory while {what} ({type(e).__name__}: {said}); the estimate was about "
+            f"{need / 2**30:.1f} GiB; no summary.json was written: use fewer particles or elements (geometry.n_x, "
+            "geometry.n_t), a smaller solver.lambda / solver.h or a shorter nonlocal reach "
+            "(material.nonlocal_length, material.nonlocal_truncation), or free memory",
+        ) from None
 
 
 def _proc_bytes(path: str, field: str) -> int | None:
@@ -308,9 +392,15 @@ def make_summary(cfg: Config, d: Derived, model, info: integrate.RunInfo, h: dic
         if "dissipated_damage_Y" in h:
             s["dissipated_damage_Y"] = float(h["dissipated_damage_Y"][k])
         s.update({c: w[c] for c in ("count_1pct", "count_half", "count_full")})
-    if len(h.get("external_work", [])):
-        wmax = float(np.max(np.abs(h["external_work"])))
-        s["energy_error"] = float(np.max(np.abs(h["balance_error"])) / wmax) if wmax > 0 else 0.0
+    work, error = list(h.get("external_work", [])), list(h.get("balance_error", []))
+    fail = info.failure or {}
+    if all(math.isfinite(fail.get(k, math.nan)) for k in ("external_work", "balance_error")):
+        # the step a failed run stopped at is not in its history: judged all the same (its error message's step)
+        work.append(fail["external_work"] / d.section)
+        error.append(fail["balance_error"] / d.section)
+    if work:
+        wmax = float(np.max(np.abs(work)))
+        s["energy_error"] = float(np.max(np.abs(error)) / wmax) if wmax > 0 else 0.0
     else:
         s["energy_error"] = None
     s["steps"] = info.steps
@@ -570,7 +660,7 @@ def run(
     d = problem.derived
     check_memory(cfg, d)
     if not write:
-        with threads(n_threads, cfg, d):
+        with threads(n_threads, cfg, d), out_of_memory(cfg, d, "setting up or running the problem"):
             res, sim = simulate(cfg, progress, problem=problem)
         signum = sim.info.signum or sim.late_signum
         if signum is not None:
@@ -592,10 +682,11 @@ def run(
                 (out_dir / checkpoint.NAME).unlink()
         else:
             log.notice(f"{out_dir}: continuing from step {ck.state.step}, t = {ck.state.t / d.t_c:.4f} L/c_e")
-        with threads(n_threads, cfg, d):
+        with threads(n_threads, cfg, d), out_of_memory(cfg, d, "setting up or running the problem"):
             res, sim = simulate(cfg, progress, out_dir / checkpoint.NAME, ck, out_dir / "particles.vtkhdf",
                                 problem)
-        with integrate.deferred_signals() as late:  # a second Ctrl-C must not lose the result being written
+        # a second Ctrl-C must not lose the result being written
+        with integrate.deferred_signals() as late, out_of_memory(cfg, d, "writing the result"):
             if res.snapshots and cfg.output.vtk and sim.particles is None:  # (a streamed file is written)
                 vtk.write_vtkhdf(out_dir / "particles.vtkhdf", res.snapshots, sim.problem)
             write_result(out_dir, res)  # summary.json last: it marks the folder complete

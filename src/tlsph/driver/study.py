@@ -20,9 +20,10 @@ Every study (a sweep file, and the studies of the paper that call it) goes throu
   with no Dask at all (``distributed`` is not even imported): the path of ``tlsph reproduce --jobs 1``, bit for bit
   what :func:`tlsph.driver.runner.run_cached` gives, with the numba threads of this process (``threads_per_worker=None``:
   the runner's own choice, or ``--threads``);
-* **Dask**: without ``scheduler`` a :class:`distributed.LocalCluster` of ``workers`` (default: the cores) worker
-  processes of one Dask thread each (started by "spawn", Dask's default: GNU OpenMP is not fork-safe), each run
-  with ``threads_per_worker`` numba threads (default 1); ``scheduler="tcp://HOST:PORT"`` submits to a running
+* **Dask**: without ``scheduler`` a :class:`distributed.LocalCluster` of ``workers`` (default: the cores; never more
+  than the runs to do, and a notice above the cores, :func:`local_workers`) worker processes of one Dask thread
+  each (started by "spawn", Dask's default: GNU OpenMP is not fork-safe), each run with ``threads_per_worker``
+  numba threads (default 1); ``scheduler="tcp://HOST:PORT"`` submits to a running
   scheduler (``distributed.Client(address)``; its workers must see the same file system). Larger runs are
   started first (priority: the pair or element count);
 * **failures**: a run that fails (its summary says ``failed``, or the task raised) is recorded with its error and
@@ -33,7 +34,8 @@ Every study (a sweep file, and the studies of the paper that call it) goes throu
   when it wrote one (every 60 s of wall time by default), else starts the folder afresh. Runs
   already finished are never touched. A run that kills every worker it meets is recorded ``failed`` (KilledWorker);
 * **Ctrl-C / SIGTERM**: pending runs are cancelled, the cluster is closed, the manifest (if asked for) is written
-  with the unfinished runs ``cancelled``, and :class:`~tlsph.errors.Interrupted` is raised (the CLI exits 130 or
+  with the unfinished runs ``cancelled`` (a run whose folder then holds its complete result, one that finished while
+  the cluster shut down, ``complete``), and :class:`~tlsph.errors.Interrupted` is raised (the CLI exits 130 or
   143 with one line). The LocalCluster's workers ignore SIGINT (:func:`dask_setup`): the driver stops them. Complete
   folders stay, so the same call again continues; a run stopped on a worker continues from its last periodic
   checkpoint (``output.checkpoint_seconds``), in this process from the checkpoint written when it stopped;
@@ -53,6 +55,7 @@ import json
 import logging
 import os
 import signal
+import socket
 import sys
 import time
 import uuid
@@ -60,14 +63,15 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable
 
-from tlsph import __version__
+from tlsph import __version__, log
 from tlsph.config import Config, load_config
 from tlsph.driver.runner import reuse_problem, run_cached, threads, work_size
 from tlsph.errors import InputError, InputErrors, Interrupted, StudyError
-from tlsph.io.results import Result, load_result, write_text_atomic
+from tlsph.io.results import Result, load_result, write_errors, write_text_atomic
 from tlsph.problem.build import Problem, build
 
 ALLOWED_FAILURES = 3  # worker deaths a task survives on the LocalCluster (distributed.scheduler.allowed-failures)
+SCHEDULER_PROBE_S = 5.0  # seconds a study waits for a --scheduler address to accept a connection, before any folder
 STATUSES = ("complete", "failed", "interrupted", "invalid", "cancelled")
 MANIFEST_VERSION = 1
 
@@ -127,8 +131,11 @@ class Manifest(list):
 
     def require_results(self, what: str = "the study") -> None:
         """Raise :class:`~tlsph.errors.StudyError` naming every run that left no result to read (killed too
-        often, a folder in use, a write that failed...), with its error."""
-        lost = [e for e in self if not (Path(e.folder) / "result.h5").is_file()]
+        often, a folder in use, a write that failed...), with its error. A result is result.h5 with its
+        summary.json: a folder without summary.json holds no complete result (a write that failed after
+        result.h5, a run killed while writing), whatever result.h5 says."""
+        lost = [e for e in self if not ((Path(e.folder) / "result.h5").is_file()
+                                        and (Path(e.folder) / "summary.json").is_file())]
         if lost:
             raise StudyError(f"{what}: {len(lost)} run(s) left no result: " + "; ".join(
                 f"{e.label} ({e.status}: {e.error or 'no error recorded'})" for e in lost[:5])
@@ -156,9 +163,11 @@ class Manifest(list):
                 "entries": [e.as_dict() for e in self]}
 
     def write(self, path: str | Path) -> Path:
-        """Write the manifest as JSON (atomically)."""
+        """Write the manifest as JSON (atomically); a failed write is a :class:`~tlsph.errors.WriteError` naming
+        the file (no temporary left)."""
         p = Path(path)
-        p.parent.mkdir(parents=True, exist_ok=True)
+        with write_errors(p.parent, "cannot create the folder"):
+            p.parent.mkdir(parents=True, exist_ok=True)
         write_text_atomic(p, json.dumps(self.as_dict(), indent=1, default=str) + "\n")
         return p
 
@@ -474,13 +483,51 @@ def _positive(key: str, value) -> None:
 
 
 def check_options(scheduler: str | None = None, workers: int | None = None,
-                  threads_per_worker: int | None = None) -> None:
+                  threads_per_worker: int | None = None, reach: bool = False) -> None:
     """Refuse (InputError naming the option) a worker or thread count below 1 and a malformed scheduler
-    address."""
+    address; with ``reach``, also a scheduler address that accepts no connection (:func:`check_scheduler`):
+    what a study checks before it makes its folder."""
     _positive("--workers", workers)
     _positive("--threads-per-worker", threads_per_worker)
     if scheduler is not None:
         _check_address(scheduler)
+        if reach:
+            check_scheduler(scheduler)
+
+
+def _no_scheduler(address: str, e: BaseException) -> InputError:
+    return InputError("--scheduler", address, f"no Dask scheduler answers there ({type(e).__name__}: {e}); give "
+                      "its address as tcp://HOST:PORT (`dask scheduler` prints it)")
+
+
+def check_scheduler(address: str, timeout: float = SCHEDULER_PROBE_S) -> None:
+    """Refuse (InputError naming ``--scheduler``) a tcp:// or tls:// address where nothing accepts a connection
+    within ``timeout`` seconds (a host that does not resolve, a port with no listener, a host that does not
+    answer). Only the connection is tried, not Dask's handshake (the client does that when it connects); other
+    schemes are left to the client."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    scheme, loc = parse_address(address)
+    if scheme not in ("tcp", "tls"):
+        return
+    host, port = parse_host_port(loc)
+    try:
+        with socket.create_connection((host, int(port)), timeout=timeout):
+            pass
+    except (OSError, ValueError) as e:  # socket.timeout and gaierror are OSErrors
+        raise _no_scheduler(address, e) from None
+
+
+def local_workers(workers: int | None, runs: int) -> int:
+    """The LocalCluster's worker processes: ``workers`` (default: the cores), never more than the ``runs`` to do
+    (a worker beyond them would only start and idle). Above the cores, a notice: the runs then share the cores,
+    each slower, with more memory in use and no run finished sooner."""
+    n = max(1, min(workers or _cores(), runs))
+    cores = _cores()
+    if n > cores:
+        log.notice(f"--workers {workers}: {n} worker processes on {cores} core{'s' if cores > 1 else ''}: the runs "
+                   f"share the cores (each slower, more memory in use); --workers {cores} or fewer is faster")
+    return n
 
 
 def run_specs(specs: Iterable[RunSpec], scheduler: str | None = None, workers: int | None = None,
@@ -510,9 +557,11 @@ def run_specs(specs: Iterable[RunSpec], scheduler: str | None = None, workers: i
             tracker.begin("this process (serial)", None, len(runs) - len(todo))
             _run_serial(todo, entries, threads_per_worker, tracker)
         else:
-            _run_dask(todo, entries, scheduler, workers, threads_per_worker, tracker, dashboard,
+            n_workers = workers if scheduler is not None else local_workers(workers, len(todo))
+            _run_dask(todo, entries, scheduler, n_workers, threads_per_worker, tracker, dashboard,
                       len(runs) - len(todo))
     except KeyboardInterrupt as e:
+        _finished_meanwhile(todo, entries)
         tracker.finish(interrupted=True)
         if manifest is not None:
             entries.write(manifest)
@@ -524,6 +573,17 @@ def run_specs(specs: Iterable[RunSpec], scheduler: str | None = None, workers: i
     if manifest is not None:
         entries.write(manifest)
     return entries
+
+
+def _finished_meanwhile(todo: list[_Run], entries: Manifest) -> None:
+    """After a Ctrl-C: record ``complete`` a run recorded cancelled or interrupted whose folder holds its complete
+    result all the same (:func:`tlsph.driver.runner.reuse_problem`: its summary of its config hash, checksums
+    verified), one that finished while the cluster shut down: its worker wrote it before it was stopped."""
+    for r in todo:
+        e = entries[r.indices[0]]
+        if e.status in ("cancelled", "interrupted") and reuse_problem(r.folder, r.cfg) is None:
+            _record(entries, r, {"status": "complete", "error": None, "reused": False, "wall_s": e.wall_s,
+                                 "config_hash": r.cfg.hash})
 
 
 def _record(entries: Manifest, r: _Run, out: dict) -> Entry:
@@ -607,8 +667,7 @@ def _connect(scheduler: str | None, workers: int | None, dashboard: bool):
         try:
             return Client(str(scheduler), timeout=15, set_as_default=False), None
         except (OSError, TimeoutError, ValueError, TypeError) as e:
-            raise InputError("--scheduler", scheduler, f"no Dask scheduler answers there ({type(e).__name__}: "
-                             f"{e}); give its address as tcp://HOST:PORT (`dask scheduler` prints it)") from None
+            raise _no_scheduler(scheduler, e) from None
     with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
                           "distributed.worker.multiprocessing-method": "spawn"}):
         cluster = LocalCluster(n_workers=workers or _cores(), threads_per_worker=1, processes=True,

@@ -30,6 +30,7 @@ matplotlib are imported only where the catalogue and the figures are written or 
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import json
 import math
@@ -45,8 +46,8 @@ from tlsph.config.reference import key_docs, section_models
 from tlsph.config.schema import CASE_MAX_LEN, CASE_PATTERN, SECTIONS
 from tlsph.driver.runner import folder_lock, prepare_out
 from tlsph.driver.study import Event, Manifest, RunSpec, check_options, run_specs
-from tlsph.errors import InputError, InputErrors
-from tlsph.io.results import atomic_path, read_summary, write_text_atomic
+from tlsph.errors import InputError, InputErrors, Interrupted, WriteError
+from tlsph.io.results import atomic_path, read_summary, write_errors, write_text_atomic
 from tlsph.plan import cases
 from tlsph.problem.measures import SUMMARY_UNITS
 
@@ -349,7 +350,7 @@ def run_sweep(sweep: Sweep | str | Path, out: str | Path | None = None, schedule
     into it is refused, naming the pid of the first, :func:`tlsph.driver.runner.folder_lock`); a folder that holds a
     sweep of another plan is refused unless ``force`` (:func:`check_plan`)."""
     sw = sweep if isinstance(sweep, Sweep) else load_sweep(sweep)
-    check_options(scheduler, workers, threads_per_worker)
+    check_options(scheduler, workers, threads_per_worker, reach=True)  # an unreachable scheduler: no folder made
     if out is not None and not str(out).strip():
         prepare_out(out)  # refuses the empty path (it would be the current folder)
     root = Path(default_out(sw) if out is None else out).absolute()
@@ -359,12 +360,24 @@ def run_sweep(sweep: Sweep | str | Path, out: str | Path | None = None, schedule
         if not force:
             check_plan(root, sw)
         write_text_atomic(root / "sweep.json", json.dumps(sw.as_dict(), indent=1) + "\n")
-        manifest = run_specs(specs, scheduler=scheduler, workers=workers, threads_per_worker=threads_per_worker,
-                             progress=progress, serial=serial, manifest=root / "study-manifest.json",
-                             name=f"sweep {sw.name}", dashboard=dashboard)
+        try:
+            manifest = run_specs(specs, scheduler=scheduler, workers=workers, threads_per_worker=threads_per_worker,
+                                 progress=progress, serial=serial, manifest=root / "study-manifest.json",
+                                 name=f"sweep {sw.name}", dashboard=dashboard)
+        except Interrupted:
+            _catalogue_after_interrupt(root, sw)
+            raise
         cat = write_catalogue(root, sw, manifest)
         figs = figures(root, sw) if sw.figures else []
     return SweepResult(sw, root, manifest, cat, figs)
+
+
+def _catalogue_after_interrupt(root: Path, sweep: Sweep) -> None:
+    """The catalogue of an interrupted sweep, from the manifest it wrote (runs complete, cancelled, interrupted),
+    so that `tlsph catalogue` shows what the folder holds; a catalogue that cannot be written leaves the earlier
+    one (the interruption is what the command reports)."""
+    with contextlib.suppress(OSError, ValueError, KeyError, TypeError, WriteError):
+        write_catalogue(root, sweep, Manifest.read(root / "study-manifest.json"))
 
 
 PLAN_KEYS = ("base", "mode", "set", "vary")
@@ -602,7 +615,8 @@ def figures(root: str | Path, sweep: Sweep, df=None) -> list[Path]:
             if 1 < len(lines) <= 12:
                 ax.legend(fontsize=8)
             path = root / "figures" / f"{key}-vs-{p}.png"
-            path.parent.mkdir(parents=True, exist_ok=True)
+            with write_errors(path.parent, "cannot create the folder"):  # a full disk: one WriteError
+                path.parent.mkdir(parents=True, exist_ok=True)
             with atomic_path(path) as tmp:
                 fig.savefig(tmp, dpi=110, format="png")
             out.append(path)

@@ -142,10 +142,43 @@ class FEModel:
         """Elements per step."""
         return n_x
 
+    STATE_BYTES = 320
+    """Bytes per node of the state a checkpoint holds (u, v, v_half, x, the two force channels and their next
+    values, 13 element arrays of the material state)."""
+    AXIS_FIELDS = 6
+    """Fields of an axis profile (:meth:`axis`: x, u, v, eps, sigma, omega), one value per element."""
+    SNAPSHOT_BYTES = 0
+    """Bytes per point of a particle snapshot: FE writes none."""
+    NONLOCAL_BYTES_PER_ENTRY = 48
+    """Bytes per entry of the nonlocal weights while :func:`tlsph.physics.regularisation.weights` builds them
+    (41 B measured with tracemalloc, at 4e3 to 2e5 elements: the row and column indices, the offsets and
+    unnormalised weights, before they are compacted into the 16 B kept, an index and a weight)."""
+
     @staticmethod
-    def memory_estimate(n_x: int, dimension: int, n_points: int, lam: float | None) -> int:
-        """Bytes a run needs: about 600 B per node (the nonlocal weights are not counted)."""
-        return n_points * 600
+    def memory_parts(n_x: int, dimension: int, n_points: int, lam: float | None,
+                     nonlocal_reach: float | None = None) -> dict[str, tuple[int, str]]:
+        """Bytes of the model's arrays, by part, each with what sets it (the config keys that shrink it): the
+        nodes and elements, about 600 B per node (the mesh, the mass, the state, the material arrays: 390 B
+        measured, 470 B at the peak of a run), and with nonlocal damage the weights
+        (:data:`NONLOCAL_BYTES_PER_ENTRY` per entry while they are built, as many entries as
+        :func:`tlsph.physics.regularisation.entry_count` counts; ``nonlocal_reach`` the support radius in
+        elements, radius / dx, None for local damage)."""
+        parts = {"nodes and elements": (n_points * 600, "geometry.n_x")}
+        if nonlocal_reach is not None:
+            entries = regularisation.entry_count(n_x, nonlocal_reach)
+            parts["nonlocal weights"] = (entries * FEModel.NONLOCAL_BYTES_PER_ENTRY,
+                                         f"{entries} element pairs within the weight's reach, {nonlocal_reach:.1f} "
+                                         "elements: geometry.n_x, material.nonlocal_length, "
+                                         "material.nonlocal_truncation")
+        return parts
+
+    @staticmethod
+    def memory_estimate(n_x: int, dimension: int, n_points: int, lam: float | None,
+                        nonlocal_reach: float | None = None) -> int:
+        """Bytes of the model's arrays: the sum of :meth:`memory_parts` (the nonlocal weights counted when
+        ``nonlocal_reach`` is given). What a run keeps besides (history, profiles, checkpoints) the runner adds
+        (:func:`tlsph.driver.runner.memory_needs`)."""
+        return sum(b for b, _ in FEModel.memory_parts(n_x, dimension, n_points, lam, nonlocal_reach).values())
 
     def __init__(self, bar: BarParams, material: MaterialParams, solver: FEParams, velocity: float):
         self.bar, self.material, self.solver = bar, material, solver

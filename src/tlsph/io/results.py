@@ -866,6 +866,47 @@ def load_result(path: str | Path) -> Result:
     return Result(cfg, summary, history, profiles, h5.parent, snapshots)
 
 
+def _lock_holder(folder: Path) -> int | None:
+    """The pid a folder's ``.lock`` names when that process is still running (a run in progress, most likely:
+    the file keeps the pid of the last run that locked it), else None. Nothing is locked to find out."""
+    try:
+        pid = int((folder / ".lock").read_text().split()[0])
+    except (OSError, ValueError, IndexError):
+        return None
+    if pid <= 0 or pid == os.getpid():
+        return None
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return None
+    except OSError:  # another user's process: it exists
+        pass
+    return pid
+
+
+def folder_state(folder: str | Path) -> str:
+    """What a folder that holds no complete run holds, in a few words (for the messages that refuse it): empty,
+    a checkpoint only, result.h5 without summary.json, or its files; and whether the process that last locked it
+    still runs (a run in progress)."""
+    folder = Path(folder)
+    try:
+        names = sorted(p.name for p in folder.iterdir() if p.name != ".lock" and not p.name.startswith(".write-test-"))
+    except OSError as e:
+        return f"it cannot be listed ({write_reason(e)})"
+    if not names:
+        what = "it is empty"
+    elif "result.h5" not in names and "checkpoint.h5" in names:
+        what = ("it holds checkpoint.h5 but no result: a run interrupted or killed before it wrote its result "
+                "(`tlsph run CASE --out FOLDER --resume` continues it)")
+    elif "result.h5" in names and "summary.json" not in names:
+        what = ("it holds result.h5 but no summary.json: a run killed while it wrote its result, or one whose "
+                "write failed (a full disk)")
+    else:
+        what = f"it holds {', '.join(names[:6])}{', ...' if len(names) > 6 else ''}"
+    pid = _lock_holder(folder)
+    return what + (f"; pid {pid}, which last locked it, is running: a run in progress?" if pid else "")
+
+
 def open_run(path: str | Path) -> Result:
     """The run in folder ``path`` (or its result.h5), as every command reads one (``tlsph show``, ``view``,
     ``compare``, ``calibrate``): an :class:`InputError` naming the folder (key ``RUN_DIR``) when it does not
@@ -875,8 +916,10 @@ def open_run(path: str | Path) -> Result:
         raise InputError("RUN_DIR", str(path), "does not exist")
     h5 = p / "result.h5" if p.is_dir() else p
     if not h5.is_file():
-        raise InputError("RUN_DIR", str(path), "holds no result.h5, so it is not a run folder (one holds result.h5 and "
-                         "summary.json: `tlsph run` writes them; a run still going, or killed, has not written them yet)")
+        where = f"{folder_state(p)}; " if p.is_dir() else ""
+        raise InputError("RUN_DIR", str(path), f"holds no result.h5, so it is not a run folder ({where}one holds "
+                         "result.h5 and summary.json: `tlsph run` writes them; a run still going, or killed, has not "
+                         "written them yet)")
     try:
         res = load_result(h5)
     except InputError:

@@ -157,6 +157,12 @@ def check_mapping(doc: Any, path: str | Path = "mapping") -> None:
         fit = f.get("fit")
         if not isinstance(fit, dict) or not all(_number(fit.get(k)) for k in ("a", "b", "c")) or not fit["a"] > 0:
             raise bad(f"fits.{dim}.fit", "must hold finite numbers a (> 0), b and c")
+        if not _number(fit.get("residual_std")) or fit["residual_std"] < 0:
+            raise bad(f"fits.{dim}.fit.residual_std", "must be a finite number >= 0 [mm]")
+        cov = fit.get("cov")
+        if not (isinstance(cov, list) and len(cov) == 3 and all(isinstance(r, list) and len(r) == 3
+                                                                and all(_number(x) for x in r) for r in cov)):
+            raise bad(f"fits.{dim}.fit.cov", "must be a 3 x 3 list of finite numbers (the covariance of a, b, c)")
         for k in ("l_range", "h_range", "dp_range"):
             r = f.get(k)
             if not (isinstance(r, list) and len(r) == 2 and all(_number(x) for x in r) and r[0] <= r[1]):
@@ -196,6 +202,16 @@ def line_point(fit: dict[str, Any], material_length: float, dp: float | None = N
     return dp, lam * dp
 
 
+def _usable(fit: dict[str, Any], dimension: int, material_length: float, **point: float) -> None:
+    """Refuse (InputError on ``--mapping``) a fit whose line gives a non-finite h or dp (coefficients so large that
+    a h + b dp + c overflows): the mapping is at fault, not the --dp or --lambda given."""
+    (name, value), = point.items()
+    if not math.isfinite(value):
+        raise InputError("--mapping", f"fits.{dimension}.fit = a {fit['a']:g}, b {fit['b']:g}, c {fit['c']:g}",
+                         f"gives {name} = {value} mm for L = {material_length:g} mm: not a usable fit (refit it with "
+                         "`tlsph calibrate --fit FOLDER|RUN... --mapping FILE`)")
+
+
 def recommend(mapping: dict[str, Any], material_length: float, dimension: int = 1, dp: float | None = None,
               lam: float | None = None) -> Recommendation:
     """h (at a given dp) or dp and h (at a given lambda) with a h + b dp + c = L, on the bar's lattice (dp = 2L/n_x,
@@ -220,13 +236,19 @@ def recommend(mapping: dict[str, Any], material_length: float, dimension: int = 
         n_x = max(3, round(length / dp))
         dp_used = length / n_x
         h = line_point(f["fit"], material_length, dp=dp_used)[1]
+        _usable(f["fit"], dimension, material_length, h=h)
     else:
         if not lam >= 1:
             raise InputError("--lambda", lam, "must be >= 1")
         dp0 = line_point(f["fit"], material_length, lam=lam)[0]
+        _usable(f["fit"], dimension, material_length, dp=dp0)
         if not dp0 > 0:
             raise InputError("--lambda", lam, f"no positive dp gives l = {material_length} mm at this lambda")
         n_x = max(3, round(length / dp0))
+        n_max = next(m.le for m in Geometry.model_fields["n_x"].metadata if hasattr(m, "le"))
+        if n_x > n_max:
+            raise InputError("--lambda", lam, f"gives dp = {dp0:.3g} mm, n_x = {n_x} particles on the {length:g} mm "
+                             f"bar, more than geometry.n_x allows ({n_max}): give a smaller lambda")
         dp_used = length / n_x
         h = lam * dp_used
     if not h >= dp_used:

@@ -77,6 +77,17 @@ class Weights(NamedTuple):
     data: np.ndarray  # (nnz,) float
 
 
+def entry_count(n: int, reach: float) -> int:
+    """The entries :func:`weights` makes for ``n`` points spaced evenly (the FE element centres), counted before
+    it runs (the memory check): ``reach`` the support radius in spacings (radius / dx). Each point pairs with
+    itself and with the k = floor(reach) points on each side that the bar has, so n (2k + 1) - k (k + 1) in all
+    (the ends have fewer: counted exactly), n^2 when the support spans the bar (k >= n - 1). Counted inclusively
+    (a point at exactly k dx counts; the bell weight's edge is exclusive, so it may hold 2 (n - k) fewer)."""
+    n = int(n)
+    k = min(n - 1, int(math.floor(max(0.0, float(reach)) * (1 + 1e-9))))
+    return n * (2 * k + 1) - k * (k + 1)
+
+
 def weights(X: np.ndarray, V: np.ndarray, p: NonlocalParams) -> Weights:
     """a_ij for points at ``X`` (n,) (sorted, reference coordinates) with volumes ``V`` (n,), over those points only
     (the free bar), each row normalised to 1."""

@@ -21,6 +21,8 @@ measures the limit by power iteration (a test asserts the step is below it).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from tlsph.body.geometry import DRIVEN_LEFT, DRIVEN_RIGHT, FREE, Lattice, axis_indices, bar_lattice
@@ -48,11 +50,39 @@ class SPHModel:
         """Pair interactions per step (images included), estimated before the list is built."""
         return estimate_pairs(n_points, dimension, lam)
 
+    STATE_BYTES = 512
+    """Bytes per particle of the state a checkpoint holds (u, v, v_half, x, the three force channels and their
+    next values, F, strain, stress and five scalars of the material state)."""
+    AXIS_FIELDS = 7
+    """Fields of an axis profile (:meth:`axis`: x, u, v, eps, sigma, omega, sigma_lat), one value per axis
+    particle."""
+    SNAPSHOT_BYTES = 257
+    """Bytes per particle of a particle snapshot (:meth:`snapshot`: X, u, v, the strain and stress tensors,
+    omega, kappa, U, the dissipated energy density and the kind)."""
+
     @staticmethod
-    def memory_estimate(n_x: int, dimension: int, n_points: int, lam: float) -> int:
-        """Bytes a run needs: the neighbour list and its build (BYTES_PER_PAIR) plus the allocator's slack
-        (measured 16 B per pair at lambda 3.25), and about 600 B per particle."""
-        return estimate_pairs(n_points, dimension, lam) * (BYTES_PER_PAIR + 8) + n_points * 600
+    def memory_parts(n_x: int, dimension: int, n_points: int, lam: float,
+                     nonlocal_reach: float | None = None) -> dict[str, tuple[int, str]]:
+        """Bytes of the model's arrays, by part, each with what sets it (the config keys that shrink it): the
+        neighbour list and its build (BYTES_PER_PAIR) plus the allocator's slack (measured 16 B per pair at
+        lambda 3.25); its geometry table, one row of 18 floats (the table and its tiled gradients) per lattice
+        offset within 2h; and about 1000 B per particle (the lattice, the correction matrices, the state, the
+        scratch arrays: 960-980 B measured with tracemalloc at 2e3 to 1e5 particles).
+        ``nonlocal_reach`` is FE's (SPH regularises through its kernel) and is not used."""
+        r = 2 * lam
+        offsets = {1: 2 * r, 2: math.pi * r * r, 3: 4 / 3 * math.pi * r**3}[dimension] * 1.1 + 1
+        pairs = estimate_pairs(n_points, dimension, lam)
+        return {"neighbour list": (pairs * (BYTES_PER_PAIR + 8), f"about {pairs} pairs: geometry.n_x, geometry.n_t, "
+                                   "solver.lambda or solver.h"),
+                "neighbour table": (int(offsets) * 18 * 8, "solver.lambda or solver.h"),
+                "particles": (n_points * 1000, f"{n_points} particles: geometry.n_x, geometry.n_t")}
+
+    @staticmethod
+    def memory_estimate(n_x: int, dimension: int, n_points: int, lam: float,
+                        nonlocal_reach: float | None = None) -> int:
+        """Bytes of the model's arrays: the sum of :meth:`memory_parts`. What a run keeps besides (history,
+        profiles, snapshots, checkpoints) the runner adds (:func:`tlsph.driver.runner.memory_needs`)."""
+        return sum(b for b, _ in SPHModel.memory_parts(n_x, dimension, n_points, lam).values())
 
     def __init__(self, bar: BarParams, material: MaterialParams, solver: SPHParams, velocity: float,
                  lattice: Lattice | None = None, neighbours: Neighbours | None = None):

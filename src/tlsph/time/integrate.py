@@ -484,6 +484,7 @@ class RunInfo:
     steps: int
     consistent: bool = True  # False only after a second Ctrl-C, which may stop the run inside a step
     signum: int | None = None  # the signal that interrupted the run, or came during its last look (SIGINT, SIGTERM)
+    failure: dict | None = None  # a failed run: the energy ledger [mJ] of the state it failed at (not in the history)
 
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -563,6 +564,11 @@ def run(integ: CentralDifference, state: State, schedule: Schedule, observers: l
         return RunInfo(status, error, state.step, not interrupts.hard, signum)
     except SimulationError as e:
         status, error = "failed", str(e)
+        try:
+            failure = integ.energies(state)  # what the observer that stopped the run judged
+        except Exception:  # noqa: BLE001 - a state too broken to book: the history says what it can
+            failure = None
+        return RunInfo(status, error, state.step, not interrupts.hard, interrupts.signum, failure)
     # a signal that came during the last look (the loop ends without another check) is still reported
     return RunInfo(status, error, state.step, not interrupts.hard, interrupts.signum)
 

@@ -28,7 +28,7 @@ from matplotlib.lines import Line2D
 
 from tlsph.config import derive
 from tlsph.errors import InputError, WriteError
-from tlsph.io.results import Profile, Result
+from tlsph.io.results import Profile, Result, folder_state, open_run, read_summary
 from tlsph.io.vtk import read_vtkhdf
 from tlsph.problem.analytic import Bar
 from tlsph.viz.plots import DPI, ENERGY_UNIT, TIME_LABEL, ZOOM_HALF, legend_below, run_label, save_figure, strain_axis
@@ -66,6 +66,35 @@ class NotebookFigure(Figure):
 
 def _where(res: Result) -> str:
     return str(res.path) if res.path is not None else (res.config.case or "the run")
+
+
+def open_viewable(path: str | Path) -> Result:
+    """The run in folder ``path`` as ``tlsph view`` and ``compare`` read it: :func:`tlsph.io.results.open_run`,
+    and refused (an :class:`InputError` naming the folder, key ``RUN_DIR``) when the folder holds no complete run,
+    whatever its result.h5 says: no summary.json (the run is in progress, was killed, or its write failed: it
+    is written last), an unreadable one, or one of another run than result.h5. A run whose summary says
+    ``interrupted`` or ``failed`` is read: its figure says so (:func:`status_note`)."""
+    res = open_run(path)
+    folder = Path(res.path)
+    why = "holds no complete run"
+    if not (folder / "summary.json").is_file():
+        raise InputError("RUN_DIR", str(path), f"{why}: no summary.json (a run writes it last, when it ends): "
+                         f"{folder_state(folder)}; wait for a run in progress, or run it again")
+    summary = read_summary(folder)
+    if not isinstance(summary, dict):
+        raise InputError("RUN_DIR", str(path), f"{why}: its summary.json cannot be read (damaged, or cut short); "
+                         "run it again")
+    if summary.get("config_hash") != res.summary.get("config_hash"):
+        raise InputError("RUN_DIR", str(path), f"{why}: its summary.json (config {summary.get('config_hash')}) and "
+                         f"result.h5 (config {res.summary.get('config_hash')}) are of different runs; run it again")
+    res.summary = {**res.summary, **summary}  # summary.json, written last, says how the run ended
+    return res
+
+
+def status_note(res: Result) -> str:
+    """"" for a complete run; else what a figure's title says first: ``INCOMPLETE: status interrupted``."""
+    status = res.summary.get("status", "?")
+    return "" if status == "complete" else f"INCOMPLETE: status {status}"
 
 
 def check_field(res: Result, field: str) -> None:
@@ -313,8 +342,9 @@ def view_figure(res: Result, field: str = "omega", time_c: float | None = None) 
     elif dim > 1:
         note = f"\nno particle snapshots ({PARTICLES_FILE}; output.vtk = false?)"
     status = res.summary.get("status", "?")
-    fig.suptitle(f"{_where(res)}: {run_label(res)}, v = {res.config.load.velocity:.3g} mm/s, {status}" + note,
-                 fontsize=10)
+    head = f"{status_note(res)}: " if status_note(res) else ""
+    fig.suptitle(f"{head}{_where(res)}: {run_label(res)}, v = {res.config.load.velocity:.3g} mm/s, {status}" + note,
+                 fontsize=10, color="C3" if head else None)
     return fig
 
 
@@ -479,7 +509,10 @@ def compare_figure(results: list[Result], field: str = "omega", time_c: float | 
         _grid(ax)
     styles = [(Line2D([], [], color="0.3", lw=1.2), "solid: dissipated by damage"),
               (Line2D([], [], color="0.3", lw=0.9, ls="--"), "dashed: numerical (viscosity + stabilisation)")]
-    fig.suptitle(_differ_text(differ), fontsize=9)
+    incomplete = [f"{name} ({status_note(r)[len('INCOMPLETE: '):]})" for name, r in zip(_names(results), results)
+                  if status_note(r)]
+    head = f"INCOMPLETE: {', '.join(incomplete)}\n" if incomplete else ""
+    fig.suptitle(head + _differ_text(differ), fontsize=9, color="C3" if head else None)
     legend_below(fig, axs, extra=styles, fontsize=7)
     return fig
 
