@@ -175,6 +175,7 @@ def test_cli_refuses_the_probe_run_under_ulimit_before_writing(tmp_path):
 # -- a MemoryError that escapes the estimate -------------------------------------------------------------------------
 
 
+@pytest.mark.slow  # a real resource (tmpfs, a LocalCluster, ulimit -v): seconds each
 def test_cli_memory_error_that_escapes_is_one_line(tmp_path):
     """With the check blinded (no memory known), numpy's MemoryError of the weights under ulimit -v: one line, exit
     2, no traceback, no summary.json; the lock file may stay, unheld."""
@@ -251,6 +252,7 @@ print(json.dumps(out))
 '''
 
 
+@pytest.mark.slow  # a real resource (tmpfs, a LocalCluster, ulimit -v): seconds each
 def test_a_run_that_passes_the_check_fits(tmp_path):
     """What a run allocates at its peak (its resident set, measured) stays within what the check lets it use,
     estimate / MEMORY_MARGIN: nonlocal FE with 4e6 weight entries, and a 3D SPH bar at lambda 3.25."""

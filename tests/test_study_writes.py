@@ -140,6 +140,7 @@ def _tlsph(*args: str) -> subprocess.CompletedProcess:
                           timeout=300, check=False)
 
 
+@pytest.mark.slow  # a real resource (tmpfs, a LocalCluster, ulimit -v): seconds each
 def test_a_sweep_onto_a_real_full_disk(small_disk, tmp_path):
     """Four runs with a figure into a 200 KiB tmpfs, filled beforehand by 0 to 144 KiB: whichever write meets the
     full disk (the figure, the catalogue, the manifest, a run's profile.csv after its result.h5, every run's
@@ -194,6 +195,7 @@ def test_workers_are_capped_at_the_runs(tmp_path, monkeypatch, capsys):
     assert "--workers 64: 2 worker processes on 1 core: the runs share the cores" in err, err
 
 
+@pytest.mark.slow  # a real resource (tmpfs, a LocalCluster, ulimit -v): seconds each
 def test_workers_64_on_a_real_cluster_start_two(tmp_path, monkeypatch, capsys):
     """The probe: `--workers 64` for a sweep of two runs starts a LocalCluster of two workers, and finishes."""
     monkeypatch.setenv("NUMBA_NUM_THREADS", "1")
