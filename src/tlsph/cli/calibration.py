@@ -110,6 +110,13 @@ def _check(args) -> None:
         raise InputError("--quick", True, "applies with --fit alone (the built-in experiments), not with FOLDER|RUN")
 
 
+def _dissipation_text(v: dict) -> str:
+    """A dissipation check (:func:`tlsph.paper.mapping.dissipation_check`) in words."""
+    return (f"the SPH bar dissipates {v['sph_dissipated_damage']:.4g} mJ/mm^2 at {cb.REPORT_TIME:g} L/c_e, the "
+            f"nonlocal FE bar at l = L {v['nonlocal_dissipated_damage']:.4g} mJ/mm^2 "
+            f"({100 * v['relative_difference']:+.1f} %)")
+
+
 def _l(x) -> str:
     return "-" if x is None else f"{x:.4g} mm"
 
@@ -234,9 +241,7 @@ def _from_mapping(args, mapping: dict, base, dim: int, given: bool) -> int:
     doc = {"recommendation": rec.__dict__, "source": "mapping", "uncertainty": u.as_dict()}
     if args.verify:
         v = mp.verify(rec, mapping, Path(args.out) / CALIBRATE_DIR, args.mesh or cb.DEFAULT_MESH, base=base)
-        print(f"  check: the SPH bar dissipates {v['sph_dissipated_damage']:.4g} mJ/mm^2 at {cb.REPORT_TIME:g} L/c_e, "
-              f"the nonlocal FE bar at l = L {v['nonlocal_dissipated_damage']:.4g} mJ/mm^2 "
-              f"({100 * v['relative_difference']:+.1f} %)")
+        print(f"  check: {_dissipation_text(v)}")
         doc["check"] = v
     if args.json:
         write_text_atomic(Path(args.json), json.dumps(doc, indent=1) + "\n")
@@ -271,9 +276,7 @@ def _search(args, mapping: dict, base, dim: int, gap: str) -> int:
     print(f"  h = {b.h:.4g} mm at dp = {b.dp:.4g} mm (n_x = {b.n_x}), lambda = h/dp = {b.h / b.dp:.3f}; "
           f"criterion {crit}: l = {b.l:.4g} mm; {state}")
     v = r.check
-    print(f"  verifying run {v['sph_run']}: the SPH bar dissipates {v['sph_dissipated_damage']:.4g} mJ/mm^2 at "
-          f"{cb.REPORT_TIME:g} L/c_e, the nonlocal FE bar at l = L {v['nonlocal_dissipated_damage']:.4g} mJ/mm^2 "
-          f"({100 * v['relative_difference']:+.1f} %)")
+    print(f"  verifying run {v['sph_run']}: {_dissipation_text(v)}")
     if "sph_width_half" in v:
         print(f"  its width_half {v['sph_width_half']:.4g} mm, the nonlocal FE bar's {v['nonlocal_width_half']:.4g} mm "
               f"({100 * v['width_relative_difference']:+.1f} %)")

@@ -550,6 +550,7 @@ def _cmd_catalogue(args) -> int:
     from tlsph.driver.sweep import DEFAULT_TABLE_KEYS, catalogue_meta, column_label, load_catalogue, query
 
     df = load_catalogue(args.dir)
+    meta = catalogue_meta(args.dir)
     if args.where is not None:
         df = query(df, args.where)
     if args.csv is not None:
@@ -568,7 +569,6 @@ def _cmd_catalogue(args) -> int:
         if unknown:
             raise InputError("--columns", unknown[0], f"is not a column; the catalogue has {', '.join(df.columns)}")
     else:
-        meta = catalogue_meta(args.dir)
         keys = list(meta.get("figures") or DEFAULT_TABLE_KEYS)
         cols = list(meta.get("params", [])) + ["run", "status"] + keys + ["wall_s", "jit_s"]
         if "error" in df.columns and df["error"].notna().any():
@@ -577,9 +577,8 @@ def _cmd_catalogue(args) -> int:
     if df.empty:
         print("(no runs match)" if args.where else "(no runs)")
         return 0
-    units = catalogue_meta(args.dir).get("units")  # written with the catalogue; one of an older tlsph has none
-    table = df[cols].rename(columns=lambda c: (f"{c} [{units[c]}]" if c in units else c) if units is not None
-                            else column_label(c))
+    # the units written with the catalogue (one of an older tlsph has none: the schema's and the summary's)
+    table = df[cols].rename(columns=lambda c: column_label(c, units=meta.get("units")))
     print(table.to_string(index=False, float_format=lambda v: f"{v:.6g}"))
     return 0
 

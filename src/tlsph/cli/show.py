@@ -13,7 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from tlsph.config import Config, Derived, apply_overrides, derive, load_config, make_config
+from tlsph.config import Config, Derived, apply_overrides, derive, load_config
 from tlsph.config.load import base_data, read_spec
 from tlsph.config.reference import annotated_toml
 from tlsph.plan import cases
@@ -80,7 +80,7 @@ def spec_text(spec: str | Path | dict | Config, overrides: list[str] | dict | No
     """What ``tlsph show CASE|FILE`` prints: a header, the annotated config, the derived quantities."""
     src = read_spec(spec)
     cfg = load_config(spec, overrides)  # named after its overrides, as `tlsph run` names it
-    named = make_config(apply_overrides(src.data, overrides)).case != cfg.case
+    named = apply_overrides(src.data, overrides).get("case") != cfg.case  # renamed by its overrides
     d = derive(cfg)
     head = [f"# case: {cfg.case or '-'}  ({cfg.description or 'no description'})",
             f"{UNITS_LINE}; config hash {cfg.hash}", SAVE_LINE]

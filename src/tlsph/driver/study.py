@@ -522,8 +522,8 @@ def local_workers(workers: int | None, runs: int) -> int:
     """The LocalCluster's worker processes: ``workers`` (default: the cores), never more than the ``runs`` to do
     (a worker beyond them would only start and idle). Above the cores, a notice: the runs then share the cores,
     each slower, with more memory in use and no run finished sooner."""
-    n = max(1, min(workers or _cores(), runs))
     cores = _cores()
+    n = max(1, min(workers or cores, runs))
     if n > cores:
         log.notice(f"--workers {workers}: {n} worker processes on {cores} core{'s' if cores > 1 else ''}: the runs "
                    f"share the cores (each slower, more memory in use); --workers {cores} or fewer is faster")

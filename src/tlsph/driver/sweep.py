@@ -551,10 +551,10 @@ def unit_of(key: str, cfg=None) -> str:
     return unit or ""
 
 
-def column_label(key: str, cfg=None) -> str:
-    """``key [unit]`` (``width_half [mm]``) for a table header, :func:`unit_of`; the key alone without a unit
-    or with "-"."""
-    unit = unit_of(key, cfg)
+def column_label(key: str, cfg=None, units: dict[str, str] | None = None) -> str:
+    """``key [unit]`` (``width_half [mm]``) for a table header: the unit from ``units`` (a catalogue's stored
+    ``units``) when given, else :func:`unit_of`; the key alone without a unit or with "-"."""
+    unit = units.get(key, "") if units is not None else unit_of(key, cfg)
     return f"{key} [{unit}]" if unit and unit != "-" else key
 
 

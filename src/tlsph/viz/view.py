@@ -218,16 +218,23 @@ def _softening_eps_f(res: Result) -> float | None:
     return m.eps_f if m.model != "elastic" and m.eps_f else None
 
 
-def _strain_axes(res: Result, axs, profiles: list[Profile], field: str) -> None:
-    """The report's strain axis (linear below eps_f, logarithmic above, :func:`tlsph.viz.plots.strain_axis`) on
-    ``axs`` for a strain field of a run with a softening material; a linear axis otherwise."""
-    eps_f = _softening_eps_f(res)
-    if field != "eps" or not eps_f or not profiles:
-        return
-    top = max(float(np.max(p[field])) for p in profiles)
-    low = min(float(np.min(p[field])) for p in profiles)
-    for ax in axs:
-        strain_axis(ax, eps_f, top, 1.2 * low)
+def _profile_panels(whole, zoom, field: str, profiles: list[Profile], eps_f: float | None, title: str) -> None:
+    """The frame of a profile drawn twice: along the whole bar (``whole``, titled ``title``, the zoom window
+    shaded) and over |x| <= ZOOM_HALF (``zoom``, the damage zone); a strain field of a softening material
+    (``eps_f`` not None) on the report's strain axis, linear below eps_f and logarithmic above
+    (:func:`tlsph.viz.plots.strain_axis`), else linear."""
+    if field == "eps" and eps_f and profiles:
+        top = max(float(np.max(p[field])) for p in profiles)
+        low = min(float(np.min(p[field])) for p in profiles)
+        for ax in (whole, zoom):
+            strain_axis(ax, eps_f, top, 1.2 * low)
+    whole.axvspan(-ZOOM_HALF, ZOOM_HALF, color="0.5", alpha=0.12, lw=0, zorder=0)
+    zoom.set_xlim(-ZOOM_HALF, ZOOM_HALF)
+    whole.set_title(f"{title} (shaded: the zoom)", fontsize=9)
+    zoom.set_title(f"zoom on the centre, |x| \u2264 {ZOOM_HALF:g} mm", fontsize=9)
+    for ax in (whole, zoom):
+        ax.set_xlabel("x [mm] (reference position)")
+        ax.set_ylabel(FIELDS[field])
 
 
 def _draw_profiles(axs, res: Result, field: str, profiles: list[Profile]) -> None:
@@ -239,14 +246,8 @@ def _draw_profiles(axs, res: Result, field: str, profiles: list[Profile]) -> Non
         line = {k: v for k, v in style.items() if k not in ("marker", "ms", "mfc", "mew")}
         whole.plot(p["x"], p[field], label=label, **line)
         zoom.plot(p["x"], p[field], label=label, **style)
-    _strain_axes(res, axs, profiles, field)
-    whole.axvspan(-ZOOM_HALF, ZOOM_HALF, color="0.5", alpha=0.12, lw=0, zorder=0)
-    zoom.set_xlim(-ZOOM_HALF, ZOOM_HALF)
-    whole.set_title(f"{field} along the bar axis (shaded: the zoom)", fontsize=9)
-    zoom.set_title(f"zoom on the centre, |x| \u2264 {ZOOM_HALF:g} mm", fontsize=9)
+    _profile_panels(whole, zoom, field, profiles, _softening_eps_f(res), f"{field} along the bar axis")
     for ax in axs:
-        ax.set_xlabel("x [mm] (reference position)")
-        ax.set_ylabel(FIELDS[field])
         _grid(ax)
 
 
@@ -342,7 +343,8 @@ def view_figure(res: Result, field: str = "omega", time_c: float | None = None) 
     elif dim > 1:
         note = f"\nno particle snapshots ({PARTICLES_FILE}; output.vtk = false?)"
     status = res.summary.get("status", "?")
-    head = f"{status_note(res)}: " if status_note(res) else ""
+    incomplete = status_note(res)
+    head = f"{incomplete}: " if incomplete else ""
     fig.suptitle(f"{head}{_where(res)}: {run_label(res)}, v = {res.config.load.velocity:.3g} mm/s, {status}" + note,
                  fontsize=10, color="C3" if head else None)
     return fig
@@ -488,18 +490,11 @@ def compare_figure(results: list[Result], field: str = "omega", time_c: float | 
             energy.plot(h["time_c"], h["dissipated_damage"], lw=1.2, color=colour)
             energy.plot(h["time_c"], np.asarray(h["dissipated_viscosity"]) + np.asarray(h["stabilisation_work"]),
                         "--", lw=0.9, color=colour)
+    # the localised peak (tens of eps_f) and the waves (about eps_i) both visible: the first softening run's eps_f
     eps_f = next((e for e in map(_softening_eps_f, results) if e), None)
-    if field == "eps" and eps_f:  # the localised peak (tens of eps_f) and the waves (about eps_i) both visible
-        for ax in (whole, zoom):
-            strain_axis(ax, eps_f, max(float(np.max(p[field])) for p in profiles),
-                         1.2 * min(float(np.min(p[field])) for p in profiles))
-    whole.axvspan(-ZOOM_HALF, ZOOM_HALF, color="0.5", alpha=0.12, lw=0, zorder=0)
-    zoom.set_xlim(-ZOOM_HALF, ZOOM_HALF)
-    for ax in (whole, zoom):
-        ax.set_xlabel("x [mm] (reference position)")
-        ax.set_ylabel(FIELDS[field])
-    whole.set_title(f"{field} at t = {t:.3g} L/c$_e$ (shaded: the zoom)" + (f"\n{why}" if why else ""), fontsize=9)
-    zoom.set_title(f"zoom on the centre, |x| \u2264 {ZOOM_HALF:g} mm", fontsize=9)
+    _profile_panels(whole, zoom, field, profiles, eps_f, f"{field} at t = {t:.3g} L/c$_e$")
+    if why:
+        whole.set_title(f"{whole.get_title()}\n{why}", fontsize=9)
     energy.axvline(t, color="0.5", lw=0.8, ls=":")
     energy.set_xlabel(TIME_LABEL)
     energy.set_ylabel(f"dissipated energy per unit cross-section [{ENERGY_UNIT}]")
