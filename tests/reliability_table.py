@@ -503,6 +503,12 @@ def rows() -> list[tuple[str, str, Callable[[Path], Outcome]]]:
         ("a calibration search without the runs it needs",
          "`tlsph calibrate --material-length 3 --lambda 1.3 --max-runs 0`",
          lambda d: _cli("calibrate", "--material-length", "3", "--lambda", "1.3", "--max-runs", "0", "--out", str(d))),
+        ("`calibrate --fit` of a folder without runs", "`tlsph calibrate --fit EMPTY --mapping m.json`",
+         lambda d: ((d / "empty").mkdir(), _cli("calibrate", "--fit", str(d / "empty"), "--mapping",
+                                                str(d / "m.json"), "--out", str(d)))[1]),
+        ("`calibrate --base` that names no case", "`tlsph calibrate --material-length 2.2 --lambda 1.3 --base nosuch`",
+         lambda d: _cli("calibrate", "--material-length", "2.2", "--lambda", "1.3", "--base", "nosuch",
+                        "--out", str(d))),
         ("a mapping of the wrong structure", "`tlsph calibrate --material-length 2.2 --lambda 1.3 --mapping m.json`, "
          "m.json without fits", lambda d: ((d / "m.json").write_text('{"criterion": "energy"}'),
                                            _cli("calibrate", "--material-length", "2.2", "--lambda", "1.3",
