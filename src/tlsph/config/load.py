@@ -13,9 +13,7 @@ import copy
 import difflib
 import hashlib
 import operator
-import os
 import re
-import stat
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +26,7 @@ from tlsph.config.schema import (
     CASE_MAX_LEN, CASE_PATTERN, DEFAULT_METHOD, NOT_HASHED, SECTIONS, SOLVERS, Config, accepted_keys,
 )
 from tlsph.errors import InputError, InputErrors
+from tlsph.inputs import INPUT_LIMIT, read_input  # noqa: F401  (INPUT_LIMIT: part of this module's interface)
 from tlsph.plan import cases
 
 
@@ -108,39 +107,6 @@ def _split_override(text: str) -> tuple[str, str]:
         raise InputError("--set", text, "must be key=value, e.g. --set load.velocity=7e4")
     k, v = text.split("=", 1)
     return k.strip(), v.strip()
-
-
-INPUT_LIMIT = 1 << 20
-"""The largest input file read [bytes], 1 MiB: configs, sweep files and mappings are text of a few kB."""
-
-
-def read_input(path: str | Path, what: str, limit: int = INPUT_LIMIT) -> bytes:
-    """The bytes of an input file, read only from a regular file (a symlink to one is fine) of at most ``limit``
-    bytes: a FIFO, a device (``/dev/zero``), a socket or a folder is refused, as is a larger file, with an
-    :class:`InputError` naming ``what``, before anything is read. The file is opened without blocking, so a FIFO
-    with no writer is refused, not waited on."""
-    p = Path(path)
-    try:
-        fd = os.open(p, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
-    except OSError as e:
-        raise InputError(what, str(p), f"cannot be read ({e.strerror or e})") from None
-    try:
-        st = os.fstat(fd)
-        if not stat.S_ISREG(st.st_mode):
-            kind = ("a folder" if stat.S_ISDIR(st.st_mode) else "a FIFO" if stat.S_ISFIFO(st.st_mode) else
-                    "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode) else "not a regular file")
-            raise InputError(what, str(p), f"is {kind}; give a regular file")
-        if st.st_size > limit:
-            raise InputError(what, str(p), f"is {st.st_size} bytes, more than an input file may be ({limit} bytes)")
-        with os.fdopen(os.dup(fd), "rb") as f:
-            raw = f.read(limit + 1)
-    except OSError as e:
-        raise InputError(what, str(p), f"cannot be read ({e.strerror or e})") from None
-    finally:
-        os.close(fd)
-    if len(raw) > limit:  # it grew while read
-        raise InputError(what, str(p), f"is more than an input file may be ({limit} bytes)")
-    return raw
 
 
 def read_toml(path: str | Path, what: str = "config file") -> dict:
