@@ -9,7 +9,7 @@ PYTEST_ARGS ?=
 # the fast suite's pytest-xdist workers: one per core of the CI machine (2); TEST_WORKERS=0 runs it in one process
 TEST_WORKERS ?= 2
 
-.PHONY: setup test test-slow test-all reproduce reproduce-quick bench mutate chromium clean
+.PHONY: setup test test-slow test-all reproduce reproduce-quick bench mutate chromium gmsh-libs clean
 
 setup: $(STAMP)
 
@@ -18,6 +18,7 @@ $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[test]'
+	@$(MAKE) --no-print-directory gmsh-libs
 	@touch $(STAMP)
 
 # The suite without the long physics runs (marked slow), in TEST_WORKERS processes; `make test-all` runs everything.
@@ -56,6 +57,22 @@ chromium:
 	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || { \
 	  SUDO=$$( [ "$$(id -u)" -eq 0 ] || echo sudo ); \
 	  $$SUDO apt-get update -qq && $$SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; }
+
+# The system libraries the gmsh wheel's libgmsh links (GLU and GL, X11 client libraries, fontconfig, OpenMP), from the
+# distribution's packages, only when ldd finds one of them missing: nothing to do (and nothing printed) when all are
+# there. apt-get needs root (or sudo); `import gmsh` is checked afterwards.
+GMSH_PACKAGES := libglu1-mesa libgl1 libx11-6 libxrender1 libxcursor1 libxfixes3 libxext6 libxft2 libxinerama1 libxi6 \
+  libsm6 libice6 libfontconfig1 libgomp1
+gmsh-libs:
+	@lib=$$(find $(VENV) -name 'libgmsh.so*' -print -quit 2>/dev/null); \
+	if [ -z "$$lib" ]; then echo "gmsh-libs: no libgmsh.so in $(VENV): run make setup" >&2; exit 1; fi; \
+	missing=$$(echo $$(ldd "$$lib" 2>/dev/null | awk '/not found/ {print $$1}')); \
+	if [ -n "$$missing" ]; then \
+	  echo "gmsh-libs: $$lib cannot find $$missing; installing $(GMSH_PACKAGES)"; \
+	  SUDO=$$( [ "$$(id -u)" -eq 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && $$SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $(GMSH_PACKAGES); \
+	  $(PY) -c 'import gmsh' || { echo "gmsh-libs: import gmsh still fails; missing: $$(ldd "$$lib" | awk '/not found/ {print $$1}')" >&2; exit 1; }; \
+	fi
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache

@@ -1,0 +1,431 @@
+"""Plane shapes meshed with gmsh: each function returns a 2D :class:`~tlsph.body.body.Body` in the x-y plane with
+named physical groups (units mm).
+
+The outline is built with gmsh's built-in kernel from its straight edges and circular arcs, so each named edge is
+one or more curves known by construction (no boolean operation renumbers them). The mesh is gmsh's
+Frontal-Delaunay triangulation (``Mesh.Algorithm = 6``) with a target edge length ``size`` [mm] at every point of
+the outline; ``quads=True`` recombines it into quadrilaterals and splits every cell into quads (gmsh's
+``Mesh.SubdivisionAlgorithm = 1``: all cells are quads, built from a triangulation of size 2 ``size`` so the quads'
+edges are about ``size``). A refinement (``hole_size``, ``tip_size``, ``corner_size``) is a gmsh Threshold field
+on the distance d to the hole, the notch tips or the corner: h(d) = h_f + (size - h_f) min(d / D, 1) with
+D = 4 (size - h_f), a size gradient dh/dd = 1/4, so neighbouring cells differ by about a quarter in size.
+
+Every shape's cells are in the cell group ``body``; each edge group is a facet set (segments) and a node set; the
+L panel's re-entrant corner is a node set of one node. The mesh goes from gmsh through a temporary MSH 4.1 file to
+:func:`tlsph.body.mesh.read_mesh`, the path of every mesh file. gmsh is one global state and not thread safe: a
+module lock serialises the shapes; a gmsh session the caller already opened is left as it was found (a new model,
+removed afterwards, and the options restored).
+
+:func:`build_shape` builds a shape from a config table (``body.shape = "plate_with_hole"`` and its parameters)
+with one :class:`~tlsph.errors.InputError` per mistake, naming ``body.<parameter>``.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+import tempfile
+import threading
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import gmsh
+import numpy as np
+
+from tlsph.body.body import Body, Plane
+from tlsph.body.mesh import read_mesh
+from tlsph.errors import InputError
+
+SHAPE_CELL_LIMIT = 2_000_000
+"""The most cells a shape may have, as estimated before meshing (see :func:`estimated_cells`): a runaway
+``size`` is refused rather than meshed for hours; 2 million triangles is a 30 MB MSH file and far more than an
+explicit 2D run of this package needs."""
+
+GRADE = 0.25
+"""The size gradient dh/dd of a refinement: the size grows from the fine size to ``size`` over 4 (size - fine)."""
+
+# Winkler's L-shaped panel [mm] (shared/data/lpanel/README.md): the outline's corners and the load strip's start
+LPANEL_ARM = 250.0  # the side of each of the three 250 mm squares
+LPANEL_STRIP_START = 470.0  # the load strip y = 250, 470 <= x <= 500
+
+_LOCK = threading.RLock()
+
+_OPTIONS = {
+    "General.Terminal": 0,  # nothing printed
+    "General.Verbosity": 0,
+    "General.NumThreads": 1,  # one thread: the same mesh on every machine
+    "Mesh.Algorithm": 6,  # Frontal-Delaunay
+    "Mesh.MeshSizeFromPoints": 1,
+    "Mesh.MeshSizeFromCurvature": 0,
+    "Mesh.MeshSizeExtendFromBoundary": 1,
+    "Mesh.ElementOrder": 1,
+    "Mesh.RecombineAll": 0,
+    "Mesh.SubdivisionAlgorithm": 0,
+    "Mesh.SaveAll": 0,  # only the physical groups' elements: no stray geometry points
+    "Mesh.MshFileVersion": 4.1,
+    "Mesh.Binary": 1,
+}
+
+
+# -- parameter checks ----------------------------------------------------------------------------------------------
+
+def _length(name: str, value, *, optional: bool = False) -> float | None:
+    """A positive finite length [mm] (TOML int or float), else an InputError naming ``body.<name>``."""
+    if value is None and optional:
+        return None
+    if (isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating))
+            or not math.isfinite(value) or value <= 0):
+        what = "a positive length [mm], or leave it out for a uniform mesh" if optional else "a positive length [mm]"
+        raise InputError(f"body.{name}", value, f"must be {what}")
+    return float(value)
+
+
+def _flag(name: str, value) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise InputError(f"body.{name}", value, "must be true or false")
+    return bool(value)
+
+
+def _fine(name: str, value, size: float) -> float | None:
+    fine = _length(name, value, optional=True)
+    if fine is not None and fine > size:
+        raise InputError(f"body.{name}", value, f"must be at most body.size = {size:g} mm (it refines the mesh)")
+    return fine
+
+
+def estimated_cells(area: float, size: float, points: list[tuple[int, float]] = (),
+                    curves: list[tuple[float, float]] = ()) -> float:
+    """An estimate of the number of triangles of a mesh of ``area`` [mm^2] at edge length ``size`` [mm] (gmsh's
+    counts are within about 10 % of it: 482 for 462 on a 100 x 50 mm rectangle at 5 mm).
+
+    A triangle of edge h has area sqrt(3)/4 h^2, so a uniform mesh has N = 4/sqrt(3) A / size^2. A refinement
+    h(d) = h_f + g d (g = :data:`GRADE`) adds at most the integral of 1/h^2 over its zone: around ``points``
+    (count, h_f), int_0^D 2 pi d / h^2 dd = 2 pi / g^2 (ln r + 1/r - 1) with r = size / h_f per point (a whole disc,
+    independent of the scale; the L panel's corner at 10 and 1 mm: 245 inside for 248 more cells measured); along
+    ``curves`` (length l, h_f), both sides, 2 l / g (1/h_f - 1/size).
+    """
+    n = area / size**2
+    for count, fine in points:
+        r = size / fine
+        n += count * 2 * math.pi / GRADE**2 * (math.log(r) + 1 / r - 1)
+    for length, fine in curves:
+        n += 2 * length / GRADE * (1 / fine - 1 / size)
+    return 4 / math.sqrt(3) * n
+
+
+def _check_cells(area: float, size: float, fine_key: str | None = None, points=(), curves=(),
+                 quads: bool = False) -> None:
+    uniform = estimated_cells(area, size)
+    total = estimated_cells(area, size, points, curves)
+    if total <= SHAPE_CELL_LIMIT:
+        return
+    cells = "quads" if quads else "triangles"
+    if fine_key is None or uniform > SHAPE_CELL_LIMIT / 2:
+        smallest = size * math.sqrt(total / SHAPE_CELL_LIMIT)
+        raise InputError("body.size", size, f"gives about {total:.3g} {cells}, more than a shape may have "
+                                            f"({SHAPE_CELL_LIMIT}); give a size of at least {smallest:.3g} mm")
+    raise InputError(f"body.{fine_key}", (points or curves)[0][-1],
+                     f"gives about {total:.3g} {cells}, more than a shape may have ({SHAPE_CELL_LIMIT}); give a "
+                     f"coarser refinement")
+
+
+# -- gmsh session and mesh -----------------------------------------------------------------------------------------
+
+@contextmanager
+def _gmsh_model(name: str) -> Iterator[None]:
+    """A fresh gmsh model with this module's options, under the module lock; gmsh is finalised afterwards if this
+    opened it, else the caller's model and options are put back."""
+    with _LOCK:
+        own = not gmsh.isInitialized()
+        if own:
+            # no config files and no SIGINT handler of gmsh's own (the caller's Ctrl-C handling stays)
+            gmsh.initialize(readConfigFiles=False, interruptible=False)
+            previous, saved = None, {}
+        else:
+            previous = gmsh.model.getCurrent()
+            saved = {o: gmsh.option.getNumber(o) for o in _OPTIONS}
+        try:
+            for option, value in _OPTIONS.items():
+                gmsh.option.setNumber(option, value)
+            gmsh.model.add(name)
+            yield
+        finally:
+            if own:
+                gmsh.finalize()
+            else:
+                gmsh.model.remove()
+                for option, value in saved.items():
+                    gmsh.option.setNumber(option, value)
+                if previous is not None:
+                    gmsh.model.setCurrent(previous)
+
+
+def _mesh(name: str, build: Callable[[], None], quads: bool) -> Body:
+    """Build a shape's geometry and groups with ``build`` (built-in kernel), mesh it in 2D, read it as a body."""
+    with _gmsh_model(name):
+        try:
+            build()
+            gmsh.model.geo.synchronize()
+            if quads:
+                gmsh.option.setNumber("Mesh.RecombineAll", 1)
+                gmsh.option.setNumber("Mesh.SubdivisionAlgorithm", 1)
+            gmsh.model.mesh.generate(2)
+            with tempfile.TemporaryDirectory(prefix="tlsph-shape-") as tmp:
+                path = Path(tmp) / f"{name}.msh"
+                gmsh.write(str(path))
+                return read_mesh(path, dim=2, key=f"shape {name} (gmsh's mesh)")
+        except InputError:
+            raise
+        except Exception as e:  # gmsh reports every failure as a bare Exception with its last error
+            raise RuntimeError(f"gmsh could not mesh the shape {name}: {e}") from e
+
+
+def _polygon(corners: list[tuple[float, float]], lc: float) -> tuple[list[int], list[int]]:
+    """Points and the closing straight lines of a polygon (counter-clockwise corners, mm)."""
+    g = gmsh.model.geo
+    pts = [g.addPoint(x, y, 0.0, lc) for x, y in corners]
+    lines = [g.addLine(pts[i], pts[(i + 1) % len(pts)]) for i in range(len(pts))]
+    return pts, lines
+
+
+def _surface(loops: list[list[int]]) -> int:
+    """A plane surface bounded by curve loops (the outer one first, then the holes)."""
+    g = gmsh.model.geo
+    return g.addPlaneSurface([g.addCurveLoop(c) for c in loops])
+
+
+def _groups(surface: int, edges: dict[str, list[int]], points: dict[str, list[int]] | None = None) -> None:
+    """The physical groups: ``body`` (the surface), the named edges (curves) and points."""
+    gmsh.model.geo.synchronize()
+    gmsh.model.addPhysicalGroup(2, [surface], name="body")
+    for name, curves in edges.items():
+        gmsh.model.addPhysicalGroup(1, curves, name=name)
+    for name, pts in (points or {}).items():
+        gmsh.model.addPhysicalGroup(0, pts, name=name)
+
+
+def _refine(size: float, fine: float | None, points: list[int] = (), curves: list[int] = (),
+            sampling: int = 100) -> None:
+    """The Threshold field of the module docstring around ``points`` / ``curves``, as the background size."""
+    if fine is None or fine >= size:
+        return
+    gmsh.model.geo.synchronize()
+    f = gmsh.model.mesh.field
+    d = f.add("Distance")
+    if points:
+        f.setNumbers(d, "PointsList", list(points))
+    if curves:
+        f.setNumbers(d, "CurvesList", list(curves))
+        f.setNumber(d, "Sampling", sampling)
+    t = f.add("Threshold")
+    f.setNumber(t, "InField", d)
+    f.setNumber(t, "SizeMin", fine)
+    f.setNumber(t, "SizeMax", size)
+    f.setNumber(t, "DistMin", 0.0)
+    f.setNumber(t, "DistMax", (size - fine) / GRADE)
+    f.setAsBackgroundMesh(t)
+    # the field alone sets the size: gmsh's interpolation of the boundary's sizes into the surface would carry the
+    # fine size far beyond D (two thirds of size at 2 D, measured)
+    gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
+    gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
+
+
+# -- the shapes ----------------------------------------------------------------------------------------------------
+
+def rectangle(width: float, height: float, size: float, quads: bool = False) -> Body:
+    """The rectangle [0, width] x [0, height] [mm], mesh size ``size`` [mm].
+
+    Groups: cells ``body``; edges ``bottom`` (y = 0), ``right`` (x = width), ``top`` (y = height), ``left``
+    (x = 0). Area width height [mm^2].
+    """
+    w, h, s = _length("width", width), _length("height", height), _length("size", size)
+    quads = _flag("quads", quads)
+    _check_cells(w * h, s, quads=quads)
+    lc = 2 * s if quads else s
+
+    def build():
+        _, (bottom, right, top, left) = _polygon([(0, 0), (w, 0), (w, h), (0, h)], lc)
+        surface = _surface([[bottom, right, top, left]])
+        _groups(surface, {"bottom": [bottom], "right": [right], "top": [top], "left": [left]})
+
+    return _mesh("rectangle", build, quads)
+
+
+def notched_rectangle(width: float, height: float, notch_depth: float, notch_width: float, size: float,
+                      notches: int = 1, tip_size: float | None = None, quads: bool = False) -> Body:
+    """The rectangle [0, width] x [0, height] [mm] with a rectangular edge notch at mid-height: ``notch_depth``
+    [mm] into the body from the left edge (x in [0, notch_depth]), ``notch_width`` [mm] high
+    (|y - height/2| <= notch_width/2); ``notches = 2`` cuts the same notch into the right edge (double-edge
+    notched). Mesh size ``size`` [mm]; ``tip_size`` [mm] refines it towards the notch tips' corners.
+
+    Groups: cells ``body``; edges ``bottom``, ``top``, ``left`` and ``right`` (the straight parts of the sides,
+    above and below the notch), ``notch`` (the notch faces: its upper and lower faces and its tip, of every
+    notch). Area width height - notches notch_depth notch_width [mm^2]. Allowed: notch_depth < width (two notches:
+    < width/2), notch_width < height.
+    """
+    w, h, s = _length("width", width), _length("height", height), _length("size", size)
+    nd, nw = _length("notch_depth", notch_depth), _length("notch_width", notch_width)
+    if isinstance(notches, bool) or notches not in (1, 2):
+        raise InputError("body.notches", notches, "must be 1 (the left edge) or 2 (both edges)")
+    if nd >= w / notches:
+        what = "the width" if notches == 1 else "half the width (two notches)"
+        raise InputError("body.notch_depth", notch_depth, f"must be less than {what}: {w / notches:g} mm")
+    if nw >= h:
+        raise InputError("body.notch_width", notch_width, f"must be less than the height: {h:g} mm")
+    fine = _fine("tip_size", tip_size, s)
+    quads = _flag("quads", quads)
+    _check_cells(w * h - notches * nd * nw, s, "tip_size", [(2 * notches, fine)] if fine else (), quads=quads)
+    lc = 2 * s if quads else s
+    lo, hi = h / 2 - nw / 2, h / 2 + nw / 2
+
+    def build():
+        corners = [(0, 0), (w, 0)]
+        if notches == 2:
+            corners += [(w, lo), (w - nd, lo), (w - nd, hi), (w, hi)]
+        corners += [(w, h), (0, h), (0, hi), (nd, hi), (nd, lo), (0, lo)]
+        pts, lines = _polygon(corners, lc)
+        # the lines in the order of the corners: bottom, [right lower, notch x3, right upper | right], top,
+        # left upper, notch x3, left lower
+        if notches == 2:
+            right, notch_r, top = [lines[1], lines[5]], lines[2:5], lines[6]
+            left, notch_l, tips = [lines[7], lines[11]], lines[8:11], [pts[3], pts[4], pts[9], pts[10]]
+        else:
+            right, notch_r, top = [lines[1]], [], lines[2]
+            left, notch_l, tips = [lines[3], lines[7]], lines[4:7], [pts[5], pts[6]]
+        surface = _surface([lines])
+        _refine(lc, fine and fine * lc / s, points=tips)
+        _groups(surface, {"bottom": [lines[0]], "right": right, "top": [top], "left": left,
+                          "notch": notch_l + notch_r})
+
+    return _mesh("notched_rectangle", build, quads)
+
+
+def plate_with_hole(width: float, length: float, diameter: float, size: float, quarter: bool = True,
+                    hole_size: float | None = None, quads: bool = False) -> Body:
+    """A plate ``width`` x ``length`` [mm] with a central circular hole of ``diameter`` [mm] (the Kirsch problem:
+    a stress concentration of 3 at the hole's edge under uniaxial tension along y, for a hole small against the
+    plate). Mesh size ``size`` [mm]; ``hole_size`` [mm] refines it towards the hole.
+
+    ``quarter=True``: the quarter model x in [0, width/2], y in [0, length/2] with the hole centred at the origin;
+    groups: edges ``hole`` (the arc of radius diameter/2), ``x0`` (x = 0, the symmetry edge), ``y0`` (y = 0),
+    ``top`` (y = length/2), ``side`` (x = width/2), cells ``body``; the body carries the symmetry planes x = 0 and
+    y = 0. Area width length / 4 - pi diameter^2 / 16 [mm^2].
+
+    ``quarter=False``: the whole plate [-width/2, width/2] x [-length/2, length/2]; groups ``hole``, ``top``,
+    ``bottom``, ``left``, ``right``, ``body``. Area width length - pi diameter^2 / 4 [mm^2].
+
+    Allowed: diameter < width and diameter < length.
+    """
+    w, ln, d, s = (_length("width", width), _length("length", length), _length("diameter", diameter),
+                   _length("size", size))
+    for key, side, value in (("width", w, width), ("length", ln, length)):
+        if d >= side:
+            raise InputError("body.diameter", diameter, f"must be less than the plate's {key} ({side:g} mm)")
+    quarter = _flag("quarter", quarter)
+    fine = _fine("hole_size", hole_size, s)
+    quads = _flag("quads", quads)
+    r = d / 2
+    share = 0.25 if quarter else 1.0
+    arc = 2 * math.pi * r * share
+    _check_cells(share * (w * ln - math.pi * d**2 / 4), s, "hole_size", curves=[(arc, fine)] if fine else (),
+                 quads=quads)
+    lc = 2 * s if quads else s
+    sampling = max(100, int(4 * arc / (fine or s)))
+    g = gmsh.model.geo
+
+    def build():
+        centre = g.addPoint(0, 0, 0, lc)
+        if quarter:
+            a, b, c, e, f = (g.addPoint(x, y, 0, lc) for x, y in
+                             [(r, 0), (w / 2, 0), (w / 2, ln / 2), (0, ln / 2), (0, r)])
+            y0, side, top, x0 = g.addLine(a, b), g.addLine(b, c), g.addLine(c, e), g.addLine(e, f)
+            hole = [g.addCircleArc(f, centre, a)]
+            surface = _surface([[y0, side, top, x0] + hole])
+            edges = {"hole": hole, "x0": [x0], "y0": [y0], "top": [top], "side": [side]}
+        else:
+            _, (bottom, right, top, left) = _polygon([(-w / 2, -ln / 2), (w / 2, -ln / 2), (w / 2, ln / 2),
+                                                      (-w / 2, ln / 2)], lc)
+            rim = [g.addPoint(r * math.cos(t), r * math.sin(t), 0, lc) for t in np.arange(4) * math.pi / 2]
+            hole = [g.addCircleArc(rim[k], centre, rim[(k + 1) % 4]) for k in range(4)]
+            surface = _surface([[bottom, right, top, left], hole])
+            edges = {"hole": hole, "top": [top], "bottom": [bottom], "left": [left], "right": [right]}
+        _refine(lc, fine and fine * lc / s, curves=hole, sampling=sampling)
+        _groups(surface, edges)
+
+    body = _mesh("plate_with_hole", build, quads)
+    return body.with_symmetry((Plane(0, 0.0), Plane(1, 0.0))) if quarter else body
+
+
+def l_panel(size: float, corner_size: float | None = None, quads: bool = False) -> Body:
+    """Winkler's L-shaped concrete panel (B. Winkler, dissertation, Universität Innsbruck, 2001; see
+    ``shared/data/lpanel/README.md``): the outline (0,0)-(250,0)-(250,250)-(500,250)-(500,500)-(0,500) [mm], three
+    250 mm squares. Mesh size ``size`` [mm]; ``corner_size`` [mm] refines it towards the re-entrant corner, where
+    the crack starts.
+
+    Groups: edges ``clamped`` (y = 0, 0 <= x <= 250), ``inner`` (x = 250, 0 <= y <= 250), ``arm_lower`` (y = 250,
+    250 <= x <= 470), ``load_strip`` (y = 250, 470 <= x <= 500: the last 30 mm of the arm's lower face, its own
+    curve), ``right`` (x = 500, 250 <= y <= 500), ``top`` (y = 500), ``left`` (x = 0); node ``corner`` (250, 250);
+    cells ``body``. Area 3 x 250^2 = 187 500 mm^2.
+    """
+    s = _length("size", size)
+    fine = _fine("corner_size", corner_size, s)
+    quads = _flag("quads", quads)
+    a = LPANEL_ARM
+    _check_cells(3 * a**2, s, "corner_size", [(1, fine)] if fine else (), quads=quads)
+    lc = 2 * s if quads else s
+
+    def build():
+        pts, lines = _polygon([(0, 0), (a, 0), (a, a), (LPANEL_STRIP_START, a), (2 * a, a), (2 * a, 2 * a),
+                               (0, 2 * a)], lc)
+        clamped, inner, arm_lower, load_strip, right, top, left = lines
+        surface = _surface([lines])
+        _refine(lc, fine and fine * lc / s, points=[pts[2]])
+        _groups(surface, {"clamped": [clamped], "inner": [inner], "arm_lower": [arm_lower],
+                          "load_strip": [load_strip], "right": [right], "top": [top], "left": [left]},
+                {"corner": [pts[2]]})
+
+    return _mesh("l_panel", build, quads)
+
+
+SHAPES: dict[str, Callable[..., Body]] = {
+    "rectangle": rectangle,
+    "notched_rectangle": notched_rectangle,
+    "plate_with_hole": plate_with_hole,
+    "l_panel": l_panel,
+}
+"""The shapes a config may name (``body.shape``), each with its parameters (``body.<parameter>``)."""
+
+
+def shape_parameters(name: str) -> tuple[list[str], list[str]]:
+    """(required, optional) parameter names of a shape."""
+    params = inspect.signature(SHAPES[name]).parameters.values()
+    return ([p.name for p in params if p.default is inspect.Parameter.empty],
+            [p.name for p in params if p.default is not inspect.Parameter.empty])
+
+
+def build_shape(name: str, params: dict, key: str = "body.shape") -> Body:
+    """The body of shape ``name`` with the parameters of a config table. Each mistake raises an InputError: an
+    unknown shape names ``key`` and lists the shapes; an unknown or missing parameter, or a value that is not
+    allowed, names ``<table>.<parameter>`` (``body.width`` for the default key), saying what is allowed."""
+    table = key.rsplit(".", 1)[0] if "." in key else "body"
+    if not isinstance(name, str) or name not in SHAPES:
+        raise InputError(key, name, f"must be one of the shapes {', '.join(SHAPES)}")
+    required, optional = shape_parameters(name)
+    known = ", ".join(required + [f"{p} (optional)" for p in optional])
+    for p, value in params.items():
+        if p not in required and p not in optional:
+            raise InputError(f"{table}.{p}", value, f"is not a parameter of the shape {name}; its parameters: {known}")
+    for p in required:
+        if p not in params:
+            raise InputError(f"{table}.{p}", None, f"is missing: the shape {name} needs {', '.join(required)}")
+    try:
+        return SHAPES[name](**params)
+    except InputError as e:
+        if table == "body" or not e.key.startswith("body."):
+            raise
+        raise InputError(table + e.key[len("body"):], e.value, e.allowed) from None
+
+
+__all__ = ["GRADE", "SHAPES", "SHAPE_CELL_LIMIT", "build_shape", "estimated_cells", "l_panel", "notched_rectangle",
+           "plate_with_hole", "rectangle", "shape_parameters"]
