@@ -19,8 +19,12 @@ def markdown() -> str:
         "| case | method | dim | n_x | n_t | dp [mm] | h [mm] | lambda | v [mm/s] | alias of | description |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
+    bodies = []
     for n, c in cases.REGISTRY.items():
         cfg = load_config(n)
+        if not cfg.is_bar:
+            bodies.append((n, c, cfg))
+            continue
         d = derive(cfg)
         g = cfg.geometry
         smoothing = method_of(cfg.solver.method).smoothing
@@ -30,4 +34,18 @@ def markdown() -> str:
             f"| `{n}` | {cfg.solver.method} | {g.dimension} | {g.n_x} | {g.n_t} | {d.dp:.4g} | {h} | {lam} | "
             f"{cfg.load.velocity:.0e} | {c.alias_of or ''} | {c.description} |"
         )
+    lines += ["", "## Bodies", "",
+              "Cases named `<body>-<method>-<variant>` (docs/bodies.md): a gmsh shape or a mesh file, loaded by "
+              "`[[bc]]`", "tables and measured by `[[probe]]` tables; their times are in seconds. Material: as "
+              "the description says.", "",
+              "| case | method | body | plane | t [mm] | dp [mm] | h [mm] | lambda | conditions | probes | description |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for n, c, cfg in bodies:
+        d = derive(cfg)
+        b = cfg.body
+        what = b.shape if b.kind == "shape" else f"mesh {b.file}"
+        conds = ", ".join(bc.region for bc in cfg.bc)
+        probes = ", ".join(p.name for p in cfg.probe)
+        lines.append(f"| `{n}` | {cfg.solver.method} | {what} | {b.plane or 'strain'} | {b.thickness or 1:g} | "
+                     f"{d.dp:.4g} | {d.h:.4g} | {d.lam:.4g} | {conds} | {probes} | {c.description} |")
     return "\n".join(lines) + "\n"

@@ -20,7 +20,7 @@ class Derived:
     lam: float  # h / dp (1 for FE)
     M: float  # constrained (P-wave) modulus [MPa]
     c_e: float  # P-wave speed sqrt(M/rho) [mm/s]
-    t_c: float  # L / c_e [s]
+    t_c: float  # L / c_e [s]; a body's: 1 s (it has no L: its times are in seconds)
     dt_max: float  # cfl h / c_e (SPH), cfl dx / c_e (FE): the step before stabilisation or bulk viscosity lower it [s]
     v: float
     v_over_c: float
@@ -33,6 +33,7 @@ class Derived:
     section: float  # cross-section area [mm^2] (1 in 1D: energies per mm^2)
     nonlocal_length: float | None = None  # l [mm] when the run uses nonlocal damage, else None
     warnings: list[str] = field(default_factory=list)
+    dimension: int | None = None  # a body's (estimated with its counts when the problem is built); None: the bar's
 
     @property
     def l_over_dx(self) -> float | None:
@@ -65,7 +66,22 @@ def _warnings(cfg: Config, voc: float, c_e: float, softens: bool) -> list[str]:
     ]
 
 
+def _derive_body(cfg: Config) -> Derived:
+    """A body's numbers known before its geometry is read: the wave speed, dp and h. Counts and the section are
+    the model's (0 here); there is no L, so times are in seconds (``t_c`` = 1 s, ``output.time_unit = "s"``)."""
+    m, s, b = cfg.material, cfg.solver, cfg.body
+    M = elastic_constants(m.young, m.poisson)[2]
+    c_e = wave_speed(M, m.density)
+    dp = b.dp if b.dp is not None else math.nan
+    h = s.h if s.h is not None else s.lambda_ * dp
+    return Derived(L=math.nan, dp=dp, h=h, lam=h / dp, M=M, c_e=c_e, t_c=1.0, dt_max=s.cfl * h / c_e, v=0.0,
+                   v_over_c=0.0, two_v_over_c=0.0, softens=False, n_driven_layers=0, n_free=0, n_driven=0,
+                   n_particles=0, section=1.0, nonlocal_length=None, warnings=[])
+
+
 def derive(cfg: Config) -> Derived:
+    if not cfg.is_bar:
+        return _derive_body(cfg)
     g, m, s = cfg.geometry, cfg.material, cfg.solver
     L = g.length / 2
     dp = g.length / g.n_x

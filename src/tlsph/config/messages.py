@@ -16,6 +16,7 @@ from pydantic.fields import FieldInfo
 from tlsph.config.schema import (
     DEFAULT_METHOD, SECTION_MODELS, SECTIONS, SOLVERS, Config, SPHSolver, accepted_keys,
 )
+from tlsph.config.bodies import check_body
 from tlsph.errors import InputError, InputErrors
 from tlsph.physics.elasticity import elastic_constants, wave_speed
 
@@ -128,12 +129,10 @@ class _Abbreviated(list):
 
 
 
-def check_relations(cfg: Config) -> None:
-    """Checks between keys that a single field cannot express; raise :class:`InputErrors`."""
+def _bar_relations(cfg: Config) -> list[InputError]:
+    """The bar's checks: h against dp and the bar's length, FE in 1D only, nonlocal damage in FE only."""
     errs: list[InputError] = []
-    m, s, g, o = cfg.material, cfg.solver, cfg.geometry, cfg.output
-    if m.eps_f <= m.eps_i:
-        errs.append(InputError("material.eps_f", m.eps_f, f"must be greater than material.eps_i = {m.eps_i}"))
+    m, s, g = cfg.material, cfg.solver, cfg.geometry
     if isinstance(s, SPHSolver):
         if s.h is not None and s.lambda_ is not None:
             errs.append(InputError("solver.h", s.h, f"give solver.h or solver.lambda, not both (lambda = {s.lambda_})"))
@@ -170,6 +169,32 @@ def check_relations(cfg: Config) -> None:
         elif m.nonlocal_length >= g.length:
             errs.append(InputError("material.nonlocal_length", m.nonlocal_length,
                                    f"must be shorter than the bar (geometry.length = {g.length:g} mm)"))
+    if cfg.bc or cfg.probe:
+        key = "bc" if cfg.bc else "probe"
+        errs.append(InputError(key, f"[[{key}]] ({len(getattr(cfg, key))} tables)",
+                               "applies to a body (body.kind = 'mesh' or 'shape'); the bar is pulled by [load] "
+                               "and measured by its profiles"))
+    for k in ("file", "shape", "dp", "plane", "thickness", "dimension"):
+        if getattr(cfg.body, k) is not None:
+            errs.append(InputError(f"body.{k}", getattr(cfg.body, k), "applies to body.kind = 'mesh' or "
+                                   "'shape' only; the bar is described by [geometry]"))
+    for k in ("parameters", "symmetry"):
+        if getattr(cfg.body, k):
+            errs.append(InputError(f"body.{k}", getattr(cfg.body, k), "applies to body.kind = 'mesh' or "
+                                   "'shape' only; the bar's symmetry planes are geometry.symmetry_planes"))
+    return errs
+
+
+def check_relations(cfg: Config) -> None:
+    """Checks between keys that a single field cannot express; raise :class:`InputErrors`."""
+    errs: list[InputError] = []
+    m, s, g, o = cfg.material, cfg.solver, cfg.geometry, cfg.output
+    if m.eps_f <= m.eps_i:
+        errs.append(InputError("material.eps_f", m.eps_f, f"must be greater than material.eps_i = {m.eps_i}"))
+    if cfg.is_bar:
+        errs.extend(_bar_relations(cfg))
+    else:
+        errs.extend(check_body(cfg))
     if len(o.times) > MAX_OUTPUT_TIMES:  # (the times themselves are not checked: a message would list them all)
         errs.append(InputError("output.times", _Abbreviated(o.times), f"lists {len(o.times)} times; result.h5 holds "
                                f"at most {MAX_OUTPUT_TIMES} (the config is stored as HDF5 attributes, and an array "
@@ -186,7 +211,7 @@ def check_relations(cfg: Config) -> None:
                 break
         if not any(abs(t - o.report_time) < 1e-12 for t in o.times):
             errs.append(InputError("output.report_time", o.report_time, f"must be one of output.times = {o.times}"))
-    if not errs:
+    if not errs and cfg.is_bar:
         errs.extend(check_scales(cfg))
     if errs:
         raise InputErrors(errs)

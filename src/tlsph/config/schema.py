@@ -19,7 +19,8 @@ from typing import Annotated, Any, Literal, Union
 import tomli_w
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, field_validator, model_validator
 
-SECTIONS = ("geometry", "material", "load", "solver", "output")
+SECTIONS = ("geometry", "material", "load", "solver", "output", "body")
+TABLE_LISTS = ("bc", "probe")  # arrays of tables: [[bc]], [[probe]] (a body's conditions and probes)
 NOT_HASHED = (("solver", "energy_tolerance"),)  # keys outside [output] that decide only whether a run is stopped
 METHODS = ("sph", "fe")
 DEFAULT_METHOD = "sph"  # a [solver] table without ``method`` is SPH
@@ -90,10 +91,78 @@ class Output(_Section):
                                   "for --resume) every this many steps; 0 = off")
     checkpoint_seconds: float = Field(60.0, ge=0, description="write checkpoint.h5 every this many seconds of wall "
                                       "time [s]; 0 = off (the default 60 leaves runs under a minute without one)")
+    time_unit: Literal["L/c_e", "s"] | None = Field(None, description="the unit of times, end_time and "
+                                                     "report_time: L/c_e (the bar's default) or s (a body's "
+                                                     "default; a body has no L)")
     snapshot_stride: int = Field(0, ge=0, le=1_000_000_000, description="also write every particle to "
                                  "particles.vtkhdf every this many steps [steps] (2D/3D SPH with output.vtk), "
                                  "streamed as the run goes, for ParaView animations; 0 = off (the output times "
                                  "only); a run with a stride is not continued by --resume")
+
+
+class Body(_Section):
+    """``[body]``: what is discretised. ``kind = "bar"`` (the default) is the bar of ``[geometry]`` pulled by
+    ``[load]``; ``"mesh"`` a mesh file (``file``) and ``"shape"`` a gmsh shape (``shape`` and ``parameters``), whose
+    loads are ``[[bc]]`` tables and whose measurements are ``[[probe]]`` tables (docs/bodies.md)."""
+
+    kind: Literal["bar", "mesh", "shape"] = Field("bar", description="the bar of [geometry] and [load], a mesh "
+                                                   "file, or a gmsh shape")
+    file: str | None = Field(None, description="kind 'mesh': a mesh file meshio reads (gmsh .msh, .vtu, .xdmf, "
+                             "...; physical groups become named regions); relative to the config file's folder")
+    shape: str | None = Field(None, description="kind 'shape': rectangle, notched_rectangle, plate_with_hole, "
+                              "l_panel (tlsph.body.shapes)")
+    parameters: dict[str, float] = Field(default_factory=dict, description="kind 'shape': the shape's parameters "
+                                         "[mm], e.g. {width = 200, length = 600, diameter = 20, size = 5}")
+    dimension: Literal[2, 3] | None = Field(None, description="kind 'mesh': the body's dimension (default: the "
+                                            "highest of the file's cells)")
+    dp: float | None = Field(None, gt=0, description="SPH particle spacing of the lattice clipped to the body "
+                             "[mm] (body.particles = 'lattice')")
+    particles: Literal["lattice", "cells"] = Field("lattice", description="SPH particles: a lattice of spacing dp "
+                                                   "clipped to the body, or one per cell (centroid, V = cell area "
+                                                   "or volume)")
+    plane: Literal["strain", "stress"] | None = Field(None, description="2D: plane strain (eps_zz = 0) or plane "
+                                                      "stress (sigma_zz = 0); default strain")
+    thickness: float | None = Field(None, gt=0, description="2D: out-of-plane thickness t [mm]; forces and "
+                                    "energies of the body are totals over it (default 1)")
+    symmetry: list[str] = Field(default_factory=list, description="symmetry planes 'x = c', 'y = c' or 'z = c' "
+                                "[mm]: the body is one side, its mirror image the other")
+
+
+BC_COMPONENTS = ("x", "y", "z")
+
+
+class BC(_Section):
+    """A ``[[bc]]`` table: a prescribed motion of a region's components (docs/bodies.md)."""
+
+    region: str = Field(description="a named region of the body (a physical group)")
+    components: list[Literal["x", "y", "z"]] = Field(description="the prescribed components, e.g. ['y']")
+    fixed: bool = Field(False, description="hold the components at zero displacement")
+    velocity: float | None = Field(None, description="prescribed velocity [mm/s], times the history")
+    displacement: float | None = Field(None, description="prescribed displacement [mm], times the history")
+    history: Literal["step", "smooth", "table"] = Field(
+        "smooth", description="step: the value from t = 0; smooth: f(t) = t/T - sin(2 pi t/T)/(2 pi) up to T = "
+        "duration, 1 after; table: f from (t [s], f) pairs, linear between, held after the last")
+    duration: float | None = Field(None, gt=0, description="T of the smooth history [s]")
+    table: list[list[float]] | None = Field(None, description="history = 'table': [[t, f], ...] with t [s] "
+                                            "increasing from 0")
+    layer: Literal["outside", "inside"] = Field(
+        "outside", description="an edge or face region of an SPH body: a layer of particles 2h thick added "
+        "outside the body along it, or the body's own particles within 2h of it")
+
+
+class Probe(_Section):
+    """A ``[[probe]]`` table: a measurement recorded at the history stride (docs/bodies.md)."""
+
+    name: str = Field(description="the probe's name: result.h5 /probes/<name>")
+    kind: Literal["reaction", "displacement", "point", "load_curve"] = Field(
+        description="reaction: the force of a region's prescribed DOFs on the body [N]; displacement: a region's "
+        "mean displacement [mm]; point: the displacement of the particle nearest a point [mm]; load_curve: a "
+        "reaction component against a displacement component")
+    region: str | None = Field(None, description="reaction, displacement: the region")
+    point: list[float] | None = Field(None, description="point: its reference position [mm]")
+    force: str | None = Field(None, description="load_curve: the name of a reaction probe")
+    displacement: str | None = Field(None, description="load_curve: the name of a displacement or point probe")
+    component: Literal["x", "y", "z"] = Field("y", description="load_curve: the component of both")
 
 
 class SPHSolver(_Section):
@@ -179,6 +248,9 @@ class Config(BaseModel):
     load: Load = Field(default_factory=Load)
     solver: Solver = Field(default_factory=SPHSolver)
     output: Output = Field(default_factory=Output)
+    body: Body = Field(default_factory=Body)
+    bc: list[BC] = Field(default_factory=list)
+    probe: list[Probe] = Field(default_factory=list)
 
     @field_validator("case")
     @classmethod
@@ -194,29 +266,61 @@ class Config(BaseModel):
         if self.geometry.dimension == 1 or self.solver.method == "fe":
             self.geometry.n_t = 1
         if self.output.vtk is None:
-            self.output.vtk = self.geometry.dimension > 1
+            self.output.vtk = self.is_bar is False or self.geometry.dimension > 1
+        if self.output.time_unit is None:
+            self.output.time_unit = "L/c_e" if self.is_bar else "s"
         return self
+
+    @property
+    def is_bar(self) -> bool:
+        """Whether the config describes the bar of [geometry] and [load] (``body.kind = "bar"``)."""
+        return self.body.kind == "bar"
 
     # -- serialisation -----------------------------------------------------------------------------------
     def as_dict(self) -> dict[str, Any]:
-        """The resolved config as nested plain data, keys as written in TOML (``lambda``, not ``lambda_``)."""
-        return self.model_dump(by_alias=True)
+        """The resolved config as nested plain data, keys as written in TOML (``lambda``, not ``lambda_``).
+
+        A bar's config leaves out what bodies added while it is at its default (``[body]``, empty ``[[bc]]`` and
+        ``[[probe]]``, ``output.time_unit = "L/c_e"``): the stored config, its TOML and its hash stay what they
+        were before bodies, so every folder and checkpoint of a bar is still reused and resumed."""
+        d = self.model_dump(by_alias=True)
+        if self.body.kind == "bar":
+            if d["body"] == _DEFAULT_BODY:
+                d.pop("body")
+            for k in TABLE_LISTS:
+                if not d[k]:
+                    d.pop(k)
+            if d["output"]["time_unit"] == "L/c_e":
+                d["output"].pop("time_unit")
+        return d
 
     def physics_dict(self) -> dict[str, Any]:
         """What changes results: :meth:`as_dict` without ``case``, ``description``, the ``output`` section and
-        ``solver.energy_tolerance`` (:data:`NOT_HASHED`)."""
+        ``solver.energy_tolerance`` (:data:`NOT_HASHED`). A bar's config leaves out ``[body]``, ``[[bc]]`` and
+        ``[[probe]]`` while they are at their defaults (so every config of tlsph before bodies keeps its hash);
+        a body's leaves out ``[geometry]`` and ``[load]``, which only the bar reads."""
         d = self.as_dict()
         for k in ("case", "description", "output"):
             d.pop(k, None)
         for sec, k in NOT_HASHED:
             d[sec].pop(k, None)
+        if not self.is_bar:
+            d.pop("geometry")
+            d.pop("load")
         return d
 
     def to_toml(self) -> str:
         d = self.as_dict()
         for sec in SECTIONS:
-            d[sec] = {k: v for k, v in d[sec].items() if v is not None}
-        d = {k: v for k, v in d.items() if v is not None and v != ""}
+            if sec in d:
+                d[sec] = {k: v for k, v in d[sec].items() if v is not None}
+        for k in TABLE_LISTS:
+            if k in d:
+                d[k] = [{a: v for a, v in t.items() if v is not None} for t in d[k]]
+        if not self.is_bar:  # what only the bar reads stays out of a body's TOML (its defaults come back on reading)
+            d.pop("geometry")
+            d.pop("load")
+        d = {k: v for k, v in d.items() if v is not None and v != "" and v != []}
         return tomli_w.dumps(d)
 
     @property
@@ -226,7 +330,9 @@ class Config(BaseModel):
         return hashlib.sha256(s.encode()).hexdigest()[:16]
 
 
+_DEFAULT_BODY = Body().model_dump(by_alias=True)
+
 SECTION_MODELS: dict[str, type[_Section]] = {
-    "geometry": Geometry, "material": Material, "load": Load, "output": Output,
+    "geometry": Geometry, "material": Material, "load": Load, "output": Output, "body": Body,
 }
 """The models of the sections with one model; ``solver`` has one per method (:data:`SOLVERS`)."""

@@ -34,7 +34,9 @@ from tlsph.physics import regularisation
 from tlsph.problem import measures as ms
 from tlsph.problem.build import Problem, build
 from tlsph.problem.methods import method_of
-from tlsph.problem.observers import History, Profiles, Progress, Snapshots, SnapshotStream, history_measures
+from tlsph.problem.observers import (History, Probes, Profiles, Progress, Snapshots, SnapshotStream,
+                                     history_measures)
+from tlsph.sph.bodies import SPHBodyModel
 from tlsph.sph.solver import SPHModel
 from tlsph.time import integrate
 from tlsph.time.integrate import CentralDifference, State
@@ -47,8 +49,15 @@ parameters, ``Model(bar, material, solver, velocity)``, with its static ``work_e
 :func:`memory_needs` reads (``STATE_BYTES``, ``AXIS_FIELDS``, ``SNAPSHOT_BYTES``)."""
 
 
+BODY_MODELS = {"sph": SPHBodyModel}
+"""The model class of each method that discretises a body (``[body]`` of kind mesh or shape): built as
+``Model(body_params, material, solver)``."""
+
+
 def make_model(p: Problem):
     """The solver model of a problem, built from its plain parameters."""
+    if p.body is not None:
+        return BODY_MODELS[p.method](p.body, p.material, p.solver)
     return MODELS[p.method](p.bar, p.material, p.solver, p.load.velocity)
 
 
@@ -94,6 +103,8 @@ def observers_for(p: Problem, model, progress: Callable[[float, int], None] | No
     The history's energy floor is the kinetic energy of the whole bar at the end speed, 1/2 M v^2 [mJ]: the
     scale below which a balance error is not judged against the external work (the first steps)."""
     d = p.derived
+    if p.body is not None:
+        return _body_observers(p, model, progress)
     floor = 0.5 * float(np.sum(model.mass)) * p.load.velocity ** 2
     obs: list = [History(model, p.bar.section, d.t_c, p.output.history_stride, history_measures(d.M, d.dp),
                          p.output.energy_tolerance, floor),
@@ -102,6 +113,26 @@ def observers_for(p: Problem, model, progress: Callable[[float, int], None] | No
         obs.append(Snapshots(model))
     if progress is not None:
         obs.append(Progress(progress, d.t_c))
+    return obs
+
+
+def _body_observers(p: Problem, model, progress) -> list:
+    """A body's observers: the history (energies are totals: times the thickness), the probes, the particle
+    snapshots (with output.vtk), progress. The energy floor of the guard is the kinetic energy of the body moving
+    at the fastest prescribed velocity, 1/2 m v^2 with v the largest |value| / duration of a displacement (its
+    mean speed) or the largest velocity [mJ]."""
+    b = p.body
+    speeds = [abs(c.value) / max(c.history.duration, 1e-300) if c.quantity == "displacement" and c.history.duration
+              else abs(c.value) for c in b.conditions]
+    v = max(speeds, default=0.0)
+    floor = 0.5 * float(np.sum(model.mass)) * b.scale * v ** 2
+    obs: list = [History(model, model.section, p.derived.t_c, p.output.history_stride, None,
+                         p.output.energy_tolerance, floor),
+                 Probes(model, b.probes, p.output.history_stride, b.scale)]
+    if p.output.vtk:
+        obs.append(Snapshots(model))
+    if progress is not None:
+        obs.append(Progress(progress, p.derived.t_c))
     return obs
 
 
@@ -136,7 +167,7 @@ def memory_needs(cfg: Config, d: Derived | None = None) -> dict[str, tuple[int, 
     if d.nonlocal_length is not None:
         radius = regularisation.NonlocalParams(d.nonlocal_length, m.nonlocal_weight, m.nonlocal_truncation).radius
         reach = radius / d.dp
-    parts = dict(model.memory_parts(g.n_x, g.dimension, d.n_particles, d.lam, reach))
+    parts = dict(model.memory_parts(g.n_x, d.dimension or g.dimension, d.n_particles, d.lam, reach))
     size = "geometry.n_x, geometry.n_t" if g.dimension > 1 else "geometry.n_x"
     steps = STEP_FACTOR * o.end_time * d.t_c / d.dt_max
     frames = len(o.times)
@@ -350,12 +381,34 @@ def result_of(cfg: Config, sim: Simulation, info: integrate.RunInfo, setup_s: fl
     them."""
     t_c = sim.problem.t_c
     hist = next(o for o in sim.observers if isinstance(o, History))
-    prof = next(o for o in sim.observers if isinstance(o, Profiles))
+    prof = next((o for o in sim.observers if isinstance(o, Profiles)), None)
+    probes = next((o.series() for o in sim.observers if isinstance(o, Probes)), {})
     snaps = next((o.items for o in sim.observers if isinstance(o, Snapshots)), [])
-    profiles = [Profile(t, t / t_c, ax) for t, ax in prof.items]
+    profiles = [Profile(t, t / t_c, ax) for t, ax in prof.items] if prof is not None else []
     history = hist.history()
     summary = make_summary(cfg, sim.problem.derived, sim.model, info, history, profiles, setup_s, wall_s, jit_s)
-    return Result(cfg, summary, history, profiles, snapshots=list(snaps))
+    if sim.problem.body is not None:
+        summary.update(body_summary(sim.problem, sim.model, history, probes))
+    return Result(cfg, summary, history, profiles, snapshots=list(snaps), probes=probes)
+
+
+def body_summary(p: Problem, model, h: dict[str, np.ndarray], probes: dict[str, dict]) -> dict[str, Any]:
+    """A body's summary keys (docs/bodies.md): its kind and particle counts, plane and thickness, the energy
+    ledger at the end [mJ, totals], and each probe's last value (a load curve's last force and displacement)."""
+    b = p.body
+    s: dict[str, Any] = {"body_dimension": b.body.dim, "particles": b.particles, "plane": b.plane, "thickness": b.thickness,
+         "n_particles": int(model.n)}
+    for k in ("external_work", "kinetic", "elastic", "dissipated_damage", "dissipated_viscosity",
+              "stabilisation_work"):
+        s[k] = float(h[k][-1]) if k in h and len(h[k]) else None
+    for name, pr in probes.items():
+        if pr["kind"] == "load_curve":
+            s[f"probe_{name}"] = ([float(pr["displacement"][-1]), float(pr["force"][-1])]
+                                  if len(pr["force"]) else None)
+        else:
+            s[f"probe_{name}"] = [float(x) for x in pr["value"][-1]] if len(pr["value"]) else None
+    s["units"] = "mm, tonne, s, N, MPa, mJ; energies and reactions are totals over the body (its thickness in 2D)"
+    return s
 
 
 def make_summary(cfg: Config, d: Derived, model, info: integrate.RunInfo, h: dict[str, np.ndarray],
@@ -420,7 +473,7 @@ def work_size(cfg: Config, d: Derived | None = None) -> int:
     ``work_estimate``)."""
     d = d or derive(cfg)
     g = cfg.geometry
-    return MODELS[cfg.solver.method].work_estimate(g.n_x, g.dimension, d.n_particles, d.lam)
+    return MODELS[cfg.solver.method].work_estimate(g.n_x, d.dimension or g.dimension, d.n_particles, d.lam)
 
 
 @contextlib.contextmanager

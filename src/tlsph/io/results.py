@@ -157,6 +157,7 @@ class Result:
     path: Path | None = None
     snapshots: Sequence = field(default_factory=list)  # (t, full fields) at the output times (see above)
     reused: bool = False  # read back from a complete folder by runner.run_cached instead of run
+    probes: dict[str, dict] = field(default_factory=dict)  # a body's probes (tlsph.problem.observers.Probes.series)
 
     def profile_at(self, time_c: float) -> Profile:
         for p in self.profiles:
@@ -606,6 +607,8 @@ def write_h5(path: Path, result: Result) -> None:
         hg = f.create_group("history")
         for k, v in result.history.items():
             _dataset(hg, k, v, HISTORY_UNITS.get(k, UNKNOWN_UNIT))
+        if result.probes:
+            write_probes(f.create_group("probes"), result.probes)
         pg = f.create_group("profiles")
         for i, p in enumerate(result.profiles):
             sg = pg.create_group(f"{i:03d}")
@@ -613,6 +616,40 @@ def write_h5(path: Path, result: Result) -> None:
             sg.attrs["time_c"] = p.time_c
             for k, v in p.fields.items():
                 _dataset(sg, k, v, PROFILE_UNITS.get(k, UNKNOWN_UNIT))
+
+
+def write_probes(g: h5py.Group, probes: dict[str, dict]) -> None:
+    """``/probes/<name>``: ``time`` [s] and ``value`` (k, 3) with the probe's unit (a reaction [N], a
+    displacement [mm]) and the attributes ``kind``, ``region``, ``point``; a load curve: ``displacement`` [mm]
+    and ``force`` [N] (k,), the attributes ``kind = "load_curve"``, ``component`` and ``of`` (its two probes)."""
+    for name, pr in probes.items():
+        sg = g.create_group(name)
+        sg.attrs["kind"] = pr["kind"]
+        _dataset(sg, "time", pr["time"], "s")
+        if pr["kind"] == "load_curve":
+            _dataset(sg, "force", pr["force"], "N")
+            _dataset(sg, "displacement", pr["displacement"], "mm")
+            sg.attrs["component"] = pr["component"]
+            sg.attrs["of"] = json.dumps(pr["of"])
+        else:
+            _dataset(sg, "value", pr["value"], pr["unit"])
+            sg.attrs["region"] = pr["region"]
+            sg.attrs["point"] = json.dumps(pr["point"])
+
+
+def read_probes(g: h5py.Group) -> dict[str, dict]:
+    """What :func:`write_probes` wrote."""
+    out: dict[str, dict] = {}
+    for name, sg in g.items():
+        pr: dict[str, Any] = {"kind": str(sg.attrs["kind"]), "time": np.asarray(sg["time"])}
+        if pr["kind"] == "load_curve":
+            pr.update(force=np.asarray(sg["force"]), displacement=np.asarray(sg["displacement"]),
+                      component=str(sg.attrs["component"]), of=json.loads(sg.attrs["of"]))
+        else:
+            pr.update(value=np.asarray(sg["value"]), unit=str(sg["value"].attrs["units"]),
+                      region=str(sg.attrs["region"]), point=json.loads(sg.attrs["point"]))
+        out[name] = pr
+    return out
 
 
 def write_result(out_dir: Path, result: Result) -> None:
@@ -859,11 +896,12 @@ def load_result(path: str | Path) -> Result:
             g = f["profiles"][k]
             profiles.append(Profile(float(g.attrs["time"]), float(g.attrs["time_c"]),
                                     {n: np.asarray(d) for n, d in g.items()}))
+        probes = read_probes(f["probes"]) if "probes" in f else {}
     particles = h5.parent / PARTICLES_FILE
     snapshots: Sequence = []
     if particles.is_file():
         snapshots = ParticleFrames(particles, [*cfg.output.times, cfg.output.report_time])
-    return Result(cfg, summary, history, profiles, h5.parent, snapshots)
+    return Result(cfg, summary, history, profiles, h5.parent, snapshots, probes=probes)
 
 
 def _lock_holder(folder: Path) -> int | None:

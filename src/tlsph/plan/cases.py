@@ -12,6 +12,7 @@ velocities), which it turns into cases. ``docs/cases.md`` is generated from the 
 
 from __future__ import annotations
 
+import copy
 import difflib
 from dataclasses import dataclass, field
 
@@ -71,7 +72,69 @@ def _build() -> dict[str, Case]:
         )
     for c in reg.values():
         c.data.setdefault("load", {"velocity": DEFAULT_VELOCITY})
+    for name, (desc, data) in BODY_CASES.items():
+        add(name, "body", desc, data)
     return reg
+
+
+# -- bodies (docs/bodies.md): <body>-<method>-<variant>; times in s ---------------------------------------------------
+
+TABLE_4_1 = {"density": 1.55e-9, "young": 70800.0, "poisson": 0.125}
+PLATE = {"width": 200.0, "length": 600.0, "diameter": 20.0}  # [mm]: d/W = 0.1
+PLATE_STRAIN = 1e-3  # the far-field strain the ends are pulled to (elastic)
+PLATE_RAMP = 1e-3  # [s]: about 23 transit times of the quarter plate's 300 mm (c = 6.8e6 mm/s)
+LPANEL = {"density": 2.4e-9, "young": 25850.0, "poisson": 0.18}  # ../shared/data/lpanel/README.md
+LPANEL_U = 0.1  # the strip's displacement [mm] (elastic)
+LPANEL_RAMP = 1e-2  # [s]: about 5 periods of the panel's first mode (2.1 ms, measured) and 67 transits of its 500 mm
+
+
+def _plate_hole(dp: float) -> dict:
+    half = PLATE["length"] / 2
+    end = 1.5 * PLATE_RAMP
+    return {
+        "body": {"kind": "shape", "shape": "plate_with_hole", "parameters": {**PLATE, "size": 2 * dp},
+                 "dp": dp, "plane": "stress", "thickness": 1.0, "symmetry": ["x = 0", "y = 0"]},
+        "material": {"model": "elastic", **TABLE_4_1},
+        "solver": {"method": "sph", "lambda": LAMBDA},
+        "bc": [{"region": "top", "components": ["y"], "displacement": PLATE_STRAIN * half,
+                "history": "smooth", "duration": PLATE_RAMP}],
+        "probe": [{"name": "end_force", "kind": "reaction", "region": "top"},
+                  {"name": "end_displacement", "kind": "displacement", "region": "top"},
+                  {"name": "load", "kind": "load_curve", "force": "end_force", "displacement": "end_displacement",
+                   "component": "y"},
+                  {"name": "hole_edge", "kind": "point", "point": [PLATE["diameter"] / 2, 0.0]}],
+        "output": {"times": [PLATE_RAMP, end], "report_time": end, "end_time": end, "history_stride": 20},
+    }
+
+
+def _lpanel(dp: float, plane: str = "stress") -> dict:
+    end = LPANEL_RAMP  # the secant stiffness is read at the end of the ramp
+    return {
+        "body": {"kind": "shape", "shape": "l_panel", "parameters": {"size": 2 * dp}, "dp": dp, "plane": plane,
+                 "thickness": 100.0},
+        "material": {"model": "elastic", **LPANEL},
+        "solver": {"method": "sph", "lambda": LAMBDA},
+        "bc": [{"region": "clamped", "components": ["x", "y"], "fixed": True},
+               {"region": "load_strip", "components": ["y"], "displacement": LPANEL_U, "history": "smooth",
+                "duration": LPANEL_RAMP}],
+        "probe": [{"name": "strip_force", "kind": "reaction", "region": "load_strip"},
+                  {"name": "strip_displacement", "kind": "displacement", "region": "load_strip"},
+                  {"name": "load", "kind": "load_curve", "force": "strip_force",
+                   "displacement": "strip_displacement", "component": "y"}],
+        "output": {"times": [LPANEL_RAMP / 2, end], "report_time": end, "end_time": end, "history_stride": 20},
+    }
+
+
+BODY_CASES: dict[str, tuple[str, dict]] = {
+    "plate-hole-sph-elastic": ("plate with a central hole (W 200, L 600, d 20 mm), quarter model, plane stress, "
+                               "elastic, ends pulled by a smooth displacement ramp; dp = 2 mm (a/dp = 5)",
+                               _plate_hole(2.0)),
+    "plate-hole-sph-elastic-fine": ("the plate with a hole at dp = 1 mm (a/dp = 10)", _plate_hole(1.0)),
+    "lpanel-sph-elastic": ("Winkler's L-shaped panel, plane stress, t = 100 mm, elastic, the load strip moved up "
+                           "0.1 mm by a smooth ramp, its horizontal motion free; dp = 5 mm", _lpanel(5.0)),
+    "lpanel-sph-elastic-fine": ("the elastic L panel at dp = 2.5 mm", _lpanel(2.5)),
+    "lpanel-sph-elastic-strain": ("the elastic L panel in plane strain, dp = 5 mm", _lpanel(5.0, "strain")),
+}
 
 
 REGISTRY: dict[str, Case] = _build()
@@ -89,7 +152,7 @@ def get(name: str) -> Case:
 def case_data(name: str) -> dict:
     """Nested config data of a case (a fresh copy), with ``case`` set to its name."""
     c = get(name)
-    data = {k: dict(v) for k, v in c.data.items()}
+    data = copy.deepcopy(c.data)
     data["case"] = name
     data["description"] = c.description
     return data

@@ -8,13 +8,14 @@ MPa, mJ.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from tlsph.config import Config, Derived, derive
 from tlsph.physics import damage
 from tlsph.physics.elasticity import elastic_constants
 from tlsph.physics.materials import MaterialParams
 from tlsph.physics.regularisation import NonlocalParams
+from tlsph.problem.bodies import BodyParams, body_params, estimated_counts
 from tlsph.problem.methods import method_of
 from tlsph.problem.params import BarParams, FEParams, LoadParams, OutputParams, SPHParams
 from tlsph.time.integrate import Schedule
@@ -36,6 +37,7 @@ class Problem:
     derived: Derived
     case: str | None = None  # the config's case label (what the writers record beside the data)
     config_hash: str = ""  # the config's hash (the physics the data belong to)
+    body: BodyParams | None = None  # a body's geometry, conditions and probes (None: the bar)
 
     @property
     def t_c(self) -> float:
@@ -62,11 +64,18 @@ def build(cfg: Config) -> Problem:
                     g.lateral_motion)
     solver = method_of(s.method).solver_params(d, s)
     t_c = d.t_c
-    schedule = Schedule(end=o.end_time * t_c, outputs=tuple(float(t) * t_c for t in o.times), tol=TIME_TOL * t_c,
-                        time_ref=(t_c, "L/c_e"))
+    unit = t_c if o.time_unit == "L/c_e" else 1.0  # seconds per unit of the output times
+    # a body's times are in s: the tolerance is a fraction of the run's length, not of a second
+    tol = TIME_TOL * (t_c if cfg.is_bar else o.end_time)
+    schedule = Schedule(end=o.end_time * unit, outputs=tuple(float(t) * unit for t in o.times), tol=tol,
+                        time_ref=(unit, o.time_unit))
     output = OutputParams(tuple(float(t) for t in o.times), float(o.report_time), int(o.history_stride),
                           bool(o.vtk), float(s.energy_tolerance), int(o.checkpoint_steps),
                           float(o.checkpoint_seconds))
     load = LoadParams(cfg.load.velocity, cfg.load.ramp_time * t_c)
+    body = None
+    if not cfg.is_bar:
+        body = body_params(cfg)
+        d = replace(d, **estimated_counts(body, d.h))
     return Problem(s.method, bar, material_params(cfg.material), solver, load, schedule, output, d, cfg.case,
-                   cfg.hash)
+                   cfg.hash, body)

@@ -63,7 +63,7 @@ class History:
 
     name = "history"
 
-    def __init__(self, model, section: float, t_c: float, stride: int, measures: Callable[[dict], dict],
+    def __init__(self, model, section: float, t_c: float, stride: int, measures: Callable[[dict], dict] | None,
                  tolerance: float = math.inf, floor: float = 0.0):
         self.model, self.section, self.t_c, self.stride, self.measures = model, section, t_c, stride, measures
         self.tolerance, self.floor = tolerance, floor
@@ -84,8 +84,9 @@ class History:
         row["impulse"] = float(integ.impulse(state)[0]) / s
         for k, val in self.model.extra_energies(state.material).items():
             row[k] = val / s
-        ax = self.model.axis(state.material, state.u, mid_velocity(state), state.x)
-        row.update(self.measures(ax))
+        if self.measures is not None:  # (a body has no axis profile)
+            ax = self.model.axis(state.material, state.u, mid_velocity(state), state.x)
+            row.update(self.measures(ax))
         for k, val in row.items():  # the whole row at once: every series keeps the same length
             self.rows.setdefault(k, []).append(val)
 
@@ -202,6 +203,80 @@ class SnapshotStream:
 
     def restore(self, data: Any) -> None:
         pass
+
+
+PROBE_UNITS = {"reaction": "N", "displacement": "mm", "point": "mm"}
+"""The unit of each kind of probe's value (a reaction is the total over a 2D body's thickness)."""
+
+
+class Probes:
+    """The ``[[probe]]`` measurements of a body, one row every ``stride`` steps (and at the output times and the
+    end), like the history: time [s] and, per probe, a (3,) value.
+
+    - ``reaction``: the force the region's prescribed DOFs exert on the body, R = -sum_i f_i over the region's
+      prescribed DOFs (f the total internal force at t^n, each channel), times the thickness [N]; its free DOFs
+      count 0;
+    - ``displacement``: the mean displacement of the region's particles [mm];
+    - ``point``: the displacement of the particle nearest the probe's point (reference positions) [mm].
+
+    A ``load_curve`` records nothing of its own: the result pairs its two probes' series
+    (:meth:`load_curves`)."""
+
+    name = "probes"
+
+    def __init__(self, model, specs, stride: int, scale: float):
+        self.model, self.stride, self.scale = model, stride, scale
+        self.specs = [p for p in specs if p.kind != "load_curve"]
+        self.curves = [p for p in specs if p.kind == "load_curve"]
+        self.index: dict[str, np.ndarray] = {}
+        self.mask: dict[str, np.ndarray] = {}
+        for p in self.specs:
+            if p.kind == "point":
+                d = np.sum((model.lat.X - np.asarray(p.point)) ** 2, axis=1)
+                self.index[p.name] = np.array([int(np.argmin(d))])
+            else:
+                self.index[p.name] = model.particles_of(p.region)
+            if p.kind == "reaction":
+                m = 1.0 - model.free[self.index[p.name]]
+                if not m.any():
+                    raise SimulationError(f"probe {p.name!r}: region {p.region!r} has no prescribed DOF, so no "
+                                          "reaction (name the region of a [[bc]])")
+                self.mask[p.name] = m
+        self.rows: dict[str, list] = {"time": [], **{p.name: [] for p in self.specs}}
+
+    def observe(self, integ: CentralDifference, state: State, ev: Event) -> None:
+        if not (state.step % self.stride == 0 or ev.output is not None or ev.end):
+            return
+        f = integ.total_force
+        self.rows["time"].append(state.t)
+        for p in self.specs:
+            i = self.index[p.name]
+            if p.kind == "reaction":
+                val = -np.sum(self.mask[p.name] * f[i], axis=0) * self.scale
+            else:
+                val = np.mean(state.u[i], axis=0)
+            self.rows[p.name].append(np.asarray(val, float))
+
+    def series(self) -> dict[str, dict]:
+        """Each probe: {"time": (k,) [s], "value": (k, 3), "unit", "kind"}; each load curve: {"force": (k,) [N],
+        "displacement": (k,) [mm], "component", "of": (force probe, displacement probe)}."""
+        t = np.asarray(self.rows["time"], float)
+        out: dict[str, dict] = {}
+        for p in self.specs:
+            v = np.asarray(self.rows[p.name], float).reshape(-1, 3)
+            out[p.name] = {"kind": p.kind, "time": t, "value": v, "unit": PROBE_UNITS[p.kind],
+                           "region": p.region or "", "point": list(p.point) if p.point else []}
+        for c in self.curves:
+            out[c.name] = {"kind": "load_curve", "time": t, "force": out[c.force]["value"][:, c.component],
+                           "displacement": out[c.displacement]["value"][:, c.component],
+                           "component": "xyz"[c.component], "of": [c.force, c.displacement]}
+        return out
+
+    def data(self) -> Any:
+        return copy.deepcopy(self.rows)
+
+    def restore(self, data: Any) -> None:
+        self.rows = copy.deepcopy(data)
 
 
 class Progress:

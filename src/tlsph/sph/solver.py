@@ -39,6 +39,15 @@ def _no_tick(name: str) -> None:
     pass
 
 
+def plane_stress_strain(F: np.ndarray, k: float) -> None:
+    """Plane stress: F_zz = 1 + eps_zz with eps_zz = -k (eps_xx + eps_yy), k = lambda/(lambda + 2 mu) = nu/(1 - nu),
+    the strain at which sigma_zz = f (lambda tr eps + 2 mu eps_zz) vanishes. The damage factor f multiplies the
+    whole stress (:func:`tlsph.physics.materials.update_tensor`), so the same eps_zz holds elastic and damaged
+    (f > 0; at f = 0 the stress is zero anyway). The equivalent strain then sees eps_zz: under biaxial compression
+    eps_zz > 0 is the largest principal strain (docs/bodies.md)."""
+    F[:, 2, 2] = 1.0 - k * ((F[:, 0, 0] - 1.0) + (F[:, 1, 1] - 1.0))
+
+
 class SPHModel:
     """Fixed data and operators of one SPH run (see the module docstring)."""
 
@@ -107,6 +116,15 @@ class SPHModel:
         self.free, self.v_dir = free, v_dir
         self.axis_idx = axis_indices(self.lat)
         self.n_axis = len(self.axis_idx)
+        self._operators(material, solver)
+
+    def _operators(self, material: MaterialParams, solver: SPHParams, plane_stress: bool = False) -> None:
+        """The stabilisation parameters, the material's constants, the scratch arrays and the hourglass step
+        bound, once ``n``, ``pairs`` and the volumes are set. ``plane_stress``: F_zz follows from sigma_zz = 0
+        (:func:`plane_stress_strain`) before each material update."""
+        n = self.n
+        # eps_zz = -k (eps_xx + eps_yy), k = lambda / (lambda + 2 mu) = nu / (1 - nu): sigma_zz = 0
+        self._plane_k = material.lam / (material.lam + 2.0 * material.mu) if plane_stress else None
         self.stab = equations.StabParams(solver.h, material.density, self.c_e, solver.av_alpha, solver.av_beta,
                                          solver.hourglass, material.M)
         self._elastic, self._law = material.elastic, material.law_params
@@ -173,6 +191,9 @@ class SPHModel:
         F = ms["F"]
         equations.deformation_gradient(self.pairs, u, F)
         tick("deformation_gradient")
+        if self._plane_k is not None:
+            plane_stress_strain(F, self._plane_k)
+            tick("plane_stress_strain")
         materials.update_tensor(F, materials.NO_DRIVE, self.point_state(ms), self._elastic, self._law)
         tick("update_tensor")
         equations.corrected_stress(ms["sig"], nb_.Ainv, self._Q)

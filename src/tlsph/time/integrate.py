@@ -66,16 +66,48 @@ class Model(Protocol):
 
 
 @dataclass(frozen=True)
+class Prescribed:
+    """One group of prescribed DOFs: the components ``components`` of the points ``points`` move with
+    ``value`` f(t), f a time function (f(0) = 0 unless a step), as a ``quantity``:
+
+    - ``"velocity"`` [mm/s]: v^{n+1/2} = value f(t^n + dt/2);
+    - ``"displacement"`` [mm]: v^{n+1/2} = value (f(t^{n+1}) - f(t^n)) / dt, so that the drift
+      u^{n+1} = u^n + dt v^{n+1/2} puts the DOFs at value f(t^{n+1}) (to round-off).
+    """
+
+    points: np.ndarray  # (k,) int64
+    components: np.ndarray  # (c,) int64
+    quantity: str
+    value: float
+    history: Callable[[float], float]
+
+    def velocity(self, t: float, dt: float) -> float:
+        if self.quantity == "velocity":
+            return self.value * self.history(t + 0.5 * dt)
+        if dt <= 0:
+            return 0.0
+        return self.value * (self.history(t + dt) - self.history(t)) / dt
+
+
+@dataclass(frozen=True)
 class Boundary:
     """Prescribed velocities: ``free`` (n, 3) is 1 on free DOFs and 0 on prescribed ones, which move at
-    ``velocity`` (n, 3) times min(1, t / ramp_time) (a step when ``ramp_time`` is 0) [mm/s, s]."""
+    ``velocity`` (n, 3) times min(1, t / ramp_time) (a step when ``ramp_time`` is 0) [mm/s, s] (the bar's), or,
+    when ``groups`` are given, each group at its own time function (:class:`Prescribed`; ``velocity`` is then
+    the array they are written into, DOFs of no group at 0)."""
 
     free: np.ndarray
     velocity: np.ndarray
     ramp_time: float = 0.0
+    groups: tuple[Prescribed, ...] = ()
 
     def scale(self, t: float) -> float:
         return 1.0 if self.ramp_time <= 0 else min(1.0, t / self.ramp_time)
+
+    def fill(self, t: float, dt: float, out: np.ndarray) -> None:
+        """The prescribed velocities v^{n+1/2} of the step from ``t`` of length ``dt`` into ``out`` (n, 3)."""
+        for g in self.groups:
+            out[g.points[:, None], g.components[None, :]] = g.velocity(t, dt)
 
 
 @dataclass
@@ -334,6 +366,8 @@ class CentralDifference:
         self.model, self.bc, self.cfl = model, bc, float(cfl)
         self.free = np.ascontiguousarray(bc.free, dtype=float)
         self.v_dir = np.ascontiguousarray(bc.velocity, dtype=float)
+        if bc.groups:  # written every step: the integrator's own array, not the boundary's
+            self.v_dir = self.v_dir.copy()
         self.inv_m = 1.0 / model.mass
         self.nch = len(model.channels)
         self._ftot = np.zeros((model.n, 3))
@@ -369,8 +403,12 @@ class CentralDifference:
         v^{n-1/2}, f^n and t^n."""
         ftot = self._ftot
         dtk = 0.5 * (state.dt_prev + dt)
-        _kick(state.v_half, state.v, state.f, ftot, self.inv_m, self.free, self.v_dir,
-              self.bc.scale(state.t + 0.5 * dt), dtk)
+        if self.bc.groups:
+            self.bc.fill(state.t, dt, self.v_dir)
+            scale = 1.0
+        else:
+            scale = self.bc.scale(state.t + 0.5 * dt)
+        _kick(state.v_half, state.v, state.f, ftot, self.inv_m, self.free, self.v_dir, scale, dtk)
         self._tick("_kick")
         r = _reaction(ftot, self.free)
         state.kick_impulse[0] = dtk * r[0]
@@ -417,6 +455,12 @@ class CentralDifference:
             total = total + state.work[c]
         out["balance_error"] = float(state.work[0] - total)
         return out
+
+    @property
+    def total_force(self) -> np.ndarray:
+        """The total force (n, 3) of every channel at t^n, as the last kick summed it [N] (per unit thickness of a
+        2D body): what a probe of reaction forces reads after the kick."""
+        return self._ftot
 
     def momentum(self, state: State) -> np.ndarray:
         """Momentum (3,) of the free DOFs at v^{n+1/2} of a kicked state [N s]."""

@@ -31,6 +31,7 @@ from tlsph.errors import InputError, WriteError
 from tlsph.io.results import Profile, Result, folder_state, open_run, read_summary
 from tlsph.io.vtk import read_vtkhdf
 from tlsph.problem.analytic import Bar
+from tlsph.viz import bodies
 from tlsph.viz.plots import DPI, ENERGY_UNIT, TIME_LABEL, ZOOM_HALF, legend_below, run_label, save_figure, strain_axis
 
 FIELDS = {  # profile field -> axis label (the particle panels show the x component of u, eps and sigma)
@@ -325,6 +326,8 @@ def view_figure(res: Result, field: str = "omega", time_c: float | None = None) 
     whole bar and a zoom on the centre (|x| <= ZOOM_HALF), the energy history and, for a 2D/3D run with particle
     snapshots, the particles coloured by ``field`` at ``time_c`` (default: the report time when it is an output
     time, else the last one). One legend, below the panels. ``axes[0]`` is the whole-bar profile panel."""
+    if not res.config.is_bar:
+        return _body_view(res, field, time_c)
     check_field(res, field)
     profiles = profiles_at(res, time_c)
     dim = res.config.geometry.dimension
@@ -348,6 +351,20 @@ def view_figure(res: Result, field: str = "omega", time_c: float | None = None) 
     fig.suptitle(f"{head}{_where(res)}: {run_label(res)}, v = {res.config.load.velocity:.3g} mm/s, {status}" + note,
                  fontsize=10, color="C3" if head else None)
     return fig
+
+
+def _body_view(res: Result, field: str, time_c: float | None) -> NotebookFigure:
+    """A body's view (:func:`tlsph.viz.bodies.body_figure`); ``time_c`` is a snapshot time [s]."""
+    name = bodies.body_field(field)
+    snap = particle_frame(res, time_c)
+    status = res.summary.get("status", "?")
+    incomplete = status_note(res)
+    head = f"{incomplete}: " if incomplete else ""
+    s = res.summary
+    title = (f"{head}{_where(res)}: SPH body, {s.get('n_particles')} particles, dp = {s.get('dp'):.3g} mm, "
+             f"h = {s.get('h'):.3g} mm, {s.get('plane') or '3D'}" +
+             (f", t = {s.get('thickness'):g} mm" if s.get("plane") else "") + f", {status}")
+    return bodies.body_figure(NotebookFigure, res, name, snap, title)
 
 
 # -- several runs ----------------------------------------------------------------------------------------------------

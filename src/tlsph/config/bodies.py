@@ -1,0 +1,159 @@
+"""The checks of a body's config (``body.kind = "mesh"`` or ``"shape"``) that need no mesh: which keys a body
+needs and which it must not have, each ``[[bc]]`` and ``[[probe]]`` table whole, and the symmetry planes' text.
+
+What needs the body itself (a region a condition names, a mesh file's cells, two conditions on one DOF) is checked
+when the problem is built (:mod:`tlsph.problem.bodies`), before anything is written. Units: mm, s.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+from tlsph.body.body import Plane
+from tlsph.config.schema import BC, Config, FESolver, SPHSolver
+from tlsph.errors import InputError
+
+_PLANE = re.compile(r"\s*([xyzXYZ])\s*=\s*([-+0-9.eE]+)\s*")
+PLANE_RULE = "each symmetry plane is 'x = c', 'y = c' or 'z = c' with c a number [mm]"
+
+
+def parse_plane(text: str, key: str = "body.symmetry") -> Plane:
+    """The :class:`Plane` of a text such as ``"x = 0"`` or ``"y=-2.5"``."""
+    m = _PLANE.fullmatch(text) if isinstance(text, str) else None
+    try:
+        offset = float(m.group(2)) if m else math.nan
+    except ValueError:
+        offset = math.nan
+    if m is None or not math.isfinite(offset):
+        raise InputError(key, text, PLANE_RULE)
+    return Plane("xyz".index(m.group(1).lower()), offset)
+
+
+def planes_of(cfg: Config) -> tuple[Plane, ...]:
+    """The body's symmetry planes, in the order the config gives them."""
+    return tuple(parse_plane(t, f"body.symmetry.{i}") for i, t in enumerate(cfg.body.symmetry))
+
+
+def _bc_errors(i: int, bc: BC) -> list[InputError]:
+    key = f"bc.{i}"
+    errs = []
+    given = [k for k in ("velocity", "displacement") if getattr(bc, k) is not None] + (["fixed"] if bc.fixed else [])
+    if len(given) != 1:
+        errs.append(InputError(key, {k: getattr(bc, k) for k in ("fixed", "velocity", "displacement")},
+                               "give exactly one of fixed = true, velocity [mm/s] or displacement [mm]"))
+    if len(set(bc.components)) != len(bc.components) or not bc.components:
+        errs.append(InputError(f"{key}.components", bc.components, "list each of 'x', 'y', 'z' at most once, and "
+                               "at least one"))
+    if bc.fixed:
+        if bc.history != "smooth" or bc.duration is not None or bc.table is not None:
+            # 'smooth' is the default: a fixed condition has no history to set
+            errs.append(InputError(f"{key}.history", bc.history, "a fixed condition holds zero displacement: give "
+                                   "no history, duration or table"))
+        return errs
+    if bc.history == "smooth" and bc.duration is None:
+        errs.append(InputError(f"{key}.duration", None, "history 'smooth' needs its duration T [s] (a number > 0)"))
+    if bc.history != "smooth" and bc.duration is not None:
+        errs.append(InputError(f"{key}.duration", bc.duration, f"applies to history 'smooth' only (this is "
+                               f"{bc.history!r})"))
+    if bc.history == "table":
+        t = bc.table
+        ok = (isinstance(t, list) and len(t) >= 2 and all(isinstance(r, list) and len(r) == 2 for r in t)
+              and all(math.isfinite(v) for r in t for v in r))
+        if ok:
+            times = [r[0] for r in t]
+            ok = times[0] == 0 and all(b > a for a, b in zip(times, times[1:]))
+        if not ok:
+            errs.append(InputError(f"{key}.table", t, "history 'table' needs [[t, f], ...]: at least two pairs of "
+                                   "finite numbers, t [s] from 0 and increasing"))
+    elif bc.table is not None:
+        errs.append(InputError(f"{key}.table", bc.table, f"applies to history 'table' only (this is {bc.history!r})"))
+    if bc.history == "step" and bc.displacement is not None:
+        errs.append(InputError(f"{key}.history", "step", "a displacement cannot jump at t = 0 (an infinite velocity): "
+                               "use 'smooth' or 'table' for a displacement, or prescribe a velocity"))
+    return errs
+
+
+def _probe_errors(cfg: Config) -> list[InputError]:
+    errs = []
+    names = [p.name for p in cfg.probe]
+    for i, p in enumerate(cfg.probe):
+        key = f"probe.{i}"
+        if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", p.name):
+            errs.append(InputError(f"{key}.name", p.name, "must be an identifier: a letter or digit, then letters, "
+                                   "digits, '.', '_' or '-' (it names /probes/<name> in result.h5)"))
+        if names.count(p.name) > 1:
+            errs.append(InputError(f"{key}.name", p.name, "names another probe too: probe names must be unique"))
+        need = {"reaction": ("region",), "displacement": ("region",), "point": ("point",),
+                "load_curve": ("force", "displacement")}[p.kind]
+        for k in ("region", "point", "force", "displacement"):
+            v = getattr(p, k)
+            if k in need and v is None:
+                errs.append(InputError(f"{key}.{k}", None, f"a {p.kind!r} probe needs {k}"))
+            elif k not in need and v is not None:
+                errs.append(InputError(f"{key}.{k}", v, f"does not apply to a {p.kind!r} probe (it takes "
+                                       f"{', '.join(need)})"))
+        if p.point is not None and not (len(p.point) in (2, 3) and all(math.isfinite(c) for c in p.point)):
+            errs.append(InputError(f"{key}.point", p.point, "must be [x, y] or [x, y, z] [mm], finite"))
+        if p.kind == "load_curve":
+            kinds = {q.name: q.kind for q in cfg.probe}
+            for k, want in (("force", ("reaction",)), ("displacement", ("displacement", "point"))):
+                ref = getattr(p, k)
+                if ref is not None and kinds.get(ref) not in want:
+                    errs.append(InputError(f"{key}.{k}", ref, f"must name a probe of kind {' or '.join(want)} "
+                                           f"(probes: {', '.join(names)})"))
+    return errs
+
+
+def check_body(cfg: Config) -> list[InputError]:
+    """The errors of a body's config (see the module docstring); none for a bar."""
+    b, s = cfg.body, cfg.solver
+    errs: list[InputError] = []
+    if cfg.is_bar:
+        return errs
+    if isinstance(s, FESolver):
+        errs.append(InputError("solver.method", "fe", f"explicit FE of a body (body.kind = {b.kind!r}) is not "
+                               "built yet (2D and 3D elements are the next step); allowed with a body: 'sph'"))
+    need, never = ("file",) if b.kind == "mesh" else ("shape",), ("shape",) if b.kind == "mesh" else ("file",)
+    for k in need:
+        if getattr(b, k) is None:
+            errs.append(InputError(f"body.{k}", None, f"body.kind = {b.kind!r} needs body.{k}"))
+    for k in never:
+        if getattr(b, k) is not None:
+            errs.append(InputError(f"body.{k}", getattr(b, k), f"does not apply to body.kind = {b.kind!r}"))
+    if b.kind == "mesh" and b.parameters:
+        errs.append(InputError("body.parameters", b.parameters, "are a shape's (body.kind = 'shape')"))
+    if b.kind == "shape" and b.dimension is not None:
+        errs.append(InputError("body.dimension", b.dimension, "applies to body.kind = 'mesh' (shapes are 2D)"))
+    if isinstance(s, SPHSolver):
+        if b.particles == "lattice" and b.dp is None:
+            errs.append(InputError("body.dp", None, "an SPH body of lattice particles needs the spacing dp [mm]"))
+        if b.particles == "cells" and b.dp is not None:
+            errs.append(InputError("body.dp", b.dp, "applies to body.particles = 'lattice' (with 'cells' the "
+                                   "particles are the mesh's cell centroids)"))
+        if s.h is not None and s.lambda_ is not None:
+            errs.append(InputError("solver.h", s.h, f"give solver.h or solver.lambda, not both (lambda = {s.lambda_})"))
+        elif s.h is None and s.lambda_ is None:
+            errs.append(InputError("solver.h", None, "method 'sph' needs exactly one of solver.h [mm] or "
+                                   "solver.lambda"))
+        elif s.h is None and b.dp is None:
+            errs.append(InputError("solver.lambda", s.lambda_, "lambda = h/dp needs body.dp; with "
+                                   "body.particles = 'cells' give solver.h [mm]"))
+        elif s.lambda_ is not None and s.lambda_ < 1 - 1e-12:
+            errs.append(InputError("solver.lambda", s.lambda_, "must be >= 1 (h >= dp)"))
+        elif s.h is not None and b.dp is not None and s.h < b.dp * (1 - 1e-12):
+            errs.append(InputError("solver.h", s.h, f"must be >= body.dp = {b.dp:g} mm"))
+        if s.regularisation == "nonlocal":
+            errs.append(InputError("solver.regularisation", "nonlocal", "'nonlocal' is implemented for the FE bar "
+                                   "only; allowed with an SPH body: 'none'"))
+    for i, t in enumerate(b.symmetry):
+        try:
+            parse_plane(t, f"body.symmetry.{i}")
+        except InputError as e:
+            errs.append(e)
+    for i, bc in enumerate(cfg.bc):
+        errs.extend(_bc_errors(i, bc))
+    errs.extend(_probe_errors(cfg))
+    if not cfg.bc:
+        errs.append(InputError("bc", [], "a body needs at least one [[bc]] table (nothing else loads it)"))
+    return errs

@@ -1,0 +1,202 @@
+"""From a body's config to its plain parameters: the :class:`~tlsph.body.body.Body` read or built (a mesh file,
+a gmsh shape), its boundary conditions and probes as frozen values, and the checks that need the body (every
+region a condition or probe names exists; a condition on a symmetry plane's normal is refused).
+
+Solvers take a :class:`BodyParams`, never the config. Units: mm, s, N.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from tlsph.body import mesh, shapes
+from tlsph.body.body import Body
+from tlsph.config import Config
+from tlsph.config.bodies import planes_of
+from tlsph.errors import InputError, InputErrors
+
+AXES = {"x": 0, "y": 1, "z": 2}
+
+
+@dataclass(frozen=True)
+class History:
+    """The time function f(t) a prescribed value is multiplied by (docs/bodies.md):
+
+    - ``step``: f = 1 for t > 0;
+    - ``smooth``: f = t/T - sin(2 pi t/T) / (2 pi) for t <= T, 1 after (zero velocity and acceleration at 0, a
+      smooth start; for a displacement U f(t) the velocity U f'(t) = U/T (1 - cos(2 pi t/T)) returns to 0 at T);
+    - ``table``: f linear between the (t [s], f) pairs, held at the last value after the last time.
+    """
+
+    kind: str
+    duration: float = 0.0  # T [s] of "smooth"
+    table: tuple[tuple[float, float], ...] = ()
+
+    def __call__(self, t: float) -> float:
+        if self.kind == "step":
+            return 1.0 if t > 0 else 0.0
+        if self.kind == "smooth":
+            if t >= self.duration:
+                return 1.0
+            if t <= 0:
+                return 0.0
+            s = t / self.duration
+            return s - math.sin(2.0 * math.pi * s) / (2.0 * math.pi)
+        ts, fs = zip(*self.table)
+        return float(np.interp(t, ts, fs))
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One ``[[bc]]``: the ``components`` (0, 1, 2) of ``region`` move as ``value`` f(t), a velocity [mm/s] or a
+    displacement [mm] (``quantity``); ``fixed`` is a displacement of 0. ``layer``: for an edge or face region,
+    particles added outside the body ("outside") or the body's own near it ("inside")."""
+
+    index: int  # its position in the config (messages name bc.<index>)
+    region: str
+    components: tuple[int, ...]
+    quantity: str  # "velocity" or "displacement"
+    value: float
+    history: History
+    layer: str
+
+
+@dataclass(frozen=True)
+class ProbeSpec:
+    """One ``[[probe]]`` (see :class:`tlsph.config.schema.Probe`)."""
+
+    name: str
+    kind: str
+    region: str | None = None
+    point: tuple[float, float, float] | None = None
+    force: str | None = None
+    displacement: str | None = None
+    component: int = 1
+
+
+@dataclass(frozen=True)
+class BodyParams:
+    """A body and what acts on it: the geometry, the SPH particles' spacing and kind, plane strain or stress and
+    the thickness [mm] (2D), the conditions and the probes."""
+
+    body: Body
+    dp: float | None
+    particles: str  # "lattice" or "cells"
+    plane: str | None  # 2D: "strain" or "stress"; 3D: None
+    thickness: float  # 2D: t [mm]; 3D: 1
+    conditions: tuple[Condition, ...]
+    probes: tuple[ProbeSpec, ...]
+
+    @property
+    def scale(self) -> float:
+        """What a sum over the body's points is multiplied by to give a total: t in 2D (the sums are per unit
+        thickness), 1 in 3D."""
+        return self.thickness
+
+
+def _condition(i: int, bc) -> Condition:
+    comps = tuple(AXES[c] for c in bc.components)
+    if bc.fixed:
+        return Condition(i, bc.region, comps, "displacement", 0.0, History("step"), bc.layer)
+    quantity = "velocity" if bc.velocity is not None else "displacement"
+    hist = History(bc.history, float(bc.duration or 0.0),
+                   tuple((float(t), float(f)) for t, f in bc.table) if bc.table else ())
+    return Condition(i, bc.region, comps, quantity, float(getattr(bc, quantity)), hist, bc.layer)
+
+
+def load_body(cfg: Config, base: Path | None = None) -> Body:
+    """The body of a config: a mesh file (relative to ``base``, the config file's folder, when not absolute) or a
+    gmsh shape, with the config's symmetry planes."""
+    b = cfg.body
+    if b.kind == "mesh":
+        path = Path(b.file)
+        if not path.is_absolute() and base is not None:
+            path = base / path
+        body = mesh.read_mesh(path, b.dimension, key="body.file")
+    else:
+        body = shapes.build_shape(b.shape, dict(b.parameters), key="body.shape")
+    planes = planes_of(cfg)
+    # the config's planes when it gives any; else the body's own (the quarter plate with a hole comes with x = 0
+    # and y = 0; a mesh file has none)
+    return body.with_symmetry(planes) if planes else body
+
+
+def _on_plane(body: Body, region: str, plane) -> bool:
+    """Whether every node of ``region`` lies on ``plane`` (to a millionth of the body's size)."""
+    nodes = body.node_sets.get(region)
+    if nodes is None or len(nodes) == 0:
+        return False
+    lo, hi = body.bounds()
+    tol = 1e-6 * float(np.max(hi - lo))
+    return bool(np.all(np.abs(body.points[nodes, plane.axis] - plane.offset) <= tol))
+
+
+def body_params(cfg: Config, base: Path | None = None, body: Body | None = None) -> BodyParams:
+    """The :class:`BodyParams` of a body's config; every region a condition or probe names must exist, no
+    condition may prescribe the normal of a symmetry plane its region lies on, plane strain/stress keys only on a
+    2D body (:class:`~tlsph.errors.InputErrors` otherwise)."""
+    b = cfg.body
+    body = body if body is not None else load_body(cfg, base)
+    errs: list[InputError] = []
+    if body.dim != 2:
+        for k in ("plane", "thickness"):
+            if getattr(b, k) is not None:
+                errs.append(InputError(f"body.{k}", getattr(b, k), f"applies to a 2D body; this one is {body.dim}D"))
+    for pl in body.symmetry:
+        if pl.axis >= body.dim:
+            errs.append(InputError("body.symmetry", pl.name, f"lies across axis {'xyz'[pl.axis]}, which a "
+                                   f"{body.dim}D body does not have"))
+    names = body.regions
+    allowed = ", ".join(names) if names else "none: the body has no named regions"
+    conds = tuple(_condition(i, bc) for i, bc in enumerate(cfg.bc))
+    for c in conds:
+        if c.region not in names:
+            errs.append(InputError(f"bc.{c.index}.region", c.region, f"is not a region of the body; regions: {allowed}"))
+            continue
+        for pl in body.symmetry:
+            if pl.axis in c.components and _on_plane(body, c.region, pl):
+                errs.append(InputError(f"bc.{c.index}.components", [("xyz"[a]) for a in c.components],
+                                       f"region {c.region!r} lies on the symmetry plane {pl.name}, which already "
+                                       f"prescribes its {'xyz'[pl.axis]} motion (the mirror): leave "
+                                       f"{'xyz'[pl.axis]!r} out, or the plane"))
+        bad = [a for a in c.components if a >= body.dim]
+        if bad:
+            errs.append(InputError(f"bc.{c.index}.components", ["xyz"[a] for a in c.components],
+                                   f"a {body.dim}D body moves in {', '.join(repr(x) for x in 'xyz'[:body.dim])} only"))
+    probes = []
+    for i, p in enumerate(cfg.probe):
+        if p.region is not None and p.region not in names:
+            errs.append(InputError(f"probe.{i}.region", p.region, f"is not a region of the body; regions: {allowed}"))
+        pt = None if p.point is None else tuple(float(v) for v in (list(p.point) + [0.0])[:3])
+        probes.append(ProbeSpec(p.name, p.kind, p.region, pt, p.force, p.displacement, AXES[p.component]))
+    if errs:
+        raise InputErrors(errs)
+    plane = (b.plane or "strain") if body.dim == 2 else None
+    thickness = float(b.thickness if b.thickness is not None else 1.0) if body.dim == 2 else 1.0
+    return BodyParams(body, b.dp, b.particles, plane, thickness, conds, tuple(probes))
+
+
+def estimated_counts(params: BodyParams, h: float) -> dict[str, int]:
+    """The particle counts a body's run will have, estimated before its particles are placed (the memory check
+    and the thread count read them): the body's area or volume over dp^dim (or its cells), and for each layer
+    outside an edge the edge's length times the layer's rows (ceil(2h/dp + 1/2)) over dp. The counts of the
+    built model are the summary's."""
+    body = params.body
+    if params.particles == "cells" or params.dp is None:
+        n_body = len(body.cells) if body.is_mesh else body.n
+        dp = (body.measure() / max(n_body, 1)) ** (1.0 / body.dim)
+    else:
+        dp = params.dp
+        n_body = int(math.ceil(body.measure() / dp ** body.dim))
+    n_layer = 0
+    for c in params.conditions:
+        f = body.facet_sets.get(c.region)
+        if f is not None and c.layer == "outside" and body.dim == 2:
+            seg = body.points[np.asarray(f)]
+            length = float(np.sum(np.linalg.norm(seg[:, 1] - seg[:, 0], axis=1)))
+            n_layer += int(math.ceil(length / dp) + 2) * int(math.ceil(2.0 * h / dp + 0.5))
+    return {"n_free": n_body, "n_driven": n_layer, "n_particles": n_body + n_layer, "dimension": body.dim}

@@ -1,0 +1,270 @@
+"""Issue 30: SPH on a body (a gmsh shape), boundary conditions as data, plane stress and strain, probes.
+
+Small rectangles (coarse lattices) so that each run takes a second or two; the physics checks are quasi-static
+elastic states reached by a smooth displacement ramp much slower than the body's first mode."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from tlsph.body import shapes
+from tlsph.config import make_config
+from tlsph.driver import runner
+from tlsph.errors import InputError, InputErrors
+from tlsph.io.results import load_result
+from tlsph.physics import damage
+from tlsph.physics.elasticity import elastic_constants
+from tlsph.physics.materials import Elastic, NO_DRIVE, point_state, update_tensor
+from tlsph.problem.bodies import History
+from tlsph.problem.build import build
+from tlsph.sph.solver import plane_stress_strain
+from tlsph.time.integrate import Boundary, CentralDifference, Prescribed
+
+E, NU, RHO = 70800.0, 0.125, 1.55e-9
+W, H = 40.0, 20.0  # the rectangle [mm]
+U = 0.01  # the pull [mm]
+RAMP = 1e-4  # [s]: about 17 transit times of the 40 mm
+
+
+def _cfg(plane="stress", bcs=None, probes=None, dp=2.0, end=RAMP, **body):
+    bcs = bcs if bcs is not None else [
+        {"region": "left", "components": ["x"], "fixed": True},
+        {"region": "right", "components": ["x"], "displacement": U, "duration": RAMP}]
+    probes = probes if probes is not None else [
+        {"name": "F", "kind": "reaction", "region": "right"},
+        {"name": "F_left", "kind": "reaction", "region": "left"},
+        {"name": "u", "kind": "displacement", "region": "right"},
+        {"name": "load", "kind": "load_curve", "force": "F", "displacement": "u", "component": "x"}]
+    return make_config({
+        "case": "rect", "body": {"kind": "shape", "shape": "rectangle", "dp": dp, "plane": plane,
+                                 "parameters": {"width": W, "height": H, "size": 4.0}, **body},
+        "material": {"model": "elastic", "young": E, "poisson": NU, "density": RHO},
+        "solver": {"lambda": 1.3}, "bc": bcs, "probe": probes,
+        "output": {"times": [end], "report_time": end, "end_time": end, "history_stride": 10}})
+
+
+@pytest.fixture(scope="module")
+def stress_run():
+    return runner.simulate(_cfg("stress"))[0]
+
+
+def test_a_rectangle_in_tension_has_the_plane_stress_stiffness(stress_run):
+    """Uniaxial stress (the lateral faces free, the left layer held in x only): F = E eps A with A = H t and eps
+    the pull over W, the distance between the held and the pulled layers (they sit outside the body). SPH is
+    softer by an amount of first order in dp (measured: 8.2 %, 4.3 %, 2.3 % at dp = 2, 1, 0.5 mm: as if each grip
+    began about 1.6 dp inside the body, where the kernel straddles the rigid layer): checked as within 10 % at
+    dp = 2 and falling by more than 1.6 to within 5 % at dp = 1."""
+    s = stress_run.summary
+    F, u = stress_run.probes["load"]["force"][-1], stress_run.probes["load"]["displacement"][-1]
+    assert u == pytest.approx(U, rel=1e-12)
+    expected = E * (U / W) * H * 1.0
+    err2 = 1 - F / expected
+    assert 0 < err2 < 0.10
+    assert s["kinetic"] < 0.01 * s["external_work"]
+    # equilibrium: the held layer pulls back as hard as the pulled one pulls
+    assert stress_run.probes["F_left"]["value"][-1][0] == pytest.approx(-F, rel=0.01)
+    fine = runner.simulate(_cfg("stress", dp=1.0))[0]
+    err1 = 1 - fine.probes["load"]["force"][-1] / expected
+    assert 0 < err1 < 0.05 and err1 < err2 / 1.6
+
+
+def test_plane_strain_is_stiffer_by_one_over_one_minus_nu_squared(stress_run):
+    """Lateral faces free: plane strain gives sigma_xx = E/(1 - nu^2) eps, plane stress E eps."""
+    strain = runner.simulate(_cfg("strain"))[0]
+    ratio = strain.probes["load"]["force"][-1] / stress_run.probes["load"]["force"][-1]
+    assert ratio == pytest.approx(1.0 / (1.0 - NU**2), rel=0.005)
+
+
+def test_thickness_scales_forces_and_energies(stress_run):
+    thick = runner.simulate(_cfg("stress", thickness=4.0))[0]
+    assert thick.probes["F"]["value"][-1][0] == pytest.approx(4.0 * stress_run.probes["F"]["value"][-1][0],
+                                                              rel=1e-12)
+    assert thick.summary["external_work"] == pytest.approx(4.0 * stress_run.summary["external_work"], rel=1e-12)
+
+
+def test_probes_are_written_and_read_back(stress_run, tmp_path):
+    res = runner.run(_cfg("stress"), out=tmp_path / "rect")
+    back = load_result(tmp_path / "rect")
+    assert set(back.probes) == {"F", "F_left", "u", "load"}
+    np.testing.assert_array_equal(back.probes["F"]["value"], res.probes["F"]["value"])
+    assert back.probes["F"]["unit"] == "N" and back.probes["u"]["unit"] == "mm"
+    assert back.probes["load"]["of"] == ["F", "u"]
+    assert back.summary["probe_load"] == [pytest.approx(U), pytest.approx(res.probes["load"]["force"][-1])]
+    assert back.config.hash == res.config.hash
+
+
+# -- the boundary's time functions ---------------------------------------------------------------------------------
+
+
+def test_the_smooth_history_and_a_table():
+    h = History("smooth", 2.0)
+    assert h(0.0) == 0.0 and h(2.0) == 1.0 and h(5.0) == 1.0
+    assert h(1.0) == pytest.approx(0.5)
+    # zero slope at both ends: f'(t) = (1 - cos(2 pi t/T)) / T
+    assert (h(1e-4) - h(0.0)) / 1e-4 < 1e-6
+    t = History("table", table=((0.0, 0.0), (1.0, 2.0), (3.0, 2.0)))
+    assert t(0.5) == 1.0 and t(2.0) == 2.0 and t(10.0) == 2.0
+    assert History("step")(0.0) == 0.0 and History("step")(1e-30) == 1.0
+
+
+class _Spring:
+    """One point of unit mass on a spring of stiffness k (x only): a model the boundary groups drive."""
+
+    channels = ("stress",)
+    n = 2
+
+    def __init__(self, k=1.0):
+        self.k = k
+        self.mass = np.ones(2)
+
+    def init_material(self):
+        return {}
+
+    def stable_dt(self, ms):
+        return 0.1
+
+    def forces(self, ms, u, v, x, t, dt, f, timer=None):
+        f[0][:] = 0.0
+        f[0][0, 0] = -self.k * (u[0, 0] - u[1, 0])
+        f[0][1, 0] = -f[0][0, 0]
+
+    def stored_energy(self, ms):
+        return 0.0
+
+    def stress_work(self, ms):
+        return 0.0
+
+    def costs(self):
+        return {}
+
+
+def test_a_prescribed_displacement_is_met_at_every_step():
+    """v^{n+1/2} = (u(t^{n+1}) - u(t^n)) / dt: the drift puts the DOF at U f(t^{n+1}) to round-off, for any step
+    sequence."""
+    m = _Spring()
+    free = np.zeros((2, 3))
+    free[0, 0] = 1.0
+    hist = History("smooth", 1.0)
+    g = Prescribed(np.array([1]), np.array([0]), "displacement", 0.3, hist)
+    bc = Boundary(free, np.zeros((2, 3)), 0.0, (g,))
+    integ = CentralDifference(m, bc, 1.0)
+    st = integ.init()
+    rng = np.random.default_rng(1)
+    for _ in range(40):
+        st = integ.step(st, float(rng.uniform(0.01, 0.05)))
+        assert st.u[1, 0] == pytest.approx(0.3 * hist(st.t), abs=1e-15)
+    assert np.all(bc.velocity == 0.0)  # the boundary's own array is left as it was
+
+
+def test_a_prescribed_velocity_follows_its_history_at_mid_step():
+    m = _Spring()
+    free = np.zeros((2, 3))
+    free[0, 0] = 1.0
+    hist = History("table", table=((0.0, 0.0), (1.0, 1.0)))
+    g = Prescribed(np.array([1]), np.array([0]), "velocity", 2.0, hist)
+    integ = CentralDifference(m, Boundary(free, np.zeros((2, 3)), 0.0, (g,)), 1.0)
+    st = integ.init()
+    t0 = st.t
+    integ.kick(st, 0.1)
+    assert st.v_half[1, 0] == pytest.approx(2.0 * hist(t0 + 0.05))
+
+
+# -- plane stress -----------------------------------------------------------------------------------------------------
+
+
+def test_plane_stress_leaves_no_out_of_plane_stress_elastic_and_damaged():
+    """eps_zz = -nu/(1 - nu) (eps_xx + eps_yy) makes sigma_zz vanish, with or without damage (the factor
+    (1 - omega) multiplies the whole stress)."""
+    lam, mu, M = elastic_constants(E, NU)
+    rng = np.random.default_rng(3)
+    n = 50
+    F = np.tile(np.eye(3), (n, 1, 1))
+    F[:, :2, :2] += rng.normal(0, 0.03, (n, 2, 2))
+    plane_stress_strain(F, lam / (lam + 2 * mu))
+    for law in (damage.NoDamage(), damage.LinearSoftening(0.01, 0.05)):
+        st = point_state(n, tensor=True)
+        update_tensor(F, NO_DRIVE, st, Elastic(lam, mu), law.params())
+        assert np.max(np.abs(st.sig[:, 2, 2])) < 1e-10 * np.max(np.abs(st.sig))
+        if law.code:
+            assert np.any(st.omega > 0)
+    assert F[0, 2, 2] - 1.0 == pytest.approx(-NU / (1 - NU) * (F[0, 0, 0] + F[0, 1, 1] - 2.0), rel=1e-12)
+
+
+def test_biaxial_compression_in_plane_stress_damages_through_eps_zz():
+    """The equivalent strain sees eps_zz: equal biaxial compression eps_xx = eps_yy = -e gives eps_zz =
+    2 nu/(1 - nu) e > 0, the largest principal strain, so the tension-driven law damages a body that no tension
+    reaches in its plane (once 2 nu e/(1 - nu) > eps_i). Stated in docs/bodies.md."""
+    lam, mu, M = elastic_constants(E, NU)
+    eps_i = 0.002
+    e = 1.2 * eps_i * (1 - NU) / (2 * NU)  # eps_zz = 1.2 eps_i
+    F = np.tile(np.eye(3), (1, 1, 1))
+    F[0, 0, 0] = F[0, 1, 1] = 1.0 - e
+    plane_stress_strain(F, lam / (lam + 2 * mu))
+    assert F[0, 2, 2] - 1.0 == pytest.approx(1.2 * eps_i)
+    st = point_state(1, tensor=True)
+    update_tensor(F, NO_DRIVE, st, Elastic(lam, mu), damage.LinearSoftening(eps_i, 0.02).params())
+    assert st.kappa[0] == pytest.approx(1.2 * eps_i)
+    assert st.omega[0] > 0
+
+
+# -- refusals that need the body -------------------------------------------------------------------------------------
+
+
+def _error(cfg_or_data):
+    with pytest.raises((InputError, InputErrors)) as e:
+        build(cfg_or_data if not isinstance(cfg_or_data, dict) else make_config(cfg_or_data))
+    errs = e.value.errors if isinstance(e.value, InputErrors) else [e.value]
+    return errs
+
+
+def test_a_condition_on_an_unknown_region_is_refused_naming_the_regions():
+    cfg = _cfg(bcs=[{"region": "nowhere", "components": ["x"], "fixed": True}], probes=[])
+    (err,) = _error(cfg)
+    assert err.key == "bc.0.region" and err.value == "nowhere"
+    assert "bottom, left, right, top" in err.allowed
+
+
+def test_two_conditions_on_one_dof_are_refused_naming_both():
+    bcs = [{"region": "right", "components": ["x"], "displacement": U, "duration": RAMP},
+           {"region": "right", "components": ["x", "y"], "fixed": True}]
+    cfg = _cfg(bcs=bcs, probes=[])
+    with pytest.raises(InputError) as e:
+        runner.make_model(build(cfg))
+    assert e.value.key == "bc.1" and "bc.0" in e.value.allowed and "'x'"[1] in e.value.allowed
+
+
+def test_a_condition_on_a_symmetry_plane_normal_is_refused():
+    bcs = [{"region": "left", "components": ["x"], "fixed": True},
+           {"region": "right", "components": ["x"], "displacement": U, "duration": RAMP}]
+    cfg = _cfg(bcs=bcs, probes=[], symmetry=["x = 0"])
+    (err,) = _error(cfg)
+    assert err.key == "bc.0.components" and "symmetry plane x = 0" in err.allowed
+
+
+def test_a_region_that_selects_no_particle_is_refused():
+    """A cell-particle body whose 'inside' layer along an edge finds no particle within 2h: impossible on a
+    mesh; a node region far finer than dp selects its nearest particle, so the empty case is a lattice too
+    coarse for the body."""
+    cfg = _cfg(dp=50.0)
+    with pytest.raises(InputError) as e:
+        runner.make_model(build(cfg))
+    assert e.value.key == "body.dp"
+
+
+def test_plane_keys_and_z_components_on_a_2d_body():
+    cfg = _cfg(bcs=[{"region": "left", "components": ["z"], "fixed": True}], probes=[])
+    (err,) = _error(cfg)
+    assert err.key == "bc.0.components" and "'x', 'y'" in err.allowed
+
+
+def test_the_shape_builds_once_per_problem(monkeypatch):
+    calls = []
+    real = shapes.build_shape
+    monkeypatch.setattr(shapes, "build_shape", lambda *a, **k: calls.append(1) or real(*a, **k))
+    p = build(_cfg())
+    runner.make_model(p)
+    assert len(calls) == 1 and p.derived.n_particles > 0 and p.derived.dimension == 2
+    assert math.isnan(p.derived.L) and p.t_c == 1.0
