@@ -23,8 +23,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
-from matplotlib.tri import Triangulation
-from scipy.spatial import cKDTree
 
 CELL_DIMENSION = {"line": 1, "triangle": 2, "quad": 2, "tetra": 3, "hexahedron": 3}
 """The cell types a body may have (meshio's names) and their dimension."""
@@ -160,6 +158,11 @@ def _cell_centroids(body: Body) -> np.ndarray:
 
 
 def _contains(body: Body, P: np.ndarray, tol: float) -> np.ndarray:
+    # imported here: matplotlib and scipy.spatial add half a second to the start of every command that imports
+    # the config (which imports this module for its Plane)
+    from matplotlib.tri import Triangulation
+    from scipy.spatial import cKDTree
+
     if body.cells is None or len(P) == 0:
         return np.zeros(len(P), bool)
     d = body.dim

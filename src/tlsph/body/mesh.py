@@ -22,17 +22,31 @@ cell of the body. Coordinates are mm; a 2D body lies in the plane z = 0, a 1D bo
 
 from __future__ import annotations
 
+import importlib
 import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-import meshio
-import meshio._helpers as _meshio_helpers
 import numpy as np
 
 from tlsph.body.body import CELL_DIMENSION, Body
 from tlsph.errors import InputError, WriteError
 from tlsph.inputs import check_input_file
+
+
+class _LazyModule:
+    """A module imported when first used: meshio takes about 0.3 s to import, and only reading or writing a mesh
+    file needs it (every bar's run imports this module without reading one)."""
+
+    def __init__(self, name: str):
+        self._name = name
+
+    def __getattr__(self, attr):
+        return getattr(importlib.import_module(self._name), attr)
+
+
+meshio = _LazyModule("meshio")
+_meshio_helpers = _LazyModule("meshio._helpers")
 
 MESH_LIMIT = 256 << 20
 """The largest mesh file read [bytes], 256 MiB (each file: an XDMF file's data files too): some 5 million
