@@ -1,6 +1,8 @@
 """The config reference: docs/config.md is what the generator makes of the schema, lists every key with a unit
 from a known list and its range or choices; `tlsph show` writes each key with its unit and meaning as a TOML
-comment and its output loads back to the same config, for a case, a file and a run folder."""
+comment and its output loads back to the same config, for a case, a file and a run folder; a bar's output is what it
+was before bodies (no [body], no output.time_unit), a body's has [body], [body.parameters], its [[bc]] and [[probe]]
+tables and no [geometry] or [load]."""
 
 from __future__ import annotations
 
@@ -17,8 +19,10 @@ import pytest
 from tlsph.cli.main import main
 from tlsph.cli.show import SUMMARY_UNITS, spec_text
 from tlsph.config import SECTIONS, SOLVERS, load_config
-from tlsph.config.reference import UNITS, key_docs, markdown, section_models, unit_and_meaning
-from tlsph.config.schema import SECTION_MODELS, accepted_keys
+from tlsph.config.reference import (
+    TABLE_MODELS, UNITS, key_docs, markdown, section_models, shown_sections, unit_and_meaning,
+)
+from tlsph.config.schema import SECTION_MODELS, TABLE_LISTS, accepted_keys
 from tlsph.io.results import SUMMARY_KEYS, Profile, Result, write_result
 from tlsph.plan import cases
 
@@ -54,7 +58,8 @@ def _rows(text: str, heading: str) -> dict[str, list[str]]:
 
 
 @pytest.mark.parametrize("heading,model", [(f"## `[{s}]`", m) for s, m in SECTION_MODELS.items()]
-                         + [(f'### `[solver]` with `method = "{m}"`', cls) for m, cls in SOLVERS.items()])
+                         + [(f'### `[solver]` with `method = "{m}"`', cls) for m, cls in SOLVERS.items()]
+                         + [(f"## `[[{t}]]`", TABLE_MODELS[t]) for t in TABLE_LISTS])
 def test_every_key_has_a_row(heading, model):
     rows = _rows(DOC.read_text(), heading)
     assert list(rows) == accepted_keys(model)  # lambda as written in TOML, every key, in the schema's order
@@ -75,17 +80,56 @@ def test_rows_say_type_default_unit_range_and_choices():
     out = _rows(text, "## `[output]`")
     assert out["times"][1:4] == ["list of floats", "`[0.5, 1.0, 1.5, 2.0]`", "L/c_e"]
     assert _rows(text, "## `[load]`")["ramp_time"][3:5] == ["L/c_e", "0 <= load.ramp_time <= 1"]
+    assert out["time_unit"][1:5] == ["string, optional", "not set", "", '"L/c_e", "s"']
+    body = _rows(text, "## `[body]`")
+    assert body["parameters"][1:5] == ["table of floats", "`{}`", "mm", "finite numbers"]
+    assert body["symmetry"][1:5] == ["list of strings", "`[]`", "", "any"]
+    assert body["dp"][1:5] == ["float, optional", "not set", "mm", "0 < body.dp"]
+    assert body["thickness"][3] == "mm" and body["dimension"][1:5] == ["integer, optional", "not set", "-", "2, 3"]
+    bc = _rows(text, "## `[[bc]]`")
+    assert bc["region"][1:3] == ["string", "required"]
+    assert bc["components"][1:5] == ["list of strings", "required", "", '"x", "y", "z"']
+    assert bc["velocity"][3] == "mm/s" and bc["displacement"][3] == "mm"
+    assert bc["duration"][3:5] == ["s", "0 < bc.duration"]
+    assert bc["table"][1:4] == ["list of lists of floats, optional", "not set", "s, -"]
+    assert bc["history"][3] == "" and "(t [s], f) pairs" in bc["history"][5]  # a string's brackets: its meaning
+    probe = _rows(text, "## `[[probe]]`")
+    assert probe["point"][1:4] == ["list of floats, optional", "not set", "mm"]
+    assert probe["name"][2] == "required" and probe["kind"][3] == ""
+
+
+NUMERIC_TYPES = ("float", "integer", "list of floats", "table of floats")
+
+
+def _all_key_docs():
+    for sec in SECTIONS:
+        for method in SOLVERS:
+            yield from key_docs(section_models(method)[sec], sec)
+    for name in TABLE_LISTS:
+        yield from key_docs(TABLE_MODELS[name], name)
 
 
 def test_every_number_has_a_known_unit_and_others_none():
-    for sec in SECTIONS:
-        for method in SOLVERS:
-            for d in key_docs(section_models(method)[sec], sec):
-                if d.type.split(",")[0] in ("float", "integer", "list of floats"):
-                    assert d.unit in UNITS, (sec, d.key, d.unit)
-                else:
-                    assert d.unit == "", (sec, d.key, d.unit)
-                assert d.meaning and "[" + d.unit + "]" not in d.meaning, (sec, d.key, d.meaning)
+    seen = set()
+    for d in _all_key_docs():
+        sec = d.section
+        seen.add(d.type.split(",")[0])
+        if d.type.split(",")[0] in NUMERIC_TYPES:
+            assert d.unit in UNITS, (sec, d.key, d.unit)
+        elif d.type.split(",")[0] == "list of lists of floats":  # rows: a unit per column
+            assert d.unit and all(u in UNITS for u in d.unit.split(", ")), (sec, d.key, d.unit)
+        else:
+            assert d.unit == "", (sec, d.key, d.unit)
+        assert d.meaning and "[" + d.unit + "]" not in d.meaning, (sec, d.key, d.meaning)
+    assert seen == {*NUMERIC_TYPES, "list of lists of floats", "string", "boolean", "list of strings"}, seen
+
+
+def test_the_units_the_brief_names():
+    units = {(d.section, d.key): d.unit for d in _all_key_docs()}
+    assert units[("bc", "velocity")] == "mm/s" and units[("bc", "displacement")] == "mm"
+    assert units[("bc", "duration")] == "s" and units[("bc", "table")] == "s, -"  # t [s], f [-]
+    assert units[("body", "dp")] == units[("body", "thickness")] == units[("probe", "point")] == "mm"
+    assert units[("body", "parameters")] == "mm"
 
 
 def test_an_interval_in_a_description_is_no_unit():
@@ -93,6 +137,14 @@ def test_an_interval_in_a_description_is_no_unit():
         "-", "particles along the free bar [-L, L]")
     assert unit_and_meaning("length l [mm]: the weight", True) == ("mm", "length l: the weight")
     assert unit_and_meaning("constitutive model", False) == ("", "constitutive model")
+    # only a number has a unit: a string's or a boolean's brackets stay in its meaning
+    assert unit_and_meaning("table: f from (t [s], f) pairs", False) == ("", "table: f from (t [s], f) pairs")
+    # a list of rows: one unit per column named in "[[t, f], ...]", "-" for a column without one
+    assert unit_and_meaning("'table': [[t, f], ...] with t [s] from 0", True, rows=True) == (
+        "s, -", "'table': [[t, f], ...] with t from 0")
+    assert unit_and_meaning("pairs [[x, F], ...], x [mm] and F [MPa]", True, rows=True) == (
+        "mm, MPa", "pairs [[x, F], ...], x and F")
+    assert unit_and_meaning("rows without named columns [s]", True, rows=True) == ("s", "rows without named columns")
 
 
 def test_docs_list_the_base_key_and_link_from_the_readme():
@@ -105,11 +157,15 @@ def test_docs_list_the_base_key_and_link_from_the_readme():
 
 
 def _config_lines(text: str) -> dict[str, list[str]]:
-    """section -> the key lines `tlsph show` printed in it."""
+    """section -> the key lines `tlsph show` printed in it (a table of an array of tables: ``bc.0``)."""
     out, sec = {}, None
     for line in text.splitlines():
-        if line.startswith("["):
-            sec = line.strip("[]")
+        if line.startswith("[["):
+            name = line.split("]]", 1)[0].strip("[")
+            sec = f"{name}.{sum(1 for k in out if k.startswith(name + '.'))}"
+            out[sec] = []
+        elif line.startswith("["):
+            sec = line.split("]", 1)[0].strip("[")
             out[sec] = []
         elif sec and line and not line.startswith("#"):
             out[sec].append(line)
@@ -130,6 +186,8 @@ def _same_config(a, b):
     ("sph-1d-201", ["solver.h=2.5", "load.velocity=7e4", "output.times=[0.25, 1.0]", "output.report_time=1.0"]),
     ("sph-1d-201", ["solver.method=fe"]), ("fe-101", ["description=my own words", "solver.bulk_q1=2"]),
     ("sph-2d-101", ["geometry.symmetry_planes=none", "output.vtk=false"]),
+    ("plate-hole-sph-elastic", None), ("lpanel-sph-elastic", None),
+    ("lpanel-sph-elastic", ["body.plane=strain", "output.history_stride=10", "solver.h=7.5"]),
 ])
 def test_show_output_is_toml_that_loads_to_the_same_config(tmp_path, spec, overrides):
     text = spec_text(spec, overrides)
@@ -147,10 +205,15 @@ def test_show_output_is_toml_that_loads_to_the_same_config(tmp_path, spec, overr
 
 
 def test_show_comments_every_key_with_its_unit_and_meaning():
-    lines = _config_lines(spec_text("sph-1d-201"))
+    text = spec_text("sph-1d-201")
+    lines = _config_lines(text)
     cfg = load_config("sph-1d-201")
-    assert list(lines) == list(SECTIONS)
-    for sec, model in section_models("sph").items():
+    # a bar's show is what it was before bodies: its five sections, no [body], no [[bc]]/[[probe]], no time_unit
+    assert list(lines) == ["geometry", "material", "load", "solver", "output"] == shown_sections(cfg)
+    assert "[body" not in text and "[[" not in text and "time_unit" not in text
+    assert "# units: mm, tonne, s, N, MPa, mJ; output times in L/c_e; config hash" in text
+    for sec in shown_sections(cfg):
+        model = section_models("sph")[sec]
         docs = {d.key: d for d in key_docs(model, sec)}
         shown = {ln.split(" = ")[0]: ln for ln in lines[sec]}
         given = [k for k, v in cfg.as_dict()[sec].items() if v is not None]
@@ -165,6 +228,75 @@ def test_show_comments_every_key_with_its_unit_and_meaning():
     assert "# [mm] length 2L of the free bar" in g["length"]
     assert '# one of "all", "lower", "none":' in g["symmetry_planes"]
     assert "# [L/c_e] profile output times" in {ln.split(" = ")[0]: ln for ln in lines["output"]}["times"]
+
+
+def test_show_of_a_body_prints_its_tables_with_comments_and_no_bar_sections():
+    text = spec_text("plate-hole-sph-elastic")
+    cfg = load_config("plate-hole-sph-elastic")
+    lines = _config_lines(text)
+    assert list(lines) == ["material", "solver", "output", "body", "body.parameters", "bc.0",
+                           "probe.0", "probe.1", "probe.2", "probe.3"] == (
+        shown_sections(cfg) + ["body.parameters", "bc.0"] + [f"probe.{i}" for i in range(4)])
+    assert "\n[geometry]" not in text and "\n[load]" not in text and "geometry" not in tomllib.loads(text)
+    assert "[[bc]]  # bc.0" in text and "[[probe]]  # probe.3" in text
+    assert "[body.parameters]  # kind 'shape': the shape's parameters" in text
+    assert "nan" not in text.lower() and "L = " not in text and "v/c_e" not in text
+    assert "# units: mm, tonne, s, N, MPa, mJ; output times in s; config hash" in text
+    out = {ln.split(" = ")[0]: ln for ln in lines["output"]}
+    assert "# [s] profile output times" in out["times"] and "# [s] end of the run" in out["end_time"]
+    assert out["time_unit"].startswith('time_unit = "s"')
+    params = {ln.split(" = ")[0]: ln for ln in lines["body.parameters"]}
+    assert list(params) == ["width", "length", "diameter", "size"]
+    assert all(ln.endswith("# [mm]") for ln in params.values())
+    for name in ("body", "bc.0", "probe.0", "probe.3"):
+        sec = name.split(".")[0]
+        model = TABLE_MODELS.get(sec) or section_models("sph")[sec]
+        docs = {d.key: d for d in key_docs(model, sec)}
+        for line in lines[name]:
+            k = line.split(" = ")[0]
+            value, note = line.split("  # ", 1)
+            assert note.endswith(docs[k].meaning), line
+            if docs[k].unit:
+                assert note.startswith(f"[{docs[k].unit}] "), line
+    bc = {ln.split(" = ")[0]: ln for ln in lines["bc.0"]}
+    assert "# [mm] prescribed displacement" in bc["displacement"] and "# [s] T of the smooth history" in bc["duration"]
+    derived = text.split("# derived\n", 1)[1]
+    assert "# body: shape plate_with_hole (width 200 mm, length 600 mm, diameter 20 mm, size 4 mm); 2D: plane " \
+           "stress, thickness t = 1 mm; symmetry planes x = 0, y = 0" in derived
+    assert "dp = 2 mm" in derived and "h = 2.6 mm" in derived and "c_e = sqrt(M/rho) = 6.88253e+06 mm/s" in derived
+    assert "#   bc.0: region top, y: displacement 0.3 mm, ramped smoothly over T = 0.001 s" in derived
+    assert "#   end_force: the reaction of region top [N]" in derived
+    assert "#   hole_edge: the displacement of the particle nearest (10, 0) mm [mm]" in derived
+    assert "#   load: load curve, the y force of end_force [N] against the y displacement of end_displacement [mm]" \
+        in derived
+
+
+def test_show_of_a_body_in_words_fixed_velocity_table_cells(tmp_path):
+    p = tmp_path / "m.toml"
+    p.write_text('[body]\nkind = "shape"\nshape = "l_panel"\nparticles = "cells"\nsymmetry = ["x = 0"]\n'
+                 '[body.parameters]\nsize = 10.0\n[solver]\nh = 6.0\n'
+                 '[output]\ntimes = [0.001]\nreport_time = 0.001\nend_time = 0.001\n'
+                 '[[bc]]\nregion = "clamped"\ncomponents = ["x", "y"]\nfixed = true\n'
+                 '[[bc]]\nregion = "load_strip"\ncomponents = ["y"]\nvelocity = 10.0\nhistory = "table"\n'
+                 'table = [[0.0, 0.0], [0.001, 1.0], [0.002, 1.0]]\nlayer = "inside"\n'
+                 '[[bc]]\nregion = "load_strip"\ncomponents = ["x"]\nvelocity = -1.5\nhistory = "step"\n')
+    text = spec_text(p)
+    data = tomllib.loads(text)
+    assert "dp" not in data["body"] and data["bc"][1]["table"] == [[0.0, 0.0], [0.001, 1.0], [0.002, 1.0]]
+    again = tmp_path / "again.toml"
+    again.write_text(text)
+    _same_config(load_config(again), load_config(p))
+    derived = text.split("# derived\n", 1)[1]
+    assert "nan" not in text.lower()
+    assert "# particles: one per cell of the mesh (its centroid); h = 6 mm" in derived
+    assert "#   bc.0: region clamped, x, y: held fixed" in derived
+    assert ("#   bc.1: region load_strip, y: velocity 10 mm/s, times the table of 3 (t, f) pairs to t = 0.002 s; "
+            "the body's own particles near it (layer inside)") in derived
+    assert "#   bc.2: region load_strip, x: velocity -1.5 mm/s, from t = 0 (a step)" in derived
+    assert "symmetry planes x = 0" in derived
+    rc, out, err = cli("show", str(p))
+    assert rc == 0, err
+    assert out == text
 
 
 def test_show_of_a_based_file_writes_its_base_and_no_case_line(tmp_path):
@@ -235,6 +367,38 @@ def test_show_run_dir_prints_config_and_summary_with_units(tmp_path):
     assert "h" not in summary and "error" not in summary  # null and not applying to an FE run
     assert set(summary) <= set(SUMMARY_UNITS)
     assert f"# run folder: {folder}  (status complete" in out
+
+
+def test_show_run_dir_of_a_body(tmp_path):
+    cfg = load_config("plate-hole-sph-elastic")
+    summary = {"status": "complete", "case": cfg.case, "method": "sph", "config_hash": cfg.hash, "n_free": 7000,
+               "n_driven": 300, "n_ghost": 0, "n_pairs": 123456, "dp": 2.0, "h": 2.6, "lambda": 1.3,
+               "c_e": 6.88253e6, "v": 0.0, "report_time": 0.0015, "nonlocal_length": None, "peak_damage": None,
+               "width_1pct": None, "width_half": None, "dissipated_damage": 0.0, "energy_error": 1e-4,
+               "external_work": 12.5, "steps": 4963, "wall_s": 9.5, "error": None, "body_dimension": 2,
+               "particles": "lattice", "plane": "stress", "thickness": 1.0, "n_particles": 7300, "kinetic": 0.5,
+               "elastic": 12.0, "probe_end_force": [0.0, 2100.5, 0.0], "probe_end_displacement": [0.0, 0.3, 0.0],
+               "probe_load": [0.3, 2100.5], "probe_hole_edge": [0.01, 0.0, 0.0]}
+    folder = tmp_path / "body-run"
+    x = np.linspace(-100, 100, 5)
+    fields = {k: np.zeros(5) for k in ("u", "v", "eps", "sigma", "omega")}
+    fields["x"] = x
+    write_result(folder, Result(cfg, summary, {"time": np.zeros(3), "time_c": np.zeros(3)},
+                                [Profile(0.0015, 0.0015, fields)]))
+    rc, out, err = cli("show", str(folder))
+    assert rc == 0, err
+    data = tomllib.loads(out)
+    assert data["base"] == "plate-hole-sph-elastic" and "geometry" not in data and "load" not in data
+    q = tmp_path / "again.toml"
+    q.write_text(out)
+    _same_config(load_config(q), cfg)
+    rows = {ln.split()[1]: " ".join(ln.split()[2:]) for ln in out.split("# summary\n", 1)[1].splitlines()}
+    assert rows["report_time"] == "0.0015 s" and rows["thickness"] == "1 mm" and rows["plane"] == "stress"
+    assert rows["external_work"] == "12.5 mJ" and rows["elastic"] == "12 mJ"  # totals over the body, not per mm^2
+    assert rows["probe_end_force"] == "[0, 2100.5, 0] N" and rows["probe_hole_edge"] == "[0.01, 0, 0] mm"
+    assert rows["probe_load"] == "displacement 0.3 mm, force 2100.5 N"
+    assert not {"peak_damage", "width_half", "v", "nonlocal_length", "error", "width_1pct"} & set(rows)
+    assert "null" not in out.split("# summary\n", 1)[1] and "nan" not in out.lower()
 
 
 def test_show_run_dir_of_a_file_run_has_no_base_and_no_case_line(tmp_path):

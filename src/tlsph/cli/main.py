@@ -392,6 +392,9 @@ def _cmd_cases(args) -> int:
 
 
 def _velocity_block(cfg, d) -> list[str]:
+    """The bar's wave speed and end velocity against the softening window (a body: its wave speed only)."""
+    if not cfg.is_bar:
+        return [f"c_e = sqrt(M/rho) = {d.c_e:.6g} mm/s (M = {d.M:.6g} MPa)"] + [f"WARNING: {w}" for w in d.warnings]
     lines = d.velocity_lines(cfg)
     return lines + [f"WARNING: {w}" for w in d.warnings]
 
@@ -475,7 +478,7 @@ def print_summary(summary: dict, out: Path | None = None) -> None:
 
 def _cmd_run(args) -> int:
     from tlsph.config import load_config
-    from tlsph.driver.runner import check_memory, check_replace, default_out, prepare_out, run
+    from tlsph.driver.runner import body_model, check_memory, check_replace, default_out, prepare_out, run
     from tlsph.problem.build import build
     from tlsph.problem.methods import method_of
 
@@ -483,21 +486,30 @@ def _cmd_run(args) -> int:
     problem = build(cfg)  # the run's one derivation of the config: the run below takes it
     d = problem.derived
     check_memory(cfg, d)
+    # a body's conditions are checked on its particles, before anything is written
+    model = body_model(cfg, problem, args.threads) if problem.body is not None else None
     out = prepare_out(default_out(cfg) if args.out is None else args.out)
     if not args.force and not args.resume:
         check_replace(out, cfg)  # before any output; checked again when the run holds the folder's lock
     for line in _velocity_block(cfg, d):
         log.info(line)
-    what = method_of(cfg.solver.method).text(d)
-    log.detail(f"{cfg.case or 'run'}: {cfg.geometry.dimension}D {cfg.solver.method.upper()}, {what}; time step at "
-               f"most {d.dt_max:.4g} s, at least {cfg.output.end_time * d.t_c / d.dt_max:.0f} steps to "
-               f"{cfg.output.end_time:g} L/c_e; config hash {cfg.hash}")
+    if model is not None:
+        b = problem.body
+        log.detail(f"{cfg.case or 'run'}: {b.body.dim}D SPH body ({cfg.body.shape or cfg.body.file}), "
+                   f"{model.counts['n_free']} particles and {model.counts['n_driven']} in boundary layers, "
+                   f"dp = {model.dp:.4g} mm, h = {d.h:.4g} mm; time step at most {d.dt_max:.4g} s, at least "
+                   f"{cfg.output.end_time / d.dt_max:.0f} steps to {cfg.output.end_time:g} s; config hash {cfg.hash}")
+    else:
+        what = method_of(cfg.solver.method).text(d)
+        log.detail(f"{cfg.case or 'run'}: {cfg.geometry.dimension}D {cfg.solver.method.upper()}, {what}; time step "
+                   f"at most {d.dt_max:.4g} s, at least {cfg.output.end_time * d.t_c / d.dt_max:.0f} steps to "
+                   f"{cfg.output.end_time:g} L/c_e; config hash {cfg.hash}")
     log.detail(f"output {out}; numba threads {_threads_text(args)}")
     prog = _Progress(cfg.output.end_time, cfg.case or "run", args.quiet)
     interrupted = None
     try:
         res = run(cfg, out=out, progress=prog, n_threads=args.threads, resume=args.resume, problem=problem,
-                  force=args.force)
+                  force=args.force, model=model)
     except Interrupted as e:
         if e.result is None:
             raise

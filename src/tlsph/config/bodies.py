@@ -111,6 +111,9 @@ def check_body(cfg: Config) -> list[InputError]:
     errs: list[InputError] = []
     if cfg.is_bar:
         return errs
+    if cfg.output.time_unit != "s":
+        errs.append(InputError("output.time_unit", cfg.output.time_unit, "a body's times are in seconds (it has no "
+                               "L): must be 's'"))
     if isinstance(s, FESolver):
         errs.append(InputError("solver.method", "fe", f"explicit FE of a body (body.kind = {b.kind!r}) is not "
                                "built yet (2D and 3D elements are the next step); allowed with a body: 'sph'"))

@@ -196,6 +196,11 @@ def with_base(data: dict) -> tuple[dict, str | None]:
 
 def _file_data(path: Path) -> dict:
     data = read_toml(path)
+    body = data.get("body")
+    if isinstance(body, dict) and isinstance(body.get("file"), str) and not Path(body["file"]).is_absolute():
+        # a mesh file is named relative to the config file's folder; stored as an absolute path, so that the
+        # config means the same file from any working folder (a run folder's config, a study's workers)
+        body["file"] = str((path.parent / body["file"]).resolve())
     case = data.get("case")
     if isinstance(case, str) and case in cases.REGISTRY:
         # a file is another run than the case of the same name: it must not write into (or be reused from)

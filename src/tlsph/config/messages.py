@@ -14,7 +14,7 @@ from pydantic import BaseModel, ValidationError
 from pydantic.fields import FieldInfo
 
 from tlsph.config.schema import (
-    DEFAULT_METHOD, SECTION_MODELS, SECTIONS, SOLVERS, Config, SPHSolver, accepted_keys,
+    BC, DEFAULT_METHOD, SECTION_MODELS, SECTIONS, SOLVERS, Config, Probe, SPHSolver, accepted_keys,
 )
 from tlsph.config.bodies import check_body
 from tlsph.errors import InputError, InputErrors
@@ -27,6 +27,10 @@ def pretty_msg(msg: str) -> str:
     return msg.replace("Input should be", "must be").replace("Value error, ", "")
 
 
+TABLE_MODELS: dict[str, type[BaseModel]] = {"bc": BC, "probe": Probe}
+"""The models of the arrays of tables ([[bc]], [[probe]]): an error's loc is (table, index, key)."""
+
+
 def _model_of(loc: list[str]) -> tuple[type[BaseModel] | None, list[str]]:
     """The section model a pydantic ``loc`` points into and the loc with the union tag removed.
 
@@ -37,6 +41,8 @@ def _model_of(loc: list[str]) -> tuple[type[BaseModel] | None, list[str]]:
         return SOLVERS[loc[1]], [loc[0], *loc[2:]]
     if loc and loc[0] in SECTION_MODELS:
         return SECTION_MODELS[loc[0]], loc
+    if len(loc) >= 2 and loc[0] in TABLE_MODELS:
+        return TABLE_MODELS[loc[0]], loc
     return None, loc
 
 
@@ -46,9 +52,9 @@ def _field(model: type[BaseModel], key: str) -> FieldInfo | None:
 
 def allowed_range(model: type[BaseModel] | None, loc: list[str]) -> str | None:
     """The full allowed interval of a bounded numeric key, e.g. ``0 < solver.cfl <= 1``."""
-    if model is None or len(loc) != 2:
+    if model is None or len(loc) not in (2, 3) or (len(loc) == 3 and loc[0] not in TABLE_MODELS):
         return None
-    f = _field(model, loc[1])
+    f = _field(model, loc[-1])
     if f is None:
         return None
     lo = hi = ""
@@ -84,6 +90,9 @@ def _extra_key(model: type[BaseModel] | None, loc: list[str], value: Any) -> Inp
     if sec in SECTION_MODELS:
         allowed = ", ".join(accepted_keys(SECTION_MODELS[sec]))
         return InputError(key, value, f"unknown key; [{sec}] accepts: {allowed}")
+    if sec in TABLE_MODELS:
+        allowed = ", ".join(accepted_keys(TABLE_MODELS[sec]))
+        return InputError(key, value, f"unknown key; a [[{sec}]] table accepts: {allowed}")
     return InputError(key, value, f"unknown key; a config has the sections {', '.join(SECTIONS)}")
 
 
@@ -211,8 +220,8 @@ def check_relations(cfg: Config) -> None:
                 break
         if not any(abs(t - o.report_time) < 1e-12 for t in o.times):
             errs.append(InputError("output.report_time", o.report_time, f"must be one of output.times = {o.times}"))
-    if not errs and cfg.is_bar:
-        errs.extend(check_scales(cfg))
+    if not errs:
+        errs.extend(check_scales(cfg) if cfg.is_bar else body_scales(cfg))
     if errs:
         raise InputErrors(errs)
 
@@ -255,6 +264,39 @@ LENGTH_RANGE = (1e-3, 1e6)
 
 def _positive_finite(*values: float) -> bool:
     return all(math.isfinite(v) and v > 0 for v in values)
+
+
+def body_scales(cfg: Config) -> list[InputError]:
+    """A body's finite inputs whose derived scales overflow or vanish, each named by the key that sets it: the
+    modulus (material.young), the wave speed (material.density), and the time step cfl h / c_e with the steps to
+    output.end_time [s] (solver.cfl)."""
+    m, s, b = cfg.material, cfg.solver, cfg.body
+    physical = "use values in a physical range (units mm, tonne, s, MPa)"
+    try:
+        M = elastic_constants(m.young, m.poisson)[2]
+    except ArithmeticError:
+        M = math.inf
+    if not _positive_finite(M):
+        return [InputError("material.young", m.young, f"with material.poisson = {m.poisson:g} the P-wave modulus "
+                           f"M = E(1-nu)/((1+nu)(1-2nu)) must be finite and positive; {physical}")]
+    try:
+        c_e = wave_speed(M, m.density)
+    except ArithmeticError:
+        c_e = math.inf
+    if not _positive_finite(c_e):
+        return [InputError("material.density", m.density, f"with M = {M:g} MPa the wave speed c_e = sqrt(M/rho) "
+                           f"must be finite and positive; {physical}")]
+    try:
+        h = s.h if s.h is not None else s.lambda_ * b.dp
+        dt = s.cfl * h / c_e
+        ok = _positive_finite(h, dt, cfg.output.end_time / dt)
+    except (ArithmeticError, TypeError):
+        dt, ok = 0.0, False
+    if not ok:
+        return [InputError("solver.cfl", s.cfl, f"gives a time step cfl h/c_e = {dt:g} s (c_e = {c_e:g} mm/s) and a "
+                           f"step count to output.end_time = {cfg.output.end_time:g} s that must be finite and "
+                           f"positive; {physical}")]
+    return []
 
 
 def check_scales(cfg: Config) -> list[InputError]:

@@ -4,8 +4,14 @@ Two things are made from it: the annotated TOML of ``tlsph show`` (:func:`annota
 unit and meaning as a comment, still TOML that loads to the same config) and ``docs/config.md``
 (:func:`markdown`). Nothing is written twice: the unit is the ``[unit]`` of a field's description (a number
 without one is dimensionless, ``-``), the allowed range is pydantic's ``ge``/``gt``/``le``/``lt``, the choices are
-its ``Literal``. Regenerate the page with ``python -m tlsph.config.reference --write docs/config.md``; a test
-fails while it differs from what :func:`markdown` gives.
+its ``Literal``. A list of rows (``bc.table``, written ``[[t, f], ...]`` in its description) has a unit per
+column: ``t [s]`` where the description gives one, ``-`` where it does not; only numbers have units (a bracket in
+the description of a string is part of its meaning). Regenerate the page with ``python -m tlsph.config.reference
+--write docs/config.md``; a test fails while it differs from what :func:`markdown` gives.
+
+``[body]`` is a section like the others (a bar's config leaves it out, and so does ``tlsph show``); ``[[bc]]`` and
+``[[probe]]`` are arrays of tables (:data:`TABLE_MODELS`), shown one table after another, each named ``bc.<i>`` as
+the messages name it.
 """
 
 from __future__ import annotations
@@ -25,17 +31,25 @@ from pydantic import BaseModel
 
 from tlsph.config.load import BASE_KEY
 from tlsph.config.messages import LENGTH_RANGE, MAX_OUTPUT_TIMES, allowed_range
-from tlsph.config.schema import CASE_RULE, METHODS, SECTION_MODELS, SECTIONS, SOLVERS, Config
+from tlsph.config.schema import (
+    BC, CASE_RULE, METHODS, SECTION_MODELS, SECTIONS, SOLVERS, TABLE_LISTS, Config, Probe,
+)
 
 # A unit is a bracketed word without spaces or commas: "[mm]", "[tonne/mm^3]", "[L/c_e]", "[-]"; an interval such
 # as "[-L, L]" is part of the meaning, not a unit.
 _UNIT = re.compile(r"\s*\[([^\]\s,]+)\]")
+_ROWS = re.compile(r"\[\[([^\[\]]+)\],\s*\.\.\.\]")  # "[[t, f], ...]": rows whose columns are named t and f
 DIMENSIONLESS = "-"
 PAGE_WIDTH = 115  # the prose of docs/*.md is wrapped at this width; tables are not
 UNITS = ("-", "mm", "mm/s", "s", "MPa", "tonne/mm^3", "L/c_e", "h", "l", "steps")
 """The units a key may have (mm, tonne, s, N, MPa, mJ; times of [output] in L/c_e; lengths in units of the
 smoothing length h or the nonlocal length l; a number of time steps); a test checks every numeric key against
-this list."""
+this list (each column of a list of rows, whose unit reads ``s, -``)."""
+TABLE_MODELS: dict[str, type[BaseModel]] = {"bc": BC, "probe": Probe}
+"""The model of each table of an array of tables (:data:`~tlsph.config.schema.TABLE_LISTS`): ``[[bc]]``,
+``[[probe]]``."""
+TIME_KEYS = ("times", "report_time", "end_time")
+"""The keys of ``[output]`` whose unit is ``output.time_unit`` (L/c_e in the schema's descriptions)."""
 
 
 @dataclass(frozen=True)
@@ -44,11 +58,13 @@ class KeyDoc:
 
     section: str
     key: str  # as written in TOML (lambda, not lambda_)
-    type: str  # "float", "integer", "string", "boolean", "list of floats"; ", optional" when it may be left unset
-    default: Any  # None: not set
+    type: str  # "float", "integer", "string", "boolean", "list of floats", "table of floats", "list of lists of
+    # floats"; ", optional" when it may be left unset
+    default: Any  # None: not set (and not required)
     unit: str  # "" for strings and booleans
     allowed: str  # the range, the choices, or "any"
     meaning: str  # the description without its unit
+    required: bool = False  # no default: each table of [[bc]] and [[probe]] must give it
 
 
 def _parts(annotation: Any) -> tuple[Any, bool]:
@@ -61,6 +77,10 @@ def _parts(annotation: Any) -> tuple[Any, bool]:
     return annotation, False
 
 
+def _plural(name: str) -> str:
+    return "lists of " + name[len("list of "):] if name.startswith("list of ") else name + "s"
+
+
 def _type_name(tp: Any) -> str:
     origin = typing.get_origin(tp)
     if origin is Literal:
@@ -68,31 +88,75 @@ def _type_name(tp: Any) -> str:
         return "integer" if kinds == {int} else "string"
     if origin is list:
         (inner,) = typing.get_args(tp)
-        return f"list of {_type_name(inner)}s"
+        return f"list of {_plural(_type_name(inner))}"
+    if origin is dict:  # a sub-table of named values: body.parameters
+        key, value = typing.get_args(tp)
+        if key is not str:
+            raise TypeError(f"the config reference knows no type {tp!r}: add it to tlsph.config.reference")
+        return f"table of {_plural(_type_name(value))}"
     names = {bool: "boolean", int: "integer", float: "float", str: "string"}
     if tp not in names:
         raise TypeError(f"the config reference knows no type {tp!r}: add it to tlsph.config.reference")
     return names[tp]
 
 
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
+
+
+def toml_key(key: str) -> str:
+    """A key as TOML writes it: bare when it can be, else quoted."""
+    return key if _BARE_KEY.fullmatch(key) else toml_value(key)
+
+
 def toml_value(value: Any) -> str:
-    """A value as TOML writes it; lists on one line."""
+    """A value as TOML writes it; lists and tables on one line (a table inline, ``{a = 1.0, b = 2.0}``)."""
     if isinstance(value, list):
         return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{toml_key(k)} = {toml_value(v)}" for k, v in value.items()) + "}"
     return tomli_w.dumps({"v": value})[len("v = "):].strip()
 
 
 def _numeric(tp: Any) -> bool:
     if typing.get_origin(tp) is list:
         return _numeric(typing.get_args(tp)[0])
+    if typing.get_origin(tp) is dict:
+        return _numeric(typing.get_args(tp)[1])
     if typing.get_origin(tp) is Literal:  # geometry.dimension: a number with choices
         return all(type(a) is int for a in typing.get_args(tp))
     return tp in (int, float)
 
 
-def unit_and_meaning(description: str, numeric: bool) -> tuple[str, str]:
+def _rows_unit(description: str) -> tuple[str, str] | None:
+    """The units of the columns of a list of rows whose description writes them ``[[t, f], ...]``, ``, ``-joined
+    (``t [s]`` in the description: ``s``; a column without a unit: ``-``), and the description without them;
+    None when the description names no columns."""
+    m = _ROWS.search(description)
+    if m is None:
+        return None
+    units, meaning = [], description
+    for name in (n.strip() for n in m.group(1).split(",")):
+        u = re.search(rf"(?<![\w\[]){re.escape(name)}(\s*\[([^\]\s,]+)\])", meaning[m.end():])
+        if u is None:
+            units.append(DIMENSIONLESS)
+            continue
+        units.append(u.group(2))
+        at = m.end() + u.start(1)
+        meaning = meaning[:at] + meaning[m.end() + u.end(1):]
+    return ", ".join(units), meaning.strip()
+
+
+def unit_and_meaning(description: str, numeric: bool, rows: bool = False) -> tuple[str, str]:
     """The unit in a field's description (``-`` for a number without one, ``""`` for anything else) and the
-    description without it."""
+    description without it. Only a number has a unit: a bracket in the description of a string or a boolean
+    (``bc.history``'s ``(t [s], f) pairs``) is part of its meaning. ``rows``: a list of rows (a list of lists of
+    numbers), whose unit is one per column (:func:`_rows_unit`)."""
+    if not numeric:
+        return "", description
+    if rows:
+        found = _rows_unit(description)
+        if found is not None:
+            return found
     m = _UNIT.search(description)
     if m is None:
         return (DIMENSIONLESS if numeric else ""), description
@@ -110,9 +174,16 @@ def _allowed(model: type[BaseModel], section: str, key: str, tp: Any) -> str:
     rng = allowed_range(model, [section, key])
     if rng:
         return rng
-    if origin is list:
-        return "finite numbers"
+    if origin is list and typing.get_origin(typing.get_args(tp)[0]) is Literal:  # each item one of the choices
+        return _allowed(model, section, key, typing.get_args(tp)[0])
+    if origin in (list, dict):
+        return "finite numbers" if _numeric(tp) else "any"
     return "finite" if _numeric(tp) else "any"
+
+
+def _rows_type(tp: Any) -> bool:
+    """A list of lists: rows with one unit per column."""
+    return typing.get_origin(tp) is list and typing.get_origin(typing.get_args(tp)[0]) is list
 
 
 def key_docs(model: type[BaseModel], section: str) -> list[KeyDoc]:
@@ -120,9 +191,11 @@ def key_docs(model: type[BaseModel], section: str) -> list[KeyDoc]:
     out = []
     for name, f in model.model_fields.items():
         tp, optional = _parts(f.annotation)
-        unit, meaning = unit_and_meaning(f.description or "", _numeric(tp))
+        unit, meaning = unit_and_meaning(f.description or "", _numeric(tp), _rows_type(tp))
+        required = f.is_required()
+        default = None if required else f.get_default(call_default_factory=True)
         out.append(KeyDoc(section, f.alias or name, _type_name(tp) + (", optional" if optional else ""),
-                          f.default, unit, _allowed(model, section, f.alias or name, tp), meaning))
+                          default, unit, _allowed(model, section, f.alias or name, tp), meaning, required))
     return out
 
 
@@ -134,15 +207,36 @@ def section_models(method: str) -> dict[str, type[BaseModel]]:
 # -- tlsph show: the config as TOML with a comment on each key -------------------------------------------------------
 
 
-def comment(doc: KeyDoc) -> str:
-    """What ``tlsph show`` writes after a key: the unit (or the choices) and the meaning."""
-    if doc.unit:
-        head = f"[{doc.unit}]"
-    elif doc.type.startswith("boolean"):
+def comment(doc: KeyDoc, time_unit: str | None = None) -> str:
+    """What ``tlsph show`` writes after a key: the unit (or the choices) and the meaning. ``time_unit``: the
+    config's ``output.time_unit``, the unit of the output times (:data:`TIME_KEYS`) when it is not L/c_e."""
+    unit = doc.unit
+    if time_unit and doc.section == "output" and doc.key in TIME_KEYS:
+        unit = time_unit
+    if unit:
+        head = f"[{unit}]"
+    elif doc.type.startswith("boolean") or doc.allowed == "any":
         head = ""
     else:
         head = f"one of {doc.allowed}:"
     return f"{head} {doc.meaning}".strip()
+
+
+def shown_sections(cfg: Config) -> list[str]:
+    """The sections of ``cfg`` that its TOML holds, in order: a bar's without ``[body]`` (at its default, left out
+    of its config), a body's without ``[geometry]`` and ``[load]`` (only the bar reads them), as
+    :meth:`Config.to_toml`."""
+    data = cfg.as_dict()
+    return [s for s in SECTIONS if s in data and (cfg.is_bar or s not in ("geometry", "load"))]
+
+
+def _key_lines(docs: dict[str, KeyDoc], values: dict[str, Any], width: int, time_unit: str | None) -> list[str]:
+    rows = [(f"{toml_key(k)} = {toml_value(v)}", comment(docs[k], time_unit)) for k, v in values.items()
+            if v is not None]
+    if not rows:
+        return []
+    pad = min(width, max(len(r) for r, _ in rows))
+    return [f"{r:<{pad}}  # {c}" for r, c in rows]
 
 
 def annotated_toml(cfg: Config, base: str | None = None, case: bool = True, description: bool = True,
@@ -161,14 +255,27 @@ def annotated_toml(cfg: Config, base: str | None = None, case: bool = True, desc
         lines.append(f"case = {toml_value(cfg.case)}")
     if description:
         lines.append(f"description = {toml_value(cfg.description)}")
-    for sec, model in section_models(cfg.solver.method).items():
+    time_unit = None if cfg.output.time_unit == "L/c_e" else cfg.output.time_unit
+    models = section_models(cfg.solver.method)
+    for sec in shown_sections(cfg):
         if lines:
             lines.append("")
         lines.append(f"[{sec}]")
-        docs = {d.key: d for d in key_docs(model, sec)}
-        rows = [(f"{k} = {toml_value(v)}", comment(docs[k])) for k, v in data[sec].items() if v is not None]
-        pad = min(width, max(len(r) for r, _ in rows))
-        lines += [f"{r:<{pad}}  # {c}" for r, c in rows]
+        docs = {d.key: d for d in key_docs(models[sec], sec)}
+        tables = {k: v for k, v in data[sec].items() if isinstance(v, dict)}  # body.parameters: a sub-table
+        lines += _key_lines(docs, {k: v for k, v in data[sec].items() if k not in tables}, width, time_unit)
+        for k, v in tables.items():
+            if not v:  # an empty table is the default: nothing to write
+                continue
+            d = docs[k]
+            lines += ["", f"[{sec}.{toml_key(k)}]  # {d.meaning}"]
+            lines += _key_lines({n: KeyDoc(sec, n, "float", None, d.unit, d.allowed, "") for n in v}, v, width,
+                                time_unit)
+    for name in TABLE_LISTS:
+        docs = {d.key: d for d in key_docs(TABLE_MODELS[name], name)}
+        for i, t in enumerate(data.get(name, [])):
+            lines += ["", f"[[{name}]]  # {name}.{i}"]
+            lines += _key_lines(docs, t, width, time_unit)
     return "\n".join(lines) + "\n"
 
 
@@ -179,7 +286,29 @@ _SECTION_TEXT = {
                 "section of `n_t` particles across in 2D/3D.",
     "material": "Table 4-1 of the paper; `model = \"elastic\"` ignores the damage keys.",
     "load": "Both ends are pulled outward at `velocity`.",
-    "output": "What a run records and when it stops; these keys do not enter the config hash.",
+    "output": "What a run records and when it stops; these keys do not enter the config hash. The times "
+              "(`times`, `report_time`, `end_time`) are in `time_unit`: L/c_e for the bar, s for a body (which has "
+              "no L); a bar's config leaves `time_unit` out while it is L/c_e.",
+    "body": "What is discretised. `kind = \"bar\"` (the default) is the bar of `[geometry]`, pulled by `[load]`; a "
+            "bar's config leaves `[body]` out (its keys other than `kind` are refused for the bar), so its hash "
+            "is what it was before bodies. `kind = \"mesh\"` reads the mesh file `file` (its physical groups "
+            "become named regions), `kind = \"shape\"` meshes the gmsh shape `shape` with its `parameters` (a "
+            "sub-table `[body.parameters]`, lengths in mm). A body is loaded by its `[[bc]]` tables and measured "
+            "by its `[[probe]]` tables; it reads neither `[geometry]` nor `[load]`, which its TOML and its hash "
+            "leave out, and its times are in s.",
+}
+_TABLE_TEXT = {
+    "bc": "An array of tables, one `[[bc]]` per condition, of a body only: the prescribed motion of a named region's "
+          "`components`, either held (`fixed = true`) or a `velocity` [mm/s] or a `displacement` [mm] times the "
+          "history f(t): `step` (1 from t = 0), `smooth` (t/T - sin(2 pi t/T)/(2 pi) up to T = `duration` [s], 1 "
+          "after) or `table` (f linear between the (t [s], f) pairs of `table`, held after the last). A message "
+          "names the n-th table (from 0) `bc.n`, e.g. `bc.0.duration`.",
+    "probe": "An array of tables, one `[[probe]]` per measurement, of a body only, recorded every "
+             "`output.history_stride` steps into result.h5 as `/probes/<name>`: a `reaction` (the force [N] of a "
+             "region's prescribed components on the body), a region's mean `displacement` [mm], the displacement of "
+             "the particle nearest a `point` [mm], or a `load_curve`: the reaction probe `force` against the "
+             "displacement or point probe `displacement`, both in `component`. A message names the n-th table "
+             "`probe.n`.",
 }
 _SOLVER_TEXT = {
     "sph": "Total-Lagrangian SPH (also when `method` is left out). Give the smoothing length as `h` or as "
@@ -200,7 +329,25 @@ _RELATIONS = [
     "`load.velocity` < c_e = sqrt(M/rho), M = E(1-nu)/((1+nu)(1-2nu)); `geometry.length` in "
     f"[{LENGTH_RANGE[0]:g}, {LENGTH_RANGE[1]:.0f}] mm; the wave speed, the spacing and the time step finite and "
     "positive.",
-    "With `geometry.dimension = 1` (or FE) `geometry.n_t` is 1; `output.vtk` left out is on in 2D/3D.",
+    "With `geometry.dimension = 1` (or FE) `geometry.n_t` is 1; `output.vtk` left out is on in 2D/3D (and for a "
+    "body).",
+    "The bar (`body.kind = \"bar\"`) refuses `[[bc]]`, `[[probe]]` and every key of `[body]` but `kind`.",
+    "A body (`body.kind = \"mesh\"` or `\"shape\"`): `mesh` needs `body.file`, `shape` needs `body.shape`, and "
+    "each refuses the other's key; `body.parameters` are a shape's, `body.dimension` a mesh's; SPH only (FE of a "
+    "body is not built yet), without `solver.regularisation = \"nonlocal\"`; with `body.particles = "
+    "\"lattice\"` it needs `body.dp`, with `\"cells\"` it refuses it; exactly one of `solver.h` and "
+    "`solver.lambda` (lambda needs `body.dp`), h >= dp; at least one `[[bc]]`. Each `body.symmetry` is "
+    "`'x = c'`, `'y = c'` or `'z = c'` with c a number [mm].",
+    "Each `[[bc]]`: exactly one of `fixed = true`, `velocity` and `displacement`; `components` lists each of x, "
+    "y, z at most once, and one at least; a fixed condition has no `history`, `duration` or `table`; `duration` "
+    "is needed by `history = \"smooth\"` and refused by the others, `table` is needed by `history = \"table\"` "
+    "(at least two [t, f] pairs of finite numbers, t [s] from 0 and increasing) and refused by the others; a "
+    "`displacement` cannot be a `step`.",
+    "Each `[[probe]]`: a unique `name`, an identifier; `reaction` and `displacement` need `region`, `point` "
+    "needs `point` ([x, y] or [x, y, z] mm), `load_curve` needs `force` (the name of a reaction probe) and "
+    "`displacement` (of a displacement or point probe); a key of another kind is refused.",
+    "What needs the body itself (that each region named exists, the mesh file's cells) is checked when the "
+    "problem is built, before anything is written.",
 ]
 
 
@@ -211,7 +358,7 @@ def _cell(text: Any) -> str:
 def _table(docs: list[KeyDoc]) -> list[str]:
     out = ["| key | type | default | unit | allowed | meaning |", "|---|---|---|---|---|---|"]
     for d in docs:
-        default = "not set" if d.default is None else f"`{toml_value(d.default)}`"
+        default = "required" if d.required else "not set" if d.default is None else f"`{toml_value(d.default)}`"
         out.append(f"| `{d.key}` | {d.type} | {default} | {_cell(d.unit)} | {_cell(d.allowed)} | "
                    f"{_cell(d.meaning)} |")
     return out
@@ -231,8 +378,10 @@ def markdown() -> str:
                "docs/config.md`; a test keeps this file in step with the code. `tlsph show CASE|FILE|RUN_DIR` "
                "prints a config in this form, every key with its unit and meaning as a TOML comment."),
         *_para("Units: mm, tonne, s, N, MPa, mJ; `-` is dimensionless; times of `[output]` and `load.ramp_time` are "
-               "in L/c_e (L the half length, c_e = sqrt(M/rho) the P-wave speed of uniaxial strain); `h` and `l` "
-               "are lengths in units of the smoothing length and of the nonlocal length. A bound such as "
+               "in L/c_e (L the half length, c_e = sqrt(M/rho) the P-wave speed of uniaxial strain; a body's "
+               "times of `[output]` are in s, `output.time_unit`); `h` and `l` "
+               "are lengths in units of the smoothing length and of the nonlocal length; a list of rows has a unit "
+               "per column (`s, -`). A bound such as "
                "`0 < solver.cfl <= 1` is checked when the config is loaded, and a value outside it is refused with "
                "a message naming the key."),
         "## The file",
@@ -260,7 +409,8 @@ def markdown() -> str:
         *_para("`tlsph show sph-1d-201 > my.toml` writes a built-in case this way (`base` and every key, no case "
                "line); `--set section.key=value` overrides a key of a case or a file. The config hash covers "
                "`[geometry]`, `[material]`, `[load]` and `[solver]` but `solver.energy_tolerance`: not the names, "
-               "not `[output]`."),
+               "not `[output]`; a body's hash covers `[material]`, `[solver]`, `[body]`, `[[bc]]` and `[[probe]]` "
+               "instead of `[geometry]` and `[load]`."),
     ]
     for sec in SECTIONS:
         if sec == "solver":
@@ -272,6 +422,9 @@ def markdown() -> str:
             continue
         lines += [f"## `[{sec}]`", "", *_para(_SECTION_TEXT[sec])]
         lines += _table(key_docs(SECTION_MODELS[sec], sec)) + [""]
+    for name in TABLE_LISTS:
+        lines += [f"## `[[{name}]]`", "", *_para(_TABLE_TEXT[name])]
+        lines += _table(key_docs(TABLE_MODELS[name], name)) + [""]
     lines += ["## Checks between keys", "",
               "Checked when a config is loaded, after the bounds above:", ""]
     for r in _RELATIONS:
