@@ -10,10 +10,18 @@ Symmetry planes on the long faces y = +-a and z = +-a (a = n_t dp / 2) are repre
 particles under the reflections across them: an image of index m != 0 along an axis maps y to y + m W (m even,
 translation by whole section widths W = 2a) or to -y + m W (m odd, a reflection). Only images closer than 2h to
 the section are kept. They are generated once, like the neighbour list.
+
+Planes on any axis at any offset (:class:`tlsph.body.body.Plane`, :func:`plane_images`) generalise this: an image
+is X' = S X + t, S = diag(s_x, s_y, s_z) with s_a = -1 on the axes it is reflected in, and per axis a
+t_a = 2c (one plane X[a] = c: X'[a] = 2c - X[a]), t_a = m W for even m and c1 + c2 + m W for odd m (two planes
+c1 < c2, W = c2 - c1: the bar's case with c1 = -a, c2 = a), or 0 (no plane, or the point's own coordinate). The
+neighbour list stores only S per entry (its sign code, :mod:`tlsph.sph.neighbours`): t enters the reference
+separation X_j' - X_i alone, and an image's displacement, velocity and stress are S u, S v and S P S.
 """
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -131,6 +139,95 @@ def symmetry_images(lat: Lattice, radius: float, planes: str = "all"):
             Xi[:, ax] = s * lat.X[:, ax] + m * W
             sg[ax] = s
             keep &= (Xi[:, ax] > lo) & (Xi[:, ax] < hi)
+        if np.any(keep):
+            Xs.append(Xi[keep])
+            srcs.append(idx[keep])
+            signs.append(np.tile(sg, (int(keep.sum()), 1)))
+    if not Xs:
+        return empty
+    return np.concatenate(Xs), np.concatenate(srcs).astype(np.int64), np.concatenate(signs)
+
+
+def plane_images(X: np.ndarray, planes: tuple, radius: float, dim: int):
+    """Images of the points ``X`` (n, 3) under the reflections across ``planes`` and their compositions, those within
+    ``radius`` of the body.
+
+    ``planes``: :class:`tlsph.body.body.Plane` objects (anything with ``axis`` and ``offset``), at most two per axis,
+    each axis below ``dim``. Per axis a, with c the offset(s):
+
+    - one plane X[a] = c: the reflection X'[a] = 2c - X[a] (sign -1); images are kept where X'[a] lies less than
+      ``radius`` beyond the plane (the body must lie on one side of it);
+    - two planes c1 < c2 (the body between two parallel mirrors, W = c2 - c1): the whole group they generate, as
+      :func:`symmetry_images` does for the bar's "all": X'[a] = X[a] + m W for even m != 0 (translations by 2W, sign
+      +1) and X'[a] = -X[a] + (c1 + c2) + m W for odd m (sign -1; m = -1 and 1 are the two mirrors), kept where
+      c1 - radius < X'[a] < c2 + radius.
+
+    Planes on different axes combine: every product of one option per axis (the point itself, or one of its images
+    along that axis) except the point itself, e.g. planes x = 0 and y = 0 give the images reflected in x, in y and
+    in both. So an image is X' = S X + t with S = diag(sign) and t the offsets above (zero on axes without a
+    plane); the current position of an image is x' = S x + t, so a pair's separation x_j' - x_i = X_j' - X_i +
+    S u_j - u_i needs only the signs once the reference separation X_j' - X_i is stored.
+
+    Returns (Xg (m, 3), source (m,), sign (m, 3)), as :func:`symmetry_images` does (for the bar's planes y = +-a,
+    z = +-a, or y = -a and z = -a, the same images in the same order). Raises ValueError for a plane whose axis is
+    not below ``dim``, more than two planes on an axis, two coincident planes, and points on both sides of a lone
+    plane or outside two.
+    """
+    X = np.asarray(X, float)
+    empty = np.zeros((0, 3)), np.zeros(0, np.int64), np.zeros((0, 3))
+    by_axis: dict[int, list[float]] = {}
+    for p in planes:
+        axis, c = int(p.axis), float(p.offset)
+        if not 0 <= axis < dim:
+            raise ValueError(f"symmetry plane {'xyz'[axis] if 0 <= axis < 3 else axis} = {c:g}: a {dim}D body has "
+                             f"planes on {', '.join('xyz'[:dim])} only")
+        by_axis.setdefault(axis, []).append(c)
+    n = len(X)
+    span = float(np.ptp(X[:, :dim])) if n else 0.0
+    tol = 1e-9 * max(span, radius, 1e-300)
+    per_axis = []  # (axis, [(sign, shift)], lo, hi): image coordinate sign * X[axis] + shift kept in (lo, hi)
+    for axis in sorted(by_axis):
+        cs = sorted(by_axis[axis])
+        name = "xyz"[axis]
+        if len(cs) > 2:
+            raise ValueError(f"{len(cs)} symmetry planes on {name}: at most two (a body between two mirrors)")
+        if len(cs) == 2 and abs(cs[1] - cs[0]) <= tol:
+            raise ValueError(f"symmetry planes {name} = {cs[0]:g} and {name} = {cs[1]:g} coincide")
+        x = X[:, axis]
+        if len(cs) == 1:
+            c = cs[0]
+            above, below = bool(np.any(x > c + tol)), bool(np.any(x < c - tol))
+            if above and below:
+                raise ValueError(f"particles on both sides of the symmetry plane {name} = {c:g}")
+            opts = [(-1.0, 2 * c)]
+            lo, hi = (c - radius, np.inf) if not below else (-np.inf, c + radius)
+        else:
+            c1, c2 = cs
+            if n and (x.min() < c1 - tol or x.max() > c2 + tol):
+                raise ValueError(f"particles outside the symmetry planes {name} = {c1:g} and {name} = {c2:g}")
+            W = c2 - c1
+            mmax = int(np.ceil(radius / W)) + 1
+            opts = [(1.0, m * W) if m % 2 == 0 else (-1.0, (c1 + c2) + m * W)
+                    for m in range(-mmax, mmax + 1) if m != 0]
+            lo, hi = c1 - radius, c2 + radius
+        per_axis.append((axis, [None] + opts, lo, hi))  # None: the point itself along this axis
+    if n == 0 or not per_axis:
+        return empty
+    Xs, srcs, signs = [], [], []
+    idx = np.arange(n)
+    for combo in itertools.product(*[opts for _axis, opts, _lo, _hi in per_axis]):
+        if all(o is None for o in combo):
+            continue
+        Xi = X.copy()
+        sg = np.ones(3)
+        keep = np.ones(n, bool)
+        for (axis, _opts, lo, hi), o in zip(per_axis, combo):
+            if o is None:
+                continue
+            s, t = o
+            Xi[:, axis] = s * X[:, axis] + t
+            sg[axis] = s
+            keep &= (Xi[:, axis] > lo) & (Xi[:, axis] < hi)
         if np.any(keep):
             Xs.append(Xi[keep])
             srcs.append(idx[keep])

@@ -2,8 +2,9 @@
 
 One equation per function (PySPH's habit), each with its formula; all loops run in parallel over particles and
 gather from their neighbours, so no two threads write the same entry. Notation of :mod:`tlsph.sph.neighbours`:
-j is the real particle an entry refers to, S its reflection (image neighbours; S = I for direct ones),
-w_ij = V_j grad_i W_ij, b_i = sum_j w_ij, A_i the correction matrix, V_j the reference volume. An entry's
+j is the real particle an entry refers to, S = diag(s_x, s_y, s_z) its reflection (image neighbours, from the
+entry's sign code: :func:`_signs`; S = I for direct ones), w_ij = V_j grad_i W_ij, b_i = sum_j w_ij, A_i the
+correction matrix, V_j the reference volume. An entry's
 geometry (dX_ij, w_ij and the stabilisation weights) is row ``geo[k]`` of the small ``table``, which stays in the L1
 cache: the loops stream 7 bytes per entry (neighbour, sign code, table row) and gather the neighbours' fields.
 
@@ -28,6 +29,11 @@ deformation gradient, 2 % off the stress pass, same results to the bit, 3D bar, 
 The kernels are compiled with floating-point contraction and reassociation (``FASTMATH``; no assumption that
 values are finite, so a NaN still reaches the energy check): that lets LLVM fuse multiply-adds, which halves the
 cost of a pair loop, at the price of round-off-level differences in summation order.
+
+Every image loop applies all three signs (planes on any axis: :func:`tlsph.body.geometry.plane_images`), the bar's
+y and z reflections included; its x sign is then +1, and the bar's runs gave the same results to the bit as with the
+loops that had no x sign (scripts/compare_runs.py on 2D and 3D runs with planes "all" and "lower", XSPH, lambda
+3.25, both kernels): a product by +-1 is exact, and LLVM compiled the sums in the same order.
 """
 
 from __future__ import annotations
@@ -62,9 +68,11 @@ def _from_bits(typingctx, b):
 
 @nb.njit(cache=True, inline="always")
 def _signs(c):
+    """The diagonal (s_x, s_y, s_z) of an entry's reflection S from its code (bit 0: y, bit 1: z, bit 2: x)."""
+    sx = -1.0 if (c & 4) else 1.0
     sy = -1.0 if (c & 1) else 1.0
     sz = -1.0 if (c & 2) else 1.0
-    return sy, sz
+    return sx, sy, sz
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -114,8 +122,8 @@ def _deformation_gradient(pairs, u, T, F):
         for k in range(isplit[i], indptr[i + 1]):
             uj = 3 * nbr[k]
             w = TABLE_COLUMNS * geo[k] + W_GRAD
-            sy, sz = _signs(code[k])
-            G = _outer_add(G, u[uj], sy * u[uj + 1], sz * u[uj + 2], T[w], T[w + 1], T[w + 2])
+            sx, sy, sz = _signs(code[k])
+            G = _outer_add(G, sx * u[uj], sy * u[uj + 1], sz * u[uj + 2], T[w], T[w + 1], T[w + 2])
         for a in range(3):
             for c in range(3):
                 F[i, a, c] = (1.0 if a == c else 0.0) + G[3 * a] * Ainv[i, 0, c] + G[3 * a + 1] * Ainv[i, 1, c] \
@@ -144,9 +152,10 @@ def corrected_stress(P, Ainv, Q):
                 Q[i, a, c] = P[i, a, 0] * Ainv[i, c, 0] + P[i, a, 1] * Ainv[i, c, 1] + P[i, a, 2] * Ainv[i, c, 2]
 
 
-# s_a s_b of the nine components (a, b) of S Q S, row-major, for each reflection code (bit 1: y, bit 2: z)
+# s_a s_b of the nine components (a, b) of S Q S, row-major, for each reflection code (bit 0: y, bit 1: z, bit 2: x;
+# rows 0..3, the bar's codes, are those of the y and z reflections alone)
 _SIGNS9 = np.array([np.outer(s, s).ravel() for s in
-                    ([1.0, 1.0 - 2.0 * (c & 1), 1.0 - 2.0 * ((c >> 1) & 1)] for c in range(4))])
+                    ([1.0 - 2.0 * ((c >> 2) & 1), 1.0 - 2.0 * (c & 1), 1.0 - 2.0 * ((c >> 1) & 1)] for c in range(8))])
 # No entry of a neighbour list holds this index (a list of 2^32 - 1 particles cannot be built): see _stress_forces
 _NO_ENTRY = 0xFFFFFFFF
 
@@ -273,33 +282,34 @@ def neighbour_record(u, v, omega, F9, R):
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _hourglass_term(R, j, X0, X1, X2, sy, sz, ui0, ui1, ui2):
+def _hourglass_term(R, j, X0, X1, X2, sx, sy, sz, ui0, ui1, ui2):
     """The part of the pair's hourglass error e_ij that involves the neighbour: (S u_j - u_i) - 1/2 S H_j S X_ij,
     H = F - I (Ganzenmueller 2015); the particle's own -1/2 H_i X_ij is applied once per particle from
     sum_j t_ij X_ij. (S H S)_ab = s_a s_b H_ab; u_j and H_j from the record ``R`` (:func:`neighbour_record`)."""
     uj = REC_WIDTH * j + REC_U
     rj = REC_WIDTH * j + REC_H
-    hx0 = R[rj] * X0 + sy * R[rj + 1] * X1 + sz * R[rj + 2] * X2
-    hx1 = sy * R[rj + 3] * X0 + R[rj + 4] * X1 + sy * sz * R[rj + 5] * X2
-    hx2 = sz * R[rj + 6] * X0 + sy * sz * R[rj + 7] * X1 + R[rj + 8] * X2
-    return (R[uj] - ui0 - 0.5 * hx0, sy * R[uj + 1] - ui1 - 0.5 * hx1, sz * R[uj + 2] - ui2 - 0.5 * hx2)
+    hx0 = R[rj] * X0 + sx * sy * R[rj + 1] * X1 + sx * sz * R[rj + 2] * X2
+    hx1 = sx * sy * R[rj + 3] * X0 + R[rj + 4] * X1 + sy * sz * R[rj + 5] * X2
+    hx2 = sx * sz * R[rj + 6] * X0 + sy * sz * R[rj + 7] * X1 + R[rj + 8] * X2
+    return (sx * R[uj] - ui0 - 0.5 * hx0, sy * R[uj + 1] - ui1 - 0.5 * hx1, sz * R[uj + 2] - ui2 - 0.5 * hx2)
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
 def _entry(nbr, code, geo, T, k, images):
     """Entry k of a row: neighbour j, table row g, reflection signs (1 for direct entries, where ``images`` is
     False and the sign logic folds away) and X_ij = X_j' - X_i."""
+    sx = 1.0
     sy = 1.0
     sz = 1.0
     if images:
-        sy, sz = _signs(code[k])
+        sx, sy, sz = _signs(code[k])
     g = geo[k]
     tg = TABLE_COLUMNS * g + DX
-    return nbr[k], g, sy, sz, T[tg], T[tg + 1], T[tg + 2]
+    return nbr[k], g, sx, sy, sz, T[tg], T[tg + 1], T[tg + 2]
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _viscosity_pair(R, x, T, j, g, sy, sz, X0, X1, X2, xv):
+def _viscosity_pair(R, x, T, j, g, sx, sy, sz, X0, X1, X2, xv):
     """The pair's viscous factor c_ij = rho0 Pi_ij (1 - w_j) dwr_ij (its force on i is c_ij X_ij, times rho0 V_i
     (1 - w_i)) and the bit pattern of its -mu_ij, 0 for a fully damaged neighbour (which sets no mu_max).
     ``xv`` = (x_i, v_i, h, 0.01 h^2, alpha c0, beta); x_ij = x_i - x_j' = -(X_ij + S x_j - x_i), v_ij = v_i - S v_j,
@@ -315,20 +325,21 @@ def _viscosity_pair(R, x, T, j, g, sy, sz, X0, X1, X2, xv):
         xj0 = x[3 * j]
         xj1 = x[3 * j + 1]
         xj2 = x[3 * j + 2]
-    d0 = -(X0 + xj0 - xi0)
+    d0 = -(X0 + sx * xj0 - xi0)
     d1 = -(X1 + sy * xj1 - xi1)
     d2 = -(X2 + sz * xj2 - xi2)
-    vx = (vi0 - R[rj + REC_V]) * d0 + (vi1 - sy * R[rj + REC_V + 1]) * d1 + (vi2 - sz * R[rj + REC_V + 2]) * d2
+    vx = (vi0 - sx * R[rj + REC_V]) * d0 + (vi1 - sy * R[rj + REC_V + 1]) * d1 \
+        + (vi2 - sz * R[rj + REC_V + 2]) * d2
     fj = 1.0 - R[rj + REC_W]
     pi, mu = _viscosity_term(h, h2, ac0, beta, vx, d0, d1, d2)
     return pi * fj * T[TABLE_COLUMNS * g + DWR], _bits(-mu if fj > 0.0 else 0.0)
 
 
 @nb.njit(cache=True, inline="always", fastmath=FASTMATH)
-def _hourglass_pair(R, T, j, g, sy, sz, X0, X1, X2, ui):
+def _hourglass_pair(R, T, j, g, sx, sy, sz, X0, X1, X2, ui):
     """The pair's hourglass weight t_ij = kw_ij (1 - w_j) (zero for a fully damaged neighbour: no branch needed)
     and the neighbour's part of its error, (S u_j - u_i) - 1/2 S H_j S X_ij (:func:`_hourglass_term`)."""
-    d0, d1, d2 = _hourglass_term(R, j, X0, X1, X2, sy, sz, ui[0], ui[1], ui[2])
+    d0, d1, d2 = _hourglass_term(R, j, X0, X1, X2, sx, sy, sz, ui[0], ui[1], ui[2])
     return T[TABLE_COLUMNS * g + KW] * (1.0 - R[REC_WIDTH * j + REC_W]), d0, d1, d2
 
 
@@ -351,13 +362,13 @@ def _stabilisation_row(nbr, code, geo, T, R, x, k0, k1, images, xv, ui, acc):
     integer one; one loop for both terms was about 10 % faster than two."""
     q0, q1, q2, mb, e0, e1, e2, s0, s1, s2 = acc
     for k in range(k0, k1):
-        j, g, sy, sz, X0, X1, X2 = _entry(nbr, code, geo, T, k, images)
-        c, b = _viscosity_pair(R, x, T, j, g, sy, sz, X0, X1, X2, xv)
+        j, g, sx, sy, sz, X0, X1, X2 = _entry(nbr, code, geo, T, k, images)
+        c, b = _viscosity_pair(R, x, T, j, g, sx, sy, sz, X0, X1, X2, xv)
         mb = b if b > mb else mb
         q0 += c * X0
         q1 += c * X1
         q2 += c * X2
-        t, d0, d1, d2 = _hourglass_pair(R, T, j, g, sy, sz, X0, X1, X2, ui)
+        t, d0, d1, d2 = _hourglass_pair(R, T, j, g, sx, sy, sz, X0, X1, X2, ui)
         e0 += t * d0
         e1 += t * d1
         e2 += t * d2
@@ -470,8 +481,7 @@ def divergence(pairs, P, out):
             out[i, a] = 0.0
         for k in range(indptr[i], indptr[i + 1]):
             j = nbr[k]
-            sy, sz = _signs(code[k])
-            s = (1.0, sy, sz)
+            s = _signs(code[k])
             w = (T[geo[k], W_GRAD], T[geo[k], W_GRAD + 1], T[geo[k], W_GRAD + 2])
             g = (Ainv[i, 0, 0] * w[0] + Ainv[i, 1, 0] * w[1] + Ainv[i, 2, 0] * w[2],
                  Ainv[i, 0, 1] * w[0] + Ainv[i, 1, 1] * w[1] + Ainv[i, 2, 1] * w[2],
@@ -504,9 +514,9 @@ def xsph_velocity(pairs, v, omega, eps, out):
         fi = 1.0 - omega[i]
         for k in range(indptr[i], indptr[i + 1]):
             j = nbr[k]
-            sy, sz = _signs(code[k])
+            sx, sy, sz = _signs(code[k])
             c = T[geo[k], VW] * fi * (1.0 - omega[j])
-            a0 += c * (v[j, 0] - v[i, 0])
+            a0 += c * (sx * v[j, 0] - v[i, 0])
             a1 += c * (sy * v[j, 1] - v[i, 1])
             a2 += c * (sz * v[j, 2] - v[i, 2])
         out[i, 0] = v[i, 0] + eps * a0

@@ -1,10 +1,13 @@
 """The fixed neighbour list of Total-Lagrangian SPH and its kernel gradients.
 
 Built once in the reference configuration and stored as CSR arrays over the real particles (free and driven). A
-neighbour is either a real particle or an image of one across the symmetry planes (see
-:func:`tlsph.body.geometry.symmetry_images`); an entry stores the index of the real particle it copies and a sign code
-(bit 0: y reflected, bit 1: z reflected), so images cost no state of their own: an image moves, and carries stress,
-as the mirror of its source (v' = S v, P' = S P S). Within each row the direct neighbours come first
+neighbour is either a real particle or an image of one across the symmetry planes (the bar's long faces,
+:func:`tlsph.body.geometry.symmetry_images`, or planes on any axis at any offset,
+:func:`tlsph.body.geometry.plane_images`); an entry stores the index of the real particle it copies and a sign code
+(bit 0: y reflected, bit 1: z reflected, bit 2: x reflected; so the bar's codes are 0..3), so images cost no state of
+their own: an image X' = S X + t (S = diag(s_x, s_y, s_z), t the planes' offsets) moves, and carries stress, as the
+mirror of its source (u' = S u, v' = S v, P' = S P S). The offset t enters only the reference separation X_j' - X_i,
+which the table stores, so the kernels need only the signs. Within each row the direct neighbours come first
 (``indptr[i] .. isplit[i]``), then the images (``isplit[i] .. indptr[i+1]``), each group by source index (memory
 locality), so the common loop needs no sign logic.
 
@@ -24,9 +27,12 @@ stabilisation weights V_j W_ij / |X_ij|^2 and V_j (dW/dr) / r, and V_j W_ij) is 
 offset alone, and on the bar's lattice there are only as many offsets as lattice points within 2h (80 at lambda
 1.3, about 1150 at 3.25, images included). So an entry stores the index ``geo`` of its row in ``table`` (2 bytes)
 instead of 72 bytes of floats: 7 bytes per entry (neighbour 4, sign code 1, geo 2) rather than 69, and the table
-stays in the L1 cache. Where the offsets are not lattice offsets (hand-placed particles, unequal volumes) the
-table has one row per entry, so the same kernels serve every case. The indices are unsigned so that numba emits
-no negative-index wraparound in the pair loops (it costs about a third of a loop's time).
+stays in the L1 cache. An image's row is that of its own reference offset X_j' - X_i (a lattice offset wherever
+the planes lie on lattice points or midway between them, e.g. the bar's faces, or x = 0 with a particle or a cell
+face at 0). Where the offsets are not lattice offsets (hand-placed particles, jittered particle sets, planes off
+the lattice, unequal volumes) the table has one row per entry, so the same kernels serve every case. The indices
+are unsigned so that numba emits no negative-index wraparound in the pair loops (it costs about a third of a loop's
+time).
 """
 
 from __future__ import annotations
@@ -38,7 +44,7 @@ import tlsph._numba  # noqa: F401  (threading layer, before any kernel runs)
 import numba as nb
 import numpy as np
 
-from tlsph.body.geometry import Lattice, symmetry_images
+from tlsph.body.geometry import plane_images, symmetry_images
 from tlsph.sph.kernels import KERNELS, w_and_dwdr
 
 FASTMATH = {"contract", "reassoc", "nsz", "arcp"}  # no nnan/ninf: NaN and inf must still propagate
@@ -70,7 +76,7 @@ class Neighbours:
     indptr: np.ndarray  # (n + 1,) int64
     isplit: np.ndarray  # (n,) int64: first image entry of each row
     nbr: np.ndarray  # (pairs,) uint32: the real particle an entry refers to
-    code: np.ndarray  # (pairs,) uint8: reflection bits (1: y, 2: z)
+    code: np.ndarray  # (pairs,) uint8: reflection bits (1: y, 2: z, 4: x)
     geo: np.ndarray  # (pairs,) uint16/uint32: the entry's row of ``table``
     table: np.ndarray  # (rows, 9): dX = X_j' - X_i (3), w = V_j grad_i W_ij (3), kw = V_j W_ij / |X_ij|^2,
     #                    dwr = V_j (dW/dr)(r) / r, vw = V_j W_ij
@@ -291,18 +297,38 @@ def _cells(pts: np.ndarray, size: float):
     return lo, nc, start, order.astype(np.int64)
 
 
-def build(lat: Lattice, h: float, kernel: str = "cubic", volume: np.ndarray | None = None,
-          planes: str = "all") -> Neighbours:
-    """Neighbour list, images across the symmetry ``planes`` and kernel gradients, support radius 2h."""
+def _images(lat, radius: float, planes):
+    """The images of :func:`build`: the bar's ``planes`` strings (:func:`symmetry_images`, a :class:`Lattice`'s
+    half width), or a tuple of planes (:func:`plane_images`)."""
+    if isinstance(planes, str):
+        if planes != "none" and lat.dim > 1 and not hasattr(lat, "half_width"):
+            raise ValueError(f"symmetry planes {planes!r} are the bar lattice's long faces; a particle set that is "
+                             f"not a Lattice takes a tuple of Plane (or 'none')")
+        return symmetry_images(lat, radius, planes)
+    return plane_images(lat.X, tuple(planes), radius, lat.dim)
+
+
+def build(lat, h: float, kernel: str = "cubic", volume: np.ndarray | None = None,
+          planes: str | tuple = "all") -> Neighbours:
+    """Neighbour list, images across the symmetry ``planes`` and kernel gradients, support radius 2h.
+
+    ``lat``: a :class:`~tlsph.body.geometry.Lattice`, or any particle set with the attributes ``X`` (n, 3)
+    reference positions, ``n``, ``dim``, ``dp`` (the spacing: offsets that are whole multiples of it, with one
+    volume for all, make the small lattice table, any other set gets one table row per entry) and, where
+    ``volume`` (n,) is not given, ``volume`` (one float for every particle). ``planes``: the bar's "all", "lower"
+    or "none" (:func:`~tlsph.body.geometry.symmetry_images`; "all" and "lower" need a Lattice), or a tuple of
+    :class:`tlsph.body.body.Plane` (:func:`~tlsph.body.geometry.plane_images`; () for none).
+    """
     n = lat.n
     radius = 2.0 * h
-    Xg, src, sign = symmetry_images(lat, radius, planes)
+    Xg, src, sign = _images(lat, radius, planes)
     X = np.ascontiguousarray(lat.X, dtype=float)
     pts = np.ascontiguousarray(np.concatenate([X, Xg]) if len(Xg) else X)
     src_all = np.concatenate([np.arange(n, dtype=np.int64), src]) if len(Xg) else np.arange(n, dtype=np.int64)
     code_all = np.zeros(len(pts), np.uint8)
     if len(Xg):
-        code_all[n:] = (sign[:, 1] < 0).astype(np.uint8) + 2 * (sign[:, 2] < 0).astype(np.uint8)
+        code_all[n:] = ((sign[:, 1] < 0).astype(np.uint8) + 2 * (sign[:, 2] < 0).astype(np.uint8)
+                        + 4 * (sign[:, 0] < 0).astype(np.uint8))
     if len(pts) >= 2**31:
         raise ValueError(f"{len(pts)} particles and images: the neighbour list holds at most 2^31 - 1")
     lo, nc, start, items = _cells(pts, radius / CELL_REACH)
