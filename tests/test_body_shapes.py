@@ -205,7 +205,7 @@ def test_build_shape_builds_each_shape():
     b = S.build_shape("plate_with_hole", {"width": 40, "length": 60, "diameter": 10, "size": 5, "quarter": False})
     assert sorted(b.facet_sets) == ["bottom", "hole", "left", "right", "top"]
     assert set(S.SHAPES) == {"rectangle", "notched_rectangle", "plate_with_hole", "l_panel"}
-    assert S.shape_parameters("l_panel") == (["size"], ["corner_size", "quads"])
+    assert S.shape_parameters("l_panel") == (["size"], ["corner_size", "quads", "singular_size"])
 
 
 @pytest.mark.parametrize("name,params,key,match", [
@@ -258,3 +258,19 @@ def test_build_shape_names_the_callers_table():
     with pytest.raises(InputError) as info:
         S.build_shape("disc", {}, key="bodies.left.shape")
     assert info.value.key == "bodies.left.shape"
+
+
+def test_the_l_panel_refined_at_its_singular_points():
+    """singular_size refines towards the corner and the ends of the clamped edge and of the load strip (where the
+    elastic stress is singular): the smallest cells are there, of about that size, and far from them the mesh
+    keeps its size."""
+    b = S.l_panel(25.0, singular_size=1.0)
+    c = b.centroids()
+    edge = np.sqrt(b.cell_volumes() * 4 / np.sqrt(3))
+    for p in ((0, 0), (250, 0), (250, 250), (470, 250), (500, 250)):
+        near = np.linalg.norm(c[:, :2] - p, axis=1) < 3.0
+        assert near.any() and edge[near].min() < 2.0
+    far = np.linalg.norm(c[:, :2] - (100, 400), axis=1) < 30
+    assert edge[far].min() > 10.0
+    with pytest.raises(InputError):
+        S.l_panel(25.0, corner_size=2.0, singular_size=1.0)

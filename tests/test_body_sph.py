@@ -5,6 +5,7 @@ elastic states reached by a smooth displacement ramp much slower than the body's
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -268,3 +269,16 @@ def test_the_shape_builds_once_per_problem(monkeypatch):
     runner.make_model(p)
     assert len(calls) == 1 and p.derived.n_particles > 0 and p.derived.dimension == 2
     assert math.isnan(p.derived.L) and p.t_c == 1.0
+
+
+def test_a_complete_body_run_is_reused_and_a_missing_probe_key_is_not(tmp_path):
+    cfg = _cfg("stress")
+    out = tmp_path / "rect"
+    runner.run(cfg, out=out)
+    assert runner.reuse_problem(out, cfg) is None
+    again = runner.run_cached(cfg, out=out)
+    assert again.reused and set(again.probes) == {"F", "F_left", "u", "load"}
+    s = json.loads((out / "summary.json").read_text())
+    del s["probe_load"]
+    (out / "summary.json").write_text(json.dumps(s))
+    assert runner.reuse_problem(out, cfg) == "summary.json lacks probe_load"

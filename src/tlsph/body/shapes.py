@@ -371,11 +371,14 @@ def plate_with_hole(width: float, length: float, diameter: float, size: float, q
     return body.with_symmetry((Plane(0, 0.0), Plane(1, 0.0))) if quarter else body
 
 
-def l_panel(size: float, corner_size: float | None = None, quads: bool = False) -> Body:
+def l_panel(size: float, corner_size: float | None = None, quads: bool = False,
+            singular_size: float | None = None) -> Body:
     """Winkler's L-shaped concrete panel (B. Winkler, dissertation, Universität Innsbruck, 2001; see
     ``shared/data/lpanel/README.md``): the outline (0,0)-(250,0)-(250,250)-(500,250)-(500,500)-(0,500) [mm], three
     250 mm squares. Mesh size ``size`` [mm]; ``corner_size`` [mm] refines it towards the re-entrant corner, where
-    the crack starts.
+    the crack starts; ``singular_size`` [mm] refines it towards every point where the elastic stress is singular:
+    the corner and the ends of the clamped edge and of the load strip (a rigid punch's edges), which a static FE
+    reference needs to converge (tlsph.fe.static); give one of the two.
 
     Groups: edges ``clamped`` (y = 0, 0 <= x <= 250), ``inner`` (x = 250, 0 <= y <= 250), ``arm_lower`` (y = 250,
     250 <= x <= 470), ``load_strip`` (y = 250, 470 <= x <= 500: the last 30 mm of the arm's lower face, its own
@@ -384,9 +387,14 @@ def l_panel(size: float, corner_size: float | None = None, quads: bool = False) 
     """
     s = _length("size", size)
     fine = _fine("corner_size", corner_size, s)
+    singular = _fine("singular_size", singular_size, s)
+    if fine and singular:
+        raise InputError("body.singular_size", singular_size, "give corner_size or singular_size, not both")
     quads = _flag("quads", quads)
     a = LPANEL_ARM
-    _check_cells(3 * a**2, s, "corner_size", [(1, fine)] if fine else (), quads=quads)
+    key = "singular_size" if singular else "corner_size"
+    _check_cells(3 * a**2, s, key, [(5 if singular else 1, singular or fine)] if (fine or singular) else (),
+                 quads=quads)
     lc = 2 * s if quads else s
 
     def build():
@@ -394,7 +402,10 @@ def l_panel(size: float, corner_size: float | None = None, quads: bool = False) 
                                (0, 2 * a)], lc)
         clamped, inner, arm_lower, load_strip, right, top, left = lines
         surface = _surface([lines])
-        _refine(lc, fine and fine * lc / s, points=[pts[2]])
+        if singular:
+            _refine(lc, singular * lc / s, points=pts[:5])
+        else:
+            _refine(lc, fine and fine * lc / s, points=[pts[2]])
         _groups(surface, {"clamped": [clamped], "inner": [inner], "arm_lower": [arm_lower],
                           "load_strip": [load_strip], "right": [right], "top": [top], "left": [left]},
                 {"corner": [pts[2]]})

@@ -288,14 +288,24 @@ def body_scales(cfg: Config) -> list[InputError]:
                            f"must be finite and positive; {physical}")]
     try:
         h = s.h if s.h is not None else s.lambda_ * b.dp
+    except (ArithmeticError, TypeError):
+        h = math.nan
+    if not _positive_finite(h):
+        key, value = ("solver.h", s.h) if s.h is not None else ("body.dp", b.dp)
+        return [InputError(key, value, f"gives a smoothing length h = {h:g} mm that must be finite and positive; "
+                           f"{physical}")]
+    try:
         dt = s.cfl * h / c_e
-        ok = _positive_finite(h, dt, cfg.output.end_time / dt)
+        ok = _positive_finite(dt, cfg.output.end_time / dt)
     except (ArithmeticError, TypeError):
         dt, ok = 0.0, False
     if not ok:
-        return [InputError("solver.cfl", s.cfl, f"gives a time step cfl h/c_e = {dt:g} s (c_e = {c_e:g} mm/s) and a "
-                           f"step count to output.end_time = {cfg.output.end_time:g} s that must be finite and "
-                           f"positive; {physical}")]
+        # a cfl far below its usual 0.1-1 is the culprit, else the spacing
+        key, value = (("solver.cfl", s.cfl) if s.cfl < 1e-6 else ("solver.h", s.h) if s.h is not None
+                      else ("body.dp", b.dp))
+        return [InputError(key, value, f"gives a time step cfl h/c_e = {dt:g} s (cfl = {s.cfl:g}, h = {h:g} mm, "
+                           f"c_e = {c_e:g} mm/s) and a step count to output.end_time = {cfg.output.end_time:g} s "
+                           f"that must be finite and positive; {physical}")]
     return []
 
 

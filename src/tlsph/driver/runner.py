@@ -83,12 +83,14 @@ class Simulation:
 
 
 def start(cfg: Config, progress: Callable[[float, int], None] | None = None,
-          resume_from: checkpoint.Checkpoint | None = None, problem: Problem | None = None) -> Simulation:
+          resume_from: checkpoint.Checkpoint | None = None, problem: Problem | None = None,
+          model=None) -> Simulation:
     """Build the model, the integrator, the initial state (or the state of ``resume_from``, with the observers'
     data it holds) and the bar's observers of a config; ``problem``: the config's Problem when the caller built
-    it already (:func:`build` runs once per run)."""
+    it already (:func:`build` runs once per run); ``model``: its model, when built already (a body's, built
+    before its run folder is touched, so that a condition it refuses leaves nothing written)."""
     p = problem if problem is not None else build(cfg)
-    model = make_model(p)
+    model = model if model is not None else make_model(p)
     integ = CentralDifference(model, model.boundary(p.load.ramp_time), p.solver.cfl)
     obs = observers_for(p, model, progress)
     if resume_from is None:
@@ -333,7 +335,8 @@ def compiling():
 def simulate(cfg: Config, progress: Callable[[float, int], None] | None = None,
              checkpoint_path: str | Path | None = None,
              resume_from: checkpoint.Checkpoint | None = None,
-             particles: str | Path | None = None, problem: Problem | None = None) -> tuple[Result, Simulation]:
+             particles: str | Path | None = None, problem: Problem | None = None,
+             model=None) -> tuple[Result, Simulation]:
     """Run a config in memory; returns the :class:`Result` (not written) and the :class:`Simulation`.
 
     With ``checkpoint_path``, checkpoints are written there (:mod:`tlsph.io.checkpoint`): as ``output.checkpoint_*``
@@ -341,10 +344,10 @@ def simulate(cfg: Config, progress: Callable[[float, int], None] | None = None,
     continues a checkpoint. With ``particles`` and ``output.snapshot_stride`` > 0 (a run with particle
     snapshots), the particles are streamed into that file as the run goes (:class:`tlsph.io.vtk.ParticleStream`,
     renamed when the run ends, however it ends but by an exception; ``Simulation.particles`` says it was);
-    ``Result.snapshots`` holds the output times only. ``problem``: as for :func:`start`."""
+    ``Result.snapshots`` holds the output times only. ``problem``, ``model``: as for :func:`start`."""
     t0 = time.perf_counter()
     with compiling() as jit_setup:
-        sim = start(cfg, progress, resume_from, problem)
+        sim = start(cfg, progress, resume_from, problem, model)
     setup_s = time.perf_counter() - t0 - jit_setup.seconds
     observers = sim.observers
     ck = None
@@ -512,10 +515,23 @@ def _stored_output(out: Path) -> dict | None:
         return None
 
 
+BODY_SUMMARY_KEYS = ("body_dimension", "particles", "plane", "thickness", "n_particles")
+"""The summary keys of a body's run besides :data:`SUMMARY_KEYS` (and a ``probe_<name>`` per probe)."""
+
+
+def problem_summary_keys(cfg: Config) -> tuple[str, ...]:
+    """The summary keys a complete run of ``cfg`` has beyond the generic ones: a body's own and one per probe;
+    none for the bar (its measures are among the generic keys)."""
+    if cfg.is_bar:
+        return ()
+    return BODY_SUMMARY_KEYS + tuple(f"probe_{p.name}" for p in cfg.probe)
+
+
 def reuse_problem(out: str | Path, cfg: Config) -> str | None:
     """None when ``out`` holds a complete result of ``cfg`` that can be reused, else what is wrong, in a few words.
 
-    Checked, cheapest first: summary.json says ``complete`` and has every key of :data:`SUMMARY_KEYS`; this tlsph
+    Checked, cheapest first: summary.json says ``complete`` and has every key of :data:`SUMMARY_KEYS` (and a body's
+    own, :func:`problem_summary_keys`); this tlsph
     version; the same config hash (the physics); manifest.json lists result.h5 and every result file there, with
     its size and SHA-256, and the summary's (:func:`tlsph.io.results.check_manifest`; a folder without one, from an
     older tlsph, is not reused); the same output settings (the hash leaves them out, but they decide what the
@@ -526,7 +542,7 @@ def reuse_problem(out: str | Path, cfg: Config) -> str | None:
         return "summary.json is unreadable" if (out / "summary.json").exists() else "no summary.json"
     if s.get("status") != "complete":
         return f"summary.json says status {s.get('status')!r}, not 'complete'"
-    missing = [k for k in SUMMARY_KEYS if k not in s]
+    missing = [k for k in SUMMARY_KEYS + problem_summary_keys(cfg) if k not in s]
     if missing:
         return f"summary.json lacks {', '.join(missing)}"
     if s.get("tlsph_version") != __version__:
@@ -683,6 +699,15 @@ def _to_continue(out: Path, cfg: Config, resume: bool | str, t_c: float) -> chec
     return ck
 
 
+def body_model(cfg: Config, problem: Problem, n_threads: int | None = None):
+    """The model of a body's problem, built before its run folder is touched: the conditions are checked on its
+    particles (a region that selects none, two conditions on one DOF), and a refusal must leave nothing
+    written."""
+    d = problem.derived
+    with threads(n_threads, cfg, d), out_of_memory(cfg, d, "setting up the problem"):
+        return make_model(problem)
+
+
 def run(
     spec: str | Path | dict | Config,
     overrides: list[str] | dict | None = None,
@@ -693,6 +718,7 @@ def run(
     resume: bool | str = False,
     problem: Problem | None = None,
     force: bool = False,
+    model=None,
 ) -> Result:
     """Load, validate, run and (by default) write a run; returns its :class:`Result`.
 
@@ -704,6 +730,7 @@ def run(
     can. A folder that holds a complete run of other physics (another config hash) is refused unless ``force``
     (:func:`check_replace`). ``n_threads``: numba threads (None: see :func:`threads`). ``problem``: the config's
     Problem when the caller built it already; otherwise it is built here, once (the config is derived once per run).
+    ``model``: a body's model when the caller built it already (:func:`body_model`).
 
     A run stopped by Ctrl-C or SIGTERM writes its interrupted result and checkpoint, then raises
     :class:`~tlsph.errors.Interrupted` (its ``result`` attribute holds the Result), so a study stops too.
@@ -721,6 +748,8 @@ def run(
             e.result = res
             raise e
         return res
+    if model is None and problem.body is not None:
+        model = body_model(cfg, problem, n_threads)
     out_dir = prepare_out(out or default_out(cfg))
     with folder_lock(out_dir):
         if not force and resume is not True:  # (--resume refuses a checkpoint of other physics itself)
@@ -737,7 +766,7 @@ def run(
             log.notice(f"{out_dir}: continuing from step {ck.state.step}, t = {ck.state.t / d.t_c:.4f} L/c_e")
         with threads(n_threads, cfg, d), out_of_memory(cfg, d, "setting up or running the problem"):
             res, sim = simulate(cfg, progress, out_dir / checkpoint.NAME, ck, out_dir / "particles.vtkhdf",
-                                problem)
+                                problem, model)
         # a second Ctrl-C must not lose the result being written
         with integrate.deferred_signals() as late, out_of_memory(cfg, d, "writing the result"):
             if res.snapshots and cfg.output.vtk and sim.particles is None:  # (a streamed file is written)

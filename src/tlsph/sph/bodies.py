@@ -73,7 +73,9 @@ class SPHBodyModel(SPHModel):
                 idx = bp.region_particles(body, parts, c.region)
             if len(idx) == 0:
                 raise InputError(f"bc.{c.index}.region", c.region, "selects no particle: refine body.dp, or name "
-                                 "a region with particles near it")
+                                 "a region with particles near it (a layer outside an edge that lies on a symmetry "
+                                 "plane has no room: the mirror is there; use layer = 'inside' or leave the edge "
+                                 "to the plane)")
             selected.append(idx)
         n = self.n = parts.n
         self.V = np.asarray(parts.V, float)
