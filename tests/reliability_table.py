@@ -450,6 +450,60 @@ def _local_reach(d: Path) -> Outcome:
 # -- the rows ------------------------------------------------------------------------------------------------------
 
 
+# -- bodies (issue 30): mesh files and conditions refused before anything is written ---------------------------------
+
+BODY = """case = "body"
+[body]
+kind = "{kind}"
+{where}
+dp = 2.0
+{extra}
+[material]
+model = "elastic"
+[solver]
+lambda = 1.3
+[output]
+times = [1e-5]
+report_time = 1e-5
+end_time = 1e-5
+{bcs}"""
+PULL = """[[bc]]
+region = "left"
+components = ["x"]
+fixed = true
+[[bc]]
+region = "right"
+components = ["x"]
+displacement = 0.01
+duration = 1e-5
+"""
+
+
+def _body(d: Path, kind: str = "mesh", file: str = "m.msh", extra: str = "", bcs: str = PULL) -> Outcome:
+    """`tlsph run` of a body's TOML; the outcome also says whether the run folder was made."""
+    where = f'file = "{file}"' if kind == "mesh" else 'shape = "rectangle"\nparameters = {width = 40.0, height = 20.0, size = 4.0}'
+    cfg = _toml(d, BODY.format(kind=kind, where=where, extra=extra, bcs=bcs))
+    out = d / "out"
+    o = _cli("run", cfg, "--out", str(out))
+    return Outcome(o.exit, o.says + ("" if not out.exists() else " [the run folder was made]"))
+
+
+def _rectangle_mesh(d: Path, name: str = "m.msh") -> Path:
+    from tlsph.body import mesh, shapes
+
+    return mesh.write_mesh(shapes.rectangle(40.0, 20.0, 4.0), d / name)
+
+
+def _tetra_mesh(d: Path) -> Path:
+    import numpy as np
+
+    from tlsph.body import mesh
+    from tlsph.body.body import Body
+
+    pts = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1.0]]) * 10
+    return mesh.write_mesh(Body(pts, 3, "tetra", np.array([[0, 1, 2, 3]])), d / "t.vtu")
+
+
 def rows() -> list[tuple[str, str, Callable[[Path], Outcome]]]:
     """(what is tried, how, scenario) in the order of the page."""
     return [
@@ -549,6 +603,30 @@ def rows() -> list[tuple[str, str, Callable[[Path], Outcome]]]:
          lambda d: (lambda r: Outcome(r.returncode, _first_error(r.stderr)))(
              _child("run", "sph-1d-201", "--quiet", "--out", str(d / "x"), "--set", "solver.energy_tolerance=1e-7"))),
         ("1 thread against 2", "`tlsph --threads 1` and `--threads 2` of sph-3d-101", _threads),
+        ("a mesh file that is missing", "`body.file = \"m.msh\"`, no such file", lambda d: _body(d)),
+        ("a mesh file that is a FIFO", "`body.file` a FIFO with no writer",
+         lambda d: (os.mkfifo(d / "m.msh"), _body(d))[1]),
+        ("a mesh file of 300 MiB", "`body.file` a (sparse) file over the 256 MiB bound",
+         lambda d: (os.truncate(open(d / "m.msh", "wb").name, 300 << 20), _body(d))[1]),
+        ("a mesh file that is not a mesh", "`body.file` a .msh of text", lambda d: ((d / "m.msh").write_text(
+            "not a mesh\n"), _body(d))[1]),
+        ("a mesh file of an unknown format", "`body.file = \"m.xyz\"`",
+         lambda d: ((d / "m.xyz").write_text("1 2 3\n"), _body(d, file="m.xyz"))[1]),
+        ("a mesh file without cells of the body's dimension", "a 2D mesh with `body.dimension = 3`",
+         lambda d: (_rectangle_mesh(d), _body(d, extra="dimension = 3"))[1]),
+        ("a mesh without a region the config names", "`[[bc]] region = \"nowhere\"`",
+         lambda d: (_rectangle_mesh(d), _body(d, bcs=PULL.replace('"left"', '"nowhere"')))[1]),
+        ("two conditions on one DOF", "`[[bc]]` fixing the edge another pulls",
+         lambda d: _body(d, kind="shape", bcs=PULL + PULL.split("[[bc]]")[1].join(["[[bc]]", ""]).replace(
+             '"left"', '"right"'))),
+        ("a condition on a symmetry plane's normal", "`body.symmetry = [\"x = 0\"]` and `left` held in x",
+         lambda d: _body(d, kind="shape", extra='symmetry = ["x = 0"]')),
+        ("plane-stress keys on a 3D body", "`body.plane = \"stress\"` with a tetrahedral mesh",
+         lambda d: (_tetra_mesh(d), _body(d, file="t.vtu", extra='plane = "stress"',
+                                          bcs=PULL.replace('"left"', '"body"').replace('"right"', '"body"')))[1]),
+        ("a condition whose region selects no particle", "an outside layer along `bottom`, a symmetry plane y = 0",
+         lambda d: _body(d, kind="shape", extra='symmetry = ["y = 0"]', bcs=PULL + '[[bc]]\nregion = "bottom"\n'
+                         'components = ["x"]\nfixed = true\n')),
     ]
 
 

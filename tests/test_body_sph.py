@@ -282,3 +282,24 @@ def test_a_complete_body_run_is_reused_and_a_missing_probe_key_is_not(tmp_path):
     del s["probe_load"]
     (out / "summary.json").write_text(json.dumps(s))
     assert runner.reuse_problem(out, cfg) == "summary.json lacks probe_load"
+
+
+def test_view_and_compare_of_bodies(tmp_path, capsys):
+    """`tlsph view` of a body draws it to scale with a colour bar and its load curve; `tlsph compare` overlays
+    the load curves of bodies and refuses to mix a bar's run with them."""
+    from clihelp import error_lines, run_cli
+    from PIL import Image
+
+    runner.run(_cfg("stress"), out=tmp_path / "a")
+    runner.run(_cfg("strain"), out=tmp_path / "b")
+    rc, out, err = run_cli(capsys, "view", tmp_path / "a", "--field", "syy")
+    assert rc == 0 and (tmp_path / "a" / "view-syy.png").is_file()
+    with Image.open(tmp_path / "a" / "view-syy.png") as im:
+        assert im.size[0] > 1000
+    rc, out, err = run_cli(capsys, "view", tmp_path / "a", "--field", "nosuch")
+    assert rc == 2 and "a body's fields are omega, u, ux, uy, sxx, syy, sxy, mises" in error_lines(err)[0]
+    rc, out, err = run_cli(capsys, "compare", tmp_path / "a", tmp_path / "b", "--out", tmp_path / "c.png")
+    assert rc == 0 and (tmp_path / "c.png").is_file()
+    runner.run("fe-101", out=tmp_path / "bar")
+    rc, out, err = run_cli(capsys, "compare", tmp_path / "a", tmp_path / "bar", "--out", tmp_path / "d.png")
+    assert rc == 2 and "compare bars with bars" in error_lines(err)[0]

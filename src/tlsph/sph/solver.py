@@ -276,7 +276,8 @@ class SPHModel:
             c["xsph_velocity"] = (per_entry * P + Pi + 128 * n, 10 * P + 2 * Pi + 8 * n)
         else:
             c["copy x"] = (48 * n, 0.0)
-        # per pair: 9 FMA (+ 2 sign products on images); per particle: indptr, isplit, b, Ainv, u, F
+        # per pair: 9 FMA (+ 2 sign products on images: 3 with an x plane, not counted); per particle: indptr,
+        # isplit, b, Ainv, u, F
         c["deformation_gradient"] = (per_entry * P + Pi + 232 * n, 18 * P + 2 * Pi + 81 * n)
         # F read, eps_prev and sig read and written, U written, work read and written (+ kappa, omega with damage)
         c["update_tensor"] = ((464 + (32 if damage else 0)) * n, (70 + (130 if damage else 0)) * n)

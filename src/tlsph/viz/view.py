@@ -370,6 +370,34 @@ def _body_view(res: Result, field: str, time_c: float | None) -> NotebookFigure:
 # -- several runs ----------------------------------------------------------------------------------------------------
 
 
+def _compare_bodies(results: list[Result]) -> NotebookFigure:
+    """Bodies' runs: their load-displacement curves overlaid (force in kN against displacement in mm) and their
+    energies; the title names the config keys that differ."""
+    differ = config_differences(results)
+    labels = []
+    for n, r in zip(_names(results), results):
+        flat = _flat(r.config.as_dict())
+        shown = [f"{k} = {_value_text(flat[k]) if k in flat else 'n/a'}" for k in differ[:MAX_DIFF_KEYS]]
+        labels.append(f"{n}: dp = {r.summary.get('dp'):.3g} mm" + (f" [{', '.join(shown)}]" if shown else ""))
+    fig = NotebookFigure(figsize=(12, 4.8), dpi=DPI, layout="constrained")
+    ax_curve, ax_energy = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
+    drawn = bodies.draw_load_curves(ax_curve, list(zip(labels, results)))
+    if not drawn:
+        raise InputError("RUN_DIR", _where(results[0]), "none of these bodies' runs has a load_curve probe to "
+                         "compare")
+    ax_curve.set_title("load-displacement curves", fontsize=9)
+    for lab, r in zip(labels, results):
+        h = r.history
+        ax_energy.plot(np.asarray(h["time"]) * 1e3, h["external_work"], label=f"{lab}: external work")
+    ax_energy.set_xlabel("t [ms]")
+    ax_energy.set_ylabel("energy [mJ] (totals)")
+    ax_energy.grid(True, alpha=0.3)
+    legend_below(fig, [ax_curve, ax_energy], fontsize=7)
+    fig.suptitle(f"{len(results)} bodies' runs; {_differ_text(differ)}", fontsize=10)
+    return fig
+
+
+
 def _names(results: list[Result]) -> list[str]:
     """Each run's folder: its name when the names differ, else the whole path."""
     names = [Path(r.path).name if r.path is not None else (r.config.case or "run") for r in results]
@@ -484,6 +512,12 @@ def compare_figure(results: list[Result], field: str = "omega", time_c: float | 
     linear below eps_f and logarithmic above."""
     if not results:
         raise InputError("RUN_DIR", "", "compare needs at least one run folder")
+    bars = [r.config.is_bar for r in results]
+    if not all(bars):
+        if any(bars):
+            raise InputError("RUN_DIR", _where(results[bars.index(True)]), "is a bar's run and the others are "
+                             "bodies': compare bars with bars (profiles) and bodies with bodies (load curves)")
+        return _compare_bodies(results)
     for r in results:
         check_field(r, field)
     t = results[0].config.output.report_time if time_c is None else time_c
