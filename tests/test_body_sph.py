@@ -303,3 +303,113 @@ def test_view_and_compare_of_bodies(tmp_path, capsys):
     runner.run("fe-101", out=tmp_path / "bar")
     rc, out, err = run_cli(capsys, "compare", tmp_path / "a", tmp_path / "bar", "--out", tmp_path / "d.png")
     assert rc == 2 and "compare bars with bars" in error_lines(err)[0]
+
+
+def test_the_bar_as_a_body():
+    """The bar's lattice and FE mesh as bodies: the regions are the lattice's kinds, the planes its long faces."""
+    from tlsph.body.geometry import DRIVEN_LEFT, bar_body, bar_lattice, bar_mesh, bar_mesh_body
+
+    lat = bar_lattice(200.0, 51, 3, 5, 3)
+    b = bar_body(lat)
+    assert b.n == lat.n and b.measure() == pytest.approx(lat.n * lat.volume)
+    assert sorted(b.regions) == ["free", "left_driven", "right_driven"]
+    np.testing.assert_array_equal(b.node_sets["left_driven"], np.flatnonzero(lat.kind == DRIVEN_LEFT))
+    assert sum(len(v) for v in b.node_sets.values()) == lat.n
+    assert {(p.axis, p.offset) for p in b.symmetry} == {(1, -lat.half_width), (1, lat.half_width),
+                                                        (2, -lat.half_width), (2, lat.half_width)}
+    assert len(bar_body(lat, "lower").symmetry) == 2 and bar_body(lat, "none").symmetry == ()
+    m = bar_mesh_body(bar_mesh(200.0, 10))
+    assert m.cell_type == "line" and m.measure() == pytest.approx(200.0)
+    assert m.node_sets["right_driven"].tolist() == [10] and len(m.node_sets["free"]) == 9
+
+
+# -- the review's findings, each refused or kept right --------------------------------------------------------------
+
+
+def test_a_symmetry_plane_that_cuts_the_body_is_refused():
+    (err,) = _error(_cfg(probes=[], bcs=[{"region": "right", "components": ["x"], "fixed": True}],
+                         symmetry=["x = 30"]))
+    assert err.key == "body.symmetry" and "cuts the body" in err.allowed
+
+
+def test_a_reaction_probe_without_a_prescribed_dof_is_refused_before_the_folder(tmp_path, capsys):
+    from clihelp import error_lines, run_cli
+
+    cfg = _cfg(probes=[{"name": "F", "kind": "reaction", "region": "top"}])
+    (tmp_path / "b.toml").write_text(cfg.to_toml().replace('case = "rect"', 'case = "b"'))
+    rc, out, err = run_cli(capsys, "run", tmp_path / "b.toml", "--out", tmp_path / "out")
+    assert rc == 2 and error_lines(err)[0].startswith("tlsph: error: probe.0.region = 'top': has no prescribed DOF")
+    assert not (tmp_path / "out").exists()
+
+
+def test_cell_particles_default_to_inside_layers_and_refuse_outside_ones():
+    bcs = [{"region": "left", "components": ["x"], "fixed": True},
+           {"region": "right", "components": ["x"], "displacement": U, "duration": RAMP}]
+    data = _cfg(bcs=bcs, probes=[]).as_dict()
+    data["body"].update(particles="cells", dp=None)
+    data["solver"] = {"h": 3.0}
+    p = build(make_config(data))
+    assert [c.layer for c in p.body.conditions] == ["inside", "inside"]
+    data["bc"][0]["layer"] = "outside"
+    (err,) = _error(make_config(data))
+    assert err.key == "bc.0.layer" and "body.particles = 'lattice'" in err.allowed
+
+
+def test_a_displacement_table_must_start_at_zero():
+    bcs = [{"region": "right", "components": ["x"], "displacement": U, "history": "table",
+            "table": [[0.0, 1.0], [1e-4, 1.0]]}]
+    with pytest.raises(InputErrors) as e:
+        _cfg(bcs=bcs, probes=[])
+    assert [x.key for x in e.value.errors] == ["bc.0.table"]
+
+
+def test_a_changed_mesh_file_is_refused_and_its_digest_is_hashed(tmp_path):
+    from tlsph.body import mesh
+    from tlsph.config import load_config
+
+    mesh.write_mesh(shapes.rectangle(W, H, 4.0), tmp_path / "m.msh")
+    text = _cfg(probes=[]).to_toml().replace('case = "rect"\n', "")
+    text = text.replace('kind = "shape"', 'kind = "mesh"\nfile = "m.msh"').replace('shape = "rectangle"\n', "")
+    text = text.split("[body.parameters]")[0] + "\n[[bc]]" + text.split("[[bc]]", 1)[1]
+    (tmp_path / "b.toml").write_text(text)
+    cfg = load_config(tmp_path / "b.toml")
+    assert cfg.body.file == str((tmp_path / "m.msh").resolve()) and len(cfg.body.file_sha256) == 64
+    build(cfg)  # the same file: fine
+    mesh.write_mesh(shapes.rectangle(W, H, 2.0), tmp_path / "m.msh")
+    (err,) = _error(cfg)
+    assert err.key == "body.file" and "has changed since its config was read" in err.allowed
+    assert load_config(tmp_path / "b.toml").hash != cfg.hash
+
+
+def test_a_body_run_resumed_from_its_checkpoint_is_identical(tmp_path, capsys):
+    """Run to the ramp's end with checkpoints, extend it with --resume to twice that: the probes and the history
+    equal those of the uninterrupted run to the bit, but for the kicked quantities of the first session's last
+    row (kinetic energy, momentum, impulse, balance error at t = RAMP): a run's end row is kicked with its last
+    step's dt, not with the next step's (time.integrate._loop; the bar's runs extended so do the same)."""
+    from clihelp import run_cli
+
+    full = _cfg(end=2 * RAMP)
+    data = full.as_dict()
+    data["output"].update(times=[RAMP, 2 * RAMP], report_time=2 * RAMP, end_time=2 * RAMP)
+    ref = runner.simulate(make_config(data))[0]
+    data["output"].update(times=[RAMP], report_time=RAMP, end_time=RAMP, checkpoint_steps=50)
+    (tmp_path / "b.toml").write_text(make_config(data).to_toml().replace('case = "rect"', 'case = "b"'))
+    out = tmp_path / "out"
+    assert run_cli(capsys, "run", tmp_path / "b.toml", "--out", out, "--quiet")[0] == 0
+    rc, o, err = run_cli(capsys, "run", tmp_path / "b.toml", "--out", out, "--resume", "--quiet",
+                         "--set", f"output.end_time={2 * RAMP}", "--set", f"output.times=[{RAMP}, {2 * RAMP}]",
+                         "--set", f"output.report_time={2 * RAMP}")
+    assert rc == 0, err
+    back = load_result(out)
+    for name in ref.probes:
+        for k in ("time", "value", "force", "displacement"):
+            if k in ref.probes[name]:
+                np.testing.assert_array_equal(back.probes[name][k], ref.probes[name][k])
+    end_row = np.flatnonzero(ref.history["time"] == RAMP)
+    assert len(end_row) == 1
+    kicked = ("kinetic", "momentum", "impulse", "balance_error")
+    for k in ref.history:
+        a, b = back.history[k], ref.history[k]
+        if k in kicked:
+            a, b = np.delete(a, end_row), np.delete(b, end_row)
+        np.testing.assert_array_equal(a, b)

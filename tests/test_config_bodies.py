@@ -338,7 +338,8 @@ def test_symmetry_planes_parse(text, axis, offset):
 
 def test_a_body_key_unknown_or_of_the_wrong_type():
     e = only(body(body={"size": 3.0}))
-    assert e.key == "body.size" and e.allowed.startswith("unknown key; [body] accepts: kind, file, shape, parameters")
+    assert e.key == "body.size" and e.allowed.startswith("unknown key; [body] accepts: kind, file, file_sha256, "
+                                                         "shape, parameters")
     e = only(body(body={"parameters": {"width": "wide"}}))
     assert e.key == "body.parameters.width" and e.value == "wide"
     e = only(body(body={"kind": "sphere"}))
@@ -430,13 +431,14 @@ def test_a_bar_with_the_default_body_is_the_bar():
     assert explicit.as_dict() == plain.as_dict() and explicit.hash == plain.hash
 
 
-def test_a_bar_in_seconds_keeps_its_unit_and_its_hash():
+def test_a_bar_in_seconds_is_refused():
+    """A bar's profiles, measures, checkpoints and report read its times in L/c_e: output.time_unit = "s" on a bar
+    is refused (a body's times are in seconds)."""
     data = bar()
     t_c = derive(make_config(data)).t_c
     data["output"] = {"times": [1.5 * t_c], "report_time": 1.5 * t_c, "end_time": 2 * t_c, "time_unit": "s"}
-    cfg = make_config(data)
-    assert cfg.as_dict()["output"]["time_unit"] == "s" and 'time_unit = "s"' in cfg.to_toml()
-    assert cfg.hash == make_config(bar()).hash  # [output] is not hashed
+    e = only(data)
+    assert (e.key, e.value) == ("output.time_unit", "s") and "must be 'L/c_e'" in e.allowed
 
 
 # -- a body's config ---------------------------------------------------------------------------------------------------

@@ -82,7 +82,7 @@ def test_rows_say_type_default_unit_range_and_choices():
     assert _rows(text, "## `[load]`")["ramp_time"][3:5] == ["L/c_e", "0 <= load.ramp_time <= 1"]
     assert out["time_unit"][1:5] == ["string, optional", "not set", "", '"L/c_e", "s"']
     body = _rows(text, "## `[body]`")
-    assert body["parameters"][1:5] == ["table of floats", "`{}`", "mm", "finite numbers"]
+    assert body["parameters"][1:5] == ["table of floats and booleans", "`{}`", "mm", "finite numbers"]
     assert body["symmetry"][1:5] == ["list of strings", "`[]`", "", "any"]
     assert body["dp"][1:5] == ["float, optional", "not set", "mm", "0 < body.dp"]
     assert body["thickness"][3] == "mm" and body["dimension"][1:5] == ["integer, optional", "not set", "-", "2, 3"]
@@ -98,7 +98,7 @@ def test_rows_say_type_default_unit_range_and_choices():
     assert probe["name"][2] == "required" and probe["kind"][3] == ""
 
 
-NUMERIC_TYPES = ("float", "integer", "list of floats", "table of floats")
+NUMERIC_TYPES = ("float", "integer", "list of floats", "table of floats and booleans")
 
 
 def _all_key_docs():

@@ -5,6 +5,7 @@ mesh files, which meshio reads by path, are checked by :func:`check_input_file` 
 
 from __future__ import annotations
 
+import hashlib
 import os
 import stat
 from pathlib import Path
@@ -61,3 +62,19 @@ def read_input(path: str | Path, what: str, limit: int = INPUT_LIMIT) -> bytes:
     if len(raw) > limit:  # it grew while read
         raise InputError(what, str(p), f"is more than an input file may be ({limit} bytes)")
     return raw
+
+
+def file_sha256(path: str | Path, what: str, limit: int) -> str:
+    """The SHA-256 (hex) of a checked input file (:func:`check_input_file`), read in 1 MiB pieces."""
+    p = Path(path)
+    fd = _open_checked(p, what, limit)
+    h = hashlib.sha256()
+    try:
+        with os.fdopen(os.dup(fd), "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+    except OSError as e:
+        raise InputError(what, str(p), f"cannot be read ({e.strerror or e})") from None
+    finally:
+        os.close(fd)
+    return h.hexdigest()

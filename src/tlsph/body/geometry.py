@@ -26,6 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tlsph.body.body import Body, Plane
+
 FREE, DRIVEN_LEFT, DRIVEN_RIGHT = 0, 1, 2
 
 
@@ -257,3 +259,31 @@ def bar_mesh(length: float, n_x: int) -> Mesh1D:
     L = length / 2
     dx = length / n_x
     return Mesh1D(-L + dx * np.arange(n_x + 1), dx)
+
+
+def bar_body(lat: Lattice, planes: str = "all") -> Body:
+    """The bar's SPH lattice as a :class:`~tlsph.body.body.Body` (a particle set, volumes dp^dim), with the
+    regions ``free``, ``left_driven`` and ``right_driven`` (the driven end layers) and, for ``planes`` "all" or
+    "lower" in 2D/3D, the symmetry planes of the long faces (y = +-a, z = +-a; "lower": y = -a, z = -a). The
+    bar's solver builds its images from ``planes`` itself (:func:`symmetry_images`); this is the bar described
+    as a body, the form the other bodies have (docs/bodies.md)."""
+    sets = {"free": np.flatnonzero(lat.kind == FREE), "left_driven": np.flatnonzero(lat.kind == DRIVEN_LEFT),
+            "right_driven": np.flatnonzero(lat.kind == DRIVEN_RIGHT)}
+    sym: list[Plane] = []
+    if lat.dim > 1 and planes != "none":
+        for axis in range(1, lat.dim):
+            sym.append(Plane(axis, -lat.half_width))
+            if planes == "all":
+                sym.append(Plane(axis, lat.half_width))
+    return Body(lat.X, lat.dim, volumes=np.full(lat.n, lat.volume), node_sets=sets, symmetry=tuple(sym))
+
+
+def bar_mesh_body(mesh: Mesh1D) -> Body:
+    """The bar's 1D FE mesh as a :class:`~tlsph.body.body.Body` of line cells, with the node regions ``left_driven``
+    (x = -L), ``right_driven`` (x = +L) and ``free`` (the others)."""
+    n = len(mesh.nodes)
+    X = np.zeros((n, 3))
+    X[:, 0] = mesh.nodes
+    cells = np.column_stack([np.arange(n - 1), np.arange(1, n)])
+    sets = {"left_driven": np.array([0]), "right_driven": np.array([n - 1]), "free": np.arange(1, n - 1)}
+    return Body(X, 1, "line", cells, node_sets=sets)

@@ -66,6 +66,9 @@ def _bc_errors(i: int, bc: BC) -> list[InputError]:
         if not ok:
             errs.append(InputError(f"{key}.table", t, "history 'table' needs [[t, f], ...]: at least two pairs of "
                                    "finite numbers, t [s] from 0 and increasing"))
+        elif bc.displacement is not None and t[0][1] != 0:
+            errs.append(InputError(f"{key}.table", t, "a displacement's table starts at f = 0 (the body starts "
+                                   "undeformed: a jump at t = 0 would be an infinite velocity)"))
     elif bc.table is not None:
         errs.append(InputError(f"{key}.table", bc.table, f"applies to history 'table' only (this is {bc.history!r})"))
     if bc.history == "step" and bc.displacement is not None:
@@ -117,7 +120,7 @@ def check_body(cfg: Config) -> list[InputError]:
     if isinstance(s, FESolver):
         errs.append(InputError("solver.method", "fe", f"explicit FE of a body (body.kind = {b.kind!r}) is not "
                                "built yet (2D and 3D elements are the next step); allowed with a body: 'sph'"))
-    need, never = ("file",) if b.kind == "mesh" else ("shape",), ("shape",) if b.kind == "mesh" else ("file",)
+    need, never = ("file",) if b.kind == "mesh" else ("shape",), ("shape",) if b.kind == "mesh" else ("file", "file_sha256")
     for k in need:
         if getattr(b, k) is None:
             errs.append(InputError(f"body.{k}", None, f"body.kind = {b.kind!r} needs body.{k}"))

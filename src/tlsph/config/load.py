@@ -9,6 +9,7 @@ config -> cases, and no cycle can form.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import difflib
 import hashlib
@@ -26,7 +27,7 @@ from tlsph.config.schema import (
     CASE_MAX_LEN, CASE_PATTERN, DEFAULT_METHOD, NOT_HASHED, SECTIONS, SOLVERS, Config, accepted_keys,
 )
 from tlsph.errors import InputError, InputErrors
-from tlsph.inputs import INPUT_LIMIT, read_input  # noqa: F401  (INPUT_LIMIT: part of this module's interface)
+from tlsph.inputs import INPUT_LIMIT, file_sha256, read_input  # noqa: F401  (INPUT_LIMIT: part of its interface)
 from tlsph.plan import cases
 
 
@@ -194,6 +195,9 @@ def with_base(data: dict) -> tuple[dict, str | None]:
     return apply_overrides(out, over), name
 
 
+MESH_BYTES = 256 << 20  # a mesh file's bound (tlsph.body.mesh.MESH_LIMIT, which the config layer cannot import)
+
+
 def _file_data(path: Path) -> dict:
     data = read_toml(path)
     body = data.get("body")
@@ -201,6 +205,9 @@ def _file_data(path: Path) -> dict:
         # a mesh file is named relative to the config file's folder; stored as an absolute path, so that the
         # config means the same file from any working folder (a run folder's config, a study's workers)
         body["file"] = str((path.parent / body["file"]).resolve())
+    if isinstance(body, dict) and isinstance(body.get("file"), str) and "file_sha256" not in body:
+        with contextlib.suppress(InputError):  # (a file that cannot be read is refused, naming it, when built)
+            body["file_sha256"] = file_sha256(body["file"], "body.file", MESH_BYTES)
     case = data.get("case")
     if isinstance(case, str) and case in cases.REGISTRY:
         # a file is another run than the case of the same name: it must not write into (or be reused from)

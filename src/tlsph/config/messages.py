@@ -99,8 +99,16 @@ def _extra_key(model: type[BaseModel] | None, loc: list[str], value: Any) -> Inp
 def errors_from_pydantic(err: ValidationError) -> InputErrors:
     """One :class:`InputError` per pydantic error, keys as written in TOML."""
     out: list[InputError] = []
+    seen_params: set[str] = set()
     for e in err.errors():
         raw = [str(p) for p in e["loc"] if not str(p).startswith("function-")]
+        if raw[:2] == ["body", "parameters"] and len(raw) == 4 and raw[3] in ("float", "bool"):
+            # body.parameters holds numbers or switches: one error per parameter, not one per member of the union
+            key = ".".join(raw[:3])
+            if key not in seen_params:
+                seen_params.add(key)
+                out.append(InputError(key, e.get("input"), "must be a number [mm] or a boolean (true, false)"))
+            continue
         model, loc = _model_of(raw)
         value = e.get("input")
         if e["type"] == "extra_forbidden":
@@ -183,10 +191,16 @@ def _bar_relations(cfg: Config) -> list[InputError]:
         errs.append(InputError(key, f"[[{key}]] ({len(getattr(cfg, key))} tables)",
                                "applies to a body (body.kind = 'mesh' or 'shape'); the bar is pulled by [load] "
                                "and measured by its profiles"))
-    for k in ("file", "shape", "dp", "plane", "thickness", "dimension"):
+    for k in ("file", "file_sha256", "shape", "dp", "plane", "thickness", "dimension"):
         if getattr(cfg.body, k) is not None:
             errs.append(InputError(f"body.{k}", getattr(cfg.body, k), "applies to body.kind = 'mesh' or "
                                    "'shape' only; the bar is described by [geometry]"))
+    if cfg.body.particles != "lattice":
+        errs.append(InputError("body.particles", cfg.body.particles, "applies to body.kind = 'mesh' or 'shape' only "
+                               "(the bar's particles are its lattice)"))
+    if cfg.output.time_unit != "L/c_e":
+        errs.append(InputError("output.time_unit", cfg.output.time_unit, "the bar's times are in L/c_e (its "
+                               "profiles, measures, checkpoints and report read them so): must be 'L/c_e'"))
     for k in ("parameters", "symmetry"):
         if getattr(cfg.body, k):
             errs.append(InputError(f"body.{k}", getattr(cfg.body, k), "applies to body.kind = 'mesh' or "

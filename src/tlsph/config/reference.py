@@ -93,6 +93,9 @@ def _type_name(tp: Any) -> str:
         key, value = typing.get_args(tp)
         if key is not str:
             raise TypeError(f"the config reference knows no type {tp!r}: add it to tlsph.config.reference")
+        if typing.get_origin(value) in (typing.Union, types.UnionType):  # body.parameters: numbers and switches
+            names = [_plural(_type_name(a)) for a in typing.get_args(value)]
+            return f"table of {' and '.join(names)}"
         return f"table of {_plural(_type_name(value))}"
     names = {bool: "boolean", int: "integer", float: "float", str: "string"}
     if tp not in names:
@@ -121,7 +124,10 @@ def _numeric(tp: Any) -> bool:
     if typing.get_origin(tp) is list:
         return _numeric(typing.get_args(tp)[0])
     if typing.get_origin(tp) is dict:
-        return _numeric(typing.get_args(tp)[1])
+        value = typing.get_args(tp)[1]
+        if typing.get_origin(value) in (typing.Union, types.UnionType):  # numbers and switches: the numbers' unit
+            return any(_numeric(a) for a in typing.get_args(value))
+        return _numeric(value)
     if typing.get_origin(tp) is Literal:  # geometry.dimension: a number with choices
         return all(type(a) is int for a in typing.get_args(tp))
     return tp in (int, float)

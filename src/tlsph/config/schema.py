@@ -109,10 +109,14 @@ class Body(_Section):
                                                    "file, or a gmsh shape")
     file: str | None = Field(None, description="kind 'mesh': a mesh file meshio reads (gmsh .msh, .vtu, .xdmf, "
                              "...; physical groups become named regions); relative to the config file's folder")
+    file_sha256: str | None = Field(None, description="kind 'mesh': the SHA-256 of body.file, filled in when a "
+                                    "config file is read, so that the config hash covers the mesh itself (a run of "
+                                    "a changed file is another run); a body read with another digest is refused")
     shape: str | None = Field(None, description="kind 'shape': rectangle, notched_rectangle, plate_with_hole, "
                               "l_panel (tlsph.body.shapes)")
-    parameters: dict[str, float] = Field(default_factory=dict, description="kind 'shape': the shape's parameters "
-                                         "[mm], e.g. {width = 200, length = 600, diameter = 20, size = 5}")
+    parameters: dict[str, float | bool] = Field(
+        default_factory=dict, description="kind 'shape': the shape's parameters [mm] and switches, e.g. {width = "
+        "200, length = 600, diameter = 20, size = 5, quarter = true}")
     dimension: Literal[2, 3] | None = Field(None, description="kind 'mesh': the body's dimension (default: the "
                                             "highest of the file's cells)")
     dp: float | None = Field(None, gt=0, description="SPH particle spacing of the lattice clipped to the body "
@@ -145,9 +149,10 @@ class BC(_Section):
     duration: float | None = Field(None, gt=0, description="T of the smooth history [s]")
     table: list[list[float]] | None = Field(None, description="history = 'table': [[t, f], ...] with t [s] "
                                             "increasing from 0")
-    layer: Literal["outside", "inside"] = Field(
-        "outside", description="an edge or face region of an SPH body: a layer of particles 2h thick added "
-        "outside the body along it, or the body's own particles within 2h of it")
+    layer: Literal["outside", "inside"] | None = Field(
+        None, description="an edge region of an SPH body: a layer of particles 2h thick added outside the body "
+        "along it (the default with lattice particles), or the body's own particles within 2h of it (the default "
+        "with cell particles)")
 
 
 class Probe(_Section):

@@ -95,6 +95,10 @@ def start(cfg: Config, progress: Callable[[float, int], None] | None = None,
     obs = observers_for(p, model, progress)
     if resume_from is None:
         return Simulation(p, model, integ, integ.init(), obs)
+    if np.shape(resume_from.state.u) != (model.n, 3):  # (the kernels index the state unchecked)
+        raise InputError("--resume", f"{model.n} points", f"the checkpoint holds a state of "
+                         f"{np.shape(resume_from.state.u)[0]} points, not this model's {model.n}: it is of another "
+                         "body (a mesh file changed since?); run without --resume")
     checkpoint.restore(resume_from, obs)
     return Simulation(p, model, integ, resume_from.state, obs, wall_before=float(resume_from.meta.get("wall_s", 0)))
 
@@ -121,12 +125,9 @@ def observers_for(p: Problem, model, progress: Callable[[float, int], None] | No
 def _body_observers(p: Problem, model, progress) -> list:
     """A body's observers: the history (energies are totals: times the thickness), the probes, the particle
     snapshots (with output.vtk), progress. The energy floor of the guard is the kinetic energy of the body moving
-    at the fastest prescribed velocity, 1/2 m v^2 with v the largest |value| / duration of a displacement (its
-    mean speed) or the largest velocity [mJ]."""
+    at the fastest prescribed speed (:meth:`tlsph.problem.bodies.Condition.speed`), 1/2 m v^2 [mJ]."""
     b = p.body
-    speeds = [abs(c.value) / max(c.history.duration, 1e-300) if c.quantity == "displacement" and c.history.duration
-              else abs(c.value) for c in b.conditions]
-    v = max(speeds, default=0.0)
+    v = max((c.speed() for c in b.conditions), default=0.0)
     floor = 0.5 * float(np.sum(model.mass)) * b.scale * v ** 2
     obs: list = [History(model, model.section, p.derived.t_c, p.output.history_stride, None,
                          p.output.energy_tolerance, floor),
@@ -452,8 +453,9 @@ def make_summary(cfg: Config, d: Derived, model, info: integrate.RunInfo, h: dic
     fail = info.failure or {}
     if all(math.isfinite(fail.get(k, math.nan)) for k in ("external_work", "balance_error")):
         # the step a failed run stopped at is not in its history: judged all the same (its error message's step)
-        work.append(fail["external_work"] / d.section)
-        error.append(fail["balance_error"] / d.section)
+        section = getattr(model, "section", d.section)  # the History's divisor (a body's: 1 / thickness)
+        work.append(fail["external_work"] / section)
+        error.append(fail["balance_error"] / section)
     if work:
         wmax = float(np.max(np.abs(work)))
         s["energy_error"] = float(np.max(np.abs(error)) / wmax) if wmax > 0 else 0.0

@@ -212,7 +212,10 @@ def missing_outputs(ck: Checkpoint, cfg, t_c: float) -> list[float]:
     """The output times [L/c_e] of ``cfg`` (its times and report time) that lie before the checkpoint but were
     not recorded in it: a run continued from it could never produce them. ``t_c``: L/c_e [s] of the run's
     Problem."""
-    recorded = [t / t_c for t, _ in ck.observers.get("profiles", [])]
+    if "profiles" in ck.observers:
+        recorded = [t / t_c for t, _ in ck.observers["profiles"]]
+    else:  # a body has no profiles: its history records a row at every output time
+        recorded = [t / t_c for t in (ck.observers.get("history") or {}).get("time", [])]
     wanted = sorted(set(float(t) for t in cfg.output.times) | {float(cfg.output.report_time)})
     t_ck = ck.state.t / t_c
     return [t for t in wanted if t < t_ck - 1e-9 and not any(abs(t - r) < 1e-9 for r in recorded)]

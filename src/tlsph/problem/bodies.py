@@ -18,6 +18,7 @@ from tlsph.body.body import Body
 from tlsph.config import Config
 from tlsph.config.bodies import planes_of
 from tlsph.errors import InputError, InputErrors
+from tlsph.inputs import file_sha256
 
 AXES = {"x": 0, "y": 1, "z": 2}
 
@@ -64,6 +65,18 @@ class Condition:
     history: History
     layer: str
 
+    def speed(self) -> float:
+        """The largest speed it prescribes [mm/s]: |value| max |f| of a velocity, |value| max |f'| of a
+        displacement (smooth: 2/T; a table: its steepest segment; a step: none)."""
+        h = self.history
+        if self.quantity == "velocity":
+            return abs(self.value) * (max(abs(f) for _, f in h.table) if h.kind == "table" else 1.0)
+        if h.kind == "smooth":
+            return abs(self.value) * 2.0 / h.duration
+        if h.kind == "table":
+            return abs(self.value) * max(abs(f1 - f0) / (t1 - t0) for (t0, f0), (t1, f1) in zip(h.table, h.table[1:]))
+        return 0.0
+
 
 @dataclass(frozen=True)
 class ProbeSpec:
@@ -98,14 +111,15 @@ class BodyParams:
         return self.thickness
 
 
-def _condition(i: int, bc) -> Condition:
+def _condition(i: int, bc, particles: str = "lattice") -> Condition:
     comps = tuple(AXES[c] for c in bc.components)
+    layer = bc.layer if bc.layer is not None else ("outside" if particles == "lattice" else "inside")
     if bc.fixed:
-        return Condition(i, bc.region, comps, "displacement", 0.0, History("step"), bc.layer)
+        return Condition(i, bc.region, comps, "displacement", 0.0, History("step"), layer)
     quantity = "velocity" if bc.velocity is not None else "displacement"
     hist = History(bc.history, float(bc.duration or 0.0),
                    tuple((float(t), float(f)) for t, f in bc.table) if bc.table else ())
-    return Condition(i, bc.region, comps, quantity, float(getattr(bc, quantity)), hist, bc.layer)
+    return Condition(i, bc.region, comps, quantity, float(getattr(bc, quantity)), hist, layer)
 
 
 def load_body(cfg: Config, base: Path | None = None) -> Body:
@@ -116,9 +130,18 @@ def load_body(cfg: Config, base: Path | None = None) -> Body:
         path = Path(b.file)
         if not path.is_absolute() and base is not None:
             path = base / path
+        if b.file_sha256 is not None:
+            now = file_sha256(path, "body.file", mesh.MESH_LIMIT)
+            if now != b.file_sha256:
+                raise InputError("body.file", str(path), f"has changed since its config was read (SHA-256 {now[:16]}, "
+                                 f"the config's body.file_sha256 {b.file_sha256[:16]}): it is another body; remove "
+                                 "body.file_sha256 from the config to take the file as it is now")
         body = mesh.read_mesh(path, b.dimension, key="body.file")
     else:
-        body = shapes.build_shape(b.shape, dict(b.parameters), key="body.shape")
+        if b.shape not in shapes.SHAPES:
+            raise InputError("body.shape", b.shape, f"must be one of the shapes {', '.join(shapes.SHAPES)}")
+        # (the key's table names the parameters' errors: body.parameters.width, ...)
+        body = shapes.build_shape(b.shape, dict(b.parameters), key="body.parameters.shape")
     planes = planes_of(cfg)
     # the config's planes when it gives any; else the body's own (the quarter plate with a hole comes with x = 0
     # and y = 0; a mesh file has none)
@@ -146,17 +169,41 @@ def body_params(cfg: Config, base: Path | None = None, body: Body | None = None)
         for k in ("plane", "thickness"):
             if getattr(b, k) is not None:
                 errs.append(InputError(f"body.{k}", getattr(b, k), f"applies to a 2D body; this one is {body.dim}D"))
+    lo, hi = body.bounds()
+    tol = 1e-9 * float(np.max(hi - lo) or 1.0)
+    seen: dict[int, list[float]] = {}
     for pl in body.symmetry:
         if pl.axis >= body.dim:
             errs.append(InputError("body.symmetry", pl.name, f"lies across axis {'xyz'[pl.axis]}, which a "
                                    f"{body.dim}D body does not have"))
+            continue
+        c = body.points[:, pl.axis] - pl.offset
+        if c.min() < -tol and c.max() > tol:
+            errs.append(InputError("body.symmetry", pl.name, f"cuts the body (its points lie on both sides, "
+                                   f"{'xyz'[pl.axis]} from {lo[pl.axis]:g} to {hi[pl.axis]:g} mm): a symmetry plane "
+                                   "bounds the body, which lies on one side of it"))
+        same = seen.setdefault(pl.axis, [])
+        if any(abs(o - pl.offset) <= tol for o in same):
+            errs.append(InputError("body.symmetry", pl.name, "is given twice"))
+        same.append(pl.offset)
+        if len(same) > 2:
+            errs.append(InputError("body.symmetry", pl.name, f"is a third plane on axis {'xyz'[pl.axis]}: at most "
+                                   "two (a body between two parallel mirrors)"))
     names = body.regions
     allowed = ", ".join(names) if names else "none: the body has no named regions"
-    conds = tuple(_condition(i, bc) for i, bc in enumerate(cfg.bc))
+    conds = tuple(_condition(i, bc, b.particles) for i, bc in enumerate(cfg.bc))
     for c in conds:
         if c.region not in names:
             errs.append(InputError(f"bc.{c.index}.region", c.region, f"is not a region of the body; regions: {allowed}"))
             continue
+        if c.region in body.facet_sets and body.dim != 2:
+            errs.append(InputError(f"bc.{c.index}.region", c.region, f"is a face of a {body.dim}D body: conditions "
+                                   "on faces (their layers) are built for the edges of 2D bodies only so far; name "
+                                   "a cell or node region"))
+        if c.layer == "outside" and b.particles == "cells" and c.region in body.facet_sets:
+            errs.append(InputError(f"bc.{c.index}.layer", "outside", "a layer outside the body continues the lattice: "
+                                   "it needs body.particles = 'lattice'; with 'cells' use layer = 'inside' (the "
+                                   "default there)"))
         for pl in body.symmetry:
             if pl.axis in c.components and _on_plane(body, c.region, pl):
                 errs.append(InputError(f"bc.{c.index}.components", [("xyz"[a]) for a in c.components],
@@ -183,7 +230,7 @@ def body_params(cfg: Config, base: Path | None = None, body: Body | None = None)
 def estimated_counts(params: BodyParams, h: float) -> dict[str, int]:
     """The particle counts a body's run will have, estimated before its particles are placed (the memory check
     and the thread count read them): the body's area or volume over dp^dim (or its cells), and for each layer
-    outside an edge the edge's length times the layer's rows (ceil(2h/dp + 1/2)) over dp. The counts of the
+    outside an edge the edge's length over dp times the layer's rows (ceil(2h/dp)). The counts of the
     built model are the summary's."""
     body = params.body
     if params.particles == "cells" or params.dp is None:
@@ -198,5 +245,5 @@ def estimated_counts(params: BodyParams, h: float) -> dict[str, int]:
         if f is not None and c.layer == "outside" and body.dim == 2:
             seg = body.points[np.asarray(f)]
             length = float(np.sum(np.linalg.norm(seg[:, 1] - seg[:, 0], axis=1)))
-            n_layer += int(math.ceil(length / dp) + 2) * int(math.ceil(2.0 * h / dp + 0.5))
+            n_layer += int(math.ceil(length / dp) + 2) * int(math.ceil(2.0 * h / dp))
     return {"n_free": n_body, "n_driven": n_layer, "n_particles": n_body + n_layer, "dimension": body.dim}

@@ -236,12 +236,8 @@ class Probes:
                 self.index[p.name] = np.array([int(np.argmin(d))])
             else:
                 self.index[p.name] = model.particles_of(p.region)
-            if p.kind == "reaction":
-                m = 1.0 - model.free[self.index[p.name]]
-                if not m.any():
-                    raise SimulationError(f"probe {p.name!r}: region {p.region!r} has no prescribed DOF, so no "
-                                          "reaction (name the region of a [[bc]])")
-                self.mask[p.name] = m
+            if p.kind == "reaction":  # (the model refuses a region without a prescribed DOF)
+                self.mask[p.name] = 1.0 - model.free[self.index[p.name]]
         self.rows: dict[str, list] = {"time": [], **{p.name: [] for p in self.specs}}
 
     def observe(self, integ: CentralDifference, state: State, ev: Event) -> None:

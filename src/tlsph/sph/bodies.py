@@ -110,6 +110,10 @@ class SPHBodyModel(SPHModel):
         self.axis_idx = np.zeros(0, np.int64)
         self.n_axis = 0
         self._operators(material, solver, plane_stress=params.plane == "stress")
+        for i, p in enumerate(params.probes):
+            if p.kind == "reaction" and not np.any(self.free[self.particles_of(p.region), :body.dim] == 0.0):
+                raise InputError(f"probe.{i}.region", p.region, "has no prescribed DOF, so no reaction: name the "
+                                 "region of a [[bc]]")
 
     def boundary(self, ramp_time: float = 0.0) -> Boundary:
         """The conditions' groups, each with its time function (``ramp_time``, the bar's, is not used)."""

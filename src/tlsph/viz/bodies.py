@@ -61,7 +61,8 @@ def draw_body(fig, ax, res: Result, field: str, snap: tuple[float, dict]) -> Non
     lo, hi = (0.0, 1.0) if field == "omega" else (float(np.min(c[body])), float(np.max(c[body])))
     if hi <= lo:
         lo, hi = lo - 0.5, hi + 0.5
-    dp = float(res.summary.get("dp") or 1.0)
+    dp = res.summary.get("dp")
+    dp = float(dp) if dp else float(np.sqrt(np.ptp(X[:, 0]) * np.ptp(X[:, 1]) / max(len(X), 1)))
     s = _marker(ax, fig, X, dp)
     ax.scatter(X[~body, 0], X[~body, 1], s=s, c="0.75", edgecolors="none", label="boundary layers")
     sc = ax.scatter(X[body, 0], X[body, 1], c=c[body], s=s, cmap="viridis", vmin=lo, vmax=hi, edgecolors="none")

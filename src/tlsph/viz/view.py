@@ -361,7 +361,8 @@ def _body_view(res: Result, field: str, time_c: float | None) -> NotebookFigure:
     incomplete = status_note(res)
     head = f"{incomplete}: " if incomplete else ""
     s = res.summary
-    title = (f"{head}{_where(res)}: SPH body, {s.get('n_particles')} particles, dp = {s.get('dp'):.3g} mm, "
+    dp = "one per cell" if s.get("dp") is None else f"dp = {s.get('dp'):.3g} mm"
+    title = (f"{head}{_where(res)}: SPH body, {s.get('n_particles')} particles, {dp}, "
              f"h = {s.get('h'):.3g} mm, {s.get('plane') or '3D'}" +
              (f", t = {s.get('thickness'):g} mm" if s.get("plane") else "") + f", {status}")
     return bodies.body_figure(NotebookFigure, res, name, snap, title)
@@ -378,7 +379,9 @@ def _compare_bodies(results: list[Result]) -> NotebookFigure:
     for n, r in zip(_names(results), results):
         flat = _flat(r.config.as_dict())
         shown = [f"{k} = {_value_text(flat[k]) if k in flat else 'n/a'}" for k in differ[:MAX_DIFF_KEYS]]
-        labels.append(f"{n}: dp = {r.summary.get('dp'):.3g} mm" + (f" [{', '.join(shown)}]" if shown else ""))
+        dp = r.summary.get("dp")
+        labels.append(f"{n}: " + ("particles per cell" if dp is None else f"dp = {dp:.3g} mm")
+                      + (f" [{', '.join(shown)}]" if shown else ""))
     fig = NotebookFigure(figsize=(12, 4.8), dpi=DPI, layout="constrained")
     ax_curve, ax_energy = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
     drawn = bodies.draw_load_curves(ax_curve, list(zip(labels, results)))
