@@ -56,11 +56,12 @@ def plate_fe(res, size: float = 4.0, hole_size: float = 0.15):
     return sol, sol.reaction(top, 1) / (p["width"] / 2 * cfg.body.thickness)
 
 
-def plate_profile(res, fe=None) -> dict:
+def plate_profile(res, fe=None, r_min: float | None = None) -> dict:
     """sigma_yy / S on the first row above the ligament (y = dp/2) for r >= a + 2h: its largest error against
     Kirsch-Heywood at y = 0 and, with ``fe`` = :func:`plate_fe`'s (solution, S), against the static FE at the
     same points; the far field S (the end reaction over (W/2) t) and the extrapolated hole-edge value over S
-    against Heywood's K_t,gross."""
+    against Heywood's K_t,gross. ``r_min`` [mm]: the profile's errors over x >= r_min instead of a + 2h (to
+    compare spacings over one range)."""
     cfg = res.config
     p = cfg.body.parameters
     a, W = p["diameter"] / 2, p["width"]
@@ -73,7 +74,7 @@ def plate_profile(res, fe=None) -> dict:
     order = np.argsort(X[row, 0])
     x, syy = X[row, 0][order], sig[row][order, 1, 1]
     S = res.probes["end_force"]["value"][-1][1] / (W / 2 * cfg.body.thickness)
-    keep = x >= a + 2 * h
+    keep = x >= (a + 2 * h if r_min is None else r_min)
     kh = ligament_stress(x[keep], a, S, W)
     kt = heywood_kt(2 * a / W).gross
     edge = edge_value(x, syy, a, h) / S
@@ -105,5 +106,8 @@ if __name__ == "__main__":
         if r.config.body.shape == "l_panel":
             print(d, lpanel_sph(r))
         else:
-            m = plate_profile(r, plate_fe(r))
-            print(d, {k: v for k, v in m.items() if k not in ("x", "syy")})
+            fe = plate_fe(r)
+            for r_min in (None, 15.2, 20.4):
+                m = plate_profile(r, fe, r_min)
+                print(d, f"r >= {r_min or 'a + 2h'}:", {k: round(float(v), 5) for k, v in m.items()
+                                                        if k not in ("x", "syy")})

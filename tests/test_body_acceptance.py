@@ -4,10 +4,10 @@
   1 % of the external work) at dp = 10 and 5 mm, against the static FE's (P2 on a graded gmsh mesh, 0.05 % from
   its limit 60 170 N/mm): the error falls with dp, and the plane strain / plane stress ratio is the FE's to 0.5 %.
   The case's own spacings (5 and 2.5 mm) are the closing note's: 3.15 % and 1.46 % below the FE.
-- The plate with a hole at a/dp = 2.5 and 5 (the case's 5 and 10 are the note's): sigma_yy along the ligament for
-  r >= a + 2h against Kirsch's solution with Heywood's finite-width correction and against the static FE at the
-  same points, the error falling with dp; the hole-edge value extrapolated from the profile falling towards
-  K_t,gross = 3.03.
+- The plate with a hole at a/dp = 5 and 10: sigma_yy along the ligament for r >= a + 2h against Kirsch's solution
+  with Heywood's finite-width correction and against the static FE at the same points, within 5 %, the error over
+  a common range falling with dp; the hole-edge value extrapolated from the profile falling towards
+  K_t,gross = 3.03, within 10 % at a/dp = 10.
 """
 
 from __future__ import annotations
@@ -42,13 +42,21 @@ def test_the_l_panel_stiffness_converges_to_the_static_fe():
 def _plate(dp: float):
     cfg = load_config("plate-hole-sph-elastic", {"body.dp": dp})  # (the mesh the lattice is clipped to: 4 mm)
     res = runner.simulate(cfg)[0]
-    return plate_profile(res, plate_fe(res))
+    fe = plate_fe(res)
+    return plate_profile(res, fe), plate_profile(res, fe, r_min=COMMON_R)
+
+
+COMMON_R = 10.0 + 2 * 1.3 * 2.0  # a + 2h at a/dp = 5: the range over which the two spacings are compared [mm]
 
 
 def test_the_plate_with_a_hole_approaches_kirsch_and_the_fe():
-    coarse, fine = _plate(4.0), _plate(2.0)
-    assert fine["kirsch_err"] < coarse["kirsch_err"] and fine["fe_err"] < coarse["fe_err"]
-    assert fine["kirsch_err"] < 0.05 and fine["fe_err"] < 0.05  # measured 3.5 % and 3.3 % at a/dp = 5
-    assert fine["edge_err"] < coarse["edge_err"]
-    # the far field: the end reaction over (W/2) t against the FE's, within 1 %
-    assert fine["S"] == pytest.approx(fine["S_fe"], rel=0.01)
+    """a/dp = 5 and 10 (the cases plate-hole-sph-elastic and -fine; the fine run takes a few minutes). Measured:
+    sigma_yy for r >= a + 2h within 3.5 % and 3.3 % of Kirsch-Heywood (whose own error near the free edge is
+    about 2 %), 3.3 % and 3.4 % of the FE; over the common range r >= 15.2 mm 3.5 % -> 2.3 % (Kirsch-Heywood) and
+    3.3 % -> 2.0 % (FE); the extrapolated edge value 3.35 -> 3.19 against K_t = 3.03 (10.6 % -> 5.2 %); the far
+    field 0.65 % -> 0.31 % below the FE's."""
+    (coarse, coarse_c), (fine, fine_c) = _plate(2.0), _plate(1.0)
+    assert fine["kirsch_err"] < 0.05 and coarse["kirsch_err"] < 0.05
+    assert fine_c["kirsch_err"] < coarse_c["kirsch_err"] and fine_c["fe_err"] < coarse_c["fe_err"]
+    assert fine["edge_err"] < coarse["edge_err"] and fine["edge_err"] < 0.10
+    assert abs(fine["S"] / fine["S_fe"] - 1) < abs(coarse["S"] / coarse["S_fe"] - 1) < 0.01
