@@ -280,26 +280,39 @@ def _positive_finite(*values: float) -> bool:
     return all(math.isfinite(v) and v > 0 for v in values)
 
 
+PHYSICAL = "use values in a physical range (units mm, tonne, s, MPa)"
+
+
+def _material_scales(m) -> tuple[float, float, list[InputError]]:
+    """(M, c_e, errors) of a ``[material]``: the P-wave modulus and the wave speed, each refused naming its key
+    (material.young, material.density) when it overflows or vanishes."""
+    try:
+        M = elastic_constants(m.young, m.poisson)[2]
+    except ArithmeticError:
+        M = math.inf
+    if not _positive_finite(M):
+        return M, math.nan, [InputError("material.young", m.young, f"with material.poisson = {m.poisson:g} the "
+                                        "P-wave modulus M = E(1-nu)/((1+nu)(1-2nu)) must be finite and positive; "
+                                        f"{PHYSICAL}")]
+    try:
+        c_e = wave_speed(M, m.density)
+    except ArithmeticError:
+        c_e = math.inf
+    if not _positive_finite(c_e):
+        return M, c_e, [InputError("material.density", m.density, f"with M = {M:g} MPa the wave speed c_e = "
+                                   f"sqrt(M/rho) must be finite and positive; {PHYSICAL}")]
+    return M, c_e, []
+
+
 def body_scales(cfg: Config) -> list[InputError]:
     """A body's finite inputs whose derived scales overflow or vanish, each named by the key that sets it: the
     modulus (material.young), the wave speed (material.density), and the time step cfl h / c_e with the steps to
     output.end_time [s] (solver.cfl)."""
     m, s, b = cfg.material, cfg.solver, cfg.body
     physical = "use values in a physical range (units mm, tonne, s, MPa)"
-    try:
-        M = elastic_constants(m.young, m.poisson)[2]
-    except ArithmeticError:
-        M = math.inf
-    if not _positive_finite(M):
-        return [InputError("material.young", m.young, f"with material.poisson = {m.poisson:g} the P-wave modulus "
-                           f"M = E(1-nu)/((1+nu)(1-2nu)) must be finite and positive; {physical}")]
-    try:
-        c_e = wave_speed(M, m.density)
-    except ArithmeticError:
-        c_e = math.inf
-    if not _positive_finite(c_e):
-        return [InputError("material.density", m.density, f"with M = {M:g} MPa the wave speed c_e = sqrt(M/rho) "
-                           f"must be finite and positive; {physical}")]
+    M, c_e, errs = _material_scales(m)
+    if errs:
+        return errs
     try:
         h = s.h if s.h is not None else s.lambda_ * b.dp
     except (ArithmeticError, TypeError):
@@ -333,20 +346,9 @@ def check_scales(cfg: Config) -> list[InputError]:
     """
     g, m, s = cfg.geometry, cfg.material, cfg.solver
     physical = "use values in a physical range (units mm, tonne, s, MPa)"
-    try:
-        M = elastic_constants(m.young, m.poisson)[2]
-    except ArithmeticError:
-        M = math.inf
-    if not _positive_finite(M):
-        return [InputError("material.young", m.young, f"with material.poisson = {m.poisson:g} the P-wave modulus "
-                           f"M = E(1-nu)/((1+nu)(1-2nu)) must be finite and positive; {physical}")]
-    try:
-        c_e = wave_speed(M, m.density)
-    except ArithmeticError:
-        c_e = math.inf
-    if not _positive_finite(c_e):
-        return [InputError("material.density", m.density, f"with M = {M:g} MPa the wave speed c_e = sqrt(M/rho) "
-                           f"must be finite and positive; {physical}")]
+    M, c_e, errs = _material_scales(m)
+    if errs:
+        return errs
     lo, hi = LENGTH_RANGE
     try:
         dp = g.length / g.n_x
