@@ -413,3 +413,27 @@ def test_a_body_run_resumed_from_its_checkpoint_is_identical(tmp_path, capsys):
         if k in kicked:
             a, b = np.delete(a, end_row), np.delete(b, end_row)
         np.testing.assert_array_equal(a, b)
+
+
+def test_a_line_probe_and_the_damaged_area(tmp_path):
+    """A line probe samples its field at the output times at the particle nearest each sample point (here sigma_xx
+    across the pulled rectangle: uniform, about E eps); the damaged area of an elastic run is zero, and of a
+    damaged one the particle areas above each threshold (omega > 0.5 holds omega > 0.99)."""
+    probes = [{"name": "F", "kind": "reaction", "region": "right"},
+              {"name": "mid", "kind": "line", "start": [W / 2, 1.0], "end": [W / 2, H - 1.0], "points": 7,
+               "field": "sxx"},
+              {"name": "cracked", "kind": "damaged_area"}]
+    runner.run(_cfg("stress", probes=probes), out=tmp_path / "r")
+    res = load_result(tmp_path / "r")  # (as written to result.h5 and read back)
+    line = res.probes["mid"]
+    assert line["field"] == "sxx" and line["points"].shape == (7, 3)
+    assert line["value"].shape == (1, 7) and line["unit"] == "MPa" and line["s"][-1] == pytest.approx(H - 2.0)
+    assert line["value"][-1] == pytest.approx(np.full(7, E * U / W), rel=0.1)
+    assert np.all(res.probes["cracked"]["value"] == 0.0) and res.probes["cracked"]["unit"] == "mm^2"
+    data = _cfg("stress", probes=probes).as_dict()
+    data["material"] = {"model": "damage-linear", "young": E, "poisson": NU, "density": RHO, "eps_i": 1e-4,
+                        "eps_f": 3e-4}
+    dam = runner.simulate(make_config(data))[0]
+    area = dam.probes["cracked"]["value"][-1]
+    assert area[0] >= area[1] and area[0] > 0
+    assert "probe_mid" not in dam.summary and dam.summary["probe_cracked"] == pytest.approx(list(area))

@@ -409,6 +409,8 @@ def body_summary(p: Problem, model, h: dict[str, np.ndarray], probes: dict[str, 
         if pr["kind"] == "load_curve":
             s[f"probe_{name}"] = ([float(pr["displacement"][-1]), float(pr["force"][-1])]
                                   if len(pr["force"]) else None)
+        elif pr["kind"] == "line":  # a profile: in result.h5, not in the summary
+            continue
         else:
             s[f"probe_{name}"] = [float(x) for x in pr["value"][-1]] if len(pr["value"]) else None
     s["units"] = "mm, tonne, s, N, MPa, mJ; energies and reactions are totals over the body (its thickness in 2D)"
@@ -526,7 +528,7 @@ def problem_summary_keys(cfg: Config) -> tuple[str, ...]:
     none for the bar (its measures are among the generic keys)."""
     if cfg.is_bar:
         return ()
-    return BODY_SUMMARY_KEYS + tuple(f"probe_{p.name}" for p in cfg.probe)
+    return BODY_SUMMARY_KEYS + tuple(f"probe_{p.name}" for p in cfg.probe if p.kind != "line")
 
 
 def reuse_problem(out: str | Path, cfg: Config) -> str | None:

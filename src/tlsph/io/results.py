@@ -620,8 +620,10 @@ def write_h5(path: Path, result: Result) -> None:
 
 def write_probes(g: h5py.Group, probes: dict[str, dict]) -> None:
     """``/probes/<name>``: ``time`` [s] and ``value`` (k, 3) with the probe's unit (a reaction [N], a
-    displacement [mm]) and the attributes ``kind``, ``region``, ``point``; a load curve: ``displacement`` [mm]
-    and ``force`` [N] (k,), the attributes ``kind = "load_curve"``, ``component`` and ``of`` (its two probes)."""
+    displacement [mm]; a damaged area (k, 2) [mm^2] above omega 0.5 and 0.99) and the attributes ``kind``,
+    ``region``, ``point``; a line: ``value`` (output times, points) in its field's unit, ``s`` [mm] along the
+    segment, ``points`` (points, 3) [mm], the attribute ``field``; a load curve: ``displacement`` [mm] and
+    ``force`` [N] (k,), the attributes ``kind = "load_curve"``, ``component`` and ``of`` (its two probes)."""
     for name, pr in probes.items():
         sg = g.create_group(name)
         sg.attrs["kind"] = pr["kind"]
@@ -635,6 +637,10 @@ def write_probes(g: h5py.Group, probes: dict[str, dict]) -> None:
             _dataset(sg, "value", pr["value"], pr["unit"])
             sg.attrs["region"] = pr["region"]
             sg.attrs["point"] = json.dumps(pr["point"])
+            if pr["kind"] == "line":
+                _dataset(sg, "s", pr["s"], "mm")
+                _dataset(sg, "points", pr["points"], "mm")
+                sg.attrs["field"] = pr["field"]
 
 
 def read_probes(g: h5py.Group) -> dict[str, dict]:
@@ -648,6 +654,8 @@ def read_probes(g: h5py.Group) -> dict[str, dict]:
         else:
             pr.update(value=np.asarray(sg["value"]), unit=str(sg["value"].attrs["units"]),
                       region=str(sg.attrs["region"]), point=json.loads(sg.attrs["point"]))
+            if pr["kind"] == "line":
+                pr.update(s=np.asarray(sg["s"]), points=np.asarray(sg["points"]), field=str(sg.attrs["field"]))
         out[name] = pr
     return out
 

@@ -89,6 +89,10 @@ class ProbeSpec:
     force: str | None = None
     displacement: str | None = None
     component: int = 1
+    start: tuple[float, float, float] | None = None
+    end: tuple[float, float, float] | None = None
+    points: int = 50
+    field: str = "omega"
 
 
 @dataclass(frozen=True)
@@ -218,8 +222,11 @@ def body_params(cfg: Config, base: Path | None = None, body: Body | None = None)
     for i, p in enumerate(cfg.probe):
         if p.region is not None and p.region not in names:
             errs.append(InputError(f"probe.{i}.region", p.region, f"is not a region of the body; regions: {allowed}"))
-        pt = None if p.point is None else tuple(float(v) for v in (list(p.point) + [0.0])[:3])
-        probes.append(ProbeSpec(p.name, p.kind, p.region, pt, p.force, p.displacement, AXES[p.component]))
+        def xyz(v):
+            return None if v is None else tuple(float(c) for c in (list(v) + [0.0])[:3])
+
+        probes.append(ProbeSpec(p.name, p.kind, p.region, xyz(p.point), p.force, p.displacement, AXES[p.component],
+                                xyz(p.start), xyz(p.end), int(p.points), p.field))
     if errs:
         raise InputErrors(errs)
     plane = (b.plane or "strain") if body.dim == 2 else None

@@ -207,6 +207,27 @@ class SnapshotStream:
 
 PROBE_UNITS = {"reaction": "N", "displacement": "mm", "point": "mm"}
 """The unit of each kind of probe's value (a reaction is the total over a 2D body's thickness)."""
+FIELD_UNITS = {"omega": "-", "ux": "mm", "uy": "mm", "uz": "mm", "exx": "-", "eyy": "-", "exy": "-", "sxx": "MPa",
+               "syy": "MPa", "szz": "MPa", "sxy": "MPa", "mises": "MPa"}
+"""The unit of each field a line probe samples."""
+_TENSOR = {"exx": ("eps", 0, 0), "eyy": ("eps", 1, 1), "exy": ("eps", 0, 1), "sxx": ("sig", 0, 0),
+           "syy": ("sig", 1, 1), "szz": ("sig", 2, 2), "sxy": ("sig", 0, 1)}
+DAMAGE_LEVELS = (0.5, 0.99)  # a damaged_area probe's thresholds of omega
+
+
+def sample_field(ms: dict, u: np.ndarray, idx: np.ndarray, field: str) -> np.ndarray:
+    """A field of the particles ``idx``: damage, a displacement or strain/stress component (the small strain and
+    the Cauchy stress of the material update), or the von Mises stress sqrt(3/2 s' : s')."""
+    if field == "omega":
+        return ms["omega"][idx].copy()
+    if field in ("ux", "uy", "uz"):
+        return u[idx, "xyz".index(field[1])].copy()
+    if field == "mises":
+        sg = ms["sig"][idx]
+        dev = sg - np.trace(sg, axis1=1, axis2=2)[:, None, None] / 3.0 * np.eye(3)
+        return np.sqrt(1.5 * np.einsum("kab,kab->k", dev, dev))
+    key, a, b = _TENSOR[field]
+    return ms[key][idx, a, b].copy()
 
 
 class Probes:
@@ -219,8 +240,13 @@ class Probes:
     - ``displacement``: the mean displacement of the region's particles [mm];
     - ``point``: the displacement of the particle nearest the probe's point (reference positions) [mm].
 
-    A ``load_curve`` records nothing of its own: the result pairs its two probes' series
-    (:meth:`load_curves`)."""
+    - ``damaged_area``: the area (3D: volume) of the body's particles whose damage exceeds 0.5 and 0.99, the sum of
+      their V_i, a 2D body's particle areas (the thickness does not enter) [mm^2];
+    - ``line``: at the output times and the end only, a field along a segment: the value of the particle nearest
+      each of ``points`` sample points from ``start`` to ``end`` (the body's particles, reference positions; no
+      kernel interpolation), with the distance s [mm] along the segment.
+
+    A ``load_curve`` records nothing of its own: the result pairs its two probes' series (:meth:`series`)."""
 
     name = "probes"
 
@@ -230,25 +256,47 @@ class Probes:
         self.curves = [p for p in specs if p.kind == "load_curve"]
         self.index: dict[str, np.ndarray] = {}
         self.mask: dict[str, np.ndarray] = {}
+        body = np.flatnonzero(model.lat.kind == 0)
+        self.samples: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         for p in self.specs:
             if p.kind == "point":
                 d = np.sum((model.lat.X - np.asarray(p.point)) ** 2, axis=1)
                 self.index[p.name] = np.array([int(np.argmin(d))])
+            elif p.kind == "line":
+                a, b = np.asarray(p.start), np.asarray(p.end)
+                P = a + np.linspace(0.0, 1.0, p.points)[:, None] * (b - a)
+                X = model.lat.X[body]
+                near = np.array([int(np.argmin(np.sum((X - q) ** 2, axis=1))) for q in P], np.int64)
+                self.index[p.name] = body[near]
+                self.samples[p.name] = (np.linalg.norm(P - a, axis=1), P)
+            elif p.kind == "damaged_area":
+                self.index[p.name] = body
             else:
                 self.index[p.name] = model.particles_of(p.region)
             if p.kind == "reaction":  # (the model refuses a region without a prescribed DOF)
                 self.mask[p.name] = 1.0 - model.free[self.index[p.name]]
-        self.rows: dict[str, list] = {"time": [], **{p.name: [] for p in self.specs}}
+        self.rows: dict[str, list] = {"time": [], "line_time": [], **{p.name: [] for p in self.specs}}
 
     def observe(self, integ: CentralDifference, state: State, ev: Event) -> None:
-        if not (state.step % self.stride == 0 or ev.output is not None or ev.end):
+        at_output = ev.output is not None or ev.end
+        if at_output and any(p.kind == "line" for p in self.specs):
+            self.rows["line_time"].append(state.t)
+            for p in self.specs:
+                if p.kind == "line":
+                    self.rows[p.name].append(sample_field(state.material, state.u, self.index[p.name], p.field))
+        if not (state.step % self.stride == 0 or at_output):
             return
         f = integ.total_force
         self.rows["time"].append(state.t)
         for p in self.specs:
             i = self.index[p.name]
+            if p.kind == "line":
+                continue
             if p.kind == "reaction":
                 val = -np.sum(self.mask[p.name] * f[i], axis=0) * self.scale
+            elif p.kind == "damaged_area":
+                om, V = state.material["omega"][i], self.model.V[i]
+                val = np.array([float(np.sum(V[om > lev])) for lev in DAMAGE_LEVELS])
             else:
                 val = np.mean(state.u[i], axis=0)
             self.rows[p.name].append(np.asarray(val, float))
@@ -258,9 +306,22 @@ class Probes:
         "displacement": (k,) [mm], "component", "of": (force probe, displacement probe)}."""
         t = np.asarray(self.rows["time"], float)
         out: dict[str, dict] = {}
+        dim = self.model.params.body.dim
         for p in self.specs:
-            v = np.asarray(self.rows[p.name], float).reshape(-1, 3)
-            out[p.name] = {"kind": p.kind, "time": t, "value": v, "unit": PROBE_UNITS[p.kind],
+            if p.kind == "line":
+                s_, P = self.samples[p.name]
+                v = np.asarray(self.rows[p.name], float).reshape(-1, p.points)
+                out[p.name] = {"kind": "line", "time": np.asarray(self.rows["line_time"], float), "value": v,
+                               "unit": FIELD_UNITS[p.field], "field": p.field, "s": s_, "points": P,
+                               "region": "", "point": []}
+                continue
+            if p.kind == "damaged_area":
+                v = np.asarray(self.rows[p.name], float).reshape(-1, len(DAMAGE_LEVELS))
+                unit = "mm^2" if dim == 2 else "mm^3"
+            else:
+                v = np.asarray(self.rows[p.name], float).reshape(-1, 3)
+                unit = PROBE_UNITS[p.kind]
+            out[p.name] = {"kind": p.kind, "time": t, "value": v, "unit": unit,
                            "region": p.region or "", "point": list(p.point) if p.point else []}
         for c in self.curves:
             out[c.name] = {"kind": "load_curve", "time": t, "force": out[c.force]["value"][:, c.component],
