@@ -437,3 +437,47 @@ def test_a_line_probe_and_the_damaged_area(tmp_path):
     area = dam.probes["cracked"]["value"][-1]
     assert area[0] >= area[1] and area[0] > 0
     assert "probe_mid" not in dam.summary and dam.summary["probe_cracked"] == pytest.approx(list(area))
+
+
+@pytest.mark.parametrize("angle", [90.0, 60.0, 30.0])
+def test_band_widths_are_measured_normal_to_the_band(angle):
+    """A straight band of damage 6 mm wide at 90, 60 and 30 degrees to a horizontal segment, on a 1 mm lattice:
+    the segment sees 6 / sin(angle); the fitted tangent gives the angle and the normal width back within a
+    spacing's fraction; the integral width (damaged area over the band's length) is the band's width too."""
+    from tlsph.problem.measures import band_widths
+
+    dp = 1.0
+    g = np.arange(0.5, 100.0, dp)
+    X = np.array([(x, y, 0.0) for x in g for y in g])
+    V = np.full(len(X), dp * dp)
+    th = np.radians(angle)
+    n = np.array([-np.sin(th), np.cos(th)])
+    om = np.where(np.abs((X[:, :2] - [50.0, 50.0]) @ n) < 3.0, 1.0, 0.0)
+    a, b = np.array([0.5, 50.5]), np.array([99.5, 50.5])
+    P = a + np.linspace(0, 1, 400)[:, None] * (b - a)
+    idx = [int(np.argmin(np.sum((X[:, :2] - q) ** 2, axis=1))) for q in P]
+    r = band_widths(np.linalg.norm(P - a, axis=1), om[idx], a, (b - a) / 99.0, X, V, om, dp)
+    assert r["angle"] == pytest.approx(angle, abs=0.5)
+    assert r["width_half"] == pytest.approx(6.0, abs=0.5 * dp)
+    assert r["width_half_segment"] == pytest.approx(6.0 / np.sin(th), abs=dp / np.sin(th))
+    assert r["width_integral"] == pytest.approx(6.0, rel=0.05)
+    none = band_widths(np.arange(5.0), np.zeros(5), a, (b - a) / 99.0, X, V, np.zeros(len(X)), dp)
+    assert none["width_half"] == 0.0 and none["angle"] == 90.0
+
+
+def test_a_band_width_probe_is_written_with_its_units(tmp_path):
+    probes = [{"name": "F", "kind": "reaction", "region": "right"},
+              {"name": "band", "kind": "band_width", "start": [1.0, H / 2], "end": [W - 1.0, H / 2], "points": 80}]
+    data = _cfg("stress", probes=probes).as_dict()
+    data["material"] = {"model": "damage-linear", "young": E, "poisson": NU, "density": RHO, "eps_i": 1e-4,
+                        "eps_f": 3e-4}
+    runner.run(make_config(data), out=tmp_path / "r")
+    back = load_result(tmp_path / "r")
+    cols = back.probes["band"]["columns"]
+    assert set(cols) == {"width_half", "width_half_segment", "angle", "length", "width_integral"}
+    assert cols["angle"][1] == "deg" and cols["width_half"][1] == "mm"
+    # (a pulled rectangle damages all over, not in a band: the segment sees damage above half its peak along its
+    # whole length; the "band" of all the particles is the rectangle, along x, so the normal width is ~0)
+    w, seg, ang = cols["width_half"][0][-1], cols["width_half_segment"][0][-1], cols["angle"][0][-1]
+    assert seg > 0 and 0 <= ang <= 90 and w == pytest.approx(seg * np.sin(np.radians(ang)), abs=1e-12)
+    assert back.summary["probe_band"] == pytest.approx(w)

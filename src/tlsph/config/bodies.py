@@ -88,7 +88,8 @@ def _probe_errors(cfg: Config) -> list[InputError]:
         if names.count(p.name) > 1:
             errs.append(InputError(f"{key}.name", p.name, "names another probe too: probe names must be unique"))
         need = {"reaction": ("region",), "displacement": ("region",), "point": ("point",),
-                "load_curve": ("force", "displacement"), "line": ("start", "end"), "damaged_area": ()}[p.kind]
+                "load_curve": ("force", "displacement"), "line": ("start", "end"), "band_width": ("start", "end"),
+                "damaged_area": ()}[p.kind]
         for k in ("region", "point", "force", "displacement", "start", "end"):
             v = getattr(p, k)
             if k in need and v is None:
@@ -100,7 +101,7 @@ def _probe_errors(cfg: Config) -> list[InputError]:
             v = getattr(p, k)
             if v is not None and not (len(v) in (2, 3) and all(math.isfinite(c) for c in v)):
                 errs.append(InputError(f"{key}.{k}", v, "must be [x, y] or [x, y, z] [mm], finite"))
-        if p.kind == "line" and p.start is not None and p.end is not None and list(p.start) == list(p.end):
+        if p.kind in ("line", "band_width") and p.start is not None and p.end is not None and list(p.start) == list(p.end):
             errs.append(InputError(f"{key}.end", p.end, "must differ from start (a segment)"))
         if p.kind == "load_curve":
             kinds = {q.name: q.kind for q in cfg.probe}

@@ -162,19 +162,21 @@ class Probe(_Section):
     """A ``[[probe]]`` table: a measurement recorded at the history stride (docs/bodies.md)."""
 
     name: str = Field(description="the probe's name: result.h5 /probes/<name>")
-    kind: Literal["reaction", "displacement", "point", "load_curve", "line", "damaged_area"] = Field(
+    kind: Literal["reaction", "displacement", "point", "load_curve", "line", "damaged_area", "band_width"] = Field(
         description="reaction: the force of a region's prescribed DOFs on the body [N]; displacement: a region's "
         "mean displacement [mm]; point: the displacement of the particle nearest a point [mm]; load_curve: a "
         "reaction component against a displacement component; line: a field along a segment at the output "
-        "times; damaged_area: the area (3D: volume) where omega exceeds 0.5 and 0.99 [mm^2]")
+        "times; damaged_area: the area (3D: volume) where omega exceeds 0.5 and 0.99 [mm^2]; band_width: the "
+        "widths of a damage band the segment crosses, at the output times [mm]")
     region: str | None = Field(None, description="reaction, displacement: the region")
     point: list[float] | None = Field(None, description="point: its reference position [mm]")
     force: str | None = Field(None, description="load_curve: the name of a reaction probe")
     displacement: str | None = Field(None, description="load_curve: the name of a displacement or point probe")
     component: Literal["x", "y", "z"] = Field("y", description="load_curve: the component of both")
-    start: list[float] | None = Field(None, description="line: the segment's first end [mm]")
-    end: list[float] | None = Field(None, description="line: the segment's other end [mm]")
-    points: int = Field(50, ge=2, le=100_000, description="line: sample points along the segment, ends included")
+    start: list[float] | None = Field(None, description="line, band_width: the segment's first end [mm]")
+    end: list[float] | None = Field(None, description="line, band_width: the segment's other end [mm]")
+    points: int = Field(50, ge=2, le=100_000, description="line, band_width: sample points along the segment, "
+                        "ends included")
     field: Literal[LINE_FIELDS] = Field("omega", description="line: the field sampled (the particle nearest each "
                                         "sample point): omega, ux, uy, uz, exx, eyy, exy, sxx, syy, szz, sxy, mises")
 

@@ -411,6 +411,9 @@ def body_summary(p: Problem, model, h: dict[str, np.ndarray], probes: dict[str, 
                                   if len(pr["force"]) else None)
         elif pr["kind"] == "line":  # a profile: in result.h5, not in the summary
             continue
+        elif pr["kind"] == "band_width":  # the last output time's normal width_half [mm]
+            w = pr["columns"]["width_half"][0]
+            s[f"probe_{name}"] = float(w[-1]) if len(w) else None
         else:
             s[f"probe_{name}"] = [float(x) for x in pr["value"][-1]] if len(pr["value"]) else None
     s["units"] = "mm, tonne, s, N, MPa, mJ; energies and reactions are totals over the body (its thickness in 2D)"

@@ -622,13 +622,17 @@ def write_probes(g: h5py.Group, probes: dict[str, dict]) -> None:
     """``/probes/<name>``: ``time`` [s] and ``value`` (k, 3) with the probe's unit (a reaction [N], a
     displacement [mm]; a damaged area (k, 2) [mm^2] above omega 0.5 and 0.99) and the attributes ``kind``,
     ``region``, ``point``; a line: ``value`` (output times, points) in its field's unit, ``s`` [mm] along the
-    segment, ``points`` (points, 3) [mm], the attribute ``field``; a load curve: ``displacement`` [mm] and
+    segment, ``points`` (points, 3) [mm], the attribute ``field``; a band width: one dataset per measure
+    (width_half, width_half_segment, length, width_integral [mm], angle [deg]) at the output times; a load curve: ``displacement`` [mm] and
     ``force`` [N] (k,), the attributes ``kind = "load_curve"``, ``component`` and ``of`` (its two probes)."""
     for name, pr in probes.items():
         sg = g.create_group(name)
         sg.attrs["kind"] = pr["kind"]
         _dataset(sg, "time", pr["time"], "s")
-        if pr["kind"] == "load_curve":
+        if "columns" in pr:  # a band width: one dataset per measure, each with its unit
+            for k, (v, unit) in pr["columns"].items():
+                _dataset(sg, k, v, unit)
+        elif pr["kind"] == "load_curve":
             _dataset(sg, "force", pr["force"], "N")
             _dataset(sg, "displacement", pr["displacement"], "mm")
             sg.attrs["component"] = pr["component"]
@@ -648,7 +652,9 @@ def read_probes(g: h5py.Group) -> dict[str, dict]:
     out: dict[str, dict] = {}
     for name, sg in g.items():
         pr: dict[str, Any] = {"kind": str(sg.attrs["kind"]), "time": np.asarray(sg["time"])}
-        if pr["kind"] == "load_curve":
+        if pr["kind"] == "band_width":
+            pr["columns"] = {k: (np.asarray(d), str(d.attrs["units"])) for k, d in sg.items() if k != "time"}
+        elif pr["kind"] == "load_curve":
             pr.update(force=np.asarray(sg["force"]), displacement=np.asarray(sg["displacement"]),
                       component=str(sg.attrs["component"]), of=json.loads(sg.attrs["of"]))
         else:

@@ -109,3 +109,60 @@ def relative_spread(values) -> float:
     """(max - min) / mean of ``values`` (a measure over meshes or spacings); inf when the mean is not positive."""
     v = np.asarray(values, dtype=float)
     return float((v.max() - v.min()) / v.mean()) if v.mean() > 0 else float("inf")
+
+
+def band_widths(s, omega, start, direction, X, V, om, dp: float) -> dict[str, float]:
+    """The widths of a damage band that a segment crosses (a 2D body; issue 30's ``band_width`` probe).
+
+    ``s``, ``omega``: the damage sampled along the segment (distance s [mm] from its first end ``start``,
+    ascending), ``direction`` its unit vector; ``X`` (n, 3), ``V`` (n,), ``om`` (n,): the body's particles, their
+    areas and damage; ``dp`` their spacing [mm]. Returns
+
+    - ``width_half_segment``: the bar's width_half rule along the segment (:func:`zone_length` of omega above half
+      its peak on the segment) [mm];
+    - ``angle``: the angle between the segment and the band [degrees]: the band's tangent is the principal axis
+      (:func:`band_tangent`) of the particles above half the peak within R = max(3 width_half_segment, 4 dp) of
+      the crossing point (the sample of peak damage);
+    - ``width_half``: width_half_segment |sin(angle)|, the width normal to the band (for a band crossed at right
+      angles the two agree) [mm];
+    - ``length``: the extent along that tangent of all the particles above omega 0.5 [mm]; ``width_integral``:
+      their area over that length (the damaged area over the band's length) [mm].
+
+    All zero where the segment sees no damage; the angle is 90 (no correction) with fewer than three particles
+    above half the peak near the crossing (no direction to fit)."""
+    s = np.asarray(s, float)
+    w = np.asarray(omega, float)
+    out = {"width_half_segment": 0.0, "angle": 90.0, "width_half": 0.0, "length": 0.0, "width_integral": 0.0}
+    peak = float(w.max()) if w.size else 0.0
+    if peak <= 0:
+        return out
+    seg = zone_length(s, w, 0.5 * peak)
+    d = np.asarray(direction, float)[:2]
+    d = d / np.linalg.norm(d)
+    X2 = np.asarray(X, float)[:, :2]
+    om = np.asarray(om, float)
+    V = np.asarray(V, float)
+    cross = np.asarray(start, float)[:2] + s[int(np.argmax(w))] * d
+    R = max(3.0 * seg, 4.0 * dp)
+    near = (np.linalg.norm(X2 - cross, axis=1) <= R) & (om > 0.5 * peak)
+    angle = 90.0
+    t = np.array([-d[1], d[0]])  # (no fit: the band taken normal to the segment)
+    if np.sum(near) >= 3:
+        t = band_tangent(X2[near], V[near])
+        angle = float(np.degrees(np.arccos(min(1.0, abs(float(t @ d))))))
+    out.update(width_half_segment=seg, angle=angle, width_half=seg * float(np.sin(np.radians(angle))))
+    cracked = om > 0.5
+    if np.any(cracked):
+        proj = X2[cracked] @ t
+        length = float(proj.max() - proj.min()) + dp  # each end particle stands for dp along the band
+        out.update(length=length, width_integral=float(np.sum(V[cracked])) / length)
+    return out
+
+
+def band_tangent(P: np.ndarray, V: np.ndarray) -> np.ndarray:
+    """The unit principal axis of points P (m, 2) weighted by V: the largest eigenvector of their covariance."""
+    c = np.average(P, axis=0, weights=V)
+    D = P - c
+    C = (D * V[:, None]).T @ D / float(np.sum(V))
+    vals, vecs = np.linalg.eigh(C)
+    return vecs[:, int(np.argmax(vals))]

@@ -213,6 +213,11 @@ FIELD_UNITS = {"omega": "-", "ux": "mm", "uy": "mm", "uz": "mm", "exx": "-", "ey
 _TENSOR = {"exx": ("eps", 0, 0), "eyy": ("eps", 1, 1), "exy": ("eps", 0, 1), "sxx": ("sig", 0, 0),
            "syy": ("sig", 1, 1), "szz": ("sig", 2, 2), "sxy": ("sig", 0, 1)}
 DAMAGE_LEVELS = (0.5, 0.99)  # a damaged_area probe's thresholds of omega
+OUTPUT_PROBES = ("line", "band_width")  # the probes recorded at the output times (and the end) only
+BAND_COLUMNS = ("width_half", "width_half_segment", "angle", "length", "width_integral")
+BAND_UNITS = {"width_half": "mm", "width_half_segment": "mm", "angle": "deg", "length": "mm",
+              "width_integral": "mm"}
+"""A band_width probe's values (:func:`tlsph.problem.measures.band_widths`) and their units."""
 
 
 def sample_field(ms: dict, u: np.ndarray, idx: np.ndarray, field: str) -> np.ndarray:
@@ -242,6 +247,9 @@ class Probes:
 
     - ``damaged_area``: the area (3D: volume) of the body's particles whose damage exceeds 0.5 and 0.99, the sum of
       their V_i, a 2D body's particle areas (the thickness does not enter) [mm^2];
+    - ``band_width``: at the output times and the end only, the widths of the damage band the segment crosses
+      (:func:`tlsph.problem.measures.band_widths`: width_half normal to the band, along the segment, the angle,
+      the band's length and its integral width);
     - ``line``: at the output times and the end only, a field along a segment: the value of the particle nearest
       each of ``points`` sample points from ``start`` to ``end`` (the body's particles, reference positions; no
       kernel interpolation), with the distance s [mm] along the segment.
@@ -262,7 +270,7 @@ class Probes:
             if p.kind == "point":
                 d = np.sum((model.lat.X - np.asarray(p.point)) ** 2, axis=1)
                 self.index[p.name] = np.array([int(np.argmin(d))])
-            elif p.kind == "line":
+            elif p.kind in ("line", "band_width"):
                 a, b = np.asarray(p.start), np.asarray(p.end)
                 P = a + np.linspace(0.0, 1.0, p.points)[:, None] * (b - a)
                 X = model.lat.X[body]
@@ -279,18 +287,20 @@ class Probes:
 
     def observe(self, integ: CentralDifference, state: State, ev: Event) -> None:
         at_output = ev.output is not None or ev.end
-        if at_output and any(p.kind == "line" for p in self.specs):
+        if at_output and any(p.kind in OUTPUT_PROBES for p in self.specs):
             self.rows["line_time"].append(state.t)
             for p in self.specs:
                 if p.kind == "line":
                     self.rows[p.name].append(sample_field(state.material, state.u, self.index[p.name], p.field))
+                elif p.kind == "band_width":
+                    self.rows[p.name].append(self._band(p, state.material["omega"]))
         if not (state.step % self.stride == 0 or at_output):
             return
         f = integ.total_force
         self.rows["time"].append(state.t)
         for p in self.specs:
             i = self.index[p.name]
-            if p.kind == "line":
+            if p.kind in OUTPUT_PROBES:
                 continue
             if p.kind == "reaction":
                 val = -np.sum(self.mask[p.name] * f[i], axis=0) * self.scale
@@ -300,6 +310,16 @@ class Probes:
             else:
                 val = np.mean(state.u[i], axis=0)
             self.rows[p.name].append(np.asarray(val, float))
+
+    def _band(self, p, omega: np.ndarray) -> np.ndarray:
+        """The band_width probe's values (:data:`BAND_COLUMNS`) of the damage ``omega``."""
+        s_, P = self.samples[p.name]
+        a, b = np.asarray(p.start), np.asarray(p.end)
+        body = np.flatnonzero(self.model.lat.kind == 0)
+        m = self.model
+        r = ms.band_widths(s_, omega[self.index[p.name]], a, (b - a) / np.linalg.norm(b - a), m.lat.X[body],
+                           m.V[body], omega[body], m.dp)
+        return np.array([r[k] for k in BAND_COLUMNS])
 
     def series(self) -> dict[str, dict]:
         """Each probe: {"time": (k,) [s], "value": (k, 3), "unit", "kind"}; each load curve: {"force": (k,) [N],
@@ -313,6 +333,12 @@ class Probes:
                 v = np.asarray(self.rows[p.name], float).reshape(-1, p.points)
                 out[p.name] = {"kind": "line", "time": np.asarray(self.rows["line_time"], float), "value": v,
                                "unit": FIELD_UNITS[p.field], "field": p.field, "s": s_, "points": P,
+                               "region": "", "point": []}
+                continue
+            if p.kind == "band_width":
+                v = np.asarray(self.rows[p.name], float).reshape(-1, len(BAND_COLUMNS))
+                out[p.name] = {"kind": "band_width", "time": np.asarray(self.rows["line_time"], float),
+                               "columns": {k: (v[:, j], BAND_UNITS[k]) for j, k in enumerate(BAND_COLUMNS)},
                                "region": "", "point": []}
                 continue
             if p.kind == "damaged_area":
