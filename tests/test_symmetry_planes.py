@@ -105,9 +105,38 @@ def test_two_parallel_planes_generate_the_group():
     assert np.any(np.abs(Xg[:, 0] - 2.0) > 3.0)  # beyond the first mirror images (within 3 of the centre)
 
 
+def _bar_images_before_bodies(lat, radius, planes):
+    """The bar's images as tlsph built them before bodies (symmetry_images at 4f2282d, its own loop over the
+    bar's lateral axes): the oracle that symmetry_images, now plane_images of the bar's planes, must still equal."""
+    a = lat.half_width
+    W = 2 * a
+    axes = [1] if lat.dim == 2 else [1, 2]
+    if planes == "all":
+        mmax = int(np.ceil(radius / W)) + 1
+        opts = [(0, 1.0)] + [(m, 1.0 if m % 2 == 0 else -1.0) for m in range(-mmax, mmax + 1) if m != 0]
+    else:
+        opts = [(0, 1.0), (-1, -1.0)]
+    combos = [[o] for o in opts] if len(axes) == 1 else [[o1, o2] for o1 in opts for o2 in opts]
+    lo, hi = (-a - radius, a + radius) if planes == "all" else (-a - radius, a)
+    Xs, srcs, signs = [], [], []
+    for combo in combos:
+        if all(m == 0 for m, _ in combo):
+            continue
+        Xi, sg, keep = lat.X.copy(), np.ones(3), np.ones(lat.n, bool)
+        for ax, (m, sgn) in zip(axes, combo):
+            Xi[:, ax] = sgn * lat.X[:, ax] + m * W
+            sg[ax] = sgn
+            keep &= (Xi[:, ax] > lo) & (Xi[:, ax] < hi)
+        if np.any(keep):
+            Xs.append(Xi[keep])
+            srcs.append(np.arange(lat.n)[keep])
+            signs.append(np.tile(sg, (int(keep.sum()), 1)))
+    return np.concatenate(Xs), np.concatenate(srcs).astype(np.int64), np.concatenate(signs)
+
+
 def test_bar_planes_give_the_bar_images_and_list_to_the_bit():
-    """The bar's "all" and "lower" as planes: the images of symmetry_images in the same order, so the same neighbour
-    list to the bit (the strings keep their own path; the planes must not differ from it)."""
+    """The bar's "all" and "lower" as planes: the images the bar had before bodies (an independent copy of that
+    code, above) in the same order, so the same neighbour list to the bit, by its strings and by its planes."""
     for dim in (2, 3):
         lat = bar_lattice(20.0, 10, dim, 5, n_layers=2)
         a = lat.half_width
@@ -116,8 +145,9 @@ def test_bar_planes_give_the_bar_images_and_list_to_the_bit():
                              ("lower", [Plane(ax, -a) for ax in lateral])):
             for lam in (1.3, 3.25):
                 got = plane_images(lat.X, tuple(planes), 2 * lam * lat.dp, dim)
-                ref = symmetry_images(lat, 2 * lam * lat.dp, mode)
+                ref = _bar_images_before_bodies(lat, 2 * lam * lat.dp, mode)
                 assert all(np.array_equal(g, e) for g, e in zip(got, ref))
+                assert all(np.array_equal(g, e) for g, e in zip(symmetry_images(lat, 2 * lam * lat.dp, mode), ref))
             n1, n2 = build(lat, 1.3 * lat.dp, planes=mode), build(lat, 1.3 * lat.dp, planes=tuple(planes))
             for f in ("indptr", "isplit", "nbr", "code", "geo", "table", "b", "Ainv"):
                 assert np.array_equal(getattr(n1, f), getattr(n2, f)), (dim, mode, f)

@@ -104,50 +104,24 @@ def axis_indices(lat: Lattice) -> np.ndarray:
     return idx[np.argsort(lat.X[idx, 0], kind="stable")]
 
 
-def symmetry_images(lat: Lattice, radius: float, planes: str = "all"):
-    """Images of the particles across the symmetry planes that lie within ``radius`` of the section.
-
-    ``planes``: "all" (the long faces y = +-a, z = +-a; images under the whole group the two parallel mirrors of
-    each axis generate), "lower" (y = -a and z = -a only: a quarter model of a bar twice as wide), or "none".
-    Returns (Xg (m, 3), source (m,), sign (m, 3)): positions, index of the particle each image copies, and the
-    diagonal of the reflection S (vectors map as v' = S v, tensors as P' = S P S).
-    """
-    empty = np.zeros((0, 3)), np.zeros(0, np.int64), np.zeros((0, 3))
-    if lat.dim == 1 or planes == "none":
-        return empty
-    if planes not in ("all", "lower"):
+def bar_planes(lat: Lattice, planes: str = "all") -> tuple[Plane, ...]:
+    """The bar's symmetry planes: "all" the long faces y = +-a and z = +-a, "lower" y = -a and z = -a only (a quarter
+    model of a bar twice as wide), "none" (and every 1D bar) none."""
+    if planes not in ("all", "lower", "none"):
         raise ValueError(f"symmetry planes {planes!r}: must be 'all', 'lower' or 'none'")
+    if lat.dim == 1 or planes == "none":
+        return ()
     a = lat.half_width
-    W = 2 * a
-    lateral_axes = [1] if lat.dim == 2 else [1, 2]
-    # per lateral axis: the images (m, sign) with coordinate y' = sign * y + m W (m = 0: the particle itself)
-    if planes == "all":
-        mmax = int(np.ceil(radius / W)) + 1
-        opts = [(0, 1.0)] + [(m, 1.0 if m % 2 == 0 else -1.0) for m in range(-mmax, mmax + 1) if m != 0]
-    else:
-        opts = [(0, 1.0), (-1, -1.0)]  # the mirror about y = -a alone: y' = -y - W
-    combos = [[o] for o in opts] if len(lateral_axes) == 1 else [[o1, o2] for o1 in opts for o2 in opts]
-    Xs, srcs, signs = [], [], []
-    n = lat.n
-    idx = np.arange(n)
-    lo, hi = (-a - radius, a + radius) if planes == "all" else (-a - radius, a)
-    for combo in combos:
-        if all(m == 0 for m, _ in combo):
-            continue
-        Xi = lat.X.copy()
-        sg = np.ones(3)
-        keep = np.ones(n, bool)
-        for ax, (m, s) in zip(lateral_axes, combo):
-            Xi[:, ax] = s * lat.X[:, ax] + m * W
-            sg[ax] = s
-            keep &= (Xi[:, ax] > lo) & (Xi[:, ax] < hi)
-        if np.any(keep):
-            Xs.append(Xi[keep])
-            srcs.append(idx[keep])
-            signs.append(np.tile(sg, (int(keep.sum()), 1)))
-    if not Xs:
-        return empty
-    return np.concatenate(Xs), np.concatenate(srcs).astype(np.int64), np.concatenate(signs)
+    return tuple(p for axis in range(1, lat.dim)
+                 for p in ((Plane(axis, -a), Plane(axis, a)) if planes == "all" else (Plane(axis, -a),)))
+
+
+def symmetry_images(lat: Lattice, radius: float, planes: str = "all"):
+    """Images of the particles across the bar's symmetry planes (:func:`bar_planes`) that lie within ``radius`` of
+    the section: :func:`plane_images` of them ("all": the whole group the two parallel mirrors of each axis
+    generate). Returns (Xg (m, 3), source (m,), sign (m, 3)): positions, index of the particle each image copies,
+    and the diagonal of the reflection S (vectors map as v' = S v, tensors as P' = S P S)."""
+    return plane_images(lat.X, bar_planes(lat, planes), radius, lat.dim)
 
 
 def plane_images(X: np.ndarray, planes: tuple, radius: float, dim: int):
@@ -159,8 +133,8 @@ def plane_images(X: np.ndarray, planes: tuple, radius: float, dim: int):
 
     - one plane X[a] = c: the reflection X'[a] = 2c - X[a] (sign -1); images are kept where X'[a] lies less than
       ``radius`` beyond the plane (the body must lie on one side of it);
-    - two planes c1 < c2 (the body between two parallel mirrors, W = c2 - c1): the whole group they generate, as
-      :func:`symmetry_images` does for the bar's "all": X'[a] = X[a] + m W for even m != 0 (translations by 2W, sign
+    - two planes c1 < c2 (the body between two parallel mirrors, W = c2 - c1; the bar's "all"): the whole group
+      they generate: X'[a] = X[a] + m W for even m != 0 (translations by 2W, sign
       +1) and X'[a] = -X[a] + (c1 + c2) + m W for odd m (sign -1; m = -1 and 1 are the two mirrors), kept where
       c1 - radius < X'[a] < c2 + radius.
 
@@ -170,8 +144,7 @@ def plane_images(X: np.ndarray, planes: tuple, radius: float, dim: int):
     plane); the current position of an image is x' = S x + t, so a pair's separation x_j' - x_i = X_j' - X_i +
     S u_j - u_i needs only the signs once the reference separation X_j' - X_i is stored.
 
-    Returns (Xg (m, 3), source (m,), sign (m, 3)), as :func:`symmetry_images` does (for the bar's planes y = +-a,
-    z = +-a, or y = -a and z = -a, the same images in the same order). Raises ValueError for a plane whose axis is
+    Returns (Xg (m, 3), source (m,), sign (m, 3)). Raises ValueError for a plane whose axis is
     not below ``dim``, more than two planes on an axis, two coincident planes, and points on both sides of a lone
     plane or outside two.
     """
@@ -269,13 +242,7 @@ def bar_body(lat: Lattice, planes: str = "all") -> Body:
     as a body, the form the other bodies have (docs/bodies.md)."""
     sets = {"free": np.flatnonzero(lat.kind == FREE), "left_driven": np.flatnonzero(lat.kind == DRIVEN_LEFT),
             "right_driven": np.flatnonzero(lat.kind == DRIVEN_RIGHT)}
-    sym: list[Plane] = []
-    if lat.dim > 1 and planes != "none":
-        for axis in range(1, lat.dim):
-            sym.append(Plane(axis, -lat.half_width))
-            if planes == "all":
-                sym.append(Plane(axis, lat.half_width))
-    return Body(lat.X, lat.dim, volumes=np.full(lat.n, lat.volume), node_sets=sets, symmetry=tuple(sym))
+    return Body(lat.X, lat.dim, volumes=np.full(lat.n, lat.volume), node_sets=sets, symmetry=bar_planes(lat, planes))
 
 
 def bar_mesh_body(mesh: Mesh1D) -> Body:

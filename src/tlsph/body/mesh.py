@@ -34,9 +34,10 @@ from tlsph.errors import InputError, WriteError
 from tlsph.inputs import check_input_file
 
 
-class _LazyModule:
-    """A module imported when first used: meshio takes about 0.3 s to import, and only reading or writing a mesh
-    file needs it (every bar's run imports this module without reading one)."""
+class LazyModule:
+    """A module imported when first used: meshio (about 0.3 s to import) and gmsh (0.15-0.25 s) are needed only to
+    read or write a mesh file and to build a shape, and ``tlsph cases``, ``tlsph show`` and every bar's run import
+    this package without doing either."""
 
     def __init__(self, name: str):
         self._name = name
@@ -45,8 +46,8 @@ class _LazyModule:
         return getattr(importlib.import_module(self._name), attr)
 
 
-meshio = _LazyModule("meshio")
-_meshio_helpers = _LazyModule("meshio._helpers")
+meshio = LazyModule("meshio")
+_meshio_helpers = LazyModule("meshio._helpers")
 
 MESH_LIMIT = 256 << 20
 """The largest mesh file read [bytes], 256 MiB (each file: an XDMF file's data files too): some 5 million

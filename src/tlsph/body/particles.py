@@ -175,6 +175,19 @@ def inside_layer(body: Body, parts: Particles, region: str, depth: float) -> np.
     return idx[within & (dist < depth + 0.5 * parts.dp - 1e-9 * parts.dp)]
 
 
+def nearest(X: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """For each point of P (k, 3) the index of the nearest point of X (n, 3), the lowest index among equally near
+    ones; in blocks of points, so that the distances held stay about 4 million."""
+    X = np.asarray(X, float)
+    P = np.atleast_2d(np.asarray(P, float))
+    out = np.empty(len(P), np.int64)
+    block = max(1, 4_000_000 // max(len(X), 1))
+    for lo in range(0, len(P), block):
+        d = np.sum((X[None, :, :] - P[lo:lo + block, None, :]) ** 2, axis=2)
+        out[lo:lo + block] = np.argmin(d, axis=1)
+    return out
+
+
 def region_particles(body: Body, parts: Particles, region: str) -> np.ndarray:
     """The body's particles a region selects: those inside its cells (a cell set), within dp/2 + a little of its
     edge (a facet set: the first row), or nearest each of its nodes (a node set of points)."""
@@ -186,6 +199,4 @@ def region_particles(body: Body, parts: Particles, region: str) -> np.ndarray:
         dist, within = distance_to_edge(body, region, parts.X[idx])
         return idx[within & (dist < parts.dp)]
     nodes = np.asarray(body.node_sets[region])
-    P = parts.X[idx]
-    near = [int(np.argmin(np.sum((P - body.points[k]) ** 2, axis=1))) for k in nodes]
-    return idx[np.unique(near)]
+    return idx[np.unique(nearest(parts.X[idx], body.points[nodes]))]

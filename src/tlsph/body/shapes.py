@@ -22,7 +22,6 @@ with one :class:`~tlsph.errors.InputError` per mistake, naming ``body.<parameter
 
 from __future__ import annotations
 
-import importlib
 import inspect
 import math
 import tempfile
@@ -34,22 +33,11 @@ from pathlib import Path
 import numpy as np
 
 from tlsph.body.body import Body, Plane
-from tlsph.body.mesh import read_mesh
+from tlsph.body.mesh import LazyModule, read_mesh
 from tlsph.errors import InputError
 
 
-class _LazyModule:
-    """A module imported when first used: gmsh takes 0.15-0.25 s to import, and only a shape's build needs it
-    (``tlsph cases``, ``tlsph show`` and every bar's run import this module without building one)."""
-
-    def __init__(self, name: str):
-        self._name = name
-
-    def __getattr__(self, attr):
-        return getattr(importlib.import_module(self._name), attr)
-
-
-gmsh = _LazyModule("gmsh")
+gmsh = LazyModule("gmsh")  # (imported when a shape is built)
 
 SHAPE_CELL_LIMIT = 2_000_000
 """The most cells a shape may have, as estimated before meshing (see :func:`estimated_cells`): a runaway

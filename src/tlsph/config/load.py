@@ -22,6 +22,7 @@ from typing import Any
 
 from pydantic import ValidationError
 
+from tlsph.body.mesh import MESH_LIMIT
 from tlsph.config.messages import check_relations, errors_from_pydantic
 from tlsph.config.schema import (
     CASE_MAX_LEN, CASE_PATTERN, DEFAULT_METHOD, NOT_HASHED, SECTIONS, SOLVERS, Config, accepted_keys,
@@ -195,9 +196,6 @@ def with_base(data: dict) -> tuple[dict, str | None]:
     return apply_overrides(out, over), name
 
 
-MESH_BYTES = 256 << 20  # a mesh file's bound (tlsph.body.mesh.MESH_LIMIT, which the config layer cannot import)
-
-
 def _file_data(path: Path) -> dict:
     data = read_toml(path)
     body = data.get("body")
@@ -207,7 +205,7 @@ def _file_data(path: Path) -> dict:
         body["file"] = str((path.parent / body["file"]).resolve())
     if isinstance(body, dict) and isinstance(body.get("file"), str) and "file_sha256" not in body:
         with contextlib.suppress(InputError):  # (a file that cannot be read is refused, naming it, when built)
-            body["file_sha256"] = file_sha256(body["file"], "body.file", MESH_BYTES)
+            body["file_sha256"] = file_sha256(body["file"], "body.file", MESH_LIMIT)
     case = data.get("case")
     if isinstance(case, str) and case in cases.REGISTRY:
         # a file is another run than the case of the same name: it must not write into (or be reused from)

@@ -159,6 +159,12 @@ def band_widths(s, omega, start, direction, X, V, om, dp: float) -> dict[str, fl
     return out
 
 
+def von_mises(sig: np.ndarray) -> np.ndarray:
+    """The von Mises stress sqrt(3/2 s' : s') of stresses (k, 3, 3), s' the deviator [MPa]."""
+    dev = sig - np.trace(sig, axis1=1, axis2=2)[:, None, None] / 3.0 * np.eye(3)
+    return np.sqrt(1.5 * np.einsum("kab,kab->k", dev, dev))
+
+
 def band_tangent(P: np.ndarray, V: np.ndarray) -> np.ndarray:
     """The unit principal axis of points P (m, 2) weighted by V: the largest eigenvector of their covariance."""
     c = np.average(P, axis=0, weights=V)

@@ -17,6 +17,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from tlsph.body.particles import nearest
 from tlsph.errors import SimulationError
 from tlsph.problem import measures as ms
 from tlsph.time.integrate import CentralDifference, Event, State
@@ -220,19 +221,17 @@ BAND_UNITS = {"width_half": "mm", "width_half_segment": "mm", "angle": "deg", "l
 """A band_width probe's values (:func:`tlsph.problem.measures.band_widths`) and their units."""
 
 
-def sample_field(ms: dict, u: np.ndarray, idx: np.ndarray, field: str) -> np.ndarray:
+def sample_field(material: dict, u: np.ndarray, idx: np.ndarray, field: str) -> np.ndarray:
     """A field of the particles ``idx``: damage, a displacement or strain/stress component (the small strain and
     the Cauchy stress of the material update), or the von Mises stress sqrt(3/2 s' : s')."""
     if field == "omega":
-        return ms["omega"][idx].copy()
+        return material["omega"][idx].copy()
     if field in ("ux", "uy", "uz"):
         return u[idx, "xyz".index(field[1])].copy()
     if field == "mises":
-        sg = ms["sig"][idx]
-        dev = sg - np.trace(sg, axis1=1, axis2=2)[:, None, None] / 3.0 * np.eye(3)
-        return np.sqrt(1.5 * np.einsum("kab,kab->k", dev, dev))
+        return ms.von_mises(material["sig"][idx])
     key, a, b = _TENSOR[field]
-    return ms[key][idx, a, b].copy()
+    return material[key][idx, a, b].copy()
 
 
 class Probes:
@@ -268,14 +267,11 @@ class Probes:
         self.samples: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         for p in self.specs:
             if p.kind == "point":
-                d = np.sum((model.lat.X - np.asarray(p.point)) ** 2, axis=1)
-                self.index[p.name] = np.array([int(np.argmin(d))])
+                self.index[p.name] = nearest(model.lat.X, np.asarray(p.point))
             elif p.kind in ("line", "band_width"):
                 a, b = np.asarray(p.start), np.asarray(p.end)
                 P = a + np.linspace(0.0, 1.0, p.points)[:, None] * (b - a)
-                X = model.lat.X[body]
-                near = np.array([int(np.argmin(np.sum((X - q) ** 2, axis=1))) for q in P], np.int64)
-                self.index[p.name] = body[near]
+                self.index[p.name] = body[nearest(model.lat.X[body], P)]
                 self.samples[p.name] = (np.linalg.norm(P - a, axis=1), P)
             elif p.kind == "damaged_area":
                 self.index[p.name] = body

@@ -54,18 +54,19 @@ class SPHBodyModel(SPHModel):
                              "than the body")
         depth = LAYER_DEPTH * h
         # layers first (they add particles), then the particle index sets of every condition
+        def outside(c: Condition) -> bool:  # a layer added outside an edge (on a lattice)
+            return c.region in body.facet_sets and c.layer == "outside" and parts.lattice
+
         layer_kind: dict[str, int] = {}  # an edge's layer, shared by every condition on that edge
         for c in params.conditions:
-            if (c.region in body.facet_sets and c.layer == "outside" and parts.lattice
-                    and c.region not in layer_kind):
+            if outside(c) and c.region not in layer_kind:
                 X = bp.layer_particles(body, parts, c.region, depth, taken=parts.X[parts.kind != bp.BODY])
                 layer_kind[c.region] = 1 + c.index
                 parts = parts.with_layer(X, 1 + c.index)
         self.lat = parts
-        self.region_index: dict[str, np.ndarray] = {}
         selected: list[np.ndarray] = []
         for c in params.conditions:
-            if c.region in body.facet_sets and c.layer == "outside" and parts.lattice:
+            if outside(c):
                 idx = np.flatnonzero(parts.kind == layer_kind[c.region])
             elif c.region in body.facet_sets and body.dim == 2:
                 idx = bp.inside_layer(body, parts, c.region, depth)

@@ -11,6 +11,7 @@ import numpy as np
 
 from tlsph.errors import InputError
 from tlsph.io.results import Result
+from tlsph.problem.measures import von_mises
 from tlsph.viz.plots import DPI, legend_below
 
 BODY_FIELDS = {  # name -> (label with unit, function of a snapshot's fields)
@@ -21,16 +22,10 @@ BODY_FIELDS = {  # name -> (label with unit, function of a snapshot's fields)
     "sxx": ("stress $\\sigma_{xx}$ [MPa]", lambda f: np.asarray(f["sigma"]).reshape(-1, 9)[:, 0]),
     "syy": ("stress $\\sigma_{yy}$ [MPa]", lambda f: np.asarray(f["sigma"]).reshape(-1, 9)[:, 4]),
     "sxy": ("stress $\\sigma_{xy}$ [MPa]", lambda f: np.asarray(f["sigma"]).reshape(-1, 9)[:, 1]),
-    "mises": ("von Mises stress [MPa]", lambda f: _mises(np.asarray(f["sigma"]).reshape(-1, 3, 3))),
+    "mises": ("von Mises stress [MPa]", lambda f: von_mises(np.asarray(f["sigma"]).reshape(-1, 3, 3))),
 }
 """The fields ``tlsph view --field`` draws on a body (a bar's fields are those of its profiles)."""
 FIELD_ALIASES = {"sigma": "mises", "eps": "mises"}  # the bar's default names, on a body: its nearest meaning
-
-
-def _mises(s: np.ndarray) -> np.ndarray:
-    """sqrt(3/2 s' : s'), s' the deviator of the Cauchy stress."""
-    dev = s - np.trace(s, axis1=1, axis2=2)[:, None, None] / 3.0 * np.eye(3)
-    return np.sqrt(1.5 * np.einsum("kab,kab->k", dev, dev))
 
 
 def body_field(field: str) -> str:
