@@ -53,10 +53,10 @@ class SPHBodyModel(SPHModel):
             raise InputError("body.dp", params.dp, "leaves no particle inside the body: give a spacing smaller "
                              "than the body")
         depth = LAYER_DEPTH * h
-        # layers first (they add particles), then the particle index sets of every condition
         def outside(c: Condition) -> bool:  # a layer added outside an edge (on a lattice)
             return c.region in body.facet_sets and c.layer == "outside" and parts.lattice
 
+        # layers first (they add particles), then the particle index sets of every condition
         layer_kind: dict[str, int] = {}  # an edge's layer, shared by every condition on that edge
         for c in params.conditions:
             if outside(c) and c.region not in layer_kind:
@@ -106,7 +106,6 @@ class SPHBodyModel(SPHModel):
         self.free = free
         self.v_dir = np.zeros((n, 3))
         self.groups = tuple(groups)
-        self.conditions = params.conditions
         self.region_index = {c.region: idx for c, idx in zip(params.conditions, selected)}
         self.axis_idx = np.zeros(0, np.int64)
         self.n_axis = 0
