@@ -83,11 +83,12 @@ def dense_stiffness(op, n):
 
 
 def test_registry():
-    assert {k: v.cell_type for k, v in ELEMENTS.items()} == {"line2": "line", "tri3": "triangle", "quad4": "quad"}
+    assert {k: v.cell_type for k, v in ELEMENTS.items()} == {"line2": "line", "tri3": "triangle", "quad4": "quad",
+                                                            "tet4": "tetra", "hex8": "hexahedron"}
     assert for_cell_type("triangle") is Tri3 and for_cell_type("quad") is Quad4 and for_cell_type("line") is Line2
     with pytest.raises(InputError) as e:
-        for_cell_type("tetra", "body.file", "part.msh")
-    assert e.value.key == "body.file" and "tetra" in str(e.value) and "quad" in str(e.value)
+        for_cell_type("wedge", "body.file", "part.msh")
+    assert e.value.key == "body.file" and "wedge" in str(e.value) and "quad" in str(e.value)
     assert Quad4.hourglass and not Tri3.hourglass
 
 

@@ -3,8 +3,12 @@
 Every kernel is a **gather**: each output entry (a point's F, a node's force) is written by exactly one iteration
 of a ``prange`` loop, which reads what it needs (a node reads its elements through the node -> element CSR of
 :func:`node_element_csr`, in element order), so no two threads write one entry, no atomics are needed, and the
-results are identical to the bit on any thread count. Units: mm, N, MPa, mJ; 2D forces and energies are per unit
-thickness (N/mm, mJ/mm), 1D ones per unit section; the caller multiplies by the thickness on output, as SPH does.
+results are identical to the bit on any thread count. Units: mm, N, MPa, mJ; 3D forces and energies are N and mJ,
+2D ones per unit thickness (N/mm, mJ/mm), 1D ones per unit section; the caller multiplies by the thickness on
+output, as SPH does. The generic kernels (:func:`displacement_gradient`, :func:`deformation_gradient`,
+:func:`internal_forces`, :func:`linear_stress`, :func:`lumped_mass`) take any cell (k nodes, q points, 1D to 3D);
+the ``_2d`` ones are 2D's faster copies, :func:`hourglass_forces` is quad4's and :func:`hourglass_forces_3d`
+hex8's (:func:`hourglass_kernel` picks one, :func:`hourglass_buffers` sizes its ``Q``).
 
 Notation: cell e with nodes n_a = cells[e, a] (a = 0..k-1; the kernels take ``ops.cells``, int64 and C-contiguous,
 so that each kernel compiles once), integration points p = 0..q-1 with weights w_ep and
@@ -44,8 +48,20 @@ e q + p, nodal arrays (n, 3). Small strain in the reference configuration (Total
   displacement on any quad (the patch test holds); it resists the hourglass modes (u_x or u_y = h = (1, -1, 1, -1)
   on a parallelogram: q = 1), which the one-point stress does not see, and with it the assembled operator's null
   space is the rigid motions alone;
+- the same for hex8's four FB modes alpha, three components each (:func:`hourglass_forces_3d`; gamma^alpha of
+  :class:`tlsph.fe.elements.Hex8`):
+
+      q_e^alpha_j = sum_a gamma_e^alpha_a u_{n_a, j},   f_{n_a, j} = - k_e s_e sum_alpha gamma_e^alpha_a q_e^alpha_j,
+      E_e = 1/2 k_e s_e sum_(alpha, j) (q_e^alpha_j)^2,   k_e = 1/2 alpha M V_e (B:B)_e,
+
+  quad4's k_e with the volume for the area (M = lambda + 2 mu). On a cube of side h, B:B = 3 / (2 h^2) and
+  gamma^alpha = h^alpha / 8, so k = 3/4 alpha M h, and the cube's exact pure-bending energy (u_x = a xi eta,
+  uniaxial stress sigma_xx = E eps_xx: 2/3 E a^2 h; q = a) needs alpha = 16 E / (9 M) (1.6 at nu = 0.2): the
+  usual small coefficients leave a coarse hex mesh too soft in bending, as for quad4. The 12 modes are held, and
+  the assembled operator's null space is the six rigid motions alone (tests/test_fe_elements_3d.py);
 - lumped mass (:func:`lumped_mass`): the row sums of the consistent mass, m_i = sum_{(e, a)} rho_e integral(N_a)
-  dA_e (tri3: rho A / 3 per node; quad4: 2x2 Gauss, not A/4 on a distorted quad; line2: rho dx / 2);
+  dA_e (tri3: rho A / 3 per node; quad4: 2x2 Gauss, not A/4 on a distorted quad; line2: rho dx / 2; tet4: rho V / 4;
+  hex8: 2x2x2 Gauss, not V/8 on a distorted hexahedron);
 - stable step (:func:`element_steps`, :func:`power_iteration_limit`): dt_e = l_e / c_e with c_e = sqrt(M_e / rho_e),
   and the central-difference limit 2 / omega_max of the assembled operator, omega_max^2 the largest eigenvalue of
   M^-1 K (stress and hourglass), by power iteration.
@@ -60,6 +76,24 @@ tri3               0.43 - 0.50         0.83         2A / longest edge: 0.47 - 0.
 quad4, alpha 0.1   0.51 - 0.57         0.70         A / max(edge, diagonal): 0.44 - 0.52, 0.71
 quad4, alpha 1.0   0.48 - 0.54         0.67
 =================  ==================  ===========  ===================================================
+
+In 3D (tests/test_fe_elements_3d.py: 4 x 3 x 3 grids of cubes, every coordinate not on the box's boundary moved by
+up to 20 % of the spacing, seeds 1-3; tet4 as Kuhn's six tetrahedra per cube, and gmsh's mesh of a 4 x 3 x 2 mm box
+at size 1 (321 nodes, 994 tetrahedra); nu = 0.2):
+
+=================  ==================  ===========  ===================================================
+element            distorted           undistorted  LS-DYNA's length (not used): distorted, undistorted
+=================  ==================  ===========  ===================================================
+tet4               0.40 - 0.46; gmsh   0.61         3V / largest face: 0.57 - 0.68, **1.06** (unsafe);
+                   0.33                             gmsh 0.50
+hex8, alpha 0.1    0.52 - 0.53         0.59         V / largest face: 0.78 - 0.81, **1.03** (unsafe)
+hex8, alpha 1.0    0.51                0.58
+=================  ==================  ===========  ===================================================
+
+nu = 0 and 0.45 give the same ranges within 0.07 (hex8 at 0.45: 0.59 - 0.60, 0.66); 25 % distortion (seed 4): tet4
+0.38, hex8 0.50. A large tetrahedron's own dt_e is up to 1.17 times the limit on gmsh's mesh (only the smallest
+bounds it). The hex8 hourglass term uses the largest eigenvalue of the Gram matrix of the four gamma^alpha
+(:func:`hourglass_gram_max`), not their summed squares (4 times larger on a cube).
 
 On a 40 x 32 grid of the same distortion the worst element is worse: tri3 0.33, quad4 0.50. nu = 0 and 0.45 give
 the same ranges within 0.04; the hourglass stiffness lowers the limit by about 0.05 % at alpha 0.1 and 0.4 % at
@@ -242,10 +276,11 @@ def internal_forces_2d(sig, B, w, csr, f):
 
 
 def hourglass_stiffness(ops: Operators, modulus, coeff: float) -> np.ndarray:
-    """k_e = 1/2 coeff M A_e (B:B)_e (m,) [MPa = N/mm per mm of thickness] of quad4 operators ``ops``;
-    ``modulus`` M [MPa], a number or one per element (see the module docstring)."""
+    """k_e = 1/2 coeff M w_e (B:B)_e (m,) of quad4 operators ``ops`` [MPa = N/mm per mm of thickness: w_e the
+    area] or hex8 operators [N/mm: w_e the volume]; ``modulus`` M [MPa], a number or one per element (see the
+    module docstring)."""
     if ops.gamma.shape[1] == 0:
-        raise ValueError("these operators have no hourglass vectors (only quad4 has hourglass modes)")
+        raise ValueError("these operators have no hourglass vectors (only quad4 and hex8 have hourglass modes)")
     bb = np.einsum("epaj,epaj->e", ops.B, ops.B)
     return 0.5 * float(coeff) * np.asarray(modulus, dtype=float) * ops.w[:, 0] * bb
 
@@ -294,6 +329,85 @@ def hourglass_forces(u, cells, gamma, k, factor, csr, Q, energy, f):
 
 
 @nb.njit(cache=True, parallel=True)
+def hourglass_forces_3d(u, cells, gamma, k, factor, csr, Q, energy, f):
+    """:func:`hourglass_forces` of hex8's four Flanagan-Belytschko modes, three components each: the forces into
+    ``f`` (n, 3), the hourglass "stress" Q_e^alpha_j = k_e s_e q_e^alpha_j into ``Q`` (m, 4, 3) and the energy
+    1/2 k_e s_e sum_(alpha, j) (q_e^alpha_j)^2 [mJ] into ``energy`` (m,).
+
+    ``gamma`` (m, 4, 8) the FB vectors of :class:`tlsph.fe.elements.Hex8`, ``k`` (m,) from
+    :func:`hourglass_stiffness`, ``factor`` (m,) the per-element s_e or :data:`NO_FACTOR` (s = 1). q_e^alpha_j =
+    sum_{a >= 1} gamma_e^alpha_a (u_{n_a, j} - u_{n_0, j}) (exactly zero for a translation), f_{i, j} =
+    - sum_{(e, a) : n_a = i} sum_alpha gamma_e^alpha_a Q_e^alpha_j: elements first, then one node per iteration in
+    CSR order (a kernel of its own, so that quad4's :func:`hourglass_forces` and its bits are untouched)."""
+    indptr = csr.indptr  # one attribute per statement (numba's parallel backend copies unpacked tuples)
+    elem = csr.elem
+    local = csr.local
+    m = gamma.shape[0]
+    modes = gamma.shape[1]
+    kk = gamma.shape[2]
+    scaled = factor.shape[0] > 0
+    for e in nb.prange(m):
+        ke = k[e] * factor[e] if scaled else k[e]
+        n0 = cells[e, 0]
+        en = 0.0
+        for al in range(modes):
+            q0 = 0.0
+            q1 = 0.0
+            q2 = 0.0
+            for a in range(1, kk):
+                g = gamma[e, al, a]
+                na = cells[e, a]
+                q0 += g * (u[na, 0] - u[n0, 0])
+                q1 += g * (u[na, 1] - u[n0, 1])
+                q2 += g * (u[na, 2] - u[n0, 2])
+            Q[e, al, 0] = ke * q0
+            Q[e, al, 1] = ke * q1
+            Q[e, al, 2] = ke * q2
+            en += q0 * q0 + q1 * q1 + q2 * q2
+        energy[e] = 0.5 * ke * en
+    n = f.shape[0]
+    for i in nb.prange(n):
+        f0 = 0.0
+        f1 = 0.0
+        f2 = 0.0
+        for t in range(indptr[i], indptr[i + 1]):
+            e = elem[t]
+            a = local[t]
+            for al in range(modes):
+                g = gamma[e, al, a]
+                f0 -= g * Q[e, al, 0]
+                f1 -= g * Q[e, al, 1]
+                f2 -= g * Q[e, al, 2]
+        f[i, 0] = f0
+        f[i, 1] = f1
+        f[i, 2] = f2
+
+
+def hourglass_buffers(ops: Operators) -> np.ndarray:
+    """The hourglass "stress" array ``Q`` its kernel fills: (m, 2) for quad4 (:func:`hourglass_forces`),
+    (m, 4, 3) for hex8 (:func:`hourglass_forces_3d`)."""
+    m = ops.gamma.shape[0]
+    return np.zeros((m, 2)) if ops.gamma.ndim == 2 else np.zeros((m, ops.gamma.shape[1], 3))
+
+
+def hourglass_kernel(ops: Operators):
+    """The hourglass force kernel of ``ops``: :func:`hourglass_forces` (quad4, gamma (m, 4)) or
+    :func:`hourglass_forces_3d` (hex8, gamma (m, 4, 8)); both take (u, cells, gamma, k, factor, csr, Q, energy,
+    f)."""
+    return hourglass_forces if ops.gamma.ndim == 2 else hourglass_forces_3d
+
+
+def hourglass_gram_max(gamma: np.ndarray) -> np.ndarray:
+    """g_e (m,): the largest eigenvalue of sum_alpha gamma^alpha (x) gamma^alpha, the bound of the hourglass energy
+    per component (1/2 k sum_alpha (gamma^alpha . u_j)^2 <= 1/2 k g_e |u_j|^2): |gamma_e|^2 for quad4's one vector
+    (m, 4); for hex8's four (m, 4, 8) the largest eigenvalue of their 4 x 4 Gram matrix (the same nonzero
+    eigenvalues), 1/8 on a cube."""
+    if gamma.ndim == 2:
+        return np.einsum("ea,ea->e", gamma, gamma)
+    return np.linalg.eigvalsh(np.einsum("eka,ela->ekl", gamma, gamma))[:, -1]
+
+
+@nb.njit(cache=True, parallel=True)
 def linear_stress(F, lam, mu, sig):
     """The isotropic linear-elastic stress sig = lam tr(eps) I + 2 mu eps, eps = sym(F) - I, into ``sig`` (m q, 3, 3).
 
@@ -323,18 +437,22 @@ def lumped_mass(cells, ops: Operators, rho, n_nodes: int) -> np.ndarray:
 
 
 def element_steps(ops: Operators, modulus, rho, hourglass: float = 0.0) -> np.ndarray:
-    """dt_e = l_e / (c_e sqrt(1 + alpha |gamma_e|^2 / 2)) (m,) [s], c_e = sqrt(M_e / rho_e): ``modulus`` M [MPa] the
-    P-wave modulus (plane strain lambda + 2 mu, plane stress E / (1 - nu^2), uniaxial strain lambda + 2 mu),
+    """dt_e = l_e / (c_e sqrt(1 + alpha g_e / 2)) (m,) [s], c_e = sqrt(M_e / rho_e): ``modulus`` M [MPa] the
+    P-wave modulus (plane strain lambda + 2 mu, plane stress E / (1 - nu^2), uniaxial strain and 3D lambda + 2 mu),
     ``rho`` [tonne/mm^3], each a number or one per element; ``hourglass`` alpha, the coefficient of
-    :func:`hourglass_stiffness` (quad4; 0 without hourglass control).
+    :func:`hourglass_stiffness` (quad4, hex8; 0 without hourglass control); g_e of :func:`hourglass_gram_max`
+    (quad4: |gamma_e|^2).
 
     Each dt_e is at most the element's own limit 2 / omega_e for 0 <= nu < 1/2 (the bound of
-    :mod:`tlsph.fe.elements`: omega_e^2 <= (M A B:B + k |gamma|^2) / m_min, k |gamma|^2 = alpha M A B:B |gamma|^2 / 2),
+    :mod:`tlsph.fe.elements`: omega_e^2 <= (M w B:B + k g) / m_min, k g = alpha M w B:B g / 2),
     so min_e dt_e is at most the assembled limit 2 / omega_max; a per-element factor s_e <= 1 on the hourglass
     stiffness only raises the limit."""
     dt = ops.length / np.sqrt(np.asarray(modulus, dtype=float) / np.asarray(rho, dtype=float))
     if hourglass and ops.gamma.shape[1]:
-        dt = dt / np.sqrt(1.0 + 0.5 * float(hourglass) * np.einsum("ea,ea->e", ops.gamma, ops.gamma))
+        if ops.gamma.ndim == 2:  # quad4: the expression as it was, for its bits
+            dt = dt / np.sqrt(1.0 + 0.5 * float(hourglass) * np.einsum("ea,ea->e", ops.gamma, ops.gamma))
+        else:
+            dt = dt / np.sqrt(1.0 + 0.5 * float(hourglass) * hourglass_gram_max(ops.gamma))
     return dt
 
 
@@ -356,8 +474,9 @@ class ElasticOperator:
         if self.hk is not None:
             m = ops.B.shape[0]
             self.fh = np.zeros((n_nodes, 3))
-            self.Q = np.zeros((m, 2))
+            self.Q = hourglass_buffers(ops)  # (m, 2) quad4, (m, 4, 3) hex8
             self.energy = np.zeros(m)
+            self._hourglass = hourglass_kernel(ops)
 
     def forces(self, u: np.ndarray) -> np.ndarray:
         """-K u (n, 3): the stress forces plus the hourglass forces (a new array)."""
@@ -366,8 +485,8 @@ class ElasticOperator:
         internal_forces(self.sig, self.ops.B, self.ops.w, self.csr, self.f)
         out = self.f.copy()
         if self.hk is not None:
-            hourglass_forces(u, self.cells, self.ops.gamma, self.hk, NO_FACTOR, self.csr, self.Q, self.energy,
-                             self.fh)
+            self._hourglass(u, self.cells, self.ops.gamma, self.hk, NO_FACTOR, self.csr, self.Q, self.energy,
+                            self.fh)
             out += self.fh
         return out
 
@@ -379,8 +498,9 @@ def power_iteration_limit(ops: Operators, mass, lam: float, mu: float, hourglass
     omega_max^2 is the largest eigenvalue of M^-1 K, K the stiffness of the linear elastic stress (``lam``, ``mu``
     [MPa], as :func:`linear_stress` takes them) through :func:`internal_forces`, plus the hourglass stiffness
     ``hourglass_k`` (m,) (:func:`hourglass_stiffness`, times any per-element factor) when given. ``mass`` (n,)
-    nodal masses; ``free`` (n, 3) optional, nonzero where a DOF is free (default: every in-plane DOF of a node with
-    mass; prescribed DOFs only lower omega_max, so the free body is the safe bound).
+    nodal masses; ``free`` (n, 3) optional, nonzero where a DOF is free (default: every DOF of the mesh's
+    dimensions (those B has components in: x; x, y; x, y, z) of a node with mass; prescribed DOFs only lower
+    omega_max, so the free body is the safe bound).
 
     Power iteration on the symmetric form M^-1/2 K M^-1/2 from a random vector (``seed``), one operator
     application (four kernels) per iteration; it stops when the Rayleigh quotient changes by less than ``rtol``
@@ -419,5 +539,6 @@ def power_iteration_limit(ops: Operators, mass, lam: float, mu: float, hourglass
 
 
 __all__ = ["ElasticOperator", "NO_FACTOR", "NodeElements", "deformation_gradient", "deformation_gradient_2d",
-           "displacement_gradient", "internal_forces_2d", "element_steps", "hourglass_forces", "hourglass_stiffness", "internal_forces",
+           "displacement_gradient", "internal_forces_2d", "element_steps", "hourglass_buffers", "hourglass_forces",
+           "hourglass_forces_3d", "hourglass_gram_max", "hourglass_kernel", "hourglass_stiffness", "internal_forces",
            "linear_stress", "lumped_mass", "node_element_csr", "power_iteration_limit"]
