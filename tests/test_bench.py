@@ -287,3 +287,183 @@ def test_main_accepts_either_thread_option_name():
 
     params = inspect.signature(bench.main).parameters
     assert "thread_counts" in params and "threads" in params
+
+
+# -- the 2D bodies (the L panel), the pair/particle split and the nonlocal weights' build ---------------------------
+
+
+def test_suites_hold_the_2d_rows():
+    """The full suite's L panel rows (SPH at two spacings and at h/dp 2, quad4 and tri3 at two sizes, the nonlocal
+    average), their profiles and the weights' build; each case and its warm-up copy are valid configs."""
+    from tlsph.config import load_config
+
+    full = {c.name: c for c in suite.FULL_SUITE}
+    body = [c for c in suite.FULL_SUITE if c.spec.startswith("lpanel-")]
+    assert {c.name for c in body} == {"lpanel-sph-dp5", "lpanel-sph-dp2.5", "lpanel-sph-dp2.5-h2",
+                                      "lpanel-fe-quad4-5", "lpanel-fe-quad4-2.5", "lpanel-fe-tri3-5",
+                                      "lpanel-fe-tri3-2.5", "lpanel-fe-nl-quad4-2.5-l5"}
+    for c in body:
+        assert c.warm, c.name  # a body warms up on a coarse copy of itself
+        for ov in (c.overrides, {**c.overrides, **c.warm}):
+            cfg = load_config(c.spec, ov)
+            assert cfg.body.kind == "shape" and cfg.body.shape == "l_panel"
+        cfg = load_config(c.spec, c.overrides)
+        if cfg.solver.method == "fe":
+            assert cfg.body.parameters["size"] in (5.0, 2.5)
+            assert cfg.body.parameters["quads"] == ("quad4" in c.name)
+    nl = load_config(full["lpanel-fe-nl-quad4-2.5-l5"].spec, full["lpanel-fe-nl-quad4-2.5-l5"].overrides)
+    assert nl.solver.regularisation == "nonlocal" and nl.material.model == "damage-linear"
+    h2 = load_config(full["lpanel-sph-dp2.5-h2"].spec, full["lpanel-sph-dp2.5-h2"].overrides)
+    assert h2.solver.lambda_ == 2.0  # h/dp = 2: the 3D bar's comparison
+    for name, _t in suite.EXTRA_PROFILES_FULL:
+        assert name in full, name
+    assert {"lpanel-sph-dp5", "lpanel-fe-quad4-5"} <= {c.name for c in suite.QUICK_SUITE}
+    w = suite.WEIGHTS_CASE
+    assert w.points == 100_000 and w.length == 2 * w.dx
+    # no body row is taken for a 1D row of the scaling section (it groups rows by these prefixes)
+    assert not any(c.name.startswith(("sph-1d-", "fe-")) for c in body)
+
+
+def test_run_case_fe_body_tiny():
+    """An FE body row in a fresh process: the body's dimension, its element and cells, the element rates, the
+    nonlocal weights, the floor's costs, a warm-up on the case itself (no compilation in the timed set-up)."""
+    ov = {"material.model": "damage-linear", "solver.regularisation": "nonlocal", "material.nonlocal_length": 20.0,
+          "body.parameters": {"size": 50.0, "quads": False}}
+    case = bench.BenchCase("tiny-tri3-nl", "lpanel-fe-elastic", ov, steps=3, repeats=2,
+                           warm={"body.parameters": {"size": 60.0, "quads": False}})
+    row = bench.run_case(case, threads=1)
+    assert "error" not in row, row.get("error")
+    for k in bench.ROW_KEYS:
+        assert k in row, k
+    assert row["method"] == "fe" and row["dimension"] == 2 and row["body"] == "l_panel"
+    assert row["element"] == "tri3" and row["elements"] == row["integration_points"] > 0
+    assert row["pairs"] == 0 and row["ns_per_pair_step"] is None
+    assert row["element_steps_per_s"] == pytest.approx(row["elements"] * 3 / row["loop_s_median"])
+    assert row["ns_per_element_step"] == pytest.approx(1e9 / row["element_steps_per_s"])
+    assert row["nonlocal_length_mm"] == 20.0 and row["nonlocal_radius_mm"] == 60.0
+    assert row["nonlocal_entries"] > row["elements"]
+    assert row["mesh_size_mm"] == 50.0 and row["cell_size_mm"] > 0
+    assert row["bytes_per_step"] > 0 and row["flops_per_step"] > 0
+    assert row["jit_cache_misses"] == 0 or row["jit_s"] > 0
+    costs.add_floors([row], {"1": {"copy_gb_s": 10.0, "dgemm_gflops": 50.0}})
+    assert row["floor_s"] > 0 and row["x_floor"] > 0
+    json.dumps(row)
+
+
+def test_weights_build_tiny():
+    """The weights' build entry on a small grid, in a fresh process: an interior point at l = 2 dx has the 113
+    lattice points within 3 l = 6 dx."""
+    w = suite.run_weights(suite.WeightsCase("tiny", nx=30, ny=20, dx=1.0, length=2.0, repeats=2))
+    assert "error" not in w, w.get("error")
+    assert w["points"] == 600 and w["entries_interior"] == 113 == w["entries_max"]
+    assert w["entries"] == pytest.approx(w["entries_per_point"] * 600)
+    assert w["entries_per_point"] < 113 and w["radius_mm"] == 6.0
+    assert w["build_s_min"] <= w["build_s_median"] <= w["build_s_max"] and len(w["build_s_all"]) == 2
+    assert w["ns_per_entry"] == pytest.approx(w["build_s_median"] / w["entries"] * 1e9)
+    assert w["csr_mb"] == pytest.approx((601 * 8 + 16 * w["entries"]) / 1e6)
+
+
+def test_pass_split():
+    prof = {"case": "x", "threads": 1, "particles": 100, "pairs": 4000, "step_s": 1e-3, "python_overhead_s": None,
+            "kernels": {"stabilisation_forces": {"median_s": 5e-4}, "stress_forces": {"median_s": 2e-4},
+                        "deformation_gradient": {"median_s": 1e-4}, "update_tensor": {"median_s": 1e-4},
+                        "_kick": {"median_s": 1e-4}}}
+    sp = costs.pass_split(prof)
+    assert sp["pair_passes_s"] == pytest.approx(8e-4) and sp["particle_passes_s"] == pytest.approx(2e-4)
+    assert sp["pair_passes_ns_per_pair_step"] == pytest.approx(200.0)
+    assert sp["particle_passes_ns_per_particle_step"] == pytest.approx(2000.0)
+    assert sp["step_ns_per_pair_step"] == pytest.approx(250.0) and sp["pairs_per_particle"] == 40.0
+    assert costs.pass_split({**prof, "pairs": 0}) is None  # FE
+
+
+def _with_bodies(res: dict) -> dict:
+    """The constructed result with 2D body rows, their profiles and the weights' build, as a current run records
+    them."""
+    def row(case, method, t, n, pairs, step, **extra):
+        steps = 10
+        loop = step * steps
+        r = {"case": case, "method": method, "dimension": 2, "particles": n, "n_free": n - 60, "n_driven": 60,
+             "n_ghost": 0, "pairs": pairs, "threads": t, "steps": steps, "setup_s": 0.5, "jit_s": 0.9,
+             "loop_s_median": loop, "loop_s_min": 0.9 * loop, "loop_s_max": 1.1 * loop,
+             "particle_steps_per_s": n * steps / loop,
+             "ns_per_pair_step": loop / (steps * pairs) * 1e9 if pairs else None, "peak_rss_mb": 10.0,
+             "bytes_per_pair": 7.4 if pairs else None, "step_s_median": step, "ns_per_particle_step": step / n * 1e9,
+             "history_s_per_step": 1e-5, "bytes_per_step": 500.0 * n, "flops_per_step": 200.0 * n,
+             "others_cores": 0.0, "body": "l_panel", "elements": None,
+             "spec": "lpanel-sph-elastic-fine" if pairs else "lpanel-fe-elastic", **extra}
+        if r["elements"]:
+            r["element_steps_per_s"] = r["elements"] * steps / loop
+            r["ns_per_element_step"] = loop / (steps * r["elements"]) * 1e9
+        return r
+
+    rows = []
+    for t in (1, 2):
+        rows += [row("lpanel-sph-dp2.5-h2", "sph", t, 30448, 1310552, 0.0131 / t, **{"lambda": 2.0, "dp_mm": 2.5}),
+                 row("lpanel-fe-quad4-2.5", "fe", t, 35133, 0, 0.004 / t, elements=34732, element="quad4",
+                     integration_points=34732, mesh_size_mm=2.5, cell_size_mm=2.32),
+                 row("lpanel-fe-nl-quad4-2.5-l5", "fe", t, 35133, 0, 0.010 / t, elements=34732, element="quad4",
+                     integration_points=34732, mesh_size_mm=2.5, cell_size_mm=2.32, nonlocal_length_mm=5.0,
+                     nonlocal_entries=4321646)]
+    costs.add_floors(rows, res["hardware"])
+    res["rows"] += rows
+    k3 = {"stabilisation_forces": {"median_s": 0.04, "min_s": 0.04, "bytes": 1e8, "flops": 1e8},
+          "update_tensor": {"median_s": 0.02, "min_s": 0.02, "bytes": 1e7, "flops": 1e7}}
+    k2 = {"stabilisation_forces": {"median_s": 0.009, "min_s": 0.009, "bytes": 1e8, "flops": 1e8},
+          "stress_forces": {"median_s": 0.002, "min_s": 0.002, "bytes": 1e7, "flops": 1e7},
+          "update_tensor": {"median_s": 0.002, "min_s": 0.002, "bytes": 1e7, "flops": 1e7}}
+    kn = {"internal_forces": {"median_s": 0.004, "min_s": 0.004, "bytes": 1e7, "flops": 1e7},
+          "nonlocal_average": {"median_s": 0.005, "min_s": 0.005, "bytes": 7e7, "flops": 9e6}}
+    res["profiles"][0]["kernels"] = {**res["profiles"][0]["kernels"], **k3}
+    res["profiles"] += [{"case": "lpanel-sph-dp2.5-h2", "threads": 1, "steps": 10, "particles": 30448,
+                         "pairs": 1310552, "step_s": 0.013, "python_overhead_s": None, "kernels": k2,
+                         "method": "sph", "dimension": 2, "lambda": 2.0},
+                        {"case": "lpanel-fe-nl-quad4-2.5-l5", "threads": 1, "steps": 10, "particles": 35133,
+                         "pairs": 0, "step_s": 0.01, "python_overhead_s": None, "kernels": kn, "method": "fe",
+                         "dimension": 2}]
+    res["nonlocal_weights"] = [{"name": "weights-1e5-l2h", "threads": 1, "points": 100000, "nx": 400, "ny": 250,
+                                "dx_mm": 1.0, "length_mm": 2.0, "weight": "gauss", "truncation": 3.0,
+                                "radius_mm": 6.0, "treatment": "normalised", "entries": 11114740,
+                                "entries_per_point": 111.1474, "entries_max": 113, "entries_interior": 113,
+                                "entries_estimate": 11309734, "csr_mb": 178.6, "repeats": 3, "build_s_median": 1.9,
+                                "build_s_min": 1.8, "build_s_max": 2.1, "ns_per_entry": 171.0,
+                                "peak_rss_mb": 340.0, "others_cores": 0.0}]
+    return res
+
+
+def test_render_2d_bodies_and_weights():
+    old = bench.render_markdown(_fake_result())
+    res = json.loads(json.dumps(_with_bodies(_fake_result())))
+    md = bench.render_markdown(res)
+    # the existing rows render as before, with the new columns at the end (FE: the cells and their rates)
+    head = ("| case | method | dim | particles | free | driven | ghost | pairs | thr | steps | setup s | jit s | "
+            "loop s med | min | max | particle-steps/s | ns/pair-step | peak RSS MB | B/pair | cells | "
+            "element-steps/s | ns/element-step | others |")
+    assert head in md and head in old
+    for line in (ln for ln in old.splitlines() if ln.startswith("| sph-3d-201 | sph |")):
+        assert line in md
+    assert "| fe-201 | fe | 1 | 202 | 196 | 6 | 0 | 0 | 1 | 10 |" in md
+    assert "| 0.00 |" in md
+    # an older result: the sections say that they hold nothing
+    assert "## 2D bodies\n\nNot measured in this session (no 2D body rows" in old
+    assert "## Nonlocal weights' build\n\nNot measured in this session (the quick suite leaves it out)" in old
+    for text in ("## 2D bodies\n", "The body `l_panel` (2D; `tlsph show lpanel-fe-elastic`, "
+                 "`tlsph show lpanel-sph-elastic-fine`)", "| lpanel-sph-dp2.5-h2 | dp 2.5 mm, h/dp 2 | 1 | 30,448 | - | 43.0 |",
+                 "quad4, size 2.5 mm (mean cell 2.32 mm), nonlocal l = 5 mm",
+                 "h/dp 2: 43.0 pairs per particle (44 for an interior particle",
+                 "| lpanel-fe-quad4-2.5 | quad4, size 2.5 mm (mean cell 2.32 mm) | 1 | 35,133 | 34,732 | - |",
+                 "| 8.68e+06 | 115 | - | - |",  # element-steps/s and ns per element-step of the quad4 row
+                 "pair passes ns/pair-step", "| lpanel-sph-dp2.5-h2 | 2 | 1 | 43.0 | 13.0 | 11.0 | 85 | 8.393 |",
+                 "ns per pair-step 2D / 3D = 0.28 for the profiled step, 0.28 for the pair passes alone, 0.28 for "
+                 "the rows",
+                 "| lpanel-fe-nl-quad4-2.5-l5 | 1 | 34,732 | 5 | 2.16 | 124.4 | 10.0 | 4.000 (lpanel-fe-quad4-2.5) "
+                 "| 6.000 | 5.000 | 50 | 1.16 |",
+                 "## Nonlocal weights' build", "over the 100,000 centres of a 400 x 250 grid",
+                 "at l = 2 mm = 2 h_e", "| 100,000 | 2 | 11,114,740 | 111.1 | 113 | 113 | 1.900 |",
+                 "* The nonlocal weights of 100,000 points at l = 2 h_e: built in 1.90 s, 111.1 entries per point.",
+                 "* The 2D body `l_panel` by SPH (dp 2.5 mm, h/dp 2, 43.0 pairs per particle), one thread: 10.0 ns "
+                 "per pair-step, 0.28 x the 3D bar's 35.1.",
+                 "* The 2D body `l_panel` by FE, one thread: lpanel-fe-quad4-2.5 115, lpanel-fe-nl-quad4-2.5-l5 288 ns"):
+        assert text in md, text
+    assert "{" not in md.split("## Results")[0]  # every f-string formatted
+    # the FE 2D rows have a floor
+    assert "| lpanel-fe-quad4-2.5 | 1 |" in md.split("## Hardware floor")[1]

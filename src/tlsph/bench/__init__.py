@@ -10,7 +10,8 @@ One module per job:
 * :mod:`tlsph.bench.timing`: the time loop of :func:`tlsph.time.integrate.run` as a run takes it, the per-kernel
   profiler, warm-up and numba's cache statistics;
 * :mod:`tlsph.bench.child`: the jobs, each in a fresh process (``python -m tlsph.bench --child JOB``);
-* :mod:`tlsph.bench.suite`: the cases and running the suite;
+* :mod:`tlsph.bench.suite`: the cases (the bars, the 2D L panel by SPH and FE, the nonlocal weights' build) and
+  running the suite;
 * :mod:`tlsph.bench.lammps`: the LAMMPS smd/tlsph comparison (``benchmarks/lammps/``);
 * :mod:`tlsph.bench.table`, :mod:`tlsph.bench.render`: the terminal table and BENCHMARKS.md (one function per
   section).
@@ -21,19 +22,20 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from tlsph.bench.costs import add_floors, directed_pairs, step_costs
+from tlsph.bench.costs import add_floors, directed_pairs, pass_split, step_costs
 from tlsph.bench.render import render_markdown
-from tlsph.bench.suite import (FULL_SUITE, LAMMPS_CASE, PROFILE_CASE, QUICK_SUITE, ROW_KEYS, SCHEMA, SOLUTION_RUN,
-                               BenchCase, RunCase, parse_threads, run_case, run_profile, run_solution, run_suite)
+from tlsph.bench.suite import (BODY_SUITE, FULL_SUITE, LAMMPS_CASE, PROFILE_CASE, QUICK_SUITE, ROW_KEYS, SCHEMA,
+                               SOLUTION_RUN, WEIGHTS_CASE, BenchCase, RunCase, WeightsCase, parse_threads, run_case,
+                               run_profile, run_solution, run_suite, run_weights)
 from tlsph.bench.table import print_table, table_rows
 from tlsph.bench.timing import StepProfiler
 from tlsph.errors import InputError
 from tlsph.io.results import write_text_atomic
 
-__all__ = ["FULL_SUITE", "LAMMPS_CASE", "PROFILE_CASE", "QUICK_SUITE", "ROW_KEYS", "SCHEMA", "SOLUTION_RUN",
-           "BenchCase", "RunCase", "StepProfiler", "add_floors", "directed_pairs", "main", "parse_threads",
-           "print_table", "render_markdown", "run_case", "run_profile", "run_solution", "run_suite", "step_costs",
-           "table_rows"]
+__all__ = ["BODY_SUITE", "FULL_SUITE", "LAMMPS_CASE", "PROFILE_CASE", "QUICK_SUITE", "ROW_KEYS", "SCHEMA",
+           "SOLUTION_RUN", "WEIGHTS_CASE", "BenchCase", "RunCase", "StepProfiler", "WeightsCase", "add_floors",
+           "directed_pairs", "main", "parse_threads", "pass_split", "print_table", "render_markdown", "run_case",
+           "run_profile", "run_solution", "run_suite", "run_weights", "step_costs", "table_rows"]
 
 
 def _write(path: Path, text: str) -> None:

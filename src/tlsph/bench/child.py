@@ -7,10 +7,11 @@ its peak memory and its thread count are its own. numpy's BLAS is held at one th
 In a case child:
 
 * ``jit_s``: wall time of the first call of every compiled kernel of a run: a tiny model of the same method and
-  dimension is built and integrated for 3 steps. numba caches compiled kernels on disk (``cache=True``), so this is
-  the load time of the cache when it is warm and the compile time when it is cold; each row records the cache hits
-  and misses (``jit_cache_hits``, ``jit_cache_misses``), and the full suite also measures a cold compile with an
-  empty cache (``jit_cold_s`` of the result).
+  dimension is built and integrated for 3 steps (a body case: the case itself made coarse by the case's ``warm``
+  overrides, so that its element, conditions, probes and regularisation are called). numba caches compiled
+  kernels on disk (``cache=True``), so this is the load time of the cache when it is warm and the compile time
+  when it is cold; each row records the cache hits and misses (``jit_cache_hits``, ``jit_cache_misses``), and the
+  full suite also measures a cold compile with an empty cache (``jit_cold_s`` of the result).
 * ``setup_s``: building the model, after the kernels are compiled: the lattice, the neighbour list, the kernel
   gradients, the correction matrices and their inverses, the stabilisation weights, the state arrays (FE: the mesh
   and its arrays).
@@ -19,9 +20,15 @@ In a case child:
   ``repeats`` times, each from a fresh initial state. ``particle_steps_per_s`` = particles x steps / median loop
   time, particles = free + driven (every integrated point; FE: nodes); ``ns_per_pair_step`` = median loop time /
   (steps x pairs), pairs = directed neighbour entries (images included; :func:`tlsph.bench.costs.directed_pairs`).
+  FE: ``element_steps_per_s`` = cells x steps / median loop time and ``ns_per_element_step`` its inverse in ns
+  (``elements`` the cells, ``integration_points`` theirs); ``dimension`` is the body's where the case is a body.
 * ``peak_rss_mb``: the peak resident memory of the child (VmHWM, reset after compilation through
   /proc/self/clear_refs) minus its resident memory after imports and compilation (VmRSS): set-up and loop together.
   ``bytes_per_pair``: the model's per-pair arrays (``model.info["pair_bytes"]``) per directed pair.
+
+A profile child splits an SPH step into its pair and particle passes (:func:`tlsph.bench.costs.pass_split`); a
+weights child times :func:`tlsph.physics.regularisation.body_weights` on a uniform grid of points
+(:func:`weights_job`).
 """
 
 from __future__ import annotations
@@ -38,9 +45,10 @@ import numpy as np
 
 from tlsph import _numba
 from tlsph.bench import machine, timing
-from tlsph.bench.costs import directed_pairs, step_costs
+from tlsph.bench.costs import directed_pairs, pass_split, step_costs
 from tlsph.config import load_config
 from tlsph.driver import runner
+from tlsph.physics import regularisation as rg
 from tlsph.problem.methods import method_of
 
 RESULT_MARK = "TLSPH_BENCH_RESULT "
@@ -59,12 +67,50 @@ def _particles(model) -> int:
     return int(counts["n_free"] + counts["n_driven"])
 
 
+def _warm_up(job: dict, cfg) -> float:
+    """The first call of every kernel of the job's run: the job's ``warm`` overrides (a body case made coarse) on
+    its own config, else the tiny model of its method and dimension."""
+    if job.get("warm"):
+        return timing.warm_up_config(job["spec"], {**job["overrides"], **job["warm"]})
+    return timing.warm_up(cfg.solver.method, cfg.geometry.dimension)
+
+
+def _dimension(sim, cfg) -> int:
+    """The dimension of a run: its body's (a body case's ``geometry.dimension`` is the unused bar's), else the bar's."""
+    body = sim.problem.body
+    return int(body.body.dim) if body is not None else int(cfg.geometry.dimension)
+
+
+def _discretisation(sim, cfg) -> dict:
+    """What a row's model is made of beyond its counts: the FE element and its cells, the cell size of a body's
+    mesh, the nonlocal weights where the average runs, the body's shape."""
+    model = sim.model
+    out: dict = {}
+    element = getattr(model, "element", None)
+    if element is not None:
+        out["element"] = getattr(element, "name", None)
+        if getattr(model, "nq", None) is not None:
+            out["integration_points"] = int(model.nq)
+    nl = getattr(model, "nonlocal_", None)
+    if nl is not None and getattr(model, "weights", None) is not None:
+        out["nonlocal_length_mm"] = float(nl.length)
+        out["nonlocal_radius_mm"] = float(nl.radius)
+        out["nonlocal_entries"] = int(len(model.weights.data))
+    if sim.problem.body is not None:
+        out["body"] = cfg.body.shape or cfg.body.kind
+        size = (cfg.body.parameters or {}).get("size")
+        if element is not None:  # a mesh's cells: the shape's size parameter and the mean cell's
+            out["mesh_size_mm"] = float(size) if size is not None else None
+            out["cell_size_mm"] = float(np.sqrt(np.mean(model.V)))  # sqrt of the mean cell area
+    return out
+
+
 def case_job(job: dict) -> dict:
     """One row: set-up, ``repeats`` time loops of ``steps`` steps, memory and the step's stated costs."""
     threads = _threads(job)
     cfg = load_config(job["spec"], job["overrides"])
-    method, dim = cfg.solver.method, cfg.geometry.dimension
-    jit_s = timing.warm_up(method, dim)
+    method = cfg.solver.method
+    jit_s = _warm_up(job, cfg)
     hits, misses = timing.cache_stats()
     rss_base = machine.status_kb("VmRSS") or 0.0
     hwm_reset = machine.reset_hwm()
@@ -74,6 +120,7 @@ def case_job(job: dict) -> dict:
     setup_s = time.perf_counter() - t0
     rss_setup = machine.status_kb("VmRSS") or 0.0
     model = sim.model
+    dim = _dimension(sim, cfg)
     loops, steps = [], int(job["steps"])
     busy0 = machine.cpu_busy()
     for r in range(int(job["repeats"])):
@@ -116,6 +163,11 @@ def case_job(job: dict) -> dict:
         "others_cores": others,
         "dt_s": dt_s, "dp_mm": d.dp, "c_e_mm_s": d.c_e,
     }
+    cells = info["elements"]
+    if cells:  # FE: the cells' rates (a cell is an element step's unit of work)
+        row["element_steps_per_s"] = cells * steps / med
+        row["ns_per_element_step"] = med / (steps * cells) * 1e9
+    row.update(_discretisation(sim, cfg))
     keys = method_of(method).stabilisation
     if keys:
         row["stabilisation"] = {k: getattr(cfg.solver, k) for k in keys}
@@ -128,7 +180,7 @@ def profile_job(job: dict) -> dict:
     """One step split per timed part (:class:`tlsph.bench.timing.StepProfiler`), with each part's stated costs."""
     threads = _threads(job)
     cfg = load_config(job["spec"], job["overrides"])
-    timing.warm_up(cfg.solver.method, cfg.geometry.dimension)
+    _warm_up(job, cfg)
     sim = runner.start(cfg)
     steps = int(job["steps"])
     loop_s, _ = timing.timed_loop(sim, steps)  # the step as the integrator takes it, no timer
@@ -148,12 +200,19 @@ def profile_job(job: dict) -> dict:
                    "bytes": costs.get(k, (None, None))[0], "flops": costs.get(k, (None, None))[1]}
                for k, v in times.items()}
     model = sim.model
-    return {"case": job["name"], "threads": threads, "steps": steps, "particles": int(model.n),
-            "pairs": directed_pairs(model.counts),
-            "step_s": float(np.median(totals)), "step_s_min": float(np.min(totals)),
-            "integrate_run_step_s": min(loop_s, loop2_s) / steps,
-            "kernels_s": sum(k["median_s"] for k in kernels.values()),
-            "python_overhead_s": None, "kernels": kernels, "others_cores": others}
+    out = {"case": job["name"], "threads": threads, "steps": steps, "particles": int(model.n),
+           "pairs": directed_pairs(model.counts),
+           "step_s": float(np.median(totals)), "step_s_min": float(np.min(totals)),
+           "integrate_run_step_s": min(loop_s, loop2_s) / steps,
+           "kernels_s": sum(k["median_s"] for k in kernels.values()),
+           "python_overhead_s": None, "kernels": kernels, "others_cores": others,
+           "method": cfg.solver.method, "dimension": _dimension(sim, cfg), "lambda": model.info["lambda"],
+           "elements": model.info["elements"]}
+    out.update(_discretisation(sim, cfg))
+    split = pass_split(out)
+    if split:
+        out.update(split)
+    return out
 
 
 def solution_job(job: dict) -> dict:
@@ -196,8 +255,57 @@ def jit_cold_job(job: dict) -> dict:
             "cache_hits": hits}
 
 
+def grid_points(nx: int, ny: int, dx: float) -> tuple[np.ndarray, np.ndarray]:
+    """The centres of the nx x ny cells of a uniform grid of spacing ``dx`` [mm], as (n, 3) with z = 0, and their
+    areas dx^2 [mm^2]: the integration points of a rectangle of one-point quad4 cells of size dx."""
+    gx, gy = np.meshgrid((np.arange(nx) + 0.5) * dx, (np.arange(ny) + 0.5) * dx, indexing="ij")
+    X = np.zeros((nx * ny, 3))
+    X[:, 0], X[:, 1] = gx.ravel(), gy.ravel()
+    return X, np.full(nx * ny, dx * dx)
+
+
+def weights_job(job: dict) -> dict:
+    """The build of the nonlocal weights (:func:`tlsph.physics.regularisation.body_weights`, the normalised form)
+    over the ``nx`` x ``ny`` points of :func:`grid_points` at nonlocal length ``length``, ``repeats`` times after a
+    first build on a small grid (compilation or cache loading): seconds per build, entries per point, the CSR's
+    bytes and the peak memory of a build (VmHWM, reset before the timed builds, minus VmRSS before them)."""
+    threads = _threads(job)
+    nx, ny, dx = int(job["nx"]), int(job["ny"]), float(job["dx"])
+    p = rg.NonlocalParams(float(job["length"]), job.get("weight", "gauss"), float(job.get("truncation", 3.0)))
+    X, V = grid_points(nx, ny, dx)
+    Xs, Vs = grid_points(20, 20, dx)
+    rg.body_weights(Xs, Vs, p)
+    rss_base = machine.status_kb("VmRSS") or 0.0
+    hwm_reset = machine.reset_hwm()
+    times = []
+    busy0 = machine.cpu_busy()
+    w = None
+    for _ in range(int(job["repeats"])):
+        w = None  # the previous build freed before the next is timed
+        t0 = time.perf_counter()
+        w = rg.body_weights(X, V, p)
+        times.append(time.perf_counter() - t0)
+    others = machine.others(busy0, machine.cpu_busy())
+    hwm = machine.status_kb("VmHWM") or 0.0
+    n = len(X)
+    per_row = np.diff(w.indptr)
+    centre = (nx // 2) * ny + ny // 2  # the row of the point nearest the grid's centre
+    nnz = int(len(w.data))
+    med = float(np.median(times))
+    return {"name": job["name"], "threads": threads, "points": n, "nx": nx, "ny": ny, "dx_mm": dx,
+            "length_mm": p.length, "weight": p.weight, "truncation": p.truncation, "radius_mm": p.radius,
+            "treatment": "normalised", "entries": nnz, "entries_per_point": nnz / n,
+            "entries_max": int(per_row.max()), "entries_interior": int(per_row[centre]),
+            "entries_estimate": int(rg.body_entry_count(V, p.radius, 2)),
+            "csr_mb": (w.indptr.nbytes + w.indices.nbytes + w.data.nbytes) / 1e6,
+            "repeats": len(times), "build_s_median": med, "build_s_min": float(min(times)),
+            "build_s_max": float(max(times)), "build_s_all": times, "ns_per_entry": med / nnz * 1e9,
+            "peak_rss_mb": max(hwm - rss_base, 0.0) / 1024, "peak_rss_reset": hwm_reset, "others_cores": others,
+            "chunk_entries": rg.CHUNK_ENTRIES}
+
+
 MODES = {"case": case_job, "profile": profile_job, "solution": solution_job, "hardware": machine.measure_hardware,
-         "jit_cold": jit_cold_job}
+         "jit_cold": jit_cold_job, "weights": weights_job}
 
 
 def entry(argv: list[str]) -> int:

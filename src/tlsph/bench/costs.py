@@ -14,6 +14,11 @@ from __future__ import annotations
 
 from tlsph.problem.observers import History
 
+# the timed parts of an SPH step that loop over the neighbour list (their per-particle work, the neighbour record
+# of the stabilisation, included); every other part of a step (the material update, the corrected stress, the
+# integrator's kicks and drift, the works, the history and the observers) is a particle pass
+PAIR_PASSES = ("xsph_velocity", "deformation_gradient", "stress_forces", "stabilisation_forces")
+
 
 def directed_pairs(counts: dict) -> int:
     """Directed neighbour entries of a model's ``counts`` (``n_directed_pairs`` where a model gives it, else
@@ -24,11 +29,14 @@ def directed_pairs(counts: dict) -> int:
 def step_costs(sim) -> dict[str, tuple[float, float]]:
     """(bytes, flops) of each timed part of one step of a :class:`tlsph.driver.runner.Simulation`, named as in the
     profile: the model's kernels (``model.costs()``), the integrator's (``integ.costs()``) and the history
-    observer's row (``History.costs``)."""
+    observer's row (``History.costs``) per step: a row every ``stride`` steps (the bars record every step, a body
+    every ``output.history_stride``)."""
     c = dict(sim.model.costs())
     c.update(sim.integ.costs())
     hist = next(o for o in sim.observers if isinstance(o, History))
-    c[hist.name] = hist.costs(sim.model.n, sim.model.n_axis)
+    stride = max(int(getattr(hist, "stride", 1) or 1), 1)
+    nbytes, flops = hist.costs(sim.model.n, sim.model.n_axis)
+    c[hist.name] = (nbytes / stride, flops / stride)
     return c
 
 
@@ -47,3 +55,22 @@ def add_floors(rows: list[dict], hardware: dict) -> None:
         r["floor_mem_s"], r["floor_flop_s"] = mem, flop
         r["floor_s"] = max(mem, flop)
         r["x_floor"] = r["step_s_median"] / r["floor_s"]
+
+
+def pass_split(profile: dict) -> dict | None:
+    """A profile's step split into its pair passes (:data:`PAIR_PASSES`) and its particle passes (the rest of the
+    step): their seconds per step, ns per pair-step of the pair passes (per directed pair) and ns per particle-step
+    of the particle passes; None for a profile without pairs (FE) or without kernels."""
+    kernels = profile.get("kernels") or {}
+    pairs, particles = profile.get("pairs") or 0, profile.get("particles") or 0
+    if not kernels or pairs <= 0 or particles <= 0:
+        return None
+    pair_s = sum(v["median_s"] for k, v in kernels.items() if k in PAIR_PASSES)
+    # medians of each part, as the profile's table lists them (Python overhead, where booked apart, included)
+    particle_s = (sum(v["median_s"] for k, v in kernels.items() if k not in PAIR_PASSES)
+                  + (profile.get("python_overhead_s") or 0.0))
+    step = profile["step_s"]
+    return {"pair_passes_s": pair_s, "particle_passes_s": particle_s,
+            "pair_passes_ns_per_pair_step": pair_s / pairs * 1e9,
+            "particle_passes_ns_per_particle_step": particle_s / particles * 1e9,
+            "step_ns_per_pair_step": step / pairs * 1e9, "pairs_per_particle": pairs / particles}

@@ -8,9 +8,9 @@ from __future__ import annotations
 import math
 from itertools import product
 
-from tlsph.bench.costs import floor_s
+from tlsph.bench.costs import PAIR_PASSES, floor_s, pass_split
 from tlsph.bench.suite import LAMMPS_CASE, PROFILE_CASE, command
-from tlsph.bench.table import fmt, table_rows
+from tlsph.bench.table import element_rates, fmt, table_rows
 
 
 def md_table(head: list[str], body: list[list[str]], right_from: int = 1) -> list[str]:
@@ -62,6 +62,43 @@ def _widest_simd(flags: list[str]) -> str | None:
         if name in f:
             return label
     return None
+
+
+def _body_rows(ok: list[dict]) -> list[dict]:
+    """The rows of 2D bodies (a body case: ``body`` recorded; an older result has none)."""
+    return [r for r in ok if r.get("dimension") == 2 and r.get("body")]
+
+
+def _names(rows: list[dict]) -> str:
+    """The bodies of some rows, as ```l_panel```."""
+    return ", ".join(f"`{b}`" for b in sorted({r["body"] for r in rows}))
+
+
+def _discretisation(r: dict) -> str:
+    """``dp 2.5 mm, h/dp 2`` (particles) or ``quad4, size 2.5 mm (mean cell 2.32 mm), nonlocal l = 5 mm`` (cells)."""
+    if not r.get("elements"):
+        s = f"dp {r['dp_mm']:g} mm" if r.get("dp_mm") else "particles"
+        return s + (f", h/dp {r['lambda']:g}" if r.get("lambda") else "")
+    s = r.get("element") or "cells"
+    if r.get("mesh_size_mm"):
+        s += f", size {r['mesh_size_mm']:g} mm"
+    if r.get("cell_size_mm"):
+        s += f" (mean cell {r['cell_size_mm']:.2f} mm)"
+    if r.get("nonlocal_length_mm"):
+        s += f", nonlocal l = {r['nonlocal_length_mm']:g} mm"
+    return s
+
+
+def _profile_dimension(p: dict, ok: list[dict]) -> int | None:
+    """A profile's dimension (an older profile does not record it: its case's row's)."""
+    if p.get("dimension") is not None:
+        return p["dimension"]
+    row = next((r for r in ok if r["case"] == p["case"]), None)
+    return row.get("dimension") if row else None
+
+
+def _ratio(a: float | None, b: float | None) -> str:
+    return f"{a / b:.2f}" if a and b else "-"
 
 
 # ================================================================================================================
@@ -148,6 +185,23 @@ def summary_section(result: dict) -> list[str]:
             top = _three_largest(p)
             out.append("* Largest costs of a step (3D bar, one thread): "
                        + ", ".join(f"`{k}` {100 * v / p['step_s']:.0f} %" for k, v in top) + ".")
+    body1 = [r for r in _body_rows(ok) if r["threads"] == 1]
+    sph2 = sorted((r for r in body1 if r.get("ns_per_pair_step")), key=lambda r: (r.get("lambda") or 0, r["pairs"]))
+    bar = _bar_row(ok, 1)
+    if sph2:
+        r = sph2[-1]
+        out.append(f"* The 2D body `{r['body']}` by SPH ({_discretisation(r)}, {r['pairs'] / r['particles']:.1f} "
+                   f"pairs per particle), one thread: {r['ns_per_pair_step']:.1f} ns per pair-step"
+                   + (f", {r['ns_per_pair_step'] / bar['ns_per_pair_step']:.2f} x the 3D bar's "
+                      f"{bar['ns_per_pair_step']:.1f}" if bar and bar.get("ns_per_pair_step") else "") + ".")
+    fe2 = [r for r in body1 if r.get("elements")]
+    if fe2:
+        out.append(f"* The 2D body {_names(fe2)} by FE, one thread: "
+                   + ", ".join(f"{r['case']} {element_rates(r)['ns_per_element_step']:.0f}" for r in fe2
+                               if element_rates(r)) + " ns per element-step.")
+    for w in (x for x in result.get("nonlocal_weights") or [] if "error" not in x):
+        out.append(f"* The nonlocal weights of {w['points']:,} points at l = {w['length_mm'] / w['dx_mm']:g} h_e: "
+                   f"built in {w['build_s_median']:.2f} s, {w['entries_per_point']:.1f} entries per point.")
     return (["## Summary", ""] + out + [""]) if out else []
 
 
@@ -176,7 +230,9 @@ def results_section(result: dict) -> list[str]:
          f"(`material.model = elastic`) through the general 3D solver with {_stabilisation(ok)}, the step as "
          "`tlsph run` takes it, history included. Times in seconds; `loop s` is the time of `steps` steps (median, "
          "min, max over the repeats); particles = free + driven (FE: nodes); pairs = directed neighbour entries, "
-         "images included.", ""]
+         "images included."
+         + (f" The 2D rows are a body, {_names(_body_rows(ok))} (next section): SPH particles or FE nodes and "
+            "cells, each warmed up on a coarse copy of itself." if _body_rows(ok) else ""), ""]
     head, body = table_rows(result)
     L += md_table(head, body, right_from=2)
     slower = []
@@ -209,6 +265,9 @@ def results_section(result: dict) -> list[str]:
           "* `peak_rss_mb`: peak resident memory of the process (VmHWM, reset after compilation) minus its resident "
           "memory after imports and compilation: set-up and loop together. `bytes_per_pair`: the neighbour list "
           f"and the stabilisation weights per directed pair {_pair_bytes_text(ok)}.",
+          "* `cells`, `element-steps/s`, `ns/element-step` (FE): the elements of the mesh (1D: of the bar), cells "
+          "x steps / median loop time, and the median loop time per step and per cell; the columns before them "
+          "count nodes.",
           "* `others`: the average number of cores that other processes (or the hypervisor) kept busy during the "
           "timed loops (from /proc/stat less this process's CPU time): 0 on a quiet machine.", ""]
     cold = [c for c in result.get("jit_cold") or [] if "error" not in c]
@@ -528,6 +587,164 @@ def scaling_section(result: dict) -> list[str]:
     return L
 
 
+def bodies_section(result: dict) -> list[str]:
+    """The 2D rows (a body: the L panel): SPH and FE side by side, SPH's step split into its pair and particle passes
+    against the 3D bar's, and the nonlocal FE average per step."""
+    ok = _ok(result)
+    rows = _body_rows(ok)
+    L = ["## 2D bodies", ""]
+    if not rows:
+        return L + ["Not measured in this session (no 2D body rows in this result).", ""]
+    specs = sorted({r["spec"] for r in rows if r.get("spec")})
+    L += [f"The body {_names(rows)} (2D; " + ", ".join(f"`tlsph show {c}`" for c in specs) + "), elastic as the "
+          "bars (the nonlocal row: its law, no point damaged in the steps timed), by SPH at each particle spacing "
+          "and h/dp and by explicit FE on quad4 and tri3 meshes; one row per case and thread count of the table "
+          "above. Points are SPH particles or FE nodes; FE's element rates count cells; `ns/pair-step / 3D` is "
+          "the row's over the 3D bar's at the same thread count; `x floor` as in Hardware floor.", ""]
+    body = []
+    for r in rows:
+        bar = _bar_row(ok, r["threads"])
+        er = element_rates(r)
+        pp = r["pairs"] / r["particles"] if r.get("pairs") else None
+        body.append([r["case"], _discretisation(r), str(r["threads"]), f"{r['particles']:,}",
+                     f"{r['elements']:,}" if r.get("elements") else "-", f"{pp:.1f}" if pp else "-",
+                     fmt(r["setup_s"]), fmt(r["step_s_median"] * 1e3),
+                     fmt(r["particle_steps_per_s"], "particle_steps_per_s"),
+                     fmt(er.get("element_steps_per_s"), "element_steps_per_s"), fmt(er.get("ns_per_element_step")),
+                     fmt(r.get("ns_per_pair_step")),
+                     _ratio(r.get("ns_per_pair_step"), bar.get("ns_per_pair_step") if bar else None)
+                     if r.get("ns_per_pair_step") else "-",
+                     f"{r['x_floor']:.1f}" if "x_floor" in r else "-", fmt(r.get("others_cores"), "others_cores")])
+    L += md_table(["case", "discretisation", "threads", "points", "cells", "pairs / point", "setup s", "step ms",
+                   "point-steps/s", "element-steps/s", "ns/element-step", "ns/pair-step", "ns/pair-step / 3D",
+                   "x floor", "others"], body, right_from=2)
+    lams = sorted({r["lambda"] for r in rows if r.get("pairs") and r.get("lambda")})
+    if lams:
+        L += ["", "Neighbours (2D): " + "; ".join(
+            f"h/dp {lam:g}: " + ", ".join(sorted({f"{r['pairs'] / r['particles']:.1f}" for r in rows
+                                                   if r.get("lambda") == lam and r.get("pairs")}))
+            + f" pairs per particle ({interior_neighbours(lam, 2)} for an interior particle: the lattice points "
+              f"with 0 < r < {2 * lam:g} dp; the boundary's particles have fewer)" for lam in lams) + "."]
+    L.append("")
+    L += _pass_split_lines(result, ok)
+    L += _nonlocal_average_lines(result, ok, rows)
+    return L
+
+
+def _pass_split_lines(result: dict, ok: list[dict]) -> list[str]:
+    """SPH's step split into pair passes and particle passes, the 2D profiles against the 3D bar's."""
+    profs = [p for p in result.get("profiles") or [] if "error" not in p and pass_split(p)]
+    two = [p for p in profs if _profile_dimension(p, ok) == 2]
+    if not two:
+        return ["Pair and particle passes: no 2D SPH profile in this result.", ""]
+    three = [p for p in profs if p["case"] == PROFILE_CASE]
+    L = ["Pair passes and particle passes (from the profiles of Where a step's time goes): the pair passes are the "
+         "loops over the neighbour list (" + ", ".join(f"`{k}`" for k in PAIR_PASSES) + ", their per-particle work "
+         "included), per directed pair; the particle passes are the rest of the step (the material update, the "
+         "corrected stress, the integrator, the history and the probes), per particle. At fewer neighbours the "
+         "particle passes weigh more per pair: the pair passes alone compare the loops.", ""]
+    body = []
+    for p in sorted(two + three, key=lambda p: (p["threads"], -(_profile_dimension(p, ok) or 0), p["case"])):
+        sp = pass_split(p)
+        body.append([p["case"], str(_profile_dimension(p, ok) or "?"), str(p["threads"]),
+                     f"{sp['pairs_per_particle']:.1f}", fmt(p["step_s"] * 1e3), fmt(sp["pair_passes_s"] * 1e3),
+                     f"{100 * sp['pair_passes_s'] / p['step_s']:.0f}", fmt(sp["pair_passes_ns_per_pair_step"]),
+                     fmt(sp["particle_passes_s"] * 1e3), fmt(sp["particle_passes_ns_per_particle_step"]),
+                     fmt(sp["step_ns_per_pair_step"])])
+    L += md_table(["profile", "dim", "threads", "pairs / particle", "step ms", "pair passes ms", "% of step",
+                   "pair passes ns/pair-step", "particle passes ms", "particle passes ns/particle-step",
+                   "step ns/pair-step"], body, right_from=1)
+    L.append("")
+    for p in two:
+        q = next((q for q in three if q["threads"] == p["threads"]), None)
+        if q is None:
+            continue
+        a, b = pass_split(p), pass_split(q)
+        row2 = next((r for r in ok if r["case"] == p["case"] and r["threads"] == p["threads"]), None)
+        row3 = _bar_row(ok, p["threads"])
+        lam = f" at h/dp {p['lambda']:g}" if p.get("lambda") else ""
+        L.append(f"* {p['case']}{lam} ({a['pairs_per_particle']:.1f} pairs per particle; the 3D bar "
+                 f"{b['pairs_per_particle']:.1f}), {p['threads']} thread(s): ns per pair-step 2D / 3D = "
+                 f"{a['step_ns_per_pair_step'] / b['step_ns_per_pair_step']:.2f} for the profiled step, "
+                 f"{a['pair_passes_ns_per_pair_step'] / b['pair_passes_ns_per_pair_step']:.2f} for the pair passes "
+                 "alone"
+                 + (f", {row2['ns_per_pair_step'] / row3['ns_per_pair_step']:.2f} for the rows' time loops"
+                    if row2 and row3 and row2.get("ns_per_pair_step") and row3.get("ns_per_pair_step") else "")
+                 + f"; the particle passes cost {a['particle_passes_ns_per_particle_step']:.0f} ns per particle-step "
+                 f"(3D: {b['particle_passes_ns_per_particle_step']:.0f}).")
+    L.append("")
+    return L
+
+
+def _nonlocal_average_lines(result: dict, ok: list[dict], rows: list[dict]) -> list[str]:
+    """The nonlocal FE average per step: the nonlocal row against the local row of the same mesh, and the profile's
+    ``nonlocal_average`` part."""
+    nl = [r for r in rows if r.get("elements") and r.get("nonlocal_entries")]
+    if not nl:
+        return []
+    L = ["The nonlocal FE average (`nonlocal_average`: the equivalent strain of every integration point, then the "
+         "product with the sparse weights, built once; every step): its row against the local row of the same "
+         "mesh (same element and cells; the difference is the average and the damage law's own update), and the "
+         "part the profile times where one was taken.", ""]
+    body = []
+    for r in nl:
+        twin = next((q for q in rows if not q.get("nonlocal_entries")
+                     and q.get("element") == r.get("element") and q.get("elements") == r.get("elements")
+                     and q["threads"] == r["threads"]), None)
+        prof = next((p for p in result.get("profiles") or [] if "error" not in p and p["case"] == r["case"]
+                     and p["threads"] == r["threads"]), None)
+        avg = (prof or {}).get("kernels", {}).get("nonlocal_average")
+        points = r.get("integration_points") or r["elements"]
+        cell = r.get("cell_size_mm")
+        body.append([r["case"], str(r["threads"]), f"{points:,}", f"{r['nonlocal_length_mm']:g}",
+                     f"{r['nonlocal_length_mm'] / cell:.2f}" if cell else "-",
+                     f"{r['nonlocal_entries'] / points:.1f}", fmt(r["step_s_median"] * 1e3),
+                     f"{fmt(twin['step_s_median'] * 1e3)} ({twin['case']})" if twin else "-",
+                     fmt((r["step_s_median"] - twin["step_s_median"]) * 1e3) if twin else "-",
+                     fmt(avg["median_s"] * 1e3) if avg else "-",
+                     f"{100 * avg['median_s'] / prof['step_s']:.0f}" if avg else "-",
+                     f"{avg['median_s'] / r['nonlocal_entries'] * 1e9:.2f}" if avg else "-"])
+    L += md_table(["case", "threads", "points", "l mm", "l / mean cell", "entries / point", "step ms",
+                   "local step ms", "difference ms", "average ms (profile)", "% of step", "ns / entry"], body)
+    L.append("")
+    return L
+
+
+def weights_section(result: dict) -> list[str]:
+    """The build time of the nonlocal weights of a body (:func:`tlsph.physics.regularisation.body_weights`)."""
+    L = ["## Nonlocal weights' build", ""]
+    ws = result.get("nonlocal_weights") or []
+    good = [w for w in ws if "error" not in w]
+    if not ws:
+        why = "the quick suite leaves it out" if result["meta"].get("quick") else "this result has no such entry"
+        return L + [f"Not measured in this session ({why}).", ""]
+    for w in good:
+        L += [f"`tlsph.physics.regularisation.body_weights` ({w.get('treatment', 'normalised')} form, {w['weight']} "
+              f"truncated at {w['truncation']:g} l) over the {w['points']:,} centres of a {w['nx']} x {w['ny']} grid "
+              f"of {w['dx_mm']:g} mm cells (the integration points of a rectangle of one-point quad4 cells, h_e = "
+              f"{w['dx_mm']:g} mm) at l = {w['length_mm']:g} mm = {w['length_mm'] / w['dx_mm']:g} h_e (support "
+              f"radius {w['radius_mm']:g} mm): median of {w['repeats']} builds in a fresh process, after a first "
+              "build on a small grid (compilation or cache loading), one thread (scipy's k-d tree and numpy). "
+              "`peak MB`: the peak resident memory of a build over the process's before it (the weights, "
+              f"{w['csr_mb']:.0f} MB as CSR, and the candidates of a chunk); the entries' estimate of the memory check "
+              f"(`body_entry_count`) is {w['entries_estimate'] / w['entries']:.3f} of the count.", ""]
+    body = [[f"{w['points']:,}", f"{w['length_mm'] / w['dx_mm']:g}", f"{w['entries']:,}",
+             f"{w['entries_per_point']:.1f}", str(w["entries_interior"]), str(w["entries_max"]),
+             fmt(w["build_s_median"]), fmt(w["build_s_min"]), fmt(w["build_s_max"]), f"{w['ns_per_entry']:.0f}",
+             fmt(w["csr_mb"]), fmt(w.get("peak_rss_mb")), fmt(w.get("others_cores"), "others_cores")]
+            for w in good]
+    if body:
+        L += md_table(["points", "l / h_e", "entries", "entries / point", "interior", "max", "build s", "min",
+                       "max", "ns / entry", "CSR MB", "peak MB", "others"], body, right_from=0)
+        L.append("")
+    for w in ws:
+        if "error" in w:
+            L.append(f"* {w.get('name', 'weights')}: {w['error']}")
+    if len(good) < len(ws):
+        L.append("")
+    return L
+
+
 def failed_section(result: dict) -> list[str]:
     bad = [r for r in result["rows"] if "error" in r]
     if not bad:
@@ -535,8 +752,8 @@ def failed_section(result: dict) -> list[str]:
     return ["## Failed cases", ""] + [f"* {r['case']} ({r['threads']} thread(s)): {r['error']}" for r in bad] + [""]
 
 
-SECTIONS = (header, machine_section, summary_section, results_section, lammps_section, solution_section,
-            floor_section, profile_section, scaling_section, failed_section)
+SECTIONS = (header, machine_section, summary_section, results_section, bodies_section, weights_section,
+            lammps_section, solution_section, floor_section, profile_section, scaling_section, failed_section)
 
 
 def render_markdown(result: dict) -> str:

@@ -22,7 +22,7 @@ def fmt(v: Any, key: str = "") -> str:
     if isinstance(v, float):
         if not math.isfinite(v):
             return str(v)
-        if key in ("particle_steps_per_s", "flops_per_step", "bytes_per_step"):
+        if key in ("particle_steps_per_s", "element_steps_per_s", "flops_per_step", "bytes_per_step"):
             return f"{v:.3g}"
         if key == "others_cores":
             return f"{v:.2f}"
@@ -43,8 +43,21 @@ TABLE_COLUMNS = (
     ("n_driven", "driven"), ("n_ghost", "ghost"), ("pairs", "pairs"), ("threads", "thr"), ("steps", "steps"),
     ("setup_s", "setup s"), ("jit_s", "jit s"), ("loop_s_median", "loop s med"), ("loop_s_min", "min"),
     ("loop_s_max", "max"), ("particle_steps_per_s", "particle-steps/s"), ("ns_per_pair_step", "ns/pair-step"),
-    ("peak_rss_mb", "peak RSS MB"), ("bytes_per_pair", "B/pair"), ("others_cores", "others"),
+    ("peak_rss_mb", "peak RSS MB"), ("bytes_per_pair", "B/pair"), ("elements", "cells"),
+    ("element_steps_per_s", "element-steps/s"), ("ns_per_element_step", "ns/element-step"),
+    ("others_cores", "others"),
 )
+# FE rows: particles are nodes; cells, element-steps/s and ns/element-step count the elements (SPH: "-")
+
+
+def element_rates(r: dict) -> dict:
+    """The element rates of an FE row (cells x steps / median loop time, and its inverse in ns), as the row records
+    them or, for a row of an older result that records its cells but not the rates, from its cells, steps and
+    loop time; {} where the row has no cells."""
+    cells, steps, med = r.get("elements"), r.get("steps"), r.get("loop_s_median")
+    if "element_steps_per_s" in r or not cells or not steps or not med:
+        return {k: r[k] for k in ("element_steps_per_s", "ns_per_element_step") if k in r}
+    return {"element_steps_per_s": cells * steps / med, "ns_per_element_step": med / (steps * cells) * 1e9}
 
 
 def table_rows(result: dict) -> tuple[list[str], list[list[str]]]:
@@ -55,7 +68,8 @@ def table_rows(result: dict) -> tuple[list[str], list[list[str]]]:
             body.append([r.get("case", "?")] + ["-"] * 7 + [str(r.get("threads")), str(r.get("steps"))]
                         + [f"error: {r['error']}"] + ["-"] * (len(head) - 11))
         else:
-            body.append([fmt(r.get(k), k) for k, _ in TABLE_COLUMNS])
+            rr = {**r, **element_rates(r)}
+            body.append([fmt(rr.get(k), k) for k, _ in TABLE_COLUMNS])
     return head, body
 
 

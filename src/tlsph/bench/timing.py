@@ -117,8 +117,13 @@ def _tiny_overrides(method: str, dim: int) -> tuple[str, dict]:
 def warm_up(method: str, dim: int) -> float:
     """Build a tiny model of this method and dimension and integrate 3 steps: every kernel of a run is called.
     Returns the wall time (the modules are imported already: compilation or cache loading, and the tiny run)."""
-    spec, ov = _tiny_overrides(method, dim)
-    cfg = load_config(spec, ov)
+    return warm_up_config(*_tiny_overrides(method, dim))
+
+
+def warm_up_config(spec: str, overrides: dict) -> float:
+    """:func:`warm_up` on a given tiny config: a body case made coarse (its own conditions, probes, element and
+    regularisation, so every kernel of its run is called; :attr:`tlsph.bench.suite.BenchCase.warm`)."""
+    cfg = load_config(spec, overrides)
     t0 = time.perf_counter()
     timed_loop(runner.start(cfg), 3)
     return time.perf_counter() - t0
