@@ -494,7 +494,17 @@ def _rectangle_mesh(d: Path, name: str = "m.msh") -> Path:
     return mesh.write_mesh(shapes.rectangle(40.0, 20.0, 4.0), d / name)
 
 
-def _tetra_mesh(d: Path, sets: bool = False) -> Path:
+def _wedge_mesh(d: Path) -> Path:
+    """One wedge (a triangular prism), a 3D cell no element of tlsph.fe.elements is."""
+    import meshio
+    import numpy as np
+
+    pts = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [0, 1, 1.0]]) * 10
+    meshio.write(d / "t.vtu", meshio.Mesh(pts, [("wedge", np.array([[0, 1, 2, 3, 4, 5]]))]))
+    return d / "t.vtu"
+
+
+def _tetra_mesh(d: Path, sets: bool = False, inverted: bool = False) -> Path:
     import numpy as np
 
     from tlsph.body import mesh
@@ -502,7 +512,8 @@ def _tetra_mesh(d: Path, sets: bool = False) -> Path:
 
     pts = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1.0]]) * 10
     nodes = {"base": np.array([0, 1, 2]), "top": np.array([3])} if sets else {}
-    return mesh.write_mesh(Body(pts, 3, "tetra", np.array([[0, 1, 2, 3]]), node_sets=nodes), d / "t.vtu")
+    cells = np.array([[0, 2, 1, 3]] if inverted else [[0, 1, 2, 3]])
+    return mesh.write_mesh(Body(pts, 3, "tetra", cells, node_sets=nodes), d / "t.vtu")
 
 
 FE_BODY = """case = "fe-body"
@@ -673,10 +684,21 @@ def rows() -> list[tuple[str, str, Callable[[Path], Outcome]]]:
          "body.dp=25`", lambda d: _cli("run", "lpanel-sph-elastic", "--set", "body.dp=25", "--out", str(d / "out"))),
         ("FE of a body with an SPH key", "`method = \"fe\"` and `body.dp = 2`",
          lambda d: _fe_body(d, extra="dp = 2.0")),
-        ("FE of cells the solver lacks", "`method = \"fe\"` on a tetrahedral mesh",
-         lambda d: (_tetra_mesh(d, sets=True), _fe_body(d, kind="mesh", file="t.vtu", extra="dimension = 3",
-                                                        bcs=PULL.replace('"left"', '"base"').replace('"right"',
-                                                                                                     '"top"')))[1]),
+        ("a 3D mesh of cells without an element", "`method = \"fe\"` on a mesh of wedges",
+         lambda d: (_wedge_mesh(d), _fe_body(d, kind="mesh", file="t.vtu", extra="dimension = 3",
+                                             bcs=PULL.replace('"left"', '"base"').replace('"right"', '"top"')))[1]),
+        ("an inverted tetrahedron", "`method = \"fe\"`, a mesh file with one tetrahedron of negative volume",
+         lambda d: (_tetra_mesh(d, sets=True, inverted=True), _fe_body(d, kind="mesh", file="t.vtu",
+                                                                        extra="dimension = 3",
+                                                                        bcs=PULL.replace('"left"', '"base"')
+                                                                        .replace('"right"', '"top"')))[1]),
+        ("the visibility criterion on the bar", "`tlsph run nl-fe-801-l2.5 --set material.nonlocal_visibility=true`",
+         lambda d: _cli("run", "nl-fe-801-l2.5", "--set", "material.nonlocal_visibility=true", "--out",
+                        str(d / "out"))),
+        ("a box of no cells along x", "`shape = \"box\"` with `nx = 0`",
+         lambda d: _cli("run", _toml(d, FE_BODY.format(
+             kind="shape", where='shape = "box"\nparameters = {length = 20.0, width = 4.0, height = 4.0, size = 1.0, '
+             'nx = 0.0}', extra="", material='model = "elastic"', solver="", bcs=PULL)), "--out", str(d / "out"))),
         ("an inverted cell", "`method = \"fe\"`, a mesh file with one triangle written clockwise",
          lambda d: (_inverted_mesh(d), _fe_body(d, kind="mesh"))[1]),
         ("an unknown equivalent strain", "`material.equivalent_strain = \"tresca\"`",

@@ -270,7 +270,8 @@ def test_a_shape_needs_its_shape_and_refuses_a_file_and_a_dimension():
     got = {e.key: (e.value, e.allowed) for e in errors(data)}
     assert got == {"body.shape": (None, "body.kind = 'shape' needs body.shape"),
                    "body.file": ("plate.msh", "does not apply to body.kind = 'shape'"),
-                   "body.dimension": (2, "applies to body.kind = 'mesh' (shapes are 2D)")}
+                   "body.dimension": (2, "applies to body.kind = 'mesh' (a shape has its own: box is 3D, the "
+                                         "others 2D)")}
 
 
 def test_a_lattice_needs_dp_and_cells_refuse_it():
@@ -300,7 +301,7 @@ def test_cells_with_lambda_need_h():
     ({"lambda": 0.9}, "solver.lambda", 0.9, "must be >= 1 (h >= dp)"),
     ({"h": 1.5}, "solver.h", 1.5, "must be >= body.dp = 2 mm"),
     ({"lambda": 1.3, "regularisation": "nonlocal"}, "solver.regularisation", "nonlocal",
-     "'nonlocal' is explicit FE's (the bar and 2D bodies; SPH regularises through its kernel); allowed with an SPH "
+     "'nonlocal' is explicit FE's (the bar and bodies; SPH regularises through its kernel); allowed with an SPH "
      "body: 'none'"),
 ])
 def test_the_smoothing_length_of_a_body(solver, key, value, allowed):

@@ -18,9 +18,12 @@ import numpy as np
 import pytest
 
 from body_checks import lpanel_fe
+from tlsph.body.shapes import LPANEL_BAND
 from tlsph.config import load_config
 from tlsph.driver import runner
+from tlsph.problem.analytic import Bar
 from tlsph.problem.kirsch import heywood_kt
+from tlsph.problem.measures import rel_l2
 
 pytestmark = pytest.mark.slow
 
@@ -71,9 +74,9 @@ def local_h5():
 
 def test_the_l_panel_with_local_damage_cracks_from_the_corner_to_the_left_edge(local_h5):
     """lpanel-fe-local-h5 (a minute): the run completes to u = 1 mm with the kinetic energy below 2 % of the work at
-    the end (measured 0.19 %; at the peak it is 2.6 %: the L-panel issue's 2 % there needs a slower ramp than these
-    25 ms); the peak lies in the published models' span (6.5-8.1 kN, shared/data/lpanel/README.md; measured 7.62 kN
-    at u = 0.152 mm); the panel has softened to below a tenth of it at 1 mm; the crack (omega > 0.9) starts at the
+    the end (measured 0.00 %; at the peak it is 2.6 %: the L-panel issue's 2 % there needs a slower ramp than these
+    25 ms); the peak lies in the published models' span (6.5-8.1 kN, shared/data/lpanel/README.md; measured 7.42 kN
+    at u = 0.145 mm); the panel has softened to below a tenth of it at 1 mm; the crack (omega > 0.9) starts at the
     re-entrant corner and reaches the left edge inside the band, and the pad under the strip stays undamaged."""
     res, sim = local_h5
     assert res.summary["status"] == "complete"
@@ -89,18 +92,63 @@ def test_the_l_panel_with_local_damage_cracks_from_the_corner_to_the_left_edge(l
     broken = om > 0.9
     assert broken[np.hypot(c[:, 0] - 250, c[:, 1] - 250) < 10].any()
     at_left = broken & (c[:, 0] < 20)
-    assert at_left.any() and np.all((c[at_left, 1] > 235) & (c[at_left, 1] < 335))
+    y0, y1 = LPANEL_BAND[2:]
+    assert at_left.any() and np.all((c[at_left, 1] > y0) & (c[at_left, 1] < y1))
     assert np.all(om[m.params.body.cell_sets["pad"]] == 0.0)
 
 
 def test_local_damage_on_the_l_panel_depends_on_the_mesh(local_h5):
     """The negative control, h_e = 5 and 2.5 mm (the finer run takes about 4 minutes): with one eps_f the dissipated
-    energy at u = 1 mm falls by at least 30 % (measured 1417 -> 870 mJ, -39 %) and the band's integral width follows
-    the mesh (4.6 -> 2.7 mm at x = 150 mm: about one cell), the issue's negative control (its 30 % is stated from
-    5 to 1.25 mm; 2.5 mm already gives it)."""
+    energy at u = 1 mm falls by at least 30 % (measured 1529 -> 963 mJ, -37 %) and the band's integral width follows
+    the mesh (4.6 -> 3.1 mm, about one cell), the issue's negative control (its 30 % is stated from 5 to 1.25 mm;
+    2.5 mm already gives it)."""
     coarse = local_h5[0]
     fine = runner.simulate(load_config("lpanel-fe-local-h2.5", {"output.vtk": False}))[0]
     D = [r.history["dissipated_damage"][-1] for r in (coarse, fine)]
     assert D[1] < 0.7 * D[0]
     w = [r.probes["band_x150"]["columns"]["width_integral"][0][-1] for r in (coarse, fine)]
     assert w[1] < 0.75 * w[0]
+
+
+@pytest.fixture(scope="module")
+def nonlocal_runs():
+    return [runner.simulate(load_config(f"lpanel-fe-nl-h{h}-l5", {"output.vtk": False}))[0] for h in ("5", "2.5")]
+
+
+def test_nonlocal_damage_on_the_l_panel_follows_l_not_the_mesh(nonlocal_runs, local_h5):
+    """lpanel-fe-nl-h5-l5 and -h2.5-l5 (about 1 and 7 minutes): both complete to u = 1 mm with the balance closed
+    and the kinetic energy below 2 % of the work at the end; the peak load within 3 % and the dissipated energy
+    within 5 % between the meshes (measured 12.31 / 12.37 kN, 4703 / 4822 mJ), band_width_half across x = 150 and
+    50 mm within 10 % (41.4 / 42.0 and 60.4 / 55.2 mm), against the local runs' 37 % fall of the energy and a band
+    of one cell: the nonlocal band is several l wide (its damaged area over its length 66.6 / 73.6 mm), the local
+    one a cell (4.6 mm). (The issue's pair, h_e = 2.5 and 1.25 mm, is in the
+    closing note: a 1.25 mm run takes about 40 minutes here, too long for CI.)"""
+    for r in nonlocal_runs:
+        assert r.summary["status"] == "complete" and r.summary["energy_error"] < 1e-3
+        assert r.history["kinetic"][-1] < 0.02 * r.history["external_work"][-1]
+    peak = [float(np.max(r.probes["load"]["force"])) for r in nonlocal_runs]
+    D = [r.history["dissipated_damage"][-1] for r in nonlocal_runs]
+    assert peak[1] == pytest.approx(peak[0], rel=0.03)
+    assert D[1] == pytest.approx(D[0], rel=0.05)
+    for x in (150, 50):
+        w = [r.probes[f"band_x{x}"]["columns"]["width_half"][0][-1] for r in nonlocal_runs]
+        assert w[1] == pytest.approx(w[0], rel=0.10)
+    w = nonlocal_runs[1].probes["band_x150"]["columns"]["width_integral"][0][-1]
+    assert w > 4 * local_h5[0].probes["band_x150"]["columns"]["width_integral"][0][-1]
+
+
+def test_the_3d_bar_in_hex8_against_the_exact_solution():
+    """bar3d-fe-hex8 elastic (201 x 11 x 11 hexahedra, lateral motion restricted: uniaxial strain): the axial
+    displacement along the axis against the exact solution (tlsph.problem.analytic.Bar) at 1.5 L/c_e, relative
+    L2 below 1 % (issue 34; measured 0.13 %, SPH's sph-3d-201 0.79 %), the balance closed."""
+    cfg = load_config("bar3d-fe-hex8", {"material.model": "elastic", "output.vtk": False})
+    res = runner.simulate(cfg)[0]
+    assert res.summary["status"] == "complete" and res.summary["energy_error"] < 1e-3
+    m = cfg.material
+    bar = Bar(L=100.0, rho=m.density, M=m.young * (1 - m.poisson) / ((1 + m.poisson) * (1 - 2 * m.poisson)),
+              v=1e5)
+    ax = res.probes["axis"]
+    j = int(np.argmin(np.abs(np.asarray(ax["time"]) - 1.5 * bar.t_star)))
+    assert ax["time"][j] == pytest.approx(1.5 * bar.t_star, rel=1e-9)
+    x = np.asarray(ax["points"])[:, 0]
+    assert rel_l2(ax["value"][j], bar.fields(x, float(ax["time"][j]))[0]) < 0.01

@@ -92,28 +92,42 @@ def test_hourglass_modes_of_quads_are_held_and_booked():
     assert 0 <= pull.history["stabilisation_work"][-1] < 1e-3 * pull.history["elastic"][-1]
 
 
-def test_local_and_nonlocal_damage_run_on_a_mesh():
+def _pulled_past_peak(material, solver):
+    mat = {"eps_i": 1e-4, "eps_f": 2e-3, **material}
+    d = _cfg(material=mat, solver=solver, size=2.0,
+             bcs=[{"region": "left", "components": ["x"], "fixed": True},
+                  {"region": "right", "components": ["x"], "displacement": 0.03, "duration": 3 * RAMP}]).as_dict()
+    d["output"].update(end_time=3 * RAMP, times=[3 * RAMP], report_time=3 * RAMP)
+    return runner.simulate(make_config(d))[0]
+
+
+@pytest.mark.parametrize("material, solver", [
+    ({"model": "damage-linear"}, {}),
+    ({"model": "damage-exponential", "nonlocal_length": 4.0}, {"regularisation": "nonlocal"}),
+    ({"model": "damage-linear", "nonlocal_length": 4.0, "max_damage": 0.99}, {"regularisation": "nonlocal"}),
+    ({"model": "damage-linear", "nonlocal_length": 4.0, "compression_damage": True}, {"regularisation": "nonlocal"}),
+], ids=["local", "nonlocal-exponential", "nonlocal-capped", "nonlocal-isotropic"])
+def test_local_and_nonlocal_damage_run_on_a_mesh(material, solver):
     """A rectangle of 2 mm cells pulled past its peak (0.03 mm over 3e-4 s): local damage-linear, nonlocal damage
-    at l = 4 mm with the exponential law, and nonlocal damage-linear capped at omega = 0.99 (material.max_damage).
-    Each completes with the energy balance closed, and the Y d(omega) integral checks the ledger's booking (stress
-    work - U) to 1e-3. (Uncapped nonlocal damage-linear on this body blows up past the peak, balance error 6.9 %,
-    and at a cap of 0.999 too: omega near 1 over a band several cells wide leaves its inner nodes next to no
-    stiffness in tension. The exponential law stays below 1 by itself.)"""
-    for model, solver, extra in (("damage-linear", {}, {}),
-                                 ("damage-exponential", {"regularisation": "nonlocal"}, {"nonlocal_length": 4.0}),
-                                 ("damage-linear", {"regularisation": "nonlocal"},
-                                  {"nonlocal_length": 4.0, "max_damage": 0.99})):
-        mat = {"model": model, "eps_i": 1e-4, "eps_f": 2e-3, **extra}
-        d = _cfg(material=mat, solver=solver, size=2.0,
-                 bcs=[{"region": "left", "components": ["x"], "fixed": True},
-                      {"region": "right", "components": ["x"], "displacement": 0.03, "duration": 3 * RAMP}]).as_dict()
-        d["output"].update(end_time=3 * RAMP, times=[3 * RAMP], report_time=3 * RAMP)
-        res = runner.simulate(make_config(d))[0]
-        assert res.summary["status"] == "complete"
-        assert res.summary["energy_error"] < 1e-3
-        D = res.history["dissipated_damage"][-1]
-        assert D > 0.5 * res.history["external_work"][-1]  # past the peak: most of the work is dissipated
-        assert res.history["dissipated_damage_Y"][-1] == pytest.approx(D, rel=1e-3)
+    at l = 4 mm with the exponential law, nonlocal damage-linear capped at omega = 0.99 (material.max_damage), and
+    uncapped with isotropic damage (compression_damage: omega reaches 1 over a band, its nodes float). Each
+    completes with the energy balance closed, and the Y d(omega) integral checks the ledger's booking (stress
+    work - U) to 1e-3."""
+    res = _pulled_past_peak(material, solver)
+    assert res.summary["status"] == "complete"
+    assert res.summary["energy_error"] < 1e-3
+    D = res.history["dissipated_damage"][-1]
+    assert D > 0.5 * res.history["external_work"][-1]  # past the peak: most of the work is dissipated
+    assert res.history["dissipated_damage_Y"][-1] == pytest.approx(D, rel=1e-3)
+
+
+def test_the_tension_only_switch_on_a_body_is_warned_and_breaks_the_balance(capsys):
+    """Uncapped nonlocal damage-linear in tension only (the default): omega = 1 over a band, and the switch on
+    tr eps of the broken cells, which float, gains energy (docs/theory.md): the run fails its balance, and set-up
+    warned of it. With compression damage (above) the same run closes its balance."""
+    res = _pulled_past_peak({"model": "damage-linear", "nonlocal_length": 4.0}, {"regularisation": "nonlocal"})
+    assert "damage acts in tension only" in capsys.readouterr().err
+    assert res.summary["status"] == "failed" and res.summary["energy_error"] > 0.05
 
 
 def test_fe_keys_of_a_body_are_checked():
@@ -218,3 +232,24 @@ def test_the_memory_check_counts_an_fe_bodys_nonlocal_weights():
     assert "nonlocal weights" in need
     model = runner.body_model(cfg, p)
     assert need["nonlocal weights"][0] >= 16 * len(model.weights.data)  # at least what the weights keep
+
+
+def test_nonlocal_visibility_drops_the_pairs_across_the_boundary():
+    """material.nonlocal_visibility on the L panel's FE mesh: the weights lose the pairs around the re-entrant
+    corner (a point next to it sees fewer points), every row still sums to 1; at its default the key leaves the
+    hash alone; the bar (no boundary between its points) and an SPH body refuse it when the config is read, naming
+    the key."""
+    cfgs = {v: load_config("lpanel-fe-nl-h5-l5", {"material.nonlocal_visibility": v}) for v in (False, True)}
+    assert cfgs[False].hash == load_config("lpanel-fe-nl-h5-l5").hash != cfgs[True].hash
+    models = {v: runner.body_model(c, build(c)) for v, c in cfgs.items()}
+    w0, w1 = models[False].weights, models[True].weights
+    assert len(w1.data) < len(w0.data)
+    c = models[True].centroids
+    i = int(np.argmin(np.hypot(c[:, 0] - 252.0, c[:, 1] - 248.0)))  # the cell at the corner
+    assert w1.indptr[i + 1] - w1.indptr[i] < w0.indptr[i + 1] - w0.indptr[i]
+    sums = np.add.reduceat(w1.data, w1.indptr[:-1])
+    np.testing.assert_allclose(sums, 1.0, rtol=1e-12)
+    for spec in ("nl-fe-801-l2.5", "lpanel-sph-elastic"):
+        with pytest.raises(InputErrors) as e:
+            load_config(spec, {"material.nonlocal_visibility": True})
+        assert [x.key for x in e.value.errors] == ["material.nonlocal_visibility"]

@@ -18,6 +18,7 @@ from tlsph.bench.machine import loadavg, machine_info
 from tlsph.bench.timing import ELASTIC
 from tlsph.errors import InputError
 from tlsph.log import info as log_info
+from tlsph.plan import cases
 
 SCHEMA = 3  # 2: the whole run to its end (``solution``), steps and SIMD targets of both codes; 3: the 2D body rows
 # (their element and cells, element rates), profiles split into pair and particle passes, ``nonlocal_weights``
@@ -116,6 +117,23 @@ BODY_SUITE = (
 )
 _BODY = {c.name: c for c in BODY_SUITE}
 
+# 3D explicit FE (issue 34): the paper's bar as 201 x 11 x 11 hex8 cells (bar3d-fe-hex8) and the same grid split into
+# six tet4 each, elastic; each warms up on a 21 x 3 x 3 copy of itself.
+_BAR3D = dict(cases.get("bar3d-fe-hex8").data["body"]["parameters"])
+
+
+def _bar3d(hexes: bool, coarse: bool = False) -> dict:
+    counts = {"nx": 21.0, "ny": 3.0, "nz": 3.0} if coarse else {}
+    return {"body.parameters": {**_BAR3D, "hexes": hexes, **counts}}
+
+
+SOLID_SUITE = (
+    _case("bar3d-fe-hex8", "bar3d-fe-hex8", _bar3d(True), steps=30, repeats=3,
+          note="the 3D bar, 201 x 11 x 11 hex8", warm=_bar3d(True, True)),
+    _case("bar3d-fe-tet4", "bar3d-fe-hex8", _bar3d(False), steps=30, repeats=3,
+          note="the 3D bar, 201 x 11 x 11 x 6 tet4", warm=_bar3d(False, True)),
+)
+
 
 # Full suite: the paper's 3D bars (Table 4-2) at lambda 1.3 and the finest at lambda 3.25 (experiment 2), the 1D bar
 # at its paper resolution and at 1e5 and 1e6 particles, the FE bar at 201 and 1e6 elements (a fixed 50 steps) and
@@ -133,6 +151,7 @@ FULL_SUITE = (
     _case("fe-1e6", "fe-201", {"geometry.n_x": 1_000_000}, steps=50, repeats=3, note="1e6 elements"),
     _case("nl-fe-801-l2.5", "nl-fe-801-l2.5", steps=50, repeats=5, note="nonlocal damage l = 2.5 mm"),
     *BODY_SUITE,
+    *SOLID_SUITE,
 )
 # Quick suite (under 3 minutes): the smallest and the largest lambda-1.3 3D bar, 1D at 201 and 1e5, FE at 201 and
 # 1e6 (20 steps there), the coarse L panel by SPH and by quad4, fewer steps and 3 repeats; no whole run, no weights'

@@ -118,7 +118,7 @@ class Body:
 # -- simplices of a cell, their measures and barycentric tests ---------------------------------------------------
 
 # each cell type as simplices of its local nodes (quads: two triangles; hexahedra, meshio's node order: six tets)
-_SIMPLICES = {
+CELL_SIMPLICES = {
     "line": [(0, 1)],
     "triangle": [(0, 1, 2)],
     "quad": [(0, 1, 2), (0, 2, 3)],
@@ -129,7 +129,7 @@ _SIMPLICES = {
 
 def _simplices(body: Body) -> tuple[np.ndarray, np.ndarray]:
     """(simplex node indices (s, dim + 1), the cell each simplex belongs to (s,))."""
-    local = np.array(_SIMPLICES[body.cell_type])
+    local = np.array(CELL_SIMPLICES[body.cell_type])
     c = np.asarray(body.cells, np.int64)
     simp = c[:, local].reshape(-1, local.shape[1])
     owner = np.repeat(np.arange(len(c)), len(local))

@@ -18,6 +18,10 @@ removed afterwards, and the options restored).
 
 :func:`build_shape` builds a shape from a config table (``body.shape = "plate_with_hole"`` and its parameters)
 with one :class:`~tlsph.errors.InputError` per mistake, naming ``body.<parameter>``.
+
+One shape is 3D: :func:`box`, a rectangular block meshed on a grid of given divisions, structured hexahedra
+(gmsh's transfinite volume, recombined) or tetrahedra (that grid split, or gmsh's Delaunay mesher), its six faces
+named facet sets (:data:`BOX_FACES`).
 """
 
 from __future__ import annotations
@@ -32,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tlsph.body.body import Body, Plane
+from tlsph.body.body import CELL_SIMPLICES, Body, Plane
 from tlsph.body.mesh import LazyModule, read_mesh
 from tlsph.errors import InputError
 
@@ -50,11 +54,15 @@ GRADE = 0.25
 # Winkler's L-shaped panel [mm] (shared/data/lpanel/README.md): the outline's corners and the load strip's start
 LPANEL_ARM = 250.0  # the side of each of the three 250 mm squares
 LPANEL_STRIP_START = 470.0  # the load strip y = 250, 470 <= x <= 500
-LPANEL_BAND = (0.0, 260.0, 235.0, 335.0)
+LPANEL_BAND = (0.0, 260.0, 190.0, 335.0)
 """The L panel's crack band (x0, x1, y0, y1) [mm] that ``band_size`` refines: from the left edge to 10 mm past the
-re-entrant corner (250, 250), 15 mm below it to 85 mm above. The published cracks leave the corner roughly
-horizontally and curve upwards on their way to the left edge (shared/data/lpanel/README.md); this box holds them
-with room, and the corner's singularity inside it."""
+re-entrant corner (250, 250), 60 mm below it to 85 mm above. The published cracks leave the corner roughly
+horizontally and curve upwards on their way to the left edge (shared/data/lpanel/README.md); the local crack
+(``lpanel-fe-local-*``) runs at y of about 250-275 mm. The nonlocal damage zone at l = 5 mm (``lpanel-fe-nl-*``,
+h_e = 2.5 mm, u = 1 mm) has omega > 0.5 from y = 197 to 283 mm and omega > 0.99 from 204 to 275 mm: the box holds
+it (omega > 0.1 reaches y = 175 mm at x = 100-200 mm, in the graded margin), and the corner's singularity.
+Changing this box changes the mesh of every config with ``band_size`` under the same config hash (it moved from
+y0 = 235 mm to 190 mm in the change that registered the nonlocal cases)."""
 
 _LOCK = threading.RLock()
 
@@ -452,13 +460,206 @@ def l_panel(size: float, corner_size: float | None = None, quads: bool = False,
     return body
 
 
+# -- a 3D shape: the box -------------------------------------------------------------------------------------------
+
+BOX_FACES: dict[str, tuple[int, int]] = {"left": (0, 0), "right": (0, 1), "bottom": (1, 0), "top": (1, 1),
+                                         "back": (2, 0), "front": (2, 1)}
+"""The box's faces, name -> (axis, end: 0 the lower, 1 the upper): ``left``/``right`` at x min/max, ``bottom``/
+``top`` at y min/max (the rectangle's edges, extruded along z), ``back``/``front`` at z min/max (front faces a
+viewer on the +z axis looking at the x-y plane)."""
+
+BOX_TETS_PER_CUBE = 6.0
+"""Tetrahedra per hexahedron of the box's grid: gmsh's transfinite volume splits each into 6 (exactly); its
+unstructured Delaunay mesh (``structured = false``) of edge h has 4.5-4.8 per h^3 once the box is some ten cells
+across (measured on boxes of 20^3 to 200 x 11 x 11 edges; more on a box a few cells thick: 5.2 at 10 x 6 x 4, 7.3
+at 5 x 3 x 2, where the count is far below the limit), so 6 V / h^3 bounds it where the cell check matters."""
+
+_BOX_OPTIONS = {"Mesh.Algorithm3D": 1}  # Delaunay (unstructured tetrahedra); restored afterwards in a caller's session
+_AXES = "xyz"
+# a cell as tetrahedra of its local nodes, each right-handed when the cell is (VTK order): body.py's split
+_CELL_TETS = {k: CELL_SIMPLICES[k] for k in ("tetra", "hexahedron")}
+
+
+def _count(name: str, value) -> int | None:
+    """A whole number of divisions >= 1 (a TOML int, or the float the config's parameters table makes of it),
+    else an InputError naming ``body.<name>``; None stays None."""
+    if value is None:
+        return None
+    if (isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating))
+            or not math.isfinite(value) or value < 1 or value != math.floor(value)):
+        raise InputError(f"body.{name}", value, "must be a whole number of cells >= 1 along its axis, or leave it "
+                                                "out to take it from body.size")
+    return int(value)
+
+
+def box_divisions(extent: tuple[float, float, float], size: float | None,
+                  counts: tuple[int | None, int | None, int | None]) -> tuple[int, int, int]:
+    """The divisions (n_x, n_y, n_z) of a box of ``extent`` (x, y, z) [mm]: each given count, else
+    max(1, round(extent / size)) (the cells' edge nearest ``size``)."""
+    out = []
+    for e, n in zip(extent, counts):
+        if n is None:
+            if size is None:
+                raise InputError("body.size", None, "is missing: give the cells' edge length [mm], or all of "
+                                 "nx, ny and nz")
+            n = max(1, int(round(e / size)))
+        out.append(int(n))
+    return tuple(out)
+
+
+def _check_box_cells(extent, size, given, n, hexes: bool, structured: bool) -> None:
+    """Refuse a box of more than :data:`SHAPE_CELL_LIMIT` cells, naming ``body.size`` when it sets a division that
+    matters (with the smallest size that fits), else the count that does. Structured: nx ny nz hexahedra or 6 times
+    as many tetrahedra, exactly; unstructured: :data:`BOX_TETS_PER_CUBE` V / h^3 at the edge h = min(extent / n)."""
+    what = "hexahedra" if hexes else "tetrahedra"
+    grid = " x ".join(str(k) for k in n)
+    if structured:
+        per = 1.0 if hexes else BOX_TETS_PER_CUBE
+        total = per * math.prod(n)
+        if total <= SHAPE_CELL_LIMIT:
+            return
+        free = [a for a in range(3) if given[a] is None]
+        if free:
+            fixed = per * math.prod(n[a] for a in range(3) if given[a] is not None)
+            smallest = (fixed * math.prod(extent[a] for a in free) / SHAPE_CELL_LIMIT) ** (1.0 / len(free))
+            raise InputError("body.size", size, f"gives a grid of {grid}: {total:.3g} {what}, more than a shape may "
+                                                f"have ({SHAPE_CELL_LIMIT}); give a size of at least {smallest:.3g} mm")
+        a = max(range(3), key=lambda k: n[k])
+    else:
+        h = min(e / k for e, k in zip(extent, n))
+        volume = math.prod(extent)
+        total = BOX_TETS_PER_CUBE * volume / h**3
+        if total <= SHAPE_CELL_LIMIT:
+            return
+        a = min(range(3), key=lambda k: extent[k] / n[k])  # the axis whose division sets h
+        if given[a] is None:
+            smallest = (BOX_TETS_PER_CUBE * volume / SHAPE_CELL_LIMIT) ** (1.0 / 3.0)
+            raise InputError("body.size", size, f"gives tetrahedra of edge {h:.3g} mm: about {total:.3g}, more than "
+                                                f"a shape may have ({SHAPE_CELL_LIMIT}); give a size of at least "
+                                                f"{smallest:.3g} mm")
+    raise InputError(f"body.n{_AXES[a]}", given[a], f"gives a grid of {grid}: about {total:.3g} {what}, more than a "
+                                                    f"shape may have ({SHAPE_CELL_LIMIT}); give fewer divisions")
+
+
+def _signed_volumes(points: np.ndarray, cells: np.ndarray, cell_type: str) -> np.ndarray:
+    """Signed volume of each tetrahedron or hexahedron (VTK node order: positive for a right-handed cell)."""
+    local = np.array(_CELL_TETS[cell_type])
+    simp = cells[:, local]  # (m, s, 4)
+    E = points[simp[..., 1:]] - points[simp[..., :1]]  # (m, s, 3, 3)
+    return np.linalg.det(E).sum(axis=1) / 6.0
+
+
+def box(length: float, width: float, height: float, size: float | None = None, hexes: bool = False,
+        structured: bool = True, nx: float | None = None, ny: float | None = None, nz: float | None = None,
+        centred: bool = False) -> Body:
+    """The box [0, length] x [0, width] x [0, height] [mm] (x, y, z), or with ``centred = true`` the box
+    [-length/2, length/2] x [-width/2, width/2] x [-height/2, height/2]: a 3D body.
+
+    Divisions: ``nx``, ``ny``, ``nz`` cells along x, y, z where given, else extent / ``size`` rounded (at least 1;
+    ``size`` [mm] is needed unless all three counts are given). ``hexes = true``: the structured grid of
+    nx ny nz hexahedra (meshio's ``hexahedron``, VTK node order), gmsh's transfinite volume with recombined
+    faces. ``hexes = false`` (the default, as the plane shapes' triangles): tetrahedra (``tetra``); with
+    ``structured = true`` (default) the same grid, each hexahedron split into 6 (6 nx ny nz in all, conforming),
+    with ``structured = false`` gmsh's unstructured Delaunay mesh of edge about min(extent / n) (every box edge
+    divided into its n equal segments). Hexahedra need ``structured = true``.
+
+    Groups: cells ``body``; faces ``left`` (x min), ``right`` (x max), ``bottom`` (y min), ``top`` (y max),
+    ``back`` (z min), ``front`` (z max) (:data:`BOX_FACES`), each a facet set (quads with hexahedra, triangles with
+    tetrahedra) and a node set. Volume length width height [mm^3].
+
+    The paper's 3D bar (``sph-3d-201``: n_x = 201 particles at dp = 2L / n_x = 200/201 mm along [-L, L], L = 100,
+    n_t = 11 across a square section of side n_t dp = 2200/201 = 10.945 mm, centred on the axis) is
+    ``length = 200, width = height = 2200/201, nx = 201, ny = nz = 11, centred = true, hexes = true``: its
+    elements' centres are the SPH particles.
+    """
+    ext = (_length("length", length), _length("width", width), _length("height", height))
+    s = None if size is None else _length("size", size)
+    given = (_count("nx", nx), _count("ny", ny), _count("nz", nz))
+    hexes = _flag("hexes", hexes)
+    structured = _flag("structured", structured)
+    centred = _flag("centred", centred)
+    if hexes and not structured:
+        raise InputError("body.structured", structured, "hexahedra are the structured grid's (gmsh's transfinite "
+                         "volume): give structured = true, or hexes = false for unstructured tetrahedra")
+    n = box_divisions(ext, s, given)
+    _check_box_cells(ext, s, given, n, hexes, structured)
+    lo = [-e / 2 if centred else 0.0 for e in ext]
+    hi = [l + e for l, e in zip(lo, ext)]
+    lc = min(e / k for e, k in zip(ext, n))
+    corner = [(lo[0], lo[1], lo[2]), (hi[0], lo[1], lo[2]), (hi[0], hi[1], lo[2]), (lo[0], hi[1], lo[2]),
+              (lo[0], lo[1], hi[2]), (hi[0], lo[1], hi[2]), (hi[0], hi[1], hi[2]), (lo[0], hi[1], hi[2])]
+    # the 12 edges (corner pairs, along +x, +y or +z) and each face as a cycle of corners, outward normal
+    edges = [(0, 1), (3, 2), (4, 5), (7, 6), (0, 3), (1, 2), (4, 7), (5, 6), (0, 4), (1, 5), (2, 6), (3, 7)]
+    cycles = {"left": (0, 4, 7, 3), "right": (1, 2, 6, 5), "bottom": (0, 1, 5, 4), "top": (3, 7, 6, 2),
+              "back": (0, 3, 2, 1), "front": (4, 5, 6, 7)}
+
+    def build():
+        g = gmsh.model.geo
+        pts = [g.addPoint(*c, lc) for c in corner]
+        line = {e: g.addLine(pts[e[0]], pts[e[1]]) for e in edges}
+
+        def oriented(a, b):
+            return line[(a, b)] if (a, b) in line else -line[(b, a)]
+
+        faces = {name: g.addPlaneSurface([g.addCurveLoop([oriented(c[i], c[(i + 1) % 4]) for i in range(4)])])
+                 for name, c in cycles.items()}
+        volume = g.addVolume([g.addSurfaceLoop(list(faces.values()))])
+        g.synchronize()
+        m = gmsh.model.mesh
+        for (a, b), tag in line.items():
+            axis = int(np.argmax(np.abs(np.subtract(corner[b], corner[a]))))
+            m.setTransfiniteCurve(tag, n[axis] + 1)
+        if structured:
+            for tag in faces.values():
+                m.setTransfiniteSurface(tag)
+                if hexes:
+                    m.setRecombine(2, tag)
+            m.setTransfiniteVolume(volume)
+        gmsh.model.addPhysicalGroup(3, [volume], name="body")
+        for name, tag in faces.items():
+            gmsh.model.addPhysicalGroup(2, [tag], name=name)
+
+    with _gmsh_model("box"):
+        saved = {o: gmsh.option.getNumber(o) for o in _BOX_OPTIONS}
+        try:
+            for option, value in _BOX_OPTIONS.items():
+                gmsh.option.setNumber(option, value)
+            build()
+            gmsh.model.mesh.generate(3)
+            with tempfile.TemporaryDirectory(prefix="tlsph-shape-") as tmp:
+                path = Path(tmp) / "box.msh"
+                gmsh.write(str(path))
+                body = read_mesh(path, dim=3, key="shape box (gmsh's mesh)")
+        except InputError:
+            raise
+        except Exception as e:  # gmsh reports every failure as a bare Exception with its last error
+            raise RuntimeError(f"gmsh could not mesh the shape box: {e}") from e
+        finally:
+            for option, value in saved.items():
+                gmsh.option.setNumber(option, value)
+    # every cell right-handed (positive volume in VTK order), whatever orientation gmsh gave it
+    cells = np.array(body.cells, np.int64)
+    flip = _signed_volumes(body.points, cells, body.cell_type) < 0
+    if flip.any():
+        swap = [4, 5, 6, 7, 0, 1, 2, 3] if body.cell_type == "hexahedron" else [0, 2, 1, 3]
+        cells[flip] = cells[flip][:, swap]
+        body = Body(body.points, body.dim, body.cell_type, cells, body.volumes, body.node_sets, body.cell_sets,
+                    body.facet_sets, body.symmetry)
+    return body
+
+
 SHAPES: dict[str, Callable[..., Body]] = {
     "rectangle": rectangle,
     "notched_rectangle": notched_rectangle,
     "plate_with_hole": plate_with_hole,
     "l_panel": l_panel,
+    "box": box,
 }
 """The shapes a config may name (``body.shape``), each with its parameters (``body.<parameter>``)."""
+SOLID_SHAPES = frozenset({"box"})
+"""The shapes that are 3D bodies; the others are plane (2D)."""
+COUNT_PARAMETERS = frozenset({"nx", "ny", "nz"})
+"""Shape parameters that are numbers of cells (no unit)."""
 
 
 def shape_parameters(name: str) -> tuple[list[str], list[str]]:
@@ -491,5 +692,6 @@ def build_shape(name: str, params: dict, key: str = "body.shape") -> Body:
         raise InputError(table + e.key[len("body"):], e.value, e.allowed) from None
 
 
-__all__ = ["GRADE", "SHAPES", "SHAPE_CELL_LIMIT", "build_shape", "estimated_cells", "l_panel", "notched_rectangle",
-           "plate_with_hole", "rectangle", "shape_parameters"]
+__all__ = ["BOX_FACES", "BOX_TETS_PER_CUBE", "COUNT_PARAMETERS", "GRADE", "SHAPES", "SHAPE_CELL_LIMIT",
+           "SOLID_SHAPES", "box", "box_divisions", "build_shape", "estimated_cells", "l_panel", "notched_rectangle", "plate_with_hole", "rectangle",
+           "shape_parameters"]

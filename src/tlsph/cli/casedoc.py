@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from tlsph.body import shapes
 from tlsph.config import derive, load_config
 from tlsph.plan import cases
 from tlsph.problem.methods import method_of
@@ -46,6 +47,8 @@ def markdown() -> str:
         what = b.shape if b.kind == "shape" else f"mesh {b.file}"
         conds = ", ".join(bc.region for bc in cfg.bc)
         probes = ", ".join(p.name for p in cfg.probe)
-        lines.append(f"| `{n}` | {cfg.solver.method} | {what} | {b.plane or 'strain'} | {b.thickness or 1:g} | "
+        solid = (b.shape in shapes.SOLID_SHAPES) if b.kind == "shape" else b.dimension == 3
+        plane, t = ("3D", "-") if solid else (b.plane or "strain", f"{b.thickness or 1:g}")
+        lines.append(f"| `{n}` | {cfg.solver.method} | {what} | {plane} | {t} | "
                      f"{d.dp:.4g} | {d.h:.4g} | {d.lam:.4g} | {conds} | {probes} | {c.description} |")
     return "\n".join(lines) + "\n"

@@ -18,6 +18,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+from tlsph.body import shapes
 from tlsph.config import Config, Derived, apply_overrides, derive, load_config
 from tlsph.config.load import base_data, read_spec
 from tlsph.config.reference import annotated_toml, toml_value
@@ -152,6 +153,13 @@ def probe_words(p: Any) -> str:
     if p.kind == "point":
         at = ", ".join(f"{c:g}" for c in p.point or [])
         return f"{p.name}: the displacement of the particle nearest ({at}) mm [mm]"
+    if p.kind in ("line", "band_width"):
+        a, b = (", ".join(f"{c:g}" for c in e or []) for e in (p.start, p.end))
+        what = (f"{p.field} at {p.points} points" if p.kind == "line"
+                else f"the widths of the damage band across {p.points} points [mm]")
+        return f"{p.name}: {what} on the segment ({a}) - ({b}) mm, at the output times"
+    if p.kind == "damaged_area":
+        return f"{p.name}: the area (3D: volume) where omega exceeds 0.5 and 0.99 [mm^2, mm^3]"
     return (f"{p.name}: load curve, the {p.component} force of {p.force} [N] against the {p.component} "
             f"displacement of {p.displacement} [mm]")
 
@@ -161,10 +169,11 @@ def body_words(cfg: Config) -> str:
     symmetry planes."""
     b = cfg.body
     if b.kind == "shape":
-        params = ", ".join(f"{k} {str(v).lower()}" if isinstance(v, bool) else f"{k} {v:g} mm"
+        params = ", ".join(f"{k} {str(v).lower()}" if isinstance(v, bool) else
+                           f"{k} {v:g}" if k in shapes.COUNT_PARAMETERS else f"{k} {v:g} mm"
                            for k, v in b.parameters.items())
         what = f"shape {b.shape}" + (f" ({params})" if params else "")
-        dim = 2  # the shapes are plane
+        dim = 3 if b.shape in shapes.SOLID_SHAPES else 2
     else:
         what = f"mesh file {b.file}"
         dim = b.dimension

@@ -11,6 +11,7 @@ import math
 import re
 
 from tlsph.body.body import Plane
+from tlsph.body.shapes import SOLID_SHAPES
 from tlsph.config.schema import BC, Config, FESolver, SPHSolver
 from tlsph.errors import InputError
 
@@ -141,7 +142,8 @@ def check_body(cfg: Config) -> list[InputError]:
     if b.kind == "mesh" and b.parameters:
         errs.append(InputError("body.parameters", b.parameters, "are a shape's (body.kind = 'shape')"))
     if b.kind == "shape" and b.dimension is not None:
-        errs.append(InputError("body.dimension", b.dimension, "applies to body.kind = 'mesh' (shapes are 2D)"))
+        errs.append(InputError("body.dimension", b.dimension, "applies to body.kind = 'mesh' (a shape has its own: "
+                               "box is 3D, the others 2D)"))
     if isinstance(s, SPHSolver):
         if b.elastic_regions:
             errs.append(InputError("body.elastic_regions", b.elastic_regions, "is built for explicit FE "
@@ -165,8 +167,21 @@ def check_body(cfg: Config) -> list[InputError]:
             errs.append(InputError("solver.h", s.h, f"must be >= body.dp = {b.dp:g} mm"))
         if s.regularisation == "nonlocal":
             errs.append(InputError("solver.regularisation", "nonlocal", "'nonlocal' is explicit FE's (the bar and "
-                                   "2D bodies; SPH regularises through its kernel); allowed with an SPH body: "
+                                   "bodies; SPH regularises through its kernel); allowed with an SPH body: "
                                    "'none'"))
+    solid = (b.shape in SOLID_SHAPES) if b.kind == "shape" else b.dimension == 3
+    if cfg.material.nonlocal_visibility:
+        if not isinstance(s, FESolver) or s.regularisation != "nonlocal":
+            errs.append(InputError("material.nonlocal_visibility", True, "applies to nonlocal damage by explicit "
+                                   "FE (solver.method = 'fe', solver.regularisation = 'nonlocal')"))
+        elif solid:
+            errs.append(InputError("material.nonlocal_visibility", True, "is built for 2D bodies (the boundary's "
+                                   "edges); this body is 3D"))
+    if solid:
+        for i, p in enumerate(cfg.probe):
+            if p.kind == "band_width":
+                errs.append(InputError(f"probe.{i}.kind", p.kind, "is built for 2D bodies (a band crossing a "
+                                       "plane); this body is 3D: use a 'line' probe of omega"))
     for i, t in enumerate(b.symmetry):
         try:
             parse_plane(t, f"body.symmetry.{i}")

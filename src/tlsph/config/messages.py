@@ -205,6 +205,9 @@ def _bar_relations(cfg: Config) -> list[InputError]:
         if getattr(cfg.body, k):
             errs.append(InputError(f"body.{k}", getattr(cfg.body, k), "applies to body.kind = 'mesh' or "
                                    "'shape' only; the bar's symmetry planes are geometry.symmetry_planes"))
+    if cfg.material.nonlocal_visibility:
+        errs.append(InputError("material.nonlocal_visibility", True, "applies to a 2D body by explicit FE (a bar "
+                               "has no boundary between its points to see across)"))
     return errs
 
 

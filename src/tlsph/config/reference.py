@@ -339,8 +339,9 @@ _RELATIONS = [
     "body).",
     "The bar (`body.kind = \"bar\"`) refuses `[[bc]]`, `[[probe]]` and every key of `[body]` but `kind`.",
     "A body (`body.kind = \"mesh\"` or `\"shape\"`): `mesh` needs `body.file`, `shape` needs `body.shape`, and "
-    "each refuses the other's key; `body.parameters` are a shape's, `body.dimension` a mesh's; SPH only (FE of a "
-    "body is not built yet), without `solver.regularisation = \"nonlocal\"`; with `body.particles = "
+    "each refuses the other's key; `body.parameters` are a shape's, `body.dimension` a mesh's; SPH without `solver.regularisation = \"nonlocal\"` (FE: tri3, quad4, tet4, hex8; "
+    "`material.nonlocal_visibility` with FE's nonlocal damage of a 2D body only; a 3D body refuses the "
+    "`band_width` probe); with `body.particles = "
     "\"lattice\"` it needs `body.dp`, with `\"cells\"` it refuses it; exactly one of `solver.h` and "
     "`solver.lambda` (lambda needs `body.dp`), h >= dp; at least one `[[bc]]`. Each `body.symmetry` is "
     "`'x = c'`, `'y = c'` or `'z = c'` with c a number [mm].",

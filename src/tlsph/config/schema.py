@@ -59,8 +59,8 @@ class Geometry(_Section):
 class Material(_Section):
     """Table 4-1 of the paper (Vignjevic et al. 2014).
 
-    ``equivalent_strain``, ``mises_k`` and ``max_damage`` came later: at their defaults they are left out of the
-    dumped section
+    ``equivalent_strain``, ``mises_k``, ``max_damage`` and ``nonlocal_visibility`` came later: at their defaults
+    they are left out of the dumped section
     (:meth:`_leave_out_new_keys_at_defaults`), so the stored config, its TOML and its hash stay what they were
     before them."""
 
@@ -96,6 +96,10 @@ class Material(_Section):
         "(the same variance)")
     nonlocal_truncation: float = Field(
         3.0, gt=0, le=10, description="the gauss weight is kept for r <= this many l [l] (cut-off inclusive)")
+    nonlocal_visibility: bool = Field(
+        False, description="true: a pair of points whose segment crosses the body's boundary (across a notch, "
+        "around a re-entrant corner) has no nonlocal weight (the visibility criterion; FE of a 2D body only); "
+        "false: every pair within the support counts")
 
     @model_serializer(mode="wrap")
     def _leave_out_new_keys_at_defaults(self, handler):
@@ -108,7 +112,7 @@ class Material(_Section):
         return d
 
 
-MATERIAL_LATER_KEYS = ("equivalent_strain", "mises_k", "max_damage")
+MATERIAL_LATER_KEYS = ("equivalent_strain", "mises_k", "max_damage", "nonlocal_visibility")
 """[material] keys left out of its dump (stored config, TOML, hash) while at their defaults."""
 
 
@@ -149,7 +153,7 @@ class Body(_Section):
                                     "config file is read, so that the config hash covers the mesh itself (a run of "
                                     "a changed file is another run); a body read with another digest is refused")
     shape: str | None = Field(None, description="kind 'shape': rectangle, notched_rectangle, plate_with_hole, "
-                              "l_panel (tlsph.body.shapes)")
+                              "l_panel (2D), box (3D) (tlsph.body.shapes)")
     parameters: dict[str, float | bool] = Field(
         default_factory=dict, description="kind 'shape': the shape's parameters [mm] and switches, e.g. {width = "
         "200, length = 600, diameter = 20, size = 5, quarter = true}")
@@ -261,7 +265,7 @@ class SPHSolver(_Section):
 
 class FESolver(_Section):
     """``[solver]`` with ``method = "fe"``: explicit FE, two-node elements of the bar (1D), triangles and
-    quadrilaterals of a 2D body (:mod:`tlsph.fe.bodies`).
+    quadrilaterals of a 2D body, tetrahedra and hexahedra of a 3D body (:mod:`tlsph.fe.bodies`).
 
     ``hourglass`` came later: at its default it is left out of the dumped section, so every earlier FE config keeps
     its stored form and hash."""

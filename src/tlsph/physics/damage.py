@@ -107,6 +107,23 @@ def stress_factor(law, omega: float, opening: bool) -> float:
     return 1.0
 
 
+def closure_warning(law) -> str | None:
+    """A warning (the caller logs it) for a body (2D or 3D) with damage acting in tension only.
+
+    The switch of :func:`stress_factor` on the sign of tr eps is continuous in uniaxial strain (the bar: the whole
+    stress vanishes with eps at eps = 0), but not in 2D or 3D: at tr eps = 0 the deviatoric stress is not zero, so a
+    damaged point whose strain trace changes sign jumps from (1 - omega) sigma to sigma, with energy that no work
+    put in. On a body where omega reaches 1 over a band (nonlocal damage; floating nodes stretch and shear the broken
+    cells at random) that energy grows without bound: a 40 x 20 mm rectangle of 2 mm cells at l = 4 mm failed with
+    a balance error of 12 % (the run with ``material.compression_damage = true`` closes its balance to 8e-7)."""
+    if law.code == NONE or law.compression:
+        return None
+    return ("damage acts in tension only (material.compression_damage = false): its switch on the sign of tr eps "
+            "is continuous in uniaxial strain only; on a 2D or 3D body a damaged point whose strain trace changes "
+            "sign while its deviatoric strain is not zero gains energy (docs/theory.md); unless the body stays in "
+            "uniaxial strain, set material.compression_damage = true (isotropic damage, whose balance closes)")
+
+
 @nb.njit(cache=True)
 def _omega_array(law, kappa, out):
     for i in range(kappa.shape[0]):

@@ -52,6 +52,7 @@ class NonlocalParams:
     length: float
     weight: str = "gauss"
     truncation: float = 3.0
+    visibility: bool = False  # material.nonlocal_visibility: pairs across the body's boundary dropped (2D bodies)
 
     def __post_init__(self):
         if not (self.length > 0 and math.isfinite(self.length)):
@@ -228,13 +229,28 @@ def spacing_warning(p: NonlocalParams, V, dim: int) -> str | None:
     points only, and the band the length should set is a mesh band."""
     h = typical_spacing(V, dim)
     key = "material.nonlocal_length"
+    own = np.asarray(V, dtype=float) ** (1.0 / dim)  # each point's own spacing
+    # graded: the spacings' 90th percentile 1.5 times their 10th or more (a uniform mesh's cells vary less)
+    graded = own.size and np.percentile(own, 90) > 1.5 * np.percentile(own, 10)
     if p.radius < h:
         return (f"the nonlocal support radius {p.radius:.6g} mm ({key} = {p.length:g} mm) is below the typical point "
-                f"spacing {h:.6g} mm: the weights are (nearly) the identity and the damage is local")
+                f"spacing {h:.6g} mm: the weights are (nearly) the identity and the damage is local"
+                + _where(own, p.radius, graded))
     if p.length < h:
         return (f"{key} = {p.length:g} mm is below the typical point spacing {h:.6g} mm: the nonlocal weight is "
-                f"resolved by a few points only, the damage band is set by the mesh rather than by l")
+                f"resolved by a few points only, the damage band is set by the mesh rather than by l"
+                + _where(own, p.length, graded))
     return None
+
+
+def _where(own, length: float, graded: bool) -> str:
+    """On a graded mesh, where the warning holds: the share of the points whose own spacing exceeds ``length``
+    and the spacings' range (a refined band may resolve l where the coarse rest does not)."""
+    if not graded:
+        return ""
+    share = float(np.mean(own > length))
+    return (f" ({share:.0%} of the points are spaced wider than {length:g} mm; spacings {own.min():.3g} to "
+            f"{own.max():.3g} mm on this graded mesh)")
 
 
 def check_nonlocal_length(p: NonlocalParams, X, key: str = "material.nonlocal_length") -> None:

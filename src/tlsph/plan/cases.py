@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import copy
 import difflib
+import math
 from dataclasses import dataclass, field
 
 from tlsph.errors import InputError
@@ -136,11 +137,13 @@ def _fe(data: dict, **parameters) -> dict:
 
 
 # The L panel with damage (issue 31's FE cases; the L-panel issue's study builds on them): the concrete of
-# shared/data/lpanel/README.md, eps_i = f_t / E, the Rankine strain, linear softening with
-# eps_f = 2 G_f / (f_t w), G_f = 0.09 N/mm (the middle of the 0.065-0.13 the sources give) and w = 10 mm the band width
-# assumed (twice the nonlocal length 5 mm), the cells under the load strip elastic (the published models' stiff pad: otherwise the
-# strip's edges start a second crack), quad4 of 10 mm graded to h_e in the crack band (LPANEL_BAND of
-# tlsph.body.shapes), the strip pushed up 1 mm by a smooth ramp over 25 ms (about 12 periods of the first mode).
+# shared/data/lpanel/README.md, eps_i = f_t / E, the Rankine strain, isotropic damage (compression_damage: the
+# tension-only switch on tr eps gains energy where the broken band's cells float, docs/theory.md), linear
+# softening with eps_f = 2 G_f / (f_t w), G_f = 0.09 N/mm (the middle of the 0.065-0.13 the sources give) and
+# w = 10 mm the band width assumed (twice the nonlocal length 5 mm; the nonlocal band measured is wider, see
+# docs/bodies.md), the cells under the load strip elastic (the published models' stiff pad: otherwise the strip's
+# edges start a second crack), quad4 of 10 mm graded to h_e in the crack band (LPANEL_BAND of tlsph.body.shapes),
+# the strip pushed up 1 mm by a smooth ramp over 25 ms (about 12 periods of the first mode).
 LPANEL_FT, LPANEL_GF, LPANEL_W = 2.7, 0.09, 10.0  # [MPa], [N/mm], [mm]
 LPANEL_DAMAGE_U, LPANEL_DAMAGE_RAMP = 1.0, 25e-3  # [mm], [s]
 LPANEL_MESHES = (5.0, 2.5, 1.25)  # h_e in the band [mm]
@@ -151,17 +154,50 @@ def _lpanel_damage(h_e: float, nonlocal_length: float | None = None) -> dict:
     d = _fe(_lpanel(5.0), size=10.0, quads=True, band_size=h_e, pad=20.0)
     E = LPANEL["young"]
     d["material"] = {"model": "damage-linear", **LPANEL, "eps_i": LPANEL_FT / E,
-                     "eps_f": 2 * LPANEL_GF / (LPANEL_FT * LPANEL_W)}
+                     "eps_f": 2 * LPANEL_GF / (LPANEL_FT * LPANEL_W), "compression_damage": True}
     d["body"]["elastic_regions"] = ["pad"]
     if nonlocal_length is not None:
         d["material"]["nonlocal_length"] = nonlocal_length
         d["solver"]["regularisation"] = "nonlocal"
     d["bc"][1].update(displacement=LPANEL_DAMAGE_U, duration=LPANEL_DAMAGE_RAMP)
-    d["probe"] += [{"name": f"band_x{x}", "kind": "band_width", "start": [float(x), 230.0], "end": [float(x), 450.0],
-                    "points": 221} for x in (150, 50)] + [{"name": "damaged", "kind": "damaged_area"}]
+    # the band widths across x = 150 and 50 mm, from 100 mm below the corner's level (the nonlocal zone reaches
+    # 60 mm below it) to 200 mm above, at 1 mm
+    d["probe"] += [{"name": f"band_x{x}", "kind": "band_width", "start": [float(x), 150.0], "end": [float(x), 450.0],
+                    "points": 301} for x in (150, 50)] + [{"name": "damaged", "kind": "damaged_area"}]
     t = LPANEL_DAMAGE_RAMP
     d["output"] = {"times": [t / 4, t / 2, 3 * t / 4, t], "report_time": t, "end_time": t, "history_stride": 50}
     return d
+
+
+def _bar3d_fe() -> dict:
+    """The paper's 3D bar (sph-3d-201) as an FE body: 201 x 11 x 11 hexahedra of dp = 200/201 mm, whose centroids
+    are the SPH bar's free particles (2L = 200 mm, a square section of side n_t dp = 10.945 mm, centred on the
+    axis), both end faces pulled outward at v from t = 0, the lateral faces holding their normal motion (uniaxial
+    strain, the restricted lateral motion of sph-3d-201), the paper's material (Table 4-1, damage-linear), output
+    at 0.5, 1, 1.5 and 2 L/c_e (in s, as every body's times)."""
+    n, nt = PAPER_MESHES[-1], THICKNESS[PAPER_MESHES[-1]]
+    dp = 200.0 / n
+    E, nu, rho = TABLE_4_1["young"], TABLE_4_1["poisson"], TABLE_4_1["density"]
+    t_c = 100.0 / math.sqrt(E * (1 - nu) / ((1 + nu) * (1 - 2 * nu)) / rho)  # L / c_e [s]
+    v = DEFAULT_VELOCITY
+    return {
+        "body": {"kind": "shape", "shape": "box",
+                 "parameters": {"length": 200.0, "width": nt * dp, "height": nt * dp, "nx": float(n),
+                                "ny": float(nt), "nz": float(nt), "hexes": True, "centred": True}},
+        "material": {"model": "damage-linear", **TABLE_4_1},
+        "solver": {"method": "fe"},
+        "bc": [{"region": "left", "components": ["x"], "velocity": -v, "history": "step"},
+               {"region": "right", "components": ["x"], "velocity": v, "history": "step"},
+               {"region": "bottom", "components": ["y"], "fixed": True},
+               {"region": "top", "components": ["y"], "fixed": True},
+               {"region": "back", "components": ["z"], "fixed": True},
+               {"region": "front", "components": ["z"], "fixed": True}],
+        "probe": [{"name": "end_force", "kind": "reaction", "region": "right"},
+                  {"name": "axis", "kind": "line", "start": [-100.0 + dp / 2, 0.0, 0.0],
+                   "end": [100.0 - dp / 2, 0.0, 0.0], "field": "ux", "points": n}],
+        "output": {"times": [f * t_c for f in (0.5, 1.0, 1.5, 2.0)], "report_time": 1.5 * t_c,
+                   "end_time": 2.0 * t_c, "history_stride": 1},
+    }
 
 
 FE_PLATE_HOLE_SIZE = 0.25  # [mm] tri3 cells at the hole (a / h_e = 40): the projected edge stress within 3 % of K_t
@@ -187,9 +223,13 @@ BODY_CASES: dict[str, tuple[str, dict]] = {
     **{f"lpanel-fe-local-h{h:g}": (f"the L panel with local damage by explicit FE, quad4 of {h:g} mm in the crack "
                                    "band (the negative control: its band and energy follow the mesh)",
                                    _lpanel_damage(h)) for h in LPANEL_MESHES},
+    "bar3d-fe-hex8": ("the paper's 3D bar by explicit FE: 201 x 11 x 11 hex8 cells (their centroids are "
+                      "sph-3d-201's particles), lateral motion restricted, ends pulled at v", _bar3d_fe()),
+    **{f"lpanel-fe-nl-h{h:g}-l{LPANEL_NONLOCAL:g}": (
+        f"the L panel with nonlocal damage (l = {LPANEL_NONLOCAL:g} mm, gauss) by explicit FE, quad4 of {h:g} mm in "
+        "the crack band (mesh-objective: its band and energy follow l)", _lpanel_damage(h, LPANEL_NONLOCAL))
+       for h in LPANEL_MESHES},
 }
-# (lpanel-fe-nl-h<h_e>-l5, _lpanel_damage(h_e, LPANEL_NONLOCAL), are not registered yet: nonlocal damage on the panel
-# blows up past its peak, uncapped, capped at omega = 0.99 and with the exponential law alike; docs/bodies.md)
 
 
 REGISTRY: dict[str, Case] = _build()

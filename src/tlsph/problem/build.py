@@ -53,7 +53,8 @@ def material_params(material) -> MaterialParams:
     length when given, the equivalent strain that drives damage (``material.equivalent_strain``, rankine when
     the section has none)."""
     lam, mu, M = elastic_constants(material.young, material.poisson)
-    nl = (NonlocalParams(material.nonlocal_length, material.nonlocal_weight, material.nonlocal_truncation)
+    nl = (NonlocalParams(material.nonlocal_length, material.nonlocal_weight, material.nonlocal_truncation,
+                         bool(material.nonlocal_visibility))
           if material.nonlocal_length is not None else None)
     return MaterialParams(material.density, lam, mu, M, damage.law_from_material(material),
                           bool(material.compression_damage), nl, strain_from_material(material),

@@ -24,8 +24,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from tlsph import log
 from tlsph.body import particles as bp
 from tlsph.errors import InputError
+from tlsph.physics import damage
 from tlsph.physics.materials import MaterialParams
 from tlsph.problem.bodies import BodyParams, Condition, check_reaction_probes, prescribe
 from tlsph.problem.params import SPHParams
@@ -44,6 +46,9 @@ class SPHBodyModel(SPHModel):
         self.params, self.material, self.solver = params, material, solver
         body = params.body
         h = solver.h
+        closure = damage.closure_warning(material.law_params)
+        if closure:
+            log.notice(f"WARNING: {closure}")
         parts = (bp.lattice_particles(body, params.dp) if params.particles == "lattice"
                  else bp.cell_particles(body))
         if parts.n == 0:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from tlsph.errors import InputError
+from tlsph.fe.elements import Hex8, Tet4
 from tlsph.io.results import Result
 from tlsph.problem.measures import von_mises
 from tlsph.problem.methods import method_of
@@ -91,15 +92,125 @@ def boundary_edges(cells: np.ndarray) -> np.ndarray:
     return edges[counts[inverse.ravel()] == 1]
 
 
+CELL_EDGES = {"tetra": Tet4.EDGES, "hexahedron": Hex8.EDGES}
+"""The edges of the 3D cells (VTK node order) that :func:`section` cuts."""
+
+
+def section(points: np.ndarray, cells: np.ndarray, cell_type: str, z: float):
+    """The cut of a 3D mesh by the plane z = ``z``: for each cell it crosses, the polygon where the plane meets the
+    cell (the points where it crosses the cell's edges, in angular order about their mean: exact for a tetrahedron
+    and for a hexahedron with plane faces, both convex), with the weights that interpolate a node field at those
+    points linearly along the edges. Returns (polygons: a list of (k_i, 2) arrays of x, y [mm], the index of each
+    polygon's cell, a list of (k_i, n_nodes_of_cell) weight arrays)."""
+    edges = np.asarray(CELL_EDGES[cell_type])
+    P = points[cells]  # (m, k, 3)
+    zc = P[:, :, 2]
+    crossed = np.flatnonzero((zc.min(axis=1) <= z) & (zc.max(axis=1) >= z))
+    polys, which, weights = [], [], []
+    k = cells.shape[1]
+    for e in crossed:
+        pts, ws = [], []
+        for a, b in edges:
+            za, zb = zc[e, a], zc[e, b]
+            if za == zb or not (min(za, zb) <= z <= max(za, zb)):
+                continue
+            t = (z - za) / (zb - za)
+            w = np.zeros(k)
+            w[a], w[b] = 1.0 - t, t
+            pts.append((1.0 - t) * P[e, a, :2] + t * P[e, b, :2])
+            ws.append(w)
+        if len(pts) < 3:
+            continue
+        pts, ws = np.array(pts), np.array(ws)
+        _, first = np.unique(np.round(pts, 9), axis=0, return_index=True)  # a node on the plane: one point
+        pts, ws = pts[np.sort(first)], ws[np.sort(first)]
+        if len(pts) < 3:
+            continue
+        c = pts.mean(axis=0)
+        order = np.argsort(np.arctan2(pts[:, 1] - c[1], pts[:, 0] - c[0]))
+        polys.append(pts[order])
+        which.append(e)
+        weights.append(ws[order])
+    return polys, np.asarray(which, dtype=np.int64), weights
+
+
+def mid_plane(points: np.ndarray, cells: np.ndarray) -> float:
+    """The z of the cut :func:`draw_mesh` draws: the centroid of the cell nearest the middle of the body's z
+    range (a structured mesh is cut through the middle of a layer of cells, not along its nodes)."""
+    zc = points[cells][:, :, 2].mean(axis=1)
+    mid = 0.5 * (points[:, 2].min() + points[:, 2].max())
+    return float(zc[np.argmin(np.abs(zc - mid))])
+
+
+def _draw_section(fig, ax, field: str, frame: tuple[float, dict], mesh) -> None:
+    """:func:`draw_mesh` of a 3D mesh: its cut by the plane z = :func:`mid_plane`, each cut polygon coloured by
+    its cell's value (a node field: by the value interpolated at the polygon's corners, averaged), the deformed
+    cut dashed."""
+    from matplotlib.collections import LineCollection, PolyCollection
+
+    t, f = frame
+    label, value = BODY_FIELDS[field]
+    X = np.asarray(mesh.points)
+    cells = np.asarray(mesh.cells)
+    z = mid_plane(X, cells)
+    polys, which, weights = section(X, cells, mesh.cell_type, z)
+    c = np.asarray(value(f), dtype=float)
+    if field in NODE_FIELDS:
+        vals = np.array([float(np.mean(w @ c[cells[e]])) for e, w in zip(which, weights)])
+        where = "node values, cell means"
+    else:
+        vals = c[which]
+        where = "cell values"
+    lo, hi = (0.0, 1.0) if field == "omega" else (float(np.min(vals)), float(np.max(vals)))
+    if hi <= lo:
+        lo, hi = lo - 0.5, hi + 0.5
+    art = PolyCollection(polys, array=vals, cmap="viridis", edgecolors=[(0.55, 0.55, 0.55, 1.0)], linewidths=0.2)
+    art.set_clim(lo, hi)
+    ax.add_collection(art)
+    u = np.asarray(f["u"])
+    umax = float(np.max(np.linalg.norm(u, axis=1))) if len(u) else 0.0
+    size = max(float(np.ptp(X[:, 0])), float(np.ptp(X[:, 1])))
+    outline = ""
+    if umax > 0 and size > 0:
+        scale = DEFORMED_FRACTION * size / umax
+        moved = [p + scale * (w @ u[cells[e]])[:, :2] for p, e, w in zip(polys, which, weights)]
+        # the cut's outline: the polygon sides no neighbouring polygon shares (keyed by their reference ends)
+        sides, keys = [], []
+        for p, m in zip(polys, moved):
+            for a in range(len(p)):
+                b = (a + 1) % len(p)
+                keys.append(tuple(sorted((tuple(np.round(p[a], 7)), tuple(np.round(p[b], 7))))))
+                sides.append((m[a], m[b]))
+        count: dict = {}
+        for k in keys:
+            count[k] = count.get(k, 0) + 1
+        rim = [sd for sd, k in zip(sides, keys) if count[k] == 1]
+        ax.add_collection(LineCollection(rim, colors="C3", linewidths=0.8, linestyles="--"))
+        outline = f"\nred dashed: the cut's outline deformed, u magnified {scale:.3g} times (max |u| = {umax:.3g} mm)"
+    ax.autoscale_view()
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_title(f"{label.split(' [')[0]} at t = {t:.4g} s ({where}, the cut z = {z:.4g} mm of the reference "
+                 f"mesh){outline}", fontsize=9)
+    cax = ax.inset_axes([1.03, 0.0, 0.035, 1.0])
+    fig.colorbar(art, cax=cax, label=label)
+
+
 def draw_mesh(fig, ax, res: Result, field: str, frame: tuple[float, dict], mesh) -> None:
     """An FE body's mesh in its reference configuration, to scale, coloured by ``field`` at the frame's time:
     a cell field (damage, stress) as one colour per cell, a node field (displacement) interpolated linearly
     over each triangle (a quad split in two); the edges of the cells drawn :data:`EDGE_PIXELS` across or more
     (small cells of a graded mesh would be hidden by theirs) and, dashed,
     the deformed outline with the displacement magnified so that its largest is :data:`DEFORMED_FRACTION` of the
-    body's size. ``mesh``: the frames' mesh (``points``, ``cells``: :class:`tlsph.io.results.MeshFrames`)."""
+    body's size. ``mesh``: the frames' mesh (``points``, ``cells``: :class:`tlsph.io.results.MeshFrames`). A 3D
+    mesh (tetrahedra, hexahedra) is drawn as its cut by a plane z = const through its middle (:func:`section`)."""
     from matplotlib.collections import LineCollection, PolyCollection
     from matplotlib.tri import Triangulation
+
+    if mesh.cell_type in CELL_EDGES:
+        _draw_section(fig, ax, field, frame, mesh)
+        return
 
     t, f = frame
     label, value = BODY_FIELDS[field]
