@@ -87,8 +87,8 @@ def _valid_for(f, name: str = "") -> st.SearchStrategy:
         (inner,) = typing.get_args(base)
         if typing.get_origin(inner) is typing.Literal:  # bc.components
             return st.lists(st.sampled_from(typing.get_args(inner)), max_size=3)
-        if inner is str:  # body.symmetry
-            return st.lists(st.sampled_from(PLANES), max_size=2)
+        if inner is str:  # body.symmetry: planes; body.elastic_regions: region names
+            return st.lists(st.sampled_from(REGIONS if name == "elastic_regions" else PLANES), max_size=2)
         if typing.get_origin(inner) is list:  # bc.table: [[t, f], ...]
             return st.one_of(st.sampled_from([[[0.0, 0.0], [1e-3, 1.0]], [[0.0, 0.0], [1e-3, 1.0], [2e-3, 0.5]]]),
                              st.lists(st.lists(st.floats(0, 3, allow_nan=False), max_size=3), max_size=4))
