@@ -200,10 +200,10 @@ def test_a_box_config_with_a_bad_parameter_names_it():
     ({"length": 1, "width": 1, "height": 1, "size": 1, "centred": "yes"}, "body.centred", "true or false"),
     ({"length": 1, "width": 1, "height": 1, "size": 1, "hexes": True, "structured": False}, "body.structured",
      "hexahedra are the structured grid's"),
-    ({"length": 1000, "width": 1000, "height": 1000, "size": 5, "hexes": True}, "body.size", "at least 7.94 mm"),
-    ({"length": 1000, "width": 1000, "height": 1000, "size": 10}, "body.size", "at least 14.4 mm"),
+    ({"length": 1000, "width": 1000, "height": 1000, "size": 5, "hexes": True}, "body.size", "at least 7.969 mm"),
+    ({"length": 1000, "width": 1000, "height": 1000, "size": 10}, "body.size", "at least 14.423 mm"),
     ({"length": 1000, "width": 10, "height": 10, "size": 1, "nx": 300000, "hexes": True}, "body.size",
-     "at least 3.87 mm"),
+     "at least 4.003 mm"),
     ({"length": 1, "width": 1, "height": 1, "nx": 300, "ny": 100, "nz": 100, "hexes": True}, "body.nx",
      "fewer divisions"),
     ({"length": 10, "width": 10, "height": 10, "size": 1, "nx": 1000, "structured": False}, "body.nx",
@@ -215,6 +215,13 @@ def test_bad_box_parameters_are_refused_naming_the_key(params, key, words):
         S.build_shape("box", params)
     assert e.value.key == key
     assert words in e.value.allowed
+    if "at least" in words and words != "at least" and params.get("structured", True):
+        # the advised size fits: its grid, rounded as box_divisions rounds, is within the limit
+        h = float(words.split()[-2])
+        counts = tuple(None if params.get(f"n{a}") is None else int(params[f"n{a}"]) for a in "xyz")
+        n = S.box_divisions((params["length"], params["width"], params["height"]), h, counts)
+        per = 1 if params.get("hexes") else S.BOX_TETS_PER_CUBE
+        assert per * n[0] * n[1] * n[2] <= S.SHAPE_CELL_LIMIT
 
 
 def test_box_is_a_registered_3d_shape():

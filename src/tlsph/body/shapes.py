@@ -522,8 +522,15 @@ def _check_box_cells(extent, size, given, n, hexes: bool, structured: bool) -> N
         if free:
             fixed = per * math.prod(n[a] for a in range(3) if given[a] is not None)
             smallest = (fixed * math.prod(extent[a] for a in free) / SHAPE_CELL_LIMIT) ** (1.0 / len(free))
-            raise InputError("body.size", size, f"gives a grid of {grid}: {total:.3g} {what}, more than a shape may "
-                                                f"have ({SHAPE_CELL_LIMIT}); give a size of at least {smallest:.3g} mm")
+
+            def fits(h: float) -> bool:  # the divisions round(extent / h) of the free axes, as box_divisions takes them
+                return fixed * math.prod(max(1, int(round(extent[a] / h))) for a in free) <= SHAPE_CELL_LIMIT
+
+            while not fits(smallest):  # rounding may leave the bound's grid just over the limit
+                smallest *= 1.001
+            smallest = math.ceil(smallest * 1000.0) / 1000.0  # printed to 3 decimals, and still fitting
+            raise InputError("body.size", size, f"gives a grid of {grid}: {int(total)} {what}, more than a shape may "
+                                                f"have ({SHAPE_CELL_LIMIT}); give a size of at least {smallest:g} mm")
         a = max(range(3), key=lambda k: n[k])
     else:
         h = min(e / k for e, k in zip(extent, n))
