@@ -49,7 +49,6 @@ import numba as nb
 import numpy as np
 
 from tlsph.body.geometry import bar_mesh, bar_mesh_body
-from tlsph.errors import InputError
 from tlsph.fe import assembly
 from tlsph.fe.elements import Line2
 from tlsph.physics import materials, regularisation, strains
@@ -208,9 +207,6 @@ class FEModel:
         self._law = material.law_params
         # nonlocal damage: the normalised weights over the element centres, built once (O(n l / dx) entries)
         self.nonlocal_ = material.nonlocal_ if solver.regularisation == "nonlocal" else None
-        if self.nonlocal_ is not None and self.nonlocal_.visibility:
-            raise InputError("material.nonlocal_visibility", True, "applies to a 2D body (a bar has no boundary "
-                             "between its points to see across)")
         self.weights = (regularisation.weights(self.mesh.centres, np.full(ne, self.dx), self.nonlocal_)
                         if self.nonlocal_ is not None else None)
         self._bv = BulkViscosity(np.ascontiguousarray(self.ops.B[:, 0, 1, 0]), self.dx, self.rho, self.c_e,
