@@ -6,7 +6,11 @@ from __future__ import annotations
 from pathlib import Path
 from types import SimpleNamespace
 
-from tlsph.paper import report
+import numpy as np
+import pytest
+
+from tlsph.config import derive, load_config
+from tlsph.paper import mesh_study, report
 from tlsph.plan.paper import DEFAULT, PAPER
 
 
@@ -48,3 +52,32 @@ def test_quick_mode_captions_say_1d_only():
     assert report._dims_text((1,)) == "1D only"
     assert report._dims_text((1, 3)) == "1D and 3D apart"
     assert report._dims_text((1, 3), "markers") == "1D and 3D markers"
+
+
+def _bar3d_run(case: str, D: float, steps: int) -> SimpleNamespace:
+    """A run of ``case`` whose energies grow linearly in time to D and 2 D at the end (mJ, the body's totals)."""
+    cfg = load_config(case)
+    body = cfg.body.kind != "bar"
+    end = cfg.output.end_time if body else cfg.output.end_time * derive(cfg).t_c
+    t = np.linspace(0.0, end, steps + 1)
+    s = {"steps": steps, "energy_error": 2e-4, **({"element": "hex8", "elements": 24321} if body else {})}
+    return SimpleNamespace(config=cfg, summary=s,
+                           history={"time": t, "dissipated_damage": D * t / end, "dissipated_viscosity": 2 * D * t / end})
+
+
+def test_the_3d_bar_table_is_per_mm2_of_section_at_the_report_time(tmp_path: Path):
+    hex8, line2 = _bar3d_run("bar3d-fe-hex8", 1000.0, 400), _bar3d_run("fe-201", 10.0, 240)
+    rows = [mesh_study.bar_row(r) for r in (line2, hex8)]
+    side = hex8.config.body.parameters["width"]
+    # the report time is 1.5 of the end's 2 L/c_e: 3/4 of the end values; the body's over its section
+    assert rows[1]["dissipated_damage"] == pytest.approx(0.75 * 1000.0 / side**2, rel=1e-2)
+    assert rows[0]["dissipated_damage"] == pytest.approx(7.5, rel=1e-2)
+    assert rows[1]["dissipated_viscosity"] == pytest.approx(2 * rows[1]["dissipated_damage"], rel=1e-9)
+    assert [r["element"] for r in rows] == ["line2", "hex8"] and [r["cells"] for r in rows] == [201, 24321]
+    assert rows[0]["dt"] == pytest.approx(line2.history["time"][-1] / 240)
+    table = mesh_study.bar3d_table(rows)
+    assert table[0][0] == "run" and [r[0] for r in table[1:]] == ["fe-201", "bar3d-fe-hex8"]
+    # the report shows it only when all three runs are there, and --quick runs none
+    assert mesh_study.hex8_folders(quick=True) == []
+    assert report.bar3d_results(tmp_path, quick=False, folders={}) == []
+    assert report.bar3d_results(tmp_path, quick=True, folders={}) == []

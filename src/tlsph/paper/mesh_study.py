@@ -34,8 +34,9 @@ from tlsph.config import DEFAULT_CFL, derive, load_config
 from tlsph.driver.study import RunSpec, run_specs
 from tlsph.io.results import Result, load_result, write_text_atomic
 from tlsph.plan.paper import (
-    CFLS, DEFAULT, DEFAULT_VISCOSITY, FE_BASES, FE_FIGURES, FE_RUNS, FE_TABLE, FE_TEMPLATE_MESH,
-    PAPER_MESHES, PAPER_VELOCITY, VISCOSITY, fe_base, fe_case, fe_fig_files, mesh_study_meshes, table_meshes,
+    CFLS, DEFAULT, DEFAULT_VISCOSITY, FE_BASES, FE_FIGURES, FE_RUNS, FE_TABLE, FE_TEMPLATE_MESH, HEX8_LINE2_CFL,
+    HEX8_MESH, PAPER_MESHES, PAPER_VELOCITY, VISCOSITY, fe_base, fe_case, fe_fig_files, hex8_runs, mesh_study_meshes,
+    table_meshes,
 )
 from tlsph.problem import measures as ms
 from tlsph.problem.analytic import Bar
@@ -89,7 +90,39 @@ def study_runs(quick: bool = False) -> list[tuple[str, str, dict]]:
     out += [_named(default_base, n, extra=ELASTIC[0], suffix=ELASTIC[1]) for n in table_meshes(quick)]
     out += [_named(base, n, cfl, visc) for base in FE_BASES for n in table_meshes(quick) for cfl in CFLS
             for visc in VISCOSITY]
+    if hex8_runs(quick):
+        out += [(case, case, {}) for case in hex8_runs(quick)]
+        out += [_named(default_base, HEX8_MESH, HEX8_LINE2_CFL, DEFAULT_VISCOSITY)]
     return out
+
+
+def hex8_folders(quick: bool = False) -> list[str]:
+    """The folder names (= labels) of the 3D bar comparison, in its table's order: line2 at its own step, line2 at
+    the hex8 bar's step, the hex8 bar (none with ``quick``)."""
+    if not hex8_runs(quick):
+        return []
+    base = fe_base(DEFAULT)
+    return [f"{base}-{HEX8_MESH}", _named(base, HEX8_MESH, HEX8_LINE2_CFL, DEFAULT_VISCOSITY)[0],
+            *hex8_runs(quick)]
+
+
+def bar_row(res: Result) -> dict[str, Any]:
+    """The 3D bar comparison's numbers of one run, a line2 bar or a hex8 body: its element and cells, CFL, steps,
+    the mean step [s], and the energies dissipated by damage and by the bulk viscosity at the report time, per
+    mm^2 of the bar's section (the body's totals over its width x height), with the energy error."""
+    cfg, s, h = res.config, res.summary, res.history
+    body = cfg.body.kind != "bar"
+    d = derive(cfg)
+    t_rep = cfg.output.report_time if body else cfg.output.report_time * d.t_c  # [s]
+    t_end = cfg.output.end_time if body else cfg.output.end_time * d.t_c
+    section = cfg.body.parameters["width"] * cfg.body.parameters["height"] if body else 1.0
+    k = int(np.argmin(np.abs(np.asarray(h["time"]) - t_rep)))
+    return {"run": cfg.case, "element": s["element"] if body else "line2",
+            "cells": s["elements"] if body else cfg.geometry.n_x, "cfl": cfg.solver.cfl, "steps": s["steps"],
+            "dt": t_end / s["steps"], "time": float(h["time"][k]),
+            "dissipated_damage": float(h["dissipated_damage"][k]) / section,
+            "dissipated_viscosity": float(h["dissipated_viscosity"][k]) / section,
+            "energy_error": s["energy_error"]}
 
 
 def _key_numbers(res: Result) -> dict[str, Any]:
@@ -213,6 +246,7 @@ def mesh_study(out_dir: Path, quick: bool = False, jobs: int = 1, progress=True)
                     k.update({"velocity": _velocity(base), "viscosity": visc})
                     rows.append(k)
     numbers["cfl_viscosity"] = rows
+    numbers["bar3d"] = [bar_row(loaded[name]) for name in hex8_folders(quick)]
 
     md = _markdown(numbers, soft)
     write_text_atomic(out_dir / FE_TABLE, md)
@@ -270,4 +304,30 @@ def _markdown(numbers: dict, soft: dict) -> str:
             f"{err} | {_fmt(k['max_strain_over_eps_f'], '.3g')} | {_fmt(k['dissipated_damage'])} | "
             f"{_fmt(k['dissipated_viscosity'])} | {_fmt(k['energy_error'], '.2e')} |")
     lines.append("")
+    if numbers["bar3d"]:
+        lines += ["## The 3D bar in hex8 beside line2", "", *bar3d_text(), "", *_md_table(bar3d_table(numbers["bar3d"])),
+                  ""]
     return "\n".join(lines)
+
+
+def bar3d_text() -> list[str]:
+    return ["`bar3d-fe-hex8`: the paper's bar as 201 x 11 x 11 hexahedra, lateral faces holding their normal motion "
+            "(uniaxial strain), beside `fe-201`'s line2 elements of the same length, at line2's own step and at the "
+            f"hex8 bar's (CFL 0.9 / sqrt(3) = {HEX8_LINE2_CFL:.4g}: a cube's characteristic length is dx / sqrt(3)). "
+            "Energies at 1.5 L/c_e in mJ per mm^2 of the section. Local damage follows the step, not the element: at "
+            "the same step the two dissipate the same."]
+
+
+def bar3d_table(rows: list[dict]) -> list[list[str]]:
+    """The 3D bar comparison as table rows (header first), for fe_study.md and the report."""
+    out = [["run", "element", "cells", "CFL", "steps", "mean step [s]", "D_damage [mJ/mm^2]",
+            "D_viscosity [mJ/mm^2]", "energy error"]]
+    for r in rows:
+        out.append([r["run"], r["element"], str(r["cells"]), f"{r['cfl']:.4g}", str(r["steps"]), f"{r['dt']:.4g}",
+                    _fmt(r["dissipated_damage"]), _fmt(r["dissipated_viscosity"]), _fmt(r["energy_error"], ".2e")])
+    return out
+
+
+def _md_table(rows: list[list[str]]) -> list[str]:
+    return ["| " + " | ".join(rows[0]) + " |", "|" + "---|" * len(rows[0])] + ["| " + " | ".join(r) + " |"
+                                                                                for r in rows[1:]]

@@ -41,6 +41,7 @@ from tlsph.driver.study import Manifest
 from tlsph.io.results import git_commit, load_complete, write_text_atomic
 from tlsph.paper import calibrate as cb
 from tlsph.paper import mapping as mp
+from tlsph.paper import mesh_study
 from tlsph.plan import paper as pp
 from tlsph.plan.paper import (
     CALIBRATE_DIR, DEFAULT, EXPERIMENT_RUNS, EXPERIMENTS, EXTRA_2D, NONLOCAL_FIG_DIR, NONLOCAL_FIGS, PAPER,
@@ -469,6 +470,14 @@ def gather(root: Path, quick: bool, extra: bool = False, folders: dict[str, Path
             if r is not None:
                 sph[vel][prefix + name] = r
     return fe, sph
+
+
+def bar3d_results(root: Path, quick: bool, folders: dict[str, Path] | None = None) -> list:
+    """The complete runs of the mesh study's 3D bar comparison (:func:`tlsph.paper.mesh_study.hex8_folders`), in its
+    order; empty when any is missing (``--quick`` runs none)."""
+    folders = run_folders(root) if folders is None else folders
+    runs = [load_complete(folders[k]) if k in folders else None for k in mesh_study.hex8_folders(quick)]
+    return runs if runs and all(r is not None for r in runs) else []
 
 
 def verdicts_for(fe: dict[int, Any], sph: dict[str, Any], vel: str, dims) -> list[Verdict]:
@@ -1050,6 +1059,10 @@ def build(root: Path, quick: bool = False, fe_numbers: dict | None = None, wall_
         for title, rows in run_tables(fe[vel], with_2d[vel], vel):
             doc.p(f"**{title}** (v = {vel} mm/s)")
             doc.table(rows)
+        bar3d = bar3d_results(root, quick) if vel == DEFAULT else []
+        if bar3d:
+            doc.p(f"**The 3D bar in hex8 beside line2** (v = {vel} mm/s). " + " ".join(mesh_study.bar3d_text()))
+            doc.table(mesh_study.bar3d_table([mesh_study.bar_row(r) for r in bar3d]))
     doc.h(2, "Figures")
     doc.p("Every figure of the reproduction, as written under its folder (PNG; `tlsph reproduce --format pdf` or "
           "`svg` writes each also in that format beside it). Profiles are at t = 1.5 L/c_e, times in L/c_e, "

@@ -169,32 +169,47 @@ def _lpanel_damage(h_e: float, nonlocal_length: float | None = None) -> dict:
     return d
 
 
-def _bar3d_fe() -> dict:
+def _bar3d_fe(free: bool = False) -> dict:
     """The paper's 3D bar (sph-3d-201) as an FE body: 201 x 11 x 11 hexahedra of dp = 200/201 mm, whose centroids
     are the SPH bar's free particles (2L = 200 mm, a square section of side n_t dp = 10.945 mm, centred on the
     axis), both end faces pulled outward at v from t = 0, the lateral faces holding their normal motion (uniaxial
     strain, the restricted lateral motion of sph-3d-201), the paper's material (Table 4-1, damage-linear), output
-    at 0.5, 1, 1.5 and 2 L/c_e (in s, as every body's times)."""
+    at 0.5, 1, 1.5 and 2 L/c_e (in s, as every body's times).
+
+    ``free``: lateral motion free with the symmetry planes of ``sph-3d-201 --set geometry.lateral_motion=free
+    --set geometry.symmetry_planes=lower``: the faces y = -a (bottom) and z = -a (back) hold their normal motion
+    (symmetry planes), top and front are free surfaces, the end faces are pulled axially and move laterally, so the
+    box is a quarter of a bar of side 4a = 21.9 mm whose section contracts (uniaxial stress away from the fronts);
+    its damage acts in compression too (``material.compression_damage``, below)."""
     n, nt = PAPER_MESHES[-1], THICKNESS[PAPER_MESHES[-1]]
     dp = 200.0 / n
     E, nu, rho = TABLE_4_1["young"], TABLE_4_1["poisson"], TABLE_4_1["density"]
     t_c = 100.0 / math.sqrt(E * (1 - nu) / ((1 + nu) * (1 - 2 * nu)) / rho)  # L / c_e [s]
     v = DEFAULT_VELOCITY
+    # the axis: the centre line (restricted), the cells along the edge y = z = -a, the quarter bar's axis (free);
+    # lateral: the cells under the top face on the plane z = -a, whose uy is the section's contraction (free)
+    a = nt * dp / 2
+    c = -a + dp / 2 if free else 0.0
     return {
         "body": {"kind": "shape", "shape": "box",
                  "parameters": {"length": 200.0, "width": nt * dp, "height": nt * dp, "nx": float(n),
                                 "ny": float(nt), "nz": float(nt), "hexes": True, "centred": True}},
-        "material": {"model": "damage-linear", **TABLE_4_1},
+        # a free section rings once the centre breaks, and its broken cells' traces change sign: damage in tension
+        # only would create energy there (docs/theory.md; measured: the dissipated energy falls from 102.8 to
+        # 92.3 mJ/mm^2 between 1.2 and 2 L/c_e), so the free bar's damage is isotropic (106.8, constant)
+        "material": {"model": "damage-linear", **TABLE_4_1, **({"compression_damage": True} if free else {})},
         "solver": {"method": "fe"},
         "bc": [{"region": "left", "components": ["x"], "velocity": -v, "history": "step"},
                {"region": "right", "components": ["x"], "velocity": v, "history": "step"},
                {"region": "bottom", "components": ["y"], "fixed": True},
-               {"region": "top", "components": ["y"], "fixed": True},
+               *([] if free else [{"region": "top", "components": ["y"], "fixed": True}]),
                {"region": "back", "components": ["z"], "fixed": True},
-               {"region": "front", "components": ["z"], "fixed": True}],
+               *([] if free else [{"region": "front", "components": ["z"], "fixed": True}])],
         "probe": [{"name": "end_force", "kind": "reaction", "region": "right"},
-                  {"name": "axis", "kind": "line", "start": [-100.0 + dp / 2, 0.0, 0.0],
-                   "end": [100.0 - dp / 2, 0.0, 0.0], "field": "ux", "points": n}],
+                  {"name": "axis", "kind": "line", "start": [-100.0 + dp / 2, c, c],
+                   "end": [100.0 - dp / 2, c, c], "field": "ux", "points": n}]
+        + ([{"name": "lateral", "kind": "line", "start": [-100.0 + dp / 2, a - dp / 2, c],
+             "end": [100.0 - dp / 2, a - dp / 2, c], "field": "uy", "points": n}] if free else []),
         "output": {"times": [f * t_c for f in (0.5, 1.0, 1.5, 2.0)], "report_time": 1.5 * t_c,
                    "end_time": 2.0 * t_c, "history_stride": 1},
     }
@@ -225,6 +240,9 @@ BODY_CASES: dict[str, tuple[str, dict]] = {
                                    _lpanel_damage(h)) for h in LPANEL_MESHES},
     "bar3d-fe-hex8": ("the paper's 3D bar by explicit FE: 201 x 11 x 11 hex8 cells (their centroids are "
                       "sph-3d-201's particles), lateral motion restricted, ends pulled at v", _bar3d_fe()),
+    "bar3d-fe-hex8-free": ("the 3D bar in hex8 with lateral motion free: a quarter bar, symmetry planes y = -a and "
+                           "z = -a, top and front free (as sph-3d-201 with lateral_motion free, symmetry_planes "
+                           "lower)", _bar3d_fe(free=True)),
     **{f"lpanel-fe-nl-h{h:g}-l{LPANEL_NONLOCAL:g}": (
         f"the L panel with nonlocal damage (l = {LPANEL_NONLOCAL:g} mm, gauss) by explicit FE, quad4 of {h:g} mm in "
         "the crack band (mesh-objective: its band and energy follow l)", _lpanel_damage(h, LPANEL_NONLOCAL))

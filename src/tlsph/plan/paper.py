@@ -88,6 +88,19 @@ def table_meshes(quick: bool) -> tuple[int, ...]:
     return QUICK_TABLE_MESHES if quick else TABLE_MESHES
 
 
+# The paper's bar in 3D FE (issue 34), beside line2 (not with --quick): the hex8 bar of sph-3d-201's grid, and the
+# line2 bar of the same 201 elements at the hex8 bar's step. A cube's characteristic length is dx/sqrt(3)
+# (tlsph.fe.elements), so the hex8 bar steps at 1/sqrt(3) of line2's at the same CFL; local damage depends on the
+# step (the discrete front's overshoot sets where and how much it softens), so line2 is run at both.
+HEX8_BAR, HEX8_MESH = "bar3d-fe-hex8", 201
+HEX8_LINE2_CFL = 0.9 / 3 ** 0.5  # the line2 bar's CFL whose step is the hex8 bar's at the default 0.9
+
+
+def hex8_runs(quick: bool) -> tuple[str, ...]:
+    """The 3D FE cases the mesh study runs (folder name = case name)."""
+    return () if quick else (HEX8_BAR,)
+
+
 # -- 4. the SPH experiments (Table 4-2, Figs. 18-38) -------------------------------------------------------------
 
 SPACINGS = (101, 151, 201)  # particles along the bar: dp = 200/n mm
