@@ -3,7 +3,7 @@
 - ``bar3d-fe-hex8`` with the paper's damage beside ``fe-201``'s line2 elements: a cube's characteristic length is
   dx / sqrt(3), so the hex8 bar steps at 1/sqrt(3) of line2's at the same CFL (416 against 240 steps to
   2 L/c_e). Local damage follows the step (the discrete front's overshoot sets how much the centre softens): line2
-  at its own step dissipates 108 mJ/mm^2 by 1.5 L/c_e, at the hex8 bar's step (CFL 0.9 / sqrt(3)) 146.06, the hex8
+  at its own step dissipates 108 mJ/mm^2 by 1.5 L/c_e, at the hex8 bar's step (CFL 0.9 / sqrt(3)) 146.0, the hex8
   bar 146.2 (the mesh study's table "The 3D bar in hex8 beside line2").
 - ``bar3d-fe-hex8-free`` elastic, a quarter bar (symmetry planes y = -a and z = -a, top and front free): behind
   each front (15 mm and more), where the section has had time to contract, the state is uniaxial stress:
