@@ -699,6 +699,11 @@ def rows() -> list[tuple[str, str, Callable[[Path], Outcome]]]:
          lambda d: _cli("run", _toml(d, FE_BODY.format(
              kind="shape", where='shape = "box"\nparameters = {length = 20.0, width = 4.0, height = 4.0, size = 1.0, '
              'nx = 0.0}', extra="", material='model = "elastic"', solver="", bcs=PULL)), "--out", str(d / "out"))),
+        ("a notched block whose notch cuts it through", "`shape = \"notched_block\"` with `notch_depth` = `width`",
+         lambda d: _cli("run", _toml(d, FE_BODY.format(
+             kind="shape", where='shape = "notched_block"\nparameters = {width = 40.0, height = 20.0, thickness = 5.0, '
+             'notch_depth = 40.0, notch_width = 2.0, size = 5.0}', extra="", material='model = "elastic"', solver="",
+             bcs=PULL.replace('"left"', '"bottom"').replace('"right"', '"top"'))), "--out", str(d / "out"))),
         ("an inverted cell", "`method = \"fe\"`, a mesh file with one triangle written clockwise",
          lambda d: (_inverted_mesh(d), _fe_body(d, kind="mesh"))[1]),
         ("an unknown equivalent strain", "`material.equivalent_strain = \"tresca\"`",

@@ -204,8 +204,8 @@ def test_a_callers_gmsh_session_is_left_as_found():
 def test_build_shape_builds_each_shape():
     b = S.build_shape("plate_with_hole", {"width": 40, "length": 60, "diameter": 10, "size": 5, "quarter": False})
     assert sorted(b.facet_sets) == ["bottom", "hole", "left", "right", "top"]
-    assert set(S.SHAPES) == {"rectangle", "notched_rectangle", "plate_with_hole", "l_panel", "box"}
-    assert S.SOLID_SHAPES == {"box"}
+    assert set(S.SHAPES) == {"rectangle", "notched_rectangle", "plate_with_hole", "l_panel", "box", "notched_block"}
+    assert S.SOLID_SHAPES == {"box", "notched_block"}
     assert S.shape_parameters("l_panel") == (["size"], ["corner_size", "quads", "singular_size", "band_size", "pad"])
 
 

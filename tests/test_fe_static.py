@@ -280,7 +280,7 @@ def test_refusals():
     with pytest.raises(ValueError, match="empty node set"):
         Fixed([], 0)
     with pytest.raises(ValueError, match="component"):
-        Fixed([0], 2)
+        Fixed([0], 3)  # (2, z, is a 3D body's: refused on a 2D body when solved, tests/test_fe_static_3d.py)
     with pytest.raises(ValueError, match="one per node"):
         Fixed([0, 1], 0, [1.0, 2.0, 3.0])
     with pytest.raises(ValueError, match="2D mesh body"):  # a 1D bar

@@ -19,9 +19,10 @@ removed afterwards, and the options restored).
 :func:`build_shape` builds a shape from a config table (``body.shape = "plate_with_hole"`` and its parameters)
 with one :class:`~tlsph.errors.InputError` per mistake, naming ``body.<parameter>``.
 
-One shape is 3D: :func:`box`, a rectangular block meshed on a grid of given divisions, structured hexahedra
+Two shapes are 3D: :func:`box`, a rectangular block meshed on a grid of given divisions, structured hexahedra
 (gmsh's transfinite volume, recombined) or tetrahedra (that grid split, or gmsh's Delaunay mesher), its six faces
-named facet sets (:data:`BOX_FACES`).
+named facet sets (:data:`BOX_FACES`); and :func:`notched_block`, the notched rectangle extruded through a
+thickness, in tetrahedra.
 """
 
 from __future__ import annotations
@@ -626,7 +627,14 @@ def box(length: float, width: float, height: float, size: float | None = None, h
         for name, tag in faces.items():
             gmsh.model.addPhysicalGroup(2, [tag], name=name)
 
-    with _gmsh_model("box"):
+    return _mesh3d("box", build)
+
+
+def _mesh3d(name: str, build: Callable[[], None]) -> Body:
+    """Build a solid shape's geometry and groups with ``build`` (built-in kernel, synchronised by it), mesh it in
+    3D (:data:`_BOX_OPTIONS`), read it as a body whose every cell is right-handed (positive volume in VTK order,
+    whatever orientation gmsh gave it)."""
+    with _gmsh_model(name):
         saved = {o: gmsh.option.getNumber(o) for o in _BOX_OPTIONS}
         try:
             for option, value in _BOX_OPTIONS.items():
@@ -634,17 +642,16 @@ def box(length: float, width: float, height: float, size: float | None = None, h
             build()
             gmsh.model.mesh.generate(3)
             with tempfile.TemporaryDirectory(prefix="tlsph-shape-") as tmp:
-                path = Path(tmp) / "box.msh"
+                path = Path(tmp) / f"{name}.msh"
                 gmsh.write(str(path))
-                body = read_mesh(path, dim=3, key="shape box (gmsh's mesh)")
+                body = read_mesh(path, dim=3, key=f"shape {name} (gmsh's mesh)")
         except InputError:
             raise
         except Exception as e:  # gmsh reports every failure as a bare Exception with its last error
-            raise RuntimeError(f"gmsh could not mesh the shape box: {e}") from e
+            raise RuntimeError(f"gmsh could not mesh the shape {name}: {e}") from e
         finally:
             for option, value in saved.items():
                 gmsh.option.setNumber(option, value)
-    # every cell right-handed (positive volume in VTK order), whatever orientation gmsh gave it
     cells = np.array(body.cells, np.int64)
     flip = _signed_volumes(body.points, cells, body.cell_type) < 0
     if flip.any():
@@ -655,15 +662,92 @@ def box(length: float, width: float, height: float, size: float | None = None, h
     return body
 
 
+def estimated_tets(volume: float, size: float, lines: list[tuple[float, float]] = ()) -> float:
+    """An estimate of the number of tetrahedra of a mesh of ``volume`` [mm^3] at edge length ``size`` [mm]:
+    :data:`BOX_TETS_PER_CUBE` per size^3, and a refinement h(d) = h_f + g d (g = :data:`GRADE`) around each of
+    ``lines`` (length l, h_f) adds at most the integral of that density over a whole cylinder of radius
+    D = (size - h_f) / g, 2 pi l / g^2 (1 / (2 h_f) - 1 / size + h_f / (2 size^2))."""
+    n = volume / size**3
+    for length, fine in lines:
+        n += 2 * math.pi * length / GRADE**2 * (1 / (2 * fine) - 1 / size + fine / (2 * size**2))
+    return BOX_TETS_PER_CUBE * n
+
+
+def notched_block(width: float, height: float, thickness: float, notch_depth: float, notch_width: float,
+                  size: float, notches: int = 1, tip_size: float | None = None) -> Body:
+    """The notched rectangle (:func:`notched_rectangle`: [0, width] x [0, height] [mm], a rectangular edge notch
+    of ``notch_depth`` x ``notch_width`` at mid-height from the left edge, ``notches = 2`` from both) extruded to
+    z in [0, ``thickness``] [mm]: a 3D body of tetrahedra (gmsh's Delaunay mesher), edge length ``size`` [mm],
+    ``tip_size`` [mm] towards the notch tips' edges (the lines along z through the tips' corners, the Threshold
+    field of the module docstring on the distance to them).
+
+    Groups: cells ``body``; faces ``bottom``, ``top``, ``left``, ``right``, ``notch`` (the faces extruded from the
+    notched rectangle's edges of those names), ``back`` (z = 0) and ``front`` (z = thickness), each a facet set
+    (triangles) and a node set. Volume (width height - notches notch_depth notch_width) thickness [mm^3].
+    Allowed: as :func:`notched_rectangle`."""
+    w, h, s = _length("width", width), _length("height", height), _length("size", size)
+    t = _length("thickness", thickness)
+    nd, nw = _length("notch_depth", notch_depth), _length("notch_width", notch_width)
+    if isinstance(notches, bool) or notches not in (1, 2):
+        raise InputError("body.notches", notches, "must be 1 (the left edge) or 2 (both edges)")
+    if nd >= w / notches:
+        what = "the width" if notches == 1 else "half the width (two notches)"
+        raise InputError("body.notch_depth", notch_depth, f"must be less than {what}: {w / notches:g} mm")
+    if nw >= h:
+        raise InputError("body.notch_width", notch_width, f"must be less than the height: {h:g} mm")
+    fine = _fine("tip_size", tip_size, s)
+    volume = (w * h - notches * nd * nw) * t
+    total = estimated_tets(volume, s, [(t, fine)] * (2 * notches) if fine else ())
+    if total > SHAPE_CELL_LIMIT:
+        key, value = ("body.tip_size", tip_size) if fine and estimated_tets(volume, s) <= SHAPE_CELL_LIMIT / 2 else (
+            "body.size", size)
+        raise InputError(key, value, f"gives about {total:.3g} tetrahedra, more than a shape may have "
+                                     f"({SHAPE_CELL_LIMIT}); give a coarser one")
+    lo, hi = h / 2 - nw / 2, h / 2 + nw / 2
+
+    def build():
+        corners = [(0, 0), (w, 0)]
+        if notches == 2:
+            corners += [(w, lo), (w - nd, lo), (w - nd, hi), (w, hi)]
+        corners += [(w, h), (0, h), (0, hi), (nd, hi), (nd, lo), (0, lo)]
+        _, lines = _polygon(corners, s)
+        # the edges' names in the order of the corners (as notched_rectangle's)
+        if notches == 2:
+            names = ["bottom", "right", "notch", "notch", "notch", "right", "top", "left", "notch", "notch",
+                     "notch", "left"]
+            tips = [corners[3], corners[4], corners[9], corners[10]]
+        else:
+            names = ["bottom", "right", "top", "left", "notch", "notch", "notch", "left"]
+            tips = [corners[5], corners[6]]
+        g = gmsh.model.geo
+        surface = _surface([lines])
+        out = g.extrude([(2, surface)], 0.0, 0.0, t)
+        front, volume_tag, sides = out[0][1], out[1][1], [tag for _, tag in out[2:]]
+        g.synchronize()
+        eps = 1e-6 * max(w, h, t)
+        tip_lines = [tag for x, y in tips for _, tag in
+                     gmsh.model.getEntitiesInBoundingBox(x - eps, y - eps, -eps, x + eps, y + eps, t + eps, 1)]
+        _refine(s, fine, curves=tip_lines)
+        gmsh.model.addPhysicalGroup(3, [volume_tag], name="body")
+        faces = {"back": [surface], "front": [front]}
+        for name, tag in zip(names, sides):
+            faces.setdefault(name, []).append(tag)
+        for name in ("bottom", "top", "left", "right", "notch", "back", "front"):
+            gmsh.model.addPhysicalGroup(2, faces[name], name=name)
+
+    return _mesh3d("notched_block", build)
+
+
 SHAPES: dict[str, Callable[..., Body]] = {
     "rectangle": rectangle,
     "notched_rectangle": notched_rectangle,
     "plate_with_hole": plate_with_hole,
     "l_panel": l_panel,
     "box": box,
+    "notched_block": notched_block,
 }
 """The shapes a config may name (``body.shape``), each with its parameters (``body.<parameter>``)."""
-SOLID_SHAPES = frozenset({"box"})
+SOLID_SHAPES = frozenset({"box", "notched_block"})
 """The shapes that are 3D bodies; the others are plane (2D)."""
 COUNT_PARAMETERS = frozenset({"nx", "ny", "nz"})
 """Shape parameters that are numbers of cells (no unit)."""
@@ -700,5 +784,6 @@ def build_shape(name: str, params: dict, key: str = "body.shape") -> Body:
 
 
 __all__ = ["BOX_FACES", "BOX_TETS_PER_CUBE", "COUNT_PARAMETERS", "GRADE", "SHAPES", "SHAPE_CELL_LIMIT",
-           "SOLID_SHAPES", "box", "box_divisions", "build_shape", "estimated_cells", "l_panel", "notched_rectangle", "plate_with_hole", "rectangle",
+           "SOLID_SHAPES", "box", "box_divisions", "build_shape", "estimated_cells", "estimated_tets", "l_panel",
+           "notched_block", "notched_rectangle", "plate_with_hole", "rectangle",
            "shape_parameters"]

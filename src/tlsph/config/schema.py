@@ -153,7 +153,7 @@ class Body(_Section):
                                     "config file is read, so that the config hash covers the mesh itself (a run of "
                                     "a changed file is another run); a body read with another digest is refused")
     shape: str | None = Field(None, description="kind 'shape': rectangle, notched_rectangle, plate_with_hole, "
-                              "l_panel (2D), box (3D) (tlsph.body.shapes)")
+                              "l_panel (2D), box, notched_block (3D) (tlsph.body.shapes)")
     parameters: dict[str, float | bool] = Field(
         default_factory=dict, description="kind 'shape': the shape's parameters [mm] and switches, e.g. {width = "
         "200, length = 600, diameter = 20, size = 5, quarter = true}")

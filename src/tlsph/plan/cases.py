@@ -215,6 +215,33 @@ def _bar3d_fe(free: bool = False) -> dict:
     }
 
 
+# A notched block in tet4 (issue 34): the notched rectangle's outline extruded 20 mm (tlsph.body.shapes.notched_block),
+# 100 x 50 mm with a 20 x 4 mm notch from the left edge at mid-height, gmsh tetrahedra of 5 mm graded to 1 mm at the
+# notch tip's edges; the concrete of the L panel, elastic; the bottom face clamped, the top face pulled up 0.01 mm by
+# a smooth ramp over 1 ms (the block's lowest periods are below 0.1 ms), its other motion free, so the notch opens
+# (mode I). The reference is the static solution of the same body (tlsph.fe.static, tests/test_fe_notched_block.py).
+NOTCHED_BLOCK = {"width": 100.0, "height": 50.0, "thickness": 20.0, "notch_depth": 20.0, "notch_width": 4.0,
+                 "size": 5.0, "tip_size": 1.0}  # [mm]
+NOTCHED_BLOCK_U, NOTCHED_BLOCK_RAMP = 0.01, 1e-3  # [mm], [s]
+
+
+def _notched_block() -> dict:
+    T = NOTCHED_BLOCK_RAMP
+    return {
+        "body": {"kind": "shape", "shape": "notched_block", "parameters": dict(NOTCHED_BLOCK)},
+        "material": {"model": "elastic", **LPANEL},
+        "solver": {"method": "fe"},
+        "bc": [{"region": "bottom", "components": ["x", "y", "z"], "fixed": True},
+               {"region": "top", "components": ["y"], "displacement": NOTCHED_BLOCK_U, "history": "smooth",
+                "duration": T}],
+        "probe": [{"name": "top_force", "kind": "reaction", "region": "top"},
+                  {"name": "top_displacement", "kind": "displacement", "region": "top"},
+                  {"name": "load", "kind": "load_curve", "force": "top_force", "displacement": "top_displacement",
+                   "component": "y"}],
+        "output": {"times": [T / 2, T], "report_time": T, "end_time": T, "history_stride": 20},
+    }
+
+
 FE_PLATE_HOLE_SIZE = 0.25  # [mm] tri3 cells at the hole (a / h_e = 40): the projected edge stress within 3 % of K_t
 FE_PLATE_HOLE_SIZE_QUAD = 0.2  # [mm] quad4's (at 0.25 mm it is 3.1 % low)
 FE_LPANEL_SIZE = 5.0  # [mm] the quad cells of lpanel-fe-elastic
@@ -240,6 +267,9 @@ BODY_CASES: dict[str, tuple[str, dict]] = {
                                    _lpanel_damage(h)) for h in LPANEL_MESHES},
     "bar3d-fe-hex8": ("the paper's 3D bar by explicit FE: 201 x 11 x 11 hex8 cells (their centroids are "
                       "sph-3d-201's particles), lateral motion restricted, ends pulled at v", _bar3d_fe()),
+    "notched-block-fe-tet4": ("a notched concrete block (100 x 50 x 20 mm, a 20 x 4 mm edge notch) by explicit FE in "
+                              "gmsh tet4 of 5 mm graded to 1 mm at the notch tip, elastic, the top face pulled up "
+                              "0.01 mm by a smooth ramp", _notched_block()),
     "bar3d-fe-hex8-free": ("the 3D bar in hex8 with lateral motion free: a quarter bar, symmetry planes y = -a and "
                            "z = -a, top and front free (as sph-3d-201 with lateral_motion free, symmetry_planes "
                            "lower)", _bar3d_fe(free=True)),
