@@ -286,6 +286,26 @@ def rectangle(width: float, height: float, size: float, quads: bool = False) -> 
     return _mesh("rectangle", build, quads)
 
 
+def _notched_outline(width, height, notch_depth, notch_width, notches) -> tuple:
+    """(w, h, notch depth, notch width, corners) of the notched rectangle (:func:`notched_rectangle`): its outline
+    counter-clockwise from (0, 0), each mistake an InputError naming ``body.<parameter>``."""
+    w, h = _length("width", width), _length("height", height)
+    nd, nw = _length("notch_depth", notch_depth), _length("notch_width", notch_width)
+    if isinstance(notches, bool) or notches not in (1, 2):
+        raise InputError("body.notches", notches, "must be 1 (the left edge) or 2 (both edges)")
+    if nd >= w / notches:
+        what = "the width" if notches == 1 else "half the width (two notches)"
+        raise InputError("body.notch_depth", notch_depth, f"must be less than {what}: {w / notches:g} mm")
+    if nw >= h:
+        raise InputError("body.notch_width", notch_width, f"must be less than the height: {h:g} mm")
+    lo, hi = h / 2 - nw / 2, h / 2 + nw / 2
+    corners = [(0, 0), (w, 0)]
+    if notches == 2:
+        corners += [(w, lo), (w - nd, lo), (w - nd, hi), (w, hi)]
+    corners += [(w, h), (0, h), (0, hi), (nd, hi), (nd, lo), (0, lo)]
+    return w, h, nd, nw, corners
+
+
 def notched_rectangle(width: float, height: float, notch_depth: float, notch_width: float, size: float,
                       notches: int = 1, tip_size: float | None = None, quads: bool = False) -> Body:
     """The rectangle [0, width] x [0, height] [mm] with a rectangular edge notch at mid-height: ``notch_depth``
@@ -298,26 +318,14 @@ def notched_rectangle(width: float, height: float, notch_depth: float, notch_wid
     notch). Area width height - notches notch_depth notch_width [mm^2]. Allowed: notch_depth < width (two notches:
     < width/2), notch_width < height.
     """
-    w, h, s = _length("width", width), _length("height", height), _length("size", size)
-    nd, nw = _length("notch_depth", notch_depth), _length("notch_width", notch_width)
-    if isinstance(notches, bool) or notches not in (1, 2):
-        raise InputError("body.notches", notches, "must be 1 (the left edge) or 2 (both edges)")
-    if nd >= w / notches:
-        what = "the width" if notches == 1 else "half the width (two notches)"
-        raise InputError("body.notch_depth", notch_depth, f"must be less than {what}: {w / notches:g} mm")
-    if nw >= h:
-        raise InputError("body.notch_width", notch_width, f"must be less than the height: {h:g} mm")
+    w, h, nd, nw, corners = _notched_outline(width, height, notch_depth, notch_width, notches)
+    s = _length("size", size)
     fine = _fine("tip_size", tip_size, s)
     quads = _flag("quads", quads)
     _check_cells(w * h - notches * nd * nw, s, "tip_size", [(2 * notches, fine)] if fine else (), quads=quads)
     lc = 2 * s if quads else s
-    lo, hi = h / 2 - nw / 2, h / 2 + nw / 2
 
     def build():
-        corners = [(0, 0), (w, 0)]
-        if notches == 2:
-            corners += [(w, lo), (w - nd, lo), (w - nd, hi), (w, hi)]
-        corners += [(w, h), (0, h), (0, hi), (nd, hi), (nd, lo), (0, lo)]
         pts, lines = _polygon(corners, lc)
         # the lines in the order of the corners: bottom, [right lower, notch x3, right upper | right], top,
         # left upper, notch x3, left lower
@@ -685,16 +693,8 @@ def notched_block(width: float, height: float, thickness: float, notch_depth: fl
     notched rectangle's edges of those names), ``back`` (z = 0) and ``front`` (z = thickness), each a facet set
     (triangles) and a node set. Volume (width height - notches notch_depth notch_width) thickness [mm^3].
     Allowed: as :func:`notched_rectangle`."""
-    w, h, s = _length("width", width), _length("height", height), _length("size", size)
-    t = _length("thickness", thickness)
-    nd, nw = _length("notch_depth", notch_depth), _length("notch_width", notch_width)
-    if isinstance(notches, bool) or notches not in (1, 2):
-        raise InputError("body.notches", notches, "must be 1 (the left edge) or 2 (both edges)")
-    if nd >= w / notches:
-        what = "the width" if notches == 1 else "half the width (two notches)"
-        raise InputError("body.notch_depth", notch_depth, f"must be less than {what}: {w / notches:g} mm")
-    if nw >= h:
-        raise InputError("body.notch_width", notch_width, f"must be less than the height: {h:g} mm")
+    w, h, nd, nw, corners = _notched_outline(width, height, notch_depth, notch_width, notches)
+    s, t = _length("size", size), _length("thickness", thickness)
     fine = _fine("tip_size", tip_size, s)
     volume = (w * h - notches * nd * nw) * t
     total = estimated_tets(volume, s, [(t, fine)] * (2 * notches) if fine else ())
@@ -703,13 +703,8 @@ def notched_block(width: float, height: float, thickness: float, notch_depth: fl
             "body.size", size)
         raise InputError(key, value, f"gives about {total:.3g} tetrahedra, more than a shape may have "
                                      f"({SHAPE_CELL_LIMIT}); give a coarser one")
-    lo, hi = h / 2 - nw / 2, h / 2 + nw / 2
 
     def build():
-        corners = [(0, 0), (w, 0)]
-        if notches == 2:
-            corners += [(w, lo), (w - nd, lo), (w - nd, hi), (w, hi)]
-        corners += [(w, h), (0, h), (0, hi), (nd, hi), (nd, lo), (0, lo)]
         _, lines = _polygon(corners, s)
         # the edges' names in the order of the corners (as notched_rectangle's)
         if notches == 2:
