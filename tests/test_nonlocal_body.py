@@ -1,6 +1,7 @@
 """Nonlocal weights on any body (issue 31, item 4): the rows against the Gaussian's integrals on a uniform grid, a
 constant and a linear field, the re-entrant corner under both boundary treatments and the visibility criterion,
-memory O(n) and the build time at 1e5 points, and the 1D weights unchanged."""
+memory O(n) and the build time at 1e5 points, and the 1D weights unchanged; in 3D (issue 34) the grid normaliser,
+a linear field on a hex8 box and the re-entrant corner of a cube lattice without an octant (7/8)."""
 
 from __future__ import annotations
 
@@ -102,6 +103,52 @@ def test_3d_grid_normaliser_and_entries():
     assert abs(Vr / v_inf - 1) < 3e-3
     R, h = p.radius / dx, math.sqrt(3) / 2
     assert 4 / 3 * math.pi * (R - h) ** 3 <= len(cols) <= 4 / 3 * math.pi * (R + h) ** 3
+    assert a.sum() == pytest.approx(1.0, abs=1e-14)
+
+
+def test_3d_linear_field_on_a_hex8_box_is_exact_where_the_support_is_inside():
+    """The 2D grid test in 3D, on a body: the cell centroids and volumes of a box of hexahedra (the box shape, a
+    structured grid) reproduce a linear field to round-off where the support lies inside the box (the first moment
+    vanishes by the grid's symmetry), not near its faces. l = 1.1 mm, so that no pair of centres lies at the
+    truncation radius 3 l itself: at l = 1 mm pairs at 3 mm exactly (offsets (6, 0, 0) and (4, 4, 2) cells) fall in
+    or out of the support with the 1e-12 round-off of gmsh's grid, and the cut-off's jump alpha(3 l) = exp(-4.5)
+    makes a first moment of 2e-3 where a row loses one and keeps its mirror."""
+    p = rg.NonlocalParams(1.1)
+    body = build_shape("box", {"length": 10.0, "width": 10.0, "height": 10.0, "nx": 20, "ny": 20, "nz": 20,
+                               "hexes": True})
+    X, V = body.centroids(), body.cell_volumes()
+    w = rg.body_weights(X, V, p)
+    f = 0.3 + 0.011 * X[:, 0] - 0.023 * X[:, 1] + 0.017 * X[:, 2]
+    out = np.zeros(len(X))
+    rg.nonlocal_average(w, f, out)
+    interior = np.all((X > p.radius) & (X < 10.0 - p.radius), axis=1)
+    err = np.abs(out - f)
+    assert interior.sum() > 50 and err[interior].max() < 1e-12
+    assert err[~interior].max() > 1e-3
+
+
+def test_3d_re_entrant_corner_of_a_grid_sees_seven_eighths():
+    """The 2D corner test in 3D: on the lattice of the cube (-N..N)^3 without the open octant x, y, z > 0 (nodes
+    with trapezoidal volumes, 7/8 at the corner), the corner node's normaliser is 7/8 of an interior one's, to
+    round-off, and its normalised row sums to 1."""
+    N = 7
+    k = np.arange(-N, N + 1)
+    c = k[:-1] + 0.5
+    cells = ~np.all(np.stack(np.meshgrid(c, c, c, indexing="ij")) > 0, axis=0)
+    Vn = np.zeros((2 * N + 1,) * 3)
+    for di in (0, 1):
+        for dj in (0, 1):
+            for dk in (0, 1):
+                Vn[di:di + 2 * N, dj:dj + 2 * N, dk:dk + 2 * N] += 0.125 * cells
+    keep = Vn > 0
+    X = np.column_stack([a[keep] for a in np.meshgrid(k, k, k, indexing="ij")]).astype(float)
+    V = Vn[keep]
+    p = rg.NonlocalParams(1.0)  # (the support, radius 3, of the node (-3, -3, -3) reaches no face of the lattice)
+    corner = int(np.flatnonzero(np.all(X == 0, axis=1))[0])
+    interior = int(np.flatnonzero(np.all(X == (-3, -3, -3), axis=1))[0])
+    Vr = rg.body_normalisers(X, V, p)
+    assert V[corner] == 0.875 and Vr[corner] / Vr[interior] == pytest.approx(0.875, abs=1e-12)
+    cols, a = row(rg.body_weights(X, V, p), corner)
     assert a.sum() == pytest.approx(1.0, abs=1e-14)
 
 
