@@ -1,4 +1,4 @@
-"""Issue 34 acceptance, the paper's bar in hex8 (slow: three 3D runs of about 10 s each on one core).
+"""Issue 34 acceptance, the paper's bar in hex8 (slow: four 3D runs of about 10 s each on one core, two 1D ones).
 
 - ``bar3d-fe-hex8`` with the paper's damage beside ``fe-201``'s line2 elements: a cube's characteristic length is
   dx / sqrt(3), so the hex8 bar steps at 1/sqrt(3) of line2's at the same CFL (416 against 240 steps to
@@ -8,8 +8,9 @@
 - ``bar3d-fe-hex8-free`` elastic, a quarter bar (symmetry planes y = -a and z = -a, top and front free): behind
   each front (15 mm and more), where the section has had time to contract, the state is uniaxial stress:
   eps_xx = v / c_0 with c_0 = sqrt(E / rho), eps_yy = -nu eps_xx. Measured at 1 L/c_e: eps_xx +1.6 %, eps_yy
-  +1.3 % from it (the lateral inertia of the step front, the same in SPH); against ``sph-3d-201`` with lateral
-  motion free and the same planes (symmetry_planes = lower): eps_yy within 0.1 % at 1 L/c_e, 1.4 % at 2 L/c_e.
+  +1.3 % from it (the lateral inertia of the step front; SPH +1.2 and +1.2 %); at 2 L/c_e, 15 mm inside the two
+  crossed fronts, +0.8 and +1.0 % of 2 v / c_0; against ``sph-3d-201`` with lateral motion free and the same planes
+  (symmetry_planes = lower): eps_yy within 0.1 % at 1 L/c_e, 0.4 % at 2 L/c_e.
 """
 
 from __future__ import annotations
@@ -52,8 +53,10 @@ def test_hex8_bar_dissipates_as_line2_at_the_same_step():
     assert own["dissipated_damage"] < 0.8 * hex8["dissipated_damage"]
 
 
-def _behind_fronts(x, t, c0, margin=15.0):
-    return np.abs(x) > 100.0 - c0 * t + margin
+def _behind_fronts(x, t, c0, waves: int, margin=15.0):
+    """The points ``margin`` mm or more behind the fronts of one wave (from each end; the fronts at |x| = 100 - c0 t)
+    or of both (after they have crossed: |x| < c0 t - 100)."""
+    return np.abs(x) > 100.0 - c0 * t + margin if waves == 1 else np.abs(x) < c0 * t - 100.0 - margin
 
 
 def _strains_fe(res, j, a, dp):
@@ -94,8 +97,9 @@ def test_free_hex8_bar_contracts_as_uniaxial_stress_and_as_sph(tmp_path):
         assert t == pytest.approx(tc * t_c, rel=1e-9)
         xs, exx_s, eyy_s = _strains_sph(frames[tc], a)
         assert np.allclose(xs, x)
-        k = _behind_fronts(x, t, c0)
-        waves = 1 if tc == 1.0 else 2  # at 2 L/c_e both fronts have crossed the whole bar: 2 v / c_0
+        waves = 1 if tc == 1.0 else 2  # at 2 L/c_e the two fronts have crossed: 2 v / c_0 between them
+        k = _behind_fronts(x, t, c0, waves)
+        assert k.sum() > 100
         assert np.mean(exx[k]) == pytest.approx(waves * v / c0, rel=0.03)
         assert np.mean(eyy[k]) == pytest.approx(-m.poisson * waves * v / c0, rel=0.03)
         assert np.mean(eyy[k]) == pytest.approx(np.mean(eyy_s[k]), rel=0.02)

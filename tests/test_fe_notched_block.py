@@ -24,7 +24,7 @@ def test_the_notched_tet4_block_is_stiff_as_its_static_solution():
     res, sim = runner.simulate(cfg)[:2]
     s = res.summary
     assert s["status"] == "complete" and s["element"] == "tet4" and s["energy_error"] < 1e-6
-    assert s["kinetic"] < 1e-6 * s["external_work"]
+    assert s["kinetic"] < 1e-9 * s["external_work"]
     u, F = s["probe_load"]
     assert u == pytest.approx(NOTCHED_BLOCK_U, rel=1e-9)
     body = sim.model.params.body

@@ -75,7 +75,7 @@ def test_the_notched_block_case_builds_a_tet4_body():
     ({"notch_width": H}, "body.notch_width", "less than the height"),
     ({"notches": 3}, "body.notches", "1 (the left edge) or 2"),
     ({"thickness": -1.0}, "body.thickness", ""),
-    ({"size": 0.02}, "body.size", "more than a shape may have"),
+    ({"size": 0.02}, "body.size", "give a size of at least"),
     ({"tip_size": 0.001}, "body.tip_size", "more than a shape may have"),
 ])
 def test_bad_notched_block_parameters_are_refused_naming_the_key(params, key, words):

@@ -699,10 +699,13 @@ def notched_block(width: float, height: float, thickness: float, notch_depth: fl
     volume = (w * h - notches * nd * nw) * t
     total = estimated_tets(volume, s, [(t, fine)] * (2 * notches) if fine else ())
     if total > SHAPE_CELL_LIMIT:
-        key, value = ("body.tip_size", tip_size) if fine and estimated_tets(volume, s) <= SHAPE_CELL_LIMIT / 2 else (
-            "body.size", size)
-        raise InputError(key, value, f"gives about {total:.3g} tetrahedra, more than a shape may have "
-                                     f"({SHAPE_CELL_LIMIT}); give a coarser one")
+        uniform = estimated_tets(volume, s)
+        if fine and uniform <= SHAPE_CELL_LIMIT / 2:
+            raise InputError("body.tip_size", tip_size, f"gives about {total:.3g} tetrahedra, more than a shape may "
+                                                        f"have ({SHAPE_CELL_LIMIT}); give a coarser refinement")
+        smallest = s * (uniform / SHAPE_CELL_LIMIT) ** (1.0 / 3.0)
+        raise InputError("body.size", size, f"gives about {total:.3g} tetrahedra, more than a shape may have "
+                                            f"({SHAPE_CELL_LIMIT}); give a size of at least {smallest:.3g} mm")
 
     def build():
         _, lines = _polygon(corners, s)

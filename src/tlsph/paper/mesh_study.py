@@ -18,6 +18,9 @@ read back instead of run again. Figures (PNG) go to ``out_dir/figures``, the tab
 * Time step and viscosity: for 1e5 and 7e4 mm/s, meshes 101/201/401/801 (quick: 101/201), CFL 0.5, 0.9, 1.0
   and bulk viscosity off / on in compression (the default) / on in tension too: counts and widths of the
   damaged zone (omega > 0.99 and > 0.01), the crack opening and the energies.
+* The 3D bar in hex8 beside line2 (not with ``quick``): ``bar3d-fe-hex8`` with the paper's damage, ``fe-201``
+  at its own step and at the hex8 bar's (:data:`tlsph.plan.paper.HEX8_LINE2_CFL`): the energies at the report
+  time per mm^2 of the section (:func:`bar_row`).
 
 Units: mm, tonne, s, N, MPa, mJ; energies per mm^2 of cross-section.
 """
@@ -33,6 +36,7 @@ import numpy as np
 from tlsph.config import DEFAULT_CFL, derive, load_config
 from tlsph.driver.study import RunSpec, run_specs
 from tlsph.io.results import Result, load_result, write_text_atomic
+from tlsph.paper.calibrate import at_time
 from tlsph.plan.paper import (
     CFLS, DEFAULT, DEFAULT_VISCOSITY, FE_BASES, FE_FIGURES, FE_RUNS, FE_TABLE, FE_TEMPLATE_MESH, HEX8_LINE2_CFL,
     HEX8_MESH, PAPER_MESHES, PAPER_VELOCITY, VISCOSITY, fe_base, fe_case, fe_fig_files, hex8_runs, mesh_study_meshes,
@@ -102,26 +106,25 @@ def hex8_folders(quick: bool = False) -> list[str]:
     if not hex8_runs(quick):
         return []
     base = fe_base(DEFAULT)
-    return [f"{base}-{HEX8_MESH}", _named(base, HEX8_MESH, HEX8_LINE2_CFL, DEFAULT_VISCOSITY)[0],
+    return [_named(base, HEX8_MESH)[0], _named(base, HEX8_MESH, HEX8_LINE2_CFL, DEFAULT_VISCOSITY)[0],
             *hex8_runs(quick)]
 
 
 def bar_row(res: Result) -> dict[str, Any]:
     """The 3D bar comparison's numbers of one run, a line2 bar or a hex8 body: its element and cells, CFL, steps,
-    the mean step [s], and the energies dissipated by damage and by the bulk viscosity at the report time, per
-    mm^2 of the bar's section (the body's totals over its width x height), with the energy error."""
-    cfg, s, h = res.config, res.summary, res.history
-    body = cfg.body.kind != "bar"
-    d = derive(cfg)
-    t_rep = cfg.output.report_time if body else cfg.output.report_time * d.t_c  # [s]
-    t_end = cfg.output.end_time if body else cfg.output.end_time * d.t_c
-    section = cfg.body.parameters["width"] * cfg.body.parameters["height"] if body else 1.0
-    k = int(np.argmin(np.abs(np.asarray(h["time"]) - t_rep)))
-    return {"run": cfg.case, "element": s["element"] if body else "line2",
-            "cells": s["elements"] if body else cfg.geometry.n_x, "cfl": cfg.solver.cfl, "steps": s["steps"],
-            "dt": t_end / s["steps"], "time": float(h["time"][k]),
-            "dissipated_damage": float(h["dissipated_damage"][k]) / section,
-            "dissipated_viscosity": float(h["dissipated_viscosity"][k]) / section,
+    the mean step [s], and the energies dissipated by damage and by the bulk viscosity at the report time
+    (interpolated in the history, :func:`tlsph.paper.calibrate.at_time`), per mm^2 of the bar's section (a body's
+    totals over its width x height; a bar's are per mm^2 already), with the energy error. Times: a bar's in L/c_e,
+    a body's in s (its t_c is 1 s), both in ``history["time_c"]``."""
+    cfg, s = res.config, res.summary
+    t_c = derive(cfg).t_c
+    section = 1.0 if cfg.is_bar else cfg.body.parameters["width"] * cfg.body.parameters["height"]
+    t = cfg.output.report_time
+    return {"run": cfg.case, "element": "line2" if cfg.is_bar else s["element"],
+            "cells": cfg.geometry.n_x if cfg.is_bar else s["elements"], "cfl": cfg.solver.cfl, "steps": s["steps"],
+            "dt": cfg.output.end_time * t_c / s["steps"], "time": t * t_c,
+            "dissipated_damage": at_time(res, "dissipated_damage", t) / section,
+            "dissipated_viscosity": at_time(res, "dissipated_viscosity", t) / section,
             "energy_error": s["energy_error"]}
 
 
@@ -305,17 +308,22 @@ def _markdown(numbers: dict, soft: dict) -> str:
             f"{_fmt(k['dissipated_viscosity'])} | {_fmt(k['energy_error'], '.2e')} |")
     lines.append("")
     if numbers["bar3d"]:
-        lines += ["## The 3D bar in hex8 beside line2", "", *bar3d_text(), "", *_md_table(bar3d_table(numbers["bar3d"])),
-                  ""]
+        lines += ["## The 3D bar in hex8 beside line2", "", *bar3d_text(numbers["bar3d"]), "",
+                  *_md_table(bar3d_table(numbers["bar3d"])), ""]
     return "\n".join(lines)
 
 
-def bar3d_text() -> list[str]:
-    return ["`bar3d-fe-hex8`: the paper's bar as 201 x 11 x 11 hexahedra, lateral faces holding their normal motion "
-            "(uniaxial strain), beside `fe-201`'s line2 elements of the same length, at line2's own step and at the "
-            f"hex8 bar's (CFL 0.9 / sqrt(3) = {HEX8_LINE2_CFL:.4g}: a cube's characteristic length is dx / sqrt(3)). "
-            "Energies at 1.5 L/c_e in mJ per mm^2 of the section. Local damage follows the step, not the element: at "
-            "the same step the two dissipate the same."]
+def bar3d_text(rows: list[dict]) -> list[str]:
+    """What the 3D bar comparison shows, from its rows (:func:`bar_row` of :func:`hex8_folders`' runs)."""
+    own, same, hex8 = rows
+    diff = hex8["dissipated_damage"] / same["dissipated_damage"] - 1
+    return [f"`{hex8['run']}`: the paper's bar as {hex8['cells']} hexahedra, lateral faces holding their normal "
+            f"motion (uniaxial strain), beside `{own['run']}`'s {own['cells']} line2 elements of the same length, at "
+            f"line2's own step (CFL {own['cfl']:g}) and at the hex8 bar's (CFL {same['cfl']:.4g} = "
+            f"{own['cfl']:g} / sqrt(3): a cube's characteristic length is dx / sqrt(3)). Energies at "
+            f"{hex8['time']:.4g} s in mJ per mm^2 of the section. Local damage follows the step: at the same step the "
+            f"hex8 bar dissipates {diff:+.2%} of line2's, at line2's own step "
+            f"{hex8['dissipated_damage'] / own['dissipated_damage'] - 1:+.1%}."]
 
 
 def bar3d_table(rows: list[dict]) -> list[list[str]]:

@@ -1061,8 +1061,9 @@ def build(root: Path, quick: bool = False, fe_numbers: dict | None = None, wall_
             doc.table(rows)
         bar3d = bar3d_results(root, quick) if vel == DEFAULT else []
         if bar3d:
-            doc.p(f"**The 3D bar in hex8 beside line2** (v = {vel} mm/s). " + " ".join(mesh_study.bar3d_text()))
-            doc.table(mesh_study.bar3d_table([mesh_study.bar_row(r) for r in bar3d]))
+            rows = [mesh_study.bar_row(r) for r in bar3d]
+            doc.p(f"**The 3D bar in hex8 beside line2** (v = {vel} mm/s). " + " ".join(mesh_study.bar3d_text(rows)))
+            doc.table(mesh_study.bar3d_table(rows))
     doc.h(2, "Figures")
     doc.p("Every figure of the reproduction, as written under its folder (PNG; `tlsph reproduce --format pdf` or "
           "`svg` writes each also in that format beside it). Profiles are at t = 1.5 L/c_e, times in L/c_e, "
@@ -1086,7 +1087,8 @@ def build(root: Path, quick: bool = False, fe_numbers: dict | None = None, wall_
                 for p in figs:
                     doc.fig(p, figure_caption(p, head, vel, "sph"))
     if fe_numbers and fe_numbers.get("table"):
-        doc.p(f"The FE time-step and bulk-viscosity table is in `{_relpath(Path(fe_numbers['table']), root)}`.")
+        doc.p(f"The FE time-step and bulk-viscosity table (and, without --quick, the 3D bar in hex8 beside line2) "
+              f"is in `{_relpath(Path(fe_numbers['table']), root)}`.")
     return doc
 
 

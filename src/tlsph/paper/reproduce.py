@@ -1,7 +1,8 @@
 """``tlsph reproduce``: the paper's study in one command, resumable.
 
 1. the exact solutions (Figs. 3-6) -> ``<out>/exact/``;
-2. the FE mesh study and the time-step/viscosity table (Figs. 11-17) -> ``<out>/fe/`` (:mod:`tlsph.paper.mesh_study`);
+2. the FE mesh study and the time-step/viscosity table (Figs. 11-17), and (not with ``--quick``) the paper's bar in
+   hex8 beside line2 -> ``<out>/fe/`` (:mod:`tlsph.paper.mesh_study`);
 3. the SPH experiments 1-3 of Table 4-2, in 1D and 3D (``--quick``: 1D only), at 1e5 mm/s and at the paper's
    7e4 mm/s (``paper-`` cases) -> one folder per run in ``<out>/sph/``; their figures -> ``<out>/figures/``
    (Figs. 18-38, plus peak damage and width_half against time);

@@ -267,12 +267,12 @@ BODY_CASES: dict[str, tuple[str, dict]] = {
                                    _lpanel_damage(h)) for h in LPANEL_MESHES},
     "bar3d-fe-hex8": ("the paper's 3D bar by explicit FE: 201 x 11 x 11 hex8 cells (their centroids are "
                       "sph-3d-201's particles), lateral motion restricted, ends pulled at v", _bar3d_fe()),
-    "notched-block-fe-tet4": ("a notched concrete block (100 x 50 x 20 mm, a 20 x 4 mm edge notch) by explicit FE in "
-                              "gmsh tet4 of 5 mm graded to 1 mm at the notch tip, elastic, the top face pulled up "
-                              "0.01 mm by a smooth ramp", _notched_block()),
     "bar3d-fe-hex8-free": ("the 3D bar in hex8 with lateral motion free: a quarter bar, symmetry planes y = -a and "
                            "z = -a, top and front free (as sph-3d-201 with lateral_motion free, symmetry_planes "
                            "lower)", _bar3d_fe(free=True)),
+    "notched-block-fe-tet4": ("a notched concrete block (100 x 50 x 20 mm, a 20 x 4 mm edge notch) by explicit FE in "
+                              "gmsh tet4 of 5 mm graded to 1 mm at the notch tip, elastic, the top face pulled up "
+                              "0.01 mm by a smooth ramp", _notched_block()),
     **{f"lpanel-fe-nl-h{h:g}-l{LPANEL_NONLOCAL:g}": (
         f"the L panel with nonlocal damage (l = {LPANEL_NONLOCAL:g} mm, gauss) by explicit FE, quad4 of {h:g} mm in "
         "the crack band (mesh-objective: its band and energy follow l)", _lpanel_damage(h, LPANEL_NONLOCAL))

@@ -92,8 +92,8 @@ def table_meshes(quick: bool) -> tuple[int, ...]:
 # line2 bar of the same 201 elements at the hex8 bar's step. A cube's characteristic length is dx/sqrt(3)
 # (tlsph.fe.elements), so the hex8 bar steps at 1/sqrt(3) of line2's at the same CFL; local damage depends on the
 # step (the discrete front's overshoot sets where and how much it softens), so line2 is run at both.
-HEX8_BAR, HEX8_MESH = "bar3d-fe-hex8", 201
-HEX8_LINE2_CFL = 0.9 / 3 ** 0.5  # the line2 bar's CFL whose step is the hex8 bar's at the default 0.9
+HEX8_BAR, HEX8_MESH = "bar3d-fe-hex8", PAPER_MESHES[-1]
+HEX8_LINE2_CFL = 0.9 / 3 ** 0.5  # the line2 bar's CFL whose step is the hex8 bar's at FE's default 0.9 (a test checks it)
 
 
 def hex8_runs(quick: bool) -> tuple[str, ...]:
