@@ -14,6 +14,7 @@ from tlsph.errors import InputError
 from tlsph.fe.elements import Hex8, Tet4
 from tlsph.io.results import Result
 from tlsph.problem.measures import von_mises
+from tlsph.problem import winkler
 from tlsph.problem.methods import method_of
 from tlsph.viz.plots import DPI, legend_below
 
@@ -264,9 +265,21 @@ def draw_mesh(fig, ax, res: Result, field: str, frame: tuple[float, dict], mesh)
     fig.colorbar(art, cax=cax, label=label)
 
 
+def is_lpanel_fracture(res: Result) -> bool:
+    """A run of Winkler's L panel with damage (the ``l_panel`` shape, a damage law): its load curve is drawn over
+    the experiment's points (:func:`tlsph.problem.winkler.series_a`)."""
+    cfg = res.config
+    return (not cfg.is_bar and cfg.body.kind == "shape" and cfg.body.shape == "l_panel"
+            and cfg.material.model != "elastic")
+
+
 def draw_load_curves(ax, runs: list[tuple[str, Result]]) -> int:
-    """Every load curve of the runs: force [kN] against displacement [mm]; returns how many were drawn."""
+    """Every load curve of the runs: force [kN] against displacement [mm]; returns how many were drawn. Where one
+    run is the L panel with damage, the measured curve of Winkler's test series A is drawn as points beneath."""
     drawn = 0
+    if any(is_lpanel_fracture(res) for _, res in runs):
+        m = winkler.series_a()
+        ax.plot(m.u, m.F / 1e3, "o", ms=3, color="0.4", label=m.label, zorder=1)
     for name, res in runs:
         for pname, pr in res.probes.items():
             if pr["kind"] != "load_curve":
