@@ -191,9 +191,7 @@ def test_elastic_regions_are_checked():
     with pytest.raises(InputErrors) as e:
         build(_lpanel_damage(elastic_regions=["nowhere"]))
     assert e.value.errors[0].key == "body.elastic_regions.0" and "pad" in str(e.value)
-    with pytest.raises(InputErrors) as e:
-        load_config("lpanel-sph-elastic", {"body.elastic_regions": ["pad"]})
-    assert any(x.key == "body.elastic_regions" for x in e.value.errors)
+    # (SPH keeps them too since issue 33: tests/test_sph_elastic_regions.py)
 
 
 def test_the_energy_guard_speaks_in_the_bodys_totals():

@@ -145,9 +145,6 @@ def check_body(cfg: Config) -> list[InputError]:
         errs.append(InputError("body.dimension", b.dimension, "applies to body.kind = 'mesh' (a shape has its own: "
                                "box is 3D, the others 2D)"))
     if isinstance(s, SPHSolver):
-        if b.elastic_regions:
-            errs.append(InputError("body.elastic_regions", b.elastic_regions, "is built for explicit FE "
-                                   "(solver.method = 'fe') so far; SPH damages every particle"))
         if b.particles == "lattice" and b.dp is None:
             errs.append(InputError("body.dp", None, "an SPH body of lattice particles needs the spacing dp [mm]"))
         if b.particles == "cells" and b.dp is not None:

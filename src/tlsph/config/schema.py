@@ -171,8 +171,9 @@ class Body(_Section):
     symmetry: list[str] = Field(default_factory=list, description="symmetry planes 'x = c', 'y = c' or 'z = c' "
                                 "[mm]: the body is one side, its mirror image the other")
     elastic_regions: list[str] = Field(default_factory=list, description="cell regions whose material does not "
-                                       "damage (FE): e.g. the L panel's 'pad' under its load strip, which the "
-                                       "published models keep elastic")
+                                       "damage (FE: their cells, SPH: the particles inside them): e.g. the L "
+                                       "panel's 'pad' under its load strip, which the published models keep "
+                                       "elastic")
 
     @model_serializer(mode="wrap")
     def _leave_out_new_keys_at_defaults(self, handler):

@@ -98,7 +98,18 @@ class SPHBodyModel(SPHModel):
         self.axis_idx = np.zeros(0, np.int64)
         self.n_axis = 0
         self._operators(material, solver, plane_stress=params.plane == "stress")
+        self.hold_elastic(params.elastic_regions)
         check_reaction_probes(params.probes, self.free, self.particles_of, body.dim)
+
+    def hold_elastic(self, regions: tuple[str, ...]) -> None:
+        """The body's particles in the cell regions ``regions`` (``body.elastic_regions``) never damage: their
+        drive, the local equivalent strain (:func:`tlsph.physics.strains.equivalent_strain_field`, bit for bit the
+        one the law computes itself), is held at 0, so kappa and omega stay 0, as FE's cells there."""
+        held = np.zeros(self.n, bool)
+        for r in regions:
+            held[bp.region_particles(self.params.body, self.lat, r)] = True
+        if held.any():
+            self._held, self._e_eq = held, np.zeros(self.n)
 
     def boundary(self, ramp_time: float = 0.0) -> Boundary:
         """The conditions' groups, each with its time function (``ramp_time``, the bar's, is not used)."""

@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from tlsph.body.geometry import DRIVEN_LEFT, DRIVEN_RIGHT, FREE, Lattice, axis_indices, bar_lattice
-from tlsph.physics import materials
+from tlsph.physics import materials, strains
 from tlsph.physics.materials import MaterialParams, PointState, plane_stress_strain  # noqa: F401 (re-exported)
 from tlsph.problem.params import BarParams, SPHParams
 from tlsph.sph import equations
@@ -123,6 +123,7 @@ class SPHModel:
         self._vx = np.zeros((n, 3))
         self._Q = np.zeros((n, 3, 3))
         self._record = equations.record_array(n)
+        self._held, self._e_eq = None, None  # particles that never damage (SPHBodyModel.hold_elastic)
         self._dt_hourglass = np.inf
         self._stabilised = solver.hourglass > 0 or solver.av_alpha > 0 or solver.av_beta > 0
         if solver.hourglass > 0:
@@ -185,7 +186,13 @@ class SPHModel:
         if self._plane_k is not None:
             plane_stress_strain(F, self._plane_k)
             tick("plane_stress_strain")
-        materials.update_tensor(F, materials.NO_DRIVE, self.point_state(ms), self._elastic, self._law)
+        drive = materials.NO_DRIVE
+        if self._held is not None:  # elastic regions (a body's): the local drive, held at 0 there
+            strains.equivalent_strain_field(F, self._law, self._e_eq)
+            self._e_eq[self._held] = 0.0
+            drive = self._e_eq
+            tick("equivalent_strain_field")
+        materials.update_tensor(F, drive, self.point_state(ms), self._elastic, self._law)
         tick("update_tensor")
         equations.corrected_stress(ms["sig"], nb_.Ainv, self._Q)
         tick("corrected_stress")
