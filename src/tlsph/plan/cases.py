@@ -147,11 +147,28 @@ def _fe(data: dict, **parameters) -> dict:
 LPANEL_FT, LPANEL_GF, LPANEL_W = 2.7, 0.09, 10.0  # [MPa], [N/mm], [mm]
 LPANEL_DAMAGE_U, LPANEL_DAMAGE_RAMP = 1.0, 25e-3  # [mm], [s]
 LPANEL_MESHES = (5.0, 2.5, 1.25)  # h_e in the band [mm]
+# SPH with local damage (issue 33's cases; its study and report are to come): at h = 10 mm, dp = 5 (h/dp = 2) and
+# the spacings of its sweeps, fixed h = 7.5 mm at h/dp 1.5, 2 and 3, fixed h/dp = 2 at h = 5, 10 and 20 mm
+LPANEL_SPH = ((5.0, 7.5), (3.75, 7.5), (2.5, 7.5), (2.5, 5.0), (5.0, 10.0), (10.0, 20.0))  # (dp, h) [mm]
 LPANEL_NONLOCAL = 5.0  # l [mm]
 
 
 def _lpanel_damage(h_e: float, nonlocal_length: float | None = None) -> dict:
-    d = _fe(_lpanel(5.0), size=10.0, quads=True, band_size=h_e, pad=20.0)
+    return _with_damage(_fe(_lpanel(5.0), size=10.0, quads=True, band_size=h_e, pad=20.0), nonlocal_length)
+
+
+def _lpanel_sph_damage(dp: float, h: float) -> dict:
+    """The L panel with local damage by SPH (issue 33's ``lpanel-sph-dp<dp>-h<h>``): the FE cases' material, pad,
+    ramp and probes, lattice particles of spacing dp [mm] and the smoothing length h [mm]."""
+    d = _lpanel(dp)
+    d["body"]["parameters"]["pad"] = 20.0
+    d["solver"] = {"method": "sph", "h": h}
+    return _with_damage(d)
+
+
+def _with_damage(d: dict, nonlocal_length: float | None = None) -> dict:
+    """An L panel case ``d`` with the damage of the module comment above: the material, the pad kept elastic, the
+    strip's ramp to 1 mm, the band and damage probes and the output times (nonlocal with ``nonlocal_length``)."""
     E = LPANEL["young"]
     d["material"] = {"model": "damage-linear", **LPANEL, "eps_i": LPANEL_FT / E,
                      "eps_f": 2 * LPANEL_GF / (LPANEL_FT * LPANEL_W), "compression_damage": True}
@@ -265,6 +282,9 @@ BODY_CASES: dict[str, tuple[str, dict]] = {
     **{f"lpanel-fe-local-h{h:g}": (f"the L panel with local damage by explicit FE, quad4 of {h:g} mm in the crack "
                                    "band (the negative control: its band and energy follow the mesh)",
                                    _lpanel_damage(h)) for h in LPANEL_MESHES},
+    **{f"lpanel-sph-dp{dp:g}-h{h:g}": (f"the L panel with local damage by SPH, dp = {dp:g} mm, h = {h:g} mm (h/dp = "
+                                        f"{h / dp:.3g}), the FE cases' material, pad, ramp and probes",
+                                        _lpanel_sph_damage(dp, h)) for dp, h in LPANEL_SPH},
     "bar3d-fe-hex8": ("the paper's 3D bar by explicit FE: 201 x 11 x 11 hex8 cells (their centroids are "
                       "sph-3d-201's particles), lateral motion restricted, ends pulled at v", _bar3d_fe()),
     "bar3d-fe-hex8-free": ("the 3D bar in hex8 with lateral motion free: a quarter bar, symmetry planes y = -a and "
