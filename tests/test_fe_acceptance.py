@@ -101,7 +101,9 @@ def test_local_damage_on_the_l_panel_depends_on_the_mesh(local_h5):
     """The negative control, h_e = 5 and 2.5 mm (the finer run takes about 4 minutes): with one eps_f the dissipated
     energy at u = 1 mm falls by at least 30 % (measured 1529 -> 963 mJ, -37 %) and the band's integral width follows
     the mesh (4.6 -> 3.1 mm, about one cell), the issue's negative control (its 30 % is stated from 5 to 1.25 mm;
-    2.5 mm already gives it)."""
+    2.5 mm already gives it; lpanel-fe-local-h1.25, 80 minutes here, too long for CI: 477 mJ, -69 % from 5 mm,
+    integral width 2.2 mm, its kinetic energy 24 % of the work at 1 mm after it snaps, closing note of
+    2026-12-24)."""
     coarse = local_h5[0]
     fine = runner.simulate(load_config("lpanel-fe-local-h2.5", {"output.vtk": False}))[0]
     D = [r.history["dissipated_damage"][-1] for r in (coarse, fine)]

@@ -321,9 +321,9 @@ def bar3d_text(rows: list[dict]) -> list[str]:
             f"motion (uniaxial strain), beside `{own['run']}`'s {own['cells']} line2 elements of the same length, at "
             f"line2's own step (CFL {own['cfl']:g}) and at the hex8 bar's (CFL {same['cfl']:.4g} = "
             f"{own['cfl']:g} / sqrt(3): a cube's characteristic length is dx / sqrt(3)). Energies at "
-            f"{hex8['time']:.4g} s in mJ per mm^2 of the section. Local damage follows the step: at the same step the "
-            f"hex8 bar dissipates {diff:+.2%} of line2's, at line2's own step "
-            f"{hex8['dissipated_damage'] / own['dissipated_damage'] - 1:+.1%}."]
+            f"{hex8['time']:.4g} s (the report time) in mJ per mm^2 of the section. Local damage follows the step: the "
+            f"hex8 bar's dissipation differs from line2's by {diff:+.2%} at the same step, by "
+            f"{hex8['dissipated_damage'] / own['dissipated_damage'] - 1:+.1%} at line2's own."]
 
 
 def bar3d_table(rows: list[dict]) -> list[list[str]]:
