@@ -123,8 +123,10 @@ def test_nonlocal_damage_on_the_l_panel_follows_l_not_the_mesh(nonlocal_runs, lo
     within 5 % between the meshes (measured 12.31 / 12.37 kN, 4703 / 4822 mJ), band_width_half across x = 150 and
     50 mm within 10 % (41.4 / 42.0 and 60.4 / 55.2 mm), against the local runs' 37 % fall of the energy and a band
     of one cell: the nonlocal band is several l wide (its damaged area over its length 66.6 / 73.6 mm), the local
-    one a cell (4.6 mm). (The issue's pair, h_e = 2.5 and 1.25 mm, is in the
-    closing note: a 1.25 mm run takes about 40 minutes here, too long for CI.)"""
+    one a cell (4.6 mm). (The issue's pair, h_e = 2.5 and 1.25 mm, is in docs/bodies.md and the closing note of
+    2026-12-24: a 1.25 mm run takes about two hours here, too long for CI; it meets the peak criterion at u = 1 mm
+    and, until u = 0.75 mm, the energy and width ones, then its crack separates the panel, which the 2.5 mm one's
+    does not by 1 mm: -5.7 % in energy, +25 % in width at the end.)"""
     for r in nonlocal_runs:
         assert r.summary["status"] == "complete" and r.summary["energy_error"] < 1e-3
         assert r.history["kinetic"][-1] < 0.02 * r.history["external_work"][-1]
