@@ -287,8 +287,10 @@ def rectangle(width: float, height: float, size: float, quads: bool = False) -> 
 
 
 def _notched_outline(width, height, notch_depth, notch_width, notches) -> tuple:
-    """(w, h, notch depth, notch width, corners) of the notched rectangle (:func:`notched_rectangle`): its outline
-    counter-clockwise from (0, 0), each mistake an InputError naming ``body.<parameter>``."""
+    """(w, h, notch depth, notch width, corners, edges, tips) of the notched rectangle (:func:`notched_rectangle`):
+    its outline counter-clockwise from (0, 0), the name of each edge (from corner i to corner i + 1: bottom,
+    [right lower, notch x3, right upper | right], top, left upper, notch x3, left lower) and the indices of the
+    notch tips' corners; each mistake an InputError naming ``body.<parameter>``."""
     w, h = _length("width", width), _length("height", height)
     nd, nw = _length("notch_depth", notch_depth), _length("notch_width", notch_width)
     if isinstance(notches, bool) or notches not in (1, 2):
@@ -303,7 +305,18 @@ def _notched_outline(width, height, notch_depth, notch_width, notches) -> tuple:
     if notches == 2:
         corners += [(w, lo), (w - nd, lo), (w - nd, hi), (w, hi)]
     corners += [(w, h), (0, h), (0, hi), (nd, hi), (nd, lo), (0, lo)]
-    return w, h, nd, nw, corners
+    right = ["right", "notch", "notch", "notch", "right"] if notches == 2 else ["right"]
+    edges = ["bottom", *right, "top", "left", "notch", "notch", "notch", "left"]
+    tips = [3, 4, 9, 10] if notches == 2 else [5, 6]  # (nd or w - nd, lo or hi)
+    return w, h, nd, nw, corners, edges, tips
+
+
+def _named_edges(edges: list[str], tags: list[int]) -> dict[str, list[int]]:
+    """The outline's gmsh entities (its lines, or the faces extruded from them) grouped by their edges' names."""
+    out: dict[str, list[int]] = {}
+    for name, tag in zip(edges, tags):
+        out.setdefault(name, []).append(tag)
+    return out
 
 
 def notched_rectangle(width: float, height: float, notch_depth: float, notch_width: float, size: float,
@@ -318,7 +331,7 @@ def notched_rectangle(width: float, height: float, notch_depth: float, notch_wid
     notch). Area width height - notches notch_depth notch_width [mm^2]. Allowed: notch_depth < width (two notches:
     < width/2), notch_width < height.
     """
-    w, h, nd, nw, corners = _notched_outline(width, height, notch_depth, notch_width, notches)
+    w, h, nd, nw, corners, edges, tip_corners = _notched_outline(width, height, notch_depth, notch_width, notches)
     s = _length("size", size)
     fine = _fine("tip_size", tip_size, s)
     quads = _flag("quads", quads)
@@ -327,18 +340,9 @@ def notched_rectangle(width: float, height: float, notch_depth: float, notch_wid
 
     def build():
         pts, lines = _polygon(corners, lc)
-        # the lines in the order of the corners: bottom, [right lower, notch x3, right upper | right], top,
-        # left upper, notch x3, left lower
-        if notches == 2:
-            right, notch_r, top = [lines[1], lines[5]], lines[2:5], lines[6]
-            left, notch_l, tips = [lines[7], lines[11]], lines[8:11], [pts[3], pts[4], pts[9], pts[10]]
-        else:
-            right, notch_r, top = [lines[1]], [], lines[2]
-            left, notch_l, tips = [lines[3], lines[7]], lines[4:7], [pts[5], pts[6]]
         surface = _surface([lines])
-        _refine(lc, fine and fine * lc / s, points=tips)
-        _groups(surface, {"bottom": [lines[0]], "right": right, "top": [top], "left": left,
-                          "notch": notch_l + notch_r})
+        _refine(lc, fine and fine * lc / s, points=[pts[i] for i in tip_corners])
+        _groups(surface, _named_edges(edges, lines))
 
     return _mesh("notched_rectangle", build, quads)
 
@@ -693,7 +697,7 @@ def notched_block(width: float, height: float, thickness: float, notch_depth: fl
     notched rectangle's edges of those names), ``back`` (z = 0) and ``front`` (z = thickness), each a facet set
     (triangles) and a node set. Volume (width height - notches notch_depth notch_width) thickness [mm^3].
     Allowed: as :func:`notched_rectangle`."""
-    w, h, nd, nw, corners = _notched_outline(width, height, notch_depth, notch_width, notches)
+    w, h, nd, nw, corners, edges, tip_corners = _notched_outline(width, height, notch_depth, notch_width, notches)
     s, t = _length("size", size), _length("thickness", thickness)
     fine = _fine("tip_size", tip_size, s)
     volume = (w * h - notches * nd * nw) * t
@@ -709,29 +713,19 @@ def notched_block(width: float, height: float, thickness: float, notch_depth: fl
 
     def build():
         _, lines = _polygon(corners, s)
-        # the edges' names in the order of the corners (as notched_rectangle's)
-        if notches == 2:
-            names = ["bottom", "right", "notch", "notch", "notch", "right", "top", "left", "notch", "notch",
-                     "notch", "left"]
-            tips = [corners[3], corners[4], corners[9], corners[10]]
-        else:
-            names = ["bottom", "right", "top", "left", "notch", "notch", "notch", "left"]
-            tips = [corners[5], corners[6]]
         g = gmsh.model.geo
         surface = _surface([lines])
         out = g.extrude([(2, surface)], 0.0, 0.0, t)
         front, volume_tag, sides = out[0][1], out[1][1], [tag for _, tag in out[2:]]
         g.synchronize()
         eps = 1e-6 * max(w, h, t)
-        tip_lines = [tag for x, y in tips for _, tag in
+        tip_lines = [tag for x, y in (corners[i] for i in tip_corners) for _, tag in
                      gmsh.model.getEntitiesInBoundingBox(x - eps, y - eps, -eps, x + eps, y + eps, t + eps, 1)]
         _refine(s, fine, curves=tip_lines)
         gmsh.model.addPhysicalGroup(3, [volume_tag], name="body")
-        faces = {"back": [surface], "front": [front]}
-        for name, tag in zip(names, sides):
-            faces.setdefault(name, []).append(tag)
-        for name in ("bottom", "top", "left", "right", "notch", "back", "front"):
-            gmsh.model.addPhysicalGroup(2, faces[name], name=name)
+        faces = {**_named_edges(edges, sides), "back": [surface], "front": [front]}
+        for name, tags in faces.items():
+            gmsh.model.addPhysicalGroup(2, tags, name=name)
 
     return _mesh3d("notched_block", build)
 

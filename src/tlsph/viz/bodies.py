@@ -13,8 +13,8 @@ import numpy as np
 from tlsph.errors import InputError
 from tlsph.fe.elements import Hex8, Tet4
 from tlsph.io.results import Result
-from tlsph.problem.measures import von_mises
 from tlsph.problem import winkler
+from tlsph.problem.measures import von_mises
 from tlsph.problem.methods import method_of
 from tlsph.viz.plots import DPI, legend_below
 
