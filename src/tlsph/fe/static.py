@@ -265,13 +265,9 @@ def _dofs(disc: _Discretisation, nodes: np.ndarray, component: int,
         inset = np.isin(a, nodes) & np.isin(b, nodes)
         dofs.append(mid[component, disc.boundary_facets[inset]])
         if values is not None:
-            if disc.dim == 2:
-                where = {int(n): float(x) for n, x in zip(nodes, values)}
-                vals.append(np.array([(where[int(p)] + where[int(q)]) / 2 for p, q in zip(a[inset], b[inset])]))
-            else:
-                at = np.zeros(len(disc.vertex_of))
-                at[nodes] = values
-                vals.append(0.5 * (at[a[inset]] + at[b[inset]]))
+            at = np.zeros(len(disc.vertex_of))  # the set's values by body point
+            at[nodes] = values
+            vals.append(0.5 * (at[a[inset]] + at[b[inset]]))
     d = np.concatenate(dofs).astype(np.int64)
     return d, (np.concatenate(vals) if values is not None else np.empty(0))
 
