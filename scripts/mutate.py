@@ -16,8 +16,8 @@ so a mutated kernel, and every kernel it is compiled into, really runs; the rest
 KEEP keeps the mutations that model real slips: a wrong sign or inverse (+/-, * and /, ** to *), an edge moved by
 one (< and <=, > and >=), a negated test (== and !=, < and >=, is, in, not, and/or, True/False), a number off by
 one (one mutant per literal), a loop that never runs, a wrong exception, break/continue. RemoveDecorator is left
-out (without @njit a kernel runs in Python, the same result: equivalent by construction). For report.py only the
-rules are mutated (the judge_* functions and their helpers, DEFINITIONS); its page layout is tested elsewhere.
+out (without @njit a kernel runs in Python, the same result: equivalent by construction). For paper/rules.py only
+the rules are mutated (the judge_* functions and their helpers, DEFINITIONS); the report's page is tested elsewhere.
 
 Writes runs/mutate/<module>.txt (score, then every surviving mutant with its diff) and runs/mutate/summary.md,
 and prints one line per module. A survivor is either a missing test or an equivalent mutant (say which).
@@ -46,7 +46,7 @@ TARGETS = {  # the longest first: with two jobs, one works through it while the 
     "src/tlsph/sph/equations.py": ["tests/test_operator_identities.py", "tests/test_stabilisation_terms.py",
                                    "tests/test_sph_core.py"],
     "src/tlsph/problem/measures.py": ["tests/test_measures_mutants.py", "tests/test_results.py"],
-    "src/tlsph/paper/report.py": ["tests/test_report.py", "tests/test_report_edges.py", "tests/test_report_mutants.py"],
+    "src/tlsph/paper/rules.py": ["tests/test_report.py", "tests/test_report_edges.py", "tests/test_report_mutants.py"],
     "src/tlsph/time/integrate.py": ["tests/test_integrate_sums.py", "tests/test_state.py", "tests/test_step_sequence.py",
                                "tests/test_ledger_margins.py"],
     "src/tlsph/physics/materials.py": ["tests/test_materials.py"],
@@ -66,7 +66,7 @@ SAMPLE = {
 
 # module file: the only functions mutated there (None: the whole module)
 DEFINITIONS: dict[str, set[str] | None] = {
-    "src/tlsph/paper/report.py": {"_grade", "judge_fe_localises", "judge_sph_spreads", "stress_hold_time",
+    "src/tlsph/paper/rules.py": {"_grade", "judge_fe_localises", "judge_sph_spreads", "stress_hold_time",
                             "judge_waves_pass", "judge_width_grows_with_h", "spread_rule",
                             "judge_fixed_h_independent", "judge_four_h", "full_damage_time",
                             "judge_peak_falls_with_h", "judge_dissipation", "_rms", "nonlocal_row",

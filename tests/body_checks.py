@@ -18,7 +18,7 @@ import numpy as np
 
 from tlsph.body import shapes
 from tlsph.fe.static import Fixed, facet_nodes, lpanel_stiffness, solve_static
-from tlsph.io.results import load_result
+from tlsph.io.folder import load_result
 from tlsph.problem.kirsch import heywood_kt, ligament_stress
 
 FE_LPANEL = {"size": 12.5, "singular_size": 0.5}  # the static reference's mesh: F/U within 0.05 % of its limit

@@ -339,20 +339,20 @@ def _full_disk(d: Path, mount: bool = True) -> Outcome:
             code, says = r.returncode, _first_error(r.stderr)
         else:  # no tmpfs to fill here: the rename of each file fails as on a full disk
             from tlsph.driver import runner
-            from tlsph.io import results
+            from tlsph.io import atomic
             from tlsph.errors import WriteError
 
             def full(src, dst, *a, **k):
                 raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(dst))
 
-            real, results.os.replace = results.os.replace, full
+            real, atomic.os.replace = atomic.os.replace, full
             try:
                 runner.run("sph-1d-201", out=out)
                 code, says = 0, "no error"
             except WriteError as e:
                 code, says = 1, f"tlsph: error: {e}"
             finally:
-                results.os.replace = real
+                atomic.os.replace = real
         left = sorted(p.name for p in out.iterdir() if p.name != ".lock")
         return Outcome(code, f"{says} (files left: {left or 'none'})")
     finally:

@@ -15,7 +15,7 @@ from tlsph.body import shapes
 from tlsph.config import make_config
 from tlsph.driver import runner
 from tlsph.errors import InputError, InputErrors
-from tlsph.io.results import load_result
+from tlsph.io.folder import load_result
 from tlsph.physics import damage
 from tlsph.physics.elasticity import elastic_constants
 from tlsph.physics.materials import Elastic, NO_DRIVE, point_state, update_tensor

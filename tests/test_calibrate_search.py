@@ -20,7 +20,7 @@ from tlsph.cli import calibration as cli_cal
 from tlsph.cli.main import main as tlsph_main
 from tlsph.driver.runner import run, run_cached
 from tlsph.errors import InputError, StudyError
-from tlsph.io.results import open_run
+from tlsph.io.folder import open_run
 from tlsph.paper import calibrate as cb
 from tlsph.paper import mapping as mp
 from tlsph.paper import search as sr

@@ -269,7 +269,7 @@ def test_checkpoint_round_trips_every_field(tmp_path):
         integ.step(st, integ.stable_step(st))
     checkpoint.save(tmp_path / "c.h5", cfg, st, sim.observers, 1.5)
     ck = checkpoint.load(tmp_path / "c.h5")
-    assert ck.meta["step"] == 7 and ck.meta["wall_s"] == 1.5 and checkpoint.mismatch(ck, cfg) is None
+    assert ck.meta["step"] == 7 and ck.meta["wall_s"] == 1.5 and checkpoint.mismatch(ck, sim.problem) is None
     for name, a in vars(st).items():
         b = getattr(ck.state, name)
         if isinstance(a, dict):

@@ -23,7 +23,7 @@ from tlsph import _numba, log
 import tlsph
 from tlsph.cli import main as cli
 from tlsph.errors import EXIT_CODES, exit_codes_markdown
-from tlsph.io.results import open_run
+from tlsph.io.folder import open_run
 from tlsph.time import integrate
 from tlsph.viz import view
 

@@ -23,7 +23,8 @@ from tlsph.config.reference import (
     TABLE_MODELS, UNITS, key_docs, markdown, section_models, shown_sections, unit_and_meaning,
 )
 from tlsph.config.schema import SECTION_MODELS, TABLE_LISTS, accepted_keys
-from tlsph.io.results import SUMMARY_KEYS, Profile, Result, write_result
+from tlsph.io.folder import write_result
+from tlsph.io.result import SUMMARY_KEYS, Profile, Result
 from tlsph.plan import cases
 
 REPO = Path(__file__).resolve().parents[1]
@@ -331,7 +332,7 @@ def test_cli_show_case_prints_the_same_text():
 
 
 def _fake_run(folder: Path, spec: str, overrides=None) -> Result:
-    """A run folder written by tlsph.io.results from made-up numbers: what `show` reads needs no solver."""
+    """A run folder written by tlsph.io.folder from made-up numbers: what `show` reads needs no solver."""
     cfg = load_config(spec, overrides)
     x = np.linspace(-100, 100, 5)
     fields = {k: np.zeros(5) for k in ("u", "v", "eps", "sigma", "omega")}

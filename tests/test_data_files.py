@@ -2,7 +2,7 @@
 summary as groups of attributes beside their JSON text, every particles.vtkhdf field documented in
 docs/results.md, profile.csv's header, and ``output.snapshot_stride``: particle frames streamed into
 particles.vtkhdf as the run goes, written under a temporary name, never continued by --resume, and safe on a full
-disk (tlsph.io.results.GuardedFile)."""
+disk (tlsph.io.atomic.GuardedFile)."""
 
 from __future__ import annotations
 
@@ -22,8 +22,12 @@ import pytest
 from tlsph.config import derive, load_config
 from tlsph.driver import runner
 from tlsph.errors import InputError, InputErrors, WriteError
-from tlsph.io import results, vtk
-from tlsph.io.results import PARTICLE_FIELDS, GuardedFile, ParticleFrames, load_result, read_attrs
+from tlsph.io import atomic, vtk
+from tlsph.io.atomic import GuardedFile
+from tlsph.io.folder import load_result
+from tlsph.io.frames import PARTICLE_FIELDS, ParticleFrames
+from tlsph.io.h5 import read_attrs, write_attrs
+from tlsph.io.result import UNKNOWN_UNIT
 from tlsph.problem.build import build
 from tlsph.problem.observers import SnapshotStream
 
@@ -75,7 +79,7 @@ def test_every_result_dataset_has_its_unit(which, request):
     res, out = request.getfixturevalue(which)
     units = _datasets(out / "result.h5")
     assert len(units) > 30
-    missing = [k for k, u in units.items() if not u or u == results.UNKNOWN_UNIT]
+    missing = [k for k, u in units.items() if not u or u == UNKNOWN_UNIT]
     assert not missing, missing
     assert units["history/time"] == "s" and units["history/time_c"] == "L/c_e"
     assert units["history/external_work"] == "mJ/mm^2" and units["history/momentum"] == "N s/mm^2"
@@ -125,9 +129,9 @@ def test_attrs_of_every_kind_round_trip(tmp_path):
     data = {"i": 3, "f": 2.5, "b": True, "s": "text", "none": None, "floats": [0.5, 1.0], "ints": [1, 2],
             "empty": [], "strings": ["a", "bc"], "mixed": [1, "a"], "sub": {"deeper": {"x": -1.0}}}
     with h5py.File(tmp_path / "a.h5", "w") as f:
-        results.write_attrs(f.create_group("g"), data)
+        write_attrs(f.create_group("g"), data)
         with pytest.raises(ValueError, match="json"):
-            results.write_attrs(f.create_group("h"), {"json": 1})
+            write_attrs(f.create_group("h"), {"json": 1})
     with h5py.File(tmp_path / "a.h5", "r") as f:
         back = read_attrs(f["g"])
     assert back == {**data, "mixed": json.dumps([1, "a"])}  # a list of mixed kinds is kept as its JSON text
@@ -350,7 +354,7 @@ def test_guarded_file_goes_on_in_memory_after_a_failed_write(tmp_path, monkeypat
         room["left"] -= len(data)
         return real(fd, data, pos)
 
-    monkeypatch.setattr(results.os, "pwrite", pwrite)
+    monkeypatch.setattr(atomic.os, "pwrite", pwrite)
     g = GuardedFile(tmp_path / "g.bin")
     page = GuardedFile.PAGE
     g.write(b"a" * 2000)
@@ -371,7 +375,7 @@ def test_guarded_file_goes_on_in_memory_after_a_failed_write(tmp_path, monkeypat
 _FULL_SCRIPT = """
 import errno, os, sys
 import numpy as np
-from tlsph.io import results, vtk
+from tlsph.io import atomic, vtk
 from tlsph.errors import WriteError
 real, left = os.pwrite, [20000]
 def pwrite(fd, data, pos):
@@ -379,7 +383,7 @@ def pwrite(fd, data, pos):
         raise OSError(errno.ENOSPC, "No space left on device")
     left[0] -= len(data)
     return real(fd, data, pos)
-results.os.pwrite = pwrite
+atomic.os.pwrite = pwrite
 rng = np.random.default_rng(0)
 n = 2000
 f = {"X": rng.normal(size=(n, 3)), "u": rng.normal(size=(n, 3)), "v": rng.normal(size=(n, 3)),
@@ -427,7 +431,7 @@ def test_stream_write_error_names_the_file(tmp_path, monkeypatch):
     def boom(fd, data, pos):
         raise OSError(errno.EIO, os.strerror(errno.EIO))
 
-    monkeypatch.setattr(results.os, "pwrite", boom)
+    monkeypatch.setattr(atomic.os, "pwrite", boom)
     path = tmp_path / "p.vtkhdf"
     with pytest.raises(WriteError, match=r"cannot write .*p\.vtkhdf: input/output error"):
         with vtk.ParticleStream(path, None) as s:

@@ -12,7 +12,7 @@ import pytest
 from tlsph.config import make_config
 from tlsph.driver import runner
 from tlsph.errors import InputErrors
-from tlsph.io.results import MeshFrames
+from tlsph.io.frames import MeshFrames
 from tlsph.viz.bodies import mid_plane, section
 
 E, NU, RHO = 70800.0, 0.125, 1.55e-9

@@ -1,5 +1,5 @@
 """An FE body's output (issue 31, item 5): mesh.vtkhdf, a VTKHDF temporal UnstructuredGrid written by
-tlsph.io.vtk.write_mesh_vtkhdf, read back with VTK's own reader and with tlsph.io.results.MeshFrames; the runner
+tlsph.io.vtk.write_mesh_vtkhdf, read back with VTK's own reader and with tlsph.io.frames.MeshFrames; the runner
 writes it for an FE body with output.vtk and lists it in the manifest; `tlsph view` draws a field on the mesh."""
 
 from __future__ import annotations
@@ -13,8 +13,9 @@ import pytest
 from tlsph.config import make_config
 from tlsph.driver import runner
 from tlsph.fe.bodies import FEBodyModel
-from tlsph.io.results import (MESH_CELL_FIELDS, MESH_FILE, MESH_POINT_FIELDS, RESULT_FILES, MeshFrames,
-                              check_manifest, load_result)
+from tlsph.io.folder import load_result
+from tlsph.io.frames import MESH_CELL_FIELDS, MESH_FILE, MESH_POINT_FIELDS, MeshFrames
+from tlsph.io.manifest import RESULT_FILES, check_manifest
 from tlsph.io.vtk import UNITS, read_mesh_vtkhdf, write_mesh_vtkhdf
 from tlsph.problem.build import build
 from tlsph.problem.observers import MeshSnapshots

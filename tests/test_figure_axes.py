@@ -19,9 +19,9 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 import tlsph
 from tlsph.driver import sweep
-from tlsph.io.results import open_run
+from tlsph.io.folder import open_run
 from tlsph.problem.measures import SUMMARY_UNITS
-from tlsph.viz import plots, view
+from tlsph.viz import plots, style, view
 
 UNIT = re.compile(r"\[[^\]]+\]")  # "[mm]", "[-]", "[mJ/mm$^2$]", "[L/c$_e$]"
 
@@ -86,7 +86,7 @@ def test_view_draws_each_output_time_distinctly(runs):
 
 
 def test_view_zooms_on_the_damage_zone_with_the_reports_window(runs):
-    assert view.ZOOM_HALF is plots.ZOOM_HALF == 15.0  # one constant, defined in plots
+    assert view.ZOOM_HALF is plots.ZOOM_HALF is style.ZOOM_HALF == 15.0  # one constant, defined in viz.style
     fig = view.view_figure(runs["1d"])
     whole, zoom = fig.axes[:2]
     assert zoom.get_xlim() == (-plots.ZOOM_HALF, plots.ZOOM_HALF)

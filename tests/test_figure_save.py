@@ -1,4 +1,4 @@
-"""One atomic save for every figure (tlsph.viz.plots.save_figure): a write that fails (a full disk) leaves neither
+"""One atomic save for every figure (tlsph.viz.style.save_figure): a write that fails (a full disk) leaves neither
 the figure nor a temporary, and says which file; the files it writes are the figure's bytes as matplotlib makes
 them."""
 
@@ -11,7 +11,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from tlsph.errors import InputError, WriteError
-from tlsph.viz import plots, view
+from tlsph.viz import style, view
 
 
 def _fig() -> Figure:
@@ -30,7 +30,7 @@ def test_a_failed_write_leaves_nothing(tmp_path, monkeypatch):
 
     monkeypatch.setattr(Figure, "savefig", full_disk)
     with pytest.raises(WriteError, match="no space left on device") as e:
-        plots.save_figure(fig, tmp_path / "a.png", also=("pdf",))
+        style.save_figure(fig, tmp_path / "a.png", also=("pdf",))
     assert "a.png" in str(e.value)
     with pytest.raises(InputError, match="--out") as e:
         view.save(fig, tmp_path / "b.svg")
@@ -39,9 +39,9 @@ def test_a_failed_write_leaves_nothing(tmp_path, monkeypatch):
 
 def test_the_saved_bytes_are_matplotlibs(tmp_path):
     fig = _fig()
-    path = plots.save_figure(fig, tmp_path / "a.png", also=("svg",))
+    path = style.save_figure(fig, tmp_path / "a.png", also=("svg",))
     buf = io.BytesIO()
-    fig.savefig(buf, dpi=plots.DPI, format="png")
+    fig.savefig(buf, dpi=style.DPI, format="png")
     assert path.read_bytes() == buf.getvalue()
     assert (tmp_path / "a.svg").read_text().startswith("<?xml")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.png", "a.svg"]

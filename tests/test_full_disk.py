@@ -20,7 +20,9 @@ from tlsph.cli import main as cli
 from tlsph.config import load_config
 from tlsph.driver import runner
 from tlsph.errors import WriteError
-from tlsph.io import results, vtk
+from tlsph.io import atomic, vtk
+from tlsph.io.atomic import write_reason, write_text_atomic
+from tlsph.io.folder import write_result
 
 SHORT = {"output.end_time": 0.5, "output.times": [0.25, 0.5], "output.report_time": 0.5}
 SHORT_SET = [a for k, v in (("output.end_time", "0.5"), ("output.times", "[0.25,0.5]"),
@@ -116,11 +118,11 @@ class _FullAfter:
 
 
 def _disk_full(monkeypatch, room: int = 4096, code: int = errno.ENOSPC) -> None:
-    """Every HDF5 file tlsph writes (they are written by Python: results.h5_file) fails after ``room`` bytes."""
+    """Every HDF5 file tlsph writes (they are written by Python: atomic.h5_file) fails after ``room`` bytes."""
     def full_open(path, mode="r", *a, **k):
         return _FullAfter(open(path, mode, *a, **k), room, code)  # closed by _FullAfter.__exit__
 
-    monkeypatch.setattr(results, "open", full_open, raising=False)
+    monkeypatch.setattr(atomic, "open", full_open, raising=False)
 
 
 @pytest.fixture(scope="module")
@@ -136,12 +138,12 @@ def small_result():
 ])
 def test_write_result_on_a_full_disk(tmp_path, monkeypatch, small_result, code, words):
     earlier = tmp_path / "earlier"
-    results.write_result(earlier, small_result)
+    write_result(earlier, small_result)
     before = _snapshot(earlier)
     _disk_full(monkeypatch, code=code)
     out = tmp_path / "x"
     with pytest.raises(WriteError) as e:
-        results.write_result(out, small_result)
+        write_result(out, small_result)
     msg = str(e.value)
     assert msg.startswith(f"cannot write {out / 'result.h5'}: {words}") and "\n" not in msg
     assert isinstance(e.value.__cause__, OSError) and e.value.__cause__.errno == code
@@ -152,11 +154,11 @@ def test_write_result_on_a_full_disk(tmp_path, monkeypatch, small_result, code, 
 def test_a_failed_rewrite_keeps_nothing_that_looks_complete(tmp_path, monkeypatch, small_result):
     """Writing again into a complete folder and failing: the old result.h5 stays whole, but the folder no longer
     passes for complete (its summary and manifest are gone)."""
-    results.write_result(tmp_path, small_result)
+    write_result(tmp_path, small_result)
     old = (tmp_path / "result.h5").read_bytes()
     _disk_full(monkeypatch)
     with pytest.raises(WriteError):
-        results.write_result(tmp_path, small_result)
+        write_result(tmp_path, small_result)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["profile.csv", "profile.csv-metadata.json", "result.h5"]
     assert (tmp_path / "result.h5").read_bytes() == old
 
@@ -169,7 +171,7 @@ def test_profile_csv_on_a_full_disk(tmp_path, monkeypatch, small_result):
 
     monkeypatch.setattr(np, "savetxt", half)
     with pytest.raises(WriteError, match=r"cannot write .*profile\.csv: no space left on device"):
-        results.write_result(tmp_path, small_result)
+        write_result(tmp_path, small_result)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["result.h5"]  # no summary, manifest or temporary
 
 
@@ -184,7 +186,7 @@ def test_summary_on_a_full_disk(tmp_path, monkeypatch, small_result):
 
     monkeypatch.setattr(Path, "write_text", full)
     with pytest.raises(WriteError, match=r"cannot write .*summary\.json: no space left on device"):
-        results.write_result(tmp_path, small_result)
+        write_result(tmp_path, small_result)
     assert not (tmp_path / "summary.json").exists() and _temporaries(tmp_path) == []
 
 
@@ -194,7 +196,7 @@ def test_a_failed_rename(tmp_path, monkeypatch):
 
     monkeypatch.setattr(os, "replace", eio)
     with pytest.raises(WriteError, match=r"cannot write .*a\.txt: input/output error"):
-        results.write_text_atomic(tmp_path / "a.txt", "text")
+        write_text_atomic(tmp_path / "a.txt", "text")
     assert list(tmp_path.iterdir()) == []
 
 
@@ -206,7 +208,7 @@ def test_an_error_raised_inside_h5py(tmp_path, monkeypatch, small_result):
 
     monkeypatch.setattr(h5py.Group, "create_dataset", fails)
     with pytest.raises(WriteError, match=r"result\.h5: no space left on device \(the disk is full"):
-        results.write_result(tmp_path, small_result)
+        write_result(tmp_path, small_result)
     assert list(tmp_path.iterdir()) == []
 
 
@@ -239,7 +241,7 @@ def test_the_cli_says_one_line_and_exits_1(tmp_path, monkeypatch, capsys):
 
 
 def test_write_reason():
-    assert results.write_reason(OSError(errno.ENOSPC, "x")).startswith("no space left on device (the disk is full")
-    assert results.write_reason(OSError("write failed: errno = 122, error message = '...'")).startswith(
+    assert write_reason(OSError(errno.ENOSPC, "x")).startswith("no space left on device (the disk is full")
+    assert write_reason(OSError("write failed: errno = 122, error message = '...'")).startswith(
         "disk quota exceeded")
-    assert results.write_reason(OSError("two\nlines")) == "two lines"
+    assert write_reason(OSError("two\nlines")) == "two lines"

@@ -197,7 +197,7 @@ METHOD_TEST_ALLOWED = ("tlsph/config/", "tlsph/problem/methods.py")  # the confi
 
 def test_no_module_tells_the_methods_apart_by_name():
     """Only the config's validation and the method registry test a method's name or a model's type; everything
-    else asks tlsph.problem.methods / tlsph.driver.runner.MODELS, so a third method touches those two."""
+    else asks tlsph.problem.methods / tlsph.driver.runner.KINDS, so a third method touches those two."""
     bad = []
     for name, path in sorted(MODULES.items()):
         rel = path.relative_to(SRC).as_posix()
@@ -209,3 +209,22 @@ def test_no_module_tells_the_methods_apart_by_name():
     assert not bad, "\n".join(bad)
     assert METHOD_TEST.search('if cfg.solver.method == "sph":') and METHOD_TEST.search("hasattr(model, 'lat')")
     assert METHOD_TEST.search("isinstance(self.model, FEModel)") and not METHOD_TEST.search("method_of(m).point")
+
+
+KIND_TEST = re.compile(r"\bis_bar\b|\.body\s+is\s+(not\s+)?None\b")
+KIND_TEST_FILES = ("tlsph/driver/runner.py", "tlsph/driver/study.py")  # they ask runner.KINDS
+
+
+def test_the_runner_tells_the_kinds_apart_by_the_registry():
+    """The runner and the study driver build, size and summarise a run through the kind registry
+    (tlsph.driver.runner.KINDS: the bar, a body), never by testing which kind a config or problem holds, so a new
+    kind of problem adds one entry there. (Presentation that differs by kind, in cli/, viz/ and paper/, asks the
+    config; docs/architecture.md lists it.)"""
+    bad = []
+    for rel in KIND_TEST_FILES:
+        for k, line in enumerate((SRC / rel).read_text().splitlines(), 1):
+            if KIND_TEST.search(line.split("#")[0]):
+                bad.append(f"{rel}:{k}: {line.strip()}")
+    assert not bad, "\n".join(bad)
+    assert KIND_TEST.search("if not cfg.is_bar:") and KIND_TEST.search("if p.body is not None:")
+    assert KIND_TEST.search("x = problem.body is None") and not KIND_TEST.search("body_params(cfg)")

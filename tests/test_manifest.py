@@ -13,8 +13,9 @@ import pytest
 
 from tlsph.config import load_config
 from tlsph.driver import runner
-from tlsph.io import results
-from tlsph.io.results import SUMMARY_KEYS
+from tlsph.io.atomic import WRITE_CHUNK
+from tlsph.io.manifest import MANIFEST_VERSION, check_manifest, file_digest
+from tlsph.io.result import SUMMARY_KEYS
 from tlsph.paper import reproduce
 
 CASE = "fe-101"
@@ -59,7 +60,7 @@ def _rerun(folder, capsys):
 
 def test_manifest_lists_every_file_with_size_and_sha256(folder):
     m = json.loads((folder / "manifest.json").read_text())
-    assert m["algorithm"] == "sha256" and m["manifest_version"] == results.MANIFEST_VERSION
+    assert m["algorithm"] == "sha256" and m["manifest_version"] == MANIFEST_VERSION
     assert m["config_hash"] == _cfg().hash
     assert sorted(m["files"]) == ["profile.csv", "profile.csv-metadata.json", "result.h5"]  # FE: no particles.vtkhdf
     for name, e in m["files"].items():
@@ -67,7 +68,7 @@ def test_manifest_lists_every_file_with_size_and_sha256(folder):
     assert m["summary"]["file"] == "summary.json"
     assert m["summary"]["bytes"] == (folder / "summary.json").stat().st_size
     assert m["summary"]["sha256"] == _sha(folder / "summary.json")
-    assert results.check_manifest(folder) is None
+    assert check_manifest(folder) is None
 
 
 def test_manifest_is_written_just_before_the_summary(tmp_path, monkeypatch):
@@ -86,9 +87,9 @@ def test_manifest_is_written_just_before_the_summary(tmp_path, monkeypatch):
 
 def test_file_digest_streams_in_pieces(tmp_path):
     p = tmp_path / "big.bin"
-    data = os.urandom(3 * results.WRITE_CHUNK + 17)
+    data = os.urandom(3 * WRITE_CHUNK + 17)
     p.write_bytes(data)
-    assert results.file_digest(p) == (len(data), hashlib.sha256(data).hexdigest())
+    assert file_digest(p) == (len(data), hashlib.sha256(data).hexdigest())
 
 
 # -- reuse -------------------------------------------------------------------------------------------------------------

@@ -96,7 +96,7 @@ def test_every_method_counts_history_profiles_and_checkpoint(case):
     parts = runner.memory_needs(cfg, d)
     for name in ("history", "profiles", "checkpoint"):
         assert parts[name][0] > 0, name
-    model = runner.MODELS[cfg.solver.method]
+    model = runner.KINDS["bar"].models[cfg.solver.method]
     g = cfg.geometry
     assert set(model.memory_parts(g.n_x, g.dimension, d.n_particles, d.lam)) <= set(parts)
     if cfg.solver.method == "sph":

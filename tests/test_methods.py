@@ -1,4 +1,4 @@
-"""The method registry (tlsph.problem.methods) and the models keyed by it (tlsph.driver.runner.MODELS): one
+"""The method registry (tlsph.problem.methods) and the models keyed by it (tlsph.driver.runner.KINDS, per kind of problem): one
 entry per method the config accepts, and each entry's answers match what its model and its runs do."""
 
 from __future__ import annotations
@@ -15,7 +15,8 @@ from tlsph.problem.params import FEParams, SPHParams
 
 
 def test_one_entry_per_method_the_config_accepts():
-    assert set(METHODS) == set(CONFIG_METHODS) == set(runner.MODELS)
+    assert set(METHODS) == set(CONFIG_METHODS)
+    assert all(set(k.models) == set(METHODS) for k in runner.KINDS.values())  # every kind has every method
     assert all(m.name == k for k, m in METHODS.items())
     with pytest.raises(InputError, match="solver.method = 'bem'"):
         method_of("bem")
@@ -31,7 +32,7 @@ def test_an_entry_matches_its_model_and_summary(case):
     extras = m.summary_extras(d)
     assert list(extras) == ["h", "lambda"]
     assert (extras["h"] is not None) is m.smoothing and (extras["lambda"] == (d.lam if m.smoothing else None))
-    model_cls = runner.MODELS[cfg.solver.method]
+    model_cls = runner.KINDS["bar"].models[cfg.solver.method]
     assert model_cls.point == m.point
     g = cfg.geometry
     work = runner.work_size(cfg)
@@ -52,3 +53,22 @@ def test_the_registry_answers_what_runs_do(tmp_path):
     assert not method_of("fe").particle_snapshots and not (tmp_path / "f" / "particles.vtkhdf").exists()
     assert sph.summary["h"] is not None and fe.summary["h"] is None and fe.summary["lambda"] is None
     assert "dissipated_damage_Y" in fe.history and "dissipated_damage_Y" not in sph.history
+
+
+@pytest.mark.parametrize("case", ["sph-1d-101", "fe-101", "plate-hole-sph-elastic", "plate-hole-fe-elastic"])
+def test_each_kind_builds_its_model_and_names_its_summary_keys(case):
+    """The kind registry (runner.KINDS) is the one place a bar and a body differ in the runner: the model class,
+    the counts, the summary keys a complete run must hold, and whether the model is built before the folder."""
+    cfg = load_config(case)
+    p = build(cfg)
+    kind = runner.kind_of(cfg)
+    assert kind is runner.kind_of(p) and kind.name == cfg.problem_kind == p.kind
+    assert (kind.name == "bar") is cfg.is_bar
+    model = runner.make_model(p)
+    assert type(model) is kind.models[cfg.solver.method]
+    keys = runner.problem_summary_keys(cfg)
+    assert (keys == ()) is cfg.is_bar
+    assert kind.model_first is (not cfg.is_bar)
+    if not cfg.is_bar:
+        assert set(runner.BODY_SUMMARY_KEYS) <= set(keys)
+        assert all(f"probe_{pr.name}" in keys for pr in cfg.probe if pr.kind != "line")

@@ -15,7 +15,7 @@ from tlsph.config import load_config
 from tlsph.config.schema import CASE_MAX_LEN, CASE_PATTERN
 from tlsph.driver import runner
 from tlsph.errors import InputError
-from tlsph.io.results import read_summary
+from tlsph.io.folder import read_summary
 
 SHORT = {"output.end_time": 0.5, "output.times": [0.5], "output.report_time": 0.5}
 

@@ -15,8 +15,8 @@ import pytest
 
 import tlsph
 from tlsph.driver import runner
-from tlsph.io import results
-from tlsph.io.results import Profile, Result, load_result
+from tlsph.io.folder import load_result
+from tlsph.io.result import UNKNOWN_UNIT, Profile, Result
 
 SHORT = {"output.end_time": 0.5, "output.times": [0.25, 0.5], "output.report_time": 0.5}
 
@@ -107,7 +107,7 @@ def test_dataframe_of_a_hand_built_result_and_a_bad_kind(run_1d):
     df = r.to_dataframe("profiles")
     assert list(df.columns) == ["time_c", "x", "omega", "new"] and df.shape == (6, 4)
     assert np.isnan(df["new"][:3]).all() and df["new"][3:].tolist() == x.tolist()
-    assert df.attrs["units"]["new"] == results.UNKNOWN_UNIT
+    assert df.attrs["units"]["new"] == UNKNOWN_UNIT
     with pytest.raises(ValueError, match="kind must be one of profiles, history"):
         res.to_dataframe("particles")
 
@@ -122,7 +122,7 @@ def test_dir_lists_the_public_api():
     assert {"run", "load_result", "Result", "load_config", "__version__", "__doc__"} <= set(names)
     for name in tlsph.__all__:
         assert getattr(tlsph, name) is not None, name
-    assert tlsph.Result is results.Result and tlsph.load_result is results.load_result
+    assert tlsph.Result is Result and tlsph.load_result is load_result
 
 
 # -- the first compilation says so --------------------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""One reader of a run folder for every command (tlsph.io.results.open_run): the same error, naming the folder, from
+"""One reader of a run folder for every command (tlsph.io.folder.open_run): the same error, naming the folder, from
 `tlsph show`, `view`, `compare` and `calibrate` for a folder that does not exist, holds no result.h5 or holds one
 that cannot be read; a run folder reads back with its path."""
 
@@ -10,7 +10,7 @@ import tlsph
 from tlsph.cli import main as cli
 from tlsph.driver import runner
 from tlsph.errors import InputError
-from tlsph.io.results import open_run
+from tlsph.io.folder import open_run
 
 SHORT = {"output.end_time": 0.3, "output.times": [0.15, 0.3], "output.report_time": 0.3}
 

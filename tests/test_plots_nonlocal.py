@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from tlsph.config import load_config
-from tlsph.io.results import Profile, Result
+from tlsph.io.result import Profile, Result
 from tlsph.viz import plots
 
 PNG = b"\x89PNG\r\n\x1a\n"

@@ -10,7 +10,7 @@ import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 from tlsph.config import load_config
-from tlsph.io.results import Profile, Result
+from tlsph.io.result import Profile, Result
 from tlsph.problem.analytic import Bar
 from tlsph.viz import plots
 

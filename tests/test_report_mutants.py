@@ -1,14 +1,14 @@
-"""Tests aimed at the mutants of the report rules (src/tlsph/paper/report.py) that survived tests/test_report.py and
-tests/test_report_edges.py.
+"""Tests aimed at the mutants of the report rules (src/tlsph/paper/rules.py; in report.py when they were mutated)
+that survived tests/test_report.py and tests/test_report_edges.py.
 
 Those files pin each rule's verdict at the edges of its thresholds; the survivors are in what a reader sees beside
-the verdict (the evidence tables and notes of a :class:`tlsph.paper.report.Verdict`), in :func:`tlsph.paper.report.nonlocal_row`
-and in :func:`tlsph.paper.report.verdicts_for`, which no test called: which runs it pairs and which experiments it
+the verdict (the evidence tables and notes of a :class:`tlsph.paper.rules.Verdict`), in :func:`tlsph.paper.rules.nonlocal_row`
+and in :func:`tlsph.paper.rules.verdicts_for`, which no test called: which runs it pairs and which experiments it
 groups (only complete ones, exactly 3 runs). Each test names the surviving mutants it kills, by cosmic-ray operator
 and occurrence (the numbering of the mutation run on report.py). The 5 survivors not named here are equivalent:
 
 * ReplaceBinaryOperator_BitOr_BitAnd 0, 1 and 2 (``float & None``, ``str & None`` in the annotations of
-  full_damage_time and stable_criterion): report.py has ``from __future__ import annotations``, so an annotation
+  full_damage_time and stable_criterion): rules.py has ``from __future__ import annotations``, so an annotation
   is a string that is never evaluated; only ``typing.get_type_hints`` would evaluate it, and neither tlsph nor its
   documentation (no Sphinx autodoc) calls it. The functions behave identically.
 * NumberReplacer 15 in stress_hold_time (``peak = ... else -1.0``): the branch is taken only for an empty stress
@@ -28,11 +28,12 @@ import pytest
 
 from test_report import fe_summary, nl_row, sph_summary
 from tlsph.paper import report as rp
+from tlsph.paper import rules as rl
 from tlsph.plan.paper import DEFAULT, EXP2_LAMBDAS, EXP3_H, PAPER, SPACINGS, VELOCITIES, experiment_cases
 from tlsph.problem import measures as ms
 
 
-def column(v: rp.Verdict, name: str) -> list[str]:
+def column(v: rl.Verdict, name: str) -> list[str]:
     """The cells of the column headed ``name`` of a verdict's table, below the header."""
     k = v.table[0].index(name)
     return [row[k] for row in v.table[1:]]
@@ -58,7 +59,7 @@ def test_fe_localises_table_columns_are_the_ratio_and_the_length():
     fe = {}
     for n, c, wf in ((31, 1, 5.2), (101, 2, 3.5), (201, 3, 2.7)):
         fe[n] = {"dp": 200 / n, "count_full": c, "width_full": wf, "dissipated_damage": 100.0}
-    v = rp.judge_fe_localises(fe)
+    v = rl.judge_fe_localises(fe)
     assert column(v, "elements") == ["31", "101", "201"]
     assert floats(column(v, "width_full / dx")) == [pytest.approx(fe[n]["width_full"] / fe[n]["dp"], rel=5e-3)
                                                     for n in (31, 101, 201)]
@@ -74,11 +75,11 @@ def test_fe_localises_missing_count_is_shown_as_no_element():
     negative length.
     """
     dx = 200 / 101
-    v = rp.judge_fe_localises({101: {"dp": dx, "count_full": None, "width_full": 0.0, "dissipated_damage": 1.0}})
-    assert v.verdict == rp.FAILS
+    v = rl.judge_fe_localises({101: {"dp": dx, "count_full": None, "width_full": 0.0, "dissipated_damage": 1.0}})
+    assert v.verdict == rl.FAILS
     assert column(v, "count_full") == ["0"]
     assert floats(column(v, "count_full * dx [mm]")) == [0.0]
-    assert column(v, "count_full") == column(rp.judge_fe_localises({101: fe_summary(101, 0)}), "count_full")
+    assert column(v, "count_full") == column(rl.judge_fe_localises({101: fe_summary(101, 0)}), "count_full")
 
 
 # -- SPH spreads: the table -------------------------------------------------------------------------------------
@@ -89,8 +90,8 @@ def test_sph_spreads_missing_count_is_shown_as_no_particle():
 
     Kills NumberReplacer 7 (``or -1``), which shows -1 (the verdict is the same).
     """
-    v = rp.judge_sph_spreads({"a": sph_summary(count_full=None), "b": sph_summary(count_full=4)})
-    assert v.verdict == rp.PARTLY
+    v = rl.judge_sph_spreads({"a": sph_summary(count_full=None), "b": sph_summary(count_full=4)})
+    assert v.verdict == rl.PARTLY
     assert column(v, "count_full") == ["0", "4"]
 
 
@@ -103,8 +104,8 @@ def test_four_h_table_divides_every_width_by_h():
     Kills ReplaceBinaryOperator_Div_Mul 2 (width_half * h) and ReplaceBinaryOperator_Div_Mul 3 (width_1pct * h).
     """
     runs = {"a": sph_summary(h=2.5, w1=12.0, wh=6.0, wf=10.0), "b": sph_summary(h=1.3, w1=9.1, wh=5.2, wf=3.9)}
-    v = rp.judge_four_h(runs)
-    assert v.verdict == rp.HOLDS
+    v = rl.judge_four_h(runs)
+    assert v.verdict == rl.HOLDS
     for key, head in (("width_full", "width_full / h"), ("width_half", "width_half / h"),
                       ("width_1pct", "width_1pct / h")):
         assert floats(column(v, head)) == [pytest.approx(s[key] / s["h"], rel=5e-3) for s in runs.values()]
@@ -121,7 +122,7 @@ def test_width_grows_table_lists_every_run_by_lambda():
     """
     runs = [sph_summary(lam=lam, h=lam * 200 / 201, w1=3 * wh, wh=wh, wf=wh / 2)
             for lam, wh in ((3.25, 9.0), (1.25, 5.0), (2.25, 7.0))]
-    v = rp.judge_width_grows_with_h({"1D": runs, "3D": runs[:2]})
+    v = rl.judge_width_grows_with_h({"1D": runs, "3D": runs[:2]})
     by_lam = sorted(runs, key=lambda s: s["lambda"])
     assert len(v.table) == 1 + 3 + 2
     assert column(v, "dimension") == ["1D"] * 3 + ["3D"] * 2
@@ -145,7 +146,7 @@ def test_fixed_h_values_are_listed_coarsest_first():
     """
     w1 = {101: 10.0, 151: 10.5, 201: 11.0}
     runs = [sph_summary(dp=200 / n, h=EXP3_H, w1=w1[n], wh=w1[n] / 2, wf=w1[n] / 3) for n in (151, 201, 101)]
-    v = rp.judge_fixed_h_independent({"1D": runs})
+    v = rl.judge_fixed_h_independent({"1D": runs})
     cells = dict(zip(column(v, "measure"), column(v, VALUES)))
     assert floats(cells["width_1pct"].split(", ")) == [w1[n] for n in SPACINGS]
     assert floats(cells["width_half"].split(", ")) == [pytest.approx(w1[n] / 2, rel=5e-3) for n in SPACINGS]
@@ -160,13 +161,13 @@ def test_fixed_h_within_column_is_the_spread_rule(w1):
     """
     dps = [200 / n for n in SPACINGS]
     runs = [sph_summary(dp=d, h=EXP3_H, w1=a, wh=6.0, wf=20.0 * d) for d, a in zip(dps, w1)]
-    v = rp.judge_fixed_h_independent({"1D": runs})
+    v = rl.judge_fixed_h_independent({"1D": runs})
     within = dict(zip(column(v, "measure"), column(v, "within")))
     for key in ("width_1pct", "width_half", "width_full"):
-        expected = rp.spread_rule([s[key] for s in runs], max(dps))[2]
+        expected = rl.spread_rule([s[key] for s in runs], max(dps))[2]
         assert within[key] == ("yes" if expected else "no")
     assert within["width_half"] == "yes" and within["width_full"] == "no"  # equal widths; 20 dp spread far
-    assert (within["width_1pct"] == "yes") == (v.verdict == rp.HOLDS)
+    assert (within["width_1pct"] == "yes") == (v.verdict == rl.HOLDS)
     assert "1D: width_half within the same rule" in v.numbers
     assert "1D: width_full outside the same rule" in v.numbers
 
@@ -190,15 +191,15 @@ def test_peak_falls_table_has_a_row_per_run_named_by_its_case():
     runs = [(sph_summary(name=f"exp2-1d-lam{lam}", h=lam * 200 / 201, lam=lam), _peak_hist(1.0, t))
             for lam, t in zip(EXP2_LAMBDAS, (1.1, 1.2, 1.3))]
     unnamed = [(sph_summary(name=None, h=h), _peak_hist(p, 1.3)) for h, p in ((1.0, 0.9), (2.0, 0.8), (3.0, 0.7))]
-    v = rp.judge_peak_falls_with_h({"exp. 2": runs, "other": unnamed})
-    assert v.verdict == rp.PARTLY  # saturated but later (partly), falling (holds)
+    v = rl.judge_peak_falls_with_h({"exp. 2": runs, "other": unnamed})
+    assert v.verdict == rl.PARTLY  # saturated but later (partly), falling (holds)
     assert column(v, "group") == ["exp. 2"] * 3 + ["other"] * 3
     assert column(v, "run") == [s["case"] for s, _ in runs] + ["-"] * 3
     assert floats(column(v, "h [mm]")) == [pytest.approx(s["h"], rel=5e-3) for s, _ in runs + unnamed]
     assert floats(column(v, "max peak damage")) == [pytest.approx(float(np.max(h["peak_damage"])), rel=5e-3)
                                                     for _, h in runs + unnamed]
     t_full = column(v, "t(peak >= 0.99) [L/c_e]")
-    assert floats(t_full[:3]) == [pytest.approx(rp.full_damage_time(h["time_c"], h["peak_damage"]), rel=5e-3)
+    assert floats(t_full[:3]) == [pytest.approx(rl.full_damage_time(h["time_c"], h["peak_damage"]), rel=5e-3)
                                   for _, h in runs]
     assert t_full[3:] == ["-"] * 3  # never reaches 0.99
 
@@ -216,8 +217,8 @@ def test_dissipation_table_lists_fe_then_sph_coarsest_first():
     fe = {n: fe_summary(n, 1, dd) for n, dd in ((201, 100.0), (31, 300.0), (101, 150.0))}
     sph = [sph_summary(name=f"exp3-1d-{n}", dp=200 / n, h=EXP3_H, dd=dd) for n, dd in ((151, 480.0), (201, 470.0),
                                                                                        (101, 500.0))]
-    v = rp.judge_dissipation(fe, {"1D": sph})
-    assert v.verdict == rp.HOLDS
+    v = rl.judge_dissipation(fe, {"1D": sph})
+    assert v.verdict == rl.HOLDS
     assert column(v, "run") == ["FE 31", "FE 101", "FE 201"] + [f"SPH 1D exp3-1d-{n}" for n in SPACINGS]
     dps = floats(column(v, "dp or dx [mm]"))
     assert dps == [pytest.approx(200 / n, rel=5e-3) for n in (31, 101, 201) + SPACINGS]
@@ -232,8 +233,8 @@ def test_dissipation_fe_note_says_whether_it_falls(dds, falls):
     Kills AddNot 16 (the note inverted).
     """
     steady = [sph_summary(dp=200 / n, dd=20.0) for n in SPACINGS]
-    v = rp.judge_dissipation({n: fe_summary(n, 1, dd) for n, dd in zip((31, 101, 201), dds)}, {"1D": steady})
-    assert v.verdict == (rp.HOLDS if falls else rp.PARTLY)
+    v = rl.judge_dissipation({n: fe_summary(n, 1, dd) for n, dd in zip((31, 101, 201), dds)}, {"1D": steady})
+    assert v.verdict == (rl.HOLDS if falls else rl.PARTLY)
     assert v.numbers[0] == ("FE: dissipated_damage falls strictly as dx falls" if falls else
                             "FE: dissipated_damage does not fall strictly as dx falls")
 
@@ -273,12 +274,12 @@ def test_nonlocal_row_distances_from_the_exact_solution():
     Kills ReplaceBinaryOperator_Sub_Add 4 (``_rms(s + ex)``).
     """
     sph, fe, exact = _profiles()
-    r = rp.nonlocal_row(_Cal(), sph, fe, exact)
-    for f in rp.NL_FIELDS:
+    r = rl.nonlocal_row(_Cal(), sph, fe, exact)
+    for f in rl.NL_FIELDS:
         assert r["d_exact"][f] == pytest.approx(rms(sph[f] - exact[f]), rel=1e-12)
         assert r["d_exact"][f] > 0
     # the uncalibrated row has the same distances from the exact solution
-    r0 = rp.nonlocal_row(_Cal(), sph, None, exact)
+    r0 = rl.nonlocal_row(_Cal(), sph, None, exact)
     assert r0["d_exact"] == pytest.approx(r["d_exact"], rel=1e-15)
 
 
@@ -292,8 +293,8 @@ def test_nonlocal_row_relative_differences_from_the_nonlocal_profile():
     (``nl != -1``: an all-zero FE damage is taken as a reference and rel_l2 raises).
     """
     sph, fe, exact = _profiles(fe_damaged=True)
-    r = rp.nonlocal_row(_Cal(), sph, fe, exact)
-    for f in rp.NL_FIELDS:
+    r = rl.nonlocal_row(_Cal(), sph, fe, exact)
+    for f in rl.NL_FIELDS:
         nl = np.interp(sph["x"], fe["x"], fe[f])
         assert r["rel_nonlocal"][f] == pytest.approx(ms.rel_l2(sph[f], nl), rel=1e-12)
         assert r["d_nonlocal"][f] == pytest.approx(rms(sph[f] - nl), rel=1e-12)
@@ -301,7 +302,7 @@ def test_nonlocal_row_relative_differences_from_the_nonlocal_profile():
     assert r["rel_exact"]["eps"] == pytest.approx(ms.rel_l2(sph["eps"], exact["eps"]), rel=1e-12)
 
     sph, fe, exact = _profiles(fe_damaged=False)
-    r = rp.nonlocal_row(_Cal(), sph, fe, exact)
+    r = rl.nonlocal_row(_Cal(), sph, fe, exact)
     assert r["rel_nonlocal"]["omega"] is None
     assert r["d_nonlocal"]["omega"] == pytest.approx(rms(sph["omega"]), rel=1e-12)
     assert r["rel_nonlocal"]["eps"] == pytest.approx(
@@ -322,10 +323,10 @@ def test_sph_closer_table_column_says_which_fields_are_closer():
 
     Kills AddNot 27 (the column inverted).
     """
-    v = rp.judge_sph_closer_to_nonlocal([YES, EPS_ONLY, NOT])
-    assert v.verdict == rp.PARTLY
+    v = rl.judge_sph_closer_to_nonlocal([YES, EPS_ONLY, NOT])
+    assert v.verdict == rl.PARTLY
     assert column(v, "run") == ["a", "b", "c"]
-    expected = [", ".join("yes" if r["d_nonlocal"][f] < r["d_exact"][f] else "no" for f in rp.NL_JUDGED)
+    expected = [", ".join("yes" if r["d_nonlocal"][f] < r["d_exact"][f] else "no" for f in rl.NL_JUDGED)
                 for r in (YES, EPS_ONLY, NOT)]
     assert column(v, "closer (eps, omega)") == expected == ["yes, yes", "yes, no", "no, no"]
     assert floats(column(v, "eps: d_nl / d_ex")) == [pytest.approx(1 / 3, rel=5e-3), 0.5, pytest.approx(5 / 3,
@@ -339,14 +340,14 @@ def test_sph_closer_numbers_label_the_judged_fields_and_count_the_closer_runs():
     Kills AddNot 29 (the labels swapped) and ReplaceComparisonOperator_Gt_LtE 6 (counting the runs with a factor
     <= 1: 1 of 3 instead of 2 of 3 in eps; test_report_edges.py has 1 of 2, where both counts agree).
     """
-    v = rp.judge_sph_closer_to_nonlocal([YES, EPS_ONLY, NOT])
+    v = rl.judge_sph_closer_to_nonlocal([YES, EPS_ONLY, NOT])
     lines = {n.split(" ")[0].rstrip(":"): n for n in v.numbers}
-    for f in rp.NL_FIELDS:
-        label = "(judged)" if f in rp.NL_JUDGED else "(for information)"
+    for f in rl.NL_FIELDS:
+        label = "(judged)" if f in rl.NL_JUDGED else "(for information)"
         assert lines[f].startswith(f"{f} {label}: ")
-    closer = {f: sum(r["d_exact"][f] > r["d_nonlocal"][f] for r in (YES, EPS_ONLY, NOT)) for f in rp.NL_FIELDS}
+    closer = {f: sum(r["d_exact"][f] > r["d_nonlocal"][f] for r in (YES, EPS_ONLY, NOT)) for f in rl.NL_FIELDS}
     assert closer == {"u": 3, "eps": 2, "omega": 1, "sigma": 3}
-    for f in rp.NL_FIELDS:
+    for f in rl.NL_FIELDS:
         assert f"{closer[f]} of 3 runs closer" in lines[f]
 
 
@@ -357,9 +358,9 @@ def test_sph_closer_without_a_judged_run_has_no_table():
     Kills ReplaceComparisonOperator_Gt_GtE 7 (``len(table) >= 1``) and NumberReplacer 69 (``len(table) > 0``).
     """
     for rows in ([], [SKIP]):
-        v = rp.judge_sph_closer_to_nonlocal(rows)
-        assert v.verdict == rp.NOT_JUDGED and v.table is None
-    assert len(rp.judge_sph_closer_to_nonlocal([SKIP, YES]).table) == 2
+        v = rl.judge_sph_closer_to_nonlocal(rows)
+        assert v.verdict == rl.NOT_JUDGED and v.table is None
+    assert len(rl.judge_sph_closer_to_nonlocal([SKIP, YES]).table) == 2
 
 
 def test_sph_closer_an_uncalibrated_run_first_does_not_hide_the_others():
@@ -368,11 +369,11 @@ def test_sph_closer_an_uncalibrated_run_first_does_not_hide_the_others():
 
     Kills ReplaceContinueWithBreak 1 (the loop stops at the first uncalibrated run: not judged).
     """
-    v = rp.judge_sph_closer_to_nonlocal([SKIP, YES])
-    assert v.verdict == rp.HOLDS and column(v, "run") == ["a"]
+    v = rl.judge_sph_closer_to_nonlocal([SKIP, YES])
+    assert v.verdict == rl.HOLDS and column(v, "run") == ["a"]
     skip2 = nl_row("t", {"eps": 1.0, "omega": None}, {"eps": 2.0, "omega": 2.0})
-    v = rp.judge_sph_closer_to_nonlocal([SKIP, NOT, skip2, YES])
-    assert v.verdict == rp.PARTLY and column(v, "run") == ["c", "a"]
+    v = rl.judge_sph_closer_to_nonlocal([SKIP, NOT, skip2, YES])
+    assert v.verdict == rl.PARTLY and column(v, "run") == ["c", "a"]
     assert "not calibrated, left out: s, t" in v.numbers
 
 
@@ -387,7 +388,7 @@ def _stress_hist(hold):
 
 
 def _result(summary, history):
-    """What verdicts_for reads of a tlsph.io.results.Result."""
+    """What verdicts_for reads of a tlsph.io.result.Result."""
     return SimpleNamespace(summary=summary, history=history)
 
 
@@ -426,10 +427,10 @@ def _exp3(vel, dim, k=3, good=True):
 
 def _by_rule(verdicts):
     """The verdicts of verdicts_for by rule (each judge's claim)."""
-    claims = {"fe": rp.judge_fe_localises({}).claim, "spreads": rp.judge_sph_spreads({}).claim,
-              "waves": rp.judge_waves_pass({}).claim, "grows": rp.judge_width_grows_with_h({}).claim,
-              "fixed_h": rp.judge_fixed_h_independent({}).claim, "four_h": rp.judge_four_h({}).claim,
-              "peak": rp.judge_peak_falls_with_h({}).claim, "dissipation": rp.judge_dissipation({}, {}).claim}
+    claims = {"fe": rl.judge_fe_localises({}).claim, "spreads": rl.judge_sph_spreads({}).claim,
+              "waves": rl.judge_waves_pass({}).claim, "grows": rl.judge_width_grows_with_h({}).claim,
+              "fixed_h": rl.judge_fixed_h_independent({}).claim, "four_h": rl.judge_four_h({}).claim,
+              "peak": rl.judge_peak_falls_with_h({}).claim, "dissipation": rl.judge_dissipation({}, {}).claim}
     out = {v.claim: v for v in verdicts}
     assert len(verdicts) == len(claims) == len(out)
     return {k: out[c] for k, c in claims.items()}
@@ -450,13 +451,13 @@ def test_verdicts_for_pairs_each_exp1_run_with_the_fe_mesh_of_its_spacing(vel):
     sph = {**_exp1(vel, 1, ns=(101, 151)), **_exp1(vel, 3, ns=(101,)),
            **_exp1(other, 1, ns=(201,))}  # the 1D run at 200/201 exists only at the other velocity
     assert VELOCITIES[vel] + "exp1-1d-101" in sph and VELOCITIES[other] + "exp1-1d-201" in sph
-    v = _by_rule(rp.verdicts_for(fe, sph, vel, (1, 3)))["waves"]
-    assert v.verdict == rp.HOLDS
+    v = _by_rule(rl.verdicts_for(fe, sph, vel, (1, 3)))["waves"]
+    assert v.verdict == rl.HOLDS
     assert column(v, "spacing") == ["200/101 mm (1D SPH)", "200/101 mm (3D SPH)"]
-    held = rp.stress_hold_time(**{k: _stress_hist(0.3)[k] for k in ("time_c", "centre_stress")})
+    held = rl.stress_hold_time(**{k: _stress_hist(0.3)[k] for k in ("time_c", "centre_stress")})
     assert floats(column(v, "SPH: time above 10% of peak [L/c_e]")) == [pytest.approx(held, rel=5e-3)] * 2
     # without a common spacing the rule is not judged
-    assert _by_rule(rp.verdicts_for(_fe_results(meshes=(31,)), sph, vel, (1, 3)))["waves"].verdict == rp.NOT_JUDGED
+    assert _by_rule(rl.verdicts_for(_fe_results(meshes=(31,)), sph, vel, (1, 3)))["waves"].verdict == rl.NOT_JUDGED
 
 
 def test_verdicts_for_judges_only_complete_experiments():
@@ -474,30 +475,30 @@ def test_verdicts_for_judges_only_complete_experiments():
     vel = DEFAULT
     sph = {**_exp1(vel, 1), **_exp1(vel, 3), **_exp2(vel, 1), **_exp3(vel, 1),
            **_exp2(vel, 3, k=2, good=False), **_exp3(vel, 3, k=2, good=False)}
-    v = _by_rule(rp.verdicts_for(_fe_results(), sph, vel, (1, 3)))
+    v = _by_rule(rl.verdicts_for(_fe_results(), sph, vel, (1, 3)))
     # the 3D runs that are there would fail each rule if they were judged
-    assert rp.judge_width_grows_with_h({"3D": [sph[n].summary for n in experiment_cases("exp2", 3, vel)[:2]]}
-                                       ).verdict == rp.FAILS
-    assert rp.judge_fixed_h_independent({"3D": [sph[n].summary for n in experiment_cases("exp3", 3, vel)[:2]]}
-                                        ).verdict == rp.FAILS
+    assert rl.judge_width_grows_with_h({"3D": [sph[n].summary for n in experiment_cases("exp2", 3, vel)[:2]]}
+                                       ).verdict == rl.FAILS
+    assert rl.judge_fixed_h_independent({"3D": [sph[n].summary for n in experiment_cases("exp3", 3, vel)[:2]]}
+                                        ).verdict == rl.FAILS
 
-    assert v["grows"].verdict == rp.HOLDS
+    assert v["grows"].verdict == rl.HOLDS
     assert column(v["grows"], "dimension") == ["1D"] * 3
-    assert v["fixed_h"].verdict == rp.HOLDS
+    assert v["fixed_h"].verdict == rl.HOLDS
     assert column(v["fixed_h"], "dimension") == ["1D"] * 3  # width_1pct, width_half, width_full
-    assert v["peak"].verdict == rp.HOLDS
+    assert v["peak"].verdict == rl.HOLDS
     assert column(v["peak"], "group") == ["exp. 2, 1D (h grows)"] * 3 + ["exp. 3, 1D (neighbours grow)"] * 3
     # experiment 2 ordered by h, experiment 3 by lambda (dp falling at h = 2.5 mm)
     assert column(v["peak"], "run") == experiment_cases("exp2", 1, vel) + experiment_cases("exp3", 1, vel)
-    assert v["dissipation"].verdict == rp.HOLDS
+    assert v["dissipation"].verdict == rl.HOLDS
     assert [r for r in column(v["dissipation"], "run") if r.startswith("SPH")] == [
         f"SPH 1D {n}" for n in experiment_cases("exp3", 1, vel)]
     assert not any("3D" in n for n in v["dissipation"].numbers)
 
     # with both dimensions complete, both are judged
     sph.update({**_exp2(vel, 3), **_exp3(vel, 3)})
-    v = _by_rule(rp.verdicts_for(_fe_results(), sph, vel, (1, 3)))
+    v = _by_rule(rl.verdicts_for(_fe_results(), sph, vel, (1, 3)))
     assert column(v["grows"], "dimension") == ["1D"] * 3 + ["3D"] * 3
     assert set(column(v["peak"], "group")) == {"exp. 2, 1D (h grows)", "exp. 3, 1D (neighbours grow)",
                                                "exp. 2, 3D (h grows)", "exp. 3, 3D (neighbours grow)"}
-    assert all(x.verdict == rp.HOLDS for x in v.values())
+    assert all(x.verdict == rl.HOLDS for x in v.values())

@@ -11,7 +11,9 @@ import numpy as np
 import pytest
 
 from tlsph.config import DEFAULT_CFL, derive, load_config
-from tlsph.paper import mesh_study, report
+from tlsph.paper import gather as ga
+from tlsph.paper import mesh_study, page, report
+from tlsph.paper import rules as rl
 from tlsph.plan.paper import DEFAULT, HEX8_BAR, HEX8_LINE2_CFL, PAPER
 
 
@@ -40,10 +42,10 @@ def test_every_run_tables_are_narrow_and_keep_every_number():
 
 
 def test_verdict_legend_names_not_applied(tmp_path: Path):
-    doc = report.Doc(tmp_path)
-    verdicts = report.verdicts_for({}, {}, DEFAULT, (1,))
-    report.claims_section(doc, {DEFAULT: verdicts, PAPER: report.verdicts_for({}, {}, PAPER, (1,))},
-                          report.judge_sph_closer_to_nonlocal([]))
+    doc = page.Doc(tmp_path)
+    verdicts = rl.verdicts_for({}, {}, DEFAULT, (1,))
+    report.claims_section(doc, {DEFAULT: verdicts, PAPER: rl.verdicts_for({}, {}, PAPER, (1,))},
+                          rl.judge_sph_closer_to_nonlocal([]))
     text = doc.markdown(tmp_path)
     legend = next(ln for ln in text.splitlines() if ln.startswith("Verdicts:"))
     assert "not applied" in legend and "not judged" in legend
@@ -89,8 +91,8 @@ def test_the_3d_bar_table_is_per_mm2_of_section_at_the_report_time(tmp_path: Pat
     assert f"{750.0 / side**2 / 7.5 - 1:+.2%}" in text  # the same-step difference, from the rows
     # the report shows it only when all three runs are there, and --quick runs none
     assert mesh_study.hex8_folders(quick=True) == []
-    assert report.bar3d_results(tmp_path, quick=False, folders={}) == []
-    assert report.bar3d_results(tmp_path, quick=True, folders={}) == []
+    assert ga.bar3d_results(tmp_path, quick=False, folders={}) == []
+    assert ga.bar3d_results(tmp_path, quick=True, folders={}) == []
 
 
 def test_the_3d_bar_runs_are_in_the_full_mesh_study_only():

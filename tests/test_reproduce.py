@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tlsph.paper import report as rp
+from tlsph.paper import gather as ga
+from tlsph.paper import rules as rl
 
 # One reproduction, killed and resumed, feeds every test here: about a minute of runs, so the slow suite (`make
 # test-slow`, in CI) holds them and the fast one stays short.
@@ -83,8 +84,8 @@ def test_quick_reproduction_outputs(quick_reproduction):
     rows = [line for line in table.splitlines() if line.startswith("| ") and "verdict" not in line]
     assert len(rows) == 9
     for line in rows:
-        assert rp.NOT_JUDGED not in line
-        n = 1 if line.startswith("| " + rp.NL_CLAIM) else 2  # the nonlocal claim: at 1e5 mm/s only
+        assert rl.NOT_JUDGED not in line
+        n = 1 if line.startswith("| " + rl.NL_CLAIM) else 2  # the nonlocal claim: at 1e5 mm/s only
         assert sum(line.count(v) for v in ("**holds**", "**partly**", "**does not hold**")) == n, line
 
 
@@ -110,21 +111,21 @@ def test_quick_reproduction_nonlocal(quick_reproduction):
 def test_verdicts_follow_from_the_quick_runs(quick_reproduction):
     """Recompute three verdicts from the stored summaries with independent code and compare with the rules'."""
     out, _, _, _ = quick_reproduction
-    fe, sph = rp.gather(Path(out), quick=True)
+    fe, sph = ga.gather(Path(out), quick=True)
     for vel in ("1e5", "7e4"):
-        verdicts = {v.claim: v.verdict for v in rp.verdicts_for(fe[vel], sph[vel], vel, (1,))}
+        verdicts = {v.claim: v.verdict for v in rl.verdicts_for(fe[vel], sph[vel], vel, (1,))}
         counts = [r.summary["count_full"] for r in sph[vel].values()]
-        expect = rp.HOLDS if min(counts) >= 3 else (rp.PARTLY if max(counts) >= 3 else rp.FAILS)
+        expect = rl.HOLDS if min(counts) >= 3 else (rl.PARTLY if max(counts) >= 3 else rl.FAILS)
         assert verdicts["SPH: localisation due to strain softening is not present"] == expect
         fe_counts = [r.summary["count_full"] for r in fe[vel].values()]
         ok = [1 <= c <= 3 for c in fe_counts]
-        expect = rp.HOLDS if all(ok) else (rp.PARTLY if any(ok) else rp.FAILS)
+        expect = rl.HOLDS if all(ok) else (rl.PARTLY if any(ok) else rl.FAILS)
         assert verdicts["FE: strain softening is localised in a single element and cannot propagate"] == expect
         ratios = [r.summary["width_full"] / r.summary["h"] for r in sph[vel].values()]
         inside = [3 <= x <= 5 for x in ratios]
-        expect = rp.HOLDS if all(inside) else (rp.PARTLY if any(inside) else rp.FAILS)
+        expect = rl.HOLDS if all(inside) else (rl.PARTLY if any(inside) else rl.FAILS)
         assert verdicts["Damage is localised within a zone about 4h in size"] == expect
         wh = [sph[vel][f"{'paper-' if vel == '7e4' else ''}exp2-1d-lam{l}"].summary["width_half"]
               for l in (1.25, 2.25, 3.25)]
-        expect = rp.HOLDS if np.all(np.diff(wh) > 0) else rp.FAILS
+        expect = rl.HOLDS if np.all(np.diff(wh) > 0) else rl.FAILS
         assert verdicts["The size of the softening zone is set by the smoothing length and grows with it"] == expect

@@ -17,8 +17,12 @@ from hypothesis import strategies as st
 from tlsph.config import derive, load_config
 from tlsph.driver import runner
 from tlsph.errors import InputError, WriteError
-from tlsph.io import results
-from tlsph.io.results import HISTORY_KEYS, PROFILE_COLUMNS, SUMMARY_KEYS, Profile, Result
+from tlsph.io import folder as io_folder
+from tlsph.io.atomic import atomic_path
+from tlsph.io.folder import load_result, read_summary, write_result
+from tlsph.io.manifest import check_manifest
+from tlsph.io.result import (HISTORY_KEYS, PROFILE_COLUMNS, PROFILE_METADATA, PROFILE_UNITS, SCHEMA_VERSION,
+                             SUMMARY_KEYS, UNITS, Profile, Result, read_profile_csv, write_profile_csv)
 from tlsph.problem import measures as ms
 
 # -- a real run, shared by the tests of this module (about a second) -------------------------------------------------
@@ -52,7 +56,7 @@ def test_summary_json_keys_and_status_first(elastic_run):
     assert s["status"] == "complete"
     for k in SUMMARY_KEYS:
         assert k in s, k
-    assert s["schema_version"] == results.SCHEMA_VERSION
+    assert s["schema_version"] == SCHEMA_VERSION
     assert s["config_hash"] == res.config.hash
     assert s["method"] == "sph" and s["case"] == "sph-1d-101-modelelastic"  # named after its overrides
     assert s["n_free"] == 101 and s["n_driven"] > 0 and s["n_pairs"] > 0
@@ -61,7 +65,7 @@ def test_summary_json_keys_and_status_first(elastic_run):
     assert s["dp"] == pytest.approx(d.dp) and s["h"] == pytest.approx(d.h) and s["lambda"] == pytest.approx(1.3)
     assert s["c_e"] == pytest.approx(d.c_e) and s["v"] == pytest.approx(1e5)
     assert s["steps"] > 0 and s["wall_s"] >= 0
-    assert results.read_summary(out) == s
+    assert read_summary(out) == s
 
 
 def test_history_has_every_key(elastic_run):
@@ -88,7 +92,7 @@ def test_output_times_hit_exactly(elastic_run):
 
 def test_round_trip_of_a_run(elastic_run):
     res, out = elastic_run
-    back = results.load_result(out)
+    back = load_result(out)
     assert back.path == out
     assert back.config.hash == res.config.hash == back.summary["config_hash"]
     assert back.config.as_dict() == res.config.as_dict()
@@ -103,16 +107,16 @@ def test_round_trip_of_a_run(elastic_run):
         for k in b.fields:
             np.testing.assert_array_equal(a[k], b[k])
     # the result.h5 file itself may be given too
-    assert results.load_result(out / "result.h5").config.hash == res.config.hash
+    assert load_result(out / "result.h5").config.hash == res.config.hash
 
 
 def test_h5_layout(elastic_run):
     res, out = elastic_run
     with h5py.File(out / "result.h5", "r") as f:
         assert set(f) == {"config", "summary", "history", "profiles"}
-        assert f.attrs["schema_version"] == results.SCHEMA_VERSION
+        assert f.attrs["schema_version"] == SCHEMA_VERSION
         assert f.attrs["status"] == "complete"
-        assert json.loads(f.attrs["units"]) == results.UNITS
+        assert json.loads(f.attrs["units"]) == UNITS
         assert "toml" in f["config"].attrs and "json" in f["config"].attrs
         assert load_config(json.loads(f["config"].attrs["json"])).hash == res.config.hash
         assert json.loads(f["summary"].attrs["json"])["config_hash"] == res.config.hash
@@ -127,10 +131,10 @@ def test_profile_csv_is_the_report_profile(elastic_run):
     res, out = elastic_run
     with open(out / "profile.csv") as f:
         assert f.readline().strip() == "x,u,eps,sigma,omega"
-    csv = results.read_profile_csv(out / "profile.csv")
+    csv = read_profile_csv(out / "profile.csv")
     assert tuple(csv) == PROFILE_COLUMNS
     assert np.all(np.diff(csv["x"]) > 0)
-    rep = results.load_result(out).profile_at(1.5)
+    rep = load_result(out).profile_at(1.5)
     assert rep is not None
     for c in PROFILE_COLUMNS:
         np.testing.assert_allclose(csv[c], rep[c], rtol=1e-9, atol=1e-300)
@@ -194,7 +198,7 @@ def _hand_result() -> Result:
                                          "sigma": np.full(11, tc * 73.4), "omega": np.clip(1 - np.abs(x) / 20, 0, 1),
                                          "sigma_lat": 0.1 * x})
                 for tc in (0.0, 0.75, 1.5)]
-    summary = {"schema_version": results.SCHEMA_VERSION, "status": "complete", "config_hash": cfg.hash,
+    summary = {"schema_version": SCHEMA_VERSION, "status": "complete", "config_hash": cfg.hash,
                "case": cfg.case, "energy_error": 1.5e-4, "width_full": float("nan"), "steps": np.int64(12),
                "peak_damage": np.float64(1.0), "list": [1, 2.5]}
     return Result(cfg, summary, history, profiles)
@@ -202,9 +206,9 @@ def _hand_result() -> Result:
 
 def test_round_trip_hand_built(tmp_path):
     res = _hand_result()
-    results.write_result(tmp_path, res)
+    write_result(tmp_path, res)
     assert res.path == tmp_path
-    back = results.load_result(tmp_path)
+    back = load_result(tmp_path)
     assert back.config.hash == res.config.hash
     for k in HISTORY_KEYS:
         np.testing.assert_array_equal(back.history[k], res.history[k])
@@ -218,16 +222,16 @@ def test_round_trip_hand_built(tmp_path):
     assert s["width_full"] is None  # non-finite numbers are written as null (valid JSON)
     assert s["steps"] == 12 and s["peak_damage"] == 1.0 and s["list"] == [1, 2.5]
     assert back.summary == s
-    csv = results.read_profile_csv(tmp_path / "profile.csv")
+    csv = read_profile_csv(tmp_path / "profile.csv")
     np.testing.assert_allclose(csv["omega"], res.profile_at(0.75)["omega"], rtol=1e-10)
     with pytest.raises(KeyError):
         back.profile_at(1.0)
 
 
 def test_read_summary_of_missing_or_broken_file(tmp_path):
-    assert results.read_summary(tmp_path) is None
+    assert read_summary(tmp_path) is None
     (tmp_path / "summary.json").write_text('{"status": "comp')
-    assert results.read_summary(tmp_path) is None
+    assert read_summary(tmp_path) is None
 
 
 # -- atomic writes ---------------------------------------------------------------------------------------------------
@@ -240,14 +244,14 @@ def _names(folder):
 def test_atomic_path_leaves_nothing_on_failure(tmp_path):
     target = tmp_path / "file.txt"
     with pytest.raises(RuntimeError):
-        with results.atomic_path(target) as tmp:
+        with atomic_path(target) as tmp:
             tmp.write_text("half")
             assert tmp.exists() and not target.exists()
             raise RuntimeError("disk full")
     assert _names(tmp_path) == []
     target.write_text("old")
     with pytest.raises(RuntimeError):
-        with results.atomic_path(target) as tmp:
+        with atomic_path(target) as tmp:
             tmp.write_text("new, half")
             raise RuntimeError("disk full")
     assert _names(tmp_path) == ["file.txt"] and target.read_text() == "old"  # the previous file is intact
@@ -261,7 +265,7 @@ def test_profile_csv_write_failing_midway(tmp_path, monkeypatch):
 
     monkeypatch.setattr(np, "savetxt", boom)
     with pytest.raises(WriteError, match="profile.csv: disk full"):
-        results.write_profile_csv(tmp_path / "profile.csv", _hand_result().profiles[0])
+        write_profile_csv(tmp_path / "profile.csv", _hand_result().profiles[0])
     assert _names(tmp_path) == []
 
 
@@ -277,7 +281,7 @@ def test_h5_write_failing_midway(tmp_path, monkeypatch):
 
     monkeypatch.setattr(h5py.Group, "create_dataset", flaky)
     with pytest.raises(WriteError, match="result.h5: disk full"):
-        results.write_result(tmp_path, _hand_result())
+        write_result(tmp_path, _hand_result())
     assert calls["n"] > 3  # it failed half way through the file
     assert _names(tmp_path) == []  # no result.h5, no temp file, and no summary.json
 
@@ -286,9 +290,9 @@ def test_summary_written_last(tmp_path, monkeypatch):
     def boom(path, prof):
         raise OSError("disk full")
 
-    monkeypatch.setattr(results, "write_profile_csv", boom)
+    monkeypatch.setattr(io_folder, "write_profile_csv", boom)  # as write_result finds it
     with pytest.raises(OSError):
-        results.write_result(tmp_path, _hand_result())
+        write_result(tmp_path, _hand_result())
     assert _names(tmp_path) == ["result.h5"]  # no summary.json: the folder does not pass for complete
 
 
@@ -329,7 +333,7 @@ def test_a_0_1_folder_is_read(tmp_path, elastic_run):
     res, out = elastic_run
     shutil.copytree(out, tmp_path / "v1")
     _as_v1(tmp_path / "v1")
-    old = results.load_result(tmp_path / "v1")
+    old = load_result(tmp_path / "v1")
     assert old.config == res.config and old.config.hash == res.config.hash
     np.testing.assert_array_equal(old.history["external_work"], res.history["external_work"])
 
@@ -338,9 +342,9 @@ def test_a_newer_schema_is_refused(tmp_path, elastic_run):
     _, out = elastic_run
     shutil.copytree(out, tmp_path / "new")
     with h5py.File(tmp_path / "new" / "result.h5", "r+") as f:
-        f.attrs["schema_version"] = results.SCHEMA_VERSION + 1
+        f.attrs["schema_version"] = SCHEMA_VERSION + 1
     with pytest.raises(InputError, match="schema"):
-        results.load_result(tmp_path / "new")
+        load_result(tmp_path / "new")
 
 
 def test_reuse_needs_the_same_outputs(tmp_path):
@@ -526,11 +530,11 @@ def test_profile_csv_stays_plain_and_its_units_are_beside_it(tmp_path):
     gives each column's unit, the same as result.h5's units attributes (issue 28)."""
     res = runner.run("fe-101", {"material.model": "elastic"}, out=tmp_path / "r")
     df = pd.read_csv(res.path / "profile.csv")
-    assert list(df.columns) == list(results.PROFILE_COLUMNS) and all(t.kind == "f" for t in df.dtypes)
-    meta = json.loads((res.path / results.PROFILE_METADATA).read_text())
+    assert list(df.columns) == list(PROFILE_COLUMNS) and all(t.kind == "f" for t in df.dtypes)
+    meta = json.loads((res.path / PROFILE_METADATA).read_text())
     assert meta["url"] == "profile.csv" and meta["@context"] == "http://www.w3.org/ns/csvw"
     cols = meta["tableSchema"]["columns"]
     assert [c["name"] for c in cols] == list(df.columns)
-    assert {c["name"]: c["unit"] for c in cols} == {c: results.PROFILE_UNITS[c] for c in df.columns}
+    assert {c["name"]: c["unit"] for c in cols} == {c: PROFILE_UNITS[c] for c in df.columns}
     assert {c["name"]: c["titles"] for c in cols}["sigma"] == "sigma [MPa]"
-    assert results.check_manifest(res.path) is None  # listed and checked with the other files
+    assert check_manifest(res.path) is None  # listed and checked with the other files

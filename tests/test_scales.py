@@ -9,7 +9,7 @@ import pytest
 from tlsph.config import derive, load_config, make_config
 from tlsph.driver import runner
 from tlsph.driver.sweep import unit_of
-from tlsph.io import results
+from tlsph.io.folder import load_result
 from tlsph.problem.build import build
 from tlsph.problem.scales import BAR, BODY, bar_scales, body_scales, scales_of
 
@@ -67,7 +67,7 @@ def test_a_body_result_h5_says_its_energies_are_totals(tmp_path):
         assert f["history/time_c"].attrs["units"] == "s"
     with h5py.File(tmp_path / "run" / "particles.vtkhdf") as f:
         assert f["VTKHDF/FieldData/time_c"].attrs["units"] == "s" and f["tlsph/time_c"].attrs["units"] == "s"
-    back = results.load_result(tmp_path / "run")
+    back = load_result(tmp_path / "run")
     assert back.scales.kind == BODY and back.scales.section == pytest.approx(0.5)
     assert back.to_dataframe("history").attrs["units"]["elastic"] == "mJ"
 

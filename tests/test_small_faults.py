@@ -15,7 +15,7 @@ import pytest
 from clihelp import error_lines, run_cli
 
 from tlsph.driver import runner
-from tlsph.io.results import open_run
+from tlsph.io.folder import open_run
 from tlsph.viz import view
 
 SHORT = {"output.end_time": 1.5, "output.times": [0.5, 1.5], "output.report_time": 1.5}

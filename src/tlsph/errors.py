@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import textwrap
 
+from tlsph.text import md_table
+
 EXIT_OK, EXIT_FAILED, EXIT_INPUT = 0, 1, 2
 EXIT_CODES = (  # (status, meaning): `tlsph --help` and the table of docs/results.md are made from this
     (EXIT_OK, "done: every run complete"),
@@ -32,7 +34,7 @@ def exit_codes_text(width: int = 116) -> str:
 
 def exit_codes_markdown(indent: str = "") -> str:
     """The exit statuses as a Markdown table (docs/results.md, between its ``exit-codes`` markers)."""
-    rows = ["| exit | meaning |", "|---|---|"] + [f"| {code} | {meaning} |" for code, meaning in EXIT_CODES]
+    rows = md_table(["exit", "meaning"], EXIT_CODES)
     return "\n".join(indent + r for r in rows) + "\n"
 
 

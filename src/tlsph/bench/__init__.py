@@ -30,7 +30,7 @@ from tlsph.bench.suite import (BODY_SUITE, FULL_SUITE, LAMMPS_CASE, PROFILE_CASE
 from tlsph.bench.table import print_table, table_rows
 from tlsph.bench.timing import StepProfiler
 from tlsph.errors import InputError
-from tlsph.io.results import write_text_atomic
+from tlsph.io.atomic import write_text_atomic
 
 __all__ = ["BODY_SUITE", "FULL_SUITE", "LAMMPS_CASE", "PROFILE_CASE", "QUICK_SUITE", "ROW_KEYS", "SCHEMA",
            "SOLUTION_RUN", "WEIGHTS_CASE", "BenchCase", "RunCase", "StepProfiler", "WeightsCase", "add_floors",

@@ -20,7 +20,7 @@ import numba
 import numpy as np
 
 from tlsph import __version__
-from tlsph.io.results import git_commit
+from tlsph.io.provenance import git_commit
 
 SIMD_FLAGS = ("sse4_2", "avx", "avx2", "fma", "avx512f", "avx512dq", "avx512_fp16", "amx_tile")
 

@@ -11,13 +11,7 @@ from itertools import product
 from tlsph.bench.costs import PAIR_PASSES, floor_s, pass_split
 from tlsph.bench.suite import LAMMPS_CASE, PROFILE_CASE, command
 from tlsph.bench.table import element_rates, fmt, table_rows
-
-
-def md_table(head: list[str], body: list[list[str]], right_from: int = 1) -> list[str]:
-    lines = ["| " + " | ".join(head) + " |",
-             "|" + "|".join("---" if i < right_from else "---:" for i in range(len(head))) + "|"]
-    lines += ["| " + " | ".join(r) + " |" for r in body]
-    return lines
+from tlsph.text import md_table
 
 
 def interior_neighbours(lam: float, dim: int) -> int:
@@ -234,7 +228,7 @@ def results_section(result: dict) -> list[str]:
          + (f" The 2D rows are a body, {_names(_body_rows(ok))} (next section): SPH particles or FE nodes and "
             "cells, each warmed up on a coarse copy of itself." if _body_rows(ok) else ""), ""]
     head, body = table_rows(result)
-    L += md_table(head, body, right_from=2)
+    L += md_table(head, body, align="llr")
     slower = []
     for r in ok:
         one = next((q for q in ok if q["case"] == r["case"] and q["threads"] == 1), None)
@@ -362,7 +356,7 @@ def lammps_section(result: dict) -> list[str]:
                          fmt(v["particle_steps_per_s"], "particle_steps_per_s"), fmt(r["ns_per_pair_step"]),
                          f"{v['ratio']:.2f}"])
         L += md_table(["code", "parallel", f"loop s ({lam['steps']} steps)", "particle-steps/s", "ns/pair-step",
-                       "rate / LAMMPS"], body, right_from=2)
+                       "rate / LAMMPS"], body, align="llr")
         one = lam.get("tlsph", {}).get("1")
         if one:
             bar = _bar_row(ok, 1)
@@ -421,7 +415,7 @@ def solution_section(result: dict) -> list[str]:
                      f"{r['dt_mean_s'] / (r['dp_mm'] / r['c_e_mm_s']):.2f}", fmt(r["loop_s_median"]),
                      f"{sl['loop_s'] / r['loop_s_median']:.2f}" if measured else "-"])
     L += md_table(["code", "parallel", "steps", "dt / (dp/c_e)", "time loop s", "LAMMPS time / time"], body,
-                  right_from=2)
+                  align="llr")
     L.append("")
     if measured:
         L += [f"**Time to solution at one thread: tlsph {r0['loop_s_median']:.2f} s, LAMMPS {sl['loop_s']:.2f} s "
@@ -461,7 +455,7 @@ def floor_section(result: dict) -> list[str]:
           f"dgemm, n = {first.get('dgemm_n', 2048)}, as many BLAS threads), taken as the "
           f"achievable peak. The nominal peak assumes {units}"
           f" ({per_cycle or '?'} flops per cycle at {mi.get('cpu_mhz', '?')} MHz; {who} does not say).", ""]
-    L += md_table(["threads", "copy GB/s", "read GB/s", "dgemm GFLOP/s", "nominal GFLOP/s"], hb)
+    L += md_table(["threads", "copy GB/s", "read GB/s", "dgemm GFLOP/s", "nominal GFLOP/s"], hb, align="lr")
     L += ["", "Per step, the bytes the kernels stream and the flops they do are what the parts of the step state "
           "(`tlsph.bench.costs.step_costs`: the model's `costs()`, the integrator's `costs()` and the history "
           "observer's `costs()`, each counted from its loops: every array a kernel streams read and written once "
@@ -478,7 +472,7 @@ def floor_section(result: dict) -> list[str]:
                    f"{r['flops_per_step'] / 1e6:.1f}", fmt(r["step_s_median"] * 1e3),
                    fmt(r["floor_mem_s"] * 1e3), fmt(r["floor_flop_s"] * 1e3), bound, f"{r['x_floor']:.1f}"])
     L += md_table(["case", "threads", "MB/step", "MFLOP/step", "step ms", "memory floor ms", "flop floor ms",
-                   "bound", "x floor"], fb)
+                   "bound", "x floor"], fb, align="lr")
     L.append("")
     return L
 
@@ -517,7 +511,7 @@ def profile_section(result: dict) -> list[str]:
               f"Step {step * 1e3:.2f} ms instrumented, {p.get('integrate_run_step_s', step) * 1e3:.2f} ms in "
               "`integrate.run`" + (f"; other processes kept {oc:.2f} cores busy meanwhile" if oc is not None
                                    else "") + ".", ""]
-        L += md_table(["kernel", "ms", "% of step", "floor ms", "x floor"], pb)
+        L += md_table(["kernel", "ms", "% of step", "floor ms", "x floor"], pb, align="lr")
         top = _three_largest(p)
         L += ["", "Three largest: " + ", ".join(f"{k} ({100 * s / step:.0f} %)" for k, s in top) + ".", ""]
     return L
@@ -579,7 +573,8 @@ def scaling_section(result: dict) -> list[str]:
           "means O(pairs)). `history %` is the share of a step spent recording the history (axis profile and "
           "its measures; in 1D the axis is the whole bar).", ""]
     L += md_table(["case", "threads", "N", "pairs", "setup s", "setup ns / (N log2 N)", "step ms",
-                   "ns / particle-step", "ns / pair-step", "history %", "setup exponent", "step exponent"], sb)
+                   "ns / particle-step", "ns / pair-step", "history %", "setup exponent", "step exponent"], sb,
+                  align="lr")
     L.append("")
     if verdicts:
         L += ["Between the two largest sizes (at the smallest, fixed per-call costs dominate):", ""] + verdicts
@@ -617,7 +612,7 @@ def bodies_section(result: dict) -> list[str]:
                      f"{r['x_floor']:.1f}" if "x_floor" in r else "-", fmt(r.get("others_cores"), "others_cores")])
     L += md_table(["case", "discretisation", "threads", "points", "cells", "pairs / point", "setup s", "step ms",
                    "point-steps/s", "element-steps/s", "ns/element-step", "ns/pair-step", "ns/pair-step / 3D",
-                   "x floor", "others"], body, right_from=2)
+                   "x floor", "others"], body, align="llr")
     lams = sorted({r["lambda"] for r in rows if r.get("pairs") and r.get("lambda")})
     if lams:
         L += ["", "Neighbours (2D): " + "; ".join(
@@ -653,7 +648,7 @@ def _pass_split_lines(result: dict, ok: list[dict]) -> list[str]:
                      fmt(sp["step_ns_per_pair_step"])])
     L += md_table(["profile", "dim", "threads", "pairs / particle", "step ms", "pair passes ms", "% of step",
                    "pair passes ns/pair-step", "particle passes ms", "particle passes ns/particle-step",
-                   "step ns/pair-step"], body, right_from=1)
+                   "step ns/pair-step"], body, align="lr")
     L.append("")
     for p in two:
         q = next((q for q in three if q["threads"] == p["threads"]), None)
@@ -705,7 +700,8 @@ def _nonlocal_average_lines(result: dict, ok: list[dict], rows: list[dict]) -> l
                      f"{100 * avg['median_s'] / prof['step_s']:.0f}" if avg else "-",
                      f"{avg['median_s'] / r['nonlocal_entries'] * 1e9:.2f}" if avg else "-"])
     L += md_table(["case", "threads", "points", "l mm", "l / mean cell", "entries / point", "step ms",
-                   "local step ms", "difference ms", "average ms (profile)", "% of step", "ns / entry"], body)
+                   "local step ms", "difference ms", "average ms (profile)", "% of step", "ns / entry"], body,
+                  align="lr")
     L.append("")
     return L
 
@@ -735,7 +731,7 @@ def weights_section(result: dict) -> list[str]:
             for w in good]
     if body:
         L += md_table(["points", "l / h_e", "entries", "entries / point", "interior", "max", "build s", "min",
-                       "max", "ns / entry", "CSR MB", "peak MB", "others"], body, right_from=0)
+                       "max", "ns / entry", "CSR MB", "peak MB", "others"], body, align="r")
         L.append("")
     for w in ws:
         if "error" in w:

@@ -4,38 +4,36 @@ terminal, aligned text otherwise) and the one-line LAMMPS summary. BENCHMARKS.md
 
 from __future__ import annotations
 
-import math
 import sys
 from typing import Any
 
 from rich.console import Console
 from rich.table import Table
 
+from tlsph.text import number
+
+
+def _float_spec(v: float, key: str) -> str:
+    """The format of a float of column ``key``: rates and sizes to three figures, the others' cores to two
+    decimals, every other number by its size (about four figures, thousands separated)."""
+    if key in ("particle_steps_per_s", "element_steps_per_s", "flops_per_step", "bytes_per_step"):
+        return ".3g"
+    if key == "others_cores":
+        return ".2f"
+    for least, spec in ((1000, ",.0f"), (100, ".0f"), (10, ".1f"), (0.01, ".3f")):
+        if abs(v) >= least:
+            return spec
+    return ".2e"
+
 
 def fmt(v: Any, key: str = "") -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, bool):
-        return str(v)
-    if isinstance(v, int):
-        return f"{v:,}" if abs(v) >= 10000 else str(v)
+    """A value of a bench row as the tables write it (:func:`tlsph.text.number`): "-" for None, an integer whole
+    (thousands separated from 10,000), a float by :func:`_float_spec` (nan and inf as they are)."""
     if isinstance(v, float):
-        if not math.isfinite(v):
-            return str(v)
-        if key in ("particle_steps_per_s", "element_steps_per_s", "flops_per_step", "bytes_per_step"):
-            return f"{v:.3g}"
-        if key == "others_cores":
-            return f"{v:.2f}"
-        if abs(v) >= 1000:
-            return f"{v:,.0f}"
-        if abs(v) >= 100:
-            return f"{v:.0f}"
-        if abs(v) >= 10:
-            return f"{v:.1f}"
-        if abs(v) >= 0.01:
-            return f"{v:.3f}"
-        return f"{v:.2e}"
-    return str(v)
+        return number(v, _float_spec(v, key))
+    if isinstance(v, int) and not isinstance(v, bool):
+        return number(v, ",d" if abs(v) >= 10000 else "d")
+    return number(v)
 
 
 TABLE_COLUMNS = (

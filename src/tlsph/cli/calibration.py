@@ -28,7 +28,7 @@ from pathlib import Path
 
 from tlsph.config.schema import Geometry
 from tlsph.errors import InputError
-from tlsph.io.results import write_text_atomic
+from tlsph.io.atomic import write_text_atomic
 from tlsph.paper import calibrate as cb
 from tlsph.paper import mapping as mp
 from tlsph.paper import search as sr

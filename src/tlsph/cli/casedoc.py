@@ -6,6 +6,7 @@ from tlsph.body import shapes
 from tlsph.config import derive, load_config
 from tlsph.plan import cases
 from tlsph.problem.methods import method_of
+from tlsph.text import md_table
 
 
 def markdown() -> str:
@@ -17,10 +18,8 @@ def markdown() -> str:
         "Every case exists at the default 1e5 mm/s and, prefixed `paper-`, at the paper's 7e4 mm/s (see",
         "`docs/theory.md` for why). Material: Table 4-1 (damage-linear). Units: mm, tonne, s, N, MPa, mJ.",
         "",
-        "| case | method | dim | n_x | n_t | dp [mm] | h [mm] | lambda | v [mm/s] | alias of | description |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    bodies = []
+    bars, bodies = [], []
     for n, c in cases.REGISTRY.items():
         cfg = load_config(n)
         if not cfg.is_bar:
@@ -31,16 +30,15 @@ def markdown() -> str:
         smoothing = method_of(cfg.solver.method).smoothing
         h = f"{d.h:.4g}" if smoothing else "-"
         lam = f"{d.lam:.4g}" if smoothing else "-"
-        lines.append(
-            f"| `{n}` | {cfg.solver.method} | {g.dimension} | {g.n_x} | {g.n_t} | {d.dp:.4g} | {h} | {lam} | "
-            f"{cfg.load.velocity:.0e} | {c.alias_of or ''} | {c.description} |"
-        )
+        bars.append([f"`{n}`", cfg.solver.method, g.dimension, g.n_x, g.n_t, f"{d.dp:.4g}", h, lam,
+                     f"{cfg.load.velocity:.0e}", c.alias_of or "", c.description])
+    lines += md_table(["case", "method", "dim", "n_x", "n_t", "dp [mm]", "h [mm]", "lambda", "v [mm/s]", "alias of",
+                       "description"], bars)
     lines += ["", "## Bodies", "",
               "Cases named `<body>-<method>-<variant>` (docs/bodies.md): a gmsh shape or a mesh file, loaded by "
               "`[[bc]]`", "tables and measured by `[[probe]]` tables; their times are in seconds. Material: as "
-              "the description says.", "",
-              "| case | method | body | plane | t [mm] | dp [mm] | h [mm] | lambda | conditions | probes | description |",
-              "|---|---|---|---|---|---|---|---|---|---|---|"]
+              "the description says.", ""]
+    rows = []
     for n, c, cfg in bodies:
         d = derive(cfg)
         b = cfg.body
@@ -49,6 +47,8 @@ def markdown() -> str:
         probes = ", ".join(p.name for p in cfg.probe)
         solid = (b.shape in shapes.SOLID_SHAPES) if b.kind == "shape" else b.dimension == 3
         plane, t = ("3D", "-") if solid else (b.plane or "strain", f"{b.thickness or 1:g}")
-        lines.append(f"| `{n}` | {cfg.solver.method} | {what} | {plane} | {t} | "
-                     f"{d.dp:.4g} | {d.h:.4g} | {d.lam:.4g} | {conds} | {probes} | {c.description} |")
+        rows.append([f"`{n}`", cfg.solver.method, what, plane, t, f"{d.dp:.4g}", f"{d.h:.4g}", f"{d.lam:.4g}", conds,
+                     probes, c.description])
+    lines += md_table(["case", "method", "body", "plane", "t [mm]", "dp [mm]", "h [mm]", "lambda", "conditions",
+                       "probes", "description"], rows)
     return "\n".join(lines) + "\n"

@@ -12,7 +12,6 @@ The long commands (:data:`LONG_COMMANDS`) take ``--threads`` (also before the co
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import signal
 import sys
@@ -346,14 +345,17 @@ def _after_study(args, rc: int, t0: float) -> None:
               f"{Path(out) / REPORT_DIR / 'report.md'}")
     if log.level() < log.VERBOSE or out is None or args.command == "sweep":  # sweep lists its manifest itself
         return
+    from tlsph.io.folder import read_summary
+
     for f in sorted(Path(out).rglob("summary.json")):
         try:
             if f.stat().st_mtime < t0 - 1:
                 continue
-            summary = json.loads(f.read_text())
-        except (OSError, ValueError):
+        except OSError:
             continue
-        log.detail(_run_line(f.parent, summary))
+        summary = read_summary(f.parent)
+        if summary is not None:
+            log.detail(_run_line(f.parent, summary))
 
 
 def _cmd_view(args) -> int:
@@ -409,7 +411,7 @@ def _cmd_show(args) -> int:
     if args.overrides:
         raise InputError("--set", args.overrides[0], f"applies to a case or a TOML file, not to a run folder "
                          f"({folder}): `tlsph show CASE --set ...`")
-    from tlsph.io.results import open_run
+    from tlsph.io.folder import open_run
 
     sys.stdout.write(run_text(open_run(folder), folder))
     return 0
@@ -478,7 +480,7 @@ def print_summary(summary: dict, out: Path | None = None) -> None:
 
 def _cmd_run(args) -> int:
     from tlsph.config import load_config
-    from tlsph.driver.runner import body_model, check_memory, check_replace, default_out, prepare_out, run
+    from tlsph.driver.runner import body_model, check_memory, check_replace, default_out, kind_of, prepare_out, run
     from tlsph.problem.build import build
     from tlsph.problem.methods import method_of
 
@@ -487,7 +489,7 @@ def _cmd_run(args) -> int:
     d = problem.derived
     check_memory(cfg, d)
     # a body's conditions are checked on its particles, before anything is written
-    model = body_model(cfg, problem, args.threads) if problem.body is not None else None
+    model = body_model(cfg, problem, args.threads) if kind_of(problem).model_first else None
     out = prepare_out(default_out(cfg) if args.out is None else args.out)
     if not args.force and not args.resume:
         check_replace(out, cfg)  # before any output; checked again when the run holds the folder's lock
@@ -533,7 +535,7 @@ def _cmd_run(args) -> int:
 
 def _cmd_sweep(args) -> int:
     from tlsph.driver.sweep import load_sweep, run_sweep
-    from tlsph.io.results import read_summary
+    from tlsph.io.folder import read_summary
 
     for key, v in (("--workers", args.workers), ("--threads-per-worker", args.threads_per_worker)):
         if v is not None and v < 1:

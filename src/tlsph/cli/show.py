@@ -9,7 +9,7 @@ its derived lines are the particle spacing, h, c_e and the time step, the body, 
 and its times are in s (``output.time_unit``).
 
 This module imports no solver and no HDF5 (``tlsph show CASE`` answers in well under a second); the command line
-reads a run folder's ``result.h5`` and passes the :class:`~tlsph.io.results.Result` in.
+reads a run folder's ``result.h5`` and passes the :class:`~tlsph.io.result.Result` in.
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from tlsph.config.reference import annotated_toml, toml_value
 from tlsph.plan import cases
 from tlsph.problem.measures import SUMMARY_UNITS as UNITS
 from tlsph.problem.methods import method_of
+from tlsph.text import number
 
 UNITS_LINE = "# units: mm, tonne, s, N, MPa, mJ; output times in L/c_e"
 SAVE_LINE = ("# this is TOML: saved as NAME.toml, `tlsph run NAME.toml` runs it into runs/NAME; every key is "
@@ -113,17 +114,14 @@ def derived_lines(cfg: Config, d: Derived) -> list[str]:
     return out
 
 
-def _number(v: float, unit: str) -> str:
-    return f"{v:g} {unit}"
-
-
 def _history_words(bc: Any) -> str:
     if bc.history == "step":
         return "from t = 0 (a step)"
     if bc.history == "smooth":
-        return f"ramped smoothly over T = {_number(bc.duration, 's')}" if bc.duration is not None else "ramped smoothly"
+        return (f"ramped smoothly over T = {number(bc.duration, 'g', unit='s')}" if bc.duration is not None
+                else "ramped smoothly")
     rows = bc.table or []
-    end = f" to t = {_number(rows[-1][0], 's')}" if rows and rows[-1] else ""
+    end = f" to t = {number(rows[-1][0], 'g', unit='s')}" if rows and rows[-1] else ""
     return f"times the table of {len(rows)} (t, f) pairs{end}"
 
 
@@ -134,9 +132,9 @@ def bc_words(i: int, bc: Any, nodes: bool = False) -> str:
     if bc.fixed:
         what = "held fixed"
     elif bc.velocity is not None:
-        what = f"velocity {_number(bc.velocity, 'mm/s')}, {_history_words(bc)}"
+        what = f"velocity {number(bc.velocity, 'g', unit='mm/s')}, {_history_words(bc)}"
     elif bc.displacement is not None:
-        what = f"displacement {_number(bc.displacement, 'mm')}, {_history_words(bc)}"
+        what = f"displacement {number(bc.displacement, 'g', unit='mm')}, {_history_words(bc)}"
     else:
         what = "nothing prescribed"
     layer = ("; on the region's nodes" if nodes else "" if bc.layer == "outside"
@@ -181,7 +179,7 @@ def body_words(cfg: Config) -> str:
     if dim == 3:
         parts.append("3D")
     else:
-        flat = f"plane {b.plane or 'strain'}, thickness t = {_number(b.thickness or 1.0, 'mm')}"
+        flat = f"plane {b.plane or 'strain'}, thickness t = {number(b.thickness or 1.0, 'g', unit='mm')}"
         parts.append(f"2D: {flat}" if dim == 2 else f"if 2D (the file's cells decide): {flat}")
     if b.symmetry:
         parts.append("symmetry planes " + ", ".join(t.strip() for t in b.symmetry))
@@ -253,10 +251,7 @@ def run_folder(spec: str) -> Path | None:
 
 
 def _value(v: Any, unit: str) -> str:
-    if v is None:
-        return "null"
-    text = f"{v:.6g}" if isinstance(v, float) else str(v)
-    return f"{text} {unit}" if unit and unit != "-" else text
+    return number(v, ".6g", none="null", unit="" if unit == "-" else unit)
 
 
 def summary_lines(summary: dict[str, Any], cfg: Config | None = None) -> list[str]:
@@ -281,7 +276,7 @@ def _probe_value(v: Any, kind: str) -> str:
     if kind == "load_curve" and isinstance(v, list) and len(v) == 2:
         return f"displacement {_value(v[0], 'mm')}, force {_value(v[1], 'N')}"
     if isinstance(v, list):
-        text = "[" + ", ".join(f"{x:.6g}" if isinstance(x, float) else str(x) for x in v) + "]"
+        text = "[" + ", ".join(number(x, ".6g", none="None") for x in v) + "]"
         return f"{text} {PROBE_UNITS.get(kind, '')}".strip()
     return _value(v, PROBE_UNITS.get(kind, ""))
 
@@ -310,7 +305,7 @@ def base_case(case: str | None) -> str | None:
 
 
 def run_text(result: Any, folder: str | Path) -> str:
-    """What ``tlsph show RUN_DIR`` prints for a :class:`~tlsph.io.results.Result` read from ``folder``: its config
+    """What ``tlsph show RUN_DIR`` prints for a :class:`~tlsph.io.result.Result` read from ``folder``: its config
     (``base`` = the built-in case it starts from, :func:`base_case`; never a case line, so the saved text does
     not run into the same folder) and its summary."""
     cfg, summary = result.config, result.summary

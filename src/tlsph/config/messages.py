@@ -131,7 +131,7 @@ def errors_from_pydantic(err: ValidationError) -> InputErrors:
 
 MAX_OUTPUT_TIMES = 8000
 """The most output.times a config may list. result.h5 stores the config as HDF5 attributes too (/config/output,
-:func:`tlsph.io.results.write_attrs`), and HDF5 keeps an attribute in its object header, one message of at most
+:func:`tlsph.io.h5.write_attrs`), and HDF5 keeps an attribute in its object header, one message of at most
 64 KiB: an array of 8183 float64 times fits there, 8184 do not ("object header message is too large", measured
 with h5py 3.16 / HDF5 2.0). The texts of the config (its JSON and TOML) are variable-length strings, stored on the
 heap: no limit there. 8000 leaves the header's overhead a margin."""

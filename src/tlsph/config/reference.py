@@ -34,6 +34,7 @@ from tlsph.config.messages import LENGTH_RANGE, MAX_OUTPUT_TIMES, allowed_range
 from tlsph.config.schema import (
     BC, CASE_RULE, METHODS, SECTION_MODELS, SECTIONS, SOLVERS, TABLE_LISTS, Config, Probe,
 )
+from tlsph.text import cell, md_table
 
 # A unit is a bracketed word without spaces or commas: "[mm]", "[tonne/mm^3]", "[L/c_e]", "[-]"; an interval such
 # as "[-L, L]" is part of the meaning, not a unit.
@@ -358,17 +359,12 @@ _RELATIONS = [
 ]
 
 
-def _cell(text: Any) -> str:
-    return str(text).replace("|", "\\|")
-
-
 def _table(docs: list[KeyDoc]) -> list[str]:
-    out = ["| key | type | default | unit | allowed | meaning |", "|---|---|---|---|---|---|"]
+    rows = []
     for d in docs:
         default = "required" if d.required else "not set" if d.default is None else f"`{toml_value(d.default)}`"
-        out.append(f"| `{d.key}` | {d.type} | {default} | {_cell(d.unit)} | {_cell(d.allowed)} | "
-                   f"{_cell(d.meaning)} |")
-    return out
+        rows.append([f"`{d.key}`", d.type, default, cell(d.unit), cell(d.allowed), cell(d.meaning)])
+    return md_table(["key", "type", "default", "unit", "allowed", "meaning"], rows)
 
 
 def _para(text: str) -> list[str]:
@@ -395,16 +391,16 @@ def markdown() -> str:
         "",
         *_para("A config is a TOML file (or a case name, or a dict in Python) with the sections below, each "
                "optional: every key has a default. Three keys sit above the sections:"),
-        "| key | meaning |",
-        "|---|---|",
-        f"| `{BASE_KEY}` | a built-in case (`tlsph cases`) the file starts from: the file gives only the keys it "
-        "changes, which replace the case's as `--set` does (`solver.h` replaces the case's `solver.lambda`; "
-        "another `solver.method` drops the case's solver keys). The base's case name is not taken over, and its "
-        "description becomes `from <case> (<description>)` |",
-        f"| `case` | the run's name and folder, `runs/<case>`; default: the file's name without `.toml`. It "
-        f"{_cell(CASE_RULE)}. A file's case line may not name a built-in case (that "
-        "folder belongs to the case): with `base` it names the run, the base gives the keys |",
-        "| `description` | free text, shown by `tlsph show` and stored with the run |",
+        *md_table(["key", "meaning"], [
+            [f"`{BASE_KEY}`", "a built-in case (`tlsph cases`) the file starts from: the file gives only the keys it "
+             "changes, which replace the case's as `--set` does (`solver.h` replaces the case's `solver.lambda`; "
+             "another `solver.method` drops the case's solver keys). The base's case name is not taken over, and its "
+             "description becomes `from <case> (<description>)`"],
+            ["`case`", f"the run's name and folder, `runs/<case>`; default: the file's name without `.toml`. It "
+             f"{cell(CASE_RULE)}. A file's case line may not name a built-in case (that "
+             "folder belongs to the case): with `base` it names the run, the base gives the keys"],
+            ["`description`", "free text, shown by `tlsph show` and stored with the run"],
+        ]),
         "",
         "```toml",
         f'{BASE_KEY} = "sph-1d-201"      # my.toml: runs into runs/my',

@@ -369,6 +369,12 @@ class Config(BaseModel):
         """Whether the config describes the bar of [geometry] and [load] (``body.kind = "bar"``)."""
         return self.body.kind == "bar"
 
+    @property
+    def problem_kind(self) -> str:
+        """The kind of problem the runner's registry knows it by (``tlsph.driver.runner.KINDS``): ``"bar"``, or
+        ``"body"`` for a shape or a mesh file."""
+        return "bar" if self.is_bar else "body"
+
     # -- serialisation -----------------------------------------------------------------------------------
     def as_dict(self) -> dict[str, Any]:
         """The resolved config as nested plain data, keys as written in TOML (``lambda``, not ``lambda_``).

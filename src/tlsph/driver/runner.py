@@ -18,7 +18,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-import h5py
 import numba
 import numpy as np
 from numba.core import event as numba_event
@@ -29,13 +28,14 @@ from tlsph.errors import InputError, Interrupted, WriteError
 from tlsph.fe.bodies import FEBodyModel
 from tlsph.fe.solver import FEModel
 from tlsph.io import checkpoint, vtk
-from tlsph.io.results import (RESULT_FILES, SCHEMA_VERSION, SUMMARY_KEYS, Profile, Result, check_manifest,
-                              clear_results, git_commit, load_result, read_summary, versions, write_result)
+from tlsph.io.folder import load_result, read_summary, stored_config, write_result
+from tlsph.io.manifest import RESULT_FILES, check_manifest, clear_results
+from tlsph.io.provenance import git_commit, versions
+from tlsph.io.result import SCHEMA_VERSION, SUMMARY_KEYS, Profile, Result
 from tlsph.physics import regularisation
 from tlsph.problem import measures as ms
 from tlsph.problem.build import Problem, build
 from tlsph.problem.methods import method_of
-from tlsph.problem.scales import scales_of
 from tlsph.problem.observers import (History, MeshSnapshots, Probes, Profiles, Progress, Snapshots, SnapshotStream,
                                      history_measures)
 from tlsph.sph.bodies import SPHBodyModel
@@ -45,23 +45,52 @@ from tlsph.time import integrate
 from tlsph.time.integrate import CentralDifference, State
 
 
-MODELS = {"sph": SPHModel, "fe": FEModel}
-"""The model class of each method (keyed as :data:`tlsph.problem.methods.METHODS`): built from a problem's plain
-parameters, ``Model(bar, material, solver, velocity)``, with its static ``work_estimate``, ``memory_parts`` and
-``memory_estimate`` (``n_x, dimension, n_points, lambda``; ``memory_parts`` also FE's nonlocal reach) and the sizes
-:func:`memory_needs` reads (``STATE_BYTES``, ``AXIS_FIELDS``, ``SNAPSHOT_BYTES``)."""
+def _bar_model(p: Problem, cls):
+    return cls(p.bar, p.material, p.solver, p.load.velocity)
 
 
-BODY_MODELS = {"sph": SPHBodyModel, "fe": FEBodyModel}
-"""The model class of each method that discretises a body (``[body]`` of kind mesh or shape): built as
-``Model(body_params, material, solver)``."""
+def _body_model(p: Problem, cls):
+    return cls(p.body, p.material, p.solver)
+
+
+def _bar_counts(cfg: Config, d: Derived) -> Derived:
+    return d
+
+
+def _body_counts(cfg: Config, d: Derived) -> Derived:
+    # a body's counts are the mesh's (or its particles'): known once the body is read
+    return build(cfg).derived if d.n_particles == 0 else d
+
+
+@dataclass(frozen=True)
+class Kind:
+    """One kind of problem (the config's ``body.kind``: ``"bar"``, or any other body, shape or mesh file), as the
+    runner builds, runs, sizes and summarises it. The registry's other axis is the method
+    (:data:`tlsph.problem.methods.METHODS`): ``models`` holds one model class per method, with its static
+    ``work_estimate``, ``memory_parts`` and ``memory_estimate`` and the sizes :func:`memory_needs` reads
+    (``STATE_BYTES``, ``AXIS_FIELDS``, ``SNAPSHOT_BYTES``). A new kind of problem adds an entry here (and its
+    parameters in :mod:`tlsph.problem.build`); nothing else in the runner tests which kind it holds."""
+
+    name: str  # Problem.kind, Config.problem_kind
+    models: dict[str, type]  # method: model class
+    make: Callable[[Problem, type], Any]  # (problem, model class): the model, from the problem's plain parameters
+    counts: Callable[[Config, Derived], Derived]  # the derived numbers with the problem's point counts
+    observers: Callable[[Problem, Any, Callable | None], list]  # (problem, model, progress): the run's observers
+    memory: Callable[[Config, Derived, dict], dict]  # the kind's own parts of :func:`memory_needs`
+    summary_keys: Callable[[Config], tuple[str, ...]]  # the summary keys of a complete run beyond SUMMARY_KEYS
+    summary_extras: Callable[[Problem, Any, dict, dict], dict]  # (problem, model, history, probes): those keys
+    model_first: bool  # the model is built before the run folder is touched (:func:`body_model`)
+
+
+def kind_of(cfg: Config | Problem) -> Kind:
+    """The registry entry of a config's or a problem's kind."""
+    return KINDS[cfg.problem_kind if isinstance(cfg, Config) else cfg.kind]
 
 
 def make_model(p: Problem):
     """The solver model of a problem, built from its plain parameters."""
-    if p.body is not None:
-        return BODY_MODELS[p.method](p.body, p.material, p.solver)
-    return MODELS[p.method](p.bar, p.material, p.solver, p.load.velocity)
+    k = KINDS[p.kind]
+    return k.make(p, k.models[p.method])
 
 
 def model_for(cfg: Config):
@@ -111,9 +140,12 @@ def observers_for(p: Problem, model, progress: Callable[[float, int], None] | No
 
     The history's energy floor is the kinetic energy of the whole bar at the end speed, 1/2 M v^2 [mJ]: the
     scale below which a balance error is not judged against the external work (the first steps)."""
+    return kind_of(p).observers(p, model, progress)
+
+
+def _bar_observers(p: Problem, model, progress) -> list:
+    """The bar's observers; the history's energy floor is the kinetic energy of the whole bar at the end speed."""
     d = p.derived
-    if p.body is not None:
-        return _body_observers(p, model, progress)
     floor = 0.5 * float(np.sum(model.mass)) * p.load.velocity ** 2
     obs: list = [History(model, p.bar.section, d.t_c, p.output.history_stride, history_measures(d.M, d.dp),
                          p.output.energy_tolerance, floor),
@@ -166,14 +198,13 @@ estimate's error)."""
 def memory_needs(cfg: Config, d: Derived | None = None) -> dict[str, tuple[int, str]]:
     """The bytes a run of ``cfg`` needs, by part, each with what sets it (the config keys that shrink it),
     estimated from the config alone (nothing is built): the model's arrays (``memory_parts`` of its class in
-    :data:`MODELS`: SPH's neighbour list and table, FE's nonlocal weights), the history (a row every
+    :data:`KINDS`: SPH's neighbour list and table, FE's nonlocal weights), the history (a row every
     output.history_stride steps), the axis profiles and particle snapshots at the output times, and the copy of
     the state a checkpoint makes (:mod:`tlsph.io.checkpoint`; every run may write one, on Ctrl-C at least)."""
-    d = d or derive(cfg)
-    if not cfg.is_bar and d.n_particles == 0:  # a body's counts are the mesh's: estimated once it is read
-        d = build(cfg).derived
+    kind = kind_of(cfg)
+    d = kind.counts(cfg, d or derive(cfg))
     g, o, m = cfg.geometry, cfg.output, cfg.material
-    model = (MODELS if cfg.is_bar else BODY_MODELS)[cfg.solver.method]
+    model = kind.models[cfg.solver.method]
     reach = None
     if d.nonlocal_length is not None:
         radius = regularisation.NonlocalParams(d.nonlocal_length, m.nonlocal_weight, m.nonlocal_truncation).radius
@@ -193,7 +224,7 @@ def memory_needs(cfg: Config, d: Derived | None = None) -> dict[str, tuple[int, 
                                        f"{frames} output times of {d.n_particles} particles: output.times, "
                                        f"output.vtk (false writes none), {size}")
     parts["checkpoint"] = (2 * model.STATE_BYTES * d.n_particles, f"the state, copied while it is written: {size}")
-    return _body_memory(cfg, d, parts) if not cfg.is_bar else parts
+    return kind.memory(cfg, d, parts)
 
 
 MESH_FRAME_BYTES_PER_CELL = 250
@@ -215,7 +246,7 @@ def _body_memory(cfg: Config, d: Derived, parts: dict[str, tuple[int, str]]) -> 
            for k, (b, why) in parts.items() if k != "profiles"}
     if method_of(cfg.solver.method).meshed and cfg.output.vtk:  # mesh.vtkhdf's frames, held until the end
         frames = len(cfg.output.times) + 2  # the output times, the report time, the end
-        cells_est = BODY_MODELS[cfg.solver.method].work_estimate(0, d.dimension, d.n_particles, None)
+        cells_est = KINDS["body"].models[cfg.solver.method].work_estimate(0, d.dimension, d.n_particles, None)
         out["mesh frames"] = (frames * cells_est * MESH_FRAME_BYTES_PER_CELL * DATA_COPIES,
                               f"{frames} frames of about {cells_est} cells: output.times, output.vtk (false writes "
                               "none), the mesh")
@@ -423,7 +454,7 @@ def simulate(cfg: Config, progress: Callable[[float, int], None] | None = None,
 def result_of(cfg: Config, sim: Simulation, info: integrate.RunInfo, setup_s: float, wall_s: float,
               jit_s: float = 0.0) -> Result:
     """The :class:`Result` of a simulation from its observers' data; the times [s] as :func:`make_summary` takes
-    them."""
+    them. ``cfg``: the config the Result keeps (result.h5 stores it as /config); the summary is the Problem's."""
     t_c = sim.problem.t_c
     hist = next(o for o in sim.observers if isinstance(o, History))
     prof = next((o for o in sim.observers if isinstance(o, Profiles)), None)
@@ -431,9 +462,8 @@ def result_of(cfg: Config, sim: Simulation, info: integrate.RunInfo, setup_s: fl
     snaps = next((o.items for o in sim.observers if isinstance(o, Snapshots)), [])
     profiles = [Profile(t, t / t_c, ax) for t, ax in prof.items] if prof is not None else []
     history = hist.history()
-    summary = make_summary(cfg, sim.problem.derived, sim.model, info, history, profiles, setup_s, wall_s, jit_s)
-    if sim.problem.body is not None:
-        summary.update(body_summary(sim.problem, sim.model, history, probes))
+    summary = make_summary(sim.problem, sim.model, info, history, profiles, setup_s, wall_s, jit_s)
+    summary.update(kind_of(sim.problem).summary_extras(sim.problem, sim.model, history, probes))
     return Result(cfg, summary, history, profiles, snapshots=list(snaps), probes=probes,
                   problem_scales=sim.problem.scales)
 
@@ -466,21 +496,23 @@ def body_summary(p: Problem, model, h: dict[str, np.ndarray], probes: dict[str, 
     return s
 
 
-def make_summary(cfg: Config, d: Derived, model, info: integrate.RunInfo, h: dict[str, np.ndarray],
+def make_summary(problem: Problem, model, info: integrate.RunInfo, h: dict[str, np.ndarray],
                  profiles: list[Profile], setup_s: float, wall_s: float, jit_s: float = 0.0) -> dict[str, Any]:
-    """The run's summary.json (docs/results.md). Times [s]: ``setup_s`` the set-up, ``wall_s`` the set-up and the
-    time loop, each without the time in numba's compiler (compiling kernels or loading them from its cache), which
-    is ``jit_s`` (0 once the process has its kernels): catalogues compare runs, not compile times."""
+    """The run's summary.json (docs/results.md), of ``problem`` (its hash, case, method, report time, derived
+    numbers and scales). Times [s]: ``setup_s`` the set-up, ``wall_s`` the set-up and the time loop, each without
+    the time in numba's compiler (compiling kernels or loading them from its cache), which is ``jit_s`` (0 once
+    the process has its kernels): catalogues compare runs, not compile times."""
+    d, report_time = problem.derived, problem.output.report_time_c
     s: dict[str, Any] = {"schema_version": SCHEMA_VERSION, "status": info.status}
     s.update(versions())
     s["commit"] = git_commit()
-    s["config_hash"] = cfg.hash
-    s["method"] = cfg.solver.method
-    s["case"] = cfg.case
+    s["config_hash"] = problem.config_hash
+    s["method"] = problem.method
+    s["case"] = problem.case
     s.update(model.counts)
-    s.update({"dp": d.dp, **method_of(cfg.solver.method).summary_extras(d), "c_e": d.c_e, "v": d.v,
-              "report_time": cfg.output.report_time, "nonlocal_length": d.nonlocal_length})
-    rep = next((p for p in profiles if abs(p.time_c - cfg.output.report_time) < 1e-9), None)
+    s.update({"dp": d.dp, **method_of(problem.method).summary_extras(d), "c_e": d.c_e, "v": d.v,
+              "report_time": report_time, "nonlocal_length": d.nonlocal_length})
+    rep = next((p for p in profiles if abs(p.time_c - report_time) < 1e-9), None)
     keys = ("peak_damage", "width_1pct", "width_half", "width_full", "crack_opening", "centre_strain",
             "centre_stress", "dissipated_damage", "dissipated_numerical")
     for k in keys:
@@ -491,7 +523,7 @@ def make_summary(cfg: Config, d: Derived, model, info: integrate.RunInfo, h: dic
         s["crack_opening"] = ms.crack_opening(rep["eps"], rep["sigma"], d.M, d.dp)
         s["centre_strain"] = ms.centre_value(rep["x"], rep["eps"])
         s["centre_stress"] = ms.centre_value(rep["x"], rep["sigma"])
-        k = int(np.argmin(np.abs(h["time_c"] - cfg.output.report_time)))
+        k = int(np.argmin(np.abs(h["time_c"] - report_time)))
         s["dissipated_damage"] = float(h["dissipated_damage"][k])
         s["dissipated_numerical"] = float(h["dissipated_viscosity"][k] + h["stabilisation_work"][k])
         s["external_work"] = float(h["external_work"][k])
@@ -517,7 +549,7 @@ def make_summary(cfg: Config, d: Derived, model, info: integrate.RunInfo, h: dic
     s["setup_s"] = round(setup_s, 4)
     s["jit_s"] = round(jit_s, 4)
     s["error"] = info.error
-    s["units"] = scales_of(cfg, d).units_line
+    s["units"] = problem.scales.units_line
     return s
 
 
@@ -529,8 +561,7 @@ def work_size(cfg: Config, d: Derived | None = None) -> int:
     ``work_estimate``)."""
     d = d or derive(cfg)
     g = cfg.geometry
-    models = MODELS if cfg.is_bar else BODY_MODELS
-    return models[cfg.solver.method].work_estimate(g.n_x, d.dimension or g.dimension, d.n_particles, d.lam)
+    return kind_of(cfg).models[cfg.solver.method].work_estimate(g.n_x, d.dimension or g.dimension, d.n_particles, d.lam)
 
 
 @contextlib.contextmanager
@@ -560,15 +591,6 @@ def threads(n: int | None, cfg: Config | None = None, d: Derived | None = None):
         numba.set_num_threads(old)
 
 
-def _stored_output(out: Path) -> dict | None:
-    """The ``[output]`` section of the config stored in ``out/result.h5`` (None if unreadable)."""
-    try:
-        with h5py.File(Path(out) / "result.h5", "r") as f:
-            return json.loads(f["config"].attrs["json"]).get("output")
-    except (OSError, KeyError, ValueError):
-        return None
-
-
 BODY_SUMMARY_KEYS = ("body_dimension", "particles", "plane", "thickness", "n_particles")
 """The summary keys of a body's run besides :data:`SUMMARY_KEYS` (and a ``probe_<name>`` per probe)."""
 
@@ -576,9 +598,22 @@ BODY_SUMMARY_KEYS = ("body_dimension", "particles", "plane", "thickness", "n_par
 def problem_summary_keys(cfg: Config) -> tuple[str, ...]:
     """The summary keys a complete run of ``cfg`` has beyond the generic ones: a body's own and one per probe;
     none for the bar (its measures are among the generic keys)."""
-    if cfg.is_bar:
-        return ()
+    return kind_of(cfg).summary_keys(cfg)
+
+
+def _body_summary_keys(cfg: Config) -> tuple[str, ...]:
     return BODY_SUMMARY_KEYS + tuple(f"probe_{p.name}" for p in cfg.probe if p.kind != "line")
+
+
+KINDS: dict[str, Kind] = {
+    "bar": Kind("bar", {"sph": SPHModel, "fe": FEModel}, _bar_model, _bar_counts, _bar_observers,
+                lambda cfg, d, parts: parts, lambda cfg: (), lambda p, model, h, probes: {}, False),
+    "body": Kind("body", {"sph": SPHBodyModel, "fe": FEBodyModel}, _body_model, _body_counts, _body_observers,
+                 _body_memory, _body_summary_keys, body_summary, True),
+}
+"""The kinds of problem (see :class:`Kind`): the bar of ``[geometry]`` and ``[load]``, whose models take
+``Model(bar, material, solver, velocity)``, and a body (``[body]`` of kind shape or mesh), whose models take
+``Model(body_params, material, solver)``."""
 
 
 def reuse_problem(out: str | Path, cfg: Config) -> str | None:
@@ -587,7 +622,7 @@ def reuse_problem(out: str | Path, cfg: Config) -> str | None:
     Checked, cheapest first: summary.json says ``complete`` and has every key of :data:`SUMMARY_KEYS` (and a body's
     own, :func:`problem_summary_keys`); this tlsph
     version; the same config hash (the physics); manifest.json lists result.h5 and every result file there, with
-    its size and SHA-256, and the summary's (:func:`tlsph.io.results.check_manifest`; a folder without one, from an
+    its size and SHA-256, and the summary's (:func:`tlsph.io.manifest.check_manifest`; a folder without one, from an
     older tlsph, is not reused); the same output settings (the hash leaves them out, but they decide what the
     folder holds)."""
     out = Path(out)
@@ -609,7 +644,8 @@ def reuse_problem(out: str | Path, cfg: Config) -> str | None:
     problem = check_manifest(out)
     if problem is not None:
         return problem
-    if _recorded(_stored_output(out)) != _recorded(cfg.as_dict()["output"]):
+    stored = stored_config(out)
+    if _recorded(None if stored is None else stored.get("output")) != _recorded(cfg.as_dict()["output"]):
         return "its [output] settings differ from the config's"
     return None
 
@@ -703,8 +739,8 @@ def folder_lock(out: Path):
         os.close(fd)  # releases the lock
 
 
-def _to_continue(out: Path, cfg: Config, resume: bool | str, t_c: float) -> checkpoint.Checkpoint | None:
-    """The checkpoint of ``out`` that a run of ``cfg`` (L/c_e = ``t_c`` [s]) continues, or None to start at t = 0.
+def _to_continue(out: Path, cfg: Config, problem: Problem, resume: bool | str) -> checkpoint.Checkpoint | None:
+    """The checkpoint of ``out`` that a run of ``cfg`` (its ``problem``) continues, or None to start at t = 0.
 
     ``resume=True`` (``tlsph run --resume``) refuses, naming why, a folder without a usable checkpoint;
     ``"auto"`` (reuse in studies) continues a usable one and otherwise starts from t = 0, saying why."""
@@ -726,17 +762,18 @@ def _to_continue(out: Path, cfg: Config, resume: bool | str, t_c: float) -> chec
             raise InputError("--resume", str(out), why) from None
         log.notice(f"{out}: {why}; running from t = 0")
         return None
-    why = checkpoint.mismatch(ck, cfg)
+    why = checkpoint.mismatch(ck, problem)
     if why is None and cfg.output.snapshot_stride > 0:
         # the frames streamed before the checkpoint are in no checkpoint: a continued run would lack them
         why = (f"output.snapshot_stride = {cfg.output.snapshot_stride} streams particle frames into "
                "particles.vtkhdf as the run goes, and a checkpoint does not hold those already written; run "
                "without --resume (from t = 0), or continue with --set output.snapshot_stride=0 (the particles at "
                "the output times only)")
+    t_c = problem.t_c
     unit = cfg.output.time_unit  # (the unit of t / t_c: L/c_e for the bar, s for a body, whose t_c is 1 s)
     if why is None and ck.state.t > cfg.output.end_time * t_c * (1 + 1e-9):
         why = f"it is at t = {ck.state.t / t_c:.4g} {unit}, after output.end_time = {cfg.output.end_time:g}"
-    missing = checkpoint.missing_outputs(ck, cfg, t_c) if why is None else []
+    missing = checkpoint.missing_outputs(ck, problem) if why is None else []
     if missing:
         why = (f"output times {', '.join(f'{t:g}' for t in missing)} {unit} (output.times, output.report_time) lie "
                f"before it (t = {ck.state.t / t_c:.4g} {unit}) and were not recorded")
@@ -804,7 +841,7 @@ def run(
             raise e
         return res
     built = (0.0, 0.0)
-    if model is None and problem.body is not None:
+    if model is None and kind_of(problem).model_first:
         t0 = time.perf_counter()
         with compiling() as jit_model:
             model = body_model(cfg, problem, n_threads)
@@ -813,7 +850,7 @@ def run(
     with folder_lock(out_dir):
         if not force and resume is not True:  # (--resume refuses a checkpoint of other physics itself)
             check_replace(out_dir, cfg)
-        ck = _to_continue(out_dir, cfg, resume, d.t_c)
+        ck = _to_continue(out_dir, cfg, problem, resume)
         clear_results(out_dir)
         for tmp in out_dir.glob(f".{checkpoint.NAME}.tmp-*"):  # a checkpoint being written when SIGKILL came
             with contextlib.suppress(FileNotFoundError):

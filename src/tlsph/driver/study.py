@@ -67,7 +67,9 @@ from tlsph import __version__, log
 from tlsph.config import Config, load_config
 from tlsph.driver.runner import reuse_problem, run_cached, threads, work_size
 from tlsph.errors import InputError, InputErrors, Interrupted, StudyError
-from tlsph.io.results import Result, load_result, write_errors, write_text_atomic
+from tlsph.io.atomic import write_errors, write_text_atomic
+from tlsph.io.folder import load_result
+from tlsph.io.result import Result
 from tlsph.problem.build import Problem, build
 
 ALLOWED_FAILURES = 3  # worker deaths a task survives on the LocalCluster (distributed.scheduler.allowed-failures)
@@ -119,7 +121,7 @@ class Entry:
         return f"{self.config_hash}-{self.tlsph_version}"
 
     def load(self) -> Result:
-        """The run's :class:`~tlsph.io.results.Result`, read from its folder."""
+        """The run's :class:`~tlsph.io.result.Result`, read from its folder."""
         return load_result(self.folder)
 
     def as_dict(self) -> dict:

@@ -47,10 +47,12 @@ from tlsph.config.schema import CASE_MAX_LEN, CASE_PATTERN, SECTIONS
 from tlsph.driver.runner import folder_lock, prepare_out
 from tlsph.driver.study import Event, Manifest, RunSpec, check_options, run_specs
 from tlsph.errors import InputError, InputErrors, Interrupted, WriteError
-from tlsph.io.results import atomic_path, read_summary, write_errors, write_text_atomic
+from tlsph.io.atomic import atomic_path, write_text_atomic
+from tlsph.io.folder import read_summary
 from tlsph.plan import cases
 from tlsph.problem.measures import SUMMARY_UNITS
 from tlsph.problem.scales import scales_of
+from tlsph.viz.style import figure, grid, save_figure
 
 SWEEP_KEYS = ("name", "base", "mode", "set", "vary", "figures")
 MODES = ("grid", "zip")
@@ -572,10 +574,8 @@ def axis_label(key: str, cfg=None) -> str:
 
 def figures(root: str | Path, sweep: Sweep, df=None) -> list[Path]:
     """A PNG of each ``[figures]`` key against each varied parameter (complete runs; in a grid one line for each
-    combination of the other parameters), in ``root/figures/<key>-vs-<param>.png``."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
+    combination of the other parameters), in ``root/figures/<key>-vs-<param>.png`` at 110 dpi
+    (:func:`tlsph.viz.style.save_figure`)."""
     root = Path(root)
     df = load_catalogue(root) if df is None else df
     rows = [r for r in df.to_dict("records") if r.get("status") == "complete"]
@@ -602,8 +602,7 @@ def figures(root: str | Path, sweep: Sweep, df=None) -> list[Path]:
                 lines.setdefault(g, []).append((xv, y))
             if not lines:
                 continue
-            fig = Figure(figsize=(6.4, 4.4), layout="constrained")
-            FigureCanvasAgg(fig)
+            fig = figure(6.4, 4.4, dpi=None)
             ax = fig.add_subplot()
             order = {q: [slug_value(v) for v in sweep.vary[q]] for q in others}
             for g in sorted(lines, key=lambda g: [order[q].index(v) if v in order[q] else 0
@@ -616,13 +615,8 @@ def figures(root: str | Path, sweep: Sweep, df=None) -> list[Path]:
             ax.set_xlabel(axis_label(p, base))
             ax.set_ylabel(axis_label(key, base))
             ax.set_title(f"sweep {sweep.name}: {key} against {p}", fontsize=10)
-            ax.grid(alpha=0.3)
+            grid(ax)
             if 1 < len(lines) <= 12:
                 ax.legend(fontsize=8)
-            path = root / "figures" / f"{key}-vs-{p}.png"
-            with write_errors(path.parent, "cannot create the folder"):  # a full disk: one WriteError
-                path.parent.mkdir(parents=True, exist_ok=True)
-            with atomic_path(path) as tmp:
-                fig.savefig(tmp, dpi=110, format="png")
-            out.append(path)
+            out.append(save_figure(fig, root / "figures" / f"{key}-vs-{p}.png", dpi=110))
     return out

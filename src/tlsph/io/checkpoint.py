@@ -34,7 +34,8 @@ import h5py
 import numpy as np
 
 from tlsph import __version__
-from tlsph.io.results import git_commit, h5_file
+from tlsph.io.atomic import h5_file
+from tlsph.io.provenance import git_commit
 from tlsph.time.integrate import State
 
 NAME = "checkpoint.h5"
@@ -190,13 +191,14 @@ def load(path: Path) -> Checkpoint:
     return Checkpoint(meta, State(**st), obs, damaged)
 
 
-def mismatch(ck: Checkpoint, cfg) -> str | None:
-    """Why ``ck`` cannot continue a run of ``cfg`` with this code (None when it can): other physics, other code
-    (checked first: they name what differs), or a checkpoint changed after it was written (:func:`digests`)."""
+def mismatch(ck: Checkpoint, problem) -> str | None:
+    """Why ``ck`` cannot continue a run of ``problem`` (a :class:`tlsph.problem.build.Problem`) with this code
+    (None when it can): other physics, other code (checked first: they name what differs), or a checkpoint changed
+    after it was written (:func:`digests`)."""
     m = ck.meta
-    if m.get("config_hash") != cfg.hash:
-        return (f"it holds a run of other physics (config hash {m.get('config_hash')}, this config {cfg.hash}): "
-                "only [output] keys may change on --resume")
+    if m.get("config_hash") != problem.config_hash:
+        return (f"it holds a run of other physics (config hash {m.get('config_hash')}, this config "
+                f"{problem.config_hash}): only [output] keys may change on --resume")
     if m.get("tlsph_version") != __version__:
         return f"it was written by tlsph {m.get('tlsph_version')}, this is tlsph {__version__}"
     commit = git_commit() or ""
@@ -208,15 +210,16 @@ def mismatch(ck: Checkpoint, cfg) -> str | None:
     return None
 
 
-def missing_outputs(ck: Checkpoint, cfg, t_c: float) -> list[float]:
-    """The output times [L/c_e] of ``cfg`` (its times and report time) that lie before the checkpoint but were
-    not recorded in it: a run continued from it could never produce them. ``t_c``: L/c_e [s] of the run's
-    Problem."""
+def missing_outputs(ck: Checkpoint, problem) -> list[float]:
+    """The output times [L/c_e] of ``problem`` (a :class:`tlsph.problem.build.Problem`: its times and report time)
+    that lie before the checkpoint but were not recorded in it: a run continued from it could never produce
+    them."""
+    t_c = problem.t_c
     if "profiles" in ck.observers:
         recorded = [t / t_c for t, _ in ck.observers["profiles"]]
     else:  # a body has no profiles: its history records a row at every output time
         recorded = [t / t_c for t in (ck.observers.get("history") or {}).get("time", [])]
-    wanted = sorted(set(float(t) for t in cfg.output.times) | {float(cfg.output.report_time)})
+    wanted = sorted(set(problem.output.times_c) | {problem.output.report_time_c})
     t_ck = ck.state.t / t_c
     return [t for t in wanted if t < t_ck - 1e-9 and not any(abs(t - r) < 1e-9 for r in recorded)]
 

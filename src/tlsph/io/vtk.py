@@ -30,17 +30,17 @@ Layout (``n_k`` particles at step ``k``, ``N = sum n_k``, ``S`` steps)::
                                  by VTK)
 
 Every dataset has a ``units`` attribute (VTK ignores it): the point data as in
-:data:`tlsph.io.results.PARTICLE_FIELDS` (documented in docs/results.md), Points mm, Steps/Values s, time_c the
+:data:`tlsph.io.frames.PARTICLE_FIELDS` (documented in docs/results.md), Points mm, Steps/Values s, time_c the
 problem's (:attr:`tlsph.problem.scales.Scales.time_c_unit`),
 counts and offsets "-". Every dataset that grows with the steps is chunked and resizable, so one layout serves a
 file written at once (:func:`write_vtkhdf`) and one streamed as a run goes (:class:`ParticleStream`).
 
 Tensors (strain, Cauchy stress) are 9 components, row-major (xx, xy, xz, yx, ...), as VTK expects. Units: mm, tonne,
 s, N, MPa, mJ (energy densities in mJ/mm^3 = MPa). :func:`write_vtkhdf` builds the file in memory and writes it
-under a temporary name, renamed when complete (:func:`tlsph.io.results.h5_file`); :class:`ParticleStream` writes
-its temporary on disk step by step, by Python (:class:`tlsph.io.results.GuardedFile`), and renames it when the run
+under a temporary name, renamed when complete (:func:`tlsph.io.atomic.h5_file`); :class:`ParticleStream` writes
+its temporary on disk step by step, by Python (:class:`tlsph.io.atomic.GuardedFile`), and renames it when the run
 ends. Either way a failed write (a full disk) raises :class:`tlsph.errors.WriteError` and leaves no temporary
-file. Frames are read back lazily by :class:`tlsph.io.results.ParticleFrames` (:func:`read_vtkhdf`: all at once).
+file. Frames are read back lazily by :class:`tlsph.io.frames.ParticleFrames` (:func:`read_vtkhdf`: all at once).
 """
 
 from __future__ import annotations
@@ -54,8 +54,9 @@ import h5py
 import numpy as np
 
 from tlsph.errors import WriteError
-from tlsph.io.results import (MESH_CELL_FIELDS, MESH_POINT_FIELDS, PARTICLE_FIELDS, VTK_CELL_TYPES, GuardedFile,
-                              MeshFrames, ParticleFrames, h5_file, write_errors, write_reason)
+from tlsph.io.atomic import GuardedFile, h5_file, write_errors, write_reason
+from tlsph.io.frames import (MESH_CELL_FIELDS, MESH_POINT_FIELDS, PARTICLE_FIELDS, VTK_CELL_TYPES, MeshFrames,
+                             ParticleFrames)
 
 VERSION = (2, 2)  # VTKHDF 2.0: temporal PolyData; 2.2: data outside /VTKHDF officially ignored
 UNITS = "mm, tonne, s, N, MPa, mJ"
@@ -245,7 +246,7 @@ class ParticleStream:
     The file is written under a temporary name beside ``path`` (``.particles.vtkhdf.tmp-PID``, which a run
     that starts in the folder removes) and renamed by :meth:`finish`; leaving the ``with`` block without
     :meth:`finish` (an error, a crash) removes it, so a file under its final name is always complete. The bytes
-    go to the disk by Python (:class:`tlsph.io.results.GuardedFile`): a full disk is a :class:`WriteError` from the
+    go to the disk by Python (:class:`tlsph.io.atomic.GuardedFile`): a full disk is a :class:`WriteError` from the
     :meth:`append` (or :meth:`finish`) that meets it, and HDF5 never sees a failed write.
     """
 
@@ -325,7 +326,7 @@ def read_vtkhdf(path: Path) -> list[tuple[float, dict]]:
     """Read a particles file back as [(t [s], fields)], every frame, with the snapshot keys of
     ``SPHModel.snapshot`` ("X", "u", "v", "eps" (n,3,3), "sigma" (n,3,3), "omega", "kappa", "U", "dissipated",
     "kind" int8) plus "points" (X + u as stored) and "time_c" (t / (L/c_e), a float). For a long file
-    (``output.snapshot_stride``), :class:`tlsph.io.results.ParticleFrames` reads frames one by one instead."""
+    (``output.snapshot_stride``), :class:`tlsph.io.frames.ParticleFrames` reads frames one by one instead."""
     return list(ParticleFrames(path))
 
 
@@ -351,10 +352,10 @@ def write_mesh_vtkhdf(path: Path, points, cells, cell_type: str, frames: list[tu
     """Write an FE body's mesh and its fields at the output times, ``frames`` [(t [s], fields from
     :meth:`tlsph.fe.bodies.FEBodyModel.snapshot`)], to ``path`` as a VTKHDF temporal **UnstructuredGrid**
     (ParaView 5.12+: the times are its time steps, in seconds), built in memory and written when complete
-    (:func:`tlsph.io.results.h5_file`: a failed write is a :class:`WriteError` and leaves no file).
+    (:func:`tlsph.io.atomic.h5_file`: a failed write is a :class:`WriteError` and leaves no file).
 
     ``points`` (n, 2 or 3) the nodes' reference positions [mm], ``cells`` (m, k) their node indices, all of one
-    meshio ``cell_type`` (:data:`tlsph.io.results.VTK_CELL_TYPES`: triangle 5, quad 9, tetra 10, hexahedron 12;
+    meshio ``cell_type`` (:data:`tlsph.io.frames.VTK_CELL_TYPES`: triangle 5, quad 9, tetra 10, hexahedron 12;
     meshio's node order is VTK's for these). ``problem`` (the run's Problem, or None) gives t_c and the
     provenance, as for :func:`write_vtkhdf`.
 
@@ -368,7 +369,7 @@ def write_mesh_vtkhdf(path: Path, points, cells, cell_type: str, frames: list[tu
             Types (m,) uint8          the VTK cell type id
             Connectivity (m k,)       node indices, cell after cell; Offsets (m + 1,) = 0, k, 2k, ...
             PointData/displacement (S n, 3) [mm]; reference_position (n, 3) [mm], stored once
-            CellData/<name> (S m,) or (S m, 9): see tlsph.io.results.MESH_CELL_FIELDS
+            CellData/<name> (S m,) or (S m, 9): see tlsph.io.frames.MESH_CELL_FIELDS
             FieldData/time_c (S,)     t / t_c
             Steps/                    attr NSteps = S; Values (S,) t [s]; PartOffsets, PointOffsets, CellOffsets,
                                       ConnectivityIdOffsets (S,) = 0; NumberOfParts (S,) = 1;
@@ -378,7 +379,7 @@ def write_mesh_vtkhdf(path: Path, points, cells, cell_type: str, frames: list[tu
         /tlsph                        attrs units, time_unit, t_c, case, config_hash, format, cell_type,
                                       point_fields, cell_fields; datasets time (S,) [s], time_c (S,)
 
-    Every dataset has a ``units`` attribute. Read back by :class:`tlsph.io.results.MeshFrames`
+    Every dataset has a ``units`` attribute. Read back by :class:`tlsph.io.frames.MeshFrames`
     (:func:`read_mesh_vtkhdf`: every frame at once).
     """
     path = Path(path)
@@ -463,5 +464,5 @@ def write_mesh_vtkhdf(path: Path, points, cells, cell_type: str, frames: list[tu
 def read_mesh_vtkhdf(path: Path) -> list[tuple[float, dict]]:
     """Read a mesh file back as [(t [s], fields)], every frame, keyed as :meth:`FEBodyModel.snapshot` ("X", "u",
     "omega", "sigma" (m,3,3), "eps" (m,3,3), "mises", "kappa", "U", "dissipated") plus "time_c";
-    :class:`tlsph.io.results.MeshFrames` reads them one by one (and gives the mesh: points, cells, cell_type)."""
+    :class:`tlsph.io.frames.MeshFrames` reads them one by one (and gives the mesh: points, cells, cell_type)."""
     return list(MeshFrames(path))

@@ -38,7 +38,8 @@ from tlsph.config import Config, derive, load_config
 from tlsph.driver.runner import run_cached
 from tlsph.driver.study import RunSpec, run_specs
 from tlsph.errors import InputError, StudyError
-from tlsph.io.results import Result, open_run
+from tlsph.io.folder import open_run
+from tlsph.io.result import Result
 from tlsph.plan import cases
 from tlsph.plan.paper import (  # the calibration's place in the study: its grid of l, reference mesh, times, folders
     CALIBRATE_DIR, DEFAULT_MESH, GRID, REPORT_TIME, RUNS, SPACINGS, THICKNESS, TIMES, nonlocal_case, sph_run_dir,

@@ -31,7 +31,10 @@ from tlsph.config.load import read_input
 from tlsph.config.schema import MATERIAL_LATER_KEYS, Geometry
 from tlsph.driver.runner import run_cached
 from tlsph.errors import InputError, StudyError
-from tlsph.io.results import Result, git_commit, open_run, write_text_atomic
+from tlsph.io.atomic import write_text_atomic
+from tlsph.io.folder import open_run
+from tlsph.io.provenance import git_commit
+from tlsph.io.result import Result
 from tlsph.paper.calibrate import (
     CRITERIA, DEFAULT_CRITERION, DEFAULT_ROOT, DRIFT_IS, Calibration, Reference, Uncertainty, at_time, calibrate,
     check_reference, search_bar, tkey,

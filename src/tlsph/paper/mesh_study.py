@@ -35,7 +35,9 @@ import numpy as np
 
 from tlsph.config import DEFAULT_CFL, derive, load_config
 from tlsph.driver.study import RunSpec, run_specs
-from tlsph.io.results import Result, load_result, write_text_atomic
+from tlsph.io.atomic import write_text_atomic
+from tlsph.io.folder import load_result
+from tlsph.io.result import Result
 from tlsph.paper.calibrate import at_time
 from tlsph.plan.paper import (
     CFLS, DEFAULT, DEFAULT_VISCOSITY, FE_BASES, FE_FIGURES, FE_RUNS, FE_TABLE, FE_TEMPLATE_MESH, HEX8_LINE2_CFL,
@@ -44,6 +46,7 @@ from tlsph.plan.paper import (
 )
 from tlsph.problem import measures as ms
 from tlsph.problem.analytic import Bar
+from tlsph.text import md_table, number
 from tlsph.viz import plots
 
 
@@ -182,14 +185,6 @@ def _figures(results: list[Result], fig_dir: Path) -> list[Path]:
 # -- the study --------------------------------------------------------------------------------------------------------
 
 
-def _fmt(x, spec=".4g") -> str:
-    if x is None:
-        return "-"
-    if isinstance(x, (int, np.integer)):
-        return str(int(x))
-    return format(float(x), spec)
-
-
 def mesh_study(out_dir: Path, quick: bool = False, jobs: int = 1, progress=True) -> dict:
     """Run the FE mesh study through the study driver (:func:`tlsph.driver.study.run_specs`: in this process, or with
     ``jobs`` > 1 on a Dask LocalCluster), write figures and tables under ``out_dir``; return the key numbers
@@ -273,43 +268,37 @@ def _markdown(numbers: dict, soft: dict) -> str:
         f"{2 * PAPER_VELOCITY / d.c_e:.4f} < eps_i = {cfg.material.eps_i}).",
         "",
     ]
-    head = ("| n | dx [mm] | steps | peak omega | count_full | width_full [mm] | count_1pct | width_1pct [mm] | "
-            "opening [mm] | exact [mm] | rel. error | max eps / eps_f | u L2 (abs x >= 5dx) | D_damage | "
-            "D_viscosity | W_ext | energy error | wall [s] |")
-    sep = "|" + "---|" * 18
+    head = ["n", "dx [mm]", "steps", "peak omega", "count_full", "width_full [mm]", "count_1pct", "width_1pct [mm]",
+            "opening [mm]", "exact [mm]", "rel. error", "max eps / eps_f", "u L2 (abs x >= 5dx)", "D_damage",
+            "D_viscosity", "W_ext", "energy error", "wall [s]"]
     for base, title in ((b, f"{_velocity(b)} (cases {b}-N)") for b in FE_BASES):
         lines += [f"## Softening bar at {title}, default CFL {DEFAULT_CFL['fe']:g}, bulk viscosity in "
-                  f"{DEFAULT_VISCOSITY}", "", head, sep]
-        for n, k in soft[base].items():
-            lines.append(
-                f"| {n} | {_fmt(k['dx'])} | {k['steps']} | {_fmt(k['peak_damage'], '.3f')} | {k['count_full']} | "
-                f"{_fmt(k['width_full'])} | {k['count_1pct']} | {_fmt(k['width_1pct'])} | "
-                f"{_fmt(k['crack_opening'])} | {_fmt(k['crack_opening_exact'])} | "
-                f"{_fmt(k['crack_opening_error'], '+.2%') if k['crack_opening_error'] is not None else '-'} | "
-                f"{_fmt(k['max_strain_over_eps_f'], '.3g')} | {_fmt(k['u_l2_outside_5dx'], '.3e')} | "
-                f"{_fmt(k['dissipated_damage'])} | {_fmt(k['dissipated_viscosity'])} | {_fmt(k['external_work'])} | "
-                f"{_fmt(k['energy_error'], '.2e')} | {_fmt(k['wall_s'], '.3g')} |")
+                  f"{DEFAULT_VISCOSITY}", ""]
+        lines += md_table(head, [
+            [n, number(k["dx"]), k["steps"], number(k["peak_damage"], ".3f"), k["count_full"], number(k["width_full"]),
+             k["count_1pct"], number(k["width_1pct"]), number(k["crack_opening"]), number(k["crack_opening_exact"]),
+             number(k["crack_opening_error"], "+.2%"), number(k["max_strain_over_eps_f"], ".3g"),
+             number(k["u_l2_outside_5dx"], ".3e"), number(k["dissipated_damage"]), number(k["dissipated_viscosity"]),
+             number(k["external_work"]), number(k["energy_error"], ".2e"), number(k["wall_s"], ".3g")]
+            for n, k in soft[base].items()])
         lines.append("")
-    lines += ["## Elastic bar: relative L2 error of u at 1.5 L/c_e (element centres)", "",
-              "| n | rel. L2 error of u |", "|---|---|"]
-    for n, e in numbers["elastic_u_l2"].items():
-        lines.append(f"| {n} | {e:.4e} |")
+    lines += ["## Elastic bar: relative L2 error of u at 1.5 L/c_e (element centres)", ""]
+    lines += md_table(["n", "rel. L2 error of u"], [[n, f"{e:.4e}"] for n, e in numbers["elastic_u_l2"].items()])
     lines += ["", f"Observed order: {numbers['elastic_order']:.3f}", ""]
-    lines += ["## Time step and viscosity", "",
-              "| v | n | CFL | bulk viscosity | count_full | width_full [mm] | count_1pct | width_1pct [mm] | "
-              "opening [mm] | rel. error | max eps / eps_f | D_damage | D_viscosity | energy error |",
-              "|" + "---|" * 14]
-    for k in numbers["cfl_viscosity"]:
-        err = _fmt(k["crack_opening_error"], "+.2%") if k["crack_opening_error"] is not None else "-"
-        lines.append(
-            f"| {k['velocity']} | {k['n']} | {k['cfl']:g} | {k['viscosity']} | {k['count_full']} | "
-            f"{_fmt(k['width_full'])} | {k['count_1pct']} | {_fmt(k['width_1pct'])} | {_fmt(k['crack_opening'])} | "
-            f"{err} | {_fmt(k['max_strain_over_eps_f'], '.3g')} | {_fmt(k['dissipated_damage'])} | "
-            f"{_fmt(k['dissipated_viscosity'])} | {_fmt(k['energy_error'], '.2e')} |")
+    lines += ["## Time step and viscosity", ""]
+    lines += md_table(
+        ["v", "n", "CFL", "bulk viscosity", "count_full", "width_full [mm]", "count_1pct", "width_1pct [mm]",
+         "opening [mm]", "rel. error", "max eps / eps_f", "D_damage", "D_viscosity", "energy error"],
+        [[k["velocity"], k["n"], f"{k['cfl']:g}", k["viscosity"], k["count_full"], number(k["width_full"]),
+          k["count_1pct"], number(k["width_1pct"]), number(k["crack_opening"]),
+          number(k["crack_opening_error"], "+.2%"), number(k["max_strain_over_eps_f"], ".3g"),
+          number(k["dissipated_damage"]), number(k["dissipated_viscosity"]), number(k["energy_error"], ".2e")]
+         for k in numbers["cfl_viscosity"]])
     lines.append("")
     if numbers["bar3d"]:
+        table = bar3d_table(numbers["bar3d"])
         lines += ["## The 3D bar in hex8 beside line2", "", *bar3d_text(numbers["bar3d"]), "",
-                  *_md_table(bar3d_table(numbers["bar3d"])), ""]
+                  *md_table(table[0], table[1:]), ""]
     return "\n".join(lines)
 
 
@@ -332,10 +321,6 @@ def bar3d_table(rows: list[dict]) -> list[list[str]]:
             "D_viscosity [mJ/mm^2]", "energy error"]]
     for r in rows:
         out.append([r["run"], r["element"], str(r["cells"]), f"{r['cfl']:.4g}", str(r["steps"]), f"{r['dt']:.4g}",
-                    _fmt(r["dissipated_damage"]), _fmt(r["dissipated_viscosity"]), _fmt(r["energy_error"], ".2e")])
+                    number(r["dissipated_damage"]), number(r["dissipated_viscosity"]),
+                    number(r["energy_error"], ".2e")])
     return out
-
-
-def _md_table(rows: list[list[str]]) -> list[str]:
-    return ["| " + " | ".join(rows[0]) + " |", "|" + "---|" * len(rows[0])] + ["| " + " | ".join(r) + " |"
-                                                                                for r in rows[1:]]

@@ -8,10 +8,9 @@
    (Figs. 18-38, plus peak damage and width_half against time);
 4. the nonlocal solution (issue 14): every experiment run at 1e5 mm/s (1D, and 3D unless ``--quick``) is
    calibrated against the nonlocal FE bar (:func:`tlsph.paper.mapping.fit_experiments`; FE runs in ``<out>/calibrate/``), the
-   mapping l = a h + b dp + c -> ``<out>/report/mapping.json``; the nonlocal FE objectivity runs (201 and 401
-   elements over the calibration grid up to 8 mm, the ``nl-fe-*`` cases at l = 2.5 and 5 mm, local FE up to 1601
-   elements) -> ``<out>/nonlocal/``; their figures and SPH against the nonlocal solution ->
-   ``<out>/figures/nonlocal/``;
+   mapping l = a h + b dp + c -> ``<out>/report/mapping.json``; the nonlocal FE objectivity study
+   (:func:`tlsph.paper.nonlocal_study.run`, the plan's ``OBJECTIVITY_*``) -> ``<out>/nonlocal/``; its figures and
+   SPH against the nonlocal solution -> ``<out>/figures/nonlocal/``;
 5. the report that judges each claim of the paper -> ``<out>/report/report.md`` and ``report.html``.
 
 Figures are PNG; ``--format pdf`` (or ``svg``) writes each also in that format beside its PNG.
@@ -37,15 +36,14 @@ from tlsph.config import load_config
 from tlsph.driver.runner import folder_lock, prepare_out, work_size
 from tlsph.driver.study import Manifest, RunSpec, run_specs
 from tlsph.errors import InputError
-from tlsph.io.results import load_complete, load_result
-from tlsph.paper import calibrate as cb
+from tlsph.io.folder import load_result
 from tlsph.paper import mapping as mp
-from tlsph.paper import report
+from tlsph.paper import nonlocal_study, report
+from tlsph.paper.gather import nonlocal_runs
 from tlsph.paper.mesh_study import mesh_study
 from tlsph.plan import paper as pp
 from tlsph.plan.paper import (
-    DEFAULT, EXPERIMENTS, LOCAL_MESHES, MESH_STUDY_LENGTHS, NONLOCAL_MESHES, OBJECTIVITY_L_MAX, OBJECTIVITY_MESHES,
-    PAPER, VELOCITIES, canonical, experiment_cases, experiment_dims, nonlocal_case, sph_plan,
+    DEFAULT, EXPERIMENTS, PAPER, VELOCITIES, canonical, experiment_cases, experiment_dims, sph_plan,
 )
 from tlsph.viz import plots
 
@@ -89,48 +87,8 @@ def experiment_figures(exp: str, dim: int, velocity: str, sph_root: Path, fig_ro
     return out
 
 
-def _nonlocal_folder(root: Path, cfg) -> Path:
-    """Where the nonlocal study keeps a run of its own: ``root/nonlocal/<case>-<hash>``."""
-    return root / pp.NONLOCAL_DIR / pp.cached_run_dir(cfg.case, cfg.hash)
-
-
-def nonlocal_study(root: Path, sph_cfg=None, jobs: int = 1) -> dict:
-    """The nonlocal FE runs behind the objectivity figures and table (see the module docstring); returns
-    ``objectivity`` (elements -> {l, dissipated_damage, width_half} at 1.5 L/c_e), ``meshes`` (l -> elements ->
-    {dissipated_damage, width_half}) and ``local`` (elements -> dissipated_damage)."""
-    sph_cfg = sph_cfg or load_config("sph-1d-201")
-    t = pp.REPORT_TIME
-    # the nonlocal bars of the mesh table, and the local bars the FE mesh study has not run (the mesh study's run
-    # is read when it is complete), through the study driver (``jobs`` workers); each is read back once below, a
-    # run that failed there left out
-    nonlocal_runs = {(ell, n): load_config(nonlocal_case(n, ell)) for ell in MESH_STUDY_LENGTHS
-                     for n in NONLOCAL_MESHES}
-    local = {n: load_complete(root / pp.fe_run_dir(pp.fe_case(n))) for n in LOCAL_MESHES}
-    local_runs = {n: load_config(pp.fe_case(pp.FE_TEMPLATE_MESH), {"geometry.n_x": n, "case": pp.fe_case(n)})
-                  for n, r in local.items() if r is None}
-    run_specs([RunSpec(cfg, None, _nonlocal_folder(root, cfg), label=cfg.case)
-               for cfg in [*nonlocal_runs.values(), *local_runs.values()]],
-              workers=jobs, serial=jobs <= 1, name="nonlocal study")
-    objectivity = {}
-    for n in OBJECTIVITY_MESHES:
-        ref = cb.Reference(sph_cfg, n, root / (pp.CALIBRATE_DIR if n == pp.DEFAULT_MESH else pp.NONLOCAL_DIR))
-        ells = [ell for ell in pp.GRID if ell <= OBJECTIVITY_L_MAX * (1 + 1e-9)]
-        ref.run_all(ells, jobs)
-        objectivity[n] = {"l": ells, "dissipated_damage": [ref.value(ell, "energy", t) for ell in ells],
-                          "width_half": [ref.value(ell, "width_half", t) for ell in ells]}
-    meshes: dict[float, dict[int, dict[str, float]]] = {ell: {} for ell in MESH_STUDY_LENGTHS}
-    for (ell, n), cfg in nonlocal_runs.items():
-        r = load_complete(_nonlocal_folder(root, cfg))
-        if r is not None:
-            meshes[ell][n] = {k: cb.at_time(r, k, t) for k in ("dissipated_damage", "width_half")}
-    for n, cfg in local_runs.items():
-        local[n] = load_complete(_nonlocal_folder(root, cfg))
-    dissipated = {n: cb.at_time(r, "dissipated_damage", t) for n, r in local.items() if r is not None}
-    return {"objectivity": objectivity, "meshes": meshes, "local": dissipated}
-
-
 def nonlocal_figures(root: Path, study: dict, mapping: dict | None, runs: dict, dims) -> list[Path]:
-    """The figures of the nonlocal solution and of SPH against it (``runs``: :func:`tlsph.paper.report.nonlocal_runs`),
+    """The figures of the nonlocal solution and of SPH against it (``runs``: :func:`tlsph.paper.gather.nonlocal_runs`),
     in ``root/figures/nonlocal``."""
     d = root / pp.NONLOCAL_FIG_DIR
     out = [plots.nonlocal_objectivity_png(study["objectivity"], d / pp.NONLOCAL_FIGS["objectivity"]),
@@ -208,8 +166,8 @@ def _main(root: Path, quick: bool, jobs: int) -> int:
     t1 = time.perf_counter()
     # the calibration's material and load (every experiment run shares them), so its 801-element runs are reused
     sph_cfg = load_result(root / pp.sph_run_dir(cals[0].case)).config if cals else None
-    study = nonlocal_study(root, sph_cfg, jobs)
-    nl_runs = report.nonlocal_runs(root, cals)  # read once, for the figures and the report
+    study = nonlocal_study.run(root, sph_cfg, jobs)
+    nl_runs = nonlocal_runs(root, cals)  # read once, for the figures and the report
     nl_figs = nonlocal_figures(root, study, mapping, nl_runs, dims)
     log.info(f"nonlocal solution: {len(nl_figs)} figures in {root / pp.NONLOCAL_FIG_DIR} "
          f"({time.perf_counter() - t1:.0f} s)")

@@ -21,7 +21,7 @@ from tlsph import log
 from tlsph.config import Config, load_config
 from tlsph.driver.runner import run_cached
 from tlsph.errors import InputError
-from tlsph.io.results import open_run
+from tlsph.io.folder import open_run
 from tlsph.paper.calibrate import (
     CRITERIA, DEFAULT_CRITERION, DEFAULT_ROOT, Calibration, Reference, Uncertainty, tkey, calibrate,
     check_reference, search_bar,

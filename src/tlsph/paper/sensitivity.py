@@ -18,9 +18,11 @@ from tlsph import __version__
 from tlsph.config import load_config
 from tlsph.driver.runner import prepare_out
 from tlsph.driver.study import RunSpec, run_specs
-from tlsph.io.results import git_commit, write_text_atomic
+from tlsph.io.atomic import write_text_atomic
+from tlsph.io.provenance import git_commit
 from tlsph.plan.paper import SENSITIVITY_BASE as BASE, SENSITIVITY_CASES as CASES, SENSITIVITY_DOC, SENSITIVITY_OUT
 from tlsph.plan.paper import SENSITIVITY_VARIATIONS as VARIATIONS
+from tlsph.text import md_table, number
 
 COLUMNS = ("peak_damage", "width_1pct", "width_half", "width_full", "count_full", "crack_opening",
            "dissipated_damage", "dissipated_numerical")
@@ -83,22 +85,18 @@ def markdown(rows: list[dict]) -> str:
         "",
     ]
     for case in dict.fromkeys(r["case"] for r in rows):
-        lines += [f"## {case} (h = {BASE['solver.h']:g} mm)", "",
-                  "| term | setting | peak | w_1% | w_half | w_full | n_full | opening | D_damage | D_numerical |"
-                  " num/dmg | energy error |",
-                  "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        table = []
         for r in (r for r in rows if r["case"] == case):
-            def f(k, fmt="{:.3g}"):
-                v = r[k]
-                return "-" if v is None else fmt.format(v)
-
             ratio = (r["dissipated_numerical"] / r["dissipated_damage"]
                      if r["dissipated_damage"] else float("nan"))
             setting = f"**{r['variation']}**" if r["default"] else r["variation"]
-            lines.append(
-                f"| {r['group']} | {setting} | {f('peak_damage')} | {f('width_1pct')} | {f('width_half')} | "
-                f"{f('width_full')} | {f('count_full', '{:d}')} | {f('crack_opening')} | {f('dissipated_damage')} | "
-                f"{f('dissipated_numerical')} | {ratio:.3f} | {f('energy_error', '{:.1e}')} |")
+            cols = [number(r[k], ".3g") for k in ("peak_damage", "width_1pct", "width_half", "width_full")]
+            cols.append(number(r["count_full"], "d"))
+            cols += [number(r[k], ".3g") for k in ("crack_opening", "dissipated_damage", "dissipated_numerical")]
+            table.append([r["group"], setting, *cols, f"{ratio:.3f}", number(r["energy_error"], ".1e")])
+        lines += [f"## {case} (h = {BASE['solver.h']:g} mm)", ""]
+        lines += md_table(["term", "setting", "peak", "w_1%", "w_half", "w_full", "n_full", "opening", "D_damage",
+                           "D_numerical", "num/dmg", "energy error"], table)
         lines.append("")
     return "\n".join(lines)
 

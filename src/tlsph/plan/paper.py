@@ -176,10 +176,6 @@ def sph_plan(quick: bool) -> list[str]:
 
 NONLOCAL_MESHES = (201, 401, 801, 1601)  # the nl-fe-<n>-l<l> cases
 NONLOCAL_LENGTHS = (1.0, 2.5, 5.0)  # mm
-MESH_STUDY_LENGTHS = (2.5, 5.0)  # mm: the nl-fe-<n>-l<l> cases a reproduction runs, on NONLOCAL_MESHES
-OBJECTIVITY_MESHES = (201, 401, 801)  # nonlocal FE over the calibration grid (801: the calibration's own runs)
-OBJECTIVITY_L_MAX = 8.0  # mm
-LOCAL_MESHES = tuple(sorted(set(REPORT_FE_MESHES) | set(NONLOCAL_MESHES)))  # local FE beside them, to 1601
 
 # the calibration (tlsph calibrate): SPH run -> the l at which the nonlocal FE bar matches it
 DEFAULT_MESH = 801  # elements of the nonlocal FE reference
@@ -187,10 +183,14 @@ REPORT_TIME = 1.5  # L/c_e
 TIMES = (1.35, REPORT_TIME, 2.0)  # L/c_e: the report time and the two ends of the drift window
 GRID = tuple(0.5 * 2.0 ** (k / 4.0) for k in range(21))  # mm: 0.5 .. 16, ratio 2^(1/4)
 
-# the generated numbers of docs/nonlocal.md (tlsph.paper.nonlocal_study; runs in memory, on fe-101 with n_x set)
-DOC_OBJECTIVITY = ((5.0, (201, 401, 801, 1601)), (2.5, (401, 801, 1601)))  # (l [mm], elements)
-DOC_LENGTHS = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0)  # mm: dissipation against l
-DOC_SLOPE_MESH = DEFAULT_MESH  # elements: the slope dD/dl, on the calibration's mesh
+# The objectivity study of the nonlocal FE bar (tlsph.paper.nonlocal_study), declared once: a reproduction runs it
+# into folders for its report's table and figures, and docs/nonlocal.md's tables run the same bars in memory.
+OBJECTIVITY_LENGTHS = (2.5, 5.0)  # mm: the nl-fe-<n>-l<l> cases on every mesh of NONLOCAL_MESHES
+OBJECTIVITY_LOCAL_MESHES = tuple(sorted(set(REPORT_FE_MESHES) | set(NONLOCAL_MESHES)))  # local FE beside them
+OBJECTIVITY_GRID_MESHES = (201, 401, 801)  # nonlocal FE over GRID up to OBJECTIVITY_L_MAX (801: the calibration's)
+OBJECTIVITY_L_MAX = 8.0  # mm
+DOC_ELEMENTS_PER_L = 5.0  # docs/nonlocal.md's table: the meshes with l >= 5 dx, the local FE on the same meshes
+DOC_LENGTHS = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0)  # mm: docs/nonlocal.md's dissipation against l, on DEFAULT_MESH
 
 
 # -- 6. the SPH sensitivity study (tlsph sensitivity, docs/sph-sensitivity.md) ------------------------------------

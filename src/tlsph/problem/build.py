@@ -47,6 +47,11 @@ class Problem:
         """L / c_e [s], the runner's unit of time."""
         return self.derived.t_c
 
+    @property
+    def kind(self) -> str:
+        """The kind of problem (``tlsph.driver.runner.KINDS``): ``"bar"`` or ``"body"``."""
+        return "body" if self.body is not None else "bar"
+
 
 def material_params(material) -> MaterialParams:
     """The material of a validated ``[material]`` section: elastic constants, the damage law object, the nonlocal

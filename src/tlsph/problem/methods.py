@@ -5,7 +5,7 @@ Each :class:`Method` says what a run of that method is made of and how it is des
 it has a smoothing length (h and lambda = h/dp: the summary, ``tlsph show``, docs/cases.md), particle snapshots
 (particles.vtkhdf), driven end layers, stabilisation keys, and whether ``tlsph calibrate`` measures it. The
 solver's model class, with its work and memory estimates, is the registry's other half, keyed the same way
-(:data:`tlsph.driver.runner.MODELS`), since the models sit above this layer. The modules that build, run,
+(:data:`tlsph.driver.runner.KINDS`, per kind of problem), since the models sit above this layer. The modules that build, run,
 describe, plot, judge or benchmark a run ask the registry instead of testing the method's name
 (``tests/test_layers.py`` greps for such tests elsewhere); a third method adds one entry here, one there, and a
 row to the few tables still keyed by the method (docs/architecture.md, "Methods").

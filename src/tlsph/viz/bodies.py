@@ -12,11 +12,11 @@ import numpy as np
 
 from tlsph.errors import InputError
 from tlsph.fe.elements import Hex8, Tet4
-from tlsph.io.results import Result
+from tlsph.io.result import Result
 from tlsph.problem import winkler
 from tlsph.problem.measures import von_mises
 from tlsph.problem.methods import method_of
-from tlsph.viz.plots import DPI, legend_below
+from tlsph.viz.style import figure, grid, legend_below
 
 BODY_FIELDS = {  # name -> (label with unit, function of a snapshot's fields)
     "omega": ("damage $\\omega$ [-]", lambda f: np.asarray(f["omega"])),
@@ -204,7 +204,7 @@ def draw_mesh(fig, ax, res: Result, field: str, frame: tuple[float, dict], mesh)
     over each triangle (a quad split in two); the edges of the cells drawn :data:`EDGE_PIXELS` across or more
     (small cells of a graded mesh would be hidden by theirs) and, dashed,
     the deformed outline with the displacement magnified so that its largest is :data:`DEFORMED_FRACTION` of the
-    body's size. ``mesh``: the frames' mesh (``points``, ``cells``: :class:`tlsph.io.results.MeshFrames`). A 3D
+    body's size. ``mesh``: the frames' mesh (``points``, ``cells``: :class:`tlsph.io.frames.MeshFrames`). A 3D
     mesh (tetrahedra, hexahedra) is drawn as its cut by a plane z = const through its middle (:func:`section`)."""
     from matplotlib.collections import LineCollection, PolyCollection
     from matplotlib.tri import Triangulation
@@ -288,7 +288,7 @@ def draw_load_curves(ax, runs: list[tuple[str, Result]]) -> int:
             drawn += 1
     ax.set_xlabel("displacement [mm]")
     ax.set_ylabel("force [kN]")
-    ax.grid(True, alpha=0.3)
+    grid(ax)
     if not drawn:
         ax.text(0.5, 0.5, "no load_curve probe", ha="center", va="center", transform=ax.transAxes)
     return drawn
@@ -303,13 +303,13 @@ def draw_energies(ax, res: Result) -> None:
             ax.plot(t * 1e3, h[k], label=lab)
     ax.set_xlabel("t [ms]")
     ax.set_ylabel(f"energy [{res.scales.energy_unit}] (totals)")
-    ax.grid(True, alpha=0.3)
+    grid(ax)
 
 
 def body_figure(figure_class, res: Result, field: str, snap: tuple[float, dict] | None, title: str, mesh=None):
     """The view of a body's run (see the module docstring); ``figure_class`` the Figure subclass to build;
-    ``mesh``: an FE body's mesh frames (:class:`tlsph.io.results.MeshFrames`), ``snap`` then one of them."""
-    fig = figure_class(figsize=(13, 6.2), dpi=DPI, layout="constrained")
+    ``mesh``: an FE body's mesh frames (:class:`tlsph.io.frames.MeshFrames`), ``snap`` then one of them."""
+    fig = figure(13, 6.2, figure_class)
     gs = fig.add_gridspec(2, 5)
     ax_body = fig.add_subplot(gs[:, :3])
     ax_curve = fig.add_subplot(gs[0, 3:])

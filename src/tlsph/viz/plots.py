@@ -1,9 +1,10 @@
 """Figures (matplotlib without pyplot: each figure is a ``matplotlib.figure.Figure`` drawn by the Agg canvas).
 
 Organisation: one small function per figure, ``<name>_png(..., path) -> Path``, writes one PNG and returns its
-path; ``*_figures(out_dir) -> list[Path]`` functions group the figures of one topic. Shared styling and saving
-live in the helpers at the top. Inside ``with plots.formats("pdf")`` (or ``"svg"``; ``tlsph reproduce --format``)
-every figure is also written in that format beside its PNG, same name, other suffix (the report embeds the PNG).
+path; ``*_figures(out_dir) -> list[Path]`` functions group the figures of one topic. The style, the figure and
+its atomic save are :mod:`tlsph.viz.style`'s. Inside ``with plots.formats("pdf")`` (or ``"svg"``; ``tlsph
+reproduce --format``) every figure is also written in that format beside its PNG, same name, other suffix (the
+report embeds the PNG).
 
 House style, the same in every figure (applied to every text of a figure when it is saved, :func:`house`): times
 in units of L/c$_e$ (axis label ``t / (L/c$_e$) [-]``), velocities as ``1e5 mm/s``, energies per unit
@@ -35,34 +36,26 @@ Units: mm, tonne, s, N, MPa, mJ; energies per mm^2 of cross-section.
 
 from __future__ import annotations
 
-import re
 from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
-from matplotlib import colormaps, rc_context
+from matplotlib import colormaps
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.text import Text
 
 from tlsph.config import derive, load_config
-from tlsph.io.results import atomic_path, write_errors
 from tlsph.io.vtk import read_vtkhdf
 from tlsph.physics.damage import law_from_material
 from tlsph.problem.analytic import Bar
 from tlsph.problem.methods import method_of
+from tlsph.viz.style import (
+    DPI, ENERGY_UNIT, EXACT_INDEX, FIELDS, FORMATS, TIME_LABEL, ZOOM_HALF, exact_x, figure, figure_and_axes, grid,
+    house, legend_below, save_figure, strain_axis, velocity_text, visible_len,
+)
 
-DPI = 150
-FORMATS = ("png", "pdf", "svg")  # --format: PNG always; pdf or svg also, beside it
-TIME_LABEL = "t / (L/c$_e$) [-]"
-ENERGY_UNIT = "mJ/mm$^2$"  # energies per unit cross-section
-ZOOM_HALF = 15.0  # [mm] half window of the centre zoom on the damage zone (the particle figures, tlsph view)
 SOLUTIONS = {False: ("(a) elastic", "C0", "-"), True: ("(b) local softening", "C3", "--")}
-FIELDS = {  # index into Bar.fields, axis label
-    "u": (0, "displacement u [mm]"),
-    "eps": (2, "strain $\\varepsilon_x$ [-]"),
-    "sigma": (3, "stress $\\sigma_x$ [MPa]"),
-}
 ENERGIES = {  # key of Bar.energies, label, colour
     "external_work": ("external work W", "k"),
     "kinetic": ("kinetic K", "C0"),
@@ -71,10 +64,7 @@ ENERGIES = {  # key of Bar.energies, label, colour
 }
 EXACT_LOCAL = "exact, local (Bazant & Belytschko, uniaxial strain)"
 
-# Formats written beside each PNG (the block of :func:`formats`); metadata without dates, so that the same figure
-# gives the same bytes.
-_ALSO: list[str] = []
-_META = {"png": None, "pdf": {"CreationDate": None, "ModDate": None}, "svg": {"Date": None}}
+_ALSO: list[str] = []  # formats written beside each PNG (the block of :func:`formats`)
 
 
 @contextmanager
@@ -93,42 +83,6 @@ def formats(fmt: str | None = "png"):
 
 # -- house style -------------------------------------------------------------------------------------------------
 
-_RULES = (  # applied outside $...$ only
-    (re.compile(r"\bL/c_e\b"), "L/c$_e$"),
-    (re.compile(r"\b(\d+(?:\.\d+)?)e\+?0*(\d+)(?= ?mm/s)"), r"\1e\2"),  # 1e+05 mm/s -> 1e5 mm/s
-    (re.compile(r"\beps_([a-z])\b"), r"$\\varepsilon_\1$"),
-    (re.compile(r"\blambda\b"), r"$\\lambda$"),
-    (re.compile(r"\bomega\b"), r"$\\omega$"),
-    (re.compile(r"<="), "\u2264"),
-)
-
-
-def house(text: str) -> str:
-    """The house style of a figure text: L/c_e -> L/c$_e$, 1e+05 mm/s -> 1e5 mm/s, eps_f, lambda, omega as
-    symbols, <= as a sign; text between $ signs (mathtext) is left alone, and so is a text with an odd number
-    of $ signs."""
-    parts = text.split("$")
-    if len(parts) % 2 == 0:
-        return text
-    for i in range(0, len(parts), 2):
-        for pattern, repl in _RULES:
-            parts[i] = pattern.sub(repl, parts[i])
-    return "$".join(parts)
-
-
-def velocity_text(v: float) -> str:
-    """1e5 mm/s, 7e4 mm/s, 1.25e5 mm/s: the one way every figure writes a velocity."""
-    m, e = f"{float(v):.3e}".split("e")
-    m = m.rstrip("0").rstrip(".")
-    return f"{m}e{int(e)} mm/s"
-
-
-def _visible_len(text: str) -> int:
-    """Characters a text shows: each mathtext command counts as one."""
-    def math(m):
-        return re.sub(r"[_^{}\\]", "", re.sub(r"\\[a-zA-Z]+", "x", m.group(0)))[1:-1]
-    return len(re.sub(r"\$[^$]*\$", math, text))
-
 
 def _wrap(text: str, width_in: float, fontsize: float = 9) -> str:
     """``text`` (house style) broken into lines that fit ``width_in`` inches at ``fontsize``; never inside $...$."""
@@ -140,7 +94,7 @@ def _wrap(text: str, width_in: float, fontsize: float = 9) -> str:
             parts[i] = parts[i].replace(" ", "\0")
         cur = ""
         for word in "$".join(parts).split(" "):
-            if cur and _visible_len(cur + " " + word) > n:
+            if cur and visible_len(cur + " " + word) > n:
                 out.append(cur)
                 cur = word
             else:
@@ -159,52 +113,6 @@ def _suptitle(fig, text: str, fontsize: float = 10) -> None:
         fig.suptitle(_wrap(text, 0.95 * fig.get_figwidth(), fontsize), fontsize=fontsize)
 
 
-def legend_below(fig, axes, extra=(), fontsize: float = 8) -> None:
-    """One legend for the whole figure, below the axes (off the data): the labelled lines of ``axes`` (each label
-    once) and the (handle, label) pairs of ``extra``. The figure grows by the legend's height."""
-    hs, ls = [], []
-    for ax in axes:
-        for h, lab in zip(*ax.get_legend_handles_labels()):
-            if lab not in ls:
-                hs.append(h)
-                ls.append(lab)
-    for h, lab in extra:
-        hs.append(h)
-        ls.append(lab)
-    if not hs:
-        return
-    width = fig.get_figwidth()
-    col = 0.8 + max(_visible_len(house(lab)) for lab in ls) * 0.068 * fontsize / 8
-    ncols = max(1, min(len(ls), int(width // col)))
-    rows = -(-len(ls) // ncols)
-    fig.set_size_inches(width, fig.get_figheight() + 0.2 * rows * fontsize / 8 + 0.1)
-    fig.legend(hs, ls, loc="outside lower center", ncols=ncols, fontsize=fontsize, frameon=False)
-
-
-def _figure(width: float = 7.0, height: float = 4.2) -> tuple[Figure, object]:
-    fig = Figure(figsize=(width, height), dpi=DPI, layout="constrained")
-    ax = fig.add_subplot()
-    ax.grid(True, alpha=0.3)
-    return fig, ax
-
-
-def save_figure(fig: Figure, path: str | Path, dpi: float | None = DPI, also: tuple[str, ...] = ()) -> Path:
-    """The one way tlsph writes a figure: ``path`` in the format of its suffix (at ``dpi``), and beside it each
-    format of ``also`` (pdf, svg: with the fixed metadata that makes them reproducible), each file under a
-    temporary name renamed when it is complete, so that a crash or a full disk leaves no figure half-written (a
-    :class:`~tlsph.errors.WriteError` naming the file)."""
-    path = Path(path)
-    with write_errors(path.parent, "cannot create the folder"):
-        path.parent.mkdir(parents=True, exist_ok=True)
-    with rc_context({"svg.hashsalt": "tlsph", "pdf.compression": 9}):
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=dpi, format=path.suffix.lstrip(".").lower() or "png")
-        for fmt in also:
-            with atomic_path(path.with_suffix("." + fmt)) as tmp:
-                fig.savefig(tmp, format=fmt, metadata=_META[fmt])
-    return path
-
-
 def _save(fig: Figure, path: str | Path) -> Path:
     """Write ``fig`` as PNG to ``path`` (and in the format of :func:`formats` beside it), every text in the house
     style."""
@@ -213,30 +121,6 @@ def _save(fig: Figure, path: str | Path) -> Path:
         if s:
             t.set_text(house(s))
     return save_figure(fig, path, DPI, tuple(_ALSO))
-
-
-def strain_axis(ax, eps_f: float | None, top: float, bottom: float = -0.005) -> None:
-    """A strain axis that shows the waves (|eps| of order eps_i) and the localised peak (up to many eps_f) at once:
-    linear below eps_f, logarithmic above it (symlog), with a dotted line at eps_f in the legend."""
-    lin = float(eps_f) if eps_f else 0.05
-    top = max(float(top), 2 * lin)
-    ax.set_yscale("symlog", linthresh=lin, linscale=2.0)
-    bottom = max(min(bottom, -0.05 * lin), -lin)
-    ax.set_ylim(bottom, 1.3 * top)
-    step = 10 ** np.floor(np.log10(lin / 3))
-    step *= 2 if lin / step > 6 else 1
-    ticks = list(np.arange(0.0, lin * (1 + 1e-9), step)) + list(np.arange(-step, bottom, -step))
-    k = np.floor(np.log10(lin)) + 1
-    while 10 ** k <= 1.3 * top:
-        ticks.append(10 ** k)
-        if 3 * 10 ** k <= 1.3 * top:
-            ticks.append(3 * 10 ** k)
-        k += 1
-    ticks = sorted(set(round(float(t), 12) for t in ticks))
-    ax.set_yticks(ticks, [f"{t:g}".replace("-", "\u2212") for t in ticks])
-    ax.set_yticks([], minor=True)
-    ax.axhline(lin, color="0.5", lw=0.8, ls=":",
-               label=f"$\\varepsilon_f$ = {lin:g}: axis linear below, logarithmic above")
 
 
 def _fit_height(fig, axs, ratio: float, steps: int = 12) -> None:
@@ -264,17 +148,6 @@ def _bar(cfg):
     return Bar.from_config(load_config("fe-101") if cfg is None else cfg)
 
 
-def _profile_x(bar, t: float, n: int = 2001) -> np.ndarray:
-    """Positions along [-L, L] that resolve every jump: a grid plus points just either side of each breakpoint.
-
-    x = 0 itself is left out (the displacement of (b) is two-valued there)."""
-    d = 1e-9 * bar.L
-    b = np.union1d(bar.breakpoints(t, False), bar.breakpoints(t, True))
-    x = np.concatenate([np.linspace(-bar.L, bar.L, n), b - d, b + d])
-    x = np.clip(x, -bar.L, bar.L)
-    return np.unique(x[x != 0])
-
-
 def _regime_note(bar) -> str:
     """A second title line when (b) is drawn for a damage material whose continuum would not soften."""
     if bar.eps_i is None or bar.softens:
@@ -288,9 +161,9 @@ def _regime_note(bar) -> str:
 
 def exact_profile_png(bar, field: str, t: float, path: str | Path) -> Path:
     """One field (``u``, ``eps`` or ``sigma``) of both exact solutions along the bar at time t [s]."""
-    idx, ylabel = FIELDS[field]
-    x = _profile_x(bar, t)
-    fig, ax = _figure()
+    idx, ylabel = EXACT_INDEX[field], FIELDS[field]
+    x = exact_x(bar, t, (False, True))
+    fig, ax = figure_and_axes()
     for soft, (label, colour, ls) in SOLUTIONS.items():
         y = bar.fields(x, t, softening=soft)[idx]
         ax.plot(x, y, color=colour, ls=ls, lw=1.8, label=label)
@@ -324,7 +197,7 @@ def exact_profile_png(bar, field: str, t: float, path: str | Path) -> Path:
 def exact_energies_png(bar, path: str | Path, n: int = 201) -> Path:
     """Energies per mm^2 of both exact solutions against t/(L/c_e) over the window [0, 2], one panel each."""
     tau = np.linspace(0.0, 2.0, n)
-    fig = Figure(figsize=(10.0, 4.2), dpi=DPI, layout="constrained")
+    fig = figure(10.0, 4.2)
     axes = fig.subplots(1, 2, sharey=True)
     for ax, (soft, (label, _, _)) in zip(axes, SOLUTIONS.items()):
         rows = [bar.energies(min(s * bar.t_star, bar.t_end), softening=soft) for s in tau]
@@ -334,7 +207,7 @@ def exact_energies_png(bar, path: str | Path, n: int = 201) -> Path:
         total = np.array([r["kinetic"] + r["elastic"] + r["dissipated"] for r in rows])
         ax.plot(tau, total, color="0.6", lw=4, alpha=0.35, zorder=0, label="K + U + D")
         ax.axvline(1.0, color="0.5", lw=0.8, ls=":", label="t* = L/c$_e$: the two waves meet at the centre")
-        ax.grid(True, alpha=0.3)
+        grid(ax)
         ax.set_xlim(0, 2)
         ax.set_xlabel(TIME_LABEL)
         _title(ax, label, fontsize=10)
@@ -351,7 +224,7 @@ def exact_figures(out_dir: str | Path, cfg=None, t_over_tc: float = 1.5) -> list
     out = Path(out_dir)
     bar = _bar(cfg)
     t = t_over_tc * bar.t_star
-    paths = [exact_profile_png(bar, f, t, out / f"exact_{f}.png") for f in FIELDS]
+    paths = [exact_profile_png(bar, f, t, out / f"exact_{f}.png") for f in EXACT_INDEX]
     paths.append(exact_energies_png(bar, out / "exact_energies.png"))
     return paths
 
@@ -384,11 +257,11 @@ def centre_stress_strain_png(results, path, title: str = "", log_strain: bool | 
     eps_f = m.eps_f or eps_max or 1.0
     if log_strain is None:
         log_strain = eps_max > 10 * eps_f
-    fig = Figure(figsize=(11, 4.2), dpi=DPI, layout="constrained")
+    fig = figure(11, 4.2)
     axs = fig.subplots(1, 2)
     e_law = np.linspace(0, eps_f, 200)
     for ax, zoom in zip(axs, (False, True)):
-        ax.grid(True, alpha=0.3)
+        grid(ax)
         for k, r in enumerate(results):
             ax.plot(r.history["centre_strain"], r.history["centre_stress"], lw=1.1, color=f"C{k % 10}",
                     label=run_label(r))
@@ -415,16 +288,14 @@ def profile_png(results, field: str, path, title: str = "", exact: bool = True, 
     (u, eps, sigma: the paper's Figs. 13-15, 20-22, 27-29, 34-36; omega: Figs. 12, 19, 26, 33).
     ``per_cell`` draws a value per element as a step (FE strain, stress, damage). The strain axis is linear
     below eps_f and logarithmic above (the localised peak is tens of eps_f), see :func:`strain_axis`."""
-    labels = {"u": "displacement u [mm]", "eps": "strain $\\varepsilon_x$ [-]", "sigma": "stress $\\sigma_x$ [MPa]",
-              "omega": "damage $\\omega$ [-]"}
-    fig, ax = _figure(8, 4.4)
+    fig, ax = figure_and_axes(8, 4.4)
     t_c = results[0].config.output.report_time
-    if exact and field in FIELDS:
+    if exact and field in EXACT_INDEX:
         bar = _exact_bar(results)
         t = t_c * bar.t_star
-        x = _profile_x(bar, t)
+        x = exact_x(bar, t, (False, True))
         name = EXACT_LOCAL if bar.softens or bar.eps_i is None else "exact (elastic: this bar does not soften)"
-        ax.plot(x, bar.fields(x, t)[FIELDS[field][0]], "k-", lw=2, alpha=0.5,
+        ax.plot(x, bar.fields(x, t)[EXACT_INDEX[field]], "k-", lw=2, alpha=0.5,
                 label=name + ("; its Dirac delta at x = 0 is not drawn" if field == "eps" and bar.softens else ""))
     top, low = 0.0, 0.0
     for k, r in enumerate(results):
@@ -440,7 +311,7 @@ def profile_png(results, field: str, path, title: str = "", exact: bool = True, 
     if xlim is not None:
         ax.set_xlim(*xlim)
     ax.set_xlabel("x [mm]")
-    ax.set_ylabel(labels[field])
+    ax.set_ylabel(FIELDS[field])
     _title(ax, (title or f"{field} at t = {t_c:g} L/c$_e$") + artefact_note(results, field))
     legend_below(fig, [ax])
     return _save(fig, path)
@@ -461,7 +332,7 @@ def internal_energy_png(results, path, title: str = "") -> Path:
     """Internal energy (elastic + dissipated by damage) against t/(L/c_e), dotted: dissipated by damage,
     dashed: numerical dissipation (viscosity + stabilisation) (the paper's Figs. 16, 23, 30, 37); colour: the
     run, line style: the quantity (both in the legend)."""
-    fig, ax = _figure(8, 4.4)
+    fig, ax = figure_and_axes(8, 4.4)
     bar = _exact_bar(results)
     tt = np.linspace(0, 2.0, 201)
     ax.plot(tt, [bar.energies(x * bar.t_star)["elastic"] for x in tt], "k-", lw=2, alpha=0.5,
@@ -485,14 +356,14 @@ def internal_energy_png(results, path, title: str = "") -> Path:
 
 def damage_history_png(results, path, title: str = "") -> Path:
     """Peak damage and width_half against t/(L/c_e), one curve per run."""
-    fig = Figure(figsize=(11, 4.0), dpi=DPI, layout="constrained")
+    fig = figure(11, 4.0)
     axs = fig.subplots(1, 2)
     for k, r in enumerate(results):
         h = r.history
         axs[0].plot(h["time_c"], h["peak_damage"], lw=1.1, color=f"C{k % 10}", label=run_label(r))
         axs[1].plot(h["time_c"], h["width_half"], lw=1.1, color=f"C{k % 10}", label=run_label(r))
     for ax, lab in zip(axs, ("peak damage [-]", "width_half [mm]")):
-        ax.grid(True, alpha=0.3)
+        grid(ax)
         ax.set_xlabel(TIME_LABEL)
         ax.set_ylabel(lab)
     _title(axs[0], "peak damage along the bar")
@@ -532,7 +403,7 @@ def particles_png(runs, path, time_c: float = 1.5, half_window: float = ZOOM_HAL
     panel_h = max(0.5, 6.6 * (ymax - ymin) / xspan)
     n = len(panels)
     head = 0.35 * (1 + (title.count("\n") + 1 if title else 0))
-    fig = Figure(figsize=(width, head + n * (panel_h + 0.4) + 0.45), dpi=DPI, layout="constrained")
+    fig = figure(width, head + n * (panel_h + 0.4) + 0.45)
     axs = np.atleast_1d(fig.subplots(n, 1, sharex=True, sharey=True))
     scs = []
     for ax, (label, x, y, omega, dp, tc) in zip(axs, panels):
@@ -561,7 +432,7 @@ def strain_strips_png(results, path, title: str = "") -> Path:
     eps_f = cfg0.material.eps_f
     t_rep = cfg0.output.report_time
     L = cfg0.geometry.length / 2
-    fig = Figure(figsize=(12, 1.0 + 0.7 * len(results)), dpi=DPI, layout="constrained")
+    fig = figure(12, 1.0 + 0.7 * len(results))
     axs = fig.subplots(1, 2, gridspec_kw={"width_ratios": [3, 2]})
     mappable = None
     for ax, xlim in zip(axs, ((-L, L), (-12.0, 12.0))):
@@ -588,7 +459,7 @@ def nonlocal_objectivity_png(series: dict[int, dict[str, list[float]]], path, ti
     """Dissipated damage energy (left) and width_half (right) at ``time_c`` L/c_e against l, one curve per mesh.
 
     ``series``: elements -> {"l": lengths [mm], "dissipated_damage": [mJ/mm^2], "width_half": [mm]}."""
-    fig = Figure(figsize=(11, 4.2), dpi=DPI, layout="constrained")
+    fig = figure(11, 4.2)
     axs = fig.subplots(1, 2, sharex=True)
     styles = ("-", "--", ":", "-.")
     lo, hi = np.inf, 0.0
@@ -600,7 +471,7 @@ def nonlocal_objectivity_png(series: dict[int, dict[str, list[float]]], path, ti
             ax.plot(ell[order], np.asarray(s[key], dtype=float)[order], ls=styles[k % len(styles)], marker="o",
                     ms=3, lw=1.3, color=f"C{k % 10}", label=f"{n} elements (dx = {200.0 / n:.3g} mm)")
     for ax, lab in zip(axs, (f"dissipated by damage [{ENERGY_UNIT}]", "width_half [mm]")):
-        ax.grid(True, alpha=0.3)
+        grid(ax)
         ax.set_xscale("log")
         ticks = [t for t in (0.25, 0.5, 1, 2, 4, 8, 16, 32) if lo / 1.01 <= t <= hi * 1.01]
         ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
@@ -618,7 +489,7 @@ def dissipation_elements_png(local: dict[int, float], nonlocal_fe: dict[float, d
                              time_c: float = 1.5) -> Path:
     """Dissipated damage energy at ``time_c`` against the number of elements: local FE (left; ``local``:
     elements -> energy) and nonlocal FE (right; ``nonlocal_fe``: l [mm] -> {elements -> energy}), same axes."""
-    fig = Figure(figsize=(11, 4.2), dpi=DPI, layout="constrained")
+    fig = figure(11, 4.2)
     axs = fig.subplots(1, 2, sharey=True, sharex=True)
     if local:
         n = sorted(local)
@@ -629,7 +500,7 @@ def dissipation_elements_png(local: dict[int, float], nonlocal_fe: dict[float, d
                     label=f"nonlocal FE, l = {ell:g} mm")
     for ax, t in zip(axs, ("local FE: the damage localises in one element, its energy falls with dx",
                            "nonlocal FE (gauss): the energy is set by l, not by the mesh")):
-        ax.grid(True, alpha=0.3)
+        grid(ax)
         ax.set_xscale("log")
         ax.set_xlabel("number of elements (log axis)")
         _title(ax, t)
@@ -645,7 +516,7 @@ def mapping_png(fits: dict, path, title: str = "") -> Path:
 
     ``fits``: dimension -> {"h": [...], "dp": [...], "l": [...], "fit": {"a", "b", "c", "residual_std"}} (the
     dicts of a mapping document)."""
-    fig, ax = _figure(8, 5)
+    fig, ax = figure_and_axes(8, 5)
     markers = {1: "o", 2: "^", 3: "s"}
     hmax = 0.0
     for k, (dim, f) in enumerate(sorted(fits.items(), key=lambda kv: int(kv[0]))):
@@ -682,11 +553,11 @@ def sph_nonlocal_png(runs, path, title: str = "", time_c: float | None = None, o
         raise ValueError("sph_nonlocal_png needs at least one run")
     cfg0 = runs[0][0].config
     t_c = cfg0.output.report_time if time_c is None else time_c
-    fig = Figure(figsize=(12, 4.6), dpi=DPI, layout="constrained")
+    fig = figure(12, 4.6)
     axs = fig.subplots(1, 2)
     bar = Bar.from_config(cfg0)
     t = t_c * bar.t_star
-    x = _profile_x(bar, t)
+    x = exact_x(bar, t, (False, True))
     axs[0].plot(x, bar.fields(x, t)[2], "k-", lw=2, alpha=0.45, label="exact, local strain (Dirac delta at x = 0 "
                 "not drawn)")
     axs[1].plot([0, 0], [0, 1], "k-", lw=2, alpha=0.45, label="exact, local damage: omega = 1 at x = 0 only "
@@ -709,7 +580,7 @@ def sph_nonlocal_png(runs, path, title: str = "", time_c: float | None = None, o
     axs[1].set_xlim(*omega_xlim)
     axs[1].set_ylim(-0.02, 1.05)
     for ax, lab in zip(axs, ("strain $\\varepsilon_x$ [-]", "damage $\\omega$ [-]")):
-        ax.grid(True, alpha=0.3)
+        grid(ax)
         ax.set_xlabel("x [mm]")
         ax.set_ylabel(lab)
     _title(axs[0], f"strain at t = {t_c:g} L/c$_e$, whole bar")

@@ -9,7 +9,7 @@ Each returns a :class:`NotebookFigure`, a ``matplotlib.figure.Figure`` built wit
 it: no display needed) whose ``_repr_png_`` lets a notebook show it as an image without ``%matplotlib inline``;
 writing a file is the caller's choice (:func:`save`; ``tlsph compare`` writes into ``runs/`` by default,
 :func:`default_compare_path`). Runs are read with
-:func:`tlsph.io.results.open_run` (a Result, with a clear error for a folder that holds none); the particles of a
+:func:`tlsph.io.folder.open_run` (a Result, with a clear error for a folder that holds none); the particles of a
 2D/3D run come from its ``particles.vtkhdf`` (:func:`particle_frame`, :func:`particle_snapshots`). Field names
 are those of ``profile.csv``: ``omega``, ``eps``, ``sigma``, ``u``; times are in L/c_e. Units: mm, tonne, s, N,
 MPa, mJ; energies per mm^2 of cross-section.
@@ -28,22 +28,25 @@ from matplotlib.lines import Line2D
 
 from tlsph.config import derive
 from tlsph.errors import InputError, WriteError
-from tlsph.io.results import MESH_FILE, MeshFrames, Profile, Result, folder_state, open_run, read_summary
+from tlsph.io.folder import folder_state, open_run, read_summary
+from tlsph.io.frames import MESH_FILE, MeshFrames
+from tlsph.io.result import Profile, Result
 from tlsph.io.vtk import read_vtkhdf
 from tlsph.problem.analytic import Bar
 from tlsph.problem.methods import method_of
+from tlsph.text import number
 from tlsph.viz import bodies
-from tlsph.viz.plots import DPI, ENERGY_UNIT, TIME_LABEL, ZOOM_HALF, legend_below, run_label, save_figure, strain_axis
+from tlsph.viz.plots import run_label
+from tlsph.viz.style import (
+    DPI, ENERGY_UNIT, EXACT_INDEX, FIELDS as LABELS, FORMATS, TIME_LABEL, ZOOM_HALF, exact_x, figure, grid,
+    legend_below, save_figure, strain_axis,
+)
 
-FIELDS = {  # profile field -> axis label (the particle panels show the x component of u, eps and sigma)
-    "omega": "damage $\\omega$ [-]",
-    "eps": "strain $\\varepsilon_x$ [-]",
-    "sigma": "stress $\\sigma_x$ [MPa]",
-    "u": "displacement $u_x$ [mm]",
-}
-EXACT_INDEX = {"u": 0, "eps": 2, "sigma": 3}  # index into Bar.fields
+# profile field -> axis label: the figures' labels, u's x component (the particle panels show the x component of
+# u, eps and sigma)
+FIELDS = {**LABELS, "u": "displacement $u_x$ [mm]"}
 TIME_TOL = 1e-6  # [L/c_e]: output times are stored as computed floats (1.4999999999999998); a typed 1.5 matches
-FORMATS = (".png", ".pdf", ".svg")
+SUFFIXES = tuple(f".{f}" for f in FORMATS)  # what --out may end in
 PARTICLES_FILE = "particles.vtkhdf"
 RUNS_DIR = Path("runs")  # where `tlsph compare` writes its figure unless --out says otherwise
 LINE_STYLES = ("-", "--", "-.", ":")  # one per output time, so that coinciding profiles all stay visible
@@ -71,7 +74,7 @@ def _where(res: Result) -> str:
 
 
 def open_viewable(path: str | Path) -> Result:
-    """The run in folder ``path`` as ``tlsph view`` and ``compare`` read it: :func:`tlsph.io.results.open_run`,
+    """The run in folder ``path`` as ``tlsph view`` and ``compare`` read it: :func:`tlsph.io.folder.open_run`,
     and refused (an :class:`InputError` naming the folder, key ``RUN_DIR``) when the folder holds no complete run,
     whatever its result.h5 says: no summary.json (the run is in progress, was killed, or its write failed: it
     is written last), an unreadable one, or one of another run than result.h5. A run whose summary says
@@ -194,10 +197,6 @@ def _x_component(a) -> np.ndarray:
 # -- drawing helpers -------------------------------------------------------------------------------------------------
 
 
-def _grid(ax) -> None:
-    ax.grid(True, alpha=0.3)
-
-
 def _time_colours(n: int) -> list:
     cmap = colormaps["viridis"]
     return [cmap(0.85 * k / max(n - 1, 1)) for k in range(n)]
@@ -250,7 +249,7 @@ def _draw_profiles(axs, res: Result, field: str, profiles: list[Profile]) -> Non
         zoom.plot(p["x"], p[field], label=label, **style)
     _profile_panels(whole, zoom, field, profiles, _softening_eps_f(res), f"{field} along the bar axis")
     for ax in axs:
-        _grid(ax)
+        grid(ax)
 
 
 def _draw_energies(ax, res: Result, mark: list[float]) -> None:
@@ -274,7 +273,7 @@ def _draw_energies(ax, res: Result, mark: list[float]) -> None:
     ax.set_title("energies" + (f" (energy error {err:.2g})" if isinstance(err, (int, float)) else ""), fontsize=9)
     ax.set_xlabel(TIME_LABEL)
     ax.set_ylabel(f"energy per unit cross-section [{ENERGY_UNIT}]")
-    _grid(ax)
+    grid(ax)
 
 
 def _axis_plane(X: np.ndarray, dp: float) -> np.ndarray:
@@ -333,7 +332,7 @@ def view_figure(res: Result, field: str = "omega", time_c: float | None = None) 
     profiles = profiles_at(res, time_c)
     dim = res.config.geometry.dimension
     snap = particle_frame(res, time_c) if dim > 1 else None
-    fig = NotebookFigure(figsize=(13, 7.6 if snap else 4.4), dpi=DPI, layout="constrained")
+    fig = figure(13, 7.6 if snap else 4.4, NotebookFigure)
     # profiles (whole bar, zoom) and energies above; below, for 2D/3D, the particles: the whole bar and the zoom
     gs = fig.add_gridspec(2 if snap else 1, 12, height_ratios=[3, 2] if snap else None)
     top = [fig.add_subplot(gs[0, :5]), fig.add_subplot(gs[0, 5:8]), fig.add_subplot(gs[0, 8:])]
@@ -425,7 +424,7 @@ def _compare_bodies(results: list[Result]) -> NotebookFigure:
         dp = r.summary.get("dp")
         labels.append(f"{n}: " + ("particles per cell" if dp is None else f"dp = {dp:.3g} mm")
                       + (f" [{', '.join(shown)}]" if shown else ""))
-    fig = NotebookFigure(figsize=(12, 4.8), dpi=DPI, layout="constrained")
+    fig = figure(12, 4.8, NotebookFigure)
     ax_curve, ax_energy = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
     drawn = bodies.draw_load_curves(ax_curve, list(zip(labels, results)))
     if not drawn:
@@ -437,7 +436,7 @@ def _compare_bodies(results: list[Result]) -> NotebookFigure:
         ax_energy.plot(np.asarray(h["time"]) * 1e3, h["external_work"], label=f"{lab}: external work")
     ax_energy.set_xlabel("t [ms]")
     ax_energy.set_ylabel("energy [mJ] (totals)")
-    ax_energy.grid(True, alpha=0.3)
+    grid(ax_energy)
     legend_below(fig, [ax_curve, ax_energy], fontsize=7)
     fig.suptitle(f"{len(results)} bodies' runs; {_differ_text(differ)}", fontsize=10)
     return fig
@@ -463,15 +462,12 @@ def _flat(d: dict, prefix: str = "") -> dict:
 
 
 def _value_text(v) -> str:
-    if v is None:
-        return "unset"
+    """A config value as a legend gives it: TOML's true and false, a list in brackets, a number to four figures."""
     if isinstance(v, bool):
         return "true" if v else "false"
-    if isinstance(v, float):
-        return f"{v:.4g}"
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_value_text(x) for x in v) + "]"
-    return str(v)
+    return number(v, ".4g", none="unset")
 
 
 def config_differences(results: list[Result]) -> list[str]:
@@ -504,15 +500,6 @@ def _differ_text(differ: list[str]) -> str:
     return "settings that differ between the runs (values in the legend): " + ", ".join(differ)
 
 
-def _exact_x(bar: Bar, t: float, n: int = 2001) -> np.ndarray:
-    """Positions along [-L, L] that resolve every jump (a grid and points just either side of each front); x = 0
-    left out, where the displacement of the softening solution is two-valued."""
-    eps = 1e-9 * bar.L
-    b = bar.breakpoints(t)
-    x = np.clip(np.concatenate([np.linspace(-bar.L, bar.L, n), b - eps, b + eps]), -bar.L, bar.L)
-    return np.unique(x[x != 0])
-
-
 def exact_bar(results: list[Result], time_c: float) -> tuple[Bar | None, str]:
     """(the bar whose exact solution applies to every run at ``time_c``, "") or (None, why none applies)."""
     cfgs = [r.config for r in results]
@@ -540,7 +527,7 @@ def _draw_exact(ax, bar: Bar, field: str, time_c: float) -> None:
         else:
             ax.plot([-bar.L, bar.L], [0, 0], "k-", lw=2, alpha=0.45, label=f"{what}: no damage")
         return
-    x = _exact_x(bar, t)
+    x = exact_x(bar, t)
     y = bar.fields(x, t)[EXACT_INDEX[field]]
     delta = field == "eps" and soft and t > bar.t_star
     ax.plot(x, y, "k-", lw=2, alpha=0.45,
@@ -570,7 +557,7 @@ def compare_figure(results: list[Result], field: str = "omega", time_c: float | 
     profiles = [profiles_at(r, t)[0] for r in results]
     differ = config_differences(results)
     labels = _labels(results, differ)
-    fig = NotebookFigure(figsize=(14, 4.8), dpi=DPI, layout="constrained")
+    fig = figure(14, 4.8, NotebookFigure)
     whole, zoom, energy = fig.subplots(1, 3, gridspec_kw={"width_ratios": [5, 3, 4]})
     bar, why = exact_bar(results, t) if exact else (None, "")
     if bar is not None:
@@ -598,7 +585,7 @@ def compare_figure(results: list[Result], field: str = "omega", time_c: float | 
     energy.set_title("dissipated by damage (solid) and numerically (dashed)", fontsize=9)
     axs = [whole, zoom, energy]
     for ax in axs:
-        _grid(ax)
+        grid(ax)
     styles = [(Line2D([], [], color="0.3", lw=1.2), "solid: dissipated by damage"),
               (Line2D([], [], color="0.3", lw=0.9, ls="--"), "dashed: numerical (viscosity + stabilisation)")]
     incomplete = [f"{name} ({status_note(r)[len('INCOMPLETE: '):]})" for name, r in zip(_names(results), results)
@@ -634,8 +621,8 @@ def save(fig: Figure, path: str | Path) -> Path:
     """Write ``fig`` to ``path`` (.png, .pdf or .svg, by its suffix), under a temporary name renamed when complete;
     an :class:`InputError` naming ``--out`` for another suffix or a file that cannot be written."""
     path = Path(path)
-    if path.suffix.lower() not in FORMATS:
-        raise InputError("--out", str(path), f"must end in {', '.join(FORMATS[:-1])} or {FORMATS[-1]}")
+    if path.suffix.lower() not in SUFFIXES:
+        raise InputError("--out", str(path), f"must end in {', '.join(SUFFIXES[:-1])} or {SUFFIXES[-1]}")
     try:
         return save_figure(fig, path, DPI)
     except WriteError as e:  # "cannot write PATH: REASON"
