@@ -1,6 +1,9 @@
 import os
 import shutil
 import subprocess
+import sys
+import time
+from pathlib import Path
 
 import pytest
 
@@ -37,3 +40,29 @@ def small_disk(tmp_path):
     finally:
         if subprocess.run(["umount", str(mnt)], capture_output=True, check=False).returncode != 0:
             subprocess.run(["umount", "-l", str(mnt)], capture_output=True, check=False)
+
+
+WARM_GROUPS = ("sph", "fe")
+
+
+def pytest_configure(config):
+    """Under pytest-xdist, in the controller before its workers start: compile the kernels once, SPH and FE in two
+    processes at once (tests/warm_kernels.py), so that the workers load them from numba's cache instead of each
+    compiling them (on a fresh clone the two workers compiled the 3D SPH step at the same time). Nothing to do with
+    a warm cache but loading it (a few seconds); TLSPH_TEST_WARM=0 skips it. A failure is reported and left to the
+    tests to show."""
+    if os.environ.get("PYTEST_XDIST_WORKER") or os.environ.get("TLSPH_TEST_WARM") == "0":
+        return
+    if not getattr(config.option, "numprocesses", None) or config.option.collectonly:
+        return
+    t0 = time.perf_counter()
+    env = {**os.environ, "OMP_WAIT_POLICY": "PASSIVE"}
+    script = str(Path(__file__).with_name("warm_kernels.py"))
+    procs = [subprocess.Popen([sys.executable, script, g], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                              env=env) for g in WARM_GROUPS]
+    said = []
+    for g, proc in zip(WARM_GROUPS, procs):
+        out, err = proc.communicate()
+        said.append(out.strip() if proc.returncode == 0 else f"{g}: FAILED ({' '.join(err.split()[-30:])})")
+    print(f"tests/warm_kernels.py: numba kernels ready in {time.perf_counter() - t0:.1f} s ({'; '.join(said)})",
+          file=sys.stderr)

@@ -132,6 +132,7 @@ def _linear_errors(size):
     return point, float(np.max(np.abs(weak - exact) / np.abs(exact))), parts.dp
 
 
+@pytest.mark.slow  # moved from the fast suite for its time (README, "Tests")
 def test_a_uniform_stress_on_cell_centroids_leaves_a_force_that_falls_with_refinement():
     """The zeroth-order error of the corrected adjoint form on an irregular set (cell centroids of gmsh's
     unstructured triangles, unequal volumes): the interior force of a uniform stress, measured at mesh sizes 4,

@@ -506,6 +506,7 @@ def _cells_cfg(size=8.0):
         "output": {"times": [1e-6], "report_time": 1e-6, "end_time": 1e-6, "vtk": False}})
 
 
+@pytest.mark.slow  # moved from the fast suite for its time (README, "Tests")
 def test_a_body_of_cell_particles_runs_through_the_runner(tmp_path):
     """Cell particles have no dp, so no lambda: the memory check estimates h over the cells' mean spacing (it
     crashed on lambda = NaN before) and the run completes."""

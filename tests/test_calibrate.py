@@ -31,6 +31,7 @@ def cal(sph_1d, root):
     return cb.calibrate(sph_1d, root=root / "ref")
 
 
+@pytest.mark.slow  # moved from the fast suite for its time (README, "Tests")
 def test_energy_calibration_matches_the_dissipation(cal, sph_1d, root):
     ell = cal.length
     assert cal.criterion == "energy" and 0.5 < ell < 16
@@ -45,6 +46,7 @@ def test_energy_calibration_matches_the_dissipation(cal, sph_1d, root):
     assert all(cal.drift(c) is not None for c in cb.CRITERIA)
 
 
+@pytest.mark.slow  # moved from the fast suite for its time (README, "Tests")
 def test_energy_is_the_stable_criterion(cal):
     """The reason for the default: over 1.35 .. 2 L/c_e the energy-calibrated l moves far less than the width's."""
     assert abs(cal.drift("energy")) < 0.02
@@ -125,7 +127,7 @@ def test_material_length_round_trip_1d(length, root):
     assert abs(v["relative_difference"]) <= 0.10
 
 
-@pytest.mark.parametrize("length", [1.8, 2.2, 2.5])
+@pytest.mark.parametrize("length", [pytest.param(1.8, marks=pytest.mark.slow), 2.2, 2.5])
 def test_material_length_round_trip_3d(length, tmp_path):
     m = mp.read_mapping()
     r = mp.recommend(m, length, 3, lam=1.3)
@@ -135,6 +137,7 @@ def test_material_length_round_trip_3d(length, tmp_path):
     assert abs(v["relative_difference"]) <= 0.10
 
 
+@pytest.mark.slow  # moved from the fast suite for its time (README, "Tests")
 def test_cli_calibrates_a_case(tmp_path, sph_1d):
     r = cli("calibrate", str(sph_1d.path), "--out", str(tmp_path), "--json", str(tmp_path / "c.json"),
             timeout=300)

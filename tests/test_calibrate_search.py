@@ -402,6 +402,7 @@ def test_fit_runs_refuses_mixed_physics(user_runs, tmp_path):
         mp.fit_runs([str(tmp_path / "empty")], mesh=MESH, root=tmp_path / "ref2")
 
 
+@pytest.mark.slow  # moved from the fast suite for its time (README, "Tests")
 def test_cli_fit_writes_where_mapping_reads(user_runs, tmp_path):
     out = tmp_path / "my.json"
     r = cli("calibrate", "--fit", str(user_runs), "--mapping", str(out), "--mesh", str(MESH), "--out",

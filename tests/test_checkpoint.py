@@ -74,7 +74,7 @@ def assert_same_run(a: Path, b: Path) -> None:
     assert {k: v for k, v in sa.items() if k not in WALL_KEYS} == {k: v for k, v in sb.items() if k not in WALL_KEYS}
 
 
-@pytest.mark.parametrize("dim", sorted(CASES))
+@pytest.mark.parametrize("dim", [pytest.param(d, marks=[pytest.mark.slow] if d == "3d" else []) for d in sorted(CASES)])
 def test_sigkill_midway_then_resume_is_bit_for_bit(tmp_path, dim):
     spec, every = CASES[dim]
     ref, run = tmp_path / "ref", tmp_path / "run"
@@ -104,6 +104,7 @@ def _finished(tmp_path, *extra) -> Path:
     return out
 
 
+@pytest.mark.slow  # moved from the fast suite for its time (README, "Tests")
 def test_resume_refuses_other_physics_other_code_and_no_checkpoint(tmp_path):
     out = _finished(tmp_path)
     r = cli("run", "sph-1d-201", "--quiet", "--out", str(out), "--resume", "--set", "load.velocity=7e4")
@@ -123,6 +124,7 @@ def test_resume_refuses_other_physics_other_code_and_no_checkpoint(tmp_path):
     assert r.returncode == 2 and "holds no checkpoint.h5" in r.stderr, r.stderr
 
 
+@pytest.mark.slow  # moved from the fast suite for its time (README, "Tests")
 def test_resume_extends_a_finished_run(tmp_path):
     out = _finished(tmp_path)
     first = json.loads((out / "summary.json").read_text())
@@ -157,7 +159,7 @@ def _interrupt_midway(tmp_path, signum) -> tuple[subprocess.CompletedProcess, Pa
     return subprocess.CompletedProcess(p.args, p.returncode, so, se), out
 
 
-@pytest.mark.parametrize("signum,code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+@pytest.mark.parametrize("signum,code", [pytest.param(signal.SIGTERM, 143, marks=pytest.mark.slow), (signal.SIGINT, 130)])
 def test_signal_stops_with_an_interrupted_result_and_a_checkpoint(tmp_path, signum, code):
     r, out = _interrupt_midway(tmp_path, signum)
     assert r.returncode == code, r.stderr
@@ -280,6 +282,7 @@ def test_checkpoint_round_trips_every_field(tmp_path):
             assert a == b and type(a) is type(b) or float(a) == float(b), name
 
 
+@pytest.mark.slow  # moved from the fast suite for its time (README, "Tests")
 def test_ctrl_c_in_reproduce_exits_130_with_one_line(tmp_path):
     out = tmp_path / "rep"
     p = start("reproduce", "--quick", "--out", str(out))

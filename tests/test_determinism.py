@@ -87,7 +87,8 @@ def _assert_same(a: Path, b: Path) -> None:
         assert len(f["history/kinetic"]) > 10  # the history was recorded (and compared)
 
 
-@pytest.mark.parametrize("case", list(CASES))
+@pytest.mark.parametrize("case", [pytest.param(c, marks=[pytest.mark.slow] if c in ("sph-3d", "fe-long") else [])
+                                  for c in CASES])  # (the two longest in make test-slow)
 def test_same_bits_on_one_and_two_threads(case, tmp_path):
     args = CASES[case]
     _run(tmp_path / "t1", 1, args)

@@ -6,12 +6,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from tlsph.paper import nonlocal_study as ns
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "nonlocal.md"
 
 
+@pytest.mark.slow  # moved from the fast suite for its time (README, "Tests")
 def test_generated_tables_are_current():
     assert ns.generated_block(DOC.read_text()) == ns.markdown(), (
         "docs/nonlocal.md is stale: python -c \"import tlsph.paper.nonlocal_study as s; s.update('docs/nonlocal.md')\"")

@@ -198,6 +198,7 @@ def test_rotation_invariance_and_the_independent_references(w, x, y, z):
         assert rot == pytest.approx(REF[obj.name](eps), abs=1e-12 * scale if obj is MISES else tol)
 
 
+@pytest.mark.slow  # moved from the fast suite for its time (README, "Tests")
 def test_field_kernels_fill_from_F_and_from_the_axial_strain():
     rng = np.random.default_rng(3)
     F = np.eye(3) + rng.uniform(-0.03, 0.03, (50, 3, 3))  # not symmetric: the kernel takes sym(F) - I

@@ -115,7 +115,7 @@ def test_thread_counts_give_identical_bits_in_3d(meshes):
         np.testing.assert_array_equal(a.history[k], b.history[k])
 
 
-@pytest.mark.parametrize("element", ["hex8", "tet4"])
+@pytest.mark.parametrize("element", ["hex8", pytest.param("tet4", marks=pytest.mark.slow)])
 def test_nonlocal_damage_on_a_3d_mesh(meshes, element):
     """Nonlocal damage-linear at l = 2 mm (isotropic, compression damage on) pulled past the peak: the run
     completes with its balance closed and the Y d(omega) integral checks the ledger's booking to 1e-3."""

@@ -73,6 +73,7 @@ def test_full_disk_result_h5(small_disk):
     assert runner.is_complete(earlier, load_config("sph-1d-201"))  # ... and still reusable
 
 
+@pytest.mark.slow  # moved from the fast suite for its time (README, "Tests")
 def test_full_disk_particles_vtkhdf(small_disk):
     """A 3D run: particles.vtkhdf (about 600 KiB, gzip) does not fit. Written by HDF5 itself this used to crash
     the interpreter (a segmentation fault, and a temporary left behind)."""

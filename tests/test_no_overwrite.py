@@ -100,6 +100,7 @@ def _tlsph(*args, cwd):
                           env=env, timeout=600)
 
 
+@pytest.mark.slow  # moved from the fast suite for its time (README, "Tests")
 def test_cli_run_with_overrides_goes_to_its_own_folder(tmp_path):
     r = _tlsph("run", "sph-1d-201", "--quiet", cwd=tmp_path)
     assert r.returncode == 0, r.stderr

@@ -122,6 +122,7 @@ def test_energy_balance_and_release_rate_check(weight):
     assert np.allclose(h["dissipated_damage_Y"][late], h["dissipated_damage"][late], rtol=5e-3)
 
 
+@pytest.mark.slow  # moved from the fast suite for its time (README, "Tests")
 def test_mesh_objectivity():
     """The acceptance bars of the issue: spread (max - min) / mean of the damage dissipation <= 2 % and of
     width_half <= 3 % over the meshes; the local FE on the same meshes spreads by far more."""

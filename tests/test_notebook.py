@@ -131,6 +131,7 @@ _RUN = ("import tlsph; tlsph.run('fe-101', {'output.end_time': 0.25, 'output.tim
         "'output.report_time': 0.25}, write=False)")
 
 
+@pytest.mark.slow  # moved from the fast suite for its time (README, "Tests")
 def test_first_compile_says_so_once_and_a_cached_run_says_nothing(tmp_path):
     """With an empty numba cache (NUMBA_CACHE_DIR) the kernels compile (about 15-40 s here): one line; the same
     run again loads them from that cache and prints nothing."""

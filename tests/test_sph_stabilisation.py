@@ -69,6 +69,7 @@ def test_artificial_viscosity_dissipates_only():
     assert np.all(res.history["stabilisation_work"] == 0)
 
 
+@pytest.mark.slow  # moved from the fast suite for its time (README, "Tests")
 def test_xsph_moves_positions_only():
     """F comes from the velocities (eq. 3-10): strain, stress and damage are unchanged by XSPH, which changes the
     positions only (here they feed nothing else: no viscosity).

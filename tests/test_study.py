@@ -70,6 +70,7 @@ def assert_same_runs(a, b) -> None:
             assert x == y or (x != x and y != y) or (x is None and y is None), (c, x, y)
 
 
+@pytest.mark.slow  # moved from the fast suite for its time (README, "Tests")
 def test_a_worker_killed_mid_run_is_retried_and_loses_nothing(long_sweep, serial_catalogue, tmp_path):
     killed: dict = {}
     starts: list = []
@@ -146,6 +147,7 @@ def dask_cluster(tmp_path):
         log.close()
 
 
+@pytest.mark.slow  # moved from the fast suite for its time (README, "Tests")
 def test_sweep_on_a_running_scheduler_equals_the_local_run(long_sweep, serial_catalogue, dask_cluster, tmp_path):
     out = tmp_path / "remote"
     r = subprocess.run([sys.executable, "-m", "tlsph.cli.main", "sweep", str(long_sweep), "--scheduler", dask_cluster,
@@ -156,6 +158,7 @@ def test_sweep_on_a_running_scheduler_equals_the_local_run(long_sweep, serial_ca
     assert_same_runs(load_catalogue(out), serial_catalogue)
 
 
+@pytest.mark.slow  # moved from the fast suite for its time (README, "Tests")
 def test_ctrl_c_stops_a_cluster_sweep_with_one_line(long_sweep, tmp_path):
     out = tmp_path / "stopped"
     # a session of its own, so that the SIGINT reaches the whole group, workers included, as Ctrl-C on a terminal

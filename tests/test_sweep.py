@@ -179,6 +179,7 @@ def test_a_failed_run_is_recorded_and_a_resumed_sweep_reruns_only_what_is_missin
         assert rc == 2 and err.startswith("tlsph: error: --where = ") and "Traceback" not in err, (bad, err)
 
 
+@pytest.mark.slow  # moved from the fast suite for its time (README, "Tests")
 def test_the_example_sweep(tmp_path):
     """examples/sweep-h-dp.toml, whole (15 runs of the 1D bar, about 3 s here): experiments 2 and 3 as one
     surface. The damage zone grows with h and hardly depends on dp."""

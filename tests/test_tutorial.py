@@ -2,8 +2,9 @@
 block must be what the code prints now. The test compares; it never rewrites the page
 (``.venv/bin/python tests/doc_exec.py --write`` does, by hand, after checking the difference).
 
-The whole page runs in about 20 s on a quiet 2-core machine (the 1D runs of the examples and a few more), so it is
-part of the fast suite."""
+The whole page runs in about 20 s on a quiet 2-core machine (the 1D runs of the examples and a few more, 14 s of one
+xdist worker in `make test`): the longest single test of the fast suite, so it runs in `make test-slow` (issue
+27's 180 s for the fast suite)."""
 
 from __future__ import annotations
 
@@ -11,12 +12,15 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 import doc_exec
 from doc_exec import fit, masked
 
 REPO = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow  # moved from the fast suite for its time (README, "Tests")
 def test_tutorial_shows_what_the_code_prints():
     r = subprocess.run([sys.executable, str(REPO / "tests" / "doc_exec.py")], cwd=REPO, capture_output=True,
                        text=True, timeout=900)
