@@ -1,4 +1,4 @@
-"""One atomic save for every figure (tlsph.viz.style.save_figure): a write that fails (a full disk) leaves neither
+"""One atomic save for every figure (tlsph.io.figure.save_figure): a write that fails (a full disk) leaves neither
 the figure nor a temporary, and says which file; the files it writes are the figure's bytes as matplotlib makes
 them."""
 
@@ -11,7 +11,8 @@ import pytest
 from matplotlib.figure import Figure
 
 from tlsph.errors import InputError, WriteError
-from tlsph.viz import style, view
+from tlsph.io import figure as style
+from tlsph.viz import view
 
 
 def _fig() -> Figure:

@@ -11,6 +11,7 @@ import numpy as np
 
 from tlsph.config import load_config
 from tlsph.problem.analytic import Bar
+from tlsph.io import figure as io_figure
 from tlsph.viz import style
 
 
@@ -27,8 +28,8 @@ def test_the_exact_grid_resolves_each_jump_of_the_solutions_drawn():
 
 
 def test_a_figure_is_constrained_at_the_house_resolution():
-    fig = style.figure(4, 3)
-    assert fig.dpi == style.DPI and fig.get_layout_engine() is not None
+    fig = io_figure.figure(4, 3)
+    assert fig.dpi == io_figure.DPI and fig.get_layout_engine() is not None
     assert tuple(fig.get_size_inches()) == (4, 3)
     _, ax = style.figure_and_axes()
     assert ax.xaxis._major_tick_kw.get("gridOn")
@@ -36,6 +37,14 @@ def test_a_figure_is_constrained_at_the_house_resolution():
 
 def test_the_sweep_driver_starts_without_matplotlib():
     code = "import sys, tlsph.driver.sweep; print('matplotlib' in sys.modules)"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "False"
+
+
+def test_the_result_starts_without_matplotlib_and_draws_its_profiles_with_the_one_factory():
+    """The notebook view of a Result (io/result.py) draws with tlsph.io.figure; importing it loads no matplotlib."""
+    code = "import sys, tlsph.io.folder; print('matplotlib' in sys.modules)"
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "False"

@@ -52,7 +52,8 @@ from tlsph.io.folder import read_summary
 from tlsph.plan import cases
 from tlsph.problem.measures import SUMMARY_UNITS
 from tlsph.problem.scales import scales_of
-from tlsph.viz.style import figure, grid, save_figure
+from tlsph.viz.style import grid
+from tlsph.io.figure import figure, save_figure
 
 SWEEP_KEYS = ("name", "base", "mode", "set", "vary", "figures")
 MODES = ("grid", "zip")
@@ -575,7 +576,7 @@ def axis_label(key: str, cfg=None) -> str:
 def figures(root: str | Path, sweep: Sweep, df=None) -> list[Path]:
     """A PNG of each ``[figures]`` key against each varied parameter (complete runs; in a grid one line for each
     combination of the other parameters), in ``root/figures/<key>-vs-<param>.png`` at 110 dpi
-    (:func:`tlsph.viz.style.save_figure`)."""
+    (:func:`tlsph.io.figure.save_figure`)."""
     root = Path(root)
     df = load_catalogue(root) if df is None else df
     rows = [r for r in df.to_dict("records") if r.get("status") == "complete"]

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from tlsph.io.atomic import atomic_path
+from tlsph.io.figure import figure
 from tlsph.problem.scales import BAR_UNITS, Scales, scales_of
 from tlsph.text import number
 
@@ -192,12 +193,8 @@ def _short_path(p: Path, most: int = 120) -> str:
 
 def _profile_png(res: Result) -> bytes:
     """The strain and damage profiles of ``res`` at its output times, a small PNG (matplotlib's Agg canvas: no
-    pyplot, so a notebook's own backend is left alone)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg  # here only: see the module docstring
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(6.4, 2.3), dpi=72, layout="constrained")
-    FigureCanvasAgg(fig)
+    pyplot, so a notebook's own backend is left alone: :func:`tlsph.io.figure.figure`)."""
+    fig = figure(6.4, 2.3, dpi=72)
     ax_e, ax_w = fig.subplots(1, 2, sharex=True)
     for p in res.profiles:
         label = f"{p.time_c:g}"

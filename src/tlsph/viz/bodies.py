@@ -16,7 +16,8 @@ from tlsph.io.result import Result
 from tlsph.problem import winkler
 from tlsph.problem.measures import von_mises
 from tlsph.problem.methods import method_of
-from tlsph.viz.style import figure, grid, legend_below
+from tlsph.io.figure import figure
+from tlsph.viz.style import grid, legend_below
 
 BODY_FIELDS = {  # name -> (label with unit, function of a snapshot's fields)
     "omega": ("damage $\\omega$ [-]", lambda f: np.asarray(f["omega"])),

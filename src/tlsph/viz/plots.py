@@ -50,9 +50,10 @@ from tlsph.io.vtk import read_vtkhdf
 from tlsph.physics.damage import law_from_material
 from tlsph.problem.analytic import Bar
 from tlsph.problem.methods import method_of
+from tlsph.io.figure import DPI, FORMATS, figure, save_figure
 from tlsph.viz.style import (
-    DPI, ENERGY_UNIT, EXACT_INDEX, FIELDS, FORMATS, TIME_LABEL, ZOOM_HALF, exact_x, figure, figure_and_axes, grid,
-    house, legend_below, save_figure, strain_axis, velocity_text, visible_len,
+    ENERGY_UNIT, EXACT_INDEX, FIELDS, TIME_LABEL, ZOOM_HALF, exact_x, figure_and_axes, grid, house, legend_below,
+    strain_axis, velocity_text, visible_len,
 )
 
 SOLUTIONS = {False: ("(a) elastic", "C0", "-"), True: ("(b) local softening", "C3", "--")}

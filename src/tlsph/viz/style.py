@@ -1,33 +1,25 @@
-"""The one figure style and the one way a figure is made and written, for the paper's figures
-(:mod:`tlsph.viz.plots`), ``tlsph view`` and ``tlsph compare`` (:mod:`tlsph.viz.view`, :mod:`tlsph.viz.bodies`) and
-a sweep's figures (:func:`tlsph.driver.sweep.figures`).
+"""The one figure style, for the paper's figures (:mod:`tlsph.viz.plots`), ``tlsph view`` and ``tlsph compare``
+(:mod:`tlsph.viz.view`, :mod:`tlsph.viz.bodies`) and a sweep's figures (:func:`tlsph.driver.sweep.figures`); the
+figure itself and its atomic save are :mod:`tlsph.io.figure` (the Result's notebook view draws with them too).
 
-* the resolution (:data:`DPI`), the labels of the profile fields (:data:`FIELDS`) and of time and energy, the zoom
+* the labels of the profile fields (:data:`FIELDS`) and of time and energy, the zoom
   on the damage zone (:data:`ZOOM_HALF`), the grid of the axes (:func:`grid`);
 * the house style of every text (:func:`house`: L/c$_e$, 1e5 mm/s, Greek symbols), the legend below the axes
   (:func:`legend_below`), the strain axis linear below eps_f and logarithmic above (:func:`strain_axis`);
 * the positions an exact solution of the bar is drawn at (:func:`exact_x`: every jump resolved);
-* :func:`figure`, a ``matplotlib.figure.Figure`` without pyplot, and :func:`save_figure`, the one atomic save.
+* :func:`figure_and_axes`, a figure with its one gridded axes.
 
-matplotlib is imported where a figure is made or written (without pyplot), so that the sweep driver, which may
-draw, starts without it. Units: mm, tonne, s, N, MPa, mJ; energies per mm^2 of cross-section.
+Units: mm, tonne, s, N, MPa, mJ; energies per mm^2 of cross-section.
 """
 
 from __future__ import annotations
 
 import re
-from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from tlsph.io.atomic import atomic_path, write_errors
+from tlsph.io.figure import DPI, figure
 
-if TYPE_CHECKING:
-    from matplotlib.figure import Figure
-
-DPI = 150
-FORMATS = ("png", "pdf", "svg")  # what a figure is written as: PNG always; pdf or svg also, beside it
 TIME_LABEL = "t / (L/c$_e$) [-]"
 ENERGY_UNIT = "mJ/mm$^2$"  # energies per unit cross-section
 ZOOM_HALF = 15.0  # [mm] half window of the centre zoom on the damage zone (the particle figures, tlsph view)
@@ -40,8 +32,6 @@ FIELDS = {  # profile field -> axis label (the paper's figures; tlsph view names
 EXACT_INDEX = {"u": 0, "eps": 2, "sigma": 3}  # the fields of the exact solution: index into Bar.fields
 GRID_ALPHA = 0.3
 
-# metadata without dates, so that the same figure gives the same bytes
-_META = {"png": None, "pdf": {"CreationDate": None, "ModDate": None}, "svg": {"Date": None}}
 
 
 # -- house style -------------------------------------------------------------------------------------------------
@@ -147,16 +137,7 @@ def exact_x(bar, t: float, solutions: tuple[bool | None, ...] = (None,), n: int 
     return np.unique(x[x != 0])
 
 
-# -- making and writing a figure ---------------------------------------------------------------------------------
-
-
-def figure(width: float, height: float, cls: type | None = None, dpi: float | None = DPI) -> Figure:
-    """A figure ``width`` x ``height`` inches in the constrained layout, without pyplot (drawn by the Agg canvas
-    when it is saved); ``cls`` a Figure subclass (default :class:`matplotlib.figure.Figure`), ``dpi`` None:
-    matplotlib's default."""
-    from matplotlib.figure import Figure  # here only: see the module docstring
-
-    return (cls or Figure)(figsize=(width, height), dpi=dpi, layout="constrained")
+# -- a figure and its axes ---------------------------------------------------------------------------------------
 
 
 def figure_and_axes(width: float = 7.0, height: float = 4.2, dpi: float | None = DPI):
@@ -165,22 +146,3 @@ def figure_and_axes(width: float = 7.0, height: float = 4.2, dpi: float | None =
     ax = fig.add_subplot()
     grid(ax)
     return fig, ax
-
-
-def save_figure(fig: Figure, path: str | Path, dpi: float | None = DPI, also: tuple[str, ...] = ()) -> Path:
-    """The one way tlsph writes a figure: ``path`` in the format of its suffix (at ``dpi``), and beside it each
-    format of ``also`` (pdf, svg: with the fixed metadata that makes them reproducible), each file under a
-    temporary name renamed when it is complete, so that a crash or a full disk leaves no figure half-written (a
-    :class:`~tlsph.errors.WriteError` naming the file)."""
-    from matplotlib import rc_context  # here only: see the module docstring
-
-    path = Path(path)
-    with write_errors(path.parent, "cannot create the folder"):
-        path.parent.mkdir(parents=True, exist_ok=True)
-    with rc_context({"svg.hashsalt": "tlsph", "pdf.compression": 9}):
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=dpi, format=path.suffix.lstrip(".").lower() or "png")
-        for fmt in also:
-            with atomic_path(path.with_suffix("." + fmt)) as tmp:
-                fig.savefig(tmp, format=fmt, metadata=_META[fmt])
-    return path

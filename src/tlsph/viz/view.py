@@ -28,6 +28,7 @@ from matplotlib.lines import Line2D
 
 from tlsph.config import derive
 from tlsph.errors import InputError, WriteError
+from tlsph.io.figure import DPI, FORMATS, figure, save_figure
 from tlsph.io.folder import folder_state, open_run, read_summary
 from tlsph.io.frames import MESH_FILE, MeshFrames
 from tlsph.io.result import Profile, Result
@@ -38,8 +39,7 @@ from tlsph.text import number
 from tlsph.viz import bodies
 from tlsph.viz.plots import run_label
 from tlsph.viz.style import (
-    DPI, ENERGY_UNIT, EXACT_INDEX, FIELDS as LABELS, FORMATS, TIME_LABEL, ZOOM_HALF, exact_x, figure, grid,
-    legend_below, save_figure, strain_axis,
+    ENERGY_UNIT, EXACT_INDEX, FIELDS as LABELS, TIME_LABEL, ZOOM_HALF, exact_x, grid, legend_below, strain_axis,
 )
 
 # profile field -> axis label: the figures' labels, u's x component (the particle panels show the x component of
