@@ -12,6 +12,8 @@
 * **Relative L2 error** over the free bar: ||f - f_ref|| / ||f_ref|| on the axis points (uniform spacing).
 * **Relative spread** of a measure over runs (meshes, spacings): (max - min) / mean, infinite when the mean is not
   positive.
+* **Crack path** of a 2D body (:func:`crack_path`): the ridge of omega > 0.9 as a curve over one coordinate, and
+  the distance between two such paths (:func:`path_distance`).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import numpy as np
 
 THRESH_1PCT = 0.01
 THRESH_FULL = 0.99
+CRACK_LEVEL = 0.9  # omega above which a point belongs to the crack (issue 33: "the ridge of omega > 0.9")
 
 SUMMARY_UNITS: dict[str, str] = {
     "n_free": "-", "n_driven": "-", "n_ghost": "-", "n_pairs": "-", "dp": "mm", "h": "mm", "lambda": "-",
@@ -172,3 +175,43 @@ def band_tangent(P: np.ndarray, V: np.ndarray) -> np.ndarray:
     C = (D * V[:, None]).T @ D / float(np.sum(V))
     vals, vecs = np.linalg.eigh(C)
     return vecs[:, int(np.argmax(vals))]
+
+
+def crack_path(X, om, dp: float, level: float = CRACK_LEVEL, axis: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """The crack path of a 2D body: the ridge of omega > ``level`` as a curve over the coordinate ``axis`` (0: the
+    path y(x), for a crack that runs across x, as the L panel's runs from the re-entrant corner to the left edge).
+
+    ``X`` (n, 2 or 3) the points (particles or cell centres) [mm], ``om`` (n,) their damage, ``dp`` their spacing
+    [mm]. The points above ``level`` are binned along ``axis`` in bins of width dp centred on the smallest such
+    coordinate and every dp from it; in each bin the path's other coordinate is the omega-weighted mean of its points' (the ridge's
+    centre across the band). Returns (s, c): the centres of the bins that hold a point [mm] and the path there
+    [mm]; both empty when no point exceeds ``level``. A crack that turns back along ``axis`` (two branches over one
+    bin) is averaged into one: the L panel's does not."""
+    P = np.asarray(X, float)[:, :2]
+    w = np.asarray(om, float)
+    hit = w > level
+    if not np.any(hit):
+        return np.empty(0), np.empty(0)
+    a, c, w = P[hit, axis], P[hit, 1 - axis], w[hit]
+    k = np.floor((a - a.min()) / dp + 0.5).astype(int)  # bins centred on a lattice's columns
+    bins = np.unique(k)
+    s = a.min() + bins * dp
+    path = np.array([np.average(c[k == b], weights=w[k == b]) for b in bins])
+    return s, path
+
+
+def path_distance(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]) -> tuple[float, float]:
+    """(the largest distance across two crack paths over the stretch both cover [mm], that stretch's length [mm]).
+
+    ``a`` and ``b`` are :func:`crack_path` results over the same coordinate; ``b`` is interpolated linearly at
+    ``a``'s bins inside the common stretch. (inf, 0) when the paths share no stretch (or one is empty). How much
+    longer one crack is than the other is not in this distance: compare the stretches' ends."""
+    sa, ca = (np.asarray(v, float) for v in a)
+    sb, cb = (np.asarray(v, float) for v in b)
+    if sa.size == 0 or sb.size == 0:
+        return float("inf"), 0.0
+    lo, hi = max(sa.min(), sb.min()), min(sa.max(), sb.max())
+    inside = (sa >= lo) & (sa <= hi)
+    if hi < lo or not np.any(inside):
+        return float("inf"), 0.0
+    return float(np.max(np.abs(ca[inside] - np.interp(sa[inside], sb, cb)))), float(hi - lo)
