@@ -9,7 +9,7 @@ PYTEST_ARGS ?=
 # the fast suite's pytest-xdist workers: one per core of the CI machine (2); TEST_WORKERS=0 runs it in one process
 TEST_WORKERS ?= 2
 
-.PHONY: setup test test-slow test-all reproduce reproduce-quick bench mutate chromium gmsh-libs clean
+.PHONY: setup test test-slow test-all reproduce reproduce-quick reproduce-lpanel bench mutate chromium gmsh-libs clean
 
 setup: $(STAMP)
 
@@ -38,6 +38,12 @@ reproduce: setup
 
 reproduce-quick: setup
 	$(VENV)/bin/tlsph reproduce --quick
+
+# The L-shaped concrete panel study (issue 33): runs/lpanel/, its report runs/lpanel/report.md and .html; it
+# resumes (run it again to finish what an interrupted call left); LPANEL_ARGS=--quick for its four coarsest runs.
+LPANEL_ARGS ?=
+reproduce-lpanel: setup
+	$(VENV)/bin/tlsph reproduce lpanel --jobs 2 $(LPANEL_ARGS)
 
 bench: setup
 	$(VENV)/bin/tlsph bench

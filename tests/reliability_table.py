@@ -191,6 +191,16 @@ def _sweep_locked(d: Path) -> Outcome:
     return Outcome(r.returncode, _first_error(r.stderr))
 
 
+def _lpanel_locked(d: Path) -> Outcome:
+    from tlsph.driver.runner import folder_lock
+
+    out = d / "lp" / "lpanel"
+    out.mkdir(parents=True)
+    with folder_lock(out):
+        r = _child("reproduce", "lpanel", "--quick", "--out", str(d / "lp"), "--quiet")
+    return Outcome(r.returncode, _first_error(r.stderr))
+
+
 def _sweep_other_plan(d: Path) -> Outcome:
     out = d / "sw"
     (d / "s.toml").write_text(SWEEP)
@@ -639,6 +649,10 @@ def rows() -> list[tuple[str, str, Callable[[Path], Outcome]]]:
          _sweep_no_scheduler),
         ("runs that finish while a sweep shuts down", "Ctrl-C, both runs finishing as the cluster closes (simulated)",
          _sweep_finished_at_shutdown),
+        ("an L-panel study in a figure format it does not write", "`tlsph reproduce lpanel --format pdf`",
+         lambda d: _cli("reproduce", "lpanel", "--format", "pdf", "--out", str(d / "lp"))),
+        ("a second L-panel study into a folder in use", "`tlsph reproduce lpanel` while another holds OUT/lpanel",
+         _lpanel_locked),
         ("`tlsph view` of a folder without summary.json", "result.h5 left by a run whose last write failed",
          _view_without_summary),
         ("a failed run's energy_error", "`--set solver.energy_tolerance=1e-7`, summary.json against the message",

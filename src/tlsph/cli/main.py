@@ -90,9 +90,14 @@ def _parser() -> argparse.ArgumentParser:
                            help="continue the folder's checkpoint.h5 (same physics and code; [output] keys may "
                            "change, e.g. --set output.end_time=3 extends a finished run)")
 
-    r = sub.add_parser("reproduce", help="the paper's study: FE mesh study, SPH experiments 1-3, figures, report")
+    r = sub.add_parser("reproduce", help="the paper's study: FE mesh study, SPH experiments 1-3, figures, report; "
+                       "`reproduce lpanel`: the L-shaped panel study (runs/lpanel/)")
+    r.add_argument("study", nargs="?", choices=("lpanel",), default=None,
+                   help="lpanel: the L-shaped concrete panel study (SPH sweeps, local and nonlocal FE, its judged "
+                   "report in OUT/lpanel/); without it the paper's study")
     r.add_argument("--out", default="runs", help="output root (default runs/)")
-    r.add_argument("--quick", action="store_true", help="1D twins and the FE study only (under 2 minutes)")
+    r.add_argument("--quick", action="store_true", help="1D twins and the FE study only (under 2 minutes); with "
+                   "lpanel: the two coarsest SPH runs and the coarsest local and nonlocal FE pair")
     r.add_argument("--jobs", type=int, default=1, help="runs in parallel (default 1)")
     r.add_argument("--format", dest="fig_format", choices=("png", "pdf", "svg"), default="png",
                    help="figures as PNG (default), or also as PDF or SVG beside each PNG")
@@ -269,6 +274,12 @@ def _dispatch(args) -> int:
         return _cmd_show(args)
     if args.command == "run":
         return _cmd_run(args)
+    if args.command == "reproduce" and args.study == "lpanel":
+        from tlsph.paper.lpanel_study import main as lpanel
+
+        if args.fig_format != "png":
+            raise InputError("--format", args.fig_format, "png: the L-panel study writes its figures as PNG only")
+        return lpanel(out=args.out, quick=args.quick, jobs=args.jobs)
     if args.command == "reproduce":
         from tlsph.paper.reproduce import main as rep
 
@@ -339,10 +350,13 @@ def _after_study(args, rc: int, t0: float) -> None:
     command wrote (summary.json newer than its start; reused runs are not listed)."""
     out = getattr(args, "out", None)
     if args.command == "reproduce":
+        from tlsph.plan import lpanel
         from tlsph.plan.paper import REPORT_DIR
 
-        print(f"reproduce: {'complete' if rc == 0 else 'runs incomplete, see the report'}: "
-              f"{Path(out) / REPORT_DIR / 'report.md'}")
+        report = (Path(out) / lpanel.STUDY_DIR / f"{lpanel.REPORT_NAME}.md" if args.study == "lpanel"
+                  else Path(out) / REPORT_DIR / "report.md")
+        what = "complete" if rc == 0 else "runs incomplete, see the report"
+        print(f"reproduce{' lpanel' if args.study else ''}: {what}: {report}")
     if log.level() < log.VERBOSE or out is None or args.command == "sweep":  # sweep lists its manifest itself
         return
     from tlsph.io.folder import read_summary

@@ -18,6 +18,7 @@ import math
 from dataclasses import dataclass, field
 
 from tlsph.errors import InputError
+from tlsph.plan import lpanel
 from tlsph.plan.paper import (
     DEFAULT_VELOCITY, EXPERIMENT_DIMS, EXPERIMENT_RUNS, LAMBDA, NONLOCAL_LENGTHS, NONLOCAL_MESHES, PAPER,
     PAPER_MESHES, PAPER_PREFIX, PAPER_VELOCITY, SPACINGS, SPH_DIMS, THICKNESS, fe_case, nonlocal_case, sph_case,
@@ -146,11 +147,8 @@ def _fe(data: dict, **parameters) -> dict:
 # the strip pushed up 1 mm by a smooth ramp over 25 ms (about 12 periods of the first mode).
 LPANEL_FT, LPANEL_GF, LPANEL_W = 2.7, 0.09, 10.0  # [MPa], [N/mm], [mm]
 LPANEL_DAMAGE_U, LPANEL_DAMAGE_RAMP = 1.0, 25e-3  # [mm], [s]
-LPANEL_MESHES = (5.0, 2.5, 1.25)  # h_e in the band [mm]
-# SPH with local damage (issue 33's cases; its study and report are to come): at h = 10 mm, dp = 5 (h/dp = 2) and
-# the spacings of its sweeps, fixed h = 7.5 mm at h/dp 1.5, 2 and 3, fixed h/dp = 2 at h = 5, 10 and 20 mm
-LPANEL_SPH = ((5.0, 7.5), (3.75, 7.5), (2.5, 7.5), (2.5, 5.0), (5.0, 10.0), (10.0, 20.0))  # (dp, h) [mm]
-LPANEL_NONLOCAL = 5.0  # l [mm]
+# the meshes (h_e in the band), the SPH runs (dp, h) and the nonlocal length of the L-panel study (tlsph.plan.lpanel)
+LPANEL_MESHES, LPANEL_SPH, LPANEL_NONLOCAL = lpanel.FE_MESHES, lpanel.SPH_RUNS, lpanel.NONLOCAL_LENGTH
 
 
 def _lpanel_damage(h_e: float, nonlocal_length: float | None = None) -> dict:
@@ -279,10 +277,10 @@ BODY_CASES: dict[str, tuple[str, dict]] = {
                                                    quads=True)),
     "lpanel-fe-elastic": ("the elastic L panel by explicit FE, quad4 cells of 5 mm (hourglass alpha 0.1)",
                           _fe(_lpanel(5.0), size=FE_LPANEL_SIZE, quads=True)),
-    **{f"lpanel-fe-local-h{h:g}": (f"the L panel with local damage by explicit FE, quad4 of {h:g} mm in the crack "
+    **{lpanel.local_case(h): (f"the L panel with local damage by explicit FE, quad4 of {h:g} mm in the crack "
                                    "band (the negative control: its band and energy follow the mesh)",
                                    _lpanel_damage(h)) for h in LPANEL_MESHES},
-    **{f"lpanel-sph-dp{dp:g}-h{h:g}": (f"the L panel with local damage by SPH, dp = {dp:g} mm, h = {h:g} mm (h/dp = "
+    **{lpanel.sph_case(dp, h): (f"the L panel with local damage by SPH, dp = {dp:g} mm, h = {h:g} mm (h/dp = "
                                         f"{h / dp:.3g}), the FE cases' material, pad, ramp and probes",
                                         _lpanel_sph_damage(dp, h)) for dp, h in LPANEL_SPH},
     "bar3d-fe-hex8": ("the paper's 3D bar by explicit FE: 201 x 11 x 11 hex8 cells (their centroids are "
@@ -293,7 +291,7 @@ BODY_CASES: dict[str, tuple[str, dict]] = {
     "notched-block-fe-tet4": ("a notched concrete block (100 x 50 x 20 mm, a 20 x 4 mm edge notch) by explicit FE in "
                               "gmsh tet4 of 5 mm graded to 1 mm at the notch tip, elastic, the top face pulled up "
                               "0.01 mm by a smooth ramp", _notched_block()),
-    **{f"lpanel-fe-nl-h{h:g}-l{LPANEL_NONLOCAL:g}": (
+    **{lpanel.nonlocal_case(h, LPANEL_NONLOCAL): (
         f"the L panel with nonlocal damage (l = {LPANEL_NONLOCAL:g} mm, gauss) by explicit FE, quad4 of {h:g} mm in "
         "the crack band (mesh-objective: its band and energy follow l)", _lpanel_damage(h, LPANEL_NONLOCAL))
        for h in LPANEL_MESHES},

@@ -1,0 +1,521 @@
+"""The report of the L-panel study (issue 33): ``<out>/lpanel/report.md`` and ``report.html`` (:func:`write`), each
+claim of :mod:`tlsph.paper.lpanel_rules` judged on the complete runs of the study folder, with the numbers behind
+it, on the page of :mod:`tlsph.paper.page`.
+
+The study folder ``root`` holds each run of :func:`tlsph.plan.lpanel.study_cases` in ``root/runs/<case>``; the
+report reads whatever complete run is there (:func:`tlsph.io.folder.load_complete`; a folder without one is a
+missing run) as the record of :func:`tlsph.paper.lpanel_gather.record`. A rule whose runs are missing is
+"not judged", and the claims table says which runs it needs. The document: the study, the claims table (each
+verdict linked to its evidence; energy claims marked unreliable where :func:`~tlsph.paper.lpanel_rules.
+judge_numerical` fails on the runs they use), the evidence, the quasi-static check and the energy ledger of each
+run, the records, and the figures of :mod:`tlsph.viz.lpanel` in ``root/figures/``.
+
+Not in this report yet (its text says so too): the damage maps at the running peak (only the last frame, u = 1 mm,
+is drawn); the prediction claim and the crack-band claim, whose runs (nonlocal FE at the l the bar's mapping gives
+for each SPH run, the grid of lengths and the 2D calibration; SPH with eps_f set per h) the plan does not declare.
+
+Units: mm, N, mJ (a 2D body's forces and energies are totals over its thickness).
+"""
+
+from __future__ import annotations
+
+import datetime
+import math
+import platform
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from tlsph import __version__
+from tlsph.errors import InputError
+from tlsph.io.atomic import write_text_atomic
+from tlsph.io.folder import load_complete
+from tlsph.io.provenance import git_commit
+from tlsph.paper import lpanel_rules as lr
+from tlsph.paper.lpanel_gather import CRACK_X_MAX, FREE, LOAD_PROBE, U_END, U_TOL, record
+from tlsph.paper.page import Doc, fmt
+from tlsph.paper.rules import FAILS, HOLDS, NOT_JUDGED, PARTLY, VERDICT_MARKS, Verdict
+from tlsph.plan import lpanel as plan
+from tlsph.problem import winkler
+from tlsph.viz import lpanel as fig
+
+RUNS_DIR = "runs"  # root/runs/<case>
+FIG_DIR = "figures"  # root/figures/
+FIGURES = {"load": "load_displacement.png", "damage": "damage_last_frame.png", "paths": "crack_paths.png",
+           "widths": "widths_energy.png"}
+TITLE = "L-shaped concrete panel: is SPH's smoothing length a nonlocal length?"
+
+
+# -- the runs -----------------------------------------------------------------------------------------------------
+
+
+@dataclass
+class Run:
+    """One planned run: its ``case``, its series (``group``, :data:`tlsph.viz.lpanel.GROUPS`), what the plan gives
+    it (``planned``: dp, h [mm]; h_e [mm]; l [mm]), the complete Result in ``root/runs/<case>`` (None when missing)
+    and its record (None when missing; ``error`` says why a run that is there gives none)."""
+
+    case: str
+    group: str
+    planned: dict[str, float]
+    res: Any = None
+    rec: dict | None = None
+    error: str | None = None
+    ledger: dict[str, float] = field(default_factory=dict)
+
+
+def planned_runs(quick: bool = False) -> list[Run]:
+    """The runs of :func:`tlsph.plan.lpanel.study_cases` in its order, each with its series and planned values."""
+    known: dict[str, tuple[str, dict]] = {}
+    for dp, h in plan.SWEEP_A:
+        known[plan.sph_case(dp, h)] = ("sph-a", {"dp": dp, "h": h})
+    for dp, h in plan.SWEEP_B:
+        known[plan.sph_case(dp, h)] = ("sph-b", {"dp": dp, "h": h})
+    for h_e in plan.FE_MESHES:
+        known[plan.local_case(h_e)] = ("fe-local", {"h_e": h_e})
+        known[plan.nonlocal_case(h_e)] = ("fe-nonlocal", {"h_e": h_e, "l": plan.NONLOCAL_LENGTH})
+    return [Run(c, *known[c]) for c in plan.study_cases(quick)]
+
+
+def ledger(res, rec: dict) -> dict[str, float]:
+    """The energy ledger of a run at the row of its record's energies (the history row nearest the moment the
+    load strip reaches u = 1 mm, else the end, as :func:`tlsph.paper.lpanel_gather.record` reads it) [mJ]:
+    external work, kinetic, damage, artificial viscosity and hourglass (stabilisation) work."""
+    lc = res.probes[LOAD_PROBE]
+    u, t = np.asarray(lc["displacement"], float), np.asarray(lc["time"], float)
+    reached = np.nonzero(u >= U_END - U_TOL)[0]
+    end = int(reached[0]) if reached.size else len(u) - 1
+    h = res.history
+    row = int(np.argmin(np.abs(np.asarray(h["time"]) - t[end])))
+    keys = {"external": "external_work", "kinetic": "kinetic", "damage": "dissipated_damage",
+            "viscosity": "dissipated_viscosity", "hourglass": "stabilisation_work"}
+    return {k: float(h[v][row]) for k, v in keys.items()}
+
+
+def gather(root: Path, quick: bool = False) -> list[Run]:
+    """The planned runs with what ``root/runs/<case>`` holds (see :class:`Run`)."""
+    runs = planned_runs(quick)
+    for r in runs:
+        folder = root / RUNS_DIR / r.case
+        r.res = load_complete(folder)
+        if r.res is None:
+            r.error = "no complete run" if folder.exists() else "not run"
+            continue
+        try:
+            r.rec = record(r.res, r.case)
+            r.ledger = ledger(r.res, r.rec)
+        except (InputError, KeyError) as e:  # a folder that holds another case's run: reported, not judged
+            r.rec, r.error = None, f"not a run of an lpanel case ({e})"
+    return runs
+
+
+def _present(runs: list[Run], group: str) -> list[Run]:
+    return [r for r in runs if r.group == group and r.rec is not None]
+
+
+INITIAL_FRACTION = 0.4  # the initial slope is fitted on the rise below this fraction of the peak (before cracking)
+
+
+def initial_slope(u, F) -> float:
+    """The initial slope of a load curve [N/mm]: F = k u fitted through the origin (least squares) on the points
+    of the rise before the peak whose force is below :data:`INITIAL_FRACTION` of it (the first point with u > 0
+    if none is); nan without such a point."""
+    u, F = np.asarray(u, float), np.asarray(F, float)
+    if not F.size:
+        return math.nan
+    k = int(np.argmax(F))
+    rise = (np.arange(F.size) <= k) & (u > 0)
+    pick = rise & (F <= INITIAL_FRACTION * F[k])
+    if not pick.any():
+        pick = rise & (np.cumsum(rise) == 1)
+    if not pick.any():
+        return math.nan
+    return float(np.sum(u[pick] * F[pick]) / np.sum(u[pick] ** 2))
+
+
+def plan_differences(r: Run) -> str:
+    """"dp 20 (plan 10), h 40 (plan 20)": where the run read differs from the plan (a run made with overrides),
+    empty when it does not."""
+    rec = r.rec or {}
+    out = []
+    for k, v in r.planned.items():
+        got = rec.get(k)
+        if got is None or not math.isclose(float(got), v, rel_tol=1e-9):
+            out.append(f"{k} {fmt(got)} (plan {fmt(v)})")
+    return ", ".join(out)
+
+
+# -- the claims ---------------------------------------------------------------------------------------------------
+
+NO_PREDICTION_RUNS = ("no runs in this plan yet: tlsph.plan.lpanel declares no nonlocal FE run at the l the bar's "
+                      "mapping gives for each SPH run (l = a h + b dp + c), nor the grid of lengths and the 2D "
+                      "calibration the l/h comparison needs")
+NO_CRACK_BAND_RUNS = ("no runs in this plan yet: tlsph.plan.lpanel declares no crack-band run (SPH with eps_f set per "
+                      "h through the bar's mapping so that it dissipates G_f)")
+
+
+EXPERIMENT_PATH = ("The experiment's crack, in words (not digitised, not judged): published figures show it leaving "
+                   "the re-entrant corner (250, 250) roughly horizontally and curving slightly upwards on its way to "
+                   "the left edge (shared/data/lpanel/README.md).")
+
+
+@dataclass
+class Claim:
+    """A judged claim: its verdict, ``needs`` (what runs it needs, said when it is not judged), whether it is an
+    energy claim and, if so, whether the runs it uses keep numerical dissipation small (``reliable``)."""
+
+    key: str
+    verdict: Verdict
+    needs: str = ""
+    energy: bool = False
+    reliable: bool | None = None
+    unreliable_runs: list[str] = field(default_factory=list)
+
+
+def _count(n: int) -> str:
+    return "one run" if n == 1 else f"{n} runs"
+
+
+def _needs(runs: list[Run], group: str, at_least: int, what: str) -> str:
+    """What a claim on ``group`` needs: at least ``at_least`` of its runs; the planned ones missing (or, when the
+    plan itself has too few, as in --quick, the full study's)."""
+    planned = [r.case for r in runs if r.group == group]
+    missing = [r.case for r in runs if r.group == group and r.rec is None]
+    if len(planned) < at_least:
+        full = [r.case for r in planned_runs(False) if r.group == group]
+        return (f"needs at least {_count(at_least)} of {what} ({', '.join(full)}); "
+                + ("this plan (--quick) has " + (", ".join(planned) if planned else "none of them")))
+    return f"needs at least {_count(at_least)} of {what}; missing: " + (", ".join(missing) or "none")
+
+
+def _reliability(c: Claim, recs: list[dict]) -> None:
+    """An energy claim's reliability: :func:`~tlsph.paper.lpanel_rules.judge_numerical` on the runs it uses."""
+    c.energy = True
+    if c.verdict.verdict == NOT_JUDGED or not recs:
+        return
+    _, c.reliable = lr.judge_numerical(recs)
+    c.unreliable_runs = [r["run"] for r in recs if not lr.numerical_share(r) < lr.NUMERICAL_SHARE]
+
+
+def judge(runs: list[Run]) -> tuple[list[Claim], Verdict]:
+    """Every claim of :mod:`tlsph.paper.lpanel_rules` on the runs present, in the issue's order, and the verdict of
+    the numerical dissipation over all runs (itself the last claim too)."""
+    a = [r.rec for r in _present(runs, "sph-a")]
+    b = [r.rec for r in _present(runs, "sph-b")]
+    local = {r.rec["h_e"]: r.rec["energy"] for r in _present(runs, "fe-local")}
+    nonlocal_fe = sorted((r.rec for r in _present(runs, "fe-nonlocal")), key=lambda x: x["h_e"])
+    # the crack paths of sweep A are compared with the finest nonlocal FE mesh's (the converged reference)
+    fe_ref = nonlocal_fe[0] if nonlocal_fe else None
+    claims = [
+        Claim("band_dp", lr.judge_band_dp_independent(a), _needs(runs, "sph-a", 2, "sweep A")),
+        Claim("band_h", lr.judge_band_follows_h(b), _needs(runs, "sph-b", 2, "sweep B")),
+        Claim("energy_dp", lr.judge_energy_dp_independent(a), _needs(runs, "sph-a", 2, "sweep A")),
+        Claim("prediction", lr.judge_prediction([]), NO_PREDICTION_RUNS),
+        Claim("crack_band", lr.judge_crack_band([]), NO_CRACK_BAND_RUNS),
+        Claim("paths", lr.judge_paths(a, fe_ref),
+              _needs(runs, "sph-a", 1, "sweep A") + " (and two paths: two runs of sweep A, or one and a nonlocal "
+              "FE run)"),
+        Claim("local_fe", lr.judge_local_fe_fails(local), _needs(runs, "fe-local", 2, "local FE")),
+    ]
+    by = {c.key: c for c in claims}
+    _reliability(by["energy_dp"], a)
+    _reliability(by["local_fe"], [r.rec for r in _present(runs, "fe-local")])
+    for k in ("prediction", "crack_band"):
+        by[k].energy = True
+    allrec = [r.rec for r in runs if r.rec is not None]
+    numerical, _ = lr.judge_numerical(allrec)
+    claims.append(Claim("numerical", numerical, "needs at least one complete run"))
+    return claims, numerical
+
+
+# -- the document -------------------------------------------------------------------------------------------------
+
+
+def _newton(x: float | None) -> str:
+    """A force [N] to the newton: 7219, not 7.22e+03."""
+    return fmt(x, ".0f")
+
+
+def _pct(x: float | None) -> str:
+    return "-" if x is None or not math.isfinite(x) else f"{100 * x:.1f} %"
+
+
+def _label(v: str) -> str:
+    return f"**{v}**"
+
+
+def _key(c: Claim) -> str:
+    return f"evidence-{c.key}"
+
+
+def _numbers(c: Claim, limit: int = 6) -> str:
+    """The claims table's numbers of a verdict: its notes, then its table's rows (each as "cell / cell / ...",
+    at most ``limit``; the evidence has them all); a claim not judged: what it needs."""
+    v = c.verdict
+    if v.verdict == NOT_JUDGED:
+        return c.needs
+    parts = list(v.numbers)
+    rows = (v.table or [])[1:]
+    head = (v.table or [[]])[0]
+    parts += [f"{row[0]}: " + ", ".join(f"{h} {x}" for h, x in zip(head[1:], row[1:])) for row in rows[:limit]]
+    if len(rows) > limit:
+        parts.append(f"... {len(rows) - limit} more rows in the evidence")
+    return "; ".join(parts)
+
+
+def _reliability_text(c: Claim) -> str:
+    if not c.energy:
+        return "-"
+    if c.reliable is None:
+        return "not judged"
+    if c.reliable:
+        return "reliable"
+    return (f"**unreliable**: numerical dissipation >= {lr.NUMERICAL_SHARE:.0%} of the damage dissipation in "
+            + ", ".join(c.unreliable_runs))
+
+
+def claims_section(doc: Doc, claims: list[Claim]) -> None:
+    rows = [["claim", "rule", "verdict", "numbers", "energy claim: reliable?"]]
+    for c in claims:
+        rows.append([c.verdict.claim, c.verdict.rule, f"[{_label(c.verdict.verdict)}]({Doc.ref(_key(c))})",
+                     _numbers(c), _reliability_text(c)])
+    doc.h(2, "Claims and verdicts")
+    doc.table(rows)
+    doc.p("Verdicts: " + ", ".join(_label(v) for v in (HOLDS, PARTLY, FAILS, NOT_JUDGED)) + "; each links to its "
+          "evidence. An energy claim (the dissipated energy enters its rule) is marked **unreliable** when "
+          f"artificial viscosity plus hourglass work reaches {lr.NUMERICAL_SHARE:.0%} of the damage dissipation at "
+          "u = 1 mm in any run it uses (the rule of the last claim, applied to those runs), whatever its verdict.")
+    doc.h(2, "Evidence")
+    for c in claims:
+        v = c.verdict
+        doc.h(3, f"{v.claim}: {_label(v.verdict)}", _key(c))
+        doc.p(f"Source: {v.source}. Rule: {v.rule}."
+              + (f" Not judged: {c.needs}." if v.verdict == NOT_JUDGED else "")
+              + (f" Energy claim: {_reliability_text(c)}." if c.energy and c.reliable is not None else ""))
+        if v.numbers:
+            doc.ul(v.numbers)
+        if v.table and len(v.table) > 1:
+            doc.table(v.table)
+        if c.key == "paths":
+            doc.p(EXPERIMENT_PATH)
+
+
+def quasi_static_rows(runs: list[Run]) -> list[list[str]]:
+    rows = [["run", "KE / W at the peak", "KE / W at u = 1 mm", f"both <= {lr.KE_SHARE:.0%}"]]
+    for r in runs:
+        if r.rec is None:
+            continue
+        ok = lr.quasi_static(r.rec)
+        rows.append([r.case, _pct(r.rec["ke_peak"]), _pct(r.rec["ke_end"]),
+                     _label(HOLDS) if ok else _label(FAILS) + ": not quasi-static"])
+    return rows
+
+
+def ledger_rows(runs: list[Run]) -> list[list[str]]:
+    rows = [["run", "external work [mJ]", "kinetic [mJ]", "damage [mJ]", "artificial viscosity [mJ]",
+             "hourglass [mJ]", "numerical / damage", f"below {lr.NUMERICAL_SHARE:.0%}"]]
+    for r in runs:
+        if r.rec is None:
+            continue
+        g = r.ledger
+        share = lr.numerical_share(r.rec)
+        rows.append([r.case, fmt(g["external"]), fmt(g["kinetic"]), fmt(g["damage"]), fmt(g["viscosity"]),
+                     fmt(g["hourglass"]), _pct(share),
+                     _label(HOLDS) if share < lr.NUMERICAL_SHARE else _label(FAILS)])
+    return rows
+
+
+def record_tables(runs: list[Run]) -> tuple[list[list[str]], list[list[str]]]:
+    """The records as two tables (discretisation and load; widths and path), one row per planned run (a missing
+    one: why)."""
+    peak = lr.EXPERIMENT_PEAK
+    a = [["run", "series", "dp [mm]", "h [mm]", "h_e [mm]", "l [mm]", "peak F [N]", "peak / measured",
+          "u at peak [mm]", "initial slope [kN/mm]", "u reached [mm]", "differs from the plan"]]
+    b = [["run", "width_integral x=150 [mm]", "width_half x=150 [mm]", "width_integral x=50 [mm]",
+          "width_half x=50 [mm]", "crack path x range [mm]", "crack path y at its ends [mm]"]]
+    for r in runs:
+        series = fig.GROUPS[r.group][0].split(" (")[0]
+        if r.rec is None:
+            a.append([r.case, series] + ["-"] * 9 + [r.error or "missing"])
+            continue
+        x = r.rec
+        lc = r.res.probes[LOAD_PROBE]
+        a.append([r.case, series, fmt(x["dp"]), fmt(x["h"]), fmt(x["h_e"]), fmt(x["l"]), _newton(x["peak_force"]),
+                  fmt(x["peak_force"] / peak), fmt(x["u_at_peak"]),
+                  fmt(initial_slope(lc["displacement"], lc["force"]) / 1e3), fmt(x["u_end"]) + ("" if x["reached_u_end"]
+                                                                                          else " (not 1 mm)"),
+                  plan_differences(r) or "-"])
+        p = x.get("path")
+        has = p is not None and len(p[0])
+        b.append([r.case] + [fmt(x[lr.width_key(m, s)]) for s in lr.SEGMENTS for m in lr.WIDTHS]
+                 + ([f"{fmt(p[0][0])} to {fmt(p[0][-1])}", f"{fmt(p[1][0])}, {fmt(p[1][-1])}"] if has
+                    else ["no omega > 0.9", "-"]))
+    return a, b
+
+
+# -- the figures --------------------------------------------------------------------------------------------------
+
+
+def _short(r: Run) -> str:
+    """A run's label in the figures: its case without the common prefix."""
+    return r.case.removeprefix("lpanel-")
+
+
+def damage_map(r: Run) -> fig.DamageMap | None:
+    """The damage of a run's last frame (FE: mesh cells; SPH: free particles at reference positions), or None."""
+    res = r.res
+    title = f"{_short(r)}, u = {fmt(r.rec['u_end'])} mm"
+    if len(res.mesh):
+        _, f = res.mesh[-1]
+        return fig.DamageMap(title, r.group, np.asarray(f["omega"]), points=np.asarray(res.mesh.points),
+                             cells=np.asarray(res.mesh.cells))
+    if len(res.snapshots):
+        _, f = res.snapshots[-1]
+        free = np.asarray(f["kind"]) == FREE
+        return fig.DamageMap(title, r.group, np.asarray(f["omega"])[free], X=np.asarray(f["X"])[free][:, :2],
+                             dp=float(r.rec["dp"]))
+    return None
+
+
+WIDTH_NAMES = {"width_integral": "integral width", "width_half": "width_half"}
+
+
+def _series(runs: list[Run], group: str, xkey: str, label: str) -> list[fig.Series]:
+    rs = sorted(_present(runs, group), key=lambda r: r.rec[xkey])
+    if not rs:
+        return []
+    widths = {f"{WIDTH_NAMES[m]}, x = {s} mm": [r.rec[lr.width_key(m, s)] for r in rs]
+              for s in lr.SEGMENTS for m in lr.WIDTHS}
+    return [fig.Series(label, group, [r.rec[xkey] for r in rs], widths, [r.rec["energy"] for r in rs])]
+
+
+def figures(root: Path, runs: list[Run]) -> dict[str, Path]:
+    """Write the four figures (:data:`FIGURES`) into ``root/figures/``; returns their paths by key."""
+    out = root / FIG_DIR
+    done = [r for r in runs if r.rec is not None]
+    curves = []
+    for r in done:
+        lc = r.res.probes[LOAD_PROBE]
+        curves.append(fig.Curve(_short(r), r.group, np.asarray(lc["displacement"]), np.asarray(lc["force"])))
+    paths = {"load": fig.load_curves_png(curves, out / FIGURES["load"], winkler.series_a())}
+    maps = [m for m in (damage_map(r) for r in done) if m is not None]
+    paths["damage"] = fig.damage_maps_png(maps, out / FIGURES["damage"], "last frame (u = 1 mm)")
+    cracks = [(_short(r), r.group, r.rec["path"][0], r.rec["path"][1]) for r in done
+              if r.rec.get("path") is not None and len(r.rec["path"][0])]
+    paths["paths"] = fig.crack_paths_png(cracks, out / FIGURES["paths"])
+    columns = [("SPH sweep A (h fixed)", "particle spacing dp [mm]", _series(runs, "sph-a", "dp", "SPH sweep A")),
+               ("SPH sweep B (h/dp fixed)", "smoothing length h [mm]", _series(runs, "sph-b", "h", "SPH sweep B")),
+               ("FE meshes", "element size in the band h$_e$ [mm]",
+                _series(runs, "fe-local", "h_e", "local FE") + _series(runs, "fe-nonlocal", "h_e", "nonlocal FE"))]
+    paths["widths"] = fig.widths_energy_png(columns, out / FIGURES["widths"])
+    return paths
+
+
+# -- the report ---------------------------------------------------------------------------------------------------
+
+
+def _study_text(quick: bool) -> str:
+    a = ", ".join(f"dp {fmt(dp)} mm" for dp, _ in plan.SWEEP_A)
+    b = ", ".join(f"h {fmt(h)} mm" for _, h in plan.SWEEP_B)
+    m = ", ".join(f"{fmt(h)} mm" for h in plan.FE_MESHES)
+    return (
+        "Winkler's L-shaped concrete panel (500 x 500 mm, the quarter x > 250, y < 250 mm removed, 100 mm thick, "
+        "plane stress) is clamped along its lower edge and its load strip (y = 250 mm, 470 <= x <= 500 mm) is pushed "
+        "up to 1 mm; the crack starts at the re-entrant corner and chooses its own path. The study asks whether "
+        "SPH's smoothing length h acts there as the nonlocal length l does in FE. "
+        f"**Sweep A** holds h = {fmt(plan.SWEEP_A[0][1])} mm and varies the particle spacing ({a}): band width, "
+        f"dissipated energy, peak load and crack path should not follow dp. **Sweep B** holds h/dp = 2 and varies "
+        f"h by a factor 4 ({b}) at one eps_f: band width and energy should follow h. **Local FE** on three meshes "
+        f"(h_e = {m} in the crack band) is the negative control: its energy should fall with the mesh. **Nonlocal "
+        f"FE** at l = {fmt(plan.NONLOCAL_LENGTH)} mm on the same meshes is the mesh-objective reference the crack "
+        "paths are compared with."
+        + (" **Quick mode** (`--quick`): the two coarsest SPH runs (sweep B) and the coarsest local and nonlocal FE "
+           "pair only, so the claims on sweep A and on the mesh series are not judged." if quick else ""))
+
+
+def _experiment_text() -> str:
+    m = winkler.series_a()
+    u, F = m.peak
+    return (f"The experiment ({m.label}; {len(m.u)} digitised points): peak {_newton(F)} N at u = {fmt(u)} mm, "
+            f"initial slope {fmt(initial_slope(m.u, m.F) / 1e3)} kN/mm (about 41 kN/mm by the issue's reading), "
+            "well below the elastic panel's (about 60 kN/mm): the test set-up is softer than the panel, so a model's "
+            "peak sits at a smaller displacement. The records compare peak loads (peak / measured) and give the "
+            "displacement at the peak and each run's initial slope as facts, not judged.")
+
+
+def build(root: Path, quick: bool = False, wall_s: float | None = None) -> tuple[Doc, list[Claim], list[Run]]:
+    """The document of the study in ``root`` (with its figures written), its claims and its runs."""
+    runs = gather(root, quick)
+    claims, _ = judge(runs)
+    figs = figures(root, runs)
+    done = [r for r in runs if r.rec is not None]
+    doc = Doc(root, VERDICT_MARKS)
+    doc.h(1, TITLE)
+    doc.p(f"Generated by `tlsph reproduce lpanel{' --quick' if quick else ''}` on "
+          f"{datetime.date.today().isoformat()}, tlsph {__version__}, commit {git_commit() or 'unknown'}, "
+          f"{platform.platform()}" + (f"; study wall time {wall_s:.0f} s" if wall_s else "")
+          + f". {len(done)} of {len(runs)} planned runs complete. Units: mm, N, mJ; forces and energies are totals "
+          "over the 100 mm thickness.")
+    doc.toc()
+    doc.h(2, "The study")
+    doc.p(_study_text(quick))
+    doc.p(_experiment_text())
+    missing = [r for r in runs if r.rec is None]
+    if missing:
+        doc.p("Runs missing (no complete run in `runs/<case>`): "
+              + ", ".join(f"`{r.case}` ({r.error})" for r in missing) + ".")
+    doc.p("Not in this report yet: the damage maps at the running peak (only the last frame, u = 1 mm, is drawn); "
+          "the prediction and the crack-band claims (" + NO_PREDICTION_RUNS.split(": ", 1)[1] + "; "
+          + NO_CRACK_BAND_RUNS.split(": ", 1)[1] + ").")
+    claims_section(doc, claims)
+    doc.h(2, "Every run")
+    doc.h(3, "The quasi-static check")
+    doc.p(f"Kinetic energy over external work at the peak and at u = 1 mm; a run above {lr.KE_SHARE:.0%} at either "
+          "is marked: its load curve holds inertia, not only the panel's resistance.")
+    doc.table(quasi_static_rows(runs))
+    doc.h(3, "The energy ledger")
+    doc.p("At u = 1 mm (the history row nearest it) [mJ]. Numerical dissipation = artificial viscosity + hourglass "
+          "(stabilisation) work; its share of the damage dissipation is the last claim's measure.")
+    doc.table(ledger_rows(runs))
+    t1, t2 = record_tables(runs)
+    doc.h(3, "The records")
+    doc.p("What each rule reads of a run (tlsph.paper.lpanel_gather.record): discretisation, peak load and the "
+          f"displacement at it (peak / measured: against the experiment's {_newton(lr.EXPERIMENT_PEAK)} N), the "
+          f"initial slope (F / u fitted through the origin on the points below {INITIAL_FRACTION:.0%} of the peak); "
+          "a run made with other values than the plan's says so in its last column.")
+    doc.table(t1)
+    doc.p("Band widths across the vertical segments x = 150 and 50 mm (y from 230 to 450 mm) at the last output "
+          f"time; the crack path is the ridge of omega > 0.9 over x <= {fmt(CRACK_X_MAX)} mm.")
+    doc.table(t2)
+    doc.h(2, "Figures")
+    doc.fig(figs["load"], "Force on the load strip [kN] against its displacement [mm] of every complete run (SPH "
+            "solid, local FE dashed, nonlocal FE dash-dotted; each run's peak marked), over Winkler's test series A "
+            "(open circles, N converted to kN). Forces are totals over the 100 mm thickness.")
+    doc.fig(figs["damage"], "Damage omega [-] at the last frame (u = 1 mm) of every complete run, one column per "
+            "series (SPH sweep A, sweep B, local FE, nonlocal FE), on the reference configuration, x and y in mm, "
+            "one colour scale 0 to 1; SPH particles as squares, FE cells filled; the black line is the panel's "
+            "outline.")
+    doc.fig(figs["paths"], f"Crack paths y(x) [mm] (the omega-weighted ridge of omega > 0.9 over x <= "
+            f"{fmt(CRACK_X_MAX)} mm, binned by the spacing) of every run that has one, on the panel's outline, to "
+            "scale. " + EXPERIMENT_PATH)
+    doc.fig(figs["widths"], "Band widths [mm] (top: integral width and width_half across x = 150 and 50 mm) and "
+            "damage dissipation at u = 1 mm [mJ, totals] (bottom) against dp [mm] in sweep A, h [mm] in sweep B and "
+            "h_e [mm] for the FE meshes. A width of 0 is a segment the band does not cross.")
+    return doc, claims, runs
+
+
+def write(root: str | Path, quick: bool = False, wall_s: float | None = None) -> tuple[Path, Path]:
+    """Write ``root/report.md`` and ``root/report.html`` (and the figures in ``root/figures/``) for the study
+    folder ``root`` (= <out>/lpanel); returns the two paths."""
+    root = Path(root)
+    root.mkdir(parents=True, exist_ok=True)
+    doc, _, _ = build(root, quick, wall_s)
+    md, html = root / f"{plan.REPORT_NAME}.md", root / f"{plan.REPORT_NAME}.html"
+    write_text_atomic(md, doc.markdown(root))
+    write_text_atomic(html, doc.html(TITLE))
+    return md, html
+
+
+__all__ = ["FIGURES", "FIG_DIR", "RUNS_DIR", "Claim", "Run", "build", "gather", "judge", "planned_runs", "write"]
