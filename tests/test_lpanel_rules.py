@@ -109,13 +109,15 @@ def test_local_fe_fails_at_its_edge_and_says_when_the_study_is_not_sensitive():
     v = lr.judge_local_fe_fails({5.0: 1000.0, 1.25: 710.0})
     assert v.verdict == FAILS and any("not sensitive enough" in n for n in v.numbers)
     assert lr.judge_local_fe_fails({5.0: 1000.0}).verdict == NOT_JUDGED
+    assert lr.judge_local_fe_fails({2.5: 1000.0, 1.25: 500.0}).verdict == NOT_JUDGED  # not the planned pair
+    assert lr.judge_local_fe_fails({5.0: 0.0, 1.25: 0.0}).verdict == NOT_JUDGED  # no damage: nothing to lose
 
 
 def test_numerical_dissipation_marks_the_energy_claims():
     v, reliable = lr.judge_numerical([_run("a", numerical=49.0), _run("b", numerical=10.0)])
     assert v.verdict == HOLDS and reliable
     v, reliable = lr.judge_numerical([_run("a", numerical=50.0), _run("b", numerical=10.0)])  # 5 % is not below
-    assert v.verdict == PARTLY and not reliable
+    assert v.verdict == FAILS and not reliable  # all or nothing: one run spoils the energy claims
     v, reliable = lr.judge_numerical([_run("a", energy=0.0)])
     assert v.verdict == FAILS and not reliable
     assert lr.judge_numerical([]) [1] is False
@@ -166,3 +168,22 @@ def test_paths_within_one_h(offset, verdict):
     v = lr.judge_paths(runs, fe)
     assert v.verdict == verdict and len(v.table) == 1 + 3
     assert lr.judge_paths([]).verdict == NOT_JUDGED
+
+
+def test_band_rules_fail_without_a_band_and_survive_missing_widths():
+    """A width of 0 (no band across the segment) or a missing one (no probe) fails the check instead of passing
+    (0 / 0) or raising; two runs at one h give no ratio."""
+    zero = [_run("a", dp=1.0, widths=(0.0,) * 4), _run("b", dp=0.5, widths=(0.0,) * 4)]
+    assert lr.judge_band_dp_independent(zero).verdict == FAILS
+    gone = [_run("a", dp=1.0), _run("b", dp=0.5, widths=(None, 20.0, 20.0, 20.0))]
+    assert lr.judge_band_dp_independent(gone).verdict == PARTLY
+    assert lr.judge_band_follows_h([_run("a", h=5.0), _run("b", h=5.0)]).verdict == FAILS
+    assert lr.judge_band_follows_h([_run("a", h=5.0), _run("b", h=10.0, widths=(None, 40.0, 40.0, 40.0))]).verdict \
+        == PARTLY
+
+
+def test_path_distance_is_symmetric():
+    a = crack_path(*_band(250.0, 0.0), 2.5)
+    bump = (a[0], np.where(np.abs(a[0] - 150.0) < 3.0, a[1] + 9.0, a[1]))  # a 9 mm kink at x = 150 mm
+    coarse = (a[0][::8], a[1][::8])  # a coarser path that steps over the kink
+    assert path_distance(bump, coarse)[0] == path_distance(coarse, bump)[0] == pytest.approx(9.0)

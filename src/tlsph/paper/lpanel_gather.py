@@ -66,28 +66,48 @@ def _last_damage(res) -> tuple[np.ndarray, np.ndarray] | None:
     return None
 
 
-def record(res, name: str | None = None) -> dict[str, Any]:
-    """The record of one L-panel run (the module docstring); ``name`` defaults to the run's case."""
-    pr = res.probes
-    if LOAD_PROBE not in pr:
+def moments(res) -> tuple[int, int, int, int, bool]:
+    """Where a run's record is read: (the load curve's sample at the peak, its sample where the strip reaches u = 1
+    mm (else its last), the history rows nearest those two times, whether the strip reached 1 mm)."""
+    if LOAD_PROBE not in res.probes:
         raise InputError("RUN_DIR", str(res.path), f"has no probe {LOAD_PROBE!r}: not a run of an lpanel-* case")
-    lc = pr[LOAD_PROBE]
+    lc = res.probes[LOAD_PROBE]
     F, u, t = (np.asarray(lc[k], float) for k in ("force", "displacement", "time"))
     k = int(np.argmax(F))
     reached = np.nonzero(u >= U_END - U_TOL)[0]
     end = int(reached[0]) if reached.size else len(u) - 1
-    h = res.history
-    hp, he = _row(h["time"], t[k]), _row(h["time"], t[end])
+    times = res.history["time"]
+    return k, end, _row(times, t[k]), _row(times, t[end]), bool(reached.size)
+
+
+LEDGER = {"external": "external_work", "kinetic": "kinetic", "damage": "dissipated_damage",
+          "viscosity": "dissipated_viscosity", "hourglass": "stabilisation_work"}
+
+
+def ledger(res) -> dict[str, float]:
+    """The energy ledger of a run where its record's energies are read (:func:`moments`: u = 1 mm) [mJ]: external
+    work, kinetic, damage, artificial viscosity and hourglass (stabilisation) work."""
+    row = moments(res)[3]
+    return {k: float(res.history[v][row]) for k, v in LEDGER.items()}
+
+
+def record(res, name: str | None = None) -> dict[str, Any]:
+    """The record of one L-panel run (the module docstring); ``name`` defaults to the run's case."""
+    pr = res.probes
+    k, end, hp, he, reached = moments(res)
+    lc = pr[LOAD_PROBE]
+    F, u = (np.asarray(lc[key], float) for key in ("force", "displacement"))
+    hist = res.history
     s = res.summary
     out: dict[str, Any] = {
         "run": name or s.get("case") or str(res.path), "method": s.get("method"), "dp": s.get("dp"), "h": s.get("h"),
         "h_e": (res.config.body.parameters or {}).get("band_size") if s.get("h") is None else None,
         "l": s.get("nonlocal_length"), "peak_force": float(F[k]), "u_at_peak": float(u[k]),
-        "u_end": float(u[end]), "reached_u_end": bool(reached.size),
-        "energy": float(h["dissipated_damage"][he]),
-        "numerical": float(h["dissipated_viscosity"][he] + h["stabilisation_work"][he]),
-        "ke_peak": _share(float(h["kinetic"][hp]), float(h["external_work"][hp])),
-        "ke_end": _share(float(h["kinetic"][he]), float(h["external_work"][he])),
+        "u_end": float(u[end]), "reached_u_end": reached,
+        "energy": float(hist["dissipated_damage"][he]),
+        "numerical": float(hist["dissipated_viscosity"][he] + hist["stabilisation_work"][he]),
+        "ke_peak": _share(float(hist["kinetic"][hp]), float(hist["external_work"][hp])),
+        "ke_end": _share(float(hist["kinetic"][he]), float(hist["external_work"][he])),
     }
     for x in SEGMENTS:
         cols = pr.get(f"band_x{x:g}", {}).get("columns", {})

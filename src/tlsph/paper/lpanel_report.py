@@ -34,7 +34,8 @@ from tlsph.io.atomic import write_text_atomic
 from tlsph.io.folder import load_complete
 from tlsph.io.provenance import git_commit
 from tlsph.paper import lpanel_rules as lr
-from tlsph.paper.lpanel_gather import CRACK_X_MAX, FREE, LOAD_PROBE, U_END, U_TOL, record
+from tlsph.paper import lpanel_gather as lg
+from tlsph.paper.lpanel_gather import CRACK_X_MAX, FREE, record
 from tlsph.paper.page import Doc, fmt
 from tlsph.paper.rules import FAILS, HOLDS, NOT_JUDGED, PARTLY, VERDICT_MARKS, Verdict
 from tlsph.plan import lpanel as plan
@@ -79,21 +80,6 @@ def planned_runs(quick: bool = False) -> list[Run]:
     return [Run(c, *known[c]) for c in plan.study_cases(quick)]
 
 
-def ledger(res, rec: dict) -> dict[str, float]:
-    """The energy ledger of a run at the row of its record's energies (the history row nearest the moment the
-    load strip reaches u = 1 mm, else the end, as :func:`tlsph.paper.lpanel_gather.record` reads it) [mJ]:
-    external work, kinetic, damage, artificial viscosity and hourglass (stabilisation) work."""
-    lc = res.probes[LOAD_PROBE]
-    u, t = np.asarray(lc["displacement"], float), np.asarray(lc["time"], float)
-    reached = np.nonzero(u >= U_END - U_TOL)[0]
-    end = int(reached[0]) if reached.size else len(u) - 1
-    h = res.history
-    row = int(np.argmin(np.abs(np.asarray(h["time"]) - t[end])))
-    keys = {"external": "external_work", "kinetic": "kinetic", "damage": "dissipated_damage",
-            "viscosity": "dissipated_viscosity", "hourglass": "stabilisation_work"}
-    return {k: float(h[v][row]) for k, v in keys.items()}
-
-
 def gather(root: Path, quick: bool = False) -> list[Run]:
     """The planned runs with what ``root/runs/<case>`` holds (see :class:`Run`)."""
     runs = planned_runs(quick)
@@ -105,7 +91,7 @@ def gather(root: Path, quick: bool = False) -> list[Run]:
             continue
         try:
             r.rec = record(r.res, r.case)
-            r.ledger = ledger(r.res, r.rec)
+            r.ledger = lg.ledger(r.res)
         except (InputError, KeyError) as e:  # a folder that holds another case's run: reported, not judged
             r.rec, r.error = None, f"not a run of an lpanel case ({e})"
     return runs
@@ -238,10 +224,6 @@ def _newton(x: float | None) -> str:
     return fmt(x, ".0f")
 
 
-def _pct(x: float | None) -> str:
-    return "-" if x is None or not math.isfinite(x) else f"{100 * x:.1f} %"
-
-
 def _label(v: str) -> str:
     return f"**{v}**"
 
@@ -308,7 +290,7 @@ def quasi_static_rows(runs: list[Run]) -> list[list[str]]:
         if r.rec is None:
             continue
         ok = lr.quasi_static(r.rec)
-        rows.append([r.case, _pct(r.rec["ke_peak"]), _pct(r.rec["ke_end"]),
+        rows.append([r.case, lr.pct(r.rec["ke_peak"]), lr.pct(r.rec["ke_end"]),
                      _label(HOLDS) if ok else _label(FAILS) + ": not quasi-static"])
     return rows
 
@@ -322,7 +304,7 @@ def ledger_rows(runs: list[Run]) -> list[list[str]]:
         g = r.ledger
         share = lr.numerical_share(r.rec)
         rows.append([r.case, fmt(g["external"]), fmt(g["kinetic"]), fmt(g["damage"]), fmt(g["viscosity"]),
-                     fmt(g["hourglass"]), _pct(share),
+                     fmt(g["hourglass"]), lr.pct(share),
                      _label(HOLDS) if share < lr.NUMERICAL_SHARE else _label(FAILS)])
     return rows
 
@@ -341,7 +323,7 @@ def record_tables(runs: list[Run]) -> tuple[list[list[str]], list[list[str]]]:
             a.append([r.case, series] + ["-"] * 9 + [r.error or "missing"])
             continue
         x = r.rec
-        lc = r.res.probes[LOAD_PROBE]
+        lc = r.res.probes[lg.LOAD_PROBE]
         a.append([r.case, series, fmt(x["dp"]), fmt(x["h"]), fmt(x["h_e"]), fmt(x["l"]), _newton(x["peak_force"]),
                   fmt(x["peak_force"] / peak), fmt(x["u_at_peak"]),
                   fmt(initial_slope(lc["displacement"], lc["force"]) / 1e3), fmt(x["u_end"]) + ("" if x["reached_u_end"]
@@ -397,7 +379,7 @@ def figures(root: Path, runs: list[Run]) -> dict[str, Path]:
     done = [r for r in runs if r.rec is not None]
     curves = []
     for r in done:
-        lc = r.res.probes[LOAD_PROBE]
+        lc = r.res.probes[lg.LOAD_PROBE]
         curves.append(fig.Curve(_short(r), r.group, np.asarray(lc["displacement"]), np.asarray(lc["force"])))
     paths = {"load": fig.load_curves_png(curves, out / FIGURES["load"], winkler.series_a())}
     maps = [m for m in (damage_map(r) for r in done) if m is not None]
@@ -427,10 +409,11 @@ def _study_text(quick: bool) -> str:
         "SPH's smoothing length h acts there as the nonlocal length l does in FE. "
         f"**Sweep A** holds h = {fmt(plan.SWEEP_A[0][1])} mm and varies the particle spacing ({a}): band width, "
         f"dissipated energy, peak load and crack path should not follow dp. **Sweep B** holds h/dp = 2 and varies "
-        f"h by a factor 4 ({b}) at one eps_f: band width and energy should follow h. **Local FE** on three meshes "
-        f"(h_e = {m} in the crack band) is the negative control: its energy should fall with the mesh. **Nonlocal "
-        f"FE** at l = {fmt(plan.NONLOCAL_LENGTH)} mm on the same meshes is the mesh-objective reference the crack "
-        "paths are compared with."
+        f"h by a factor 4 ({b}) at one eps_f: band width and energy should follow h (the width is judged, the "
+        f"energy shown). **Local FE** on three meshes (h_e = {m} in the crack band) is the negative control: its "
+        f"energy should fall with the mesh. **Nonlocal FE** at l = {fmt(plan.NONLOCAL_LENGTH)} mm on the same "
+        "meshes is the regularised reference the crack paths are compared with (its mesh objectivity is not judged "
+        "here; at h_e = 5 mm l spans one element)."
         + (" **Quick mode** (`--quick`): the two coarsest SPH runs (sweep B) and the coarsest local and nonlocal FE "
            "pair only, so the claims on sweep A and on the mesh series are not judged." if quick else ""))
 
@@ -486,8 +469,12 @@ def build(root: Path, quick: bool = False, wall_s: float | None = None) -> tuple
           f"initial slope (F / u fitted through the origin on the points below {INITIAL_FRACTION:.0%} of the peak); "
           "a run made with other values than the plan's says so in its last column.")
     doc.table(t1)
-    doc.p("Band widths across the vertical segments x = 150 and 50 mm (y from 230 to 450 mm) at the last output "
-          f"time; the crack path is the ridge of omega > 0.9 over x <= {fmt(CRACK_X_MAX)} mm.")
+    doc.p("Band widths across the vertical segments x = 150 and 50 mm (y from 150 to 450 mm: the issue's 230 mm "
+          "lower end lowered so that a band leaving the corner downwards still crosses them) at the last output "
+          "time: band_width_half, the width normal to the band at the crossing, and the integral width, the damaged "
+          "area (omega > 0.5) of the whole body over its length along the band (tlsph.problem.measures.band_widths: "
+          "damage away from the crack, at the clamped edge or beside the pad, enters it); the crack path is the "
+          f"ridge of omega > 0.9 over x <= {fmt(CRACK_X_MAX)} mm.")
     doc.table(t2)
     doc.h(2, "Figures")
     doc.fig(figs["load"], "Force on the load strip [kN] against its displacement [mm] of every complete run (SPH "

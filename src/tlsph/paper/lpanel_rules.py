@@ -26,6 +26,7 @@ import numpy as np
 
 from tlsph.paper.page import fmt
 from tlsph.paper.rules import FAILS, HOLDS, NOT_JUDGED, Verdict, _grade
+from tlsph.plan import lpanel as lp
 from tlsph.problem.measures import path_distance, relative_spread
 
 SEGMENTS = (150, 50)  # [mm] the x of the two vertical segments the band widths are measured across
@@ -37,11 +38,13 @@ PREDICT_ENERGY, PREDICT_PEAK = 0.15, 0.10  # nonlocal FE at the mapped l against
 CRACK_BAND_SPREAD, EXPERIMENT_TOL = 0.10, 0.15  # crack-band runs: over h; their peak against the experiment's
 EXPERIMENT_PEAK = 7220.0  # [N] Winkler's test series A (../shared/data/lpanel/, tlsph.problem.winkler)
 LOCAL_FE_DROP = 0.30  # local FE: its energy falls by at least 30 % from h_e = 5 to 1.25 mm
+LOCAL_FE_MESHES = (max(lp.FE_MESHES), min(lp.FE_MESHES))  # [mm] the coarse and fine h_e it compares
 NUMERICAL_SHARE = 0.05  # viscosity plus hourglass below 5 % of the damage dissipation
 KE_SHARE = 0.02  # quasi-static: kinetic energy at most 2 % of the external work at the peak and at u = 1 mm
 
 
-def _pct(x: float) -> str:
+def pct(x: float | None) -> str:
+    """A fraction as a percentage with one decimal ("-" for None or a non-finite value)."""
     return "-" if x is None or not math.isfinite(x) else f"{100 * x:.1f} %"
 
 
@@ -66,15 +69,20 @@ def judge_band_dp_independent(sweep_a: Sequence[dict]) -> Verdict:
         coarsest = max(r["dp"] for r in sweep_a)
         for x in SEGMENTS:
             for m in WIDTHS:
-                vals = [r[width_key(m, x)] for r in sweep_a]
+                vals = [r.get(width_key(m, x)) for r in sweep_a]
+                if any(v is None or not v > 0 for v in vals):  # no band across the segment in some run: no width
+                    ok.append(False)
+                    rows.append([f"{x:g}", m, ", ".join(fmt(v) for v in vals), "-", "-", "no (no band crossed)"])
+                    continue
                 spread, allow = relative_spread(vals), width_allowance(coarsest, float(np.mean(vals)))
                 ok.append(spread <= allow)
-                rows.append([f"{x:g}", m, ", ".join(fmt(v) for v in vals), _pct(spread), _pct(allow),
+                rows.append([f"{x:g}", m, ", ".join(fmt(v) for v in vals), pct(spread), pct(allow),
                              "yes" if ok[-1] else "no"])
     return Verdict("SPH: at fixed h the damage band's width does not depend on the particle spacing",
                    "issue 33, sweep A", f"holds if on both segments (x = 150 and 50 mm) the spread (max - min) / mean "
                    f"of the integral width and of band_width_half over sweep A is at most max({WIDTH_SPREAD:.0%}, "
-                   "coarsest dp / mean width); partly if some are; not judged with fewer than two runs",
+                   "coarsest dp / mean width), a run without a band across a segment failing it; partly if some are; "
+                   "not judged with fewer than two runs",
                    _grade(ok), [], rows)
 
 
@@ -94,7 +102,9 @@ def judge_band_follows_h(sweep_b: Sequence[dict]) -> Verdict:
         for m in WIDTHS:
             k = width_key(m, x)
             for a, b in zip(runs, runs[1:]):
-                r = doubling_ratio(a["h"], a[k], b["h"], b[k]) if a[k] > 0 and b[k] > 0 else math.nan
+                wa, wb = a.get(k), b.get(k)
+                usable = wa is not None and wb is not None and wa > 0 and wb > 0 and b["h"] > a["h"]
+                r = doubling_ratio(a["h"], wa, b["h"], wb) if usable else math.nan  # (nan: not within)
                 ok.append(abs(r - DOUBLING_RATIO) <= DOUBLING_TOL * DOUBLING_RATIO)
                 rows.append([f"{x:g}", m, f"{fmt(a['h'])} -> {fmt(b['h'])}", fmt(r), "yes" if ok[-1] else "no"])
     return Verdict("SPH: the damage band's width follows the smoothing length", "issue 33, sweep B",
@@ -113,7 +123,7 @@ def judge_energy_dp_independent(sweep_a: Sequence[dict]) -> Verdict:
             vals = [r[key] for r in sweep_a]
             spread = relative_spread(vals)
             ok.append(spread <= allow)
-            rows.append([f"{key} [{unit}]", ", ".join(fmt(v) for v in vals), _pct(spread), _pct(allow),
+            rows.append([f"{key} [{unit}]", ", ".join(fmt(v) for v in vals), pct(spread), pct(allow),
                          "yes" if ok[-1] else "no"])
     return Verdict("SPH: at fixed h the dissipated energy and the peak load do not depend on the particle spacing",
                    "issue 33, sweep A", f"holds if over sweep A the spread of the damage dissipation at u = 1 mm is at "
@@ -136,8 +146,8 @@ def judge_prediction(pairs: Sequence[tuple[dict, dict]], l_over_h_2d: tuple[floa
     for sph, fe in pairs:
         ge, gp = relative_gap(fe["energy"], sph["energy"]), relative_gap(fe["peak_force"], sph["peak_force"])
         ok.append(ge <= PREDICT_ENERGY and gp <= PREDICT_PEAK)
-        rows.append([sph["run"], fmt(fe["l"]), f"{fmt(sph['energy'])} / {fmt(fe['energy'])}", _pct(ge),
-                     f"{fmt(sph['peak_force'])} / {fmt(fe['peak_force'])}", _pct(gp), "yes" if ok[-1] else "no"])
+        rows.append([sph["run"], fmt(fe["l"]), f"{fmt(sph['energy'])} / {fmt(fe['energy'])}", pct(ge),
+                     f"{fmt(sph['peak_force'])} / {fmt(fe['peak_force'])}", pct(gp), "yes" if ok[-1] else "no"])
     notes = []
     if l_over_h_2d is not None and l_over_h_bar is not None:
         (a, ua), (b, ub) = l_over_h_2d, l_over_h_bar
@@ -164,11 +174,11 @@ def judge_crack_band(runs: Sequence[dict], experiment_peak: float = EXPERIMENT_P
     for r in sorted(runs, key=lambda r: r["h"]):
         g = relative_gap(r["peak_force"], experiment_peak)
         ok.append(g <= EXPERIMENT_TOL)
-        rows.append([r["run"], fmt(r["h"]), fmt(r["peak_force"]), _pct(g), fmt(r["energy"])])
+        rows.append([r["run"], fmt(r["h"]), fmt(r["peak_force"]), pct(g), fmt(r["energy"])])
     notes = []
     if len(runs) >= 2:
-        notes.append(f"spread over h: peak {_pct(relative_spread([r['peak_force'] for r in runs]))}, energy "
-                     f"{_pct(relative_spread([r['energy'] for r in runs]))}")
+        notes.append(f"spread over h: peak {pct(relative_spread([r['peak_force'] for r in runs]))}, energy "
+                     f"{pct(relative_spread([r['energy'] for r in runs]))}")
     return Verdict("Crack band in SPH: with eps_f set per h, the peak load and the energy do not depend on h and the "
                    "peak matches the experiment", "issue 33, crack-band runs",
                    f"holds if over h the spread of the peak load and of the energy are at most {CRACK_BAND_SPREAD:.0%} "
@@ -197,18 +207,21 @@ def judge_paths(sweep_a: Sequence[dict], fe: dict | None = None) -> Verdict:
                    "some pairs do", _grade(ok), [], rows)
 
 
-def judge_local_fe_fails(local: dict[float, float]) -> Verdict:
+def judge_local_fe_fails(local: dict[float, float], meshes: tuple[float, float] = LOCAL_FE_MESHES) -> Verdict:
     """The negative control: local FE's dissipated energy falls by at least 30 % from h_e = 5 to 1.25 mm (``local``:
-    h_e -> energy [mJ]). If it does not, the study cannot tell a regularised result from an unregularised one, and
-    the verdict says so (does not hold)."""
+    h_e -> energy [mJ]; ``meshes``: the coarse and fine h_e compared). If it does not, the study cannot tell a
+    regularised result from an unregularised one, and the verdict says so (does not hold). Not judged without both
+    meshes, or with no damage on the coarse one."""
     rows = [["h_e [mm]", "energy [mJ]"]] + [[fmt(h), fmt(local[h])] for h in sorted(local, reverse=True)]
-    if len(local) < 2:
+    coarse_h, fine_h = meshes
+    if coarse_h not in local or fine_h not in local or not local[coarse_h] > 0:
         return Verdict("Local FE is mesh-dependent (the study's negative control)", "issue 33, local FE",
-                       "needs at least two meshes", NOT_JUDGED, [], rows)
-    coarse, fine = local[max(local)], local[min(local)]
-    drop = 1.0 - fine / coarse if coarse > 0 else math.nan
+                       f"needs the meshes h_e = {fmt(coarse_h)} and {fmt(fine_h)} mm, damage on the coarser",
+                       NOT_JUDGED, [], rows)
+    coarse, fine = local[coarse_h], local[fine_h]
+    drop = 1.0 - fine / coarse
     ok = drop >= LOCAL_FE_DROP
-    notes = [f"energy falls by {_pct(drop)} from h_e = {fmt(max(local))} to {fmt(min(local))} mm"]
+    notes = [f"energy falls by {pct(drop)} from h_e = {fmt(coarse_h)} to {fmt(fine_h)} mm"]
     if not ok:
         notes.append("the study is not sensitive enough: local damage does not lose its energy with the mesh here, "
                      "so the objectivity verdicts above cannot tell regularisation from its absence")
@@ -230,11 +243,12 @@ def judge_numerical(runs: Sequence[dict]) -> tuple[Verdict, bool]:
     for r in runs:
         share = numerical_share(r)
         ok.append(share < NUMERICAL_SHARE)
-        rows.append([r["run"], fmt(r["numerical"]), fmt(r["energy"]), _pct(share), "yes" if ok[-1] else "no"])
+        rows.append([r["run"], fmt(r["numerical"]), fmt(r["energy"]), pct(share), "yes" if ok[-1] else "no"])
+    verdict = NOT_JUDGED if not ok else HOLDS if all(ok) else FAILS  # all or nothing: one run spoils the energies
     v = Verdict("Numerical dissipation is small against the damage dissipation", "issue 33, ledger",
                 f"holds if in every run artificial viscosity plus hourglass work stays below {NUMERICAL_SHARE:.0%} of "
-                "the damage dissipation at u = 1 mm; otherwise the energy claims are marked unreliable",
-                _grade(ok), [], rows)
+                "the damage dissipation at u = 1 mm, does not hold otherwise, and then the energy claims are marked "
+                "unreliable", verdict, [], rows)
     return v, bool(ok) and all(ok)
 
 

@@ -6,9 +6,10 @@ Winkler's L-shaped concrete panel (../shared/data/lpanel/) cracks from its re-en
 own choosing; the study asks whether SPH's smoothing length h acts there as the nonlocal length l does in FE:
 
 1. sweep A, h fixed at 7.5 mm, dp varied (h/dp = 1.5, 2, 3): the band, energy and peak should not follow dp;
-2. sweep B, h/dp fixed at 2, h varied by a factor 4 (5, 10, 20 mm) at one eps_f: band and energy should follow h;
+2. sweep B, h/dp fixed at 2, h varied by a factor 4 (5, 10, 20 mm) at one eps_f: band and energy should follow h
+   (the report judges the band);
 3. local FE on three meshes (h_e = 5, 2.5, 1.25 mm in the crack band): the negative control, mesh-dependent;
-4. nonlocal FE at l = 5 mm on the same meshes (mesh-objective), the reference the prediction is measured against.
+4. nonlocal FE at l = 5 mm on the same meshes, the regularised reference the crack paths are compared with.
 
 Plain data and tiny pure functions only: imports nothing of tlsph. Units: mm.
 """

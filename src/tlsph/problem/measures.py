@@ -203,15 +203,17 @@ def crack_path(X, om, dp: float, level: float = CRACK_LEVEL, axis: int = 0) -> t
 def path_distance(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]) -> tuple[float, float]:
     """(the largest distance across two crack paths over the stretch both cover [mm], that stretch's length [mm]).
 
-    ``a`` and ``b`` are :func:`crack_path` results over the same coordinate; ``b`` is interpolated linearly at
-    ``a``'s bins inside the common stretch. (inf, 0) when the paths share no stretch (or one is empty). How much
-    longer one crack is than the other is not in this distance: compare the stretches' ends."""
+    ``a`` and ``b`` are :func:`crack_path` results over the same coordinate; each path is interpolated linearly at
+    the other's bins inside the common stretch and the larger of the two largest gaps is taken, so the distance is
+    symmetric. (inf, 0) when the paths share no stretch (or one is empty). How much longer one crack is than the
+    other is not in this distance: compare the stretches' ends."""
     sa, ca = (np.asarray(v, float) for v in a)
     sb, cb = (np.asarray(v, float) for v in b)
     if sa.size == 0 or sb.size == 0:
         return float("inf"), 0.0
     lo, hi = max(sa.min(), sb.min()), min(sa.max(), sb.max())
-    inside = (sa >= lo) & (sa <= hi)
-    if hi < lo or not np.any(inside):
+    in_a, in_b = (sa >= lo) & (sa <= hi), (sb >= lo) & (sb <= hi)
+    if hi < lo or not (np.any(in_a) or np.any(in_b)):
         return float("inf"), 0.0
-    return float(np.max(np.abs(ca[inside] - np.interp(sa[inside], sb, cb)))), float(hi - lo)
+    gaps = [np.abs(ca[in_a] - np.interp(sa[in_a], sb, cb)), np.abs(cb[in_b] - np.interp(sb[in_b], sa, ca))]
+    return float(max(g.max() for g in gaps if g.size)), float(hi - lo)
