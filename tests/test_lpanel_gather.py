@@ -46,7 +46,7 @@ def test_the_record_reads_the_load_curve_at_its_peak_and_at_1_mm(coarse):
     if method == "sph":
         assert (r["dp"], r["h"], r["h_e"]) == (20.0, 40.0, None)
     else:
-        assert r["h"] is None and r["h_e"] == 12.5
+        assert r["h"] is None and r["dp"] is None and r["h_e"] == 12.5  # (FE: no spacing, its cells vary)
 
 
 def test_the_record_takes_the_band_widths_at_the_last_output_time(coarse):

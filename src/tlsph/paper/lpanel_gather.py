@@ -100,7 +100,8 @@ def record(res, name: str | None = None) -> dict[str, Any]:
     hist = res.history
     s = res.summary
     out: dict[str, Any] = {
-        "run": name or s.get("case") or str(res.path), "method": s.get("method"), "dp": s.get("dp"), "h": s.get("h"),
+        "run": name or s.get("case") or str(res.path), "method": s.get("method"),
+        "dp": s.get("dp") if s.get("h") is not None else None, "h": s.get("h"),  # (FE: no spacing; its cells vary)
         "h_e": (res.config.body.parameters or {}).get("band_size") if s.get("h") is None else None,
         "l": s.get("nonlocal_length"), "peak_force": float(F[k]), "u_at_peak": float(u[k]),
         "u_end": float(u[end]), "reached_u_end": reached,
