@@ -5,23 +5,28 @@ each worker compiled every kernel its first tests met: the same kernels twice, t
 step at once on the two cores (about 25 s each). tests/conftest.py runs this script before the workers start, its
 groups in parallel processes (SPH in one, FE in the other), so each kernel compiles once and every worker loads it
 from the cache. Each entry is a tiny copy of a case that calls every kernel of its run (3 steps, with damage where
-the case has it). Run alone: ``.venv/bin/python tests/warm_kernels.py sph`` (or ``fe``), or with no argument all
-groups in this process."""
+the case has it; the bodies as the benchmark's own warm-ups make them, BenchCase.warm). Run alone:
+``.venv/bin/python tests/warm_kernels.py sph`` (or ``fe``), or with no argument all groups in this process."""
 
 from __future__ import annotations
 
 import sys
 import time
 
-from tlsph.bench import timing
-from tlsph.plan import cases
+from tlsph.bench import suite, timing
+from tlsph.config import load_config
 
-_SPH_BODY = {"body.dp": 20.0, "body.parameters": {"size": 40.0}}
-_FE_L = {"body.parameters": {"size": 50.0, "quads": True}}
-_FE_L_TRI = {"body.parameters": {"size": 50.0, "quads": False}}
-_NONLOCAL_1D = {"solver.regularisation": "nonlocal", "material.nonlocal_length": 2.5}
-_BAR3D = dict(cases.get("bar3d-fe-hex8").data["body"]["parameters"])
-_COARSE3D = {"nx": 21.0, "ny": 3.0, "nz": 3.0}
+
+def _bodies(method: str) -> list[tuple[str, dict]]:
+    """The benchmark's body cases of ``method`` as their own warm-ups make them tiny (BenchCase.warm: the L panel
+    by SPH at dp 20 mm, by FE on 50 mm cells, tri3, quad4 and nonlocal; the 3D bar in hex8 and tet4), each once."""
+    out: list[tuple[str, dict]] = []
+    for c in suite.BODY_SUITE + suite.SOLID_SUITE:
+        entry = (c.spec, {**c.overrides, **c.warm})
+        if entry not in out and load_config(*entry).solver.method == method:
+            out.append(entry)
+    return out
+
 
 GROUPS: dict[str, list[tuple[str, dict]]] = {
     "sph": [
@@ -30,18 +35,13 @@ GROUPS: dict[str, list[tuple[str, dict]]] = {
         ("sph-2d-101", {"geometry.n_x": 11, "geometry.n_t": 3}),
         ("sph-3d-101", {"geometry.n_x": 11, "geometry.n_t": 3}),
         ("sph-3d-101", {"geometry.n_x": 11, "geometry.n_t": 3, "material.model": "elastic"}),
-        ("lpanel-sph-elastic", _SPH_BODY),
+        *_bodies("sph"),
     ],
     "fe": [
         ("fe-201", {"geometry.n_x": 10}),
         ("fe-201", {"geometry.n_x": 10, "material.model": "elastic"}),
-        ("fe-201", {"geometry.n_x": 21, **_NONLOCAL_1D}),
-        ("lpanel-fe-elastic", _FE_L),
-        ("lpanel-fe-elastic", _FE_L_TRI),
-        ("lpanel-fe-elastic", {**_FE_L, "solver.regularisation": "nonlocal", "material.model": "damage-linear",
-                               "material.nonlocal_length": 20.0}),
-        ("bar3d-fe-hex8", {"body.parameters": {**_BAR3D, "hexes": True, **_COARSE3D}}),
-        ("bar3d-fe-hex8", {"body.parameters": {**_BAR3D, "hexes": False, **_COARSE3D}}),
+        ("fe-201", {"geometry.n_x": 21, "solver.regularisation": "nonlocal", "material.nonlocal_length": 2.5}),
+        *_bodies("fe"),
     ],
 }
 
