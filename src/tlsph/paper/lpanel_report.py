@@ -182,7 +182,7 @@ def _reliability(c: Claim, recs: list[dict]) -> None:
     if c.verdict.verdict == NOT_JUDGED or not recs:
         return
     _, c.reliable = lr.judge_numerical(recs)
-    c.unreliable_runs = [r["run"] for r in recs if not lr.numerical_share(r) < lr.NUMERICAL_SHARE]
+    c.unreliable_runs = [r["run"] for r in recs if not lr.numerically_clean(r)]
 
 
 def judge(runs: list[Run]) -> tuple[list[Claim], Verdict]:

@@ -235,15 +235,20 @@ def numerical_share(r: dict) -> float:
     return r["numerical"] / r["energy"] if r["energy"] > 0 else math.inf
 
 
+def numerically_clean(r: dict) -> bool:
+    """Whether a run's viscosity plus hourglass work stays below 5 % of its damage dissipation."""
+    return numerical_share(r) < NUMERICAL_SHARE
+
+
 def judge_numerical(runs: Sequence[dict]) -> tuple[Verdict, bool]:
     """Numerical dissipation (viscosity plus hourglass) below 5 % of the damage dissipation in every run.
     Returns the verdict and whether the energy claims are reliable (False: the report marks them unreliable)."""
     rows = [["run", "numerical [mJ]", "damage [mJ]", "share", "below"]]
     ok = []
     for r in runs:
-        share = numerical_share(r)
-        ok.append(share < NUMERICAL_SHARE)
-        rows.append([r["run"], fmt(r["numerical"]), fmt(r["energy"]), pct(share), "yes" if ok[-1] else "no"])
+        ok.append(numerically_clean(r))
+        rows.append([r["run"], fmt(r["numerical"]), fmt(r["energy"]), pct(numerical_share(r)),
+                     "yes" if ok[-1] else "no"])
     verdict = NOT_JUDGED if not ok else HOLDS if all(ok) else FAILS  # all or nothing: one run spoils the energies
     v = Verdict("Numerical dissipation is small against the damage dissipation", "issue 33, ledger",
                 f"holds if in every run artificial viscosity plus hourglass work stays below {NUMERICAL_SHARE:.0%} of "

@@ -24,7 +24,7 @@ import numpy as np
 from tlsph.body.shapes import LPANEL_ARM
 from tlsph.io.figure import figure, save_figure
 from tlsph.problem.winkler import Measured
-from tlsph.viz.style import grid, house, legend_below
+from tlsph.viz.style import FIELDS, grid, house, legend_below
 
 GROUPS = {  # group -> (legend title, colour map, line style, peak marker)
     "sph-a": ("SPH, sweep A (h fixed, dp varied)", "Blues", "-", "o"),
@@ -38,7 +38,6 @@ OUTLINE = np.array([(0.0, 0.0), (LPANEL_ARM, 0.0), (LPANEL_ARM, LPANEL_ARM), (2 
                     (2 * LPANEL_ARM, 2 * LPANEL_ARM), (0.0, 2 * LPANEL_ARM), (0.0, 0.0)])
 """The L panel's outline [mm] (tlsph.body.shapes.l_panel), closed."""
 MARGIN = 10.0  # [mm] around the outline in the maps, so that the outline is not cut by the axes' frame
-DAMAGE_LABEL = "damage $\\omega$ [-]"
 
 
 def _colours(groups: Sequence[str]) -> list:
@@ -178,7 +177,7 @@ def damage_maps_png(maps: Sequence[DamageMap], path: str | Path, when: str = "la
                 ax.set_title(f"{GROUPS[g][0]}\n{house(m.title)}", fontsize=7)
     if not maps:
         axes[0].text(0.5, 0.5, "no frame to draw", ha="center", va="center", transform=axes[0].transAxes)
-    fig.colorbar(ScalarMappable(norm, cmap), ax=axes, label=DAMAGE_LABEL, shrink=0.8)
+    fig.colorbar(ScalarMappable(norm, cmap), ax=axes, label=FIELDS["omega"], shrink=0.8)
     fig.suptitle(f"Damage at the {when}: reference configuration, to scale", fontsize=9)
     fig.get_layout_engine().execute(fig)
     for ax, sc, dp in particles:
