@@ -89,7 +89,7 @@ def kind_of(cfg: Config | Problem) -> Kind:
 
 def make_model(p: Problem):
     """The solver model of a problem, built from its plain parameters."""
-    k = KINDS[p.kind]
+    k = kind_of(p)
     return k.make(p, k.models[p.method])
 
 

@@ -226,8 +226,8 @@ def judge_local_fe_fails(local: dict[float, float], meshes: tuple[float, float] 
         notes.append("the study is not sensitive enough: local damage does not lose its energy with the mesh here, "
                      "so the objectivity verdicts above cannot tell regularisation from its absence")
     return Verdict("Local FE is mesh-dependent (the study's negative control)", "issue 33, local FE",
-                   f"holds if the damage dissipation at u = 1 mm falls by at least {LOCAL_FE_DROP:.0%} from the coarsest "
-                   "to the finest mesh", HOLDS if ok else FAILS, notes, rows)
+                   f"holds if the damage dissipation at u = 1 mm falls by at least {LOCAL_FE_DROP:.0%} from the "
+                   "coarsest to the finest mesh", HOLDS if ok else FAILS, notes, rows)
 
 
 def numerical_share(r: dict) -> float:
