@@ -9,7 +9,7 @@ PYTEST_ARGS ?=
 # the fast suite's pytest-xdist workers: one per core of the CI machine (2); TEST_WORKERS=0 runs it in one process
 TEST_WORKERS ?= 2
 
-.PHONY: setup test test-slow test-all reproduce reproduce-quick reproduce-lpanel bench mutate chromium gmsh-libs clean
+.PHONY: setup bytecode test test-slow test-all reproduce reproduce-quick reproduce-lpanel bench mutate chromium gmsh-libs clean
 
 setup: $(STAMP)
 
@@ -22,15 +22,20 @@ $(STAMP): pyproject.toml
 	@touch $(STAMP)
 
 # The suite without the long physics runs (marked slow), in TEST_WORKERS processes; `make test-all` runs everything.
-test: setup
+test: setup bytecode
 	$(PY) -m pytest -m "not slow" -n $(TEST_WORKERS) $(PYTEST_ARGS)
+
+# tlsph's bytecode, written once (0.4 s) for the hundreds of processes the suite starts: with PYTHONDONTWRITEBYTECODE
+# set (as on this machine) each of them compiled the source of every module it imports again (0.1 s a command line)
+bytecode: setup
+	@$(PY) -m compileall -q src > /dev/null
 
 # The long physics runs alone (3D damage bars, the 10 L/c_e stability run, a killed and resumed `reproduce --quick`),
 # in one process: each run uses both cores (numba threads).
-test-slow: setup
+test-slow: setup bytecode
 	$(PY) -m pytest -m slow $(PYTEST_ARGS)
 
-test-all: setup
+test-all: setup bytecode
 	$(PY) -m pytest $(PYTEST_ARGS)
 
 reproduce: setup
