@@ -465,6 +465,37 @@ def test_band_widths_are_measured_normal_to_the_band(angle):
     assert none["width_half"] == 0.0 and none["angle"] == 90.0
 
 
+def test_the_integral_width_is_measured_where_the_segment_crosses_the_band():
+    """A horizontal band 6 mm wide (y = 47..53 mm) on a 1 mm lattice, crossed by a vertical segment at x = 50 mm: its
+    integral width is 6 mm; a damaged block of 30 x 30 mm far from the crossing (a clamp's corner) and a band that
+    ends 10 mm past the segment (a crack's tip) leave it at 6 mm, where the whole body's damaged area over the band's
+    length would read 6 + 900 / 100 = 15 mm and 6 mm; the band's length takes every damaged particle."""
+    from tlsph.problem.measures import band_widths
+
+    dp = 1.0
+    g = np.arange(0.5, 100.0, dp)
+    X = np.array([(x, y, 0.0) for x in g for y in g])
+    V = np.full(len(X), dp * dp)
+    band = np.abs(X[:, 1] - 50.0) < 3.0
+    blob = (X[:, 0] > 70.0) & (X[:, 1] < 30.0)
+    a, b = np.array([50.5, 0.5]), np.array([50.5, 99.5])
+    P = a + np.linspace(0, 1, 400)[:, None] * (b - a)
+    idx = [int(np.argmin(np.sum((X[:, :2] - q) ** 2, axis=1))) for q in P]
+
+    def widths(om):
+        return band_widths(np.linalg.norm(P - a, axis=1), om[idx], a, (b - a) / 99.0, X, V, om, dp)
+
+    alone = widths(np.where(band, 1.0, 0.0))
+    assert alone["width_integral"] == pytest.approx(6.0, rel=0.02)
+    with_blob = widths(np.where(band | blob, 1.0, 0.0))
+    assert with_blob["width_integral"] == pytest.approx(alone["width_integral"], rel=1e-12)
+    assert with_blob["angle"] == pytest.approx(90.0, abs=0.5)
+    assert with_blob["length"] == pytest.approx(100.0, abs=dp)
+    tip = widths(np.where(band & (X[:, 0] < 60.0), 1.0, 0.0))
+    assert tip["width_integral"] == pytest.approx(6.0, rel=0.02)
+    assert tip["length"] == pytest.approx(60.0, abs=dp)
+
+
 def test_a_band_width_probe_is_written_with_its_units(tmp_path):
     probes = [{"name": "F", "kind": "reaction", "region": "right"},
               {"name": "band", "kind": "band_width", "start": [1.0, H / 2], "end": [W - 1.0, H / 2], "points": 80}]

@@ -472,8 +472,9 @@ def build(root: Path, quick: bool = False, wall_s: float | None = None) -> tuple
     doc.p("Band widths across the vertical segments x = 150 and 50 mm (y from 150 to 450 mm: the issue's 230 mm "
           "lower end lowered so that a band leaving the corner downwards still crosses them) at the last output "
           "time: band_width_half, the width normal to the band at the crossing, and the integral width, the damaged "
-          "area (omega > 0.5) of the whole body over its length along the band (tlsph.problem.measures.band_widths: "
-          "damage away from the crack, at the clamped edge or beside the pad, enters it); the crack path is the "
+          "area (omega > 0.5) per unit length of band near the crossing (tlsph.problem.measures.band_widths: in a "
+          "square aligned with the band, centred on the crossing, of half-side max(3 width_half_segment, 4 dp); "
+          "damage away from the crack, at the clamped edge or beside the pad, does not enter); the crack path is the "
           f"ridge of omega > 0.9 over x <= {fmt(CRACK_X_MAX)} mm.")
     doc.table(t2)
     doc.h(2, "Figures")

@@ -128,8 +128,12 @@ def band_widths(s, omega, start, direction, X, V, om, dp: float) -> dict[str, fl
       the crossing point (the sample of peak damage);
     - ``width_half``: width_half_segment |sin(angle)|, the width normal to the band (for a band crossed at right
       angles the two agree) [mm];
-    - ``length``: the extent along that tangent of all the particles above omega 0.5 [mm]; ``width_integral``:
-      their area over that length (the damaged area over the band's length) [mm].
+    - ``length``: the extent along that tangent of all the particles above omega 0.5 [mm];
+    - ``width_integral``: the band's damaged area per unit length where the segment crosses it [mm]: the area of the
+      particles above omega 0.5 in the square of half-side R centred on the crossing point and aligned with the
+      band, over their extent along the band there (plus dp: each end particle stands for dp along the band). A
+      straight band of width w through the square gives w; damage elsewhere in the body (a clamp, a pad, a second
+      band farther than R) does not enter, so two segments across one band measure it where each crosses it.
 
     All zero where the segment sees no damage; the angle is 90 (no correction) with fewer than three particles
     above half the peak near the crossing (no direction to fit)."""
@@ -157,8 +161,13 @@ def band_widths(s, omega, start, direction, X, V, om, dp: float) -> dict[str, fl
     cracked = om > 0.5
     if np.any(cracked):
         proj = X2[cracked] @ t
-        length = float(proj.max() - proj.min()) + dp  # each end particle stands for dp along the band
-        out.update(length=length, width_integral=float(np.sum(V[cracked])) / length)
+        out["length"] = float(proj.max() - proj.min()) + dp  # each end particle stands for dp along the band
+        rel = X2[cracked] - cross
+        along = rel @ t
+        local = (np.abs(along) <= R) & (np.abs(rel @ np.array([-t[1], t[0]])) <= R)
+        if np.any(local):
+            extent = float(along[local].max() - along[local].min()) + dp
+            out["width_integral"] = float(np.sum(V[cracked][local])) / extent
     return out
 
 
