@@ -66,7 +66,7 @@ def test_an_empty_study_folder_gives_a_report_of_claims_not_judged(tmp_path):
     text = md.read_text()
     for claim in _claims():
         assert _verdict(_claim_row(text, claim)) == NOT_JUDGED
-    assert "0 of 12 planned runs complete" in text
+    assert "0 of 12 planned runs complete. Units" in text  # no run: no run time to add
     for case in plan.study_cases():
         assert f"`{case}` (not run)" in text
     _check_figures(tmp_path, text)
@@ -91,6 +91,19 @@ def test_both_files_are_written_with_every_claim_and_its_verdict(study):
     for claim in _claims():
         _verdict(_claim_row(md, claim))
         assert claim in html
+
+
+@pytest.mark.slow
+def test_the_header_gives_the_calls_wall_time_and_the_runs_own_times(study):
+    """The report's wall time is this call's (25 s given to write); beside it the complete runs' own set-up,
+    compilation and time-loop seconds, added from their summaries: a call that reuses every run still says what
+    the runs cost."""
+    _, md, _, runs = study
+    done = [r for r in runs if r.rec is not None]
+    total = sum(rep.run_seconds(r.res) for r in done)
+    assert total > 0 and all(rep.run_seconds(r.res) >= r.res.summary["wall_s"] > 0 for r in done)
+    assert "this call's wall time 25 s" in md
+    assert f"add up to {total:.0f} s" in md
 
 
 @pytest.mark.slow
