@@ -16,7 +16,8 @@ from tlsph.plan import lpanel as lp
 
 def test_every_planned_case_exists_with_its_sweeps_numbers():
     full, quick = lp.study_cases(), lp.study_cases(quick=True)
-    assert len(full) == len(set(full)) == len(lp.SPH_RUNS) + 2 * len(lp.FE_MESHES)
+    assert len(full) == len(set(full)) == len(lp.SPH_RUNS) + 2 * len(lp.FE_MESHES) + len(lp.length_runs()) - sum(
+        (h_e, v) in {(m, lp.NONLOCAL_LENGTH) for m in lp.FE_MESHES} for h_e, v in lp.length_runs())
     assert set(quick) <= set(full) and len(quick) == len(lp.QUICK_SPH) + 2 * len(lp.QUICK_FE)
     assert all(c in cases.REGISTRY for c in full)
     for dp, h in lp.SPH_RUNS:
@@ -29,6 +30,40 @@ def test_every_planned_case_exists_with_its_sweeps_numbers():
     assert len({h for _, h in lp.SWEEP_A}) == 1 and len({h / dp for dp, h in lp.SWEEP_B}) == 1
     assert max(h for _, h in lp.SWEEP_B) == 4 * min(h for _, h in lp.SWEEP_B)
     assert [dp for dp, _ in lp.QUICK_SPH] == sorted((dp for dp, _ in lp.SPH_RUNS), reverse=True)[:2]
+
+
+def test_the_mapped_lengths_are_the_shipped_mappings_prediction_for_each_sph_run():
+    """MAPPED_LENGTHS (plain data in the plan) is l = a h + b dp + c of the packaged mapping's 1D fit, rounded to
+    0.25 mm, for every SPH run; a regenerated mapping that moves one fails here (then the plan's numbers and the
+    case names follow it)."""
+    from tlsph.paper.mapping import read_mapping
+
+    fit = read_mapping()["fits"]["1"]["fit"]
+    assert set(lp.MAPPED_LENGTHS) == set(lp.SPH_RUNS)
+    for (dp, h), length in lp.MAPPED_LENGTHS.items():
+        exact = fit["a"] * h + fit["b"] * dp + fit["c"]
+        assert length == round(exact / lp.MAPPED_ROUNDING) * lp.MAPPED_ROUNDING, (dp, h, exact)
+        assert abs(length - exact) <= 0.03 * exact
+
+
+def test_every_grid_and_mapped_length_is_a_nonlocal_case_on_its_mesh():
+    """Each length of the grid and of the mapping is one nonlocal FE case (a length on the grid serves both), on
+    2.5 mm cells up to 10 mm and 5 mm beyond, with l / h_e >= 1.6; the grid spans the mapped lengths."""
+    ls = [v for _, v in lp.length_runs()]
+    assert len(ls) == len(set(ls)) and set(lp.GRID_LENGTHS) <= set(ls) and set(lp.MAPPED_LENGTHS.values()) <= set(ls)
+    assert min(lp.GRID_LENGTHS) <= min(lp.MAPPED_LENGTHS.values())
+    assert max(lp.GRID_LENGTHS) >= max(lp.MAPPED_LENGTHS.values())
+    assert 4 <= len(lp.GRID_LENGTHS) <= 6
+    full = lp.study_cases()
+    for h_e, v in lp.length_runs():
+        cfg = load_config(lp.nonlocal_case(h_e, v))
+        assert cfg.material.nonlocal_length == v and cfg.body.parameters["band_size"] == h_e
+        assert cfg.solver.regularisation == "nonlocal" and v / h_e >= 1.6
+        assert lp.nonlocal_case(h_e, v) in full
+    for dp, h in lp.SPH_RUNS:
+        assert lp.mapped_case(dp, h) in full
+    assert not any(c in lp.study_cases(quick=True) for c in (lp.nonlocal_case(*r) for r in lp.length_runs())
+                   if c != lp.nonlocal_case(lp.QUICK_FE[0]))
 
 
 @pytest.mark.parametrize("args, key", [(["--format", "pdf"], "--format"), (["--jobs", "0"], "--jobs")])

@@ -14,7 +14,7 @@ import pytest
 from tlsph.driver.runner import run
 from tlsph.paper import lpanel_report as rep
 from tlsph.paper import lpanel_rules as lr
-from tlsph.paper.rules import NOT_JUDGED, VERDICT_MARKS
+from tlsph.paper.rules import HOLDS, NOT_JUDGED, PARTLY, VERDICT_MARKS
 from tlsph.plan import lpanel as plan
 
 FE = {"body.parameters": {"size": 25.0, "quads": True, "band_size": 12.5, "pad": 20.0}}
@@ -66,7 +66,7 @@ def test_an_empty_study_folder_gives_a_report_of_claims_not_judged(tmp_path):
     text = md.read_text()
     for claim in _claims():
         assert _verdict(_claim_row(text, claim)) == NOT_JUDGED
-    assert "0 of 12 planned runs complete. Units" in text  # no run: no run time to add
+    assert f"0 of {len(plan.study_cases())} planned runs complete. Units" in text  # no run: no run time to add
     for case in plan.study_cases():
         assert f"`{case}` (not run)" in text
     _check_figures(tmp_path, text)
@@ -87,7 +87,7 @@ def study(tmp_path_factory):
 def test_both_files_are_written_with_every_claim_and_its_verdict(study):
     root, md, html, _ = study
     assert (root / "report.md").is_file() and (root / "report.html").is_file()
-    assert "3 of 12 planned runs complete" in md
+    assert f"3 of {len(plan.study_cases())} planned runs complete" in md
     for claim in _claims():
         _verdict(_claim_row(md, claim))
         assert claim in html
@@ -159,3 +159,62 @@ def test_quick_mode_plans_only_the_quick_runs(study):
     # sweep A is not in --quick: its claims say which runs of the full study they need
     row = _claim_row(md, lr.judge_band_dp_independent([]).claim)
     assert _verdict(row) == NOT_JUDGED and "this plan (--quick) has none of them" in row
+
+
+def _constructed(energy_sph, energy_fe, drop=()):
+    """planned_runs with constructed records: each SPH run dissipating energy_sph(h), each grid and mapped nonlocal
+    FE run energy_fe(l), peaks of 10 kN everywhere; the cases in ``drop`` left missing."""
+    runs = rep.planned_runs()
+    for r in runs:
+        if r.case in drop or r.group not in ("sph-a", "sph-b", "fe-lengths"):
+            continue
+        if r.group == "fe-lengths":
+            e = energy_fe(r.planned["l"])
+            r.rec = {"run": r.case, "dp": None, "h": None, "h_e": r.planned["h_e"], "l": r.planned["l"]}
+        else:
+            e = energy_sph(r.planned["h"])
+            r.rec = {"run": r.case, "dp": r.planned["dp"], "h": r.planned["h"], "h_e": None, "l": None}
+        r.rec.update(energy=e, peak_force=10000.0, numerical=0.0)
+    return runs
+
+
+def test_the_prediction_reads_the_mapped_runs_and_the_grid_calibrates_l_over_h():
+    """D(l) = 300 l on the grid and the mapped runs; SPH dissipating 300 x 1.1 h: the grid calibrates l = 1.1 h for
+    every run it brackets (h = 20 mm gives 22 mm, beyond the grid's 16: not extrapolated); the prediction pairs
+    each SPH run with the FE run at its mapped l; with SPH equal to FE at the mapped l every pair holds and the 2D
+    l/h is judged against the bar's by the two uncertainties; with the mapped runs missing it is not judged and
+    says which runs it needs."""
+    cal = rep.calibrations(_constructed(lambda h: 330.0 * h, lambda v: 300.0 * v))
+    assert len(cal) == len(plan.SPH_RUNS)
+    for c in cal:
+        h = c.sph["h"]
+        assert c.mapped_l == plan.MAPPED_LENGTHS[(c.sph["dp"], h)] and c.mapped["l"] == c.mapped_l
+        if 1.1 * h <= max(plan.GRID_LENGTHS):
+            assert c.calibrated_l == pytest.approx(1.1 * h)
+        else:
+            assert c.calibrated_l is None
+    rows = rep.calibration_rows(_constructed(lambda h: 330.0 * h, lambda v: 300.0 * v))
+    assert len(rows) == 1 + len(plan.SPH_RUNS) and sum("outside the grid" in r for r in rows) == 1
+
+    mapped = {(dp, h): v for (dp, h), v in plan.MAPPED_LENGTHS.items()}
+    by_h = {h: 300.0 * v for (dp, h), v in mapped.items()}  # SPH = FE at its mapped l (one dp per h but sweep A)
+    runs = _constructed(lambda h: by_h[h], lambda v: 300.0 * v)
+    for r in runs:  # sweep A: three dp at one h, each matched to its own mapped run
+        if r.group == "sph-a":
+            r.rec["energy"] = 300.0 * mapped[(r.planned["dp"], r.planned["h"])]
+    # every pair holds; the calibrated l is then the mapped one, l/h = 0.835 +- 0.037 over the six runs: it agrees
+    # with a bar of 0.85 +- 0.1 and not with one of 1.05 +- 0.13 (0.215 apart, beyond 0.167)
+    claims, _ = rep.judge(runs, (0.85, 0.1))
+    pred = {c.key: c for c in claims}["prediction"].verdict
+    assert pred.verdict == HOLDS and len(pred.table) == 1 + len(plan.SPH_RUNS)
+    assert any("they agree" in n for n in pred.numbers)
+    claims, _ = rep.judge(runs, (1.05, 0.13))
+    pred = {c.key: c for c in claims}["prediction"].verdict
+    assert pred.verdict == PARTLY and any("beyond the two uncertainties" in n for n in pred.numbers)
+
+    gone = [plan.mapped_case(dp, h) for dp, h in plan.SPH_RUNS]
+    claims, _ = rep.judge(_constructed(lambda h: 330.0 * h, lambda v: 300.0 * v, drop=gone), (1.05, 0.13))
+    c = {c.key: c for c in claims}["prediction"]
+    assert c.verdict.verdict == NOT_JUDGED and "missing" in c.needs
+    assert all(g in c.needs for g in gone if g not in [plan.nonlocal_case(*r) for r in plan.length_runs()
+                                                       if r[1] in plan.GRID_LENGTHS])

@@ -187,3 +187,24 @@ def test_path_distance_is_symmetric():
     bump = (a[0], np.where(np.abs(a[0] - 150.0) < 3.0, a[1] + 9.0, a[1]))  # a 9 mm kink at x = 150 mm
     coarse = (a[0][::8], a[1][::8])  # a coarser path that steps over the kink
     assert path_distance(bump, coarse)[0] == path_distance(coarse, bump)[0] == pytest.approx(9.0)
+
+
+def test_calibrated_length_interpolates_the_bracketing_grid_pair_and_never_extrapolates():
+    """D(l) of a grid (4, 6, 8 mm: 1000, 1400, 2200 mJ): 1200 mJ lies between 4 and 6 mm, at 5 mm; a grid energy
+    gives its own l; energies below the smallest or above the largest give None, as does a grid of one run; the
+    order of the grid's runs does not matter."""
+    grid = [(8.0, 2200.0), (4.0, 1000.0), (6.0, 1400.0)]
+    assert lr.calibrated_length(grid, 1200.0) == pytest.approx(5.0)
+    assert lr.calibrated_length(grid, 1800.0) == pytest.approx(7.0)
+    assert lr.calibrated_length(grid, 1400.0) == pytest.approx(6.0)
+    assert lr.calibrated_length(grid, 1000.0) == pytest.approx(4.0)
+    assert lr.calibrated_length(grid, 2200.0) == pytest.approx(8.0)
+    assert lr.calibrated_length(grid, 999.0) is None and lr.calibrated_length(grid, 2201.0) is None
+    assert lr.calibrated_length([(4.0, 1000.0)], 1000.0) is None
+    assert lr.calibrated_length([(4.0, 1000.0), (6.0, 1000.0)], 1000.0) == pytest.approx(4.0)
+
+
+def test_l_over_h_spread_needs_two_runs():
+    assert lr.l_over_h_spread([(5.0, 5.0)]) is None
+    mean, sd = lr.l_over_h_spread([(5.0, 5.0), (10.0, 12.0)])
+    assert mean == pytest.approx(1.1) and sd == pytest.approx(0.1 * math.sqrt(2))

@@ -10,9 +10,13 @@ verdict linked to its evidence; energy claims marked unreliable where :func:`~tl
 judge_numerical` fails on the runs they use), the evidence, the quasi-static check and the energy ledger of each
 run, the records, and the figures of :mod:`tlsph.viz.lpanel` in ``root/figures/``.
 
+The prediction reads the nonlocal FE runs at the l the bar's mapping gives for each SPH run and the 2D calibration
+(the l at which the nonlocal panel dissipates what an SPH run does, interpolated on the plan's grid of lengths);
+the bar's l/h comes from the caller (:func:`tlsph.paper.lpanel_study.main` passes the shipped mapping's).
+
 Not in this report yet (its text says so too): the damage maps at the running peak (only the last frame, u = 1 mm,
-is drawn); the prediction claim and the crack-band claim, whose runs (nonlocal FE at the l the bar's mapping gives
-for each SPH run, the grid of lengths and the 2D calibration; SPH with eps_f set per h) the plan does not declare.
+is drawn); the crack-band claim, whose runs (SPH with eps_f set per h) the plan does not declare; the 2D fit
+l = a h + b dp + c, which needs 7 distinct (h, dp) (the plan has 6: l/h only).
 
 Units: mm, N, mJ (a 2D body's forces and energies are totals over its thickness).
 """
@@ -77,6 +81,8 @@ def planned_runs(quick: bool = False) -> list[Run]:
     for h_e in plan.FE_MESHES:
         known[plan.local_case(h_e)] = ("fe-local", {"h_e": h_e})
         known[plan.nonlocal_case(h_e)] = ("fe-nonlocal", {"h_e": h_e, "l": plan.NONLOCAL_LENGTH})
+    for h_e, v in plan.length_runs():
+        known.setdefault(plan.nonlocal_case(h_e, v), ("fe-lengths", {"h_e": h_e, "l": v}))
     return [Run(c, *known[c]) for c in plan.study_cases(quick)]
 
 
@@ -135,9 +141,6 @@ def plan_differences(r: Run) -> str:
 
 # -- the claims ---------------------------------------------------------------------------------------------------
 
-NO_PREDICTION_RUNS = ("no runs in this plan yet: tlsph.plan.lpanel declares no nonlocal FE run at the l the bar's "
-                      "mapping gives for each SPH run (l = a h + b dp + c), nor the grid of lengths and the 2D "
-                      "calibration the l/h comparison needs")
 NO_CRACK_BAND_RUNS = ("no runs in this plan yet: tlsph.plan.lpanel declares no crack-band run (SPH with eps_f set per "
                       "h through the bar's mapping so that it dissipates G_f)")
 
@@ -185,9 +188,49 @@ def _reliability(c: Claim, recs: list[dict]) -> None:
     c.unreliable_runs = [r["run"] for r in recs if not lr.numerically_clean(r)]
 
 
-def judge(runs: list[Run]) -> tuple[list[Claim], Verdict]:
+@dataclass
+class Calibration:
+    """One SPH run against the nonlocal FE panel: its record, the nonlocal run at the l the bar's mapping gives
+    for it (None when missing) and the 2D calibrated l (None when the grid does not bracket its energy)."""
+
+    sph: dict
+    mapped_l: float
+    mapped: dict | None
+    calibrated_l: float | None
+
+
+def calibrations(runs: list[Run]) -> list[Calibration]:
+    """Every complete SPH run's :class:`Calibration`: the mapped run by its case, the calibrated l by
+    :func:`~tlsph.paper.lpanel_rules.calibrated_length` on the complete grid runs' energies at u = 1 mm."""
+    by_case = {r.case: r.rec for r in runs if r.rec is not None}
+    grid = [(plan.length_mesh(v), v) for v in plan.GRID_LENGTHS]
+    energies = [(v, by_case[plan.nonlocal_case(h_e, v)]["energy"]) for h_e, v in grid
+                if plan.nonlocal_case(h_e, v) in by_case]
+    out = []
+    for r in _present(runs, "sph-a") + _present(runs, "sph-b"):
+        key = (r.planned["dp"], r.planned["h"])
+        out.append(Calibration(r.rec, plan.MAPPED_LENGTHS[key], by_case.get(plan.mapped_case(*key)),
+                               lr.calibrated_length(energies, r.rec["energy"])))
+    return out
+
+
+def _prediction_needs(runs: list[Run]) -> str:
+    missing = [r.case for r in runs if r.group == "fe-lengths" and r.rec is None]
+    full = [r.case for r in planned_runs(False) if r.group == "fe-lengths"]
+    if not any(r.group == "fe-lengths" for r in runs):
+        return (f"needs the SPH runs and the nonlocal FE runs at the grid's and the mapped lengths ({', '.join(full)}); "
+                "this plan (--quick) has none of the latter")
+    return ("needs an SPH run and the nonlocal FE run at its mapped l (and, for l/h, two SPH runs the grid "
+            "calibrates); missing: " + (", ".join(missing) or "none"))
+
+
+def judge(runs: list[Run], bar_l_over_h: tuple[float, float] | None = None) -> tuple[list[Claim], Verdict]:
     """Every claim of :mod:`tlsph.paper.lpanel_rules` on the runs present, in the issue's order, and the verdict of
-    the numerical dissipation over all runs (itself the last claim too)."""
+    the numerical dissipation over all runs (itself the last claim too). ``bar_l_over_h``: the bar's l/h and its
+    uncertainty (the shipped mapping's 1D mean and standard deviation) for the prediction's l/h comparison."""
+    cal = calibrations(runs)
+    pairs = [(c.sph, c.mapped) for c in cal if c.mapped is not None]
+    l_over_h_2d = lr.l_over_h_spread([(c.sph["h"], c.calibrated_l) for c in cal if c.calibrated_l is not None])
     a = [r.rec for r in _present(runs, "sph-a")]
     b = [r.rec for r in _present(runs, "sph-b")]
     local = {r.rec["h_e"]: r.rec["energy"] for r in _present(runs, "fe-local")}
@@ -198,7 +241,8 @@ def judge(runs: list[Run]) -> tuple[list[Claim], Verdict]:
         Claim("band_dp", lr.judge_band_dp_independent(a), _needs(runs, "sph-a", 2, "sweep A")),
         Claim("band_h", lr.judge_band_follows_h(b), _needs(runs, "sph-b", 2, "sweep B")),
         Claim("energy_dp", lr.judge_energy_dp_independent(a), _needs(runs, "sph-a", 2, "sweep A")),
-        Claim("prediction", lr.judge_prediction([]), NO_PREDICTION_RUNS),
+        Claim("prediction", lr.judge_prediction(pairs, l_over_h_2d if pairs else None,
+                                                bar_l_over_h if pairs else None), _prediction_needs(runs)),
         Claim("crack_band", lr.judge_crack_band([]), NO_CRACK_BAND_RUNS),
         Claim("paths", lr.judge_paths(a, fe_ref),
               _needs(runs, "sph-a", 1, "sweep A") + " (and two paths: two runs of sweep A, or one and a nonlocal "
@@ -208,8 +252,8 @@ def judge(runs: list[Run]) -> tuple[list[Claim], Verdict]:
     by = {c.key: c for c in claims}
     _reliability(by["energy_dp"], a)
     _reliability(by["local_fe"], [r.rec for r in _present(runs, "fe-local")])
-    for k in ("prediction", "crack_band"):
-        by[k].energy = True
+    _reliability(by["prediction"], [x for sph, fe in pairs for x in (sph, fe)])
+    by["crack_band"].energy = True
     allrec = [r.rec for r in runs if r.rec is not None]
     numerical, _ = lr.judge_numerical(allrec)
     claims.append(Claim("numerical", numerical, "needs at least one complete run"))
@@ -309,6 +353,21 @@ def ledger_rows(runs: list[Run]) -> list[list[str]]:
     return rows
 
 
+def calibration_rows(runs: list[Run]) -> list[list[str]]:
+    """The prediction and the 2D calibration per SPH run: its energy and peak, the nonlocal FE run at its mapped l,
+    the l the grid calibrates and l/h."""
+    rows = [["SPH run", "h [mm]", "dp [mm]", "energy at 1 mm [mJ]", "peak [N]", "mapped l [mm]",
+             "FE at mapped l: energy [mJ], peak [N]", "calibrated l [mm]", "l / h"]]
+    for c in calibrations(runs):
+        fe = c.mapped
+        rows.append([c.sph["run"], fmt(c.sph["h"]), fmt(c.sph["dp"]), fmt(c.sph["energy"]),
+                     _newton(c.sph["peak_force"]), fmt(c.mapped_l),
+                     f"{fmt(fe['energy'])}, {_newton(fe['peak_force'])}" if fe else "not run",
+                     fmt(c.calibrated_l) if c.calibrated_l is not None else "outside the grid",
+                     fmt(c.calibrated_l / c.sph["h"]) if c.calibrated_l is not None else "-"])
+    return rows
+
+
 def record_tables(runs: list[Run]) -> tuple[list[list[str]], list[list[str]]]:
     """The records as two tables (discretisation and load; widths and path), one row per planned run (a missing
     one: why)."""
@@ -376,7 +435,8 @@ def _series(runs: list[Run], group: str, xkey: str, label: str) -> list[fig.Seri
 def figures(root: Path, runs: list[Run]) -> dict[str, Path]:
     """Write the four figures (:data:`FIGURES`) into ``root/figures/``; returns their paths by key."""
     out = root / FIG_DIR
-    done = [r for r in runs if r.rec is not None]
+    # the grid's and the mapped lengths' runs are read by the calibration table; the figures show the series
+    done = [r for r in runs if r.rec is not None and r.group != "fe-lengths"]
     curves = []
     for r in done:
         lc = r.res.probes[lg.LOAD_PROBE]
@@ -443,10 +503,12 @@ def _run_time_text(done: list[Run]) -> str:
             f"{sum(run_seconds(r.res) for r in done):.0f} s, made two at a time with --jobs 2")
 
 
-def build(root: Path, quick: bool = False, wall_s: float | None = None) -> tuple[Doc, list[Claim], list[Run]]:
-    """The document of the study in ``root`` (with its figures written), its claims and its runs."""
+def build(root: Path, quick: bool = False, wall_s: float | None = None,
+          bar_l_over_h: tuple[float, float] | None = None) -> tuple[Doc, list[Claim], list[Run]]:
+    """The document of the study in ``root`` (with its figures written), its claims and its runs (``bar_l_over_h``:
+    see :func:`judge`)."""
     runs = gather(root, quick)
-    claims, _ = judge(runs)
+    claims, _ = judge(runs, bar_l_over_h)
     figs = figures(root, runs)
     done = [r for r in runs if r.rec is not None]
     doc = Doc(root, VERDICT_MARKS)
@@ -465,8 +527,8 @@ def build(root: Path, quick: bool = False, wall_s: float | None = None) -> tuple
         doc.p("Runs missing (no complete run in `runs/<case>`): "
               + ", ".join(f"`{r.case}` ({r.error})" for r in missing) + ".")
     doc.p("Not in this report yet: the damage maps at the running peak (only the last frame, u = 1 mm, is drawn); "
-          "the prediction and the crack-band claims (" + NO_PREDICTION_RUNS.split(": ", 1)[1] + "; "
-          + NO_CRACK_BAND_RUNS.split(": ", 1)[1] + ").")
+          "the crack-band claim (" + NO_CRACK_BAND_RUNS.split(": ", 1)[1] + "); the 2D fit l = a h + b dp + c, "
+          f"which needs at least 7 distinct (h, dp) (the plan has {len(plan.SPH_RUNS)}: l/h only).")
     claims_section(doc, claims)
     doc.h(2, "Every run")
     doc.h(3, "The quasi-static check")
@@ -492,6 +554,17 @@ def build(root: Path, quick: bool = False, wall_s: float | None = None) -> tuple
           "damage away from the crack, at the clamped edge or beside the pad, does not enter); the crack path is the "
           f"ridge of omega > 0.9 over x <= {fmt(CRACK_X_MAX)} mm.")
     doc.table(t2)
+    doc.h(3, "The prediction and the 2D calibration")
+    bar = (f"the bar's l/h is {fmt(bar_l_over_h[0])} +- {fmt(bar_l_over_h[1])} (the shipped mapping's 1D mean and "
+           "standard deviation)" if bar_l_over_h else "the bar's l/h was not given to this report")
+    doc.p("Each SPH run against nonlocal FE: the run at the l the bar's 1D mapping gives for its (h, dp) (l = a h + "
+          f"b dp + c, rounded to {fmt(plan.MAPPED_ROUNDING)} mm; the panel's h lies beyond the bar's calibrated "
+          "range, so this extrapolates the fit), and the l at which the nonlocal panel dissipates the SPH run's "
+          "energy at u = 1 mm, interpolated linearly on the grid l = "
+          + ", ".join(fmt(v) for v in plan.GRID_LENGTHS) + f" mm (not extrapolated); {bar}. Grid and mapped runs "
+          f"use cells of {fmt(plan.length_mesh(min(plan.GRID_LENGTHS)))} mm in the band up to l = "
+          f"{fmt(plan.LENGTH_MESH_SPLIT)} mm, {fmt(plan.length_mesh(max(plan.GRID_LENGTHS)))} mm beyond.")
+    doc.table(calibration_rows(runs))
     doc.h(2, "Figures")
     doc.fig(figs["load"], "Force on the load strip [kN] against its displacement [mm] of every complete run (SPH "
             "solid, local FE dashed, nonlocal FE dash-dotted; each run's peak marked), over Winkler's test series A "
@@ -509,12 +582,13 @@ def build(root: Path, quick: bool = False, wall_s: float | None = None) -> tuple
     return doc, claims, runs
 
 
-def write(root: str | Path, quick: bool = False, wall_s: float | None = None) -> tuple[Path, Path]:
+def write(root: str | Path, quick: bool = False, wall_s: float | None = None,
+          bar_l_over_h: tuple[float, float] | None = None) -> tuple[Path, Path]:
     """Write ``root/report.md`` and ``root/report.html`` (and the figures in ``root/figures/``) for the study
     folder ``root`` (= <out>/lpanel); returns the two paths."""
     root = Path(root)
     root.mkdir(parents=True, exist_ok=True)
-    doc, _, _ = build(root, quick, wall_s)
+    doc, _, _ = build(root, quick, wall_s, bar_l_over_h)
     md, html = root / f"{plan.REPORT_NAME}.md", root / f"{plan.REPORT_NAME}.html"
     write_text_atomic(md, doc.markdown(root))
     write_text_atomic(html, doc.html(TITLE))

@@ -136,6 +136,27 @@ def relative_gap(value: float, reference: float) -> float:
     return abs(value - reference) / abs(reference) if reference != 0 else math.inf
 
 
+def calibrated_length(grid: Sequence[tuple[float, float]], energy: float) -> float | None:
+    """The 2D calibration of one SPH run: the nonlocal length l [mm] at which the nonlocal FE panel dissipates
+    ``energy`` [mJ], D(l) interpolated linearly between the two grid runs (l, D) whose energies bracket it (the
+    first such pair by l; D(l) is close to linear on the bar). None with fewer than two grid runs or when no pair
+    brackets it: the grid does not reach that energy, and l is not extrapolated."""
+    pts = sorted((float(v), float(d)) for v, d in grid)
+    for (l0, d0), (l1, d1) in zip(pts, pts[1:]):
+        if min(d0, d1) <= energy <= max(d0, d1):
+            return l0 if d1 == d0 else l0 + (energy - d0) * (l1 - l0) / (d1 - d0)
+    return None
+
+
+def l_over_h_spread(pairs: Sequence[tuple[float, float]]) -> tuple[float, float] | None:
+    """(mean, sample standard deviation) of l / h over calibrated runs (h, l) [mm]; None with fewer than two (one
+    ratio has no spread to compare within)."""
+    r = [v / h for h, v in pairs]
+    if len(r) < 2:
+        return None
+    return float(np.mean(r)), float(np.std(r, ddof=1))
+
+
 def judge_prediction(pairs: Sequence[tuple[dict, dict]], l_over_h_2d: tuple[float, float] | None = None,
                      l_over_h_bar: tuple[float, float] | None = None) -> Verdict:
     """The prediction: the nonlocal FE panel at the l the bar's mapping gives for an SPH run dissipates within 15 %

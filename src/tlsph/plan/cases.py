@@ -295,6 +295,10 @@ BODY_CASES: dict[str, tuple[str, dict]] = {
         f"the L panel with nonlocal damage (l = {LPANEL_NONLOCAL:g} mm, gauss) by explicit FE, quad4 of {h:g} mm in "
         "the crack band (mesh-objective: its band and energy follow l)", _lpanel_damage(h, LPANEL_NONLOCAL))
        for h in LPANEL_MESHES},
+    **{lpanel.nonlocal_case(h, v): (
+        f"the L panel with nonlocal damage (l = {v:g} mm, gauss) by explicit FE, quad4 of {h:g} mm in the crack band: "
+        "a length of the study's grid or the one the bar's mapping gives for an SPH run (tlsph.plan.lpanel)",
+        _lpanel_damage(h, v)) for h, v in lpanel.length_runs() if v != LPANEL_NONLOCAL},
 }
 
 

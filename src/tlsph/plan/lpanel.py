@@ -9,7 +9,10 @@ own choosing; the study asks whether SPH's smoothing length h acts there as the 
 2. sweep B, h/dp fixed at 2, h varied by a factor 4 (5, 10, 20 mm) at one eps_f: band and energy should follow h
    (the report judges the band);
 3. local FE on three meshes (h_e = 5, 2.5, 1.25 mm in the crack band): the negative control, mesh-dependent;
-4. nonlocal FE at l = 5 mm on the same meshes, the regularised reference the crack paths are compared with.
+4. nonlocal FE at l = 5 mm on the same meshes, the regularised reference the crack paths are compared with;
+5. nonlocal FE on a fixed grid of lengths shared by every SPH run (the 2D calibration: the l at which the nonlocal
+   panel dissipates what an SPH run does, interpolated on the grid) and at the l the bar's mapping gives for each
+   SPH run (the prediction), l rounded to 0.25 mm; a length on the grid is one run for both.
 
 Plain data and tiny pure functions only: imports nothing of tlsph. Units: mm.
 """
@@ -24,6 +27,30 @@ SWEEP_B = ((2.5, 5.0), (5.0, 10.0), (10.0, 20.0))  # (dp, h) [mm]: fixed h/dp = 
 SPH_RUNS = SWEEP_A + SWEEP_B  # the lpanel-sph-dp<dp>-h<h> cases
 FE_MESHES = (5.0, 2.5, 1.25)  # h_e [mm] in the crack band: lpanel-fe-local-h<h_e>, lpanel-fe-nl-h<h_e>-l<l>
 NONLOCAL_LENGTH = 5.0  # l [mm] of the nonlocal FE cases
+
+# The 2D calibration's grid [mm], spanning the mapped lengths below; D(l) is close to linear on the bar.
+GRID_LENGTHS = (4.0, 6.0, 8.0, 12.0, 16.0)
+# The l the bar's 1D mapping (src/tlsph/data/mapping.json: l = a h + b dp + c, energy criterion) gives for each SPH
+# run, rounded to 0.25 mm (at most 3 % of l): data, kept equal to the shipped mapping's prediction by
+# tests/test_lpanel_plan.py. The panel's h (5-20 mm) lies beyond the bar's calibrated range (h 1.2-3.2 mm): the
+# prediction extrapolates the fit, which is what the claim tests.
+MAPPED_LENGTHS = {(5.0, 7.5): 6.75, (3.75, 7.5): 6.25, (2.5, 7.5): 6.0, (2.5, 5.0): 4.25, (5.0, 10.0): 8.25,
+                  (10.0, 20.0): 16.0}
+MAPPED_ROUNDING = 0.25  # [mm]
+LENGTH_MESH_SPLIT = 10.0  # [mm]: a length up to this runs on cells of 2.5 mm in the band, a longer one on 5 mm
+
+
+def length_mesh(length: float) -> float:
+    """The band's cell size h_e [mm] of a grid or mapped run: 2.5 mm up to l = 10 mm (l / h_e >= 1.6), 5 mm beyond
+    (the nonlocal pairs grow as (l / h_e)^2: a 16 mm length on 2.5 mm cells would average over ~1200 cells)."""
+    return 2.5 if length <= LENGTH_MESH_SPLIT else 5.0
+
+
+def length_runs() -> list[tuple[float, float]]:
+    """The (h_e, l) of the grid and mapped runs, each once, by l."""
+    ls = sorted(set(GRID_LENGTHS) | set(MAPPED_LENGTHS.values()))
+    return [(length_mesh(v), v) for v in ls]
+
 
 QUICK_SPH = ((10.0, 20.0), (5.0, 10.0))  # --quick: the two coarsest SPH runs (13 s and 2 minutes here) ...
 QUICK_FE = (5.0,)  # ... and the coarsest local and nonlocal FE pair
@@ -41,9 +68,18 @@ def nonlocal_case(h_e: float, length: float = NONLOCAL_LENGTH) -> str:
     return f"lpanel-fe-nl-h{h_e:g}-l{length:g}"
 
 
+def mapped_case(dp: float, h: float) -> str:
+    """The nonlocal FE case at the mapped l of the SPH run (dp, h)."""
+    length = MAPPED_LENGTHS[(dp, h)]
+    return nonlocal_case(length_mesh(length), length)
+
+
 def study_cases(quick: bool = False) -> list[str]:
-    """The cases a reproduction of the study runs, each into runs/lpanel/runs/<case>: the SPH runs, then local
-    and nonlocal FE mesh by mesh (``quick``: the two coarsest SPH runs and the coarsest FE pair)."""
+    """The cases a reproduction of the study runs, each into runs/lpanel/runs/<case>: the SPH runs, local and
+    nonlocal FE mesh by mesh, then the grid and mapped lengths (``quick``: the two coarsest SPH runs and the
+    coarsest FE pair)."""
     sph = QUICK_SPH if quick else SPH_RUNS
     meshes = QUICK_FE if quick else FE_MESHES
-    return [sph_case(dp, h) for dp, h in sph] + [c for h_e in meshes for c in (local_case(h_e), nonlocal_case(h_e))]
+    lengths = [] if quick else [nonlocal_case(h_e, v) for h_e, v in length_runs()]
+    fe = [c for h_e in meshes for c in (local_case(h_e), nonlocal_case(h_e))]
+    return [sph_case(dp, h) for dp, h in sph] + fe + [c for c in lengths if c not in fe]

@@ -31,8 +31,10 @@ GROUPS = {  # group -> (legend title, colour map, line style, peak marker)
     "sph-b": ("SPH, sweep B (h/dp fixed, h varied)", "Greens", "-", "o"),
     "fe-local": ("local FE", "Reds", "--", "s"),
     "fe-nonlocal": ("nonlocal FE", "Purples", "-.", "D"),
+    "fe-lengths": ("nonlocal FE, grid and mapped lengths", "Oranges", ":", "^"),
 }
-"""The series of the study, in the order the figures draw them."""
+"""The series of the study, in the order the figures draw them (the report keeps the grid's and the mapped lengths'
+runs out of its figures: they are read by its calibration table)."""
 
 OUTLINE = np.array([(0.0, 0.0), (LPANEL_ARM, 0.0), (LPANEL_ARM, LPANEL_ARM), (2 * LPANEL_ARM, LPANEL_ARM),
                     (2 * LPANEL_ARM, 2 * LPANEL_ARM), (0.0, 2 * LPANEL_ARM), (0.0, 0.0)])
