@@ -208,3 +208,29 @@ def test_l_over_h_spread_needs_two_runs():
     assert lr.l_over_h_spread([(5.0, 5.0)]) is None
     mean, sd = lr.l_over_h_spread([(5.0, 5.0), (10.0, 12.0)])
     assert mean == pytest.approx(1.1) and sd == pytest.approx(0.1 * math.sqrt(2))
+
+
+def test_a_separate_damaged_zone_does_not_pull_the_crack_path():
+    """The straight band of test_crack_path_follows_a_straight_band plus a fully damaged 15 x 15 mm zone 40 mm below
+    it near its right end (as damage at the clamped edge's inner end would be): the path is the band's, bin for bin,
+    where averaging every point above 0.9 of a column would pull it tens of mm down over the zone's columns; a
+    zone joined to the band (a branch touching it) is part of the crack."""
+    P, om = _band(250.0, 0.0)
+    alone = crack_path(P, om, 2.5)
+    zone = (P[:, 0] > 200.0) & (P[:, 0] < 215.0) & (P[:, 1] > 195.0) & (P[:, 1] < 210.0)
+    s, y = crack_path(P, np.where(zone, 1.0, om), 2.5)
+    assert np.array_equal(s, alone[0]) and np.array_equal(y, alone[1])
+    joined = (P[:, 0] > 200.0) & (P[:, 0] < 215.0) & (P[:, 1] > 231.0) & (P[:, 1] < 250.0)
+    s, y = crack_path(P, np.where(joined, 1.0, om), 2.5)
+    over = (s > 200.0) & (s < 215.0)
+    assert np.all(y[over] < 249.0)  # the branch belongs to the crack: its columns' centre moves down
+
+
+def test_largest_cluster_joins_steps_up_to_its_reach():
+    from tlsph.problem.measures import largest_cluster
+
+    P = np.array([(0.0, 0.0), (1.0, 0.0), (2.0, 0.0), (10.0, 0.0), (11.0, 0.0), (2.0, 1.0)])
+    assert largest_cluster(P, 1.0).tolist() == [True, True, True, False, False, True]
+    assert largest_cluster(P, 0.99).tolist() == [True, False, False, False, False, False]  # ties: the first
+    assert largest_cluster(P, 8.0).all()
+    assert largest_cluster(np.empty((0, 2)), 1.0).size == 0

@@ -186,13 +186,48 @@ def band_tangent(P: np.ndarray, V: np.ndarray) -> np.ndarray:
     return vecs[:, int(np.argmax(vals))]
 
 
+CLUSTER_REACH = 2.0  # [spacings] two points above the crack level within this of each other are one crack
+
+
+def largest_cluster(P: np.ndarray, reach: float) -> np.ndarray:
+    """The mask of the largest set of points (m, 2) joined by steps of at most ``reach`` [mm] (connected
+    components of the points' neighbour graph, by breadth-first search over a grid of cells of side ``reach``;
+    the first such set in point order on a tie)."""
+    m = len(P)
+    label = np.full(m, -1)
+    cells: dict[tuple[int, int], list[int]] = {}
+    key = np.floor(P / reach).astype(int)
+    for i, (kx, ky) in enumerate(key):
+        cells.setdefault((int(kx), int(ky)), []).append(i)
+    sizes = []
+    for start in range(m):
+        if label[start] >= 0:
+            continue
+        lab, queue, size = len(sizes), [start], 0
+        label[start] = lab
+        while queue:
+            i = queue.pop()
+            size += 1
+            kx, ky = int(key[i, 0]), int(key[i, 1])
+            for dx in (-1, 0, 1):
+                for dy in (-1, 0, 1):
+                    for j in cells.get((kx + dx, ky + dy), ()):
+                        if label[j] < 0 and (P[j, 0] - P[i, 0]) ** 2 + (P[j, 1] - P[i, 1]) ** 2 <= reach * reach:
+                            label[j] = lab
+                            queue.append(j)
+        sizes.append(size)
+    return label == int(np.argmax(sizes)) if sizes else np.zeros(0, bool)
+
+
 def crack_path(X, om, dp: float, level: float = CRACK_LEVEL, axis: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """The crack path of a 2D body: the ridge of omega > ``level`` as a curve over the coordinate ``axis`` (0: the
     path y(x), for a crack that runs across x, as the L panel's runs from the re-entrant corner to the left edge).
 
     ``X`` (n, 2 or 3) the points (particles or cell centres) [mm], ``om`` (n,) their damage, ``dp`` their spacing
-    [mm]. The points above ``level`` are binned along ``axis`` in bins of width dp centred on the smallest such
-    coordinate and every dp from it; in each bin the path's other coordinate is the omega-weighted mean of its points' (the ridge's
+    [mm]. The crack is the largest connected set of the points above ``level`` (:func:`largest_cluster`, steps of
+    at most :data:`CLUSTER_REACH` dp), so that a separate damaged zone (at a clamp, beside a pad) does not pull the
+    path. Its points are binned along ``axis`` in bins of width dp centred on the smallest such coordinate and every
+    dp from it; in each bin the path's other coordinate is the omega-weighted mean of its points' (the ridge's
     centre across the band). Returns (s, c): the centres of the bins that hold a point [mm] and the path there
     [mm]; both empty when no point exceeds ``level``. A crack that turns back along ``axis`` (two branches over one
     bin) is averaged into one: the L panel's does not."""
@@ -201,7 +236,8 @@ def crack_path(X, om, dp: float, level: float = CRACK_LEVEL, axis: int = 0) -> t
     hit = w > level
     if not np.any(hit):
         return np.empty(0), np.empty(0)
-    a, c, w = P[hit, axis], P[hit, 1 - axis], w[hit]
+    main = largest_cluster(P[hit], CLUSTER_REACH * dp)
+    a, c, w = P[hit][main, axis], P[hit][main, 1 - axis], w[hit][main]
     k = np.floor((a - a.min()) / dp + 0.5).astype(int)  # bins centred on a lattice's columns
     bins = np.unique(k)
     s = a.min() + bins * dp
