@@ -552,7 +552,8 @@ def build(root: Path, quick: bool = False, wall_s: float | None = None,
           "area (omega > 0.5) per unit length of band near the crossing (tlsph.problem.measures.band_widths: in a "
           "square aligned with the band, centred on the crossing, of half-side max(3 width_half_segment, 4 dp); "
           "damage away from the crack, at the clamped edge or beside the pad, does not enter); the crack path is the "
-          f"ridge of omega > 0.9 over x <= {fmt(CRACK_X_MAX)} mm.")
+          f"ridge of omega > 0.9 over x <= {fmt(CRACK_X_MAX)} mm (its largest connected set of points: a separate "
+          "damaged zone does not pull it).")
     doc.table(t2)
     doc.h(3, "The prediction and the 2D calibration")
     bar = (f"the bar's l/h is {fmt(bar_l_over_h[0])} +- {fmt(bar_l_over_h[1])} (the shipped mapping's 1D mean and "
