@@ -467,3 +467,36 @@ def test_render_2d_bodies_and_weights():
     assert "{" not in md.split("## Results")[0]  # every f-string formatted
     # the FE 2D rows have a floor
     assert "| lpanel-fe-quad4-2.5 | 1 |" in md.split("## Hardware floor")[1]
+
+
+def test_compile_costs_list_each_compiled_variant_of_tlsphs_kernels(monkeypatch):
+    """A kernel of a tlsph module (here a stand-in module, uncached so that it compiles every time), called with two
+    signatures: compile_costs gives one row per compiled variant, its compile time (numba's timer) above its LLVM
+    part, largest first; a kernel outside tlsph's modules is not listed; BENCHMARKS.md's table lists them per
+    method."""
+    import types
+
+    import numba
+
+    mod = types.ModuleType("tlsph._compile_costs_probe")
+
+    @numba.njit(cache=False)
+    def twice(x):
+        return 2 * x
+
+    twice.__module__ = mod.__name__
+    mod.twice = twice
+    monkeypatch.setitem(sys.modules, mod.__name__, mod)
+    outside = numba.njit(cache=False)(lambda x: x + 1)
+    outside(1)
+    twice(1)
+    twice(1.0)
+    rows = [r for r in timing.compile_costs() if r["kernel"] == f"{mod.__name__}.twice"]
+    assert len(rows) == 2 and all(r["variants"] == 2 for r in rows)
+    assert all(r["compile_s"] >= r["llvm_s"] > 0 for r in rows)
+    every = timing.compile_costs()
+    assert [r["compile_s"] for r in every] == sorted((r["compile_s"] for r in every), reverse=True)
+    assert not any("lambda" in r["kernel"] for r in every)
+    lines = render.compile_cost_lines([{"method": "sph", "jit_cold_s": 1.0, "kernels": rows}, {"method": "fe"}])
+    assert sum(line.startswith("| `tlsph._compile_costs_probe.twice` | 2 |") for line in lines) == 2
+    assert "sph cold compile (2 variants" in lines[0] and not any("fe cold" in line for line in lines)

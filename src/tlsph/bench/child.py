@@ -252,7 +252,7 @@ def jit_cold_job(job: dict) -> dict:
     s = timing.warm_up(job["method"], int(job["dimension"]))
     hits, misses = timing.cache_stats()
     return {"method": job["method"], "dimension": int(job["dimension"]), "jit_cold_s": s, "compiled": misses,
-            "cache_hits": hits}
+            "cache_hits": hits, "kernels": timing.compile_costs()}
 
 
 def grid_points(nx: int, ny: int, dx: float) -> tuple[np.ndarray, np.ndarray]:

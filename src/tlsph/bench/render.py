@@ -270,6 +270,7 @@ def results_section(result: dict) -> list[str]:
                  + "; ".join(f"{c['method']} {c['jit_cold_s']:.1f} s ({c.get('compiled', '?')} compilations)"
                              for c in cold) + ".")
         L.append("")
+        L += compile_cost_lines(cold)
     nb3 = _bar_row(ok)
     if nb3 and nb3.get("lambda"):
         lam, dim = nb3["lambda"], nb3.get("dimension", 3)
@@ -750,6 +751,28 @@ def failed_section(result: dict) -> list[str]:
 
 SECTIONS = (header, machine_section, summary_section, results_section, bodies_section, weights_section,
             lammps_section, solution_section, floor_section, profile_section, scaling_section, failed_section)
+
+
+COMPILE_ROWS = 12  # the costliest compiled variants listed per cold compile
+
+
+def compile_cost_lines(cold: list[dict]) -> list[str]:
+    """The costliest compiled variants of each cold compile (``kernels`` of the jit_cold rows, from
+    :func:`tlsph.bench.timing.compile_costs`): a table per method, then a blank line; nothing for rows without them."""
+    L: list[str] = []
+    for c in cold:
+        ks = c.get("kernels") or []
+        if not ks:
+            continue
+        total = sum(k["compile_s"] for k in ks)
+        L += [f"What each compiled variant cost in the {c['method']} cold compile ({len(ks)} variants, "
+              f"{total:.1f} s by numba's own timers; a kernel's time includes the functions compiled into it; the "
+              f"{min(COMPILE_ROWS, len(ks))} costliest):", "",
+              "| kernel | variants | compile [s] | of it LLVM [s] |", "|---|---|---|---|"]
+        L += [f"| `{k['kernel']}` | {k['variants']} | {k['compile_s']:.2f} | {k['llvm_s']:.2f} |"
+              for k in ks[:COMPILE_ROWS]]
+        L.append("")
+    return L
 
 
 def render_markdown(result: dict) -> str:

@@ -129,18 +129,41 @@ def warm_up_config(spec: str, overrides: dict) -> float:
     return time.perf_counter() - t0
 
 
-def cache_stats() -> tuple[int, int]:
-    """numba on-disk cache hits and misses (compilations) of the compiled functions of tlsph's modules loaded in
-    this process."""
-    hits = misses = 0
+def _dispatchers():
+    """Every compiled function (numba CPUDispatcher) of tlsph's modules loaded in this process, each once, with
+    its dotted name."""
     seen: set[int] = set()
     for name, mod in list(sys.modules.items()):
         if not (name == "tlsph" or name.startswith("tlsph.")) or mod is None:
             continue
-        for obj in vars(mod).values():
+        for attr, obj in vars(mod).items():
             if isinstance(obj, numba.core.registry.CPUDispatcher) and id(obj) not in seen:
                 seen.add(id(obj))
-                st = obj.stats
-                hits += sum(st.cache_hits.values())
-                misses += sum(st.cache_misses.values())
+                yield f"{obj.__module__}.{obj.__name__}", obj
+
+
+def compile_costs() -> list[dict]:
+    """What each compiled variant of tlsph's kernels cost to compile in this process, largest first: per compiled
+    signature of every dispatcher, ``kernel`` (dotted name), ``variants`` (its compiled signatures), ``compile_s``
+    (numba's own timer: the whole compilation, type inference, parfor passes and lowering, with the functions it
+    inlines or calls compiled inside it) and ``llvm_s`` (the part LLVM took). A variant loaded from the on-disk
+    cache has no timers and is left out: call it after a cold run (an empty NUMBA_CACHE_DIR)."""
+    rows = []
+    for name, disp in _dispatchers():
+        for sig in disp.signatures:
+            timers = (disp.get_metadata(sig) or {}).get("timers") or {}
+            if "compiler_lock" in timers:
+                rows.append({"kernel": name, "variants": len(disp.signatures),
+                             "compile_s": float(timers["compiler_lock"]), "llvm_s": float(timers.get("llvm_lock", 0.0))})
+    return sorted(rows, key=lambda r: -r["compile_s"])
+
+
+def cache_stats() -> tuple[int, int]:
+    """numba on-disk cache hits and misses (compilations) of the compiled functions of tlsph's modules loaded in
+    this process."""
+    hits = misses = 0
+    for _, obj in _dispatchers():
+        st = obj.stats
+        hits += sum(st.cache_hits.values())
+        misses += sum(st.cache_misses.values())
     return hits, misses
