@@ -16,8 +16,10 @@ from tlsph.plan import lpanel as lp
 
 def test_every_planned_case_exists_with_its_sweeps_numbers():
     full, quick = lp.study_cases(), lp.study_cases(quick=True)
-    assert len(full) == len(set(full)) == len(lp.SPH_RUNS) + 2 * len(lp.FE_MESHES) + len(lp.length_runs()) - sum(
-        (h_e, v) in {(m, lp.NONLOCAL_LENGTH) for m in lp.FE_MESHES} for h_e, v in lp.length_runs())
+    assert len(full) == len(set(full)) == (len(lp.SPH_RUNS) + len(lp.CRACK_BAND) + 2 * len(lp.FE_MESHES)
+                                           + len(lp.length_runs()) - sum((h_e, v) in {(m, lp.NONLOCAL_LENGTH)
+                                                                                      for m in lp.FE_MESHES}
+                                                                         for h_e, v in lp.length_runs()))
     assert set(quick) <= set(full) and len(quick) == len(lp.QUICK_SPH) + 2 * len(lp.QUICK_FE)
     assert all(c in cases.REGISTRY for c in full)
     for dp, h in lp.SPH_RUNS:
@@ -64,6 +66,29 @@ def test_every_grid_and_mapped_length_is_a_nonlocal_case_on_its_mesh():
         assert lp.mapped_case(dp, h) in full
     assert not any(c in lp.study_cases(quick=True) for c in (lp.nonlocal_case(*r) for r in lp.length_runs())
                    if c != lp.nonlocal_case(lp.QUICK_FE[0]))
+
+
+def test_the_crack_band_runs_set_eps_f_for_the_bars_band_at_the_mapped_length():
+    """Each crack-band run is its sweep-B run (the same dp, h, material and everything else) but eps_f =
+    2 G_f / (f_t w), w = NONLOCAL_W_PER_L x the mapped l; NONLOCAL_W_PER_L is the slope docs/nonlocal.md states for
+    the bar's D(l); eps_f stays above eps_i (a softening law) and falls as h grows."""
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "docs" / "nonlocal.md").read_text()
+    assert f"= **{lp.NONLOCAL_W_PER_L:.3f} g**" in text
+    eps = []
+    for dp, h in lp.CRACK_BAND:
+        cb, base = load_config(lp.crack_band_case(dp, h)), load_config(lp.sph_case(dp, h))
+        m = cb.material
+        ft = m.eps_i * m.young
+        w = lp.NONLOCAL_W_PER_L * lp.MAPPED_LENGTHS[(dp, h)]
+        assert m.eps_f == pytest.approx(2 * cases.LPANEL_GF / (ft * w), rel=1e-12) and m.eps_f > m.eps_i
+        a, b = cb.as_dict(), base.as_dict()
+        a["material"].pop("eps_f"), b["material"].pop("eps_f")
+        a.pop("description", None), b.pop("description", None), a.pop("case", None), b.pop("case", None)
+        assert a == b
+        eps.append(m.eps_f)
+    assert eps == sorted(eps, reverse=True)
 
 
 @pytest.mark.parametrize("args, key", [(["--format", "pdf"], "--format"), (["--jobs", "0"], "--jobs")])

@@ -9,11 +9,13 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from tlsph.driver.runner import run
 from tlsph.paper import lpanel_report as rep
 from tlsph.paper import lpanel_rules as lr
+from tlsph.paper.page import fmt
 from tlsph.paper.rules import HOLDS, NOT_JUDGED, PARTLY, VERDICT_MARKS
 from tlsph.plan import lpanel as plan
 
@@ -218,3 +220,30 @@ def test_the_prediction_reads_the_mapped_runs_and_the_grid_calibrates_l_over_h()
     assert c.verdict.verdict == NOT_JUDGED and "missing" in c.needs
     assert all(g in c.needs for g in gone if g not in [plan.nonlocal_case(*r) for r in plan.length_runs()
                                                        if r[1] in plan.GRID_LENGTHS])
+
+
+def test_the_crack_band_claim_reads_the_crack_band_runs():
+    """Crack-band records with peaks of 7.0, 7.2 and 7.4 kN and energies within 5 %: judged, holds (spreads below
+    10 %, each peak within 15 % of 7.22 kN), its table giving each run's measured G_f; without them: not judged,
+    naming the missing runs."""
+    runs = rep.planned_runs()
+    cb = [r for r in runs if r.group == "sph-cb"]
+    assert [r.case for r in cb] == [plan.crack_band_case(dp, h) for dp, h in plan.CRACK_BAND]
+    for r, peak, energy in zip(cb, (7000.0, 7200.0, 7400.0), (1000.0, 1020.0, 1040.0)):
+        r.rec = {"run": r.case, "dp": r.planned["dp"], "h": r.planned["h"], "h_e": None, "l": None,
+                 "peak_force": peak, "energy": energy, "numerical": 0.0, "g_f": energy / (100.0 * 120.0)}
+    c = {c.key: c for c in rep.judge(runs)[0]}["crack_band"]
+    assert c.verdict.verdict == HOLDS and c.reliable is True
+    assert [row[-1] for row in c.verdict.table[1:]] == [fmt(e / 12000.0) for e in (1000.0, 1020.0, 1040.0)]
+    for r in cb:
+        r.rec = None
+    c = {c.key: c for c in rep.judge(runs)[0]}["crack_band"]
+    assert c.verdict.verdict == NOT_JUDGED and all(r.case in c.needs for r in cb)
+
+
+def test_the_ridge_length_and_the_measured_fracture_energy():
+    from tlsph.paper.lpanel_gather import ridge_length
+
+    assert ridge_length(None) is None and ridge_length((np.empty(0), np.empty(0))) is None
+    assert ridge_length((np.array([0.0, 3.0, 6.0]), np.array([0.0, 4.0, 8.0]))) == pytest.approx(10.0)
+    assert ridge_length((np.array([5.0]), np.array([1.0]))) == 0.0

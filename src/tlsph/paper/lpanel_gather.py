@@ -12,7 +12,9 @@
   ``width_half``, at the last output time) [mm];
 - the crack path (:func:`tlsph.problem.measures.crack_path`) of the last frame over x <= 250 mm
   (:data:`CRACK_X_MAX`): SPH's free particles at their reference positions, or FE's cell centroids, binned by the
-  spacing (SPH: dp; FE: the element size in the crack band, ``body.parameters.band_size``).
+  spacing (SPH: dp; FE: the element size in the crack band, ``body.parameters.band_size``); ``ridge_length``, the
+  length of that path [mm], and ``g_f``, the damage dissipation at u = 1 mm over the thickness times the ridge's
+  length [N/mm = mJ/mm^2] (what the crack-band runs are set to dissipate: G_f; None without a path).
 
 Units: mm, N, mJ.
 """
@@ -122,4 +124,14 @@ def record(res, name: str | None = None) -> dict[str, Any]:
         dx = _spacing(res)
         left = dmg[0][:, 0] <= CRACK_X_MAX + 0.5 * dx
         out["path"] = crack_path(dmg[0][left], dmg[1][left], dx)
+    out["ridge_length"] = ridge_length(out["path"])
+    t = res.config.body.thickness
+    out["g_f"] = out["energy"] / (t * out["ridge_length"]) if t and out["ridge_length"] else None
     return out
+
+
+def ridge_length(path) -> float | None:
+    """The length of a crack path (s, c) [mm]: its polyline's; None for no path, 0 for a single bin."""
+    if path is None or not len(path[0]):
+        return None
+    return float(np.sum(np.hypot(np.diff(path[0]), np.diff(path[1]))))

@@ -15,8 +15,7 @@ The prediction reads the nonlocal FE runs at the l the bar's mapping gives for e
 the bar's l/h comes from the caller (:func:`tlsph.paper.lpanel_study.main` passes the shipped mapping's).
 
 Not in this report yet (its text says so too): the damage maps at the running peak (only the last frame, u = 1 mm,
-is drawn); the crack-band claim, whose runs (SPH with eps_f set per h) the plan does not declare; the 2D fit
-l = a h + b dp + c, which needs 7 distinct (h, dp) (the plan has 6: l/h only).
+is drawn); the 2D fit l = a h + b dp + c, which needs 7 distinct (h, dp) (the plan has 6: l/h only).
 
 Units: mm, N, mJ (a 2D body's forces and energies are totals over its thickness).
 """
@@ -78,6 +77,8 @@ def planned_runs(quick: bool = False) -> list[Run]:
         known[plan.sph_case(dp, h)] = ("sph-a", {"dp": dp, "h": h})
     for dp, h in plan.SWEEP_B:
         known[plan.sph_case(dp, h)] = ("sph-b", {"dp": dp, "h": h})
+    for dp, h in plan.CRACK_BAND:
+        known[plan.crack_band_case(dp, h)] = ("sph-cb", {"dp": dp, "h": h})
     for h_e in plan.FE_MESHES:
         known[plan.local_case(h_e)] = ("fe-local", {"h_e": h_e})
         known[plan.nonlocal_case(h_e)] = ("fe-nonlocal", {"h_e": h_e, "l": plan.NONLOCAL_LENGTH})
@@ -141,8 +142,6 @@ def plan_differences(r: Run) -> str:
 
 # -- the claims ---------------------------------------------------------------------------------------------------
 
-NO_CRACK_BAND_RUNS = ("no runs in this plan yet: tlsph.plan.lpanel declares no crack-band run (SPH with eps_f set per "
-                      "h through the bar's mapping so that it dissipates G_f)")
 
 
 EXPERIMENT_PATH = ("The experiment's crack, in words (not digitised, not judged): published figures show it leaving "
@@ -233,6 +232,7 @@ def judge(runs: list[Run], bar_l_over_h: tuple[float, float] | None = None) -> t
     l_over_h_2d = lr.l_over_h_spread([(c.sph["h"], c.calibrated_l) for c in cal if c.calibrated_l is not None])
     a = [r.rec for r in _present(runs, "sph-a")]
     b = [r.rec for r in _present(runs, "sph-b")]
+    cb = [r.rec for r in _present(runs, "sph-cb")]
     local = {r.rec["h_e"]: r.rec["energy"] for r in _present(runs, "fe-local")}
     nonlocal_fe = sorted((r.rec for r in _present(runs, "fe-nonlocal")), key=lambda x: x["h_e"])
     # the crack paths of sweep A are compared with the finest nonlocal FE mesh's (the converged reference)
@@ -243,7 +243,7 @@ def judge(runs: list[Run], bar_l_over_h: tuple[float, float] | None = None) -> t
         Claim("energy_dp", lr.judge_energy_dp_independent(a), _needs(runs, "sph-a", 2, "sweep A")),
         Claim("prediction", lr.judge_prediction(pairs, l_over_h_2d if pairs else None,
                                                 bar_l_over_h if pairs else None), _prediction_needs(runs)),
-        Claim("crack_band", lr.judge_crack_band([]), NO_CRACK_BAND_RUNS),
+        Claim("crack_band", lr.judge_crack_band(cb), _needs(runs, "sph-cb", 2, "the crack-band runs")),
         Claim("paths", lr.judge_paths(a, fe_ref),
               _needs(runs, "sph-a", 1, "sweep A") + " (and two paths: two runs of sweep A, or one and a nonlocal "
               "FE run)"),
@@ -253,7 +253,7 @@ def judge(runs: list[Run], bar_l_over_h: tuple[float, float] | None = None) -> t
     _reliability(by["energy_dp"], a)
     _reliability(by["local_fe"], [r.rec for r in _present(runs, "fe-local")])
     _reliability(by["prediction"], [x for sph, fe in pairs for x in (sph, fe)])
-    by["crack_band"].energy = True
+    _reliability(by["crack_band"], cb)
     allrec = [r.rec for r in runs if r.rec is not None]
     numerical, _ = lr.judge_numerical(allrec)
     claims.append(Claim("numerical", numerical, "needs at least one complete run"))
@@ -473,9 +473,14 @@ def _study_text(quick: bool) -> str:
         f"energy shown). **Local FE** on three meshes (h_e = {m} in the crack band) is the negative control: its "
         f"energy should fall with the mesh. **Nonlocal FE** at l = {fmt(plan.NONLOCAL_LENGTH)} mm on the same "
         "meshes is the regularised reference the crack paths are compared with (its mesh objectivity is not judged "
-        "here; at h_e = 5 mm l spans one element)."
+        "here; at h_e = 5 mm l spans one element). **Nonlocal FE at more lengths**: on the grid l = "
+        + ", ".join(fmt(v) for v in plan.GRID_LENGTHS) + " mm (the 2D calibration) and at the l the bar's mapping "
+        "gives for each SPH run (the prediction). **The crack-band runs** repeat sweep B with eps_f = 2 G_f / (f_t w) "
+        f"set per h, w = {fmt(plan.NONLOCAL_W_PER_L)} times the mapped l (the bar's nonlocal band's width for the "
+        "energy): peak and energy should then not depend on h."
         + (" **Quick mode** (`--quick`): the two coarsest SPH runs (sweep B) and the coarsest local and nonlocal FE "
-           "pair only, so the claims on sweep A and on the mesh series are not judged." if quick else ""))
+           "pair only, so the claims on sweep A, on the mesh series, the prediction and the crack band are not "
+           "judged." if quick else ""))
 
 
 def _experiment_text() -> str:
@@ -527,8 +532,8 @@ def build(root: Path, quick: bool = False, wall_s: float | None = None,
         doc.p("Runs missing (no complete run in `runs/<case>`): "
               + ", ".join(f"`{r.case}` ({r.error})" for r in missing) + ".")
     doc.p("Not in this report yet: the damage maps at the running peak (only the last frame, u = 1 mm, is drawn); "
-          "the crack-band claim (" + NO_CRACK_BAND_RUNS.split(": ", 1)[1] + "); the 2D fit l = a h + b dp + c, "
-          f"which needs at least 7 distinct (h, dp) (the plan has {len(plan.SPH_RUNS)}: l/h only).")
+          "the 2D fit l = a h + b dp + c, which needs at least 7 distinct (h, dp) (the plan has "
+          f"{len(plan.SPH_RUNS)}: l/h only).")
     claims_section(doc, claims)
     doc.h(2, "Every run")
     doc.h(3, "The quasi-static check")

@@ -12,7 +12,8 @@ study's gathering turns each run folder into such a record. A record is a dict o
 - ``width_integral_<x>`` and ``width_half_<x>`` [mm]: the band's widths across the vertical segment at x = 150 and
   x = 50 mm (:func:`tlsph.problem.measures.band_widths`);
 - ``ke_peak`` and ``ke_end``: kinetic energy over external work at the peak and at u = 1 mm [-];
-- ``path``: the crack path (s, y) of :func:`tlsph.problem.measures.crack_path` (optional).
+- ``path``: the crack path (s, y) of :func:`tlsph.problem.measures.crack_path` (optional); ``g_f``: the damage
+  dissipation over the thickness times the path's length [N/mm] (optional, shown beside the crack-band rule).
 
 Verdicts and their marks are the paper report's (:mod:`tlsph.paper.rules`).
 """
@@ -187,7 +188,7 @@ def judge_prediction(pairs: Sequence[tuple[dict, dict]], l_over_h_2d: tuple[floa
 def judge_crack_band(runs: Sequence[dict], experiment_peak: float = EXPERIMENT_PEAK) -> Verdict:
     """The crack-band runs (eps_f set per h through the mapping): peak load and energy independent of h within
     10 %, and each peak within 15 % of the experiment's."""
-    rows = [["run", "h [mm]", "peak [N]", "against the experiment", "energy [mJ]"]]
+    rows = [["run", "h [mm]", "peak [N]", "against the experiment", "energy [mJ]", "G_f measured [N/mm]"]]
     ok = []
     if len(runs) >= 2:
         ok += [relative_spread([r["peak_force"] for r in runs]) <= CRACK_BAND_SPREAD,
@@ -195,7 +196,8 @@ def judge_crack_band(runs: Sequence[dict], experiment_peak: float = EXPERIMENT_P
     for r in sorted(runs, key=lambda r: r["h"]):
         g = relative_gap(r["peak_force"], experiment_peak)
         ok.append(g <= EXPERIMENT_TOL)
-        rows.append([r["run"], fmt(r["h"]), fmt(r["peak_force"]), pct(g), fmt(r["energy"])])
+        rows.append([r["run"], fmt(r["h"]), fmt(r["peak_force"]), pct(g), fmt(r["energy"]),
+                     fmt(r.get("g_f")) if r.get("g_f") is not None else "-"])
     notes = []
     if len(runs) >= 2:
         notes.append(f"spread over h: peak {pct(relative_spread([r['peak_force'] for r in runs]))}, energy "

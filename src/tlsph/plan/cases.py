@@ -155,13 +155,16 @@ def _lpanel_damage(h_e: float, nonlocal_length: float | None = None) -> dict:
     return _with_damage(_fe(_lpanel(5.0), size=10.0, quads=True, band_size=h_e, pad=20.0), nonlocal_length)
 
 
-def _lpanel_sph_damage(dp: float, h: float) -> dict:
+def _lpanel_sph_damage(dp: float, h: float, band_width: float = LPANEL_W) -> dict:
     """The L panel with local damage by SPH (issue 33's ``lpanel-sph-dp<dp>-h<h>``): the FE cases' material, pad,
-    ramp and probes, lattice particles of spacing dp [mm] and the smoothing length h [mm]."""
+    ramp and probes, lattice particles of spacing dp [mm] and the smoothing length h [mm]; eps_f = 2 G_f / (f_t w)
+    for the band width ``band_width`` w [mm] (the crack-band runs: tlsph.plan.lpanel.crack_band_width)."""
     d = _lpanel(dp)
     d["body"]["parameters"]["pad"] = 20.0
     d["solver"] = {"method": "sph", "h": h}
-    return _with_damage(d)
+    d = _with_damage(d)
+    d["material"]["eps_f"] = 2 * LPANEL_GF / (LPANEL_FT * band_width)
+    return d
 
 
 def _with_damage(d: dict, nonlocal_length: float | None = None) -> dict:
@@ -283,6 +286,11 @@ BODY_CASES: dict[str, tuple[str, dict]] = {
     **{lpanel.sph_case(dp, h): (f"the L panel with local damage by SPH, dp = {dp:g} mm, h = {h:g} mm (h/dp = "
                                         f"{h / dp:.3g}), the FE cases' material, pad, ramp and probes",
                                         _lpanel_sph_damage(dp, h)) for dp, h in LPANEL_SPH},
+    **{lpanel.crack_band_case(dp, h): (
+        f"the L panel's crack-band run by SPH, dp = {dp:g} mm, h = {h:g} mm: eps_f = 2 G_f / (f_t w) for the band "
+        f"width w = {lpanel.NONLOCAL_W_PER_L:g} x {lpanel.MAPPED_LENGTHS[(dp, h)]:g} mm (the bar's nonlocal band at the "
+        "l its mapping gives for (h, dp)), so that it dissipates G_f whatever h",
+        _lpanel_sph_damage(dp, h, lpanel.crack_band_width(dp, h))) for dp, h in lpanel.CRACK_BAND},
     "bar3d-fe-hex8": ("the paper's 3D bar by explicit FE: 201 x 11 x 11 hex8 cells (their centroids are "
                       "sph-3d-201's particles), lateral motion restricted, ends pulled at v", _bar3d_fe()),
     "bar3d-fe-hex8-free": ("the 3D bar in hex8 with lateral motion free: a quarter bar, symmetry planes y = -a and "

@@ -12,7 +12,10 @@ own choosing; the study asks whether SPH's smoothing length h acts there as the 
 4. nonlocal FE at l = 5 mm on the same meshes, the regularised reference the crack paths are compared with;
 5. nonlocal FE on a fixed grid of lengths shared by every SPH run (the 2D calibration: the l at which the nonlocal
    panel dissipates what an SPH run does, interpolated on the grid) and at the l the bar's mapping gives for each
-   SPH run (the prediction), l rounded to 0.25 mm; a length on the grid is one run for both.
+   SPH run (the prediction), l rounded to 0.25 mm; a length on the grid is one run for both;
+6. the crack-band runs: sweep B's (dp, h) again with eps_f set per h so that SPH dissipates G_f by the bar's
+   mapping (the band SPH forms at (h, dp) dissipates as a nonlocal one at the mapped l, whose width for the
+   energy is :data:`NONLOCAL_W_PER_L` l): peak and energy should then not depend on h.
 
 Plain data and tiny pure functions only: imports nothing of tlsph. Units: mm.
 """
@@ -52,6 +55,24 @@ def length_runs() -> list[tuple[float, float]]:
     return [(length_mesh(v), v) for v in ls]
 
 
+CRACK_BAND = SWEEP_B  # (dp, h) [mm] of the crack-band runs
+# The bar's nonlocal band (gauss weight, linear softening) dissipates D = 4.044 g l per unit area, g = E eps_i eps_f/2
+# the energy per volume of a fully softened point (docs/nonlocal.md, "Dissipated energy against l": the slope of D(l)
+# at 801 elements, 1.5 L/c_e; its intercept, -0.7 % of D at l = 2 mm, is left out): the band's width for the energy.
+NONLOCAL_W_PER_L = 4.044
+
+
+def crack_band_width(dp: float, h: float) -> float:
+    """The band width w [mm] a crack-band run's eps_f is set for: NONLOCAL_W_PER_L times the mapped l of (dp, h)
+    (:data:`MAPPED_LENGTHS`, rounded to 0.25 mm: at most 3 % in w); eps_f = 2 G_f / (f_t w) then makes the band
+    dissipate G_f per unit crack area."""
+    return NONLOCAL_W_PER_L * MAPPED_LENGTHS[(dp, h)]
+
+
+def crack_band_case(dp: float, h: float) -> str:
+    return f"lpanel-sph-cb-dp{dp:g}-h{h:g}"
+
+
 QUICK_SPH = ((10.0, 20.0), (5.0, 10.0))  # --quick: the two coarsest SPH runs (13 s and 2 minutes here) ...
 QUICK_FE = (5.0,)  # ... and the coarsest local and nonlocal FE pair
 
@@ -75,11 +96,12 @@ def mapped_case(dp: float, h: float) -> str:
 
 
 def study_cases(quick: bool = False) -> list[str]:
-    """The cases a reproduction of the study runs, each into runs/lpanel/runs/<case>: the SPH runs, local and
-    nonlocal FE mesh by mesh, then the grid and mapped lengths (``quick``: the two coarsest SPH runs and the
-    coarsest FE pair)."""
+    """The cases a reproduction of the study runs, each into runs/lpanel/runs/<case>: the SPH runs, the crack-band
+    runs, local and nonlocal FE mesh by mesh, then the grid and mapped lengths (``quick``: the two coarsest SPH runs
+    and the coarsest FE pair)."""
     sph = QUICK_SPH if quick else SPH_RUNS
     meshes = QUICK_FE if quick else FE_MESHES
     lengths = [] if quick else [nonlocal_case(h_e, v) for h_e, v in length_runs()]
+    crack_band = [] if quick else [crack_band_case(dp, h) for dp, h in CRACK_BAND]
     fe = [c for h_e in meshes for c in (local_case(h_e), nonlocal_case(h_e))]
-    return [sph_case(dp, h) for dp, h in sph] + fe + [c for c in lengths if c not in fe]
+    return [sph_case(dp, h) for dp, h in sph] + crack_band + fe + [c for c in lengths if c not in fe]

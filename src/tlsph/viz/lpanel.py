@@ -29,6 +29,7 @@ from tlsph.viz.style import FIELDS, grid, house, legend_below
 GROUPS = {  # group -> (legend title, colour map, line style, peak marker)
     "sph-a": ("SPH, sweep A (h fixed, dp varied)", "Blues", "-", "o"),
     "sph-b": ("SPH, sweep B (h/dp fixed, h varied)", "Greens", "-", "o"),
+    "sph-cb": ("SPH, crack band (eps_f set per h)", "Greys", "-", "v"),
     "fe-local": ("local FE", "Reds", "--", "s"),
     "fe-nonlocal": ("nonlocal FE", "Purples", "-.", "D"),
     "fe-lengths": ("nonlocal FE, grid and mapped lengths", "Oranges", ":", "^"),
