@@ -50,17 +50,15 @@ def test_the_mapped_lengths_are_the_shipped_mappings_prediction_for_each_sph_run
 
 def test_every_grid_and_mapped_length_is_a_nonlocal_case_on_its_mesh():
     """Each length of the grid and of the mapping is one nonlocal FE case (a length on the grid serves both), on
-    2.5 mm cells up to 10 mm and 5 mm beyond, with l / h_e >= 1.6; the grid spans the mapped lengths."""
+    2.5 mm cells up to 10 mm and 5 mm beyond, with l / h_e >= 1; the grid holds the FE meshes' l = 5 mm."""
     ls = [v for _, v in lp.length_runs()]
     assert len(ls) == len(set(ls)) and set(lp.GRID_LENGTHS) <= set(ls) and set(lp.MAPPED_LENGTHS.values()) <= set(ls)
-    assert min(lp.GRID_LENGTHS) <= min(lp.MAPPED_LENGTHS.values())
-    assert max(lp.GRID_LENGTHS) >= max(lp.MAPPED_LENGTHS.values())
-    assert 4 <= len(lp.GRID_LENGTHS) <= 6
+    assert lp.NONLOCAL_LENGTH in lp.GRID_LENGTHS and 4 <= len(lp.GRID_LENGTHS) <= 6
     full = lp.study_cases()
     for h_e, v in lp.length_runs():
         cfg = load_config(lp.nonlocal_case(h_e, v))
         assert cfg.material.nonlocal_length == v and cfg.body.parameters["band_size"] == h_e
-        assert cfg.solver.regularisation == "nonlocal" and v / h_e >= 1.6
+        assert cfg.solver.regularisation == "nonlocal" and v / h_e >= 1.0
         assert lp.nonlocal_case(h_e, v) in full
     for dp, h in lp.SPH_RUNS:
         assert lp.mapped_case(dp, h) in full

@@ -103,7 +103,8 @@ def test_the_header_gives_the_calls_wall_time_and_the_runs_own_times(study):
     _, md, _, runs = study
     done = [r for r in runs if r.rec is not None]
     total = sum(rep.run_seconds(r.res) for r in done)
-    assert total > 0 and all(rep.run_seconds(r.res) >= r.res.summary["wall_s"] > 0 for r in done)
+    assert total > 0 and all(rep.run_seconds(r.res) == r.res.summary["wall_s"] + r.res.summary["jit_s"] > 0
+                             for r in done)  # (wall_s holds setup_s)
     assert "this call's wall time 25 s" in md
     assert f"add up to {total:.0f} s" in md
 
@@ -164,13 +165,14 @@ def test_quick_mode_plans_only_the_quick_runs(study):
 
 
 def _constructed(energy_sph, energy_fe, drop=()):
-    """planned_runs with constructed records: each SPH run dissipating energy_sph(h), each grid and mapped nonlocal
-    FE run energy_fe(l), peaks of 10 kN everywhere; the cases in ``drop`` left missing."""
+    """planned_runs with constructed records: each SPH run dissipating energy_sph(h), each nonlocal FE run (the
+    meshes' l = 5 mm, the grid and the mapped lengths) energy_fe(l), peaks of 10 kN everywhere; the cases in
+    ``drop`` left missing."""
     runs = rep.planned_runs()
     for r in runs:
-        if r.case in drop or r.group not in ("sph-a", "sph-b", "fe-lengths"):
+        if r.case in drop or r.group not in ("sph-a", "sph-b", "fe-lengths", "fe-nonlocal"):
             continue
-        if r.group == "fe-lengths":
+        if r.group in ("fe-lengths", "fe-nonlocal"):
             e = energy_fe(r.planned["l"])
             r.rec = {"run": r.case, "dp": None, "h": None, "h_e": r.planned["h_e"], "l": r.planned["l"]}
         else:
@@ -186,33 +188,40 @@ def test_the_prediction_reads_the_mapped_runs_and_the_grid_calibrates_l_over_h()
     each SPH run with the FE run at its mapped l; with SPH equal to FE at the mapped l every pair holds and the 2D
     l/h is judged against the bar's by the two uncertainties; with the mapped runs missing it is not judged and
     says which runs it needs."""
-    cal = rep.calibrations(_constructed(lambda h: 330.0 * h, lambda v: 300.0 * v))
+    runs = _constructed(lambda h: 330.0 * h, lambda v: 300.0 * v)
+    points = rep.calibration_points(runs)
+    assert [v for v, _, _ in points] == sorted({v for h_e, v in plan.length_runs() if h_e == 2.5} | {5.0})
+    top = max(v for v, _, _ in points)  # 8.25 mm, a mapped length on the 2.5 mm cells
+    cal = rep.calibrations(runs)
     assert len(cal) == len(plan.SPH_RUNS)
     for c in cal:
         h = c.sph["h"]
         assert c.mapped_l == plan.MAPPED_LENGTHS[(c.sph["dp"], h)] and c.mapped["l"] == c.mapped_l
-        if 1.1 * h <= max(plan.GRID_LENGTHS):
+        if 1.1 * h <= top:
             assert c.calibrated_l == pytest.approx(1.1 * h)
         else:
             assert c.calibrated_l is None
-    rows = rep.calibration_rows(_constructed(lambda h: 330.0 * h, lambda v: 300.0 * v))
-    assert len(rows) == 1 + len(plan.SPH_RUNS) and sum("outside the grid" in r for r in rows) == 1
+    rows = rep.calibration_rows(runs)
+    above = sum(1.1 * h > top for _, h in plan.SPH_RUNS)
+    assert len(rows) == 1 + len(plan.SPH_RUNS) and sum("above the grid's energies" in r for r in rows) == above == 2
+    assert all(any(cell.startswith("grid not run (0 of") for cell in r) for r in rep.calibration_rows(_constructed(lambda h: 330.0 * h, lambda v: 0.0,
+               drop=[c for *_, c in points]))[1:])
 
-    mapped = {(dp, h): v for (dp, h), v in plan.MAPPED_LENGTHS.items()}
-    by_h = {h: 300.0 * v for (dp, h), v in mapped.items()}  # SPH = FE at its mapped l (one dp per h but sweep A)
-    runs = _constructed(lambda h: by_h[h], lambda v: 300.0 * v)
-    for r in runs:  # sweep A: three dp at one h, each matched to its own mapped run
-        if r.group == "sph-a":
-            r.rec["energy"] = 300.0 * mapped[(r.planned["dp"], r.planned["h"])]
-    # every pair holds; the calibrated l is then the mapped one, l/h = 0.835 +- 0.037 over the six runs: it agrees
-    # with a bar of 0.85 +- 0.1 and not with one of 1.05 +- 0.13 (0.215 apart, beyond 0.167)
-    claims, _ = rep.judge(runs, (0.85, 0.1))
-    pred = {c.key: c for c in claims}["prediction"].verdict
+    # SPH dissipating what FE does at its mapped l: every pair holds, and the grid calibrates l = the mapped l (h =
+    # 20 mm's 16 mm lies above the 2.5 mm cells' points: five runs), l/h = 0.842 +- 0.017 (standard error); a bar
+    # fit l = 0.84 h agrees, l = h does not (the claim holds partly), and without a fit l/h is not judged
+    runs = _constructed(lambda h: 0.0, lambda v: 300.0 * v)
+    for r in runs:
+        if r.group in ("sph-a", "sph-b"):
+            r.rec["energy"] = 300.0 * plan.MAPPED_LENGTHS[(r.planned["dp"], r.planned["h"])]
+    fit = {"a": 0.84, "b": 0.0, "c": 0.0, "cov": [[0.0] * 3] * 3, "residual_std": 0.0}
+    pred = {c.key: c for c in rep.judge(runs, fit)[0]}["prediction"].verdict
     assert pred.verdict == HOLDS and len(pred.table) == 1 + len(plan.SPH_RUNS)
     assert any("they agree" in n for n in pred.numbers)
-    claims, _ = rep.judge(runs, (1.05, 0.13))
-    pred = {c.key: c for c in claims}["prediction"].verdict
+    pred = {c.key: c for c in rep.judge(runs, {**fit, "a": 1.0})[0]}["prediction"].verdict
     assert pred.verdict == PARTLY and any("beyond the two uncertainties" in n for n in pred.numbers)
+    pred = {c.key: c for c in rep.judge(runs)[0]}["prediction"].verdict
+    assert pred.verdict == PARTLY and any("l/h not judged" in n for n in pred.numbers)
 
     gone = [plan.mapped_case(dp, h) for dp, h in plan.SPH_RUNS]
     claims, _ = rep.judge(_constructed(lambda h: 330.0 * h, lambda v: 300.0 * v, drop=gone), (1.05, 0.13))
@@ -247,3 +256,18 @@ def test_the_ridge_length_and_the_measured_fracture_energy():
     assert ridge_length(None) is None and ridge_length((np.empty(0), np.empty(0))) is None
     assert ridge_length((np.array([0.0, 3.0, 6.0]), np.array([0.0, 4.0, 8.0]))) == pytest.approx(10.0)
     assert ridge_length((np.array([5.0]), np.array([1.0]))) == 0.0
+
+
+def test_the_bars_fit_length_and_its_standard_error():
+    """fit_length is a h + b dp + c with sqrt(x cov x + residual^2): at a point of the shipped mapping's own runs it
+    gives the fit's value there, its error at least the residual's and larger far outside the bar's range."""
+    from tlsph.paper.mapping import read_mapping
+
+    f = read_mapping()["fits"]["1"]
+    fit = f["fit"]
+    h, dp = f["h"][0], f["dp"][0]
+    v, se = rep.fit_length(fit, h, dp)
+    assert v == pytest.approx(fit["a"] * h + fit["b"] * dp + fit["c"]) and se >= fit["residual_std"]
+    assert rep.fit_length(fit, 20.0, 10.0)[1] > se
+    zero = {"a": 1.0, "b": 0.0, "c": 0.0, "cov": [[0.0] * 3] * 3, "residual_std": 0.0}
+    assert rep.fit_length(zero, 7.0, 3.0) == (7.0, 0.0)

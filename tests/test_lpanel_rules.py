@@ -234,3 +234,8 @@ def test_largest_cluster_joins_steps_up_to_its_reach():
     assert largest_cluster(P, 0.99).tolist() == [True, False, False, False, False, False]  # ties: the first
     assert largest_cluster(P, 8.0).all()
     assert largest_cluster(np.empty((0, 2)), 1.0).size == 0
+
+
+def test_calibrated_length_takes_the_first_bracketing_pair_of_a_non_monotonic_grid():
+    grid = [(4.0, 1000.0), (6.0, 1400.0), (8.0, 1200.0)]  # D falls from 6 to 8 mm: 1300 mJ is bracketed twice
+    assert lr.calibrated_length(grid, 1300.0) == pytest.approx(5.5)

@@ -12,7 +12,8 @@ run, the records, and the figures of :mod:`tlsph.viz.lpanel` in ``root/figures/`
 
 The prediction reads the nonlocal FE runs at the l the bar's mapping gives for each SPH run and the 2D calibration
 (the l at which the nonlocal panel dissipates what an SPH run does, interpolated on the plan's grid of lengths);
-the bar's l/h comes from the caller (:func:`tlsph.paper.lpanel_study.main` passes the shipped mapping's).
+the bar's l/h is its fit's at the same (h, dp), from the caller (:func:`tlsph.paper.lpanel_study.main` passes the
+shipped mapping's 1D fit).
 
 Not in this report yet (its text says so too): the damage maps at the running peak (only the last frame, u = 1 mm,
 is drawn); the 2D fit l = a h + b dp + c, which needs 7 distinct (h, dp) (the plan has 6: l/h only).
@@ -198,19 +199,40 @@ class Calibration:
     calibrated_l: float | None
 
 
+CALIBRATION_MESH = plan.length_mesh(min(plan.GRID_LENGTHS))  # [mm] the cells the D(l) points are read on
+
+
+def calibration_points(runs: list[Run]) -> list[tuple[float, float, str]]:
+    """The D(l) points the 2D calibration interpolates: (l [mm], energy at u = 1 mm [mJ], case) of every complete
+    nonlocal run on the calibration mesh (the grid, the mapped lengths on that mesh and the meshes' l = 5 mm run)."""
+    lengths = {v for h_e, v in plan.length_runs() if h_e == CALIBRATION_MESH} | {plan.NONLOCAL_LENGTH}
+    by_case = {r.case: r.rec for r in runs if r.rec is not None}
+    return [(v, by_case[c]["energy"], c) for v in sorted(lengths)
+            if (c := plan.nonlocal_case(CALIBRATION_MESH, v)) in by_case]
+
+
 def calibrations(runs: list[Run]) -> list[Calibration]:
     """Every complete SPH run's :class:`Calibration`: the mapped run by its case, the calibrated l by
-    :func:`~tlsph.paper.lpanel_rules.calibrated_length` on the complete grid runs' energies at u = 1 mm."""
+    :func:`~tlsph.paper.lpanel_rules.calibrated_length` on :func:`calibration_points`."""
     by_case = {r.case: r.rec for r in runs if r.rec is not None}
-    grid = [(plan.length_mesh(v), v) for v in plan.GRID_LENGTHS]
-    energies = [(v, by_case[plan.nonlocal_case(h_e, v)]["energy"]) for h_e, v in grid
-                if plan.nonlocal_case(h_e, v) in by_case]
+    energies = [(v, e) for v, e, _ in calibration_points(runs)]
     out = []
     for r in _present(runs, "sph-a") + _present(runs, "sph-b"):
         key = (r.planned["dp"], r.planned["h"])
         out.append(Calibration(r.rec, plan.MAPPED_LENGTHS[key], by_case.get(plan.mapped_case(*key)),
                                lr.calibrated_length(energies, r.rec["energy"])))
     return out
+
+
+def _prediction(pairs, l2d, lbar, why: str) -> Verdict:
+    """The prediction's verdict; where the l/h half cannot be judged, a note says why and the claim holds at most
+    partly (the energy and peak pairs alone do not make it)."""
+    v = lr.judge_prediction(pairs, l2d, lbar)
+    if pairs and l2d is None:
+        v.numbers.append(f"l/h not judged: {why}")
+        if v.verdict == HOLDS:
+            v.verdict = PARTLY
+    return v
 
 
 def _prediction_needs(runs: list[Run]) -> str:
@@ -223,13 +245,37 @@ def _prediction_needs(runs: list[Run]) -> str:
             "calibrates); missing: " + (", ".join(missing) or "none"))
 
 
-def judge(runs: list[Run], bar_l_over_h: tuple[float, float] | None = None) -> tuple[list[Claim], Verdict]:
+def fit_length(fit: dict, h: float, dp: float) -> tuple[float, float]:
+    """The bar's mapping at (h, dp) [mm]: l = a h + b dp + c and the standard error of that prediction,
+    sqrt(x^T cov x + residual_std^2) with x = (h, dp, 1) (``fit``: a mapping's ``fits["1"]["fit"]``)."""
+    x = np.array([h, dp, 1.0])
+    var = float(x @ np.asarray(fit["cov"], float) @ x) + float(fit.get("residual_std", 0.0)) ** 2
+    return fit["a"] * h + fit["b"] * dp + fit["c"], math.sqrt(max(var, 0.0))
+
+
+def l_over_h_pair(cal: list[Calibration], fit: dict | None):
+    """The l/h comparison of the prediction, over the SPH runs the grid calibrates: the 2D value (the mean of
+    calibrated l / h, its standard error over the runs) and the bar's at the same (h, dp) (the mean of the fit's
+    l / h and of its standard errors / h); (None, None, why) when it cannot be made."""
+    done = [c for c in cal if c.calibrated_l is not None]
+    if fit is None:
+        return None, None, "the bar's mapping was not given to this report"
+    if len(done) < 2:
+        return None, None, f"{len(done)} SPH run(s) calibrated on the grid (two needed)"
+    mean, sd = lr.l_over_h_spread([(c.sph["h"], c.calibrated_l) for c in done])
+    bar = [fit_length(fit, c.sph["h"], c.sph["dp"]) for c in done]
+    b = float(np.mean([v / c.sph["h"] for (v, _), c in zip(bar, done)]))
+    ub = float(np.mean([se / c.sph["h"] for (_, se), c in zip(bar, done)]))
+    return (mean, sd / math.sqrt(len(done))), (b, ub), ""
+
+
+def judge(runs: list[Run], bar_fit: dict | None = None) -> tuple[list[Claim], Verdict]:
     """Every claim of :mod:`tlsph.paper.lpanel_rules` on the runs present, in the issue's order, and the verdict of
-    the numerical dissipation over all runs (itself the last claim too). ``bar_l_over_h``: the bar's l/h and its
-    uncertainty (the shipped mapping's 1D mean and standard deviation) for the prediction's l/h comparison."""
+    the numerical dissipation over all runs (itself the last claim too). ``bar_fit``: the bar's 1D mapping fit (a
+    mapping's ``fits["1"]["fit"]``: a, b, c, cov, residual_std) for the prediction's l/h comparison."""
     cal = calibrations(runs)
     pairs = [(c.sph, c.mapped) for c in cal if c.mapped is not None]
-    l_over_h_2d = lr.l_over_h_spread([(c.sph["h"], c.calibrated_l) for c in cal if c.calibrated_l is not None])
+    l2d, lbar, why = l_over_h_pair(cal, bar_fit)
     a = [r.rec for r in _present(runs, "sph-a")]
     b = [r.rec for r in _present(runs, "sph-b")]
     cb = [r.rec for r in _present(runs, "sph-cb")]
@@ -241,8 +287,7 @@ def judge(runs: list[Run], bar_l_over_h: tuple[float, float] | None = None) -> t
         Claim("band_dp", lr.judge_band_dp_independent(a), _needs(runs, "sph-a", 2, "sweep A")),
         Claim("band_h", lr.judge_band_follows_h(b), _needs(runs, "sph-b", 2, "sweep B")),
         Claim("energy_dp", lr.judge_energy_dp_independent(a), _needs(runs, "sph-a", 2, "sweep A")),
-        Claim("prediction", lr.judge_prediction(pairs, l_over_h_2d if pairs else None,
-                                                bar_l_over_h if pairs else None), _prediction_needs(runs)),
+        Claim("prediction", _prediction(pairs, l2d, lbar, why), _prediction_needs(runs)),
         Claim("crack_band", lr.judge_crack_band(cb), _needs(runs, "sph-cb", 2, "the crack-band runs")),
         Claim("paths", lr.judge_paths(a, fe_ref),
               _needs(runs, "sph-a", 1, "sweep A") + " (and two paths: two runs of sweep A, or one and a nonlocal "
@@ -252,7 +297,8 @@ def judge(runs: list[Run], bar_l_over_h: tuple[float, float] | None = None) -> t
     by = {c.key: c for c in claims}
     _reliability(by["energy_dp"], a)
     _reliability(by["local_fe"], [r.rec for r in _present(runs, "fe-local")])
-    _reliability(by["prediction"], [x for sph, fe in pairs for x in (sph, fe)])
+    _reliability(by["prediction"], [x for sph, fe in pairs for x in (sph, fe)]
+                 + [r.rec for r in runs if r.rec is not None and r.case in {c for *_, c in calibration_points(runs)}])
     _reliability(by["crack_band"], cb)
     allrec = [r.rec for r in runs if r.rec is not None]
     numerical, _ = lr.judge_numerical(allrec)
@@ -358,14 +404,24 @@ def calibration_rows(runs: list[Run]) -> list[list[str]]:
     the l the grid calibrates and l/h."""
     rows = [["SPH run", "h [mm]", "dp [mm]", "energy at 1 mm [mJ]", "peak [N]", "mapped l [mm]",
              "FE at mapped l: energy [mJ], peak [N]", "calibrated l [mm]", "l / h"]]
+    points = calibration_points(runs)
     for c in calibrations(runs):
         fe = c.mapped
         rows.append([c.sph["run"], fmt(c.sph["h"]), fmt(c.sph["dp"]), fmt(c.sph["energy"]),
                      _newton(c.sph["peak_force"]), fmt(c.mapped_l),
                      f"{fmt(fe['energy'])}, {_newton(fe['peak_force'])}" if fe else "not run",
-                     fmt(c.calibrated_l) if c.calibrated_l is not None else "outside the grid",
+                     fmt(c.calibrated_l) if c.calibrated_l is not None else _uncalibrated(c, points),
                      fmt(c.calibrated_l / c.sph["h"]) if c.calibrated_l is not None else "-"])
     return rows
+
+
+def _uncalibrated(c: Calibration, points) -> str:
+    """Why an SPH run has no calibrated l: no grid run yet, or its energy below or above the points'."""
+    if len(points) < 2:
+        return f"grid not run ({len(points)} of {len(plan.GRID_LENGTHS)} points)"
+    lo, hi = min(e for _, e, _ in points), max(e for _, e, _ in points)
+    return "below the grid's energies" if c.sph["energy"] < lo else (
+        "above the grid's energies" if c.sph["energy"] > hi else "not bracketed")
 
 
 def record_tables(runs: list[Run]) -> tuple[list[list[str]], list[list[str]]]:
@@ -494,10 +550,10 @@ def _experiment_text() -> str:
 
 
 def run_seconds(res) -> float:
-    """What a complete run cost when it was made [s]: its set-up, numba compilation and time loop (the summary's
-    setup_s, jit_s and wall_s; a resumed run's wall_s includes its earlier parts)."""
+    """What a complete run cost when it was made [s]: its set-up and time loop (the summary's wall_s, which holds
+    setup_s; a resumed run's includes its earlier parts) and numba's compilation (jit_s)."""
     s = res.summary
-    return sum(float(s.get(k) or 0.0) for k in ("setup_s", "jit_s", "wall_s"))
+    return float(s.get("wall_s") or 0.0) + float(s.get("jit_s") or 0.0)
 
 
 def _run_time_text(done: list[Run]) -> str:
@@ -505,15 +561,15 @@ def _run_time_text(done: list[Run]) -> str:
     if not done:
         return ""
     return (f"; their own times (set-up, compilation and time loop, as each summary gives them) add up to "
-            f"{sum(run_seconds(r.res) for r in done):.0f} s, made two at a time with --jobs 2")
+            f"{sum(run_seconds(r.res) for r in done):.0f} s")
 
 
 def build(root: Path, quick: bool = False, wall_s: float | None = None,
-          bar_l_over_h: tuple[float, float] | None = None) -> tuple[Doc, list[Claim], list[Run]]:
-    """The document of the study in ``root`` (with its figures written), its claims and its runs (``bar_l_over_h``:
-    see :func:`judge`)."""
+          bar_fit: dict | None = None) -> tuple[Doc, list[Claim], list[Run]]:
+    """The document of the study in ``root`` (with its figures written), its claims and its runs (``bar_fit``: see
+    :func:`judge`)."""
     runs = gather(root, quick)
-    claims, _ = judge(runs, bar_l_over_h)
+    claims, _ = judge(runs, bar_fit)
     figs = figures(root, runs)
     done = [r for r in runs if r.rec is not None]
     doc = Doc(root, VERDICT_MARKS)
@@ -561,22 +617,26 @@ def build(root: Path, quick: bool = False, wall_s: float | None = None,
           "damaged zone does not pull it).")
     doc.table(t2)
     doc.h(3, "The prediction and the 2D calibration")
-    bar = (f"the bar's l/h is {fmt(bar_l_over_h[0])} +- {fmt(bar_l_over_h[1])} (the shipped mapping's 1D mean and "
-           "standard deviation)" if bar_l_over_h else "the bar's l/h was not given to this report")
+    bar = ("the bar's l/h is the fit's at each calibrated run's (h, dp), with the fit's standard error, averaged "
+           "over those runs (its mean over the bar's own runs, 1.05, is not what it predicts at the panel's h: "
+           "c / h and b dp / h shrink as h grows); the 2D l/h the calibrated runs' mean with its standard error"
+           if bar_fit else "the bar's mapping was not given to this report: l/h is not compared")
     doc.p("Each SPH run against nonlocal FE: the run at the l the bar's 1D mapping gives for its (h, dp) (l = a h + "
           f"b dp + c, rounded to {fmt(plan.MAPPED_ROUNDING)} mm; the panel's h lies beyond the bar's calibrated "
           "range, so this extrapolates the fit), and the l at which the nonlocal panel dissipates the SPH run's "
           "energy at u = 1 mm, interpolated linearly on the grid l = "
-          + ", ".join(fmt(v) for v in plan.GRID_LENGTHS) + f" mm (not extrapolated); {bar}. Grid and mapped runs "
+          + ", ".join(fmt(v) for v in plan.GRID_LENGTHS) + f" mm and the mapped lengths on the same {fmt(CALIBRATION_MESH)} "
+          f"mm cells (not extrapolated); {bar}. Grid and mapped runs "
           f"use cells of {fmt(plan.length_mesh(min(plan.GRID_LENGTHS)))} mm in the band up to l = "
           f"{fmt(plan.LENGTH_MESH_SPLIT)} mm, {fmt(plan.length_mesh(max(plan.GRID_LENGTHS)))} mm beyond.")
     doc.table(calibration_rows(runs))
     doc.h(2, "Figures")
-    doc.fig(figs["load"], "Force on the load strip [kN] against its displacement [mm] of every complete run (SPH "
+    doc.fig(figs["load"], "Force on the load strip [kN] against its displacement [mm] of every complete run but the "
+            "grid's and the mapped lengths' (in the calibration table) (SPH "
             "solid, local FE dashed, nonlocal FE dash-dotted; each run's peak marked), over Winkler's test series A "
             "(open circles, N converted to kN). Forces are totals over the 100 mm thickness.")
-    doc.fig(figs["damage"], "Damage omega [-] at the last frame (u = 1 mm) of every complete run, one column per "
-            "series (SPH sweep A, sweep B, local FE, nonlocal FE), on the reference configuration, x and y in mm, "
+    doc.fig(figs["damage"], "Damage omega [-] at the last frame (u = 1 mm) of every complete run but the grid's "
+            "and the mapped lengths', one column per series (SPH sweep A, sweep B, crack band, local FE, nonlocal FE), on the reference configuration, x and y in mm, "
             "one colour scale 0 to 1; SPH particles as squares, FE cells filled; the black line is the panel's "
             "outline.")
     doc.fig(figs["paths"], f"Crack paths y(x) [mm] (the omega-weighted ridge of omega > 0.9 over x <= "
@@ -589,12 +649,12 @@ def build(root: Path, quick: bool = False, wall_s: float | None = None,
 
 
 def write(root: str | Path, quick: bool = False, wall_s: float | None = None,
-          bar_l_over_h: tuple[float, float] | None = None) -> tuple[Path, Path]:
+          bar_fit: dict | None = None) -> tuple[Path, Path]:
     """Write ``root/report.md`` and ``root/report.html`` (and the figures in ``root/figures/``) for the study
     folder ``root`` (= <out>/lpanel); returns the two paths."""
     root = Path(root)
     root.mkdir(parents=True, exist_ok=True)
-    doc, _, _ = build(root, quick, wall_s, bar_l_over_h)
+    doc, _, _ = build(root, quick, wall_s, bar_fit)
     md, html = root / f"{plan.REPORT_NAME}.md", root / f"{plan.REPORT_NAME}.html"
     write_text_atomic(md, doc.markdown(root))
     write_text_atomic(html, doc.html(TITLE))

@@ -31,8 +31,11 @@ SPH_RUNS = SWEEP_A + SWEEP_B  # the lpanel-sph-dp<dp>-h<h> cases
 FE_MESHES = (5.0, 2.5, 1.25)  # h_e [mm] in the crack band: lpanel-fe-local-h<h_e>, lpanel-fe-nl-h<h_e>-l<l>
 NONLOCAL_LENGTH = 5.0  # l [mm] of the nonlocal FE cases
 
-# The 2D calibration's grid [mm], spanning the mapped lengths below; D(l) is close to linear on the bar.
-GRID_LENGTHS = (4.0, 6.0, 8.0, 12.0, 16.0)
+# The 2D calibration's grid [mm]: it must bracket the SPH runs' energies, not the mapped lengths. Measured so far
+# (docs/lpanel.md): the nonlocal panel at l = 5 mm on 2.5 mm cells dissipates 4822 mJ at u = 1 mm, and D(l) is close
+# to linear (on the bar, D = 4.044 g l), so about 960 mJ per mm of l; SPH's dp5-h10 and dp10-h20 dissipate 3906 and
+# 5413 mJ (l of about 4 and 5.6 mm). The grid spans 2.5-8 mm (D about 2400-7700 mJ); 5 mm is the FE meshes' run.
+GRID_LENGTHS = (2.5, 3.5, 5.0, 6.0, 8.0)
 # The l the bar's 1D mapping (src/tlsph/data/mapping.json: l = a h + b dp + c, energy criterion) gives for each SPH
 # run, rounded to 0.25 mm (at most 3 % of l): data, kept equal to the shipped mapping's prediction by
 # tests/test_lpanel_plan.py. The panel's h (5-20 mm) lies beyond the bar's calibrated range (h 1.2-3.2 mm): the
@@ -44,8 +47,11 @@ LENGTH_MESH_SPLIT = 10.0  # [mm]: a length up to this runs on cells of 2.5 mm in
 
 
 def length_mesh(length: float) -> float:
-    """The band's cell size h_e [mm] of a grid or mapped run: 2.5 mm up to l = 10 mm (l / h_e >= 1.6), 5 mm beyond
-    (the nonlocal pairs grow as (l / h_e)^2: a 16 mm length on 2.5 mm cells would average over ~1200 cells)."""
+    """The band's cell size h_e [mm] of a grid or mapped run: 2.5 mm up to l = 10 mm (l / h_e >= 1: at l = 5 mm the
+    5 and 2.5 mm meshes, l / h_e = 1 and 2, dissipate within 2.5 % of each other), 5 mm beyond (the nonlocal pairs
+    grow as (l / h_e)^2: a 16 mm length on 2.5 mm cells would average over ~1200 cells). The refined box of the
+    mesh (LPANEL_BAND, y 190-335 mm) was sized for l = 5 mm, whose omega > 0.5 zone spans y 197-283 mm at x = 150:
+    a longer l may spread into the graded 10 mm cells (not checked yet)."""
     return 2.5 if length <= LENGTH_MESH_SPLIT else 5.0
 
 
