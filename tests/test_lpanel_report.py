@@ -121,9 +121,11 @@ def test_claims_whose_runs_are_missing_are_not_judged_and_say_what_they_need(stu
     assert _verdict(row) == NOT_JUDGED and "lpanel-sph-dp2.5-h5" in row and "lpanel-sph-dp5-h10" in row
     row = _claim_row(md, lr.judge_local_fe_fails({}).claim)
     assert _verdict(row) == NOT_JUDGED and "lpanel-fe-local-h1.25" in row
-    for rule in (lr.judge_prediction, lr.judge_crack_band):
-        row = _claim_row(md, rule([]).claim)
-        assert _verdict(row) == NOT_JUDGED and "no runs in this plan yet" in row
+    # no SPH run has its mapped nonlocal run, no crack-band run is there: both name the runs they need
+    row = _claim_row(md, lr.judge_prediction([]).claim)
+    assert _verdict(row) == NOT_JUDGED and all(plan.mapped_case(dp, h) in row for dp, h in plan.SPH_RUNS)
+    row = _claim_row(md, lr.judge_crack_band([]).claim)
+    assert _verdict(row) == NOT_JUDGED and all(plan.crack_band_case(dp, h) in row for dp, h in plan.CRACK_BAND)
     assert _verdict(_claim_row(md, lr.judge_paths([]).claim)) == NOT_JUDGED
     assert "`lpanel-sph-dp5-h7.5` (not run)" in md
 
