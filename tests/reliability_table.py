@@ -211,6 +211,67 @@ def _sweep_other_plan(d: Path) -> Outcome:
     return Outcome(o.exit, f"{o.says}; the catalogue kept: {(out / 'catalogue.parquet').read_bytes() == before}")
 
 
+def _lock_symlink(d: Path) -> Outcome:
+    out = d / "run"
+    out.mkdir()
+    (d / "keep.txt").write_text("kept\n")
+    (out / ".lock").symlink_to(d / "keep.txt")
+    o = _cli("run", "sph-1d-101", "--quiet", "--out", str(out))
+    return Outcome(o.exit, f"{o.says}; the file it names kept: {(d / 'keep.txt').read_text() == 'kept' + chr(10)}")
+
+
+def _output_fifo(d: Path) -> Outcome:
+    os.mkfifo(d / "out.json")
+    o = _cli("calibrate", "--material-length", "2", "--lambda", "1.3", "--no-verify", "--json", str(d / "out.json"),
+             "--out", str(d))
+    return Outcome(o.exit, f"{o.says}; still a FIFO: {(d / 'out.json').is_fifo()}")
+
+
+def _result_folder(d: Path) -> Outcome:
+    (d / "run" / "result.h5").mkdir(parents=True)
+    return _cli("run", "sph-1d-101", "--quiet", "--out", str(d / "run"))
+
+
+def _summary_fifo(d: Path) -> Outcome:
+    out = d / "run"
+    out.mkdir()
+    os.mkfifo(out / "summary.json")
+    r = _child("run", "sph-1d-101", "--quiet", "--out", str(out), timeout=120)
+    status = json.loads((out / "summary.json").read_text())["status"] if r.returncode == 0 else None
+    return Outcome(r.returncode, f"{_first_error(r.stderr) or 'the run replaces it'}; summary.json status {status}")
+
+
+def _run_into_sweep(d: Path) -> Outcome:
+    (d / "s.toml").write_text(SWEEP)
+    out = d / "sw"
+    _child("sweep", str(d / "s.toml"), "--out", str(out), "--workers", "1", "--quiet")
+    return _cli("run", "sph-1d-101", "--quiet", "--out", str(out))
+
+
+def _sweep_into_study(d: Path) -> Outcome:
+    (d / "s.toml").write_text(SWEEP)
+    (d / "study").mkdir()
+    (d / "study" / "study-manifest.json").write_text('{"entries": []}\n')
+    o = _cli("sweep", str(d / "s.toml"), "--out", str(d / "study"), "--workers", "1", "--quiet")
+    kept = (d / "study" / "study-manifest.json").read_text() == '{"entries": []}\n'
+    return Outcome(o.exit, f"{o.says}; its study-manifest.json kept: {kept}")
+
+
+def _deep_config(d: Path) -> Outcome:
+    n = 100_000
+    return _cli("run", _toml(d, 'base = "sph-1d-101"\nx = ' + "[" * n + "]" * n + "\n"))
+
+
+def _absurd_mapping(d: Path) -> Outcome:
+    from tlsph.paper.mapping import PACKAGED_MAPPING
+
+    doc = json.loads(PACKAGED_MAPPING.read_text())
+    doc["fits"]["1"]["fit"]["a"] = 1e308
+    (d / "m.json").write_text(json.dumps(doc))
+    return _cli("calibrate", "--material-length", "2", "--lambda", "1.3", "--no-verify", "--mapping", str(d / "m.json"),
+                "--out", str(d))
+
+
 def _sweep_full_disk(d: Path) -> Outcome:
     """The catalogue's write fails as on a full disk (ENOSPC from pyarrow): deterministic, unlike a tmpfs."""
     import pyarrow.parquet as pq
@@ -642,6 +703,18 @@ def rows() -> list[tuple[str, str, Callable[[Path], Outcome]]]:
         ("a second sweep into a folder in use", "`tlsph sweep` while another study holds the folder", _sweep_locked),
         ("a sweep of another plan into a sweep folder", "`tlsph sweep o.toml --out` the folder of another sweep",
          _sweep_other_plan),
+        ("a run into a sweep folder", "`tlsph run sph-1d-101 --out` the folder of a sweep", _run_into_sweep),
+        ("a sweep into a folder of `tlsph reproduce`", "`tlsph sweep s.toml --out` a folder with study-manifest.json "
+         "and no sweep.json", _sweep_into_study),
+        ("a lock file that is a symlink", "`tlsph run --out DIR`, DIR/.lock a symlink to another file", _lock_symlink),
+        ("a folder in place of a result file", "`tlsph run --out DIR`, DIR/result.h5 a folder", _result_folder),
+        ("a summary.json that is a FIFO", "`tlsph run --out DIR`, DIR/summary.json a FIFO with no writer",
+         _summary_fifo),
+        ("an output file that is a FIFO", "`tlsph calibrate --material-length 2 --lambda 1.3 --no-verify --json p`, "
+         "p a FIFO", _output_fifo),
+        ("a config nested 100 000 deep", "`tlsph run x.toml`, `x = [[[...]]]`", _deep_config),
+        ("a mapping of an absurd slope", "`tlsph calibrate --material-length 2 --lambda 1.3 --mapping m.json`, "
+         "a = 1e308", _absurd_mapping),
         ("a sweep onto a full disk", "`tlsph sweep` whose catalogue.parquet write fails with ENOSPC",
          _sweep_full_disk),
         ("more workers than runs", "`tlsph sweep --workers 64` of two runs", _sweep_many_workers),

@@ -5,6 +5,7 @@ mesh files, which meshio reads by path, are checked by :func:`check_input_file` 
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import os
 import stat
@@ -14,6 +15,30 @@ from tlsph.errors import InputError
 
 INPUT_LIMIT = 1 << 20
 """The largest input file read [bytes], 1 MiB: configs, sweep files and mappings are text of a few kB."""
+
+
+def file_kind(mode: int) -> str:
+    """What a file of ``mode`` (``st_mode``) is, in words: "a folder", "a FIFO", "a device", "a socket"."""
+    return ("a regular file" if stat.S_ISREG(mode) else "a folder" if stat.S_ISDIR(mode) else
+            "a FIFO" if stat.S_ISFIFO(mode) else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else
+            "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
+
+
+def check_output_file(path: str | Path, what: str) -> Path:
+    """``path`` once it is known that a file may be written there: nothing yet (a missing file, a dangling
+    symlink) or a regular file. A folder, a FIFO, a device or a socket is refused (an :class:`InputError` naming
+    ``what``, exit 2), before anything is computed: tlsph writes a file under a temporary name and renames it
+    over ``path``, which would replace the special file itself (``--json /dev/full`` replaced the device)."""
+    p = Path(path)
+    try:
+        st = os.stat(p)
+    except FileNotFoundError:
+        return p
+    except OSError as e:
+        raise InputError(what, str(p), f"cannot be written ({e.strerror or e})") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise InputError(what, str(p), f"is {file_kind(st.st_mode)}; give the path of a regular file to write")
+    return p
 
 
 def _open_checked(p: Path, what: str, limit: int) -> int:
@@ -26,9 +51,7 @@ def _open_checked(p: Path, what: str, limit: int) -> int:
     try:
         st = os.fstat(fd)
         if not stat.S_ISREG(st.st_mode):
-            kind = ("a folder" if stat.S_ISDIR(st.st_mode) else "a FIFO" if stat.S_ISFIFO(st.st_mode) else
-                    "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode) else "not a regular file")
-            raise InputError(what, str(p), f"is {kind}; give a regular file")
+            raise InputError(what, str(p), f"is {file_kind(st.st_mode)}; give a regular file")
         if st.st_size > limit:
             raise InputError(what, str(p), f"is {st.st_size} bytes, more than an input file may be ({limit} bytes)")
     except BaseException:
@@ -62,6 +85,22 @@ def read_input(path: str | Path, what: str, limit: int = INPUT_LIMIT) -> bytes:
     if len(raw) > limit:  # it grew while read
         raise InputError(what, str(p), f"is more than an input file may be ({limit} bytes)")
     return raw
+
+
+RECORD_LIMIT = 256 << 20
+"""The largest record of tlsph's own read back from a folder [bytes], 256 MiB (summary.json, manifest.json,
+study-manifest.json, sweep.json: a few kB to a few MB)."""
+
+
+def read_record(path: str | Path, limit: int = RECORD_LIMIT) -> bytes:
+    """The bytes of a record tlsph wrote into a folder (summary.json, a manifest, sweep.json, a run folder's
+    ``.lock``), read as :func:`read_input` reads (a regular file of at most ``limit`` bytes, opened without
+    blocking), but every fault an OSError: a reader that treats an unreadable record as missing treats a FIFO, a
+    device or a folder in its place so too, instead of waiting on it or reading without end."""
+    try:
+        return read_input(path, "record", limit)
+    except InputError as e:
+        raise OSError(errno.EINVAL, f"{path} {e.allowed}") from None
 
 
 def file_sha256(path: str | Path, what: str, limit: int) -> str:

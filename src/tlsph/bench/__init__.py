@@ -30,6 +30,7 @@ from tlsph.bench.suite import (BODY_SUITE, FULL_SUITE, LAMMPS_CASE, PROFILE_CASE
 from tlsph.bench.table import print_table, table_rows
 from tlsph.bench.timing import StepProfiler
 from tlsph.errors import InputError
+from tlsph.inputs import read_input
 from tlsph.io.atomic import write_text_atomic
 
 __all__ = ["BODY_SUITE", "FULL_SUITE", "LAMMPS_CASE", "PROFILE_CASE", "QUICK_SUITE", "ROW_KEYS", "SCHEMA",
@@ -46,10 +47,12 @@ def _write(path: Path, text: str) -> None:
 
 def _read_result(path: str) -> dict:
     try:
-        result = json.loads(Path(path).read_text())
+        result = json.loads(read_input(path, "--from-json"))  # a regular file of at most 1 MiB: a FIFO is refused
         result["rows"]
         result["meta"]
-    except (OSError, ValueError, KeyError, TypeError) as e:
+    except InputError:
+        raise
+    except (OSError, ValueError, KeyError, TypeError, RecursionError) as e:
         raise InputError("--from-json", path, f"must be a JSON file written by `tlsph bench --json` ({e})")
     return result
 

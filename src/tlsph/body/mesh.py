@@ -219,6 +219,9 @@ def read_mesh(path: str | Path, dim: int | None = None, key: str = "body.file") 
     meshio read are checked as the file itself.
     """
     p = Path(path)
+    if not p.exists() and p.is_symlink():  # a loop, or a link to nothing
+        raise InputError(key, str(p), "is a symlink that leads to no file (a loop, or its target is missing); give "
+                         "the path of a mesh file meshio reads (.msh, .vtu, ...)")
     if not p.exists():
         raise InputError(key, str(p), "no such file; give the path of a mesh file meshio reads (.msh, .vtu, ...)")
     check_input_file(p, key, MESH_LIMIT)

@@ -267,7 +267,32 @@ def _terminate_as_interrupt():
         return None
 
 
+OUTPUT_FILES = {  # command: the options that name a file it writes (checked before anything is computed)
+    "bench": (("json", "--json"), ("markdown", "--markdown")),
+    "calibrate": (("json", "--json"),),
+    "sensitivity": (("doc", "--doc"),),
+    "view": (("out", "--out"),),
+    "compare": (("out", "--out"),),
+    "catalogue": (("csv", "--csv"),),  # (a FIFO without a reader: the write would wait for ever; "-" is stdout)
+}
+
+
+def _check_output_files(args) -> None:
+    """Refuse, exit 2, an output file option that names a folder, a FIFO, a device or a socket
+    (:func:`tlsph.inputs.check_output_file`), before the command computes anything."""
+    from tlsph.inputs import check_output_file
+
+    opts = OUTPUT_FILES.get(args.command, ())
+    if args.command == "calibrate" and getattr(args, "fit", None) is not None:
+        opts = (*opts, ("mapping", "--mapping"))  # with --fit, --mapping is where the mapping is written
+    for attr, key in opts:
+        value = getattr(args, attr, None)
+        if value is not None and str(value).strip() and str(value) != "-":
+            check_output_file(value, key)
+
+
 def _dispatch(args) -> int:
+    _check_output_files(args)
     if args.command == "cases":
         return _cmd_cases(args)
     if args.command == "show":
@@ -425,9 +450,17 @@ def _cmd_show(args) -> int:
     if args.overrides:
         raise InputError("--set", args.overrides[0], f"applies to a case or a TOML file, not to a run folder "
                          f"({folder}): `tlsph show CASE --set ...`")
-    from tlsph.io.folder import open_run
+    from tlsph.io.folder import open_run, read_summary
 
-    sys.stdout.write(run_text(open_run(folder), folder))
+    res = open_run(folder)
+    summary = read_summary(res.path)  # written last: without it the run did not end as result.h5 says
+    if not (isinstance(summary, dict) and summary.get("config_hash") == res.summary.get("config_hash")):
+        why = ("no summary.json" if not (Path(res.path) / "summary.json").exists() else
+               "its summary.json cannot be read" if not isinstance(summary, dict) else
+               "its summary.json is of another run")
+        res.summary = {**res.summary, "status": f"incomplete: {why} (result.h5 says {res.summary.get('status')}; a "
+                                                f"run killed or failed while it wrote its result)"}
+    sys.stdout.write(run_text(res, folder))
     return 0
 
 
@@ -497,7 +530,8 @@ def _cmd_run(args) -> int:
 
     # the config before the solver's modules (numba, h5py, scipy): a mistake in it is told in 0.3 s instead of 0.7 s
     cfg = load_config(args.spec, args.overrides)
-    from tlsph.driver.runner import body_model, check_memory, check_replace, default_out, kind_of, prepare_out, run
+    from tlsph.driver.runner import (body_model, check_memory, check_not_study, check_replace, default_out, kind_of,
+                                     prepare_out, run)
     from tlsph.problem.build import build
     from tlsph.problem.methods import method_of
 
@@ -508,7 +542,8 @@ def _cmd_run(args) -> int:
     model = body_model(cfg, problem, args.threads) if kind_of(problem).model_first else None
     out = prepare_out(default_out(cfg) if args.out is None else args.out)
     if not args.force and not args.resume:
-        check_replace(out, cfg)  # before any output; checked again when the run holds the folder's lock
+        check_not_study(out)  # before any output; both checked again when the run holds the folder's lock
+        check_replace(out, cfg)
     for line in _velocity_block(cfg, d):
         log.info(line)
     if model is not None:
@@ -587,10 +622,10 @@ def _cmd_catalogue(args) -> int:
         if args.csv == "-":
             df.to_csv(sys.stdout, index=False)
         else:
-            try:
-                df.to_csv(args.csv, index=False)
-            except OSError as e:
-                raise InputError("--csv", args.csv, f"cannot be written ({e.strerror or e})") from None
+            from tlsph.io.atomic import atomic_path
+
+            with atomic_path(Path(args.csv)) as tmp:  # a full disk: exit 1 naming the file, no partial CSV left
+                df.to_csv(tmp, index=False)
             print(f"{len(df)} rows written to {args.csv}", file=sys.stderr)
         return 0
     if args.columns:

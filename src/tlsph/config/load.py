@@ -14,6 +14,7 @@ import copy
 import difflib
 import hashlib
 import operator
+import os
 import re
 import tomllib
 from dataclasses import dataclass
@@ -117,9 +118,12 @@ def read_toml(path: str | Path, what: str = "config file") -> dict:
     p = Path(path)
     raw = read_input(p, what)
     try:
-        return tomllib.loads(raw.decode("utf-8"))
+        return tomllib.loads(raw.decode("utf-8-sig"))  # (a byte-order mark, as some editors write, is not TOML)
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
         raise InputError(what, str(p), f"is not valid TOML ({e})") from None
+    except RecursionError:  # arrays or tables nested thousands deep
+        raise InputError(what, str(p), "is nested more deeply than a config may be (arrays or tables within "
+                         "each other, hundreds deep)") from None
 
 
 def _without_none(data: dict) -> dict:
@@ -202,7 +206,10 @@ def _file_data(path: Path) -> dict:
     if isinstance(body, dict) and isinstance(body.get("file"), str) and not Path(body["file"]).is_absolute():
         # a mesh file is named relative to the config file's folder; stored as an absolute path, so that the
         # config means the same file from any working folder (a run folder's config, a study's workers)
-        body["file"] = str((path.parent / body["file"]).resolve())
+        try:
+            body["file"] = str((path.parent / body["file"]).resolve())
+        except (OSError, RuntimeError):  # a symlink loop: refused, naming it, when the file is checked
+            body["file"] = os.path.abspath(path.parent / body["file"])
     if isinstance(body, dict) and isinstance(body.get("file"), str) and "file_sha256" not in body:
         with contextlib.suppress(InputError):  # (a file that cannot be read is refused, naming it, when built)
             body["file_sha256"] = file_sha256(body["file"], "body.file", MESH_LIMIT)
@@ -229,6 +236,8 @@ def read_spec(spec: str | Path | dict | Config) -> Source:
         data, base = with_base(spec)
         return Source(data, base)
     s = str(spec)
+    if not s.strip():  # (Path("") is the current folder)
+        raise InputError("case", s, "is empty: give a case name (see `tlsph cases`) or a TOML file")
     if s.endswith(".toml") or Path(s).is_file():
         p = Path(s)
         data, base = with_base(_file_data(p))

@@ -8,11 +8,13 @@
 from __future__ import annotations
 
 import contextlib
+import errno
 import fcntl
 import json
 import math
 import os
 import resource
+import stat
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,9 +29,10 @@ from tlsph.config import Config, Derived, derive, load_config
 from tlsph.errors import InputError, Interrupted, WriteError
 from tlsph.fe.bodies import FEBodyModel
 from tlsph.fe.solver import FEModel
+from tlsph.inputs import file_kind
 from tlsph.io import checkpoint, vtk
 from tlsph.io.folder import load_result, read_summary, stored_config, write_result
-from tlsph.io.manifest import RESULT_FILES, check_manifest, clear_results
+from tlsph.io.manifest import RESULT_FILES, check_manifest, clear_results, remove_result_file
 from tlsph.io.provenance import git_commit, versions
 from tlsph.io.result import SCHEMA_VERSION, SUMMARY_KEYS, Profile, Result
 from tlsph.physics import regularisation
@@ -257,6 +260,18 @@ def _body_memory(cfg: Config, d: Derived, parts: dict[str, tuple[int, str]]) -> 
     return out
 
 
+def size_key(cfg: Config) -> tuple[str, Any]:
+    """The key (and its value) that sets the size of every part of a run (the key of a memory refusal): the bar's
+    geometry.n_x; a body's body.dp, or its mesh (body.file, body.parameters) when its particles are the mesh's
+    cells or it is meshed (FE)."""
+    b = getattr(cfg, "body", None)
+    if b is None or b.kind == "bar":
+        return "geometry.n_x", cfg.geometry.n_x
+    if b.dp is not None and b.particles != "cells" and not method_of(cfg.solver.method).meshed:
+        return "body.dp", b.dp
+    return ("body.file", b.file) if b.kind == "mesh" else ("body.parameters", b.parameters)
+
+
 def _size(b: float) -> str:
     return f"{b / 2**30:.1f} GiB" if b >= 0.1 * 2**30 else f"{b / 2**20:.1f} MiB"
 
@@ -265,10 +280,9 @@ def check_memory(cfg: Config, d: Derived | None = None) -> None:
     """Refuse, with a clear message, a problem that would not fit in the available memory: the free memory
     (``MemAvailable``) or, when the process has one (``ulimit -v``), what is left below its address-space limit.
     The need is :func:`memory_needs` (every large array of the run); the message names the (at most three) parts
-    that need the most and the keys that shrink them; the key of the error is geometry.n_x, the size of every
-    part."""
+    that need the most and the keys that shrink them; the key of the error is the one that sizes every part
+    (:func:`size_key`: geometry.n_x for the bar, body.dp or the mesh for a body)."""
     d = d or derive(cfg)
-    g = cfg.geometry
     parts = memory_needs(cfg, d)
     need = sum(b for b, _ in parts.values())
     avail = _available_memory()
@@ -276,7 +290,7 @@ def check_memory(cfg: Config, d: Derived | None = None) -> None:
         big = sorted(parts.items(), key=lambda kv: -kv[1][0])
         shown = [f"{name} {_size(b)} ({what})" for name, (b, what) in big[:3] if b >= 0.05 * need]
         raise InputError(
-            "geometry.n_x", g.n_x,
+            *size_key(cfg),
             f"the problem needs about {need / 2**30:.1f} GiB but {avail / 2**30:.1f} GiB are available (the free "
             "memory, or what the address-space limit `ulimit -v` leaves when that is less; a run may use "
             f"{MEMORY_MARGIN:.0%} of it): {'; '.join(shown)}; make the largest part smaller with the keys named: "
@@ -288,7 +302,7 @@ def check_memory(cfg: Config, d: Derived | None = None) -> None:
 @contextlib.contextmanager
 def out_of_memory(cfg: Config, d: Derived, what: str):
     """Turn a MemoryError of the block (an allocation the estimate of :func:`check_memory` did not foresee, or
-    memory that other processes took meanwhile) into an :class:`InputError` on geometry.n_x (exit 2, as the
+    memory that other processes took meanwhile) into an :class:`InputError` on :func:`size_key` (exit 2, as the
     check's refusal): one line naming the allocation that failed, the estimate and the keys that shrink a run.
     The folder lock is released as the error leaves :func:`folder_lock`; no summary.json is written."""
     try:
@@ -297,7 +311,7 @@ def out_of_memory(cfg: Config, d: Derived, what: str):
         need = sum(b for b, _ in memory_needs(cfg, d).values())
         said = " ".join(str(e).split()) or "no message"
         raise InputError(
-            "geometry.n_x", cfg.geometry.n_x,
+            *size_key(cfg),
             f"ran out of memory while {what} ({type(e).__name__}: {said}); the estimate was about "
             f"{need / 2**30:.1f} GiB; no summary.json was written: use fewer particles or elements (geometry.n_x, "
             "geometry.n_t), a smaller solver.lambda / solver.h or a shorter nonlocal reach "
@@ -339,6 +353,9 @@ def prepare_out(out: str | Path) -> Path:
         raise InputError("--out", "" if out is None else str(out),
                          "must name a folder (an empty path would write into the current folder)")
     p = Path(out)
+    if p.exists() and not p.is_dir():  # (was "not writable (File exists)")
+        raise InputError("--out", str(p), f"output folder is not writable: it is {file_kind(p.stat().st_mode)}, "
+                         "not a folder (name a folder; it is made when missing)")
     try:
         p.mkdir(parents=True, exist_ok=True)
         probe = p / f".write-test-{os.getpid()}"
@@ -688,6 +705,21 @@ def run_cached(spec, overrides=None, out: str | Path | None = None, progress=Non
     return run(cfg, out=out, progress=progress, resume="auto", problem=problem, force=True)
 
 
+STUDY_FILES = ("study-manifest.json", "sweep.json")
+"""The records of a study folder (a sweep's, `tlsph reproduce`'s): a run folder holds none."""
+
+
+def check_not_study(out: Path, what: str = "run folder", hint: str = " (--out DIR), or pass --force to write "
+                    "the run there") -> None:
+    """Refuse (InputError on ``what``, exit 2) a folder that holds a study: a sweep (sweep.json) or a study of
+    ``tlsph reproduce`` (study-manifest.json), whose records a run or another kind of study would mix with its
+    own or write over."""
+    held = [n for n in STUDY_FILES if os.path.lexists(Path(out) / n)]
+    if held:
+        kind = "a sweep" if "sweep.json" in held else "a study of `tlsph reproduce`"
+        raise InputError(what, str(out), f"holds {kind} ({', '.join(held)}); choose another folder{hint}")
+
+
 def check_replace(out: Path, cfg: Config) -> None:
     """Refuse (InputError on the run folder, exit 2) to replace a complete run of other physics: a folder whose
     summary.json says ``complete`` with a config hash other than ``cfg``'s. A run of the same physics (other output
@@ -715,10 +747,18 @@ def folder_lock(out: Path):
     same folder is refused with the pid of the one that holds it. The kernel drops the lock when the process
     ends, however it ends."""
     path = Path(out) / ".lock"
-    try:
-        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:  # never through a symlink: the pid written into the lock would overwrite the file it points to
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK, 0o644)
     except OSError as e:
+        if e.errno == errno.ELOOP and path.is_symlink():
+            raise InputError("--out", str(out), f"its lock file {path.name} is a symlink (to {os.readlink(path)}); "
+                             "remove it: a run writes its pid into a regular .lock of its own") from None
         raise InputError("--out", str(out), f"cannot create its lock file ({e.strerror or e})") from None
+    mode = os.fstat(fd).st_mode
+    if not stat.S_ISREG(mode):
+        os.close(fd)
+        raise InputError("--out", str(out), f"its lock file {path.name} is {file_kind(mode)}; remove it: a run "
+                         "writes its pid into a regular .lock of its own")
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -748,6 +788,12 @@ def _to_continue(out: Path, cfg: Config, problem: Problem, resume: bool | str) -
         return None
     path = Path(out) / checkpoint.NAME
     strict = resume is True
+    if path.exists() and not path.is_file():  # a folder, a FIFO, a device (or a link to one) in its place
+        why = f"{path} is {file_kind(path.stat().st_mode)}, not a checkpoint"
+        if strict:
+            raise InputError("--resume", str(out), f"{why}; remove it and run without --resume to start at t = 0")
+        log.notice(f"{out}: {why}; running from t = 0")
+        return None
     if not path.is_file():
         if strict:
             raise InputError("--resume", str(out), f"holds no {checkpoint.NAME} to continue (one is written when a "
@@ -849,6 +895,7 @@ def run(
     out_dir = prepare_out(out or default_out(cfg))
     with folder_lock(out_dir):
         if not force and resume is not True:  # (--resume refuses a checkpoint of other physics itself)
+            check_not_study(out_dir)
             check_replace(out_dir, cfg)
         ck = _to_continue(out_dir, cfg, problem, resume)
         clear_results(out_dir)
@@ -856,8 +903,7 @@ def run(
             with contextlib.suppress(FileNotFoundError):
                 tmp.unlink()
         if ck is None:
-            with contextlib.suppress(FileNotFoundError):
-                (out_dir / checkpoint.NAME).unlink()
+            remove_result_file(out_dir, checkpoint.NAME)  # (a folder of that name: exit 2, not a traceback)
         else:
             log.notice(f"{out_dir}: continuing from step {ck.state.step}, t = {ck.state.t / d.t_c:.4g} "
                        f"{problem.scales.time_c_unit}")

@@ -67,6 +67,7 @@ from tlsph import __version__, log
 from tlsph.config import Config, load_config
 from tlsph.driver.runner import reuse_problem, run_cached, threads, work_size
 from tlsph.errors import InputError, InputErrors, Interrupted, StudyError
+from tlsph.inputs import read_record
 from tlsph.io.atomic import write_errors, write_text_atomic
 from tlsph.io.folder import load_result
 from tlsph.io.result import Result
@@ -175,7 +176,7 @@ class Manifest(list):
 
     @classmethod
     def read(cls, path: str | Path) -> "Manifest":
-        data = json.loads(Path(path).read_text())
+        data = json.loads(read_record(path))  # (a FIFO in its place: an OSError, not a wait)
         known = set(Entry.__dataclass_fields__)
         return cls(Entry(**{k: v for k, v in e.items() if k in known}) for e in data["entries"])
 

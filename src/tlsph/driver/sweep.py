@@ -47,6 +47,7 @@ from tlsph.config.schema import CASE_MAX_LEN, CASE_PATTERN, SECTIONS
 from tlsph.driver.runner import folder_lock, prepare_out
 from tlsph.driver.study import Event, Manifest, RunSpec, check_options, run_specs
 from tlsph.errors import InputError, InputErrors, Interrupted, WriteError
+from tlsph.inputs import file_kind, read_record
 from tlsph.io.atomic import atomic_path, write_text_atomic
 from tlsph.io.folder import read_summary
 from tlsph.plan import cases
@@ -186,6 +187,19 @@ def _check_key(where: str, key: str, value: Any) -> None:
                          f"{', '.join(SECTIONS)} (e.g. solver.h), or description")
 
 
+VALUE_DEPTH = 8
+"""The deepest a [vary] value may nest lists (a list of times is 1; a value nested hundreds deep overflowed
+Python's stack when its slug was made)."""
+
+
+def _depth(x: Any) -> int:
+    d, level = 0, [x]
+    while any(isinstance(v, list) for v in level) and d <= VALUE_DEPTH:  # breadth first, no recursion
+        level = [y for v in level if isinstance(v, list) for y in v]
+        d += 1
+    return d
+
+
 def _values(key: str, v: Any, mode: str) -> list:
     where = f"[vary] {key}"
     if _is_range(v):
@@ -197,6 +211,9 @@ def _values(key: str, v: Any, mode: str) -> list:
     for x in v:
         if isinstance(x, dict):
             raise InputError(where, x, "a list of values holds numbers, strings, booleans or lists, not tables")
+        if _depth(x) > VALUE_DEPTH:
+            raise InputError(where, "[[[...]]]", f"a value nests lists more than {VALUE_DEPTH} deep: a value is a "
+                             "number, a string, a boolean or a list of them")
     if mode == "grid":  # in a zip a value may come back with other values of the other keys
         reprs = [json.dumps(x, sort_keys=True) for x in v]
         dup = next((x for x, r in zip(v, reprs) if reprs.count(r) > 1), None)
@@ -213,6 +230,9 @@ def _base(value: Any, here: Path) -> str:
         raise InputError("base", value, rule)
     p = (here / value) if not Path(value).is_absolute() else Path(value)
     if value.endswith(".toml") or "/" in value or os.sep in value or p.is_file():
+        if not p.is_file() and p.exists():  # a FIFO, a device, a folder (or a link to one)
+            raise InputError("base", value, f"is {file_kind(p.stat().st_mode)} ({p.absolute()}), not a TOML file; "
+                             f"{rule}")
         if not p.is_file():
             raise InputError("base", value, f"no such file ({p.absolute()}); {rule}")
         return str(p.resolve())
@@ -391,10 +411,18 @@ PLAN_KEYS = ("base", "mode", "set", "vary")
 def check_plan(root: Path, sweep: Sweep) -> None:
     """Refuse (InputError on ``--out``, exit 2) a sweep into a folder whose sweep.json holds another plan
     (:data:`PLAN_KEYS`): its catalogue would list only the new sweep's runs, silently dropping the earlier ones.
-    A folder without sweep.json, or with an unreadable one, is not refused."""
+    A folder without sweep.json that holds another study (study-manifest.json: `tlsph reproduce`'s) or a run
+    (result.h5, summary.json) is refused too; one with an unreadable sweep.json is not."""
+    if not os.path.lexists(root / "sweep.json"):
+        held = [n for n in ("study-manifest.json", "summary.json", "result.h5") if os.path.lexists(root / n)]
+        if held:
+            kind = "a study of `tlsph reproduce`" if held[0] == "study-manifest.json" else "a run"
+            raise InputError("--out", str(root), f"holds {kind} ({', '.join(held)}), not a sweep; choose another "
+                             "folder, or pass --force to run this sweep there")
+        return
     try:
-        old = json.loads((root / "sweep.json").read_text())
-    except (OSError, ValueError):
+        old = json.loads(read_record(root / "sweep.json"))
+    except (OSError, ValueError, RecursionError):
         return
     new = json.loads(json.dumps(sweep.as_dict()))  # lists as JSON reads them back
     differ = [k for k in PLAN_KEYS if old.get(k) != new.get(k)] if isinstance(old, dict) else list(PLAN_KEYS)

@@ -17,6 +17,7 @@ import errno
 import io
 import os
 import re
+import stat
 from pathlib import Path
 
 import h5py
@@ -65,6 +66,10 @@ def atomic_path(path: Path):
     """Yield a temporary path beside ``path``; rename it to ``path`` only if the block succeeds. The temporary is
     removed in any case; an OSError of the block or of the rename becomes a :class:`WriteError`."""
     path = Path(path)
+    with contextlib.suppress(OSError):  # a device is never replaced by a file (/dev/full named as an output)
+        mode = os.stat(path).st_mode
+        if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+            raise WriteError(f"cannot write {path}: it is a device, not a file (give the path of a regular file)")
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
     try:
         with write_errors(path):

@@ -181,9 +181,25 @@ def load(path: Path) -> Checkpoint:
         if int(meta.get("format", 0)) != FORMAT:
             raise ValueError(f"checkpoint format {meta.get('format')} (this tlsph reads {FORMAT}, whose checkpoints "
                              "carry checksums)")
-        damaged = _damage(json.loads(meta.pop(CHECKSUMS)), digests(f))
-        st = {fl.name: _get(f["state"][fl.name]) for fl in fields(State)}
-        obs = {k: _get(f["observers"][k]) for k in f["observers"]}
+        if CHECKSUMS not in meta:
+            raise ValueError(f"its root attribute {CHECKSUMS} is missing (a checkpoint of format {FORMAT} carries "
+                             "one): it was changed after it was written")
+        raw = meta.pop(CHECKSUMS)
+        try:
+            stored = json.loads(raw) if isinstance(raw, (str, bytes)) else None
+        except ValueError:
+            stored = None
+        if not (isinstance(stored, dict) and all(isinstance(v, str) for v in stored.values())):
+            raise ValueError(f"its root attribute {CHECKSUMS} is not the digests written with it (an object of "
+                             "hex digests by path): it was changed after it was written")
+        damaged = _damage(stored, digests(f))
+        try:
+            st = {fl.name: _get(f["state"][fl.name]) for fl in fields(State)}
+            obs = {k: _get(f["observers"][k]) for k in f["observers"]}
+        except (KeyError, ValueError, TypeError):
+            if damaged is not None:  # what the checksums found, rather than the decoder's complaint about it
+                raise ValueError(damaged) from None
+            raise
     for k in ("t", "dt_prev", "dt"):
         st[k] = float(st[k])
     for k in ("step", "observed"):

@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from tlsph.errors import InputError
+from tlsph.inputs import read_record
 from tlsph.io.atomic import write_errors, write_reason, write_text_atomic
 from tlsph.io.frames import MESH_FILE, PARTICLES_FILE, MeshFrames, ParticleFrames
 from tlsph.io.h5 import read_config, read_h5, write_h5
@@ -77,8 +78,8 @@ def read_summary(out_dir: Path) -> dict[str, Any] | None:
     """The summary.json of a run folder, None when it is missing or unreadable."""
     p = Path(out_dir) / "summary.json"
     try:
-        return json.loads(p.read_text())
-    except (OSError, ValueError):  # (ValueError: not JSON, or not UTF-8)
+        return json.loads(read_record(p))  # (a FIFO or a device in its place: unreadable, not waited on)
+    except (OSError, ValueError, RecursionError):  # (ValueError: not JSON, or not UTF-8; RecursionError: nested deep)
         return None
 
 
@@ -115,7 +116,7 @@ def _lock_holder(folder: Path) -> int | None:
     """The pid a folder's ``.lock`` names when that process is still running (a run in progress, most likely:
     the file keeps the pid of the last run that locked it), else None. Nothing is locked to find out."""
     try:
-        pid = int((folder / ".lock").read_text().split()[0])
+        pid = int(read_record(folder / ".lock", 64).split()[0])
     except (OSError, ValueError, IndexError):
         return None
     if pid <= 0 or pid == os.getpid():

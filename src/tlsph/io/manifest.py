@@ -11,6 +11,8 @@ from pathlib import Path
 from typing import Any
 
 from tlsph import __version__
+from tlsph.errors import InputError
+from tlsph.inputs import read_record
 from tlsph.io.atomic import WRITE_CHUNK, write_errors, write_reason, write_text_atomic
 from tlsph.io.frames import MESH_FILE
 from tlsph.io.result import PROFILE_METADATA
@@ -51,8 +53,8 @@ def write_manifest(out_dir: Path, names: list[str], summary: str, config_hash: s
 
 def read_manifest(out_dir: Path) -> dict[str, Any] | None:
     try:
-        m = json.loads((Path(out_dir) / "manifest.json").read_text())
-    except (OSError, ValueError):
+        m = json.loads(read_record(Path(out_dir) / "manifest.json"))
+    except (OSError, ValueError, RecursionError):
         return None
     return m if isinstance(m, dict) else None
 
@@ -100,14 +102,29 @@ def check_manifest(out_dir: Path) -> str | None:
     return None
 
 
+def remove_result_file(out_dir: Path, name: str) -> None:
+    """Remove the file ``name`` of an earlier run from ``out_dir`` (nothing when there is none); a folder of that
+    name, or a file that cannot be removed, is refused (InputError on ``--out``, exit 2) before the run starts."""
+    p = Path(out_dir) / name
+    try:
+        p.unlink()
+    except FileNotFoundError:
+        pass
+    except IsADirectoryError:
+        raise InputError("--out", str(out_dir), f"holds a folder named {name}, where a run writes its {name}: "
+                         "remove it or choose another folder") from None
+    except OSError as e:
+        raise InputError("--out", str(out_dir), f"its {name} of an earlier run cannot be removed "
+                         f"({e.strerror or e}): remove it or choose another folder") from None
+
+
 def clear_results(out_dir: Path) -> None:
     """Remove every result file of a previous run (:data:`RESULT_FILES`, summary first), so that a folder holds
     one run: a stale result.h5 never survives beside the next run's files."""
     out_dir = Path(out_dir)
     for name in RESULT_FILES:
-        with contextlib.suppress(FileNotFoundError):
-            (out_dir / name).unlink()
+        remove_result_file(out_dir, name)
         for tmp in out_dir.glob(f".{name}.tmp-*"):  # left by a process killed while writing (SIGKILL)
-            with contextlib.suppress(FileNotFoundError):
+            with contextlib.suppress(OSError):  # (one that cannot be removed is left: no run reads it)
                 tmp.unlink()
 

@@ -18,10 +18,11 @@ from pathlib import Path
 
 from tlsph import log
 from tlsph.config import load_config
-from tlsph.driver.runner import folder_lock, prepare_out, work_size
+from tlsph.driver.runner import check_not_study, folder_lock, prepare_out, work_size
 from tlsph.driver.study import RunSpec, run_specs
 from tlsph.errors import InputError
 from tlsph.paper import lpanel_report
+from tlsph.paper.mapping import read_mapping
 from tlsph.plan import lpanel as lp
 
 MANIFEST = "study-manifest.json"
@@ -49,6 +50,8 @@ def main(out: str | Path = "runs", quick: bool = False, jobs: int = 1) -> int:
         raise InputError("--jobs", jobs, "must be a positive integer")
     root = prepare_out(study_root(out))
     with folder_lock(root):
+        if os.path.lexists(root / "sweep.json"):  # its study-manifest.json would be written over the sweep's
+            check_not_study(root, "--out", " (--out DIR)")
         for var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):  # inherited by the spawned workers
             os.environ.setdefault(var, "1")
         t0 = time.perf_counter()
@@ -59,7 +62,8 @@ def main(out: str | Path = "runs", quick: bool = False, jobs: int = 1) -> int:
         bad = {e.label: e.status for e in manifest if e.status != "complete"}
         if bad:
             log.info(f"runs not complete: {bad}; the claims that need them are not judged")
-        md, html = lpanel_report.write(root, quick=quick, wall_s=time.perf_counter() - t0)
+        md, html = lpanel_report.write(root, quick=quick, wall_s=time.perf_counter() - t0,
+                                       bar_fit=read_mapping()["fits"]["1"]["fit"])
         log.info(f"report: {md} and {html}")
         log.info(f"done in {time.perf_counter() - t0:.0f} s")
     return 0 if not bad else 1

@@ -113,6 +113,9 @@ def read_mapping(path: str | Path | None = None) -> dict[str, Any]:
     raw = read_input(p, "--mapping")
     try:
         doc = json.loads(raw.decode("utf-8"))
+    except RecursionError:
+        raise InputError("--mapping", str(p), "must be a mapping written by `tlsph calibrate --fit [FOLDER|RUN...]` "
+                         "(it is JSON nested more deeply than Python's reader can read)") from None
     except (UnicodeDecodeError, ValueError) as e:
         raise InputError("--mapping", str(p),
                          f"must be a mapping written by `tlsph calibrate --fit [FOLDER|RUN...]` ({e})") from None
@@ -247,16 +250,22 @@ def recommend(mapping: dict[str, Any], material_length: float, dimension: int = 
         _usable(f["fit"], dimension, material_length, dp=dp0)
         if not dp0 > 0:
             raise InputError("--lambda", lam, f"no positive dp gives l = {material_length} mm at this lambda")
-        n_x = max(3, round(length / dp0))
+        ratio = length / dp0  # (inf for a dp0 below 1e-306, from a mapping of an absurd slope a)
         n_max = next(m.le for m in Geometry.model_fields["n_x"].metadata if hasattr(m, "le"))
-        if n_x > n_max:
-            raise InputError("--lambda", lam, f"gives dp = {dp0:.3g} mm, n_x = {n_x} particles on the {length:g} mm "
-                             f"bar, more than geometry.n_x allows ({n_max}): give a smaller lambda")
+        if not ratio <= n_max:
+            raise InputError("--lambda", lam, f"gives dp = {dp0:.3g} mm, n_x = "
+                             f"{round(ratio) if math.isfinite(ratio) else 'inf'} particles on the "
+                             f"{length:g} mm bar, more than geometry.n_x allows ({n_max}): give a smaller lambda")
+        n_x = max(3, round(ratio))
         dp_used = length / n_x
         h = lam * dp_used
     if not h >= dp_used:
         raise InputError("--material-length", material_length, f"needs h = {h:.3g} mm < dp = {dp_used:.3g} mm: "
                          "use a finer dp")
+    if not h <= length / 4:  # (a mapping of an absurd slope a gives an h no bar can have)
+        raise InputError("--material-length", material_length, f"needs h = {h:.3g} mm, more than the "
+                         f"{length:g} mm bar allows (h <= length/4 = {length / 4:g} mm: the kernel support 2h must "
+                         "fit in half the bar)")
     cov = np.asarray(f["fit"]["cov"])
     x = np.array([h, dp_used, 1.0])
     sigma = math.sqrt(max(float(x @ cov @ x), 0.0) + f["fit"]["residual_std"] ** 2)

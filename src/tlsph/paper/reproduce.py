@@ -33,7 +33,7 @@ from pathlib import Path
 
 from tlsph import log
 from tlsph.config import load_config
-from tlsph.driver.runner import folder_lock, prepare_out, work_size
+from tlsph.driver.runner import check_not_study, folder_lock, prepare_out, work_size
 from tlsph.driver.study import Manifest, RunSpec, run_specs
 from tlsph.errors import InputError
 from tlsph.io.folder import load_result
@@ -119,6 +119,8 @@ def main(out: str | Path = pp.RUNS, quick: bool = False, jobs: int = 1, fig_form
     # one reproduction per folder at a time: a second one exits 2 naming the pid of the first (its runs' own
     # folder locks would make it record the runs the first is computing as failed)
     with folder_lock(root), plots.formats(fig_format):
+        if os.path.lexists(root / "sweep.json"):  # its study-manifest.json would be written over the sweep's
+            check_not_study(root, "--out", " (--out DIR)")
         return _main(root, quick, jobs)
 
 

@@ -28,6 +28,7 @@ from matplotlib.lines import Line2D
 
 from tlsph.config import derive
 from tlsph.errors import InputError, WriteError
+from tlsph.inputs import file_kind
 from tlsph.io.figure import DPI, FORMATS, figure, save_figure
 from tlsph.io.folder import folder_state, open_run, read_summary
 from tlsph.io.frames import MESH_FILE, MeshFrames
@@ -82,7 +83,12 @@ def open_viewable(path: str | Path) -> Result:
     res = open_run(path)
     folder = Path(res.path)
     why = "holds no complete run"
-    if not (folder / "summary.json").is_file():
+    sp = folder / "summary.json"
+    if sp.exists() and not sp.is_file():  # a FIFO, a device, a folder (or a link to one): no run wrote it
+        kind = file_kind(sp.stat().st_mode)
+        raise InputError("RUN_DIR", str(path), f"{why}: its summary.json is {kind}, not the file a run writes "
+                         "(last, when it ends); run it again")
+    if not sp.is_file():
         raise InputError("RUN_DIR", str(path), f"{why}: no summary.json (a run writes it last, when it ends): "
                          f"{folder_state(folder)}; wait for a run in progress, or run it again")
     summary = read_summary(folder)
