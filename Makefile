@@ -53,7 +53,7 @@ reproduce-lpanel: setup
 bench: setup
 	$(VENV)/bin/tlsph bench
 
-# Mutation testing with cosmic-ray (not in CI: about two hours on two cores). MUTATE_MODULES picks files, e.g.
+# Mutation testing with cosmic-ray (not in CI: about three hours on two cores). MUTATE_MODULES picks files, e.g.
 # make mutate MUTATE_MODULES=src/tlsph/problem/measures.py; MUTATE_ARGS=--full (every mutant, no sample) or --retest (the
 # last survivors against the current tests); reports in runs/mutate/.
 MUTATE_MODULES ?=

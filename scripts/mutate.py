@@ -1,4 +1,4 @@
-"""Mutation testing of tlsph with cosmic-ray (`make mutate`; not part of CI: about two hours on two cores).
+"""Mutation testing of tlsph with cosmic-ray (`make mutate`; not part of CI: about three hours on two cores).
 
     python scripts/mutate.py [--jobs N] [MODULE ...]     # default: every module of TARGETS, two at a time
 
@@ -52,16 +52,39 @@ TARGETS = {  # the longest first: with two jobs, one works through it while the 
     "src/tlsph/physics/materials.py": ["tests/test_materials.py"],
     "src/tlsph/physics/damage.py": ["tests/test_materials.py"],
     "src/tlsph/fe/solver.py": ["tests/test_fe.py", "tests/test_nonlocal.py"],
+    # issue 29: the driver, the run folder, the checkpoint, SPH's model set-up and the nonlocal regularisation
+    # (the tests written for their survivors first: with -x they kill those mutants in a second or two)
+    "src/tlsph/physics/regularisation.py": ["tests/test_mutants_regularisation.py", "tests/test_nonlocal.py",
+                                            "tests/test_nonlocal_body.py"],
+    "src/tlsph/io/checkpoint.py": ["tests/test_mutants_checkpoint.py", "tests/test_checkpoint_checksum.py",
+                                   "tests/test_checkpoint.py"],
+    "src/tlsph/driver/study.py": ["tests/test_mutants_study.py", "tests/test_study.py", "tests/test_study_writes.py"],
+    "src/tlsph/sph/solver.py": ["tests/test_mutants_sph_solver.py", "tests/test_sph_core.py",
+                                "tests/test_symmetry_planes.py"],
+    "src/tlsph/driver/runner.py": ["tests/test_mutants_runner.py", "tests/test_no_overwrite.py",
+                                   "tests/test_derive_once.py", "tests/test_methods.py"],
+    "src/tlsph/io/folder.py": ["tests/test_mutants_folder.py", "tests/test_open_run.py", "tests/test_results.py",
+                               "tests/test_manifest.py"],
 }
 
 # module file: the most mutants run there (a random sample with a fixed seed, the same every time; --full runs
-# every kept mutant). These caps fit both cores in about two hours: a mutant of a kernel module pays numba's
-# compilation of that module (about 15 s for sph/equations.py) besides its tests.
+# every kept mutant). The caps of the first seven modules fit both cores in about two hours: a mutant of a kernel
+# module pays numba's compilation of that module (about 15 s for sph/equations.py) besides its tests. The six
+# modules of issue 29 (regularisation.py to io/folder.py) take about 65 minutes more on both cores: a mutant of
+# them costs some 15 s (io/folder.py) to 55 s (io/checkpoint.py, whose tests stop runs with signals), so each
+# gets about 20 minutes of one core (measured: 64 minutes for the six with --jobs 2, on a machine shared with
+# another test run).
 SAMPLE = {
     "src/tlsph/sph/equations.py": 200,
     "src/tlsph/fe/solver.py": 80,
     "src/tlsph/time/integrate.py": 200,
     "src/tlsph/physics/materials.py": 150,
+    "src/tlsph/physics/regularisation.py": 35,
+    "src/tlsph/io/checkpoint.py": 22,
+    "src/tlsph/driver/study.py": 24,
+    "src/tlsph/sph/solver.py": 26,
+    "src/tlsph/driver/runner.py": 40,
+    "src/tlsph/io/folder.py": 60,
 }
 
 # module file: the only functions mutated there (None: the whole module)
@@ -275,7 +298,8 @@ def main(argv: list[str]) -> int:
                     help="run the survivors of the last session again against the current tests")
     ap.add_argument("--resume", action="store_true",
                     help="go on with the mutants of stopped sessions that have no result yet")
-    ap.add_argument("--timeout", type=float, default=150.0, help="seconds per mutant before it counts as a timeout")
+    # (300 s: the baseline of driver/study.py's tests with a cold numba cache passed 150 s on a loaded machine)
+    ap.add_argument("--timeout", type=float, default=300.0, help="seconds per mutant before it counts as a timeout")
     args = ap.parse_args(argv)
     modules = args.modules or list(TARGETS)
     unknown = [m for m in modules if m not in TARGETS]
