@@ -136,7 +136,7 @@ def _dispatchers():
     for name, mod in list(sys.modules.items()):
         if not (name == "tlsph" or name.startswith("tlsph.")) or mod is None:
             continue
-        for attr, obj in vars(mod).items():
+        for obj in vars(mod).values():
             if isinstance(obj, numba.core.registry.CPUDispatcher) and id(obj) not in seen:
                 seen.add(id(obj))
                 yield f"{obj.__module__}.{obj.__name__}", obj

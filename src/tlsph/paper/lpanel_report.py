@@ -235,16 +235,6 @@ def _prediction(pairs, l2d, lbar, why: str) -> Verdict:
     return v
 
 
-def _prediction_needs(runs: list[Run]) -> str:
-    missing = [r.case for r in runs if r.group == "fe-lengths" and r.rec is None]
-    full = [r.case for r in planned_runs(False) if r.group == "fe-lengths"]
-    if not any(r.group == "fe-lengths" for r in runs):
-        return (f"needs the SPH runs and the nonlocal FE runs at the grid's and the mapped lengths ({', '.join(full)}); "
-                "this plan (--quick) has none of the latter")
-    return ("needs an SPH run and the nonlocal FE run at its mapped l (and, for l/h, two SPH runs the grid "
-            "calibrates); missing: " + (", ".join(missing) or "none"))
-
-
 def fit_length(fit: dict, h: float, dp: float) -> tuple[float, float]:
     """The bar's mapping at (h, dp) [mm]: l = a h + b dp + c and the standard error of that prediction,
     sqrt(x^T cov x + residual_std^2) with x = (h, dp, 1) (``fit``: a mapping's ``fits["1"]["fit"]``)."""
@@ -287,7 +277,7 @@ def judge(runs: list[Run], bar_fit: dict | None = None) -> tuple[list[Claim], Ve
         Claim("band_dp", lr.judge_band_dp_independent(a), _needs(runs, "sph-a", 2, "sweep A")),
         Claim("band_h", lr.judge_band_follows_h(b), _needs(runs, "sph-b", 2, "sweep B")),
         Claim("energy_dp", lr.judge_energy_dp_independent(a), _needs(runs, "sph-a", 2, "sweep A")),
-        Claim("prediction", _prediction(pairs, l2d, lbar, why), _prediction_needs(runs)),
+        Claim("prediction", _prediction(pairs, l2d, lbar, why), _needs(runs, "fe-lengths", 1, "the nonlocal FE runs at the grid's and the mapped lengths (each SPH run its mapped one; two SPH runs the grid calibrates for l/h)")),
         Claim("crack_band", lr.judge_crack_band(cb), _needs(runs, "sph-cb", 2, "the crack-band runs")),
         Claim("paths", lr.judge_paths(a, fe_ref),
               _needs(runs, "sph-a", 1, "sweep A") + " (and two paths: two runs of sweep A, or one and a nonlocal "
