@@ -2,6 +2,7 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -45,12 +46,43 @@ def small_disk(tmp_path):
 WARM_GROUPS = ("sph", "fe")
 
 
+def _rewrite_stale(paths) -> bool:
+    """Whether a test module under ``paths`` lacks pytest's cached rewrite (its ``__pycache__/*-pytest-*.pyc``,
+    written with its source's hash; pytest reads it even where it does not write bytecode)."""
+    import importlib.util
+
+    tag = f"{sys.implementation.cache_tag}-pytest-{pytest.__version__}.pyc"
+    for root in paths:
+        root = Path(root)
+        files = [root] if root.is_file() else [*root.rglob("test_*.py"), *root.rglob("conftest.py")]
+        for f in files:
+            pyc = f.parent / "__pycache__" / f"{f.stem}.{tag}"
+            try:
+                with pyc.open("rb") as fp:
+                    head = fp.read(16)
+                if head[8:16] != importlib.util.source_hash(f.read_bytes())[:8]:
+                    return True
+            except OSError:
+                return True
+    return False
+
+
+def _args_paths(config) -> list[str]:
+    """The files and folders this session collects (its arguments without a ``::`` test id)."""
+    return [a.split("::")[0] for a in config.args if Path(a.split("::")[0]).exists()]
+
+
 def pytest_configure(config):
     """Under pytest-xdist, in the controller before its workers start: compile the kernels once, SPH and FE in two
     processes at once (tests/warm_kernels.py), so that the workers load them from numba's cache instead of each
     compiling them (on a fresh clone the two workers compiled the 3D SPH step at the same time). Nothing to do with
     a warm cache but loading it (a few seconds); TLSPH_TEST_WARM=0 skips it. A failure is reported and left to the
-    tests to show."""
+    tests to show.
+
+    When the shorter group is done and a test module lacks pytest's rewrite of its asserts, a third process
+    (``pytest --collect-only``, allowed to write bytecode) writes the rewrites on the core that group left idle: with
+    PYTHONDONTWRITEBYTECODE set (as on this machine) each worker otherwise rewrote every module it collects, about
+    8 s of its collection's 12 s."""
     if os.environ.get("PYTEST_XDIST_WORKER") or os.environ.get("TLSPH_TEST_WARM") == "0":
         return
     if not getattr(config.option, "numprocesses", None) or config.option.collectonly:
@@ -58,11 +90,28 @@ def pytest_configure(config):
     t0 = time.perf_counter()
     env = {**os.environ, "OMP_WAIT_POLICY": "PASSIVE"}
     script = str(Path(__file__).with_name("warm_kernels.py"))
-    procs = [subprocess.Popen([sys.executable, script, g], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                              env=env) for g in WARM_GROUPS]
-    said = []
-    for g, proc in zip(WARM_GROUPS, procs):
-        out, err = proc.communicate()
-        said.append(out.strip() if proc.returncode == 0 else f"{g}: FAILED ({' '.join(err.split()[-30:])})")
-    print(f"tests/warm_kernels.py: numba kernels ready in {time.perf_counter() - t0:.1f} s ({'; '.join(said)})",
+    logs = {g: (tempfile.TemporaryFile("w+"), tempfile.TemporaryFile("w+")) for g in WARM_GROUPS}  # no pipe to fill
+    procs = {g: subprocess.Popen([sys.executable, script, g], stdout=logs[g][0], stderr=logs[g][1], text=True,
+                                 env=env) for g in WARM_GROUPS}
+    paths = _args_paths(config)
+    rewrite = None
+    said = {}
+    while len(said) < len(procs):
+        for g, proc in procs.items():
+            if g not in said and proc.poll() is not None:
+                out, err = (f.seek(0) or f.read() for f in logs[g])
+                said[g] = out.strip() if proc.returncode == 0 else f"{g}: FAILED ({' '.join(err.split()[-30:])})"
+        if said and rewrite is None and paths:
+            rewrite = False
+            if _rewrite_stale(paths):
+                renv = {k: v for k, v in env.items() if k != "PYTHONDONTWRITEBYTECODE"}
+                renv["TLSPH_TEST_WARM"] = "0"
+                rewrite = subprocess.Popen([sys.executable, "-m", "pytest", "--collect-only", "-q", "-p",
+                                            "no:cacheprovider", *paths], cwd=config.invocation_params.dir,
+                                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=renv)
+        time.sleep(0.05)
+    if rewrite:
+        rewrite.wait()
+    lines = [said[g] for g in WARM_GROUPS] + (["test modules' asserts rewritten"] if rewrite else [])
+    print(f"tests/warm_kernels.py: numba kernels ready in {time.perf_counter() - t0:.1f} s ({'; '.join(lines)})",
           file=sys.stderr)

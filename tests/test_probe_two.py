@@ -13,6 +13,7 @@ import errno
 import io
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -142,14 +143,22 @@ def test_a_fifo_or_a_device_in_place_of_summary_json_is_not_waited_on(tmp_path, 
     assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
 
 
-@pytest.mark.parametrize("where", ["sweep.json", "runs/h2/manifest.json"])
-def test_a_fifo_in_place_of_a_sweep_record_is_not_waited_on(tmp_path, where):
-    """Was: a sweep into the folder hung (check_plan read sweep.json; the reuse check a run's manifest.json)."""
-    sweep = tmp_path / "s.toml"
+@pytest.fixture(scope="module")
+def swept(tmp_path_factory) -> tuple[Path, Path]:
+    """A finished two-run sweep (its spec, its folder), made in this process (copied by each test that changes it)."""
+    base = tmp_path_factory.mktemp("probe2sweep")
+    sweep = base / "s.toml"
     sweep.write_text(SWEEP)
-    out = tmp_path / "sweep"
-    r = _child("sweep", sweep, "--out", out, "--workers", 1, "--quiet")
-    assert r.returncode == 0, r.stderr
+    code, err = _cli("sweep", sweep, "--out", base / "sweep", "--workers", 1, "--quiet")
+    assert code == 0, err
+    return sweep, base / "sweep"
+
+
+@pytest.mark.parametrize("where", ["sweep.json", "runs/h2/manifest.json"])
+def test_a_fifo_in_place_of_a_sweep_record_is_not_waited_on(tmp_path, swept, where):
+    """Was: a sweep into the folder hung (check_plan read sweep.json; the reuse check a run's manifest.json)."""
+    sweep, done = swept
+    out = Path(shutil.copytree(done, tmp_path / "sweep", ignore=shutil.ignore_patterns(".lock")))
     (out / where).unlink()
     os.mkfifo(out / where)
     r = _child("sweep", sweep, "--out", out, "--workers", 1, "--quiet")

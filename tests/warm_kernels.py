@@ -32,6 +32,7 @@ GROUPS: dict[str, list[tuple[str, dict]]] = {
     "sph": [
         ("sph-1d-201", {"geometry.n_x": 11}),
         ("sph-1d-201", {"geometry.n_x": 11, "material.model": "elastic"}),
+        ("sph-1d-201", {"geometry.n_x": 11, "solver.xsph": 0.5}),  # positions apart from u: their own variants
         ("sph-2d-101", {"geometry.n_x": 11, "geometry.n_t": 3}),
         ("sph-3d-101", {"geometry.n_x": 11, "geometry.n_t": 3}),
         ("sph-3d-101", {"geometry.n_x": 11, "geometry.n_t": 3, "material.model": "elastic"}),
