@@ -80,9 +80,9 @@ def pytest_configure(config):
     tests to show.
 
     When the shorter group is done and a test module lacks pytest's rewrite of its asserts, a third process
-    (``pytest --collect-only``, allowed to write bytecode) writes the rewrites on the core that group left idle: with
-    PYTHONDONTWRITEBYTECODE set (as on this machine) each worker otherwise rewrote every module it collects, about
-    8 s of its collection's 12 s."""
+    (``pytest --collect-only``, allowed to write bytecode) writes the rewrites on the core that group left idle, until
+    the longer group ends: with PYTHONDONTWRITEBYTECODE set (as on this machine) each worker otherwise rewrote every
+    module it collects, about 8 s of its collection's 12 s."""
     if os.environ.get("PYTEST_XDIST_WORKER") or os.environ.get("TLSPH_TEST_WARM") == "0":
         return
     if not getattr(config.option, "numprocesses", None) or config.option.collectonly:
@@ -110,8 +110,12 @@ def pytest_configure(config):
                                             "no:cacheprovider", *paths], cwd=config.invocation_params.dir,
                                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=renv)
         time.sleep(0.05)
-    if rewrite:
+    if rewrite:  # stopped with the warm-up, not waited for: what it has not rewritten yet the workers rewrite
+        done = rewrite.poll() is not None
+        if not done:
+            rewrite.terminate()
         rewrite.wait()
-    lines = [said[g] for g in WARM_GROUPS] + (["test modules' asserts rewritten"] if rewrite else [])
+    lines = [said[g] for g in WARM_GROUPS] + ([f"test modules' asserts rewritten{'' if done else ' in part'}"]
+                                              if rewrite else [])
     print(f"tests/warm_kernels.py: numba kernels ready in {time.perf_counter() - t0:.1f} s ({'; '.join(lines)})",
           file=sys.stderr)

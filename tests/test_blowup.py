@@ -8,11 +8,11 @@ from __future__ import annotations
 import json
 import math
 import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+
+import cli_process
 
 from tlsph.config import load_config
 from tlsph.driver import runner
@@ -23,8 +23,7 @@ ENV = {**os.environ, "NUMBA_NUM_THREADS": "2", "PYTHONDONTWRITEBYTECODE": "1"}
 
 
 def cli(*args):
-    return subprocess.run([sys.executable, "-m", "tlsph.cli.main", *args], capture_output=True, text=True, env=ENV,
-                          timeout=120)
+    return cli_process.run(args, env=ENV, timeout=120)  # a child process (tests/cli_process.py)
 
 
 @pytest.mark.parametrize("case,point", [("sph-1d-201", "particle"), ("fe-101", "node")])

@@ -7,11 +7,12 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 
 import h5py
 import numpy as np
 import pytest
+
+import cli_process
 
 from tlsph.driver import runner
 from tlsph.io import checkpoint
@@ -20,7 +21,7 @@ CMD = ["run", "sph-1d-201", "--quiet", "--set", "output.checkpoint_steps=100"]
 
 
 def _cli(*args) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "tlsph", *args], capture_output=True, text=True, timeout=300)
+    return cli_process.run(args, module="tlsph", timeout=300)  # a child process (tests/cli_process.py)
 
 
 @pytest.fixture(scope="module")

@@ -1,6 +1,7 @@
 """Bad input through the real command line: one message naming the key, the value and what is allowed, exit 2.
 
-Every test runs ``python -m tlsph.cli.main`` in a subprocess, as a user would, and checks the exit status, that the
+Every test runs ``python -m tlsph.cli.main`` in a child process (forked from one that has done the imports:
+tests/cli_process.py), as a user would, and checks the exit status, that the
 message on stderr names the key, the value and what is allowed, and that no traceback is printed. Also: the
 commands that run no solver answer in under 2 s and import no solver code.
 """
@@ -14,12 +15,14 @@ import time
 
 import pytest
 
+import cli_process
+
 ENV = {**os.environ, "NUMBA_NUM_THREADS": "2", "PYTHONDONTWRITEBYTECODE": "1"}
 
 
-def cli(*args: str, cwd=None, timeout: float = 60) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "tlsph.cli.main", *args], capture_output=True, text=True, cwd=cwd,
-                          env=ENV, timeout=timeout)
+def cli(*args: str, cwd=None, timeout: float = 60, fresh: bool = False) -> subprocess.CompletedProcess:
+    """``python -m tlsph.cli.main ARGS`` in a child process (tests/cli_process.py; ``fresh``: a new interpreter)."""
+    return cli_process.run(args, cwd=cwd, env=ENV, timeout=timeout, fresh=fresh)
 
 
 def assert_bad(r: subprocess.CompletedProcess, *expected: str, lines: int | None = 1) -> str:
@@ -389,9 +392,9 @@ def test_run_reports_several_mistakes_at_once(tmp_path):
 
 @pytest.mark.parametrize("args", [("cases",), ("show", "sph-3d-201"), ("cases", "--markdown")])
 def test_fast_commands_under_2s(args):
-    cli(*args)  # warm the file cache; the second call is what a user sees
+    cli(*args, fresh=True)  # warm the file cache; the second call is what a user sees
     t0 = time.perf_counter()
-    r = cli(*args)
+    r = cli(*args, fresh=True)
     wall = time.perf_counter() - t0
     assert r.returncode == 0, r.stderr
     assert wall < 2.0, f"tlsph {' '.join(args)} took {wall:.2f} s"

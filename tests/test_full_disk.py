@@ -9,12 +9,13 @@ from __future__ import annotations
 import errno
 import os
 import subprocess
-import sys
 from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
+
+import cli_process
 
 from tlsph.cli import main as cli
 from tlsph.config import load_config
@@ -38,8 +39,7 @@ def _snapshot(folder: Path) -> dict[str, bytes]:
 
 
 def _tlsph(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "tlsph.cli.main", *args], capture_output=True, text=True, timeout=120,
-                          check=False)
+    return cli_process.run(args, timeout=120)  # a child process (tests/cli_process.py)
 
 
 def _check_failed_run(r: subprocess.CompletedProcess, out: Path, file: str) -> str:

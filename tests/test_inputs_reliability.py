@@ -21,6 +21,8 @@ import sys
 
 import pytest
 
+import cli_process
+
 from tlsph.config import derive, load_config, make_config
 from tlsph.config.messages import LENGTH_RANGE
 from tlsph.driver import runner
@@ -32,6 +34,10 @@ SHORT = ["--set", "output.end_time=0.1", "--set", "output.times=[0.1]", "--set",
 
 
 def cli(*args: str, cwd=None, preexec_fn=None, timeout: float = 120) -> subprocess.CompletedProcess:
+    """``python -m tlsph.cli.main ARGS`` in a child process (tests/cli_process.py; a new interpreter where
+    ``preexec_fn`` sets limits on it)."""
+    if preexec_fn is None:
+        return cli_process.run(args, cwd=cwd, env=ENV, timeout=timeout)
     return subprocess.run([sys.executable, "-m", "tlsph.cli.main", *args], capture_output=True, text=True, cwd=cwd,
                           env=ENV, timeout=timeout, preexec_fn=preexec_fn, check=False)
 

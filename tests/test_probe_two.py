@@ -15,11 +15,12 @@ import json
 import os
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import h5py
 import pytest
+
+import cli_process
 
 from tlsph.cli.main import main
 from tlsph.driver import runner
@@ -40,9 +41,9 @@ def _cli(*argv) -> tuple[int, str]:
 
 
 def _child(*argv, timeout: float = 120) -> subprocess.CompletedProcess:
-    """The CLI in a child process, for what could hang (a FIFO read without a writer): a hang is a TimeoutExpired."""
-    return subprocess.run([sys.executable, "-m", "tlsph", *[str(a) for a in argv]], capture_output=True, text=True,
-                          timeout=timeout)
+    """The CLI in a child process (tests/cli_process.py), for what could hang (a FIFO read without a writer): a hang
+    is a TimeoutExpired."""
+    return cli_process.run(argv, module="tlsph", timeout=timeout)
 
 
 def _refused(code: int, err: str, *pieces: str) -> None:
