@@ -348,6 +348,26 @@ def _view_without_summary(d: Path) -> Outcome:
     return _cli("view", str(out))
 
 
+def _view_full_disk(d: Path) -> Outcome:
+    """The figure's rename fails as on a full disk (ENOSPC): deterministic, unlike a tmpfs."""
+    from tlsph.driver import runner
+    from tlsph.io import atomic
+
+    out = d / "x"
+    runner.run("sph-1d-101", {"output.end_time": 1.5, "output.times": [1.5]}, out=out)
+
+    def full(src, dst, *a, **k):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(dst))
+
+    real, atomic.os.replace = atomic.os.replace, full
+    try:
+        o = _cli("view", str(out), "--out", str(d / "v.png"))
+    finally:
+        atomic.os.replace = real
+    left = sorted(p.name for p in d.iterdir() if p.suffix == ".png" or ".tmp-" in p.name)
+    return Outcome(o.exit, f"{o.says} (files left: {left or 'none'})")
+
+
 def _failed_energy_error(d: Path) -> Outcome:
     r = _child("run", "sph-1d-201", "--quiet", "--out", str(d / "x"), "--set", "solver.energy_tolerance=1e-7")
     s = json.loads((d / "x" / "summary.json").read_text())
@@ -728,6 +748,7 @@ def rows() -> list[tuple[str, str, Callable[[Path], Outcome]]]:
          _lpanel_locked),
         ("`tlsph view` of a folder without summary.json", "result.h5 left by a run whose last write failed",
          _view_without_summary),
+        ("a figure onto a full disk", "`tlsph view RUN --out v.png` whose write fails with ENOSPC", _view_full_disk),
         ("a failed run's energy_error", "`--set solver.energy_tolerance=1e-7`, summary.json against the message",
          _failed_energy_error),
         ("`calibrate --dp 1e300`", "`tlsph calibrate --material-length 2.2 --dp 1e300`",

@@ -34,6 +34,20 @@ _HINTS = {
 }
 
 
+# the failures of the disk itself, not of the path a user gave: a command exits 1 on them, never 2 (a bad input)
+DISK_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO})
+
+
+def disk_failure(e: BaseException) -> bool:
+    """Whether the write error ``e`` (or the OSError it was raised from) is the disk's failure (full, over quota,
+    an I/O error), rather than a path that cannot be written (no such folder, no permission, read-only)."""
+    while e is not None:
+        if getattr(e, "errno", None) in DISK_ERRNOS:
+            return True
+        e = e.__cause__
+    return False
+
+
 def write_reason(e: BaseException) -> str:
     """One line saying why a write failed: the system's message for the error number (found in an h5py message
     too), and what to do for a full disk."""

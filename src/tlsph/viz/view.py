@@ -29,6 +29,7 @@ from matplotlib.lines import Line2D
 from tlsph.config import derive
 from tlsph.errors import InputError, WriteError
 from tlsph.inputs import file_kind
+from tlsph.io.atomic import disk_failure
 from tlsph.io.figure import DPI, FORMATS, figure, save_figure
 from tlsph.io.folder import folder_state, open_run, read_summary
 from tlsph.io.frames import MESH_FILE, MeshFrames
@@ -625,11 +626,14 @@ def default_compare_path(results: list[Result], field: str) -> Path:
 
 def save(fig: Figure, path: str | Path) -> Path:
     """Write ``fig`` to ``path`` (.png, .pdf or .svg, by its suffix), under a temporary name renamed when complete;
-    an :class:`InputError` naming ``--out`` for another suffix or a file that cannot be written."""
+    an :class:`InputError` naming ``--out`` for another suffix or a path that cannot be written (exit 2); the
+    :class:`WriteError` of a full or failing disk as it is (exit 1, as for every other write)."""
     path = Path(path)
     if path.suffix.lower() not in SUFFIXES:
         raise InputError("--out", str(path), f"must end in {', '.join(SUFFIXES[:-1])} or {SUFFIXES[-1]}")
     try:
         return save_figure(fig, path, DPI)
     except WriteError as e:  # "cannot write PATH: REASON"
+        if disk_failure(e):
+            raise
         raise InputError("--out", str(path), str(e)) from None
