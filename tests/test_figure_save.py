@@ -33,9 +33,17 @@ def test_a_failed_write_leaves_nothing(tmp_path, monkeypatch):
     with pytest.raises(WriteError, match="no space left on device") as e:
         style.save_figure(fig, tmp_path / "a.png", also=("pdf",))
     assert "a.png" in str(e.value)
-    with pytest.raises(InputError, match="--out") as e:
+    with pytest.raises(WriteError, match="no space left on device"):  # the disk's failure: exit 1, not a bad --out
         view.save(fig, tmp_path / "b.svg")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_path_that_cannot_be_written_is_a_bad_out(tmp_path):
+    """A figure path under a file (not a folder) names --out (exit 2); the disk is not at fault."""
+    (tmp_path / "f").write_text("")
+    with pytest.raises(InputError, match="--out"):
+        view.save(_fig(), tmp_path / "f" / "b.png")
+    assert [p.name for p in tmp_path.iterdir()] == ["f"]
 
 
 def test_the_saved_bytes_are_matplotlibs(tmp_path):

@@ -116,3 +116,21 @@ def test_counts_count_a_status_of_another_version_too():
 
     c = Manifest([entry("complete"), entry("paused"), entry("paused")]).counts()
     assert c["complete"] == 1 and c["paused"] == 2 and c["failed"] == 0 and c["reused"] == 0
+
+
+def test_the_local_workers_have_no_dask_memory_limit():
+    """tlsph's own memory check sizes each run before it starts (docs/reliability.md); Dask's memory manager must not
+    also pause a worker at 80 % or restart it at 95 % of a limit: with ``memory_limit=1`` (a fraction, 100 % of the
+    machine's memory) a run using most of the memory would be paused or killed mid-run and counted as a failure.
+
+    Kills NumberReplacer in _connect (``memory_limit=1``)."""
+    from tlsph.driver.study import _connect
+
+    client, cluster = _connect(None, 1, False)
+    try:
+        limits = client.run(lambda dask_worker: dask_worker.memory_manager.memory_limit)
+        assert list(limits.values()) == [None]
+        assert all(w["memory_limit"] == 0 for w in client.scheduler_info()["workers"].values())
+    finally:
+        client.close()
+        cluster.close()
