@@ -44,6 +44,7 @@ def small_disk(tmp_path):
 
 
 WARM_GROUPS = ("sph", "fe")
+_SESSION: dict[str, float] = {}  # the controller's clock: when the session began, how long the warm-up took
 
 
 def _rewrite_stale(paths) -> bool:
@@ -87,7 +88,7 @@ def pytest_configure(config):
         return
     if not getattr(config.option, "numprocesses", None) or config.option.collectonly:
         return
-    t0 = time.perf_counter()
+    t0 = _SESSION["start"] = time.perf_counter()
     env = {**os.environ, "OMP_WAIT_POLICY": "PASSIVE"}
     script = str(Path(__file__).with_name("warm_kernels.py"))
     logs = {g: (tempfile.TemporaryFile("w+"), tempfile.TemporaryFile("w+")) for g in WARM_GROUPS}  # no pipe to fill
@@ -117,5 +118,14 @@ def pytest_configure(config):
         rewrite.wait()
     lines = [said[g] for g in WARM_GROUPS] + ([f"test modules' asserts rewritten{'' if done else ' in part'}"]
                                               if rewrite else [])
-    print(f"tests/warm_kernels.py: numba kernels ready in {time.perf_counter() - t0:.1f} s ({'; '.join(lines)})",
+    _SESSION["warm"] = time.perf_counter() - t0
+    print(f"tests/warm_kernels.py: numba kernels ready in {_SESSION['warm']:.1f} s ({'; '.join(lines)})",
           file=sys.stderr)
+
+
+def pytest_terminal_summary(terminalreporter):
+    """The whole session's time beside pytest's own, which starts after pytest_configure: without the warm-up."""
+    if "warm" in _SESSION:
+        whole = time.perf_counter() - _SESSION["start"]
+        terminalreporter.write_line(f"tests/conftest.py: the whole session took {whole:.1f} s: the warm-up "
+                                    f"{_SESSION['warm']:.1f} s (before pytest's own timer starts), then the tests")
