@@ -6,19 +6,27 @@ mutants it kills."""
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import signal
+import time
+import tracemalloc
 from types import SimpleNamespace
 
+import numba
 import numpy as np
 import pytest
+from numba.core import event as numba_event
 
 from tlsph import log
 from tlsph.config import load_config
 from tlsph.driver import runner
 from tlsph.errors import InputError, Interrupted
+from tlsph.io import checkpoint
+from tlsph.plan.cases import case_data
 from tlsph.problem.build import build
+from tlsph.problem.observers import BAND_COLUMNS, BAND_UNITS
 
 SHORT = {"output.end_time": 0.3, "output.times": [0.15, 0.3], "output.report_time": 0.3}
 
@@ -280,3 +288,348 @@ def test_a_body_that_its_model_refuses_leaves_no_folder(tmp_path):
         runner.run(cfg, out=tmp_path / "run")
     assert e.value.key == "solver.h"
     assert not (tmp_path / "run").exists()
+
+
+# -- the second sample of survivors (issue 29) ------------------------------------------------------------------------
+
+COMPILE = (0.4, 0.1)  # [s] in the outer and in the nested acquisition of numba's compiler lock
+
+
+def _compiling_body_model(real):
+    """body_model as a first run of a process sees it: numba's compiler lock held while the model is built (0.5 s
+    in all, 0.1 s of it nested, as a kernel compiling the functions it calls)."""
+    def slow(*a, **k):
+        with numba_event.trigger_event("numba:compiler_lock"):
+            time.sleep(COMPILE[0])
+            with numba_event.trigger_event("numba:compiler_lock"):
+                time.sleep(COMPILE[1])
+        return real(*a, **k)
+    return slow
+
+
+def _small_panel() -> dict:
+    """The elastic L panel at dp = 10 mm (about 2000 particles) over 0.2 ms, with a line probe listed before a
+    point probe and the load curve (the summary holds every probe's last value but the line's)."""
+    d = case_data("lpanel-sph-elastic")
+    d["body"]["dp"] = 10.0
+    d["output"] = {"times": [1e-4, 2e-4], "report_time": 2e-4, "end_time": 2e-4, "history_stride": 5}
+    d["probe"].insert(2, {"name": "edge", "kind": "line", "start": [0.0, 250.0], "end": [250.0, 250.0],
+                          "field": "uy", "points": 11})
+    d["probe"].append({"name": "corner", "kind": "point", "point": [250.0, 250.0]})
+    return d
+
+
+@pytest.fixture(scope="module")
+def body_run(tmp_path_factory):
+    """A short run of a body whose model build spends 0.5 s in numba's compiler lock; (Result, config dict,
+    folder, the seconds run() took)."""
+    old = log.set_level(log.QUIET)
+    try:
+        out = tmp_path_factory.mktemp("body") / "run"
+        d = _small_panel()
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(runner, "body_model", _compiling_body_model(runner.body_model))
+            t0 = time.perf_counter()
+            res = runner.run(d, out=out)
+            elapsed = time.perf_counter() - t0
+        return res, d, out, elapsed
+    finally:
+        log.set_level(old)
+
+
+def test_compile_time_of_a_body_model_is_in_jit_s_and_not_in_the_wall_time(body_run):
+    """The seconds a body's model build spends in numba's compiler (nested acquisitions of its lock timed once,
+    from the outermost) are in jit_s, and wall_s (set-up and time stepping without compilation) and jit_s are
+    disjoint parts of the time run() took.
+
+    Kills ReplaceBinaryOperator_Sub_Add 9 in run (``... - t0 + jit_model.seconds``: the compile time counted
+    three times), ReplaceComparisonOperator_Eq_NotEq 5 and AddNot 29 in _JitTimer.on_start (``self._depth != 0``,
+    ``not self._depth == 0``: the outermost acquisition's start not taken, so the nested one's or perf_counter's
+    origin is timed)."""
+    res, _, _, elapsed = body_run
+    s = res.summary
+    assert s["status"] == "complete"
+    assert sum(COMPILE) <= s["jit_s"] <= elapsed
+    assert 0 <= s["setup_s"] <= s["wall_s"]
+    assert s["wall_s"] + s["jit_s"] <= elapsed + 1e-3  # (4-decimal rounding)
+
+
+def test_a_body_summary_holds_every_probe_after_a_line_and_each_last_value(body_run):
+    """A body's summary has probe_<name> for every probe but the lines, listed after a line too, each the last
+    value of the series result.h5 records (a point probe: its last row; a load curve: its last displacement and
+    force), so the folder is complete and reused.
+
+    Kills ReplaceContinueWithBreak 0 in body_summary (``break`` at the line probe: the probes after it left out)
+    and ReplaceUnaryOperator_USub_UAdd 5 in body_summary (``pr["value"][+1]``: the second row, not the last)."""
+    res, d, out, _ = body_run
+    s, pr = res.summary, res.probes
+    assert len(pr["corner"]["value"]) > 2 and "probe_edge" not in s
+    assert s["probe_corner"] == [float(x) for x in pr["corner"]["value"][-1]]
+    assert s["probe_corner"] != [float(x) for x in pr["corner"]["value"][1]]
+    assert s["probe_load"] == [float(pr["load"]["displacement"][-1]), float(pr["load"]["force"][-1])]
+    assert s["probe_strip_force"] == [float(x) for x in pr["strip_force"]["value"][-1]]
+    assert runner.is_complete(out, load_config(d))
+
+
+def _guard_ratio(h: dict, floor: float) -> float:
+    """The largest |balance error| / max(the largest |external work| so far, floor) over the rows of a history:
+    what the guard of :class:`tlsph.problem.observers.History` compares with solver.energy_tolerance."""
+    w = np.maximum.accumulate(np.abs(h["external_work"]))
+    return float(np.max(np.abs(h["balance_error"]) / np.maximum(w, floor)))
+
+
+def test_the_bar_guard_judges_the_first_steps_against_half_m_v_squared(sph_run, tmp_path):
+    """The history's energy floor is the kinetic energy of the whole bar at the end speed, 1/2 M v^2: a run of a
+    tolerance twice the largest ratio its history has against max(external work, floor) completes (and the same
+    history against the work alone exceeds that tolerance: the floor is what lets the first steps pass).
+
+    Kills ReplaceBinaryOperator_Mul_Div 1 in _bar_observers (``/ v ** 2``: a floor of ~1e-17 mJ)."""
+    res, cfg, _ = sph_run
+    p = build(cfg)
+    floor = 0.5 * float(np.sum(runner.model_for(cfg).mass)) * p.load.velocity ** 2 / p.derived.section
+    tol = 2 * _guard_ratio(res.history, floor)
+    assert _guard_ratio(res.history, 1e-30) > tol
+    again = runner.run(load_config(cfg.as_dict(), {"solver.energy_tolerance": tol}), out=tmp_path / "r")
+    assert again.summary["status"] == "complete" and again.summary["steps"] == res.summary["steps"]
+
+
+def test_the_body_guard_judges_the_first_steps_against_half_m_v_squared(body_run, tmp_path):
+    """A body's energy floor is the kinetic energy of the body at the fastest prescribed speed (the strip's
+    smooth ramp: 2 U / T), 1/2 m v^2 (totals, as the history's energies): a run of a tolerance twice the largest
+    ratio its history has against max(external work, floor) completes (against the work alone its history
+    exceeds that tolerance).
+
+    Kills ReplaceBinaryOperator_Mul_Div 3 in _body_observers (``/ v ** 2``: the floor 1/v^4 = 1/160000 of it)."""
+    res, d, _, _ = body_run
+    cfg = load_config(d)
+    p = build(cfg)
+    v = max(c.speed() for c in p.body.conditions)
+    assert v == pytest.approx(2 * 0.1 / 1e-2)
+    model = runner.model_for(cfg)
+    floor = 0.5 * float(np.sum(model.mass)) * v ** 2 / model.section  # (section: 1 / thickness)
+    tol = 2 * _guard_ratio(res.history, floor)
+    assert _guard_ratio(res.history, 1e-30) > tol
+    again = runner.run(load_config(d, {"solver.energy_tolerance": tol}), out=tmp_path / "r")
+    assert again.summary["status"] == "complete" and again.summary["steps"] == res.summary["steps"]
+
+
+def test_a_failed_run_counts_the_step_it_failed_at_in_the_units_of_its_history():
+    """energy_error of a failed run includes the step it failed at, which the history does not record, in the
+    history's units: the model's energies of a 2D body (per unit thickness) divided by its section 1 / thickness.
+
+    Kills ReplaceBinaryOperator_Div_Mul 11 in make_summary (``fail["balance_error"] * section``)."""
+    p = build(load_config("fe-101", SHORT))
+    section = 0.01  # a body 100 mm thick
+    model = SimpleNamespace(counts={}, section=section)
+    fail = {"external_work": 0.011, "balance_error": 2e-4}  # per unit thickness, as the guard saw them
+    info = SimpleNamespace(status="failed", failure=fail, steps=7, error="energy balance")
+    h = {"external_work": np.array([0.0, 0.5, 1.0]), "balance_error": np.array([0.0, 1e-4, 1e-3])}
+    s = runner.make_summary(p, model, info, h, [], setup_s=0.0, wall_s=0.0)
+    want = max(1e-3, 2e-4 / section) / max(1.0, 0.011 / section)
+    assert s["energy_error"] == pytest.approx(want, rel=1e-12)
+
+
+@pytest.fixture(scope="module")
+def fe_checkpointed(tmp_path_factory):
+    """A short FE bar run that wrote checkpoints (every 5 steps): its folder holds the end state's checkpoint."""
+    old = log.set_level(log.QUIET)
+    try:
+        out = tmp_path_factory.mktemp("fe") / "run"
+        res = runner.run("fe-101", {**SHORT, "output.checkpoint_seconds": 0, "output.checkpoint_steps": 5}, out=out)
+        return res, out
+    finally:
+        log.set_level(old)
+
+
+def test_resume_past_the_end_time_names_the_checkpoint_time_in_l_over_c(fe_checkpointed):
+    """--resume of a checkpoint at t = 0.3 L/c_e with output.end_time = 0.15 is refused naming the checkpoint's
+    time in L/c_e.
+
+    Kills ReplaceBinaryOperator_Div_Mul 19 in _to_continue (``ck.state.t * t_c``: the time in s * s)."""
+    _, out = fe_checkpointed
+    with pytest.raises(InputError) as e:
+        runner.run("fe-101", {"output.end_time": 0.15, "output.times": [0.15], "output.report_time": 0.15}, out=out,
+                   resume=True)
+    assert "it is at t = 0.3 L/c_e, after output.end_time = 0.15" in str(e.value), str(e.value)
+
+
+def test_a_checkpoint_that_records_no_wall_time_adds_none(fe_checkpointed):
+    """A checkpoint whose attributes lack wall_s (the wall time spent before it) continues with none spent before:
+    the summary's wall_s is at least its set-up time.
+
+    Kills NumberReplacer 9 in start (``meta.get("wall_s", -1)``: a second taken off the run's wall time)."""
+    _, out = fe_checkpointed
+    ck = checkpoint.load(out / checkpoint.NAME)
+    ck.meta.pop("wall_s")
+    res, _ = runner.simulate(load_config("fe-101", SHORT), resume_from=ck)
+    assert res.summary["status"] == "complete"
+    assert res.summary["wall_s"] >= res.summary["setup_s"] >= 0
+
+
+def test_result_of_counts_no_compile_time_unless_given(fe_checkpointed):
+    """result_of takes the times as make_summary does: jit_s, when not given, is 0 (a process that has its
+    kernels).
+
+    Kills NumberReplacer 122 in result_of (``jit_s: float = 1.0``)."""
+    _, out = fe_checkpointed
+    _, sim = runner.simulate(load_config("fe-101", SHORT), resume_from=checkpoint.load(out / checkpoint.NAME))
+    s = runner.result_of(load_config("fe-101", SHORT), sim, sim.info, 0.25, 0.5).summary
+    assert (s["setup_s"], s["jit_s"], s["wall_s"]) == (0.25, 0.0, 0.75)
+
+
+def test_the_nonlocal_weights_estimate_counts_the_entries_the_model_builds():
+    """The memory estimate of an FE bar with nonlocal damage holds as many weight entries as the model builds:
+    entry_count of the support radius over the element size, at least the entries made and at most 2 n more (the
+    bell's exclusive edge).
+
+    Kills ReplaceBinaryOperator_Div_Mul 0 in memory_needs (``radius * d.dp``: the reach in mm^2, about 4 times
+    the entries at dx = 1.98 mm)."""
+    cfg = load_config("fe-101", {**SHORT, "solver.regularisation": "nonlocal", "material.nonlocal_length": 4.0})
+    b, what = runner.memory_needs(cfg)["nonlocal weights"]
+    entries = b // runner.FEModel.NONLOCAL_BYTES_PER_ENTRY
+    model = runner.model_for(cfg)
+    made, n = len(model.weights.data), cfg.geometry.n_x
+    assert made <= entries <= made + 2 * n, (made, entries)
+    assert f"{model.nonlocal_.radius / model.dx:.1f} elements" in what
+
+
+def test_the_checkpoint_estimate_covers_what_writing_the_state_allocates(tmp_path):
+    """memory_needs' checkpoint part (the state, copied while it is written) covers what checkpoint.save
+    allocates to write the state (tracemalloc's peak: about 1.6 times the state of an SPH bar, 1.7 of an FE one).
+
+    Kills ReplaceBinaryOperator_Mul_Div 15 in memory_needs (``2 / STATE_BYTES * n``: a few bytes) and
+    NumberReplacer 43 in memory_needs (``1 * STATE_BYTES``: one state, less than writing it allocates)."""
+    for case in ("sph-1d-101", "fe-101"):
+        cfg = load_config(case, {**SHORT, "geometry.n_x": 4001})
+        p = build(cfg)
+        sim = runner.start(cfg, problem=p)
+        path = tmp_path / f"{case}.h5"
+        checkpoint.save(path, cfg, sim.state, [], 0.0)  # (the source hash and h5py's first allocations)
+        tracemalloc.start()
+        try:
+            checkpoint.save(path, cfg, sim.state, [], 0.0)
+            peak = tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+        est = runner.memory_needs(cfg, p.derived)["checkpoint"][0]
+        assert peak > 0.5 * sim.model.n * runner.kind_of(cfg).models[cfg.solver.method].STATE_BYTES
+        assert est >= peak, (case, est, peak)
+
+
+def test_only_a_bar_of_several_dimensions_names_geometry_n_t_as_its_size():
+    """The parts of a bar's estimate that the runner sizes (the checkpoint's copy of the state, the particle
+    snapshots) name geometry.n_x as what sizes them in 1D, geometry.n_x and geometry.n_t in 2D (the keys a memory
+    refusal tells the user to reduce).
+
+    Kills AddNot 11 in memory_needs (``if not g.dimension > 1``: the two swapped)."""
+    one = runner.memory_needs(load_config("sph-1d-101"))
+    two = runner.memory_needs(load_config("sph-2d-101"))
+    assert one["checkpoint"][1].endswith(": geometry.n_x"), one["checkpoint"][1]
+    for part in ("checkpoint", "particle snapshots"):
+        assert two[part][1].endswith(" geometry.n_x, geometry.n_t"), two[part][1]
+
+
+def test_the_first_compilation_of_a_process_is_announced_once(monkeypatch, capsys):
+    """The first real numba compilation of a process says COMPILING on stderr, once; its seconds are timed.
+
+    Kills AddNot 28 in _Announce.on_start (``if not not _Announce.said``: never said)."""
+    monkeypatch.setattr(runner._Announce, "said", False)  # a fresh process
+    log.set_level(log.NORMAL)
+    capsys.readouterr()
+    for k in (1, 2):
+        t0 = time.perf_counter()
+        with runner.compiling() as timer:
+            assert numba.njit(lambda x: x + k)(1) == 1 + k  # a new function: compiled here
+        assert 0 < timer.seconds <= time.perf_counter() - t0
+    assert capsys.readouterr().err.count(runner.COMPILING) == 1
+
+
+def test_nested_acquisitions_of_the_compiler_lock_are_timed_once_from_the_outermost():
+    """compiling()'s timer counts the seconds numba holds its compiler lock: a nested acquisition (a kernel
+    compiling the functions it calls) once, from the outermost's start to its end.
+
+    Kills ReplaceComparisonOperator_Eq_NotEq 5 and AddNot 29 in _JitTimer.on_start (``self._depth != 0``, ``not
+    self._depth == 0``: the nested acquisition's start taken for the outermost's)."""
+    t0 = time.perf_counter()
+    with runner.compiling() as timer:
+        for _ in range(2):
+            with numba_event.trigger_event("numba:compiler_lock"):
+                time.sleep(0.1)
+                with numba_event.trigger_event("numba:compiler_lock"):
+                    time.sleep(0.02)
+    assert 0.24 <= timer.seconds <= time.perf_counter() - t0
+
+
+def test_threads_without_a_config_or_for_a_large_problem_keep_the_thread_count():
+    """threads(None) without a config keeps numba's thread count (nothing to size), and so does a problem above
+    SERIAL_BELOW_PAIRS; a small one runs on one thread.
+
+    Kills ReplaceAndWithOr 15 in threads (``cfg is not None or ...``: work_size(None) raises; every problem
+    serial)."""
+    from tlsph import _numba
+
+    assert _numba.requested_threads() is None
+    old = numba.get_num_threads()
+    with runner.threads(None):
+        assert numba.get_num_threads() == old
+    big = load_config("sph-2d-101", BIG)
+    assert runner.work_size(big) >= runner.SERIAL_BELOW_PAIRS
+    with runner.threads(None, big):
+        assert numba.get_num_threads() == old
+    with runner.threads(None, load_config("sph-1d-101")):
+        assert numba.get_num_threads() == 1
+    assert numba.get_num_threads() == old
+
+
+def test_an_address_space_limit_is_all_available_when_its_use_cannot_be_read(monkeypatch):
+    """With an address-space limit (ulimit -v) and no /proc to read (no MemAvailable, no VmSize), the whole limit
+    is available: a problem that needs MEMORY_MARGIN of it runs, and a limit one byte smaller refuses it.
+
+    Kills NumberReplacer 96 in _available_memory (``VmSize ... or 1``: a byte in use that nobody measured)."""
+    import resource
+
+    cfg = load_config("sph-1d-101")
+    need = _need(cfg)
+    soft = math.ceil(need / runner.MEMORY_MARGIN)
+    while runner.MEMORY_MARGIN * soft < need:
+        soft += 1
+    while runner.MEMORY_MARGIN * (soft - 1) >= need:
+        soft -= 1
+    monkeypatch.setattr(runner, "_proc_bytes", lambda path, field: None)
+    limit = [soft]
+    monkeypatch.setattr(runner.resource, "getrlimit",
+                        lambda which: (limit[0], resource.RLIM_INFINITY) if which == resource.RLIMIT_AS else (-1, -1))
+    runner.check_memory(cfg)  # fits
+    limit[0] = soft - 1
+    with pytest.raises(InputError) as e:
+        runner.check_memory(cfg)
+    assert e.value.key == "geometry.n_x"
+
+
+def test_a_band_width_probe_summary_is_its_last_output_times_width():
+    """A band_width probe's summary value is width_half at the last output time of its series.
+
+    Kills NumberReplacer 132 in body_summary (``w[- 2]``: the output time before)."""
+    p = build(load_config("plate-hole-sph-elastic"))
+    times = np.array([1e-3, 1.5e-3, 2e-3])
+    cols = {k: (np.array([1.0, 2.0, 3.0]) * (j + 1), BAND_UNITS[k]) for j, k in enumerate(BAND_COLUMNS)}
+    probes = {"band": {"kind": "band_width", "time": times, "columns": cols, "region": "", "point": []}}
+    s = runner.body_summary(p, SimpleNamespace(n=5), {}, probes)
+    assert s["probe_band"] == float(cols["width_half"][0][-1]) == 3.0
+
+
+def test_a_lock_file_that_is_a_symlink_is_refused_and_its_target_kept(tmp_path):
+    """A run folder whose .lock is a symlink (to a file of the user's) is refused naming the link, and the file it
+    points to is left as it was (the run's pid is not written through the link).
+
+    Kills ReplaceBinaryOperator_BitOr_BitAnd 32 in folder_lock (``os.O_NOFOLLOW & os.O_NONBLOCK``, which is 0: the
+    link followed)."""
+    out = tmp_path / "r"
+    out.mkdir()
+    precious = tmp_path / "notes.txt"
+    precious.write_text("keep me\n")
+    (out / ".lock").symlink_to(precious)
+    with pytest.raises(InputError) as e:
+        runner.run("sph-1d-101", SHORT, out=out)
+    assert e.value.key == "--out" and "its lock file .lock is a symlink" in str(e.value)
+    assert precious.read_text() == "keep me\n" and not (out / "summary.json").exists()
