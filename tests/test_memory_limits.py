@@ -102,7 +102,7 @@ def test_every_method_counts_history_profiles_and_checkpoint(case):
     if cfg.solver.method == "sph":
         assert parts["neighbour list"][0] > 0 and parts["neighbour table"][0] > 0
     assert ("particle snapshots" in parts) is (cfg.output.vtk and cfg.solver.method == "sph")
-    assert parts["checkpoint"][0] == 2 * model.STATE_BYTES * d.n_particles
+    assert parts["checkpoint"][0] == 2 * model.state_bytes(g.dimension) * d.n_particles
 
 
 def test_history_rows_follow_the_steps_and_the_stride():
@@ -265,3 +265,31 @@ def test_a_run_that_passes_the_check_fits(tmp_path):
     for (case, _), m in zip(runs, json.loads(r.stdout.strip().splitlines()[-1])):
         assert m["grew"] <= m["need"] / runner.MEMORY_MARGIN, (case, m)
         assert m["need"] <= 4 * m["grew"] + 64 * 2**20, (case, m)  # and not far above it
+
+
+@pytest.mark.parametrize("spec, over", [
+    ("lpanel-fe-elastic", {"body.parameters": {"size": 20.0, "quads": False}}),  # triangles: two cells per node
+    ("bar3d-fe-hex8", {"body.parameters": {"length": 200.0, "width": 20.0, "height": 20.0, "nx": 41.0, "ny": 5.0,
+                                           "nz": 5.0, "hexes": False, "centred": True}}),  # tetrahedra: about six
+], ids=["tri3", "tet4"])
+def test_an_fe_bodys_checkpoint_estimate_covers_what_writing_its_state_allocates(tmp_path, spec, over):
+    """The checkpoint part of an FE body's estimate (two copies of state_bytes per node) covers tracemalloc's peak
+    of writing the checkpoint: was 800 B per node against 1466 B on triangles and 3192 B on tetrahedra (the
+    material's arrays at every cell, six tetrahedra a node)."""
+    import tracemalloc
+
+    from tlsph.io import checkpoint
+    from tlsph.problem.build import build
+
+    cfg = load_config(spec, {"material.model": "elastic", **over})
+    p = build(cfg)
+    sim = runner.start(cfg, problem=p)
+    path = tmp_path / "c.h5"
+    checkpoint.save(path, cfg, sim.state, [], 0.0)  # h5py's and the source hash's first allocations
+    tracemalloc.start()
+    try:
+        checkpoint.save(path, cfg, sim.state, [], 0.0)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert runner.memory_needs(cfg, p.derived)["checkpoint"][0] >= peak

@@ -71,7 +71,7 @@ class Kind:
     runner builds, runs, sizes and summarises it. The registry's other axis is the method
     (:data:`tlsph.problem.methods.METHODS`): ``models`` holds one model class per method, with its static
     ``work_estimate``, ``memory_parts`` and ``memory_estimate`` and the sizes :func:`memory_needs` reads
-    (``STATE_BYTES``, ``AXIS_FIELDS``, ``SNAPSHOT_BYTES``). A new kind of problem adds an entry here (and its
+    (``state_bytes``, ``AXIS_FIELDS``, ``SNAPSHOT_BYTES``). A new kind of problem adds an entry here (and its
     parameters in :mod:`tlsph.problem.build`); nothing else in the runner tests which kind it holds."""
 
     name: str  # Problem.kind, Config.problem_kind
@@ -226,7 +226,8 @@ def memory_needs(cfg: Config, d: Derived | None = None) -> dict[str, tuple[int, 
         parts["particle snapshots"] = (held * d.n_particles * model.SNAPSHOT_BYTES * DATA_COPIES,
                                        f"{frames} output times of {d.n_particles} particles: output.times, "
                                        f"output.vtk (false writes none), {size}")
-    parts["checkpoint"] = (2 * model.STATE_BYTES * d.n_particles, f"the state, copied while it is written: {size}")
+    parts["checkpoint"] = (2 * model.state_bytes(d.dimension or g.dimension) * d.n_particles,
+                           f"the state, copied while it is written: {size}")
     return kind.memory(cfg, d, parts)
 
 

@@ -138,10 +138,20 @@ class FEBodyModel:
     """A body has no axis profile."""
     SNAPSHOT_BYTES = 0
     """No particle snapshots (particles.vtkhdf is SPH's)."""
-    STATE_BYTES = 400
-    """Bytes per node of the state a checkpoint holds (u, v, v_half, x, three force channels and their next values:
-    about 250 B) and the material of its share of the cells (F, eps, sig, five scalars: about 150 B per node on a
-    triangle mesh's two cells per node)."""
+    STATE_BYTES = 1000
+    """Bytes per node of the state a checkpoint holds in 2D: the nodes' arrays (u, v, v_half, x, three force
+    channels and their next values) and the material of the node's share of the cells (F, eps, sig and the scalars
+    at each integration point). Measured (numpy's bytes of the state, 2026-12-24): 913-920 B per node on the L
+    panel's triangle meshes (two cells per node), 576-620 B on its quad meshes; writing a checkpoint peaked at
+    1.6 times the state (tracemalloc), which the estimate's two copies cover."""
+    STATE_BYTES_3D = 2200
+    """The same in 3D: 1966 B per node on the 3D bar's tetrahedra (about six cells per node), 528 B on its
+    hexahedra; writing peaked at 3192 B per node."""
+
+    @staticmethod
+    def state_bytes(dimension: int) -> int:
+        """Bytes per node of the state a checkpoint holds (:data:`STATE_BYTES`, :data:`STATE_BYTES_3D`)."""
+        return FEBodyModel.STATE_BYTES if dimension < 3 else FEBodyModel.STATE_BYTES_3D
     BYTES_PER_NODE = 1600
     """The model's arrays per node: the operators, the node -> cell CSR, the material state and the scratch arrays
     of about two triangles (one quad) per node."""

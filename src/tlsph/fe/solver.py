@@ -149,6 +149,11 @@ class FEModel:
     STATE_BYTES = 320
     """Bytes per node of the state a checkpoint holds (u, v, v_half, x, the two force channels and their next
     values, 13 element arrays of the material state)."""
+
+    @staticmethod
+    def state_bytes(dimension: int) -> int:
+        """Bytes per node of the state a checkpoint holds (:data:`STATE_BYTES`; the bar is 1D)."""
+        return FEModel.STATE_BYTES
     AXIS_FIELDS = 6
     """Fields of an axis profile (:meth:`axis`: x, u, v, eps, sigma, omega), one value per element."""
     SNAPSHOT_BYTES = 0

@@ -52,7 +52,12 @@ class SPHModel:
 
     STATE_BYTES = 512
     """Bytes per particle of the state a checkpoint holds (u, v, v_half, x, the three force channels and their
-    next values, F, strain, stress and five scalars of the material state)."""
+    next values, F, strain, stress and five scalars of the material state; 496 B measured on the L panel)."""
+
+    @staticmethod
+    def state_bytes(dimension: int) -> int:
+        """Bytes per particle of the state a checkpoint holds, in any dimension (:data:`STATE_BYTES`)."""
+        return SPHModel.STATE_BYTES
     AXIS_FIELDS = 7
     """Fields of an axis profile (:meth:`axis`: x, u, v, eps, sigma, omega, sigma_lat), one value per axis
     particle."""
