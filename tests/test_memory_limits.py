@@ -293,3 +293,12 @@ def test_an_fe_bodys_checkpoint_estimate_covers_what_writing_its_state_allocates
     finally:
         tracemalloc.stop()
     assert runner.memory_needs(cfg, p.derived)["checkpoint"][0] >= peak
+
+
+def test_a_1d_bars_parts_name_only_the_keys_it_has():
+    """A 1D bar has no geometry.n_t: its neighbour list and particles name geometry.n_x alone; a 3D bar both."""
+    one = runner.memory_needs(load_config("sph-1d-101"))
+    three = runner.memory_needs(load_config("sph-3d-101"))
+    for part in ("neighbour list", "particles"):
+        assert "geometry.n_t" not in one[part][1] and "geometry.n_x" in one[part][1], one[part][1]
+        assert "geometry.n_x, geometry.n_t" in three[part][1], three[part][1]

@@ -77,10 +77,11 @@ class SPHModel:
         r = 2 * lam
         offsets = {1: 2 * r, 2: math.pi * r * r, 3: 4 / 3 * math.pi * r**3}[dimension] * 1.1 + 1
         pairs = estimate_pairs(n_points, dimension, lam)
-        return {"neighbour list": (pairs * (BYTES_PER_PAIR + 8), f"about {pairs} pairs: geometry.n_x, geometry.n_t, "
+        size = "geometry.n_x, geometry.n_t" if dimension > 1 else "geometry.n_x"  # (a 1D bar has no n_t)
+        return {"neighbour list": (pairs * (BYTES_PER_PAIR + 8), f"about {pairs} pairs: {size}, "
                                    "solver.lambda or solver.h"),
                 "neighbour table": (int(offsets) * 18 * 8, "solver.lambda or solver.h"),
-                "particles": (n_points * 1000, f"{n_points} particles: geometry.n_x, geometry.n_t")}
+                "particles": (n_points * 1000, f"{n_points} particles: {size}")}
 
     @staticmethod
     def memory_estimate(n_x: int, dimension: int, n_points: int, lam: float,
