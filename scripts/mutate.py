@@ -260,8 +260,12 @@ def run(module: str, timeout: float, full: bool, retest: bool = False, resume: b
         "[cosmic-ray.distributor]\n"
         'name = "local"\n'
     )
+    # GIT_CEILING_DIRECTORIES: the tree lies inside the checkout, whose commit and clean/dirty state the results
+    # record; a commit or an edit there while the tests run changed that state between a checkpoint written by a
+    # fixture and its resume in a child, and the resume was refused (a false kill, or a failed baseline)
     env = dict(os.environ, PYTHONPATH=str(tree / "src"), NUMBA_CACHE_DIR=str(OUT / f"numba-cache-{stem}"),
-               OPENBLAS_NUM_THREADS="1", NUMBA_NUM_THREADS="1", OMP_NUM_THREADS="1")
+               OPENBLAS_NUM_THREADS="1", NUMBA_NUM_THREADS="1", OMP_NUM_THREADS="1",
+               GIT_CEILING_DIRECTORIES=str(OUT))
     log = (OUT / f"{stem}.log").open("a" if retest or resume else "w")
     t0 = time.perf_counter()
     if not (retest or resume):
