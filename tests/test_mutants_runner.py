@@ -633,3 +633,140 @@ def test_a_lock_file_that_is_a_symlink_is_refused_and_its_target_kept(tmp_path):
         runner.run("sph-1d-101", SHORT, out=out)
     assert e.value.key == "--out" and "its lock file .lock is a symlink" in str(e.value)
     assert precious.read_text() == "keep me\n" and not (out / "summary.json").exists()
+
+
+# -- the third sample of survivors (issue 29) -------------------------------------------------------------------------
+# Not killed here, equivalent: BitOr_BitAnd 14, 28, 35 (``X & None`` in the annotations of simulate, run_cached and
+# _to_continue: strings under ``from __future__ import annotations``, never evaluated), NumberReplacer 14 in
+# _body_observers (``default=1.0``: a body has a condition per [[bc]], and the config refuses a body without one).
+
+
+def test_the_particle_snapshot_estimate_covers_the_frames_held_and_writing_them():
+    """memory_needs' particle snapshots (a 2D bar with output.vtk) cover the frames a run holds at its output times
+    and what writing them to particles.vtkhdf allocates besides (tracemalloc's peak: about 1.3 times the frames).
+
+    Kills ReplaceBinaryOperator_Mul_Div 12 in memory_needs (``held / n_particles``: a few bytes) and Mul_Div 14
+    (``SNAPSHOT_BYTES / DATA_COPIES``: a sixteenth, about the frames alone)."""
+    import tempfile
+    from pathlib import Path
+
+    from tlsph.io import vtk
+
+    cfg = load_config("sph-2d-101", SHORT)
+    res, sim = runner.simulate(cfg)
+    assert len(res.snapshots) == len(cfg.output.times)
+    held = sum(a.nbytes for _, f in res.snapshots for a in f.values())
+    with tempfile.TemporaryDirectory() as tmp:
+        vtk.write_vtkhdf(Path(tmp) / "first.vtkhdf", res.snapshots, sim.problem)  # (h5py's first allocations)
+        tracemalloc.start()
+        try:
+            vtk.write_vtkhdf(Path(tmp) / "particles.vtkhdf", res.snapshots, sim.problem)
+            peak = tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+    est, what = runner.memory_needs(cfg, sim.problem.derived)["particle snapshots"]
+    assert what.startswith(f"{len(cfg.output.times)} output times of {sim.model.n} particles")
+    assert est >= held + peak, (est, held, peak)
+
+
+FE_BODY = {"output.times": [1e-5, 2e-5], "output.report_time": 2e-5, "output.end_time": 2e-5,
+           "body.parameters": {"width": 200.0, "length": 600.0, "diameter": 20.0, "size": 20.0, "hole_size": 0.5}}
+
+
+def test_an_fe_body_result_opens_its_mesh_frames(tmp_path):
+    """An FE body's run (output.vtk) writes mesh.vtkhdf and its Result opens it: a frame per output time, on the
+    model's nodes, the last at the end time; the folder is complete.
+
+    Kills ReplaceBinaryOperator_Div_Mul 26 in run (``out_dir * "mesh.vtkhdf"``: a TypeError once the frames are
+    written, no summary.json)."""
+    cfg = load_config("plate-hole-fe-elastic", FE_BODY)
+    assert cfg.output.vtk
+    out = tmp_path / "r"
+    res = runner.run(cfg, out=out)
+    assert res.summary["status"] == "complete"
+    assert res.mesh is not None and res.mesh.path == out / "mesh.vtkhdf"
+    assert len(res.mesh) == 2 and res.mesh.points.shape == (res.summary["n_particles"], 3)
+    t, fields = res.mesh[-1]
+    assert t == pytest.approx(2e-5) and fields["u"].shape == res.mesh.points.shape
+    assert runner.is_complete(out, cfg)
+
+
+def test_a_folder_of_other_output_settings_is_not_reused_but_other_checkpoint_intervals_are(sph_run):
+    """A complete folder is not reused by a config of the same physics whose [output] settings differ (another
+    output.history_stride: the folder holds other rows), and is reused when only the checkpoint intervals differ.
+
+    Kills ReplaceComparisonOperator_Is_IsNot 7 in _recorded (``output is not None``: every [output] None, so any
+    settings reused)."""
+    _, cfg, out = sph_run
+    other = load_config(cfg.as_dict(), {"output.history_stride": cfg.output.history_stride + 6})
+    assert other.hash == cfg.hash
+    assert runner.reuse_problem(out, other) == "its [output] settings differ from the config's"
+    assert runner.reuse_problem(out, load_config(cfg.as_dict(), {"output.checkpoint_steps": 7})) is None
+
+
+def test_the_memory_refusal_of_a_body_names_its_mesh_parameters_or_its_file(monkeypatch):
+    """A meshed body's memory refusal names what sizes it: a shape's body.parameters (with their value), a mesh
+    body's body.file.
+
+    Kills AddNot 19 in size_key (``if not b.kind == "mesh"``: body.file named for a shape, None its value)."""
+    cfg = load_config("plate-hole-fe-elastic")
+    monkeypatch.setattr(runner, "_available_memory", lambda: 1000)
+    with pytest.raises(InputError) as e:
+        runner.check_memory(cfg)
+    assert e.value.key == "body.parameters" and e.value.value == cfg.body.parameters
+    d = case_data("plate-hole-fe-elastic")
+    d["body"] = {k: v for k, v in d["body"].items() if k not in ("shape", "parameters")} | {"kind": "mesh",
+                                                                                             "file": "plate.msh"}
+    assert runner.size_key(load_config(d)) == ("body.file", "plate.msh")
+
+
+def test_a_folder_without_a_readable_summary_says_which(tmp_path):
+    """reuse_problem of a folder without summary.json says so; of one whose summary.json is not JSON, that it is
+    unreadable.
+
+    Kills AddNot 54 in reuse_problem (``if not (out / "summary.json").exists()``: the two swapped)."""
+    cfg = load_config("sph-1d-101")
+    assert runner.reuse_problem(tmp_path, cfg) == "no summary.json"
+    (tmp_path / "summary.json").write_text("{not json")
+    assert runner.reuse_problem(tmp_path, cfg) == "summary.json is unreadable"
+
+
+def test_resume_from_a_checkpoint_of_another_size_names_both_counts(fe_checkpointed):
+    """Continuing a checkpoint of another number of points (of fe-101's 102 nodes, by a model of 52) is refused on
+    --resume naming the checkpoint's count and the model's.
+
+    Kills NumberReplacer 7 in start (``np.shape(u)[-1]``: the checkpoint said to hold 3 points)."""
+    _, out = fe_checkpointed
+    ck = checkpoint.load(out / checkpoint.NAME)
+    with pytest.raises(InputError) as e:
+        runner.start(load_config("fe-101", {**SHORT, "geometry.n_x": 51}), resume_from=ck)
+    assert e.value.key == "--resume"
+    assert "the checkpoint holds a state of 102 points, not this model's 52" in str(e.value), str(e.value)
+
+
+def test_an_address_space_limit_of_zero_leaves_nothing_available(monkeypatch):
+    """A soft address-space limit of 0 bytes (``setrlimit(RLIMIT_AS, 0)``) is a limit, not 'none': nothing is
+    available below it, whatever MemAvailable says, and every problem is refused.
+
+    Kills NumberReplacer 92 in _available_memory (``soft < 1``: a limit of 0 taken for none, MemAvailable used)."""
+    import resource
+
+    monkeypatch.setattr(runner, "_proc_bytes", lambda path, field: 2**40 if field == "MemAvailable" else None)
+    monkeypatch.setattr(runner.resource, "getrlimit",
+                        lambda which: (0, resource.RLIM_INFINITY) if which == resource.RLIMIT_AS else (-1, -1))
+    assert runner._available_memory() == 0
+    with pytest.raises(InputError) as e:
+        runner.check_memory(load_config("sph-1d-101"))
+    assert e.value.key == "geometry.n_x" and "but 0.0 GiB are available" in str(e.value)
+
+
+def test_simulate_without_a_model_built_before_counts_only_its_own_compile_time(fe_checkpointed):
+    """simulate() without ``built`` (no model built before it) reports in jit_s the seconds it spent in numba's
+    compiler lock, as a timer around it measures them, and none below zero.
+
+    Kills NumberReplacer 115 in simulate (``built = (0.0, -1.0)``: a second taken off jit_s)."""
+    with runner.compiling() as outer:
+        res, _ = runner.simulate(load_config("fe-101", SHORT))
+    s = res.summary
+    assert s["status"] == "complete" and s["jit_s"] >= 0
+    assert s["jit_s"] == pytest.approx(outer.seconds, abs=1e-3)
