@@ -267,34 +267,6 @@ def test_a_run_that_passes_the_check_fits(tmp_path):
         assert m["need"] <= 4 * m["grew"] + 64 * 2**20, (case, m)  # and not far above it
 
 
-@pytest.mark.parametrize("spec, over", [
-    ("lpanel-fe-elastic", {"body.parameters": {"size": 20.0, "quads": False}}),  # triangles: two cells per node
-    ("bar3d-fe-hex8", {"body.parameters": {"length": 200.0, "width": 20.0, "height": 20.0, "nx": 41.0, "ny": 5.0,
-                                           "nz": 5.0, "hexes": False, "centred": True}}),  # tetrahedra: about six
-], ids=["tri3", "tet4"])
-def test_an_fe_bodys_checkpoint_estimate_covers_what_writing_its_state_allocates(tmp_path, spec, over):
-    """The checkpoint part of an FE body's estimate (two copies of state_bytes per node) covers tracemalloc's peak
-    of writing the checkpoint: was 800 B per node against 1466 B on triangles and 3192 B on tetrahedra (the
-    material's arrays at every cell, six tetrahedra a node)."""
-    import tracemalloc
-
-    from tlsph.io import checkpoint
-    from tlsph.problem.build import build
-
-    cfg = load_config(spec, {"material.model": "elastic", **over})
-    p = build(cfg)
-    sim = runner.start(cfg, problem=p)
-    path = tmp_path / "c.h5"
-    checkpoint.save(path, cfg, sim.state, [], 0.0)  # h5py's and the source hash's first allocations
-    tracemalloc.start()
-    try:
-        checkpoint.save(path, cfg, sim.state, [], 0.0)
-        peak = tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
-    assert runner.memory_needs(cfg, p.derived)["checkpoint"][0] >= peak
-
-
 def test_a_1d_bars_parts_name_only_the_keys_it_has():
     """A 1D bar has no geometry.n_t: its neighbour list and particles name geometry.n_x alone; a 3D bar both."""
     one = runner.memory_needs(load_config("sph-1d-101"))

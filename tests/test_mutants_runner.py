@@ -493,27 +493,42 @@ def test_the_nonlocal_weights_estimate_counts_the_entries_the_model_builds():
     assert f"{model.nonlocal_.radius / model.dx:.1f} elements" in what
 
 
-def test_the_checkpoint_estimate_covers_what_writing_the_state_allocates(tmp_path):
+CHECKPOINTED = {  # case and settings of a model whose checkpoint is sized
+    "sph-bar": ("sph-1d-101", {**SHORT, "geometry.n_x": 4001}),
+    "fe-bar": ("fe-101", {**SHORT, "geometry.n_x": 4001}),
+    "fe-tri3": ("lpanel-fe-elastic", {"material.model": "elastic",
+                                      "body.parameters": {"size": 20.0, "quads": False}}),  # two cells a node
+    "fe-tet4": ("bar3d-fe-hex8", {"material.model": "elastic", "body.parameters": {
+        "length": 200.0, "width": 20.0, "height": 20.0, "nx": 41.0, "ny": 5.0, "nz": 5.0, "hexes": False,
+        "centred": True}}),  # about six tetrahedra a node
+}
+
+
+@pytest.mark.parametrize("name", list(CHECKPOINTED))
+def test_the_checkpoint_estimate_covers_what_writing_the_state_allocates(tmp_path, name):
     """memory_needs' checkpoint part (the state, copied while it is written) covers what checkpoint.save
     allocates to write the state (tracemalloc's peak: about 1.6 times the state of an SPH bar, 1.7 of an FE one).
+    An FE body's estimate was 800 B a node against a peak of 1466 B on triangles and 3192 B on tetrahedra (the
+    material's arrays at every cell), before state_bytes(dimension).
 
     Kills ReplaceBinaryOperator_Mul_Div 15 in memory_needs (``2 / STATE_BYTES * n``: a few bytes) and
     NumberReplacer 43 in memory_needs (``1 * STATE_BYTES``: one state, less than writing it allocates)."""
-    for case in ("sph-1d-101", "fe-101"):
-        cfg = load_config(case, {**SHORT, "geometry.n_x": 4001})
-        p = build(cfg)
-        sim = runner.start(cfg, problem=p)
-        path = tmp_path / f"{case}.h5"
-        checkpoint.save(path, cfg, sim.state, [], 0.0)  # (the source hash and h5py's first allocations)
-        tracemalloc.start()
-        try:
-            checkpoint.save(path, cfg, sim.state, [], 0.0)
-            peak = tracemalloc.get_traced_memory()[1]
-        finally:
-            tracemalloc.stop()
-        est = runner.memory_needs(cfg, p.derived)["checkpoint"][0]
+    spec, over = CHECKPOINTED[name]
+    cfg = load_config(spec, over)
+    p = build(cfg)
+    sim = runner.start(cfg, problem=p)
+    path = tmp_path / f"{name}.h5"
+    checkpoint.save(path, cfg, sim.state, [], 0.0)  # (the source hash and h5py's first allocations)
+    tracemalloc.start()
+    try:
+        checkpoint.save(path, cfg, sim.state, [], 0.0)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    est = runner.memory_needs(cfg, p.derived)["checkpoint"][0]
+    if cfg.is_bar:  # the state is most of what is written (a body's tiny mesh: h5py's own allocations weigh)
         assert peak > 0.5 * sim.model.n * runner.kind_of(cfg).models[cfg.solver.method].STATE_BYTES
-        assert est >= peak, (case, est, peak)
+    assert est >= peak, (name, est, peak)
 
 
 def test_only_a_bar_of_several_dimensions_names_geometry_n_t_as_its_size():
