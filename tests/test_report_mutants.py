@@ -12,7 +12,8 @@ and occurrence (the numbering of the mutation run on report.py). The 5 survivors
   is a string that is never evaluated; only ``typing.get_type_hints`` would evaluate it, and neither tlsph nor its
   documentation (no Sphinx autodoc) calls it. The functions behave identically.
 * NumberReplacer 15 in stress_hold_time (``peak = ... else -1.0``): the branch is taken only for an empty stress
-  history, and then ``peak <= 0`` returns 0.0 whether peak is 0.0 or -1.0.
+  history, and then ``peak <= 0`` returns 0.0 whether peak is 0.0 or -1.0. Its twin ``else 1.0`` (NumberReplacer
+  14 in the run of 2026-12-24 on paper/rules.py) returns 0.0 too: with no times, nothing lies after t = L/c_e.
 * NumberReplacer 37 in judge_peak_falls_with_h (``saturated = all(p >= -0.01 ...)``): ``later`` also requires
   every ``full_damage_time`` to be a time, i.e. every history to have a peak damage >= 0.99 somewhere, so then
   every ``p = max(peak_damage) >= 0.99 >= -0.01`` and both tests pass; a NaN in a history makes ``p`` NaN, which
