@@ -51,7 +51,7 @@ TARGETS = {  # the longest first: with two jobs, one works through it while the 
                                "tests/test_ledger_margins.py"],
     "src/tlsph/physics/materials.py": ["tests/test_materials.py"],
     "src/tlsph/physics/damage.py": ["tests/test_materials.py"],
-    "src/tlsph/fe/solver.py": ["tests/test_fe.py", "tests/test_nonlocal.py"],
+    "src/tlsph/fe/solver.py": ["tests/test_mutants_fe_solver.py", "tests/test_fe.py", "tests/test_nonlocal.py"],
     # issue 29: the driver, the run folder, the checkpoint, SPH's model set-up and the nonlocal regularisation
     # (the tests written for their survivors first: with -x they kill those mutants in a second or two)
     "src/tlsph/physics/regularisation.py": ["tests/test_mutants_regularisation.py", "tests/test_nonlocal.py",
