@@ -277,7 +277,9 @@ def judge(runs: list[Run], bar_fit: dict | None = None) -> tuple[list[Claim], Ve
         Claim("band_dp", lr.judge_band_dp_independent(a), _needs(runs, "sph-a", 2, "sweep A")),
         Claim("band_h", lr.judge_band_follows_h(b), _needs(runs, "sph-b", 2, "sweep B")),
         Claim("energy_dp", lr.judge_energy_dp_independent(a), _needs(runs, "sph-a", 2, "sweep A")),
-        Claim("prediction", _prediction(pairs, l2d, lbar, why), _needs(runs, "fe-lengths", 1, "the nonlocal FE runs at the grid's and the mapped lengths (each SPH run its mapped one; two SPH runs the grid calibrates for l/h)")),
+        Claim("prediction", _prediction(pairs, l2d, lbar, why),
+              _needs(runs, "fe-lengths", 1, "the nonlocal FE runs at the grid's and the mapped lengths (each SPH "
+                     "run its mapped one; two SPH runs the grid calibrates for l/h)")),
         Claim("crack_band", lr.judge_crack_band(cb), _needs(runs, "sph-cb", 2, "the crack-band runs")),
         Claim("paths", lr.judge_paths(a, fe_ref),
               _needs(runs, "sph-a", 1, "sweep A") + " (and two paths: two runs of sweep A, or one and a nonlocal "
@@ -615,7 +617,8 @@ def build(root: Path, quick: bool = False, wall_s: float | None = None,
           f"b dp + c, rounded to {fmt(plan.MAPPED_ROUNDING)} mm; the panel's h lies beyond the bar's calibrated "
           "range, so this extrapolates the fit), and the l at which the nonlocal panel dissipates the SPH run's "
           "energy at u = 1 mm, interpolated linearly on the grid l = "
-          + ", ".join(fmt(v) for v in plan.GRID_LENGTHS) + f" mm and the mapped lengths on the same {fmt(CALIBRATION_MESH)} "
+          + ", ".join(fmt(v) for v in plan.GRID_LENGTHS)
+          + f" mm and the mapped lengths on the same {fmt(CALIBRATION_MESH)} "
           f"mm cells (not extrapolated); {bar}. Grid and mapped runs "
           f"use cells of {fmt(plan.length_mesh(min(plan.GRID_LENGTHS)))} mm in the band up to l = "
           f"{fmt(plan.LENGTH_MESH_SPLIT)} mm, {fmt(plan.length_mesh(max(plan.GRID_LENGTHS)))} mm beyond.")
@@ -626,7 +629,8 @@ def build(root: Path, quick: bool = False, wall_s: float | None = None,
             "solid, local FE dashed, nonlocal FE dash-dotted; each run's peak marked), over Winkler's test series A "
             "(open circles, N converted to kN). Forces are totals over the 100 mm thickness.")
     doc.fig(figs["damage"], "Damage omega [-] at the last frame (u = 1 mm) of every complete run but the grid's "
-            "and the mapped lengths', one column per series (SPH sweep A, sweep B, crack band, local FE, nonlocal FE), on the reference configuration, x and y in mm, "
+            "and the mapped lengths', one column per series (SPH sweep A, sweep B, crack band, local FE, nonlocal "
+            "FE), on the reference configuration, x and y in mm, "
             "one colour scale 0 to 1; SPH particles as squares, FE cells filled; the black line is the panel's "
             "outline.")
     doc.fig(figs["paths"], f"Crack paths y(x) [mm] (the omega-weighted ridge of omega > 0.9 over x <= "
